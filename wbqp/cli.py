@@ -1,0 +1,98 @@
+"""The ``wbqp`` command.
+
+Each subpackage contributes its subcommands through a ``cli`` module with ``register(subparsers)``; that module
+imports only argparse-level code so that ``wbqp --help`` stays fast, and its handlers import what they need.
+A handler receives the parsed arguments and prints through :func:`emit`. Errors a user can cause are
+:class:`~wbqp.errors.WbqpError`: printed on one line, exit status 2, no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import sys
+from typing import Any
+
+from wbqp import __version__
+from wbqp.errors import WbqpError
+
+#: Modules that register subcommands, in the order they appear in ``wbqp --help``.
+COMMAND_MODULES = (
+    "wbqp.robots.cli",  # robot info, robot fk
+    "wbqp.sim.cli",  # scan
+    "wbqp.dmp.cli",  # dmp learn, dmp roll, dmp study
+    "wbqp.record.cli",  # record, synth-demo
+    "wbqp.control.cli",  # run
+    "wbqp.experiment.cli",  # compare
+    "wbqp.viz.cli",  # play
+    "wbqp.bench.cli",  # bench
+)
+
+
+def emit(args: argparse.Namespace, data: Any, text: str | None = None) -> None:
+    """Print a command's result: JSON with ``--json`` (or when no text form exists), else ``text``."""
+    if getattr(args, "json", False) or text is None:
+        print(json.dumps(data, indent=None if getattr(args, "json", False) else 2, default=_jsonable))
+    else:
+        print(text)
+
+
+def _jsonable(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return str(obj)
+
+
+def add_json_flag(parser: argparse.ArgumentParser) -> None:
+    """Every command takes ``--json`` for machine-readable output."""
+    parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="wbqp", description="Whole-body motion of mobile manipulators.")
+    parser.add_argument("--version", action="version", version=f"wbqp {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name is not None and (name == exc.name or name.startswith(exc.name + ".")):
+                continue  # that part of wbqp is not installed in this build
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        rc = args.func(args)
+    except WbqpError as exc:
+        print(f"wbqp: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("wbqp: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+    except Exception as exc:  # noqa: BLE001 - the CLI never shows a traceback unless asked
+        if os.environ.get("WBQP_DEBUG"):
+            raise
+        print(f"wbqp: internal error: {type(exc).__name__}: {exc} (set WBQP_DEBUG=1 for a traceback)",
+              file=sys.stderr)
+        return 1
+    return int(rc or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

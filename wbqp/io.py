@@ -1,0 +1,53 @@
+"""Safe file output: nothing is half-written, and a failed run never replaces an existing file."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically, on error it is removed.
+
+    Use it for any writer that wants a file name (``np.savez``, ``cv2.VideoWriter``, ``fig.savefig``)::
+
+        with atomic_path("run.npz") as tmp:
+            np.savez(tmp, ...)
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    sfx = suffix if suffix is not None else "".join(target.suffixes)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{sfx}", dir=target.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (UTF-8)."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def write_yaml_atomic(path: str | Path, data: Any) -> None:
+    """Dump ``data`` as YAML to ``path`` atomically (block style, keys in insertion order)."""
+    write_text_atomic(path, yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=120))
+
+
+def write_json_atomic(path: str | Path, data: Any) -> None:
+    """Dump ``data`` as JSON to ``path`` atomically."""
+    write_text_atomic(path, json.dumps(data, indent=2) + "\n")
