@@ -1,0 +1,49 @@
+"""Plain descriptions of a robot's base footprint and base laser scanner (read from the robot YAML)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """The base's outline in the ``base_link`` x-y plane.
+
+    ``kind`` is ``"rectangle"`` (``size`` = (sx, sy) [m], centred at ``center``) or ``"circle"``
+    (``radius`` [m], centred at ``center``). ``center`` is (x, y) in ``base_link`` [m].
+    """
+
+    kind: str
+    size: tuple[float, float] = (0.0, 0.0)
+    radius: float = 0.0
+    center: tuple[float, float] = (0.0, 0.0)
+
+    def corners(self) -> np.ndarray:
+        """Rectangle corners (4 x 2) in ``base_link``, counter-clockwise; a circle's bounding square."""
+        hx, hy = (self.size[0] / 2, self.size[1] / 2) if self.kind == "rectangle" else (self.radius, self.radius)
+        cx, cy = self.center
+        return np.array([[cx + hx, cy + hy], [cx - hx, cy + hy], [cx - hx, cy - hy], [cx + hx, cy - hy]])
+
+
+@dataclass(frozen=True)
+class ScannerSpec:
+    """A planar base laser scanner mounted at ``frame`` (its x-y plane is the scan plane).
+
+    Angles [rad] are measured in the scanner frame about its z axis, ``beams`` rays evenly from ``angle_min`` to
+    ``angle_max`` inclusive. Ranges [m] outside [range_min, range_max] are no return. ``noise`` is the standard
+    deviation of additive Gaussian range noise [m]; ``dropout`` the probability that a beam returns nothing.
+    """
+
+    frame: str
+    angle_min: float
+    angle_max: float
+    beams: int
+    range_min: float
+    range_max: float
+    noise: float = 0.0
+    dropout: float = 0.0
+
+    def angles(self) -> np.ndarray:
+        return np.linspace(self.angle_min, self.angle_max, self.beams)
