@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
-    except Exception as exc:  # noqa: BLE001 - the CLI never shows a traceback unless asked
+    except Exception as exc:
         if os.environ.get("WBQP_DEBUG"):
             raise
         print(f"wbqp: internal error: {type(exc).__name__}: {exc} (set WBQP_DEBUG=1 for a traceback)",

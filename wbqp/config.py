@@ -69,6 +69,9 @@ class Node:
     def keys(self) -> list[str]:
         return list(self.data.keys())
 
+    def __iter__(self) -> Iterator[str]:
+        return iter(list(self.data.keys()))
+
     def raw(self, key: str, default: Any = _MISSING) -> Any:
         """The raw value of ``key``; without a default a missing key is an error."""
         if key not in self.data or self.data[key] is None:

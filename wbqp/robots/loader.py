@@ -1,0 +1,157 @@
+"""Robot YAML -> :class:`RobotModel`. The built-in robots (youbot, hsr, tiago) use the same format.
+
+Format (paths relative to the YAML file)::
+
+    name: my_robot
+    urdf: my_robot.urdf                 # or {package: example-robot-data, path: robots/.../x.urdf}
+    package_dirs: [meshes_root]         # optional, for package:// mesh URIs
+    base:
+      type: planar                      # planar: wbqp adds x, y, yaw | joints: the URDF has them | fixed
+      joints: [x_joint, y_joint, yaw_joint]   # only for type: joints (prismatic x, prismatic y, revolute z)
+      height: 0.0815                    # base_link above the floor [m] (planar and fixed)
+      velocity_limits: [0.475, 0.475, 1.23]   # |xdot|, |ydot| [m/s], |yawdot| [rad/s], world axes
+    tool_frame: gripper_palm_link
+    tcp_frame: gripper_tcp              # optional second tool frame
+    arm_joints: [j1, j2, ...]           # every other joint is locked at its neutral value
+    footprint: {type: rectangle, size: [sx, sy]}   # or {type: circle, radius: r}; optional center: [x, y]
+    scanner: {frame: laser, angle_min: -1.57, angle_max: 1.57, beams: 150, range_min: 0.05, range_max: 5.6,
+              noise: 0.0, dropout: 0.0}                       # optional
+    frames:                             # optional fixed frames to add
+      - {name: laser, parent: base_link, xyz: [0.2, 0, 0.1], rpy: [0, 0, 0]}
+    configurations: {home: [...arm joint values...]}        # optional named arm configurations
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from wbqp.config import Node, load_yaml
+from wbqp.errors import ConfigError
+from wbqp.robots.model import ExtraFrame, RobotDescription, RobotModel
+from wbqp.robots.spec import Footprint, ScannerSpec
+
+DATA_DIR = Path(__file__).resolve().parent / "data"
+BUILTIN = {"youbot": DATA_DIR / "youbot.yaml", "hsr": DATA_DIR / "hsr.yaml", "tiago": DATA_DIR / "tiago.yaml"}
+
+_ROBOT_KEYS = ("name", "urdf", "package_dirs", "base", "tool_frame", "tcp_frame", "arm_joints", "footprint",
+               "scanner", "frames", "configurations")
+
+
+def robot_yaml_path(name_or_path: str | Path) -> Path:
+    """The YAML of a built-in robot name, or the given path."""
+    key = str(name_or_path)
+    if key in BUILTIN:
+        return BUILTIN[key]
+    p = Path(key)
+    if p.suffix.lower() not in (".yaml", ".yml") and not p.exists():
+        raise ConfigError(p, None, f"unknown robot: expected one of {sorted(BUILTIN)} or a robot YAML file")
+    return p
+
+
+def load_robot(name_or_path: str | Path) -> RobotModel:
+    """Load a built-in robot (``youbot``, ``hsr``, ``tiago``) or a robot YAML file."""
+    return RobotModel(read_description(robot_yaml_path(name_or_path)))
+
+
+def _package_share_dirs(package: str) -> list[Path]:
+    """Folders that hold ``share/<package>`` in this Python environment (cmeel wheels and plain installs)."""
+    out: list[Path] = []
+    for entry in [*sys.path, sys.prefix]:
+        for sub in ("cmeel.prefix/share", "share"):
+            d = Path(entry) / sub
+            if (d / package).is_dir() and d not in out:
+                out.append(d)
+    return out
+
+
+def _resolve_urdf(node: Node) -> tuple[Path, list[Path]]:
+    value = node.raw("urdf")
+    if isinstance(value, dict):
+        u = node.child("urdf")
+        u.check_keys(["package", "path"])
+        package, rel = u.string("package"), u.string("path")
+        shares = _package_share_dirs(package)
+        for share in shares:
+            if (share / package / rel).is_file():
+                return share / package / rel, [share]
+        raise u.error("package", f"cannot find '{rel}' in an installed package '{package}' "
+                                 f"(is it installed? pip install {package})")
+    path = node.path_value("urdf")
+    if not path.is_file():
+        raise node.error("urdf", f"URDF file not found: {path}")
+    return path, []
+
+
+def read_description(path: str | Path) -> RobotDescription:
+    """Parse a robot YAML into a :class:`RobotDescription` (every error names the file and the key)."""
+    node = load_yaml(path)
+    node.check_keys(_ROBOT_KEYS)
+    urdf, pkg = _resolve_urdf(node)
+    pkg += [node.file.parent / p for p in node.strings("package_dirs", [])]
+
+    base = node.child("base", {})
+    base.check_keys(["type", "joints", "height", "velocity_limits"])
+    base_type = base.string("type", "planar", choices=("planar", "joints", "fixed"))
+    base_joints = None
+    if base_type == "joints":
+        names = base.strings("joints")
+        if len(names) != 3:
+            raise base.error("joints", f"expected 3 joint names (x, y, yaw), got {len(names)}")
+        base_joints = (names[0], names[1], names[2])
+    height = base.number("height", 0.0)
+    vlim = base.vector("velocity_limits", 3, [0.5, 0.5, 1.0])
+    if np.any(vlim < 0):
+        raise base.error("velocity_limits", "expected non-negative limits")
+
+    fp = node.child("footprint")
+    fp.check_keys(["type", "size", "radius", "center"])
+    kind = fp.string("type", choices=("rectangle", "circle"))
+    center = tuple(fp.vector("center", 2, [0.0, 0.0]))
+    if kind == "rectangle":
+        size = fp.vector("size", 2)
+        if np.any(size <= 0):
+            raise fp.error("size", f"expected two positive lengths [m], got {size.tolist()}")
+        footprint = Footprint("rectangle", size=(float(size[0]), float(size[1])), center=center)
+    else:
+        footprint = Footprint("circle", radius=fp.number("radius", min=0.0, strict_min=True), center=center)
+
+    scanner = None
+    if "scanner" in node:
+        sc = node.child("scanner")
+        sc.check_keys(["frame", "angle_min", "angle_max", "beams", "range_min", "range_max", "noise", "dropout"])
+        scanner = ScannerSpec(
+            frame=sc.string("frame"), angle_min=sc.number("angle_min"), angle_max=sc.number("angle_max"),
+            beams=sc.integer("beams", min=1), range_min=sc.number("range_min", 0.0, min=0.0),
+            range_max=sc.number("range_max", min=0.0, strict_min=True), noise=sc.number("noise", 0.0, min=0.0),
+            dropout=sc.number("dropout", 0.0, min=0.0, max=1.0))
+        if scanner.angle_max < scanner.angle_min:
+            raise sc.error("angle_max", "expected angle_max >= angle_min")
+        if scanner.range_max <= scanner.range_min:
+            raise sc.error("range_max", "expected range_max > range_min")
+
+    extra = []
+    for f in node.children("frames", []):
+        f.check_keys(["name", "parent", "xyz", "rpy"])
+        extra.append(ExtraFrame(f.string("name"), f.string("parent"), tuple(f.vector("xyz", 3)),
+                                tuple(f.vector("rpy", 3, [0.0, 0.0, 0.0]))))
+
+    arm = node.strings("arm_joints")
+    if not arm:
+        raise node.error("arm_joints", "expected at least one arm joint name")
+    if len(set(arm)) != len(arm):
+        raise node.error("arm_joints", "expected distinct joint names")
+    configs = {}
+    cfg = node.child("configurations", {})
+    for cname in cfg:
+        configs[str(cname)] = cfg.vector(cname, len(arm))
+
+    desc = RobotDescription(
+        name=node.string("name", Path(path).stem), urdf=urdf, package_dirs=pkg, base_type=base_type,
+        base_joints=base_joints, base_height=height, base_velocity_limits=vlim, tool_frame=node.string("tool_frame"),
+        tcp_frame=node.string("tcp_frame", None) if "tcp_frame" in node else None, arm_joints=arm,
+        footprint=footprint, scanner=scanner, configurations=configs, extra_frames=extra, source=node.file)
+    return desc
+
