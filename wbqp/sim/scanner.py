@@ -1,0 +1,258 @@
+"""A planar 2D laser scanner: vectorised ray casting against the scene's cross-section at the scan plane.
+
+The scan plane is the scanner frame's x-y plane, assumed horizontal (a base laser). A :class:`Scanner` is built once
+from a :class:`~wbqp.robots.spec.ScannerSpec`, a :class:`~wbqp.sim.scene.Scene` and the plane height z [m] above the
+floor; it keeps the scene's cross-section at that height (every primitive whose closed z-range contains z: boxes as
+rotated rectangles, cylinders as circles; a table's top only when the plane crosses the slab, its legs below it) and
+all work arrays, so :meth:`Scanner.scan` allocates nothing when given ``out``.
+
+Beam k leaves the scanner origin o = (x, y) in the world direction theta_k = yaw + a_k, with a_k the spec's angles.
+Its range is the nearest intersection t >= 0 of o + t (cos theta_k, sin theta_k) with any shape
+(:func:`ray_rectangles` and :func:`ray_circles`); a scanner origin inside a shape gives t = 0. Then, in this order:
+
+1. Gaussian noise: r_k <- r_k + noise * N(0, 1) (only when ``spec.noise`` > 0),
+2. the range window: r_k outside [range_min, range_max] is **no return**,
+3. dropout: each beam independently returns nothing with probability ``spec.dropout``.
+
+No return is stored as **NaN** in ``Scan.ranges`` (and NaN rows in ``Scan.points_world``); ``None``/``null`` only
+appears in the CLI's JSON. An object nearer than range_min is a no-return beam that still occludes what is behind it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wbqp.robots.spec import ScannerSpec
+from wbqp.sim.scene import CrossSection, Scene
+
+
+@dataclass
+class Scan:
+    """One scan. ``angles`` (n,) [rad] in the scanner frame; ``ranges`` (n,) [m], NaN = no return;
+    ``points_world`` (n, 3) hit points in the world frame (z = the scan plane height), NaN rows for no return."""
+
+    angles: np.ndarray
+    ranges: np.ndarray
+    points_world: np.ndarray
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Boolean mask (n,) of the beams that returned."""
+        return ~np.isnan(self.ranges)
+
+    def hit_points(self, dims: int = 3) -> np.ndarray:
+        """The world points (k, dims) of the beams that returned (dims 2: x, y only; 3: x, y, z)."""
+        return self.points_world[self.valid, :dims]
+
+    def points_scanner(self) -> np.ndarray:
+        """Hit points (n, 2) in the scanner frame, (r cos a, r sin a); NaN rows for no return."""
+        return np.column_stack((self.ranges * np.cos(self.angles), self.ranges * np.sin(self.angles)))
+
+
+def ray_rectangles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, section: CrossSection) -> np.ndarray:
+    """Distance t (n, m) along each ray o + t d (unit d, rows) to each rotated rectangle (columns); inf = miss.
+
+    Slab method in the rectangle's frame: with o', d' the origin and direction rotated by -yaw_j about the centre,
+    t_near = max_i min((+-h_i - o'_i) / d'_i), t_far = min_i max(...); hit when t_near <= t_far and t_far >= 0, at
+    t = max(t_near, 0) (0 when the origin is inside).
+    """
+    buf = _RectBuffers(dx.shape[0], len(section.rect_names))
+    out = np.empty((dx.shape[0], len(section.rect_names)))
+    _ray_rectangles(ox, oy, dx, dy, section.rect_center, section.rect_half, np.cos(section.rect_yaw),
+                    np.sin(section.rect_yaw), buf, out)
+    return out
+
+
+def ray_circles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, section: CrossSection) -> np.ndarray:
+    """Distance t (n, k) along each ray o + t d (unit d, rows) to each circle (columns); inf = miss.
+
+    With w = o - c and b = d . w, cc = |w|^2 - r^2, disc = b^2 - cc: hit in front when cc >= 0, b < 0, disc >= 0, at
+    t = cc / (sqrt(disc) - b) (the cancellation-free form of -b - sqrt(disc)); t = 0 when the origin is inside.
+    """
+    buf = _CircBuffers(dx.shape[0], len(section.circ_names))
+    out = np.empty((dx.shape[0], len(section.circ_names)))
+    _ray_circles(ox, oy, dx, dy, section.circ_center, section.circ_radius, buf, out)
+    return out
+
+
+class _RectBuffers:
+    def __init__(self, n: int, m: int):
+        self.ca, self.sa, self.a, self.b, self.c, self.d, self.e = (np.empty((n, m)) for _ in range(7))
+        self.mask, self.behind = np.empty((n, m), dtype=bool), np.empty((n, m), dtype=bool)
+        self.ox, self.oy, self.lo, self.hi, self.cs, self.sn = (np.empty(m) for _ in range(6))
+
+
+class _CircBuffers:
+    def __init__(self, n: int, k: int):
+        self.b, self.disc, self.tmp = (np.empty((n, k)) for _ in range(3))
+        self.mask, self.behind = np.empty((n, k), dtype=bool), np.empty((n, k), dtype=bool)
+        self.wx, self.wy, self.cc, self.r2 = (np.empty(k) for _ in range(4))
+        self.inside = np.empty(k, dtype=bool)
+
+
+def _ray_rectangles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, center: np.ndarray, half: np.ndarray,
+                    cos_yaw: np.ndarray, sin_yaw: np.ndarray, w: _RectBuffers, out: np.ndarray) -> None:
+    """:func:`ray_rectangles` into preallocated arrays (``w`` work buffers, ``out`` (n, m))."""
+    # origin in each rectangle's frame: R(-yaw) (o - c)
+    np.subtract(ox, center[:, 0], out=w.lo)
+    np.subtract(oy, center[:, 1], out=w.hi)
+    np.multiply(cos_yaw, w.lo, out=w.ox)
+    np.multiply(sin_yaw, w.hi, out=w.cs)
+    w.ox += w.cs
+    np.multiply(cos_yaw, w.hi, out=w.oy)
+    np.multiply(sin_yaw, w.lo, out=w.sn)
+    w.oy -= w.sn
+    # directions in each rectangle's frame: d'x = dx cos + dy sin, d'y = dy cos - dx sin  (n, m)
+    np.multiply.outer(dx, cos_yaw, out=w.ca)
+    np.multiply.outer(dy, sin_yaw, out=w.a)
+    w.ca += w.a
+    np.multiply.outer(dy, cos_yaw, out=w.sa)
+    np.multiply.outer(dx, sin_yaw, out=w.a)
+    w.sa -= w.a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # x slab: a = (-hx - o'x) / d'x, b = (hx - o'x) / d'x
+        np.reciprocal(w.ca, out=w.ca)
+        np.negative(half[:, 0], out=w.lo)
+        w.lo -= w.ox
+        np.subtract(half[:, 0], w.ox, out=w.hi)
+        np.multiply(w.ca, w.lo, out=w.a)
+        np.multiply(w.ca, w.hi, out=w.b)
+        # y slab
+        np.reciprocal(w.sa, out=w.sa)
+        np.negative(half[:, 1], out=w.lo)
+        w.lo -= w.oy
+        np.subtract(half[:, 1], w.oy, out=w.hi)
+        np.multiply(w.sa, w.lo, out=w.c)
+        np.multiply(w.sa, w.hi, out=w.d)
+        # fmin/fmax ignore the NaN of 0 * inf (a ray grazing a slab plane from on it)
+        np.fmin(w.a, w.b, out=w.e)
+        np.fmax(w.a, w.b, out=w.a)
+        np.fmin(w.c, w.d, out=w.b)
+        np.fmax(w.c, w.d, out=w.c)
+        np.fmax(w.e, w.b, out=out)  # t_near
+        np.fmin(w.a, w.c, out=w.d)  # t_far
+    np.greater(out, w.d, out=w.mask)
+    np.less(w.d, 0.0, out=w.behind)
+    w.mask |= w.behind
+    np.maximum(out, 0.0, out=out)
+    np.copyto(out, np.inf, where=w.mask)
+
+
+def _ray_circles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, center: np.ndarray, radius: np.ndarray,
+                 w: _CircBuffers, out: np.ndarray) -> None:
+    """:func:`ray_circles` into preallocated arrays (``w`` work buffers, ``out`` (n, k))."""
+    np.subtract(ox, center[:, 0], out=w.wx)
+    np.subtract(oy, center[:, 1], out=w.wy)
+    np.multiply(w.wx, w.wx, out=w.cc)
+    np.multiply(w.wy, w.wy, out=w.r2)
+    w.cc += w.r2
+    np.multiply(radius, radius, out=w.r2)
+    w.cc -= w.r2
+    np.multiply.outer(dx, w.wx, out=w.b)
+    np.multiply.outer(dy, w.wy, out=w.tmp)
+    w.b += w.tmp
+    np.multiply(w.b, w.b, out=w.disc)
+    w.disc -= w.cc
+    np.less(w.disc, 0.0, out=w.mask)
+    np.greater_equal(w.b, 0.0, out=w.behind)
+    w.mask |= w.behind
+    np.maximum(w.disc, 0.0, out=w.disc)
+    np.sqrt(w.disc, out=w.disc)
+    w.disc -= w.b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(w.cc, w.disc, out=out)
+    np.copyto(out, np.inf, where=w.mask)
+    np.less(w.cc, 0.0, out=w.inside)
+    np.copyto(out, 0.0, where=w.inside)
+
+
+class Scanner:
+    """A scanner over one scene at one plane height. Build once, call :meth:`scan` every tick.
+
+    ``spec``: the scanner's description (angles, range window, noise, dropout). ``height``: the scan plane's z [m] in
+    the world (floor = 0). ``rng``: the default random generator for noise and dropout (``seed`` when not given).
+    """
+
+    def __init__(self, spec: ScannerSpec, scene: Scene, height: float, *, seed: int = 0,
+                 rng: np.random.Generator | None = None):
+        self.spec = spec
+        self.height = float(height)
+        self.section = scene.cross_section(self.height)
+        self.rng = rng if rng is not None else np.random.default_rng(seed)
+        self.angles = spec.angles()
+        self.angles.setflags(write=False)
+        n, m, k = spec.beams, len(self.section.rect_names), len(self.section.circ_names)
+        self._cos_a, self._sin_a = np.cos(self.angles), np.sin(self.angles)
+        self._rect_cos, self._rect_sin = np.cos(self.section.rect_yaw), np.sin(self.section.rect_yaw)
+        self._dx, self._dy, self._noise = np.empty(n), np.empty(n), np.empty(n)
+        self._bad, self._bad2 = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        self._rect_t, self._circ_t = np.empty((n, m)), np.empty((n, k))
+        self._rect_buf, self._circ_buf = _RectBuffers(n, m), _CircBuffers(n, k)
+
+    def new_scan(self) -> Scan:
+        """A scan whose arrays :meth:`scan` can fill in place (pass it as ``out``)."""
+        n = self.spec.beams
+        return Scan(self.angles, np.empty(n), np.empty((n, 3)))
+
+    def scan(self, x: float, y: float, yaw: float, rng: np.random.Generator | None = None,
+             out: Scan | None = None) -> Scan:
+        """Scan from the scanner pose (x, y [m], yaw [rad]) in the world at this scanner's plane height.
+
+        ``rng`` overrides the scanner's generator for this call. ``out`` (from :meth:`new_scan`) is filled in place
+        and returned; without it a new :class:`Scan` is allocated.
+        """
+        scan = out if out is not None else self.new_scan()
+        ranges = scan.ranges
+        cy, sy = np.cos(yaw), np.sin(yaw)
+        # world beam directions: cos(yaw + a) = cos a cos yaw - sin a sin yaw, sin(yaw + a) = sin a cos yaw + ...
+        np.multiply(self._cos_a, cy, out=self._dx)
+        np.multiply(self._sin_a, sy, out=self._noise)
+        self._dx -= self._noise
+        np.multiply(self._sin_a, cy, out=self._dy)
+        np.multiply(self._cos_a, sy, out=self._noise)
+        self._dy += self._noise
+        ranges.fill(np.inf)
+        if self._rect_t.shape[1]:
+            _ray_rectangles(x, y, self._dx, self._dy, self.section.rect_center, self.section.rect_half,
+                            self._rect_cos, self._rect_sin, self._rect_buf, self._rect_t)
+            np.min(self._rect_t, axis=1, out=ranges)
+        if self._circ_t.shape[1]:
+            _ray_circles(x, y, self._dx, self._dy, self.section.circ_center, self.section.circ_radius,
+                         self._circ_buf, self._circ_t)
+            np.min(self._circ_t, axis=1, out=self._noise)
+            np.minimum(ranges, self._noise, out=ranges)
+        spec = self.spec
+        gen = rng if rng is not None else self.rng
+        if spec.noise > 0.0:
+            gen.standard_normal(out=self._noise)
+            self._noise *= spec.noise
+            ranges += self._noise
+        np.less(ranges, spec.range_min, out=self._bad)
+        np.greater(ranges, spec.range_max, out=self._bad2)
+        self._bad |= self._bad2
+        if spec.dropout > 0.0:
+            gen.random(out=self._noise)
+            np.less(self._noise, spec.dropout, out=self._bad2)
+            self._bad |= self._bad2
+        np.copyto(ranges, np.nan, where=self._bad)
+        pts = scan.points_world
+        np.multiply(ranges, self._dx, out=pts[:, 0])
+        pts[:, 0] += x
+        np.multiply(ranges, self._dy, out=pts[:, 1])
+        pts[:, 1] += y
+        pts[:, 2] = self.height
+        np.copyto(pts[:, 2], np.nan, where=self._bad)
+        return scan
+
+
+def pose_from_transform(p: np.ndarray, R: np.ndarray, tol: float = 1e-6) -> tuple[float, float, float, float]:
+    """(x, y, z, yaw) of a scanner frame given its world position ``p`` (3,) and rotation ``R`` (3, 3).
+
+    yaw = atan2(R[1, 0], R[0, 0]). The scan plane must be horizontal: raises ValueError when the frame's z axis
+    deviates from the world's by more than ``tol`` (|1 - R[2, 2]| > tol).
+    """
+    if abs(1.0 - R[2, 2]) > tol:
+        raise ValueError(f"the scanner frame is not horizontal (its z axis is {R[:, 2].tolist()})")
+    return float(p[0]), float(p[1]), float(p[2]), float(np.arctan2(R[1, 0], R[0, 0]))

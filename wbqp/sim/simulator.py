@@ -1,0 +1,280 @@
+"""Kinematic simulator of a mobile manipulator (SPEC section 6), robot-agnostic.
+
+Public configuration layout q = [x, y, yaw, arm joints...] (nq entries); the commanded velocity qd has the same
+layout with the base part (indices 0..2) in world/odom axes, as the resolvers produce it. Per tick (step dt):
+
+1. **Base command to base axes** with the yaw the controller believes (odometry):
+   u_b = R(yaw_odom)^T [qd_x, qd_y], u_w = qd_yaw (a real base driver receives base-axis velocities).
+2. **Velocity saturation** :func:`saturate_velocity`: u <- clip(u, -v_max, v_max) per entry (the base limits act
+   on the base axes vx, vy, wz).
+3. **First-order actuator lag** :func:`actuator_lag`: v <- v + alpha (u - v), alpha = 1 - exp(-dt / tau) per joint
+   group (base, arm); tau = 0 passes u through exactly.
+4. **Pseudo velocity control** (HSR-like, arm joints, optional) :class:`PseudoVelocity`: the velocity is emulated on a
+   position loop: target p <- clip(p + v dt, q_min, q_max), the sent position is p quantised to multiples of
+   ``quantum``, the joint reaches the position sent ``latency_ticks`` ticks earlier: v_arm = (p_sent[k - L] - q) / dt,
+   then saturated to v_max again.
+5. **Position limits** (arm joints) :func:`position_limited_velocity`: v <- clip(v, (q_min - q) / dt,
+   (q_max - q) / dt). Base positions are unbounded.
+6. **Base slip** :func:`slip_velocity` (seeded, base axes): s_b = v_b * (1 + sigma_m * n_1) + sigma_a * n_2,
+   n_1, n_2 ~ N(0, I_3) from the slip seed.
+7. **Integration** (explicit Euler with the yaw at the start of the tick, :func:`integrate_base`):
+   truth [x, y] += R(yaw_true) s_xy dt, yaw_true += s_w dt, arm q += v_arm dt;
+   odometry [x, y] += R(yaw_odom) o_xy dt, yaw_odom += o_w dt, with o = v_b (``measured``: the wheels' realised
+   motion before slip, the default) or o = u_b (``commanded``: the saturated command before lag). The arm's
+   encoders are exact: q_odom[3:] = q_true[3:].
+
+Truth and odometry use the same arithmetic, so with slip off and ``measured`` odometry q_odom == q_true bit for bit.
+``step`` allocates no arrays (the base part is scalar Python arithmetic, the arm part numpy with ``out=``).
+
+YAML (the ``simulation:`` section of an experiment; every key optional, defaults shown)::
+
+    simulation:
+      dt: 0.01                        # s
+      actuator_lag: {base: 0.0, arm: 0.0}   # time constants [s]; a single number sets both
+      pseudo_velocity: {latency_ticks: 0, quantum: 0.0}   # omit the key to switch it off
+      slip: {multiplicative: 0.0, additive: 0.0, seed: 0}  # std devs; a number or [vx, vy, wz]
+      odometry: measured              # measured | commanded
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from wbqp.config import Node
+from wbqp.errors import InputError
+
+ODOMETRY_SOURCES = ("measured", "commanded")
+
+
+@dataclass(frozen=True)
+class PseudoVelocity:
+    """HSR-like velocity emulation on a position loop: ``latency_ticks`` ticks of delay, positions sent in
+    multiples of ``quantum`` [rad or m] (0 = not quantised)."""
+
+    latency_ticks: int = 0
+    quantum: float = 0.0
+
+
+@dataclass(frozen=True)
+class Slip:
+    """Base slip: standard deviations of the multiplicative (relative, 1) and additive ([m/s, m/s, rad/s]) noise on the
+    realised base velocity (vx, vy, wz) in base axes, drawn from ``numpy.random.default_rng(seed)``."""
+
+    multiplicative: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    additive: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    seed: int = 0
+
+    @property
+    def enabled(self) -> bool:
+        return any(self.multiplicative) or any(self.additive)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Simulation parameters (see the module doc for the YAML form and the defaults)."""
+
+    dt: float = 0.01
+    lag_base: float = 0.0
+    lag_arm: float = 0.0
+    pseudo_velocity: PseudoVelocity | None = None
+    slip: Slip = field(default_factory=Slip)
+    odometry: str = "measured"
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any] | None, file: Any = None, path: str = "simulation") -> SimConfig:
+        """Read the ``simulation:`` mapping (``file``/``path`` only name it in error messages)."""
+        return cls.from_node(Node(dict(data or {}), file, path))
+
+    @classmethod
+    def from_node(cls, node: Node) -> SimConfig:
+        node.check_keys(["dt", "actuator_lag", "pseudo_velocity", "slip", "odometry"])
+        dt = node.number("dt", 0.01, min=0.0, strict_min=True)
+        lag_base = lag_arm = 0.0
+        if "actuator_lag" in node and not isinstance(node.raw("actuator_lag"), dict):
+            lag_base = lag_arm = node.number("actuator_lag", min=0.0)
+        elif "actuator_lag" in node:
+            lag = node.child("actuator_lag")
+            lag.check_keys(["base", "arm"])
+            lag_base, lag_arm = lag.number("base", 0.0, min=0.0), lag.number("arm", 0.0, min=0.0)
+        pseudo = None
+        if node.raw("pseudo_velocity", None) is not None:
+            pv = node.child("pseudo_velocity")
+            pv.check_keys(["latency_ticks", "quantum"])
+            pseudo = PseudoVelocity(pv.integer("latency_ticks", 0, min=0), pv.number("quantum", 0.0, min=0.0))
+        sl = node.child("slip", {})
+        sl.check_keys(["multiplicative", "additive", "seed"])
+        slip = Slip(_three(sl, "multiplicative"), _three(sl, "additive"), sl.integer("seed", 0, min=0))
+        return cls(dt, lag_base, lag_arm, pseudo, slip, node.string("odometry", "measured", choices=ODOMETRY_SOURCES))
+
+
+def _three(node: Node, key: str) -> tuple[float, float, float]:
+    """A standard deviation given as one number or three (vx, vy, wz), each >= 0."""
+    value = node.raw(key, 0.0)
+    vec = np.full(3, node.number(key, min=0.0)) if not isinstance(value, list) else node.vector(key, 3)
+    if np.any(vec < 0):
+        raise node.error(key, f"expected standard deviations >= 0, got {vec.tolist()}")
+    return float(vec[0]), float(vec[1]), float(vec[2])
+
+
+def saturate_velocity(u: np.ndarray, v_max: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Velocity saturation: out = clip(u, -v_max, v_max) per entry."""
+    return np.clip(u, -v_max, v_max, out=out)
+
+
+def actuator_lag(v: np.ndarray, u: np.ndarray, decay: np.ndarray, passthrough: np.ndarray) -> np.ndarray:
+    """First-order actuator lag, exact discretisation of tau v' = u - v over dt for a command u held over the tick:
+    v <- v + alpha (u - v) = u + decay (v - u), alpha = 1 - exp(-dt / tau), decay = exp(-dt / tau).
+    Entries with tau = 0 (``passthrough``) take u exactly. Updates ``v`` in place."""
+    v -= u
+    v *= decay
+    v += u
+    np.copyto(v, u, where=passthrough)
+    return v
+
+
+def position_limited_velocity(v: np.ndarray, q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, dt: float,
+                              tmp: np.ndarray) -> np.ndarray:
+    """Position limits as velocity bounds: v <- clip(v, (q_min - q) / dt, (q_max - q) / dt), in place."""
+    np.subtract(q_max, q, out=tmp)
+    tmp /= dt
+    np.minimum(v, tmp, out=v)
+    np.subtract(q_min, q, out=tmp)
+    tmp /= dt
+    np.maximum(v, tmp, out=v)
+    return v
+
+
+def slip_velocity(vx: float, vy: float, wz: float, n: np.ndarray, mult: tuple[float, float, float],
+                  add: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Base slip in base axes: s_i = v_i (1 + sigma_m,i n_i) + sigma_a,i n_(3+i), with n (6,) standard normal."""
+    return (vx * (1.0 + mult[0] * n[0]) + add[0] * n[3],
+            vy * (1.0 + mult[1] * n[1]) + add[1] * n[4],
+            wz * (1.0 + mult[2] * n[2]) + add[2] * n[5])
+
+
+def integrate_base(q: np.ndarray, vx: float, vy: float, wz: float, dt: float) -> tuple[float, float]:
+    """Explicit Euler step of a planar base from base-axis velocities: [x, y] += R(yaw) [vx, vy] dt,
+    yaw += wz dt (yaw taken at the start of the step). Updates q[0:3] in place, returns the world velocity (x', y')."""
+    c, s = math.cos(q[2]), math.sin(q[2])
+    wx, wy = c * vx - s * vy, s * vx + c * vy
+    q[0] += wx * dt
+    q[1] += wy * dt
+    q[2] += wz * dt
+    return wx, wy
+
+
+class Simulator:
+    """Kinematic simulator over the public layout q = [x, y, yaw, arm...].
+
+    ``q_lower``/``q_upper``/``v_max`` (nq,) are the robot's limits (base position limits are ignored; base velocity
+    limits act in base axes). ``q0`` is the initial configuration (truth and odometry start equal).
+    """
+
+    def __init__(self, q_lower: np.ndarray, q_upper: np.ndarray, v_max: np.ndarray, config: SimConfig | None = None,
+                 q0: np.ndarray | None = None):
+        self.config = config if config is not None else SimConfig()
+        self.q_lower = np.asarray(q_lower, dtype=float).copy()
+        self.q_upper = np.asarray(q_upper, dtype=float).copy()
+        self.v_max = np.asarray(v_max, dtype=float).copy()
+        self.nq = self.v_max.shape[0]
+        if self.nq < 3 or self.q_lower.shape != (self.nq,) or self.q_upper.shape != (self.nq,):
+            raise InputError(f"limits must be three arrays of the same length nq >= 3, got shapes "
+                             f"{self.q_lower.shape}, {self.q_upper.shape}, {self.v_max.shape}")
+        cfg = self.config
+        tau = np.array([cfg.lag_base] * 3 + [cfg.lag_arm] * (self.nq - 3))
+        self._passthrough = tau == 0.0
+        self._decay = np.where(self._passthrough, 0.0, np.exp(-cfg.dt / np.where(self._passthrough, 1.0, tau)))
+        self._q = np.zeros(self.nq)
+        self._q_odom = np.zeros(self.nq)
+        self._qd = np.zeros(self.nq)  # realised velocity, base in world axes (truth)
+        self._u = np.zeros(self.nq)  # saturated command, base in base axes
+        self._v = np.zeros(self.nq)  # actuator state, base in base axes
+        self._tmp = np.zeros(self.nq - 3)
+        self._noise = np.zeros(6)
+        latency = cfg.pseudo_velocity.latency_ticks if cfg.pseudo_velocity is not None else 0
+        self._target = np.zeros(self.nq - 3)
+        self._sent = np.zeros((latency + 1, self.nq - 3))
+        self.q_true = self._q.view()
+        self.q_odom = self._q_odom.view()
+        self.qd_true = self._qd.view()
+        for view in (self.q_true, self.q_odom, self.qd_true):
+            view.flags.writeable = False
+        self.reset(q0 if q0 is not None else np.clip(np.zeros(self.nq), self.q_lower, self.q_upper))
+
+    @classmethod
+    def for_robot(cls, robot: Any, config: SimConfig | None = None, q0: np.ndarray | None = None) -> Simulator:
+        """A simulator with a :class:`~wbqp.robots.RobotModel`'s limits, starting at ``q0`` (default: neutral)."""
+        return cls(robot.q_lower, robot.q_upper, robot.v_max, config, q0 if q0 is not None else robot.neutral())
+
+    def reset(self, q0: np.ndarray) -> None:
+        """Restart at ``q0`` (truth = odometry), actuators at rest, slip generator re-seeded."""
+        q0 = np.asarray(q0, dtype=float)
+        if q0.shape != (self.nq,) or not np.all(np.isfinite(q0)):
+            raise InputError(f"q0 must be {self.nq} finite numbers, got {q0.tolist()}")
+        self._q[:] = q0
+        self._q_odom[:] = q0
+        self._qd[:] = 0.0
+        self._u[:] = 0.0
+        self._v[:] = 0.0
+        self._target[:] = q0[3:]
+        self._sent[:] = q0[3:]
+        self.tick = 0
+        self.rng = np.random.default_rng(self.config.slip.seed)
+
+    @property
+    def t(self) -> float:
+        """Simulated time [s] since the last reset."""
+        return self.tick * self.config.dt
+
+    def step(self, qd_cmd: np.ndarray) -> None:
+        """Advance one tick under the commanded velocity ``qd_cmd`` (nq,), base part in world/odom axes."""
+        cfg, dt, u, v, q = self.config, self.config.dt, self._u, self._v, self._q
+        c, s = math.cos(self._q_odom[2]), math.sin(self._q_odom[2])
+        u[0], u[1], u[2] = c * qd_cmd[0] + s * qd_cmd[1], c * qd_cmd[1] - s * qd_cmd[0], qd_cmd[2]
+        u[3:] = qd_cmd[3:]
+        saturate_velocity(u, self.v_max, out=u)
+        actuator_lag(v, u, self._decay, self._passthrough)
+        arm = self._qd[3:]
+        arm[:] = v[3:]
+        if cfg.pseudo_velocity is not None:
+            self._pseudo_velocity(arm, cfg.pseudo_velocity)
+        position_limited_velocity(arm, q[3:], self.q_lower[3:], self.q_upper[3:], dt, self._tmp)
+        vx, vy, wz = float(v[0]), float(v[1]), float(v[2])
+        if cfg.odometry == "measured":
+            ox, oy, ow = vx, vy, wz
+        else:
+            ox, oy, ow = float(u[0]), float(u[1]), float(u[2])
+        if cfg.slip.enabled:
+            self.rng.standard_normal(out=self._noise)
+            vx, vy, wz = slip_velocity(vx, vy, wz, self._noise, cfg.slip.multiplicative, cfg.slip.additive)
+        self._qd[0], self._qd[1] = integrate_base(q, vx, vy, wz, dt)
+        self._qd[2] = wz
+        integrate_base(self._q_odom, ox, oy, ow, dt)
+        np.multiply(arm, dt, out=self._tmp)
+        q[3:] += self._tmp
+        np.clip(q[3:], self.q_lower[3:], self.q_upper[3:], out=q[3:])
+        self._q_odom[3:] = q[3:]
+        self.tick += 1
+
+    def _pseudo_velocity(self, arm: np.ndarray, pv: PseudoVelocity) -> None:
+        """Velocity emulated on a delayed, quantised position loop (see the module doc, item 4); ``arm`` holds the
+        lagged velocity command on entry and the realised velocity on exit."""
+        dt, target = self.config.dt, self._target
+        np.multiply(arm, dt, out=self._tmp)
+        target += self._tmp
+        np.clip(target, self.q_lower[3:], self.q_upper[3:], out=target)
+        sent = self._sent[self.tick % self._sent.shape[0]]
+        if pv.quantum > 0.0:
+            np.divide(target, pv.quantum, out=sent)
+            np.rint(sent, out=sent)
+            sent *= pv.quantum
+        else:
+            sent[:] = target
+        reached = self._sent[(self.tick + 1) % self._sent.shape[0]]
+        np.subtract(reached, self._q[3:], out=arm)
+        arm /= dt
+        saturate_velocity(arm, self.v_max[3:], out=arm)
