@@ -114,7 +114,7 @@ class SimConfig:
 def _three(node: Node, key: str) -> tuple[float, float, float]:
     """A standard deviation given as one number or three (vx, vy, wz), each >= 0."""
     value = node.raw(key, 0.0)
-    vec = np.full(3, node.number(key, min=0.0)) if not isinstance(value, list) else node.vector(key, 3)
+    vec = np.full(3, node.number(key, 0.0, min=0.0)) if not isinstance(value, list) else node.vector(key, 3)
     if np.any(vec < 0):
         raise node.error(key, f"expected standard deviations >= 0, got {vec.tolist()}")
     return float(vec[0]), float(vec[1]), float(vec[2])

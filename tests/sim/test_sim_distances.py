@@ -1,0 +1,119 @@
+"""Ground-truth distances: exact 2D footprint clearance (checked against coal too) and 3D robot-scene distances."""
+
+from __future__ import annotations
+
+import math
+
+import coal
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from wbqp.robots import Footprint, load_robot
+from wbqp.sim.distances import (
+    BASE_BAND,
+    CollisionDistances,
+    FootprintClearance,
+    point_rectangle_sdf,
+    rectangle_rectangle_sdf,
+)
+from wbqp.sim.scene import Scene
+
+
+def test_point_rectangle_sdf():
+    pts = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.9, 0.0], [0.0, -0.4]])
+    d = point_rectangle_sdf(pts, np.zeros(2), np.array([1.0, 0.5]), 0.0)
+    np.testing.assert_allclose(d, [-0.5, 1.0, math.hypot(1.0, 1.5), -0.1, -0.1], atol=1e-12)
+    turned = point_rectangle_sdf(np.array([3.0, 0.0]), np.zeros(2), np.array([1.0, 1.0]), math.pi / 4)
+    assert turned == pytest.approx(3.0 - math.sqrt(2), abs=1e-12)
+
+
+def test_rectangle_rectangle_sdf_cases():
+    half = np.array([0.5, 0.5])
+    centres = np.array([[2.0, 0.0], [3.0, 0.0], [0.8, 0.1]])
+    yaws = np.array([0.0, math.pi / 4, 0.0])
+    d = rectangle_rectangle_sdf(np.zeros(2), half, 0.0, centres, np.tile(half, (3, 1)), yaws)
+    np.testing.assert_allclose(d, [1.0, 2.5 - math.sqrt(0.5), -0.2], atol=1e-12)
+
+
+def _coal_distance(a, b):
+    """coal's distance between two 1 m tall extruded rectangles (a, b = (cx, cy, hx, hy, yaw))."""
+    shapes = []
+    for cx, cy, hx, hy, yaw in (a, b):
+        R = np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]])
+        shapes += [coal.Box(2 * hx, 2 * hy, 1.0), coal.Transform3s(R, np.array([cx, cy, 0.0]))]
+    res = coal.DistanceResult()
+    return coal.distance(shapes[0], shapes[1], shapes[2], shapes[3], coal.DistanceRequest(), res)
+
+
+rect = st.tuples(st.floats(-2, 2), st.floats(-2, 2), st.floats(0.05, 0.8), st.floats(0.05, 0.8),
+                 st.floats(-math.pi, math.pi))
+
+
+@settings(max_examples=60, deadline=None)
+@given(a=rect, b=rect)
+def test_rectangle_distance_matches_coal_when_apart(a, b):
+    d = rectangle_rectangle_sdf(np.array(a[:2]), np.array(a[2:4]), a[4], np.array([b[:2]]), np.array([b[2:4]]),
+                                np.array([b[4]]))[0]
+    if d > 1e-6:  # separated: coal's GJK distance (penetration depth of tall prisms can be vertical, not 2D)
+        assert d == pytest.approx(_coal_distance(a, b), abs=1e-7)
+    else:
+        assert _coal_distance(a, b) <= 1e-6
+
+
+def test_footprint_clearance_rectangle_and_circle():
+    scene = Scene.from_dict({"obstacles": [
+        {"type": "box", "center": [1.0, 0.0, 0.5], "size": [0.2, 2.0, 1.0], "name": "wall"},
+        {"type": "cylinder", "center": [0.0, 1.0, 0.5], "radius": 0.1, "height": 1.0, "name": "post"},
+        {"type": "table", "center": [-2.0, 0.0], "size": [1.0, 1.0], "height": 0.7, "leg_radius": 0.05},
+        {"type": "box", "center": [0.0, -1.0, 1.5], "size": [0.2, 0.2, 0.2], "name": "shelf"},
+    ]})
+    rect = FootprintClearance(Footprint("rectangle", size=(0.6, 0.4)), scene)
+    assert "table2/top" not in rect.section.names and "shelf" not in rect.section.names
+    assert "table2/leg0" in rect.section.names and BASE_BAND[1] < 0.67
+    c = rect(0.0, 0.0, 0.0)
+    by_name = dict(zip(c.names, c.distances))
+    assert by_name["wall"] == pytest.approx(0.6, abs=1e-12)
+    assert by_name["post"] == pytest.approx(0.7, abs=1e-12)
+    assert by_name["table2/leg0"] == pytest.approx(math.hypot(2.0 - 0.45 - 0.3, 0.45 - 0.2) - 0.05, abs=1e-12)
+    assert c.min_distance == pytest.approx(0.6) and c.nearest == "wall"
+    turned = rect(0.0, 0.0, math.pi / 2)  # now 0.4 deep along x, 0.6 along y
+    assert dict(zip(turned.names, turned.distances))["wall"] == pytest.approx(0.7, abs=1e-12)
+    assert rect(0.75, 0.0, 0.0).min_distance == pytest.approx(-0.15, abs=1e-12)  # penetration depth
+    circle = FootprintClearance(Footprint("circle", radius=0.23), scene)
+    by_name = dict(zip(circle(0.5, 0.0, 1.0).names, circle(0.5, 0.0, 1.0).distances))
+    assert by_name["wall"] == pytest.approx(0.4 - 0.23, abs=1e-12)
+    assert by_name["post"] == pytest.approx(math.hypot(0.5, 1.0) - 0.1 - 0.23, abs=1e-12)
+    assert FootprintClearance(Footprint("circle", radius=0.2), Scene())(0, 0, 0).min_distance == math.inf
+
+
+def test_collision_distances_youbot_against_a_wall():
+    robot = load_robot("youbot")
+    scene = Scene.from_dict({"obstacles": [{"type": "box", "center": [1.0, 0.0, 0.5], "size": [0.2, 2.0, 1.0],
+                                            "name": "wall"}]})
+    cd = CollisionDistances(robot, scene)
+    assert cd.groups.count("base") == 2 and "arm_link_0" in [ln for ln, g in zip(cd.links, cd.groups) if g == "base"]
+    q = robot.named_configuration("candle")
+    res = cd(q)
+    # the base collision box spans x in [-0.2864, 0.2836] in base_link; the wall face is at x = 0.9
+    assert res["base"].link == "base_link" and res["base"].obstacle == "wall"
+    assert res["base"].distance == pytest.approx(0.9 - 0.2836, abs=1e-6)
+    assert res["base"].point_obstacle[0] == pytest.approx(0.9, abs=1e-6)
+    assert res["arm"].distance > res["base"].distance
+    moved = cd(robot.named_configuration("candle", base=(0.7, 0.0, 0.0)))
+    # penetrates: minus the depth (0.0836 along x; the arm_link_0 mount cylinder only 0.013)
+    assert moved["base"].distance == pytest.approx(-(0.2836 - 0.2), abs=1e-6) and moved["base"].link == "base_link"
+    assert robot.pin_data is not cd._data
+    assert CollisionDistances(robot, Scene())(q) == {}
+
+
+def test_collision_distances_hsr_arm_reaches_a_shelf():
+    robot = load_robot("hsr")
+    scene = Scene.from_dict({"obstacles": [{"type": "box", "center": [0.8, 0.0, 0.5], "size": [0.2, 1.0, 0.1],
+                                            "name": "shelf"}]})
+    cd = CollisionDistances(robot, scene)
+    q_far, q_reach = robot.named_configuration("neutral"), robot.named_configuration("reach")
+    assert cd(q_reach)["arm"].distance < cd(q_far)["arm"].distance
+    # round base: cylinder r 0.23 up to z 0.219; the shelf's nearest edge is at x 0.7, z 0.45
+    assert cd(q_reach)["base"].distance == pytest.approx(math.hypot(0.7 - 0.23, 0.45 - 0.219), abs=1e-6)

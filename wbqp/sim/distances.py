@@ -1,0 +1,195 @@
+"""Ground-truth distances between the robot and the scene, for metrics (independent of the scanner).
+
+Two measures, both signed (negative = penetration depth) and in metres:
+
+* **Footprint clearance** (2D, :class:`FootprintClearance`): the base footprint (rectangle or circle in
+  ``base_link``, placed at the base pose x, y, yaw) against the cross-section of every primitive whose z-range meets
+  the base height band [z_low, z_high] (default :data:`BASE_BAND`: from the floor to just above the HSR's round
+  base, so table legs count and table tops do not). Exact signed distances, vectorised over the obstacles:
+  circle-circle |c1 - c2| - r1 - r2; circle-rectangle :func:`point_rectangle_sdf` (c) - r; rectangle-rectangle
+  :func:`rectangle_rectangle_sdf`.
+* **Collision-geometry distances** (3D, :class:`CollisionDistances`): every collision shape of the robot
+  (pinocchio GeometryModel) against every scene primitive as a coal shape (Box, Cylinder), computed by coal through
+  ``pinocchio.computeDistances``; the minimum is reported per link group: ``base`` (shapes whose parent joint is not
+  moved by any arm joint, e.g. the youBot's ``arm_link_0`` mount) and ``arm`` (the others), with the link and the
+  obstacle names and the two nearest points in the world.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from wbqp.robots.spec import Footprint
+from wbqp.sim.scene import Cylinder, Scene
+
+#: Height band [m] above the floor that the base footprint occupies for :class:`FootprintClearance`.
+BASE_BAND = (0.0, 0.25)
+
+
+def _rect_corners(center: np.ndarray, half: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Corners (m, 4, 2), counter-clockwise, of rectangles with centres (m, 2), half sizes (m, 2), yaw (m,)."""
+    signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+    local = signs[None, :, :] * half[:, None, :]
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    return np.stack((center[:, None, 0] + c * local[..., 0] - s * local[..., 1],
+                     center[:, None, 1] + s * local[..., 0] + c * local[..., 1]), axis=-1)
+
+
+def point_rectangle_sdf(points: np.ndarray, center: np.ndarray, half: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Signed distance from points (..., 2) to rotated rectangles (broadcast against centres (..., 2), half sizes
+    (..., 2), yaw (...)): with p' = R(-yaw)(p - c) and d = |p'| - h, sdf = |max(d, 0)| + min(max(d_x, d_y), 0)."""
+    rel = points - center
+    c, s = np.cos(yaw), np.sin(yaw)
+    d = np.abs(np.stack((c * rel[..., 0] + s * rel[..., 1], -s * rel[..., 0] + c * rel[..., 1]), axis=-1)) - half
+    return np.linalg.norm(np.maximum(d, 0.0), axis=-1) + np.minimum(np.max(d, axis=-1), 0.0)
+
+
+def rectangle_rectangle_sdf(a_center: np.ndarray, a_half: np.ndarray, a_yaw: float, b_center: np.ndarray,
+                            b_half: np.ndarray, b_yaw: np.ndarray) -> np.ndarray:
+    """Signed distance between one rectangle A and m rectangles B (centres (m, 2), half sizes (m, 2), yaw (m,)).
+
+    Separated: the distance between convex polygons is attained at a vertex of one of them, so it is
+    min(min_i sdf_B(a_i), min_j sdf_A(b_j)). Overlapping (separating-axis test over the four edge normals):
+    minus the penetration depth, -min over the axes n of the overlap min(max_A - min_B, max_B - min_A) of the
+    projections on n (exact for convex polygons in 2D).
+    """
+    m = b_center.shape[0]
+    a_c = np.broadcast_to(np.asarray(a_center, dtype=float), (1, 2))
+    a_h = np.broadcast_to(np.asarray(a_half, dtype=float), (1, 2))
+    a_y = np.array([a_yaw], dtype=float)
+    ca = _rect_corners(a_c, a_h, a_y)[0]  # (4, 2)
+    cb = _rect_corners(b_center, b_half, b_yaw)  # (m, 4, 2)
+    a_to_b = point_rectangle_sdf(ca[None, :, :], b_center[:, None, :], b_half[:, None, :], b_yaw[:, None])
+    b_to_a = point_rectangle_sdf(cb, a_c[0], a_h[0], a_y[0])
+    separated = np.minimum(a_to_b.min(axis=1), b_to_a.min(axis=1))
+    axes = np.concatenate((np.broadcast_to(_axes(a_y)[None, 0], (m, 2, 2)), _axes(b_yaw)), axis=1)  # (m, 4, 2)
+    pa = np.einsum("mkd,id->mki", axes, ca)  # (m, 4 axes, 4 corners)
+    pb = np.einsum("mkd,mid->mki", axes, cb)
+    overlap = np.minimum(pa.max(axis=2) - pb.min(axis=2), pb.max(axis=2) - pa.min(axis=2)).min(axis=1)
+    return np.where(overlap > 0.0, -overlap, separated)
+
+
+def _axes(yaw: np.ndarray) -> np.ndarray:
+    """The two edge normals (m, 2, 2) of rectangles turned by ``yaw`` (m,)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack((np.stack((c, s), axis=-1), np.stack((-s, c), axis=-1)), axis=1)
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """Signed distances [m] from the footprint to each obstacle cross-section (``names`` in the same order), and
+    the smallest (``inf`` with no obstacle in the band)."""
+
+    distances: np.ndarray
+    names: tuple[str, ...]
+
+    @property
+    def min_distance(self) -> float:
+        return float(self.distances.min()) if self.distances.size else float("inf")
+
+    @property
+    def nearest(self) -> str | None:
+        return self.names[int(np.argmin(self.distances))] if self.distances.size else None
+
+
+class FootprintClearance:
+    """2D signed clearance between a base footprint and a scene's cross-section over a height band."""
+
+    def __init__(self, footprint: Footprint, scene: Scene, band: tuple[float, float] = BASE_BAND):
+        self.footprint = footprint
+        self.band = band
+        self.section = scene.cross_section(*band)
+
+    def __call__(self, x: float, y: float, yaw: float) -> Clearance:
+        """Clearance with ``base_link`` at (x, y [m], yaw [rad]) in the world."""
+        fp, sec = self.footprint, self.section
+        c, s = np.cos(yaw), np.sin(yaw)
+        centre = np.array([x + c * fp.center[0] - s * fp.center[1], y + s * fp.center[0] + c * fp.center[1]])
+        if fp.kind == "circle":
+            to_rect = point_rectangle_sdf(centre, sec.rect_center, sec.rect_half, sec.rect_yaw) - fp.radius
+            to_circ = np.linalg.norm(sec.circ_center - centre, axis=1) - sec.circ_radius - fp.radius
+        else:
+            half = np.array(fp.size) / 2
+            to_rect = rectangle_rectangle_sdf(centre, half, yaw, sec.rect_center, sec.rect_half, sec.rect_yaw)
+            to_circ = point_rectangle_sdf(sec.circ_center, centre, half, yaw) - sec.circ_radius
+        return Clearance(np.concatenate((to_rect, to_circ)), sec.names)
+
+
+@dataclass(frozen=True)
+class GroupDistance:
+    """The closest pair of one link group: signed distance [m] (negative = penetration), the robot link and the
+    obstacle, and the nearest points on each in the world frame."""
+
+    group: str
+    distance: float
+    link: str
+    obstacle: str
+    point_robot: np.ndarray
+    point_obstacle: np.ndarray
+
+
+class CollisionDistances:
+    """3D distances between a :class:`~wbqp.robots.RobotModel`'s collision shapes and a scene, with coal.
+
+    Build once per (robot, scene); :meth:`__call__` evaluates a configuration. Holds its own pinocchio data, so the
+    robot's ``pin_data`` is left untouched.
+    """
+
+    def __init__(self, robot: Any, scene: Scene):
+        import coal
+        import pinocchio as pin
+
+        self._pin = pin
+        self.robot = robot
+        model = robot.pin_model
+        self.geom_model = robot.collision_model.copy()
+        n_robot = self.geom_model.ngeoms
+        arm_ids = {model.getJointId(n) for n in robot.arm_joints}
+        self.groups: list[str] = []
+        self.links: list[str] = []
+        for obj in self.geom_model.geometryObjects:
+            moved_by_arm = any(j in arm_ids for j in model.supports[obj.parentJoint])
+            self.groups.append("arm" if moved_by_arm else "base")
+            self.links.append(model.frames[obj.parentFrame].name)
+        self.obstacles = [p.name for p in scene.primitives()]
+        for prim in scene.primitives():
+            if isinstance(prim, Cylinder):
+                shape, yaw = coal.Cylinder(prim.radius, prim.height), 0.0
+            else:
+                shape, yaw = coal.Box(*prim.size), prim.yaw
+            placement = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.array(prim.center, dtype=float))
+            self.geom_model.addGeometryObject(pin.GeometryObject(f"scene/{prim.name}", 0, 0, placement, shape))
+        for i in range(n_robot):  # pair index i * n_obstacles + k
+            for k in range(len(self.obstacles)):
+                self.geom_model.addCollisionPair(pin.CollisionPair(i, n_robot + k))
+        self.geom_data = self.geom_model.createData()
+        self._data = model.createData()
+
+    def pair_distances(self, q: np.ndarray) -> np.ndarray:
+        """Signed distances (n_robot_shapes, n_obstacles) [m] at the public configuration ``q``."""
+        pin = self._pin
+        pin.computeDistances(self.robot.pin_model, self._data, self.geom_model, self.geom_data,
+                             self.robot.to_pin(np.asarray(q, dtype=float)))
+        results = self.geom_data.distanceResults
+        return np.array([r.min_distance for r in results]).reshape(len(self.groups), len(self.obstacles))
+
+    def __call__(self, q: np.ndarray) -> dict[str, GroupDistance]:
+        """The closest pair of each link group present (``base``, ``arm``) at ``q``; empty for an empty scene."""
+        d = self.pair_distances(q)
+        result: dict[str, GroupDistance] = {}
+        if not self.obstacles:
+            return result
+        for group in ("base", "arm"):
+            rows = [i for i, g in enumerate(self.groups) if g == group]
+            if not rows:
+                continue
+            sub = d[rows]
+            r, k = np.unravel_index(int(np.argmin(sub)), sub.shape)
+            i = rows[r]
+            res = self.geom_data.distanceResults[i * len(self.obstacles) + int(k)]
+            result[group] = GroupDistance(group, float(sub[r, k]), self.links[i], self.obstacles[k],
+                                          np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()))
+        return result
