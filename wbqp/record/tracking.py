@@ -1,0 +1,85 @@
+"""Per-frame board pose: ArUco detection, board point matching and PnP (OpenCV 5 API, SPEC section 3).
+
+For one gray image: ``ArucoDetector.detectMarkers`` (sub-pixel corner refinement) -> keep the board's ids ->
+``GridBoard.matchImagePoints`` -> ``cv2.solvePnP`` (IPPE for the planar board, then Levenberg-Marquardt
+refinement of the reprojection error) -> ``T_camera_board``. The reprojection error
+e = sqrt(mean_i |u_i - proj(K, dist, T, X_i)|^2) [px] is returned for outlier rejection.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wbqp.errors import InputError
+from wbqp.record.models import BoardModel, CameraModel
+
+#: Corner refinement methods by name (``cv2.aruco.CORNER_REFINE_*``).
+CORNER_REFINEMENTS = ("subpix", "none", "contour", "apriltag")
+
+
+@dataclass(frozen=True)
+class BoardObservation:
+    """The board seen in one frame: ``rvec``/``tvec`` of ``T_camera_board`` (OpenCV convention, tvec [m]),
+    ``reprojection_error`` [px] (RMS over the matched corners) and the number of board markers used."""
+
+    rvec: np.ndarray
+    tvec: np.ndarray
+    reprojection_error: float
+    n_markers: int
+
+
+class BoardTracker:
+    """Detects the board in gray images and returns its pose in the camera frame.
+
+    ``min_markers``: fewer detected board markers count as "no board" (one marker gives an ambiguous pose).
+    ``corner_refinement``: one of :data:`CORNER_REFINEMENTS` (``subpix`` is the accurate and fast choice).
+    """
+
+    def __init__(self, camera: CameraModel, board: BoardModel, *, min_markers: int = 2,
+                 corner_refinement: str = "subpix"):
+        import cv2
+
+        if corner_refinement not in CORNER_REFINEMENTS:
+            raise InputError(f"corner_refinement: expected one of {list(CORNER_REFINEMENTS)}, "
+                             f"got {corner_refinement!r}")
+        if min_markers < 1:
+            raise InputError(f"min_markers: expected an integer >= 1, got {min_markers}")
+        self.camera = camera
+        self.board = board
+        self.min_markers = min_markers
+        params = cv2.aruco.DetectorParameters()
+        params.cornerRefinementMethod = getattr(cv2.aruco, f"CORNER_REFINE_{corner_refinement.upper()}")
+        self._detector = cv2.aruco.ArucoDetector(board.dictionary_object(), params)
+        self._board = board.cv_board()
+        self._K = np.asarray(camera.K, dtype=np.float64)
+        self._dist = np.asarray(camera.dist, dtype=np.float64)
+        nx, ny = board.markers
+        self._id_range = (board.first_id, board.first_id + nx * ny)
+
+    def observe(self, gray: np.ndarray) -> BoardObservation | None:
+        """The board's pose in ``gray`` (uint8 image), or None when fewer than ``min_markers`` markers are found."""
+        import cv2
+
+        corners, ids, _ = self._detector.detectMarkers(gray)
+        if ids is None or len(ids) == 0:
+            return None
+        ids = np.asarray(ids).reshape(-1)
+        keep = (ids >= self._id_range[0]) & (ids < self._id_range[1])
+        n_markers = int(np.count_nonzero(keep))
+        if n_markers < self.min_markers:
+            return None
+        corners = tuple(c for c, k in zip(corners, keep) if k)
+        obj, img = self._board.matchImagePoints(corners, ids[keep].reshape(-1, 1))
+        if obj is None or len(obj) < 4:
+            return None
+        obj = obj.reshape(-1, 3).astype(np.float64)
+        img = img.reshape(-1, 2).astype(np.float64)
+        ok, rvec, tvec = cv2.solvePnP(obj, img, self._K, self._dist, flags=cv2.SOLVEPNP_IPPE)
+        if not ok:
+            return None
+        rvec, tvec = cv2.solvePnPRefineLM(obj, img, self._K, self._dist, rvec, tvec)
+        proj, _ = cv2.projectPoints(obj, rvec, tvec, self._K, self._dist)
+        err = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - img) ** 2, axis=1))))
+        return BoardObservation(rvec.reshape(3), tvec.reshape(3), err, n_markers)
