@@ -20,10 +20,13 @@ appears in the CLI's JSON. An object nearer than range_min is a no-return beam t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from wbqp.errors import InputError, ModelError
 from wbqp.robots.spec import ScannerSpec
 from wbqp.sim.scene import CrossSection, Scene
 
@@ -256,3 +259,44 @@ def pose_from_transform(p: np.ndarray, R: np.ndarray, tol: float = 1e-6) -> tupl
     if abs(1.0 - R[2, 2]) > tol:
         raise ValueError(f"the scanner frame is not horizontal (its z axis is {R[:, 2].tolist()})")
     return float(p[0]), float(p[1]), float(p[2]), float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+class RobotScanner:
+    """A robot's base scanner over a scene: the scanner pose follows the base pose of the public q.
+
+    The scanner frame must be rigidly attached to the base (moved by no arm joint) and horizontal; its offset
+    (dx, dy, dyaw) in ``base_link`` and its height above the floor are read once from the model, so
+    :meth:`scan` needs no forward kinematics: pose = (x + dx cos yaw - dy sin yaw, y + dx sin yaw + dy cos yaw,
+    yaw + dyaw).
+    """
+
+    def __init__(self, robot: Any, scene: Scene, *, seed: int = 0, rng: np.random.Generator | None = None,
+                 spec: ScannerSpec | None = None):
+        spec = spec if spec is not None else robot.scanner
+        if spec is None:
+            raise InputError(f"robot {robot.name} has no scanner")
+        model = robot.pin_model
+        frame = model.frames[robot.frame_id(spec.frame)]
+        arm_ids = {model.getJointId(n) for n in robot.arm_joints}
+        if any(j in arm_ids for j in model.supports[frame.parentJoint]):
+            raise ModelError(f"robot {robot.name}: scanner frame '{spec.frame}' moves with the arm; a base scanner "
+                             "must be fixed to the base")
+        q0 = robot.neutral()
+        q0[:3] = 0.0
+        p, R = robot.frame_pose(q0, spec.frame)
+        try:
+            dx, dy, z, dyaw = pose_from_transform(p, R)
+        except ValueError as exc:
+            raise ModelError(f"robot {robot.name}: scanner frame '{spec.frame}': {exc}") from None
+        self.robot, self.offset = robot, (dx, dy, dyaw)
+        self.scanner = Scanner(spec, scene, z, seed=seed, rng=rng)
+
+    def pose(self, q: np.ndarray) -> tuple[float, float, float]:
+        """World pose (x, y, yaw) of the scanner for the public configuration ``q``."""
+        dx, dy, dyaw = self.offset
+        c, s = math.cos(q[2]), math.sin(q[2])
+        return q[0] + c * dx - s * dy, q[1] + s * dx + c * dy, q[2] + dyaw
+
+    def scan(self, q: np.ndarray, rng: np.random.Generator | None = None, out: Scan | None = None) -> Scan:
+        """Scan with the robot at ``q`` (see :meth:`Scanner.scan`)."""
+        return self.scanner.scan(*self.pose(q), rng=rng, out=out)

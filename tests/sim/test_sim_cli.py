@@ -1,0 +1,86 @@
+"""``wbqp scan`` and the robot-mounted scanner."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from wbqp.cli import main
+from wbqp.robots import load_robot
+from wbqp.sim.scanner import RobotScanner, Scanner, pose_from_transform
+from wbqp.sim.scene import Scene
+
+SCENE = """
+obstacles:
+  - {type: box, center: [1.5, 0, 0.5], size: [0.2, 2, 1], name: wall}
+  - {type: table, center: [-1, 0.5], size: [0.8, 0.6], height: 0.45, leg_radius: 0.03}
+"""
+
+
+@pytest.fixture
+def scene_file(tmp_path):
+    path = tmp_path / "scene.yaml"
+    path.write_text(SCENE)
+    return path
+
+
+def test_scan_json_hsr(scene_file, capsys):
+    assert main(["scan", str(scene_file), "--robot", "hsr", "--q", *["0"] * 8, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["frame"] == "base_range_sensor_link" and len(data["angles"]) == len(data["ranges"]) == 721
+    assert data["angles"][0] == -2.1 and data["angles"][-1] == 2.1
+    front = data["ranges"][360]
+    assert data["angles"][360] == pytest.approx(0.0, abs=1e-12)
+    assert front == pytest.approx(1.4 - 0.1675, abs=1e-9)  # wall face at x 1.4, scanner 0.1675 ahead of base_link
+    assert None in data["ranges"]
+
+
+def test_scan_human_text_and_seed(scene_file, capsys):
+    q = ["0.2", "0.1", "0.3", "2.94961", "1.13446", "-2.54818", "1.78896", "2.92343"]
+    assert main(["scan", str(scene_file), "--robot", "youbot", "--q", *q, "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("youbot scanner base_laser_front_link: 150 beams") and "nearest" in out
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--q", "0", "0", "nan", "0", "0", "0", "0", "0"], "NaN"),
+    (["--q", "0", "0", "0"], "expected 8 values"),
+])
+def test_scan_bad_q(scene_file, capsys, argv, message):
+    assert main(["scan", str(scene_file), "--robot", "youbot", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("wbqp: error: --q") and message in err and "Traceback" not in err
+
+
+def test_scan_bad_scene(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("obstacles:\n  - {type: cone, center: [0, 0, 0]}\n")
+    assert main(["scan", str(bad), "--robot", "hsr", "--q", *["0"] * 8]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "obstacles[0].type" in err
+    assert main(["scan", str(tmp_path / "missing.yaml"), "--robot", "hsr", "--q", *["0"] * 8]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["youbot", "hsr", "tiago"])
+def test_robot_scanner_follows_the_base(name):
+    robot = load_robot(name)
+    scene = Scene.from_dict({"obstacles": [
+        {"type": "cylinder", "center": [1.0, 0.5, 0.5], "radius": 0.2, "height": 1.0},
+        {"type": "box", "center": [0.0, -2.0, 0.5], "size": [4, 0.2, 1]}]})
+    rs = RobotScanner(robot, scene)
+    if name == "youbot":  # the front laser is 0.0515 m above the floor (world floor z = 0)
+        assert rs.scanner.height == pytest.approx(0.0815 - 0.03, abs=1e-12)
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        q = robot.random_configuration(rng)
+        x, y, z, yaw = pose_from_transform(*robot.frame_pose(q, robot.scanner.frame))
+        px, py, pyaw = rs.pose(q)
+        assert (px, py) == pytest.approx((x, y), abs=1e-12)
+        assert math.remainder(pyaw - yaw, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+        assert z == pytest.approx(rs.scanner.height, abs=1e-12)
+        ref = Scanner(robot.scanner, scene, z).scan(x, y, yaw).ranges
+        np.testing.assert_allclose(rs.scan(q).ranges, ref, atol=1e-9)
