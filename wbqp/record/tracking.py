@@ -15,6 +15,11 @@ import numpy as np
 from wbqp.errors import InputError
 from wbqp.record.models import BoardModel, CameraModel
 
+#: Fewest markers for which the corner-shrink compensation is identifiable (it needs distances between markers).
+SHRINK_MIN_MARKERS = 4
+#: Alternations pose / offset of the compensation (it converges in 2-3).
+SHRINK_ITERATIONS = 3
+
 #: Corner refinement methods by name (``cv2.aruco.CORNER_REFINE_*``).
 CORNER_REFINEMENTS = ("subpix", "none", "contour", "apriltag")
 
@@ -35,10 +40,11 @@ class BoardTracker:
 
     ``min_markers``: fewer detected board markers count as "no board" (one marker gives an ambiguous pose).
     ``corner_refinement``: one of :data:`CORNER_REFINEMENTS` (``subpix`` is the accurate and fast choice).
+    ``shrink_compensation``: estimate a common corner offset with the pose (see :meth:`_compensate_shrink`).
     """
 
     def __init__(self, camera: CameraModel, board: BoardModel, *, min_markers: int = 2,
-                 corner_refinement: str = "subpix"):
+                 corner_refinement: str = "subpix", shrink_compensation: bool = True):
         import cv2
 
         if corner_refinement not in CORNER_REFINEMENTS:
@@ -49,6 +55,7 @@ class BoardTracker:
         self.camera = camera
         self.board = board
         self.min_markers = min_markers
+        self.shrink_compensation = shrink_compensation
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = getattr(cv2.aruco, f"CORNER_REFINE_{corner_refinement.upper()}")
         self._detector = cv2.aruco.ArucoDetector(board.dictionary_object(), params)
@@ -80,6 +87,31 @@ class BoardTracker:
         if not ok:
             return None
         rvec, tvec = cv2.solvePnPRefineLM(obj, img, self._K, self._dist, rvec, tvec)
+        if self.shrink_compensation and n_markers >= SHRINK_MIN_MARKERS:
+            img, rvec, tvec = self._compensate_shrink(obj, img, rvec, tvec)
         proj, _ = cv2.projectPoints(obj, rvec, tvec, self._K, self._dist)
         err = float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - img) ** 2, axis=1))))
         return BoardObservation(rvec.reshape(3), tvec.reshape(3), err, n_markers)
+
+    def _compensate_shrink(self, obj: np.ndarray, img: np.ndarray, rvec: np.ndarray, tvec: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Estimate the pose jointly with a common outward corner offset delta [px] of every marker.
+
+        Sub-pixel refinement places the corners of a black square systematically inside it (by 0.1-0.3 px,
+        growing as markers get smaller), which biases the depth by about +0.1 %. Model: detected corner
+        u_ij = proj(X_ij) - delta d_ij, d_ij = the unit image direction from marker i's centre to its corner j.
+        Alternate: pose by LM on u_ij + delta d_ij, then delta += mean_ij (proj(X_ij) - u_ij - delta d_ij) . d_ij.
+        The scale comes from the distances between markers, which delta does not change.
+        """
+        import cv2
+
+        quad = img.reshape(-1, 4, 2)
+        d = quad - quad.mean(axis=1, keepdims=True)
+        d = (d / np.linalg.norm(d, axis=2, keepdims=True)).reshape(-1, 2)
+        delta = 0.0
+        for _ in range(SHRINK_ITERATIONS):
+            shifted = img + delta * d
+            rvec, tvec = cv2.solvePnPRefineLM(obj, shifted, self._K, self._dist, rvec, tvec)
+            proj, _ = cv2.projectPoints(obj, rvec, tvec, self._K, self._dist)
+            delta += float(np.mean(np.sum((proj.reshape(-1, 2) - shifted) * d, axis=1)))
+        return img + delta * d, rvec, tvec
