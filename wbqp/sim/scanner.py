@@ -55,106 +55,108 @@ class Scan:
 
 
 def ray_rectangles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, section: CrossSection) -> np.ndarray:
-    """Distance t (n, m) along each ray o + t d (unit d, rows) to each rotated rectangle (columns); inf = miss.
+    """Distance t (m, n) along each ray o + t d (unit d (n,), columns) to each rotated rectangle (rows); inf = miss.
 
     Slab method in the rectangle's frame: with o', d' the origin and direction rotated by -yaw_j about the centre,
-    t_near = max_i min((+-h_i - o'_i) / d'_i), t_far = min_i max(...); hit when t_near <= t_far and t_far >= 0, at
-    t = max(t_near, 0) (0 when the origin is inside).
+    t_near = max_i min((+-h_i - o'_i) / d'_i), t_far = min_i max(...), t = max(t_near, 0); hit when t <= t_far
+    (t = 0 when the origin is inside).
     """
-    buf = _RectBuffers(dx.shape[0], len(section.rect_names))
-    out = np.empty((dx.shape[0], len(section.rect_names)))
-    _ray_rectangles(ox, oy, dx, dy, section.rect_center, section.rect_half, np.cos(section.rect_yaw),
-                    np.sin(section.rect_yaw), buf, out)
+    m, n = len(section.rect_names), dx.shape[0]
+    out = np.empty((m, n))
+    _ray_rectangles(ox, oy, dx, dy, section.rect_center, section.rect_half, np.cos(section.rect_yaw)[:, None],
+                    np.sin(section.rect_yaw)[:, None], _RectBuffers(m, n), out)
     return out
 
 
 def ray_circles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, section: CrossSection) -> np.ndarray:
-    """Distance t (n, k) along each ray o + t d (unit d, rows) to each circle (columns); inf = miss.
+    """Distance t (k, n) along each ray o + t d (unit d (n,), columns) to each circle (rows); inf = miss.
 
     With w = o - c and b = d . w, cc = |w|^2 - r^2, disc = b^2 - cc: hit in front when cc >= 0, b < 0, disc >= 0, at
     t = cc / (sqrt(disc) - b) (the cancellation-free form of -b - sqrt(disc)); t = 0 when the origin is inside.
     """
-    buf = _CircBuffers(dx.shape[0], len(section.circ_names))
-    out = np.empty((dx.shape[0], len(section.circ_names)))
-    _ray_circles(ox, oy, dx, dy, section.circ_center, section.circ_radius, buf, out)
+    k, n = len(section.circ_names), dx.shape[0]
+    out = np.empty((k, n))
+    _ray_circles(ox, oy, dx, dy, section.circ_center, section.circ_radius[:, None], _CircBuffers(k, n), out)
     return out
 
 
 class _RectBuffers:
-    def __init__(self, n: int, m: int):
-        self.ca, self.sa, self.a, self.b, self.c, self.d, self.e = (np.empty((n, m)) for _ in range(7))
-        self.mask, self.behind = np.empty((n, m), dtype=bool), np.empty((n, m), dtype=bool)
-        self.ox, self.oy, self.lo, self.hi, self.cs, self.sn = (np.empty(m) for _ in range(6))
+    """Work arrays of :func:`_ray_rectangles` for m rectangles and n beams."""
+
+    def __init__(self, m: int, n: int):
+        self.dxr, self.dyr, self.a, self.b, self.c, self.d = (np.empty((m, n)) for _ in range(6))
+        self.mask = np.empty((m, n), dtype=bool)
+        self.wx, self.wy, self.ox, self.oy, self.lo, self.hi, self.tmp = (np.empty((m, 1)) for _ in range(7))
 
 
 class _CircBuffers:
-    def __init__(self, n: int, k: int):
-        self.b, self.disc, self.tmp = (np.empty((n, k)) for _ in range(3))
-        self.mask, self.behind = np.empty((n, k), dtype=bool), np.empty((n, k), dtype=bool)
-        self.wx, self.wy, self.cc, self.r2 = (np.empty(k) for _ in range(4))
-        self.inside = np.empty(k, dtype=bool)
+    """Work arrays of :func:`_ray_circles` for k circles and n beams."""
+
+    def __init__(self, k: int, n: int):
+        self.b, self.disc, self.tmp = (np.empty((k, n)) for _ in range(3))
+        self.mask, self.behind = np.empty((k, n), dtype=bool), np.empty((k, n), dtype=bool)
+        self.wx, self.wy, self.cc, self.r2 = (np.empty((k, 1)) for _ in range(4))
+        self.inside = np.empty((k, 1), dtype=bool)
 
 
 def _ray_rectangles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, center: np.ndarray, half: np.ndarray,
                     cos_yaw: np.ndarray, sin_yaw: np.ndarray, w: _RectBuffers, out: np.ndarray) -> None:
-    """:func:`ray_rectangles` into preallocated arrays (``w`` work buffers, ``out`` (n, m))."""
-    # origin in each rectangle's frame: R(-yaw) (o - c)
-    np.subtract(ox, center[:, 0], out=w.lo)
-    np.subtract(oy, center[:, 1], out=w.hi)
-    np.multiply(cos_yaw, w.lo, out=w.ox)
-    np.multiply(sin_yaw, w.hi, out=w.cs)
-    w.ox += w.cs
-    np.multiply(cos_yaw, w.hi, out=w.oy)
-    np.multiply(sin_yaw, w.lo, out=w.sn)
-    w.oy -= w.sn
-    # directions in each rectangle's frame: d'x = dx cos + dy sin, d'y = dy cos - dx sin  (n, m)
-    np.multiply.outer(dx, cos_yaw, out=w.ca)
-    np.multiply.outer(dy, sin_yaw, out=w.a)
-    w.ca += w.a
-    np.multiply.outer(dy, cos_yaw, out=w.sa)
-    np.multiply.outer(dx, sin_yaw, out=w.a)
-    w.sa -= w.a
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # x slab: a = (-hx - o'x) / d'x, b = (hx - o'x) / d'x
-        np.reciprocal(w.ca, out=w.ca)
-        np.negative(half[:, 0], out=w.lo)
+    """:func:`ray_rectangles` into preallocated arrays: ``cos_yaw``/``sin_yaw`` (m, 1), ``w`` work buffers,
+    ``out`` (m, n)."""
+    # origin in each rectangle's frame: o' = R(-yaw) (o - c), columns (m, 1)
+    np.subtract(ox, center[:, :1], out=w.wx)
+    np.subtract(oy, center[:, 1:], out=w.wy)
+    np.multiply(cos_yaw, w.wx, out=w.ox)
+    np.multiply(sin_yaw, w.wy, out=w.tmp)
+    w.ox += w.tmp
+    np.multiply(cos_yaw, w.wy, out=w.oy)
+    np.multiply(sin_yaw, w.wx, out=w.tmp)
+    w.oy -= w.tmp
+    # directions in each rectangle's frame: d'x = cos dx + sin dy, d'y = cos dy - sin dx  (m, n)
+    np.multiply(cos_yaw, dx, out=w.dxr)
+    np.multiply(sin_yaw, dy, out=w.a)
+    w.dxr += w.a
+    np.multiply(cos_yaw, dy, out=w.dyr)
+    np.multiply(sin_yaw, dx, out=w.a)
+    w.dyr -= w.a
+    with np.errstate(all="ignore"):
+        # x slab: a = (-hx - o'x) / d'x, b = (hx - o'x) / d'x; y slab: c, d likewise
+        np.reciprocal(w.dxr, out=w.dxr)
+        np.negative(half[:, :1], out=w.lo)
         w.lo -= w.ox
-        np.subtract(half[:, 0], w.ox, out=w.hi)
-        np.multiply(w.ca, w.lo, out=w.a)
-        np.multiply(w.ca, w.hi, out=w.b)
-        # y slab
-        np.reciprocal(w.sa, out=w.sa)
-        np.negative(half[:, 1], out=w.lo)
+        np.subtract(half[:, :1], w.ox, out=w.hi)
+        np.multiply(w.lo, w.dxr, out=w.a)
+        np.multiply(w.hi, w.dxr, out=w.b)
+        np.reciprocal(w.dyr, out=w.dyr)
+        np.negative(half[:, 1:], out=w.lo)
         w.lo -= w.oy
-        np.subtract(half[:, 1], w.oy, out=w.hi)
-        np.multiply(w.sa, w.lo, out=w.c)
-        np.multiply(w.sa, w.hi, out=w.d)
+        np.subtract(half[:, 1:], w.oy, out=w.hi)
+        np.multiply(w.lo, w.dyr, out=w.c)
+        np.multiply(w.hi, w.dyr, out=w.d)
         # fmin/fmax ignore the NaN of 0 * inf (a ray grazing a slab plane from on it)
-        np.fmin(w.a, w.b, out=w.e)
+        np.fmin(w.a, w.b, out=w.dxr)
         np.fmax(w.a, w.b, out=w.a)
         np.fmin(w.c, w.d, out=w.b)
         np.fmax(w.c, w.d, out=w.c)
-        np.fmax(w.e, w.b, out=out)  # t_near
+        np.fmax(w.dxr, w.b, out=out)  # t_near
         np.fmin(w.a, w.c, out=w.d)  # t_far
-    np.greater(out, w.d, out=w.mask)
-    np.less(w.d, 0.0, out=w.behind)
-    w.mask |= w.behind
     np.maximum(out, 0.0, out=out)
-    np.copyto(out, np.inf, where=w.mask)
+    np.greater(out, w.d, out=w.mask)
+    np.putmask(out, w.mask, np.inf)
 
 
 def _ray_circles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, center: np.ndarray, radius: np.ndarray,
                  w: _CircBuffers, out: np.ndarray) -> None:
-    """:func:`ray_circles` into preallocated arrays (``w`` work buffers, ``out`` (n, k))."""
-    np.subtract(ox, center[:, 0], out=w.wx)
-    np.subtract(oy, center[:, 1], out=w.wy)
+    """:func:`ray_circles` into preallocated arrays: ``radius`` (k, 1), ``w`` work buffers, ``out`` (k, n)."""
+    np.subtract(ox, center[:, :1], out=w.wx)
+    np.subtract(oy, center[:, 1:], out=w.wy)
     np.multiply(w.wx, w.wx, out=w.cc)
     np.multiply(w.wy, w.wy, out=w.r2)
     w.cc += w.r2
     np.multiply(radius, radius, out=w.r2)
     w.cc -= w.r2
-    np.multiply.outer(dx, w.wx, out=w.b)
-    np.multiply.outer(dy, w.wy, out=w.tmp)
+    np.multiply(w.wx, dx, out=w.b)
+    np.multiply(w.wy, dy, out=w.tmp)
     w.b += w.tmp
     np.multiply(w.b, w.b, out=w.disc)
     w.disc -= w.cc
@@ -164,9 +166,9 @@ def _ray_circles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, center: n
     np.maximum(w.disc, 0.0, out=w.disc)
     np.sqrt(w.disc, out=w.disc)
     w.disc -= w.b
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(all="ignore"):
         np.divide(w.cc, w.disc, out=out)
-    np.copyto(out, np.inf, where=w.mask)
+    np.putmask(out, w.mask, np.inf)
     np.less(w.cc, 0.0, out=w.inside)
     np.copyto(out, 0.0, where=w.inside)
 
@@ -188,11 +190,13 @@ class Scanner:
         self.angles.setflags(write=False)
         n, m, k = spec.beams, len(self.section.rect_names), len(self.section.circ_names)
         self._cos_a, self._sin_a = np.cos(self.angles), np.sin(self.angles)
-        self._rect_cos, self._rect_sin = np.cos(self.section.rect_yaw), np.sin(self.section.rect_yaw)
+        self._rect_cos = np.cos(self.section.rect_yaw)[:, None]
+        self._rect_sin = np.sin(self.section.rect_yaw)[:, None]
+        self._circ_radius = self.section.circ_radius[:, None]
         self._dx, self._dy, self._noise = np.empty(n), np.empty(n), np.empty(n)
         self._bad, self._bad2 = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
-        self._rect_t, self._circ_t = np.empty((n, m)), np.empty((n, k))
-        self._rect_buf, self._circ_buf = _RectBuffers(n, m), _CircBuffers(n, k)
+        self._rect_t, self._circ_t = np.empty((m, n)), np.empty((k, n))
+        self._rect_buf, self._circ_buf = _RectBuffers(m, n), _CircBuffers(k, n)
 
     def new_scan(self) -> Scan:
         """A scan whose arrays :meth:`scan` can fill in place (pass it as ``out``)."""
@@ -216,15 +220,15 @@ class Scanner:
         np.multiply(self._sin_a, cy, out=self._dy)
         np.multiply(self._cos_a, sy, out=self._noise)
         self._dy += self._noise
-        ranges.fill(np.inf)
-        if self._rect_t.shape[1]:
+        ranges.fill(np.inf)  # stays inf (no return) in an empty cross-section
+        if self._rect_t.shape[0]:
             _ray_rectangles(x, y, self._dx, self._dy, self.section.rect_center, self.section.rect_half,
                             self._rect_cos, self._rect_sin, self._rect_buf, self._rect_t)
-            np.min(self._rect_t, axis=1, out=ranges)
-        if self._circ_t.shape[1]:
-            _ray_circles(x, y, self._dx, self._dy, self.section.circ_center, self.section.circ_radius,
+            np.min(self._rect_t, axis=0, out=ranges)
+        if self._circ_t.shape[0]:
+            _ray_circles(x, y, self._dx, self._dy, self.section.circ_center, self._circ_radius,
                          self._circ_buf, self._circ_t)
-            np.min(self._circ_t, axis=1, out=self._noise)
+            np.min(self._circ_t, axis=0, out=self._noise)
             np.minimum(ranges, self._noise, out=ranges)
         spec = self.spec
         gen = rng if rng is not None else self.rng
