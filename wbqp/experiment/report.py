@@ -1,0 +1,282 @@
+"""``report.md``: the summary table, a verdict per experiment, why runs failed, classic vs robust DMP, timing.
+
+Every sentence is generated from the computed rows; the only text taken from the experiment YAML is a goal's
+``note`` (what the thesis observed there), printed as such next to the measured cause.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wbqp.experiment.summary import RunRecord
+
+
+@dataclass
+class ReportInfo:
+    """What the report says about the experiment besides the numbers.
+
+    Attributes:
+        name, description, robot: of the experiment.
+        controllers: controller names in the order of the tables (the first is the reference, e.g. the baseline).
+        trials, seed: of the sweep.
+        goal_tolerance, safety_distance: [m], the success and clearance thresholds.
+        notes: (primitive, goal) -> the YAML's note for that goal.
+        formulations: primitive -> DMP formulation ("classic" / "robust").
+        variants: primitive -> the primitive it re-runs with another formulation (same demo, same goals).
+    """
+
+    name: str
+    description: str
+    robot: str
+    controllers: Sequence[str]
+    trials: int
+    seed: int
+    goal_tolerance: float
+    safety_distance: float
+    notes: Mapping[tuple[str, int], str] = field(default_factory=dict)
+    formulations: Mapping[str, str] = field(default_factory=dict)
+    variants: Mapping[str, str] = field(default_factory=dict)
+
+
+def _num(x: object, digits: int = 3) -> str:
+    if not isinstance(x, (int, float, np.floating, np.integer)) or not math.isfinite(float(x)):
+        return "–"
+    return f"{float(x):.{digits}g}" if abs(float(x)) >= 1 else f"{float(x):.{digits}f}".rstrip("0").rstrip(".") or "0"
+
+
+def _pm(row: Mapping[str, object], key: str) -> str:
+    mean, std = row.get(key, math.nan), row.get(f"{key}_std", math.nan)
+    if not math.isfinite(float(mean)):
+        return "–"
+    return f"{float(mean):.1f} ± {float(std):.1f}"
+
+
+TABLE_HEADER = ("controller", "primitive", "goal", "success", "path err mm", "path max mm", "goal err mm",
+                "demo err mm", "min clear. m", "coll.", "limit viol.", "s_min", "base share", "tick med/p95 us")
+
+
+def table_rows(summary: Sequence[Mapping[str, object]], timing: Mapping[tuple, Mapping[str, object]]
+               ) -> list[list[str]]:
+    """The human table: one line per summary row, timing joined by key."""
+    out = []
+    for r in summary:
+        key = (r["experiment"], r["robot"], r["controller"], r["primitive"], r["goal"])
+        t = timing.get(key, {})
+        out.append([
+            str(r["controller"]), str(r["primitive"]), str(r["goal"]),
+            f"{round(100 * float(r['success_rate']))} % ({r['trials']})",
+            _pm(r, "path_err_mean_mm"), _pm(r, "path_err_max_mm"), _pm(r, "goal_err_mm"), _pm(r, "demo_err_mean_mm"),
+            _num(r["worst_clearance_m"]), str(r["collisions"]), str(r["limit_violations"]), _num(r["s_min_min"]),
+            _num(r["base_share"], 2), f"{_num(t.get('tick_median_us'))}/{_num(t.get('tick_p95_us'))}",
+        ])
+    return out
+
+
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def text_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """Fixed-width table for the terminal."""
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True))]
+    lines.append("  ".join("-" * w for w in widths))
+    lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
+    return "\n".join(lines)
+
+
+@dataclass
+class ControllerTotals:
+    """A controller's figures over the whole experiment (all primitives, goals, trials)."""
+
+    runs: int = 0
+    successes: int = 0
+    failures: int = 0
+    collisions: int = 0
+    limit_violations: int = 0
+    path_err: list[float] = field(default_factory=list)
+    goal_err: list[float] = field(default_factory=list)
+    clearance: list[float] = field(default_factory=list)
+    demo_err: list[float] = field(default_factory=list)
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / self.runs if self.runs else math.nan
+
+
+def totals(records: Sequence[RunRecord]) -> dict[str, ControllerTotals]:
+    out: dict[str, ControllerTotals] = {}
+    for r in records:
+        t = out.setdefault(r.controller, ControllerTotals())
+        t.runs += 1
+        t.successes += r.value("success") == 1.0
+        t.failures += r.failed
+        t.collisions += r.value("collision_ticks") > 0
+        t.limit_violations += (r.value("joint_limit_ticks") > 0) or (r.value("velocity_limit_ticks") > 0)
+        for lst, key in ((t.path_err, "path_err_mean_mm"), (t.goal_err, "goal_err_mm"),
+                         (t.clearance, "min_clearance_m"), (t.demo_err, "demo_err_mean_mm")):
+            v = r.value(key)
+            if math.isfinite(v):
+                lst.append(v)
+    return out
+
+
+def _mean(values: Sequence[float]) -> float:
+    return float(np.mean(values)) if values else math.nan
+
+
+def _compare(name: str, a: float, b: float, a_name: str, b_name: str, unit: str, lower_better: bool = True) -> str:
+    """'path error: qp 2.1 mm vs baseline 5.3 mm (2.5x lower)'."""
+    if not (math.isfinite(a) and math.isfinite(b)):
+        return f"{name}: {a_name} {_num(a)} {unit} vs {b_name} {_num(b)} {unit}"
+    if a == b:
+        rel = "equal"
+    elif b != 0 and a != 0:
+        ratio = max(a, b) / min(a, b) if min(a, b) > 0 else math.inf
+        word = "lower" if a < b else "higher"
+        rel = f"{ratio:.1f}x {word}" if math.isfinite(ratio) else word
+        better = (a < b) == lower_better
+        rel += f", {a_name if better else b_name} better"
+    else:
+        rel = f"{a_name if (a < b) == lower_better else b_name} better"
+    return f"{name}: {a_name} {_num(a)} {unit} vs {b_name} {_num(b)} {unit} ({rel})"
+
+
+def verdict(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
+    """Which controller is better on what, by how much: the challenger (last) against the reference (first)."""
+    tot = totals(records)
+    names = [c for c in info.controllers if c in tot]
+    lines = []
+    for c in names:
+        t = tot[c]
+        lines.append(f"- **{c}**: {t.successes}/{t.runs} runs succeed ({100 * t.success_rate:.0f} %), "
+                     f"{t.collisions} with a true collision, {t.limit_violations} with a limit violation, "
+                     f"{t.failures} failed with an error; mean path error {_num(_mean(t.path_err))} mm, mean goal "
+                     f"error {_num(_mean(t.goal_err))} mm, worst clearance "
+                     f"{_num(min(t.clearance) if t.clearance else math.nan)} m.")
+    if len(names) >= 2:
+        ref = names[0]
+        for ch in names[1:]:
+            a, b = tot[ch], tot[ref]
+            diff = 100 * (a.success_rate - b.success_rate)
+            word = "more" if diff > 0 else ("fewer" if diff < 0 else "as many")
+            lines.append(f"- {ch} vs {ref}: success {100 * a.success_rate:.0f} % vs {100 * b.success_rate:.0f} % "
+                         f"({abs(diff):.0f} percentage points {word})" if diff else
+                         f"- {ch} vs {ref}: the same success rate ({100 * a.success_rate:.0f} %)")
+            lines.append("  - " + _compare("path error (executed vs planned)", _mean(a.path_err), _mean(b.path_err),
+                                           ch, ref, "mm"))
+            lines.append("  - " + _compare("goal error", _mean(a.goal_err), _mean(b.goal_err), ch, ref, "mm"))
+            ca = min(a.clearance) if a.clearance else math.nan
+            cb = min(b.clearance) if b.clearance else math.nan
+            lines.append("  - " + _compare("worst true clearance", ca, cb, ch, ref, "m", lower_better=False))
+    return lines
+
+
+def failure_causes(runs: Sequence[RunRecord], tolerance_mm: float) -> list[str]:
+    """Measured causes of the unsuccessful runs of one (controller, primitive, goal), most frequent first."""
+    causes: dict[str, int] = {}
+    for r in runs:
+        if r.value("success") == 1.0:
+            continue
+        if r.failed:
+            cause = f"error: {r.reason}"
+        elif r.value("finite") == 0.0:
+            cause = "non-finite state (NaN)"
+        elif r.value("collision_ticks") > 0:
+            cause = "true collision"
+        elif r.value("finished") == 0.0:
+            cause = "motion stopped before the goal" + (f" ({r.reason})" if r.reason else "")
+        else:
+            g = r.value("goal_err_mm")
+            cause = f"goal missed (error > {tolerance_mm:.0f} mm)"
+            if r.value("at_limit_share") > 0.05:
+                cause += ", arm at a joint limit"
+            elif math.isfinite(r.value("s_min_min")) and r.value("s_min_min") < 0.02:
+                cause += ", arm near a singularity"
+            if math.isfinite(g) and math.isfinite(r.value("goal_err_believed_mm")) and \
+                    r.value("goal_err_believed_mm") < tolerance_mm <= g:
+                cause += ", believed reached (odometry drift)"
+        causes[cause] = causes.get(cause, 0) + 1
+    return [f"{n}x {c}" for c, n in sorted(causes.items(), key=lambda kv: (-kv[1], kv[0]))]
+
+
+def failures_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
+    groups: dict[tuple[str, str, int], list[RunRecord]] = {}
+    for r in records:
+        groups.setdefault((r.controller, r.primitive, r.goal), []).append(r)
+    lines = []
+    rank = {c: i for i, c in enumerate(info.controllers)}
+    for (c, p, g), runs in sorted(groups.items(), key=lambda kv: (rank.get(kv[0][0], 99), kv[0][1], kv[0][2])):
+        ok = sum(r.value("success") == 1.0 for r in runs)
+        if ok == len(runs):
+            continue
+        causes = "; ".join(failure_causes(runs, 1e3 * info.goal_tolerance))
+        err = _mean([r.value("goal_err_mm") for r in runs if math.isfinite(r.value("goal_err_mm"))])
+        line = f"- {c}, {p} goal {g}: {ok}/{len(runs)} succeed, mean goal error {_num(err)} mm. Measured: {causes}."
+        note = info.notes.get((p, g))
+        if note:
+            line += f" Experiment note: {note}."
+        lines.append(line)
+    return lines or ["- every run of every controller succeeded."]
+
+
+def formulation_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
+    """Where re-running a primitive with the other DMP formulation changes the outcome (same demo, same goals)."""
+    lines = []
+    by: dict[tuple[str, str, int], list[RunRecord]] = {}
+    for r in records:
+        by.setdefault((r.controller, r.primitive, r.goal), []).append(r)
+    for variant, base in sorted(info.variants.items()):
+        for c in info.controllers:
+            goals = sorted({g for (cc, p, g) in by if cc == c and p == base})
+            for g in goals:
+                a, b = by.get((c, base, g), []), by.get((c, variant, g), [])
+                if not a or not b:
+                    continue
+                da = _mean([r.value("demo_err_mean_mm") for r in a if math.isfinite(r.value("demo_err_mean_mm"))])
+                db = _mean([r.value("demo_err_mean_mm") for r in b if math.isfinite(r.value("demo_err_mean_mm"))])
+                sa = sum(r.value("success") == 1.0 for r in a)
+                sb = sum(r.value("success") == 1.0 for r in b)
+                changed = sa != sb or (math.isfinite(da) and math.isfinite(db) and abs(da - db) > 0.25 * max(da, db))
+                if not changed:
+                    continue
+                fa, fb = info.formulations.get(base, "?"), info.formulations.get(variant, "?")
+                lines.append(f"- {c}, {base} goal {g}: {fa} DMP -> {fb} DMP: distance to the demonstrated shape "
+                             f"{_num(da)} mm -> {_num(db)} mm, success {sa}/{len(a)} -> {sb}/{len(b)}"
+                             + (f" (note: {info.notes[(base, g)]})" if (base, g) in info.notes else "") + ".")
+    if info.variants and not lines:
+        lines.append("- the robust formulation changes no outcome beyond 25 % in shape error, nor any success.")
+    return lines
+
+
+def report_markdown(info: ReportInfo, summary: Sequence[Mapping[str, object]],
+                    timing: Sequence[Mapping[str, object]], records: Sequence[RunRecord],
+                    figures: Sequence[str] = (), sweep_line: str = "") -> str:
+    """The whole report.md text."""
+    tmap = {(t["experiment"], t["robot"], t["controller"], t["primitive"], t["goal"]): t for t in timing}
+    out = [f"# {info.name}", "", info.description.strip(), "",
+           (f"Robot {info.robot}; controllers {', '.join(info.controllers)}; {info.trials} trial(s) per goal; seed "
+           f"{info.seed}; success = goal within {1e3 * info.goal_tolerance:.0f} mm, no true collision, run not "
+           f"stopped; safety distance {info.safety_distance} m. Errors are mean ± std over trials; path err = "
+           "E(executed, planned) (thesis eq. 3.14), path max = Hausdorff distance, demo err = E(executed, "
+           "demonstration); min clear. = worst true clearance over trials; limit viol. = trials with a joint- or "
+           "velocity-limit violation."), ""]
+    if sweep_line:
+        out += [sweep_line, ""]
+    out += ["## Results", "", markdown_table(TABLE_HEADER, table_rows(summary, tmap)), "",
+            "## Verdict", "", *verdict(info, records), "",
+            "## Where runs fail and why", "", *failures_section(info, records), ""]
+    form = formulation_section(info, records)
+    if form:
+        out += ["## Classic vs robust DMP", "", *form, ""]
+    if figures:
+        out += ["## Figures", "", *(f"![{f}]({f})" for f in figures), ""]
+    out += [("Timing (tick med/p95: resolver wall time per tick, mean over runs) is measured, not reproducible bit "
+            "for bit; it is in timing.csv, the rest in summary.csv."), ""]
+    return "\n".join(out)

@@ -1,0 +1,203 @@
+"""The sweep: every controller x primitive x goal x trial of an experiment, in parallel processes, resumable.
+
+- **Same references, same noise**: a job's seed depends on (sweep seed, primitive index, goal, trial) only, never on
+  the controller, so every controller sees the same reference and the same slip/sensor noise
+  (:func:`job_seed`: ``SeedSequence([seed, primitive, goal, trial]).generate_state(1)[0]``).
+- **Resume**: a job is finished when ``runs/<name>.npz`` is a valid run file (``load_run`` accepts it) or
+  ``runs/<name>.failed.json`` records its failure; finished jobs are never redone. Files are written atomically, so an
+  interrupted sweep leaves no half-written run.
+- **Failures**: an exception in a run is written to ``runs/<name>.failed.json`` with its reason and never aborts the
+  sweep; a run with non-finite states is kept as a run file and counted as a failed trial by the metrics.
+- **Parallelism**: ``multiprocessing`` with the ``fork`` start method where it exists (the workers inherit the
+  loaded modules), else ``spawn``; each worker builds the experiment once (initializer) and then runs jobs.
+- **Progress**: a bar on stderr (``[#####.....] 37/120 runs  3.2 runs/s  eta 26 s``).
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from wbqp.io import write_json_atomic
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run of one controller on one (primitive, goal, trial)."""
+
+    controller: str
+    primitive: str
+    primitive_index: int
+    goal: int
+    trial: int
+    seed: int
+
+    @property
+    def name(self) -> str:
+        return f"{self.controller}__{self.primitive}__g{self.goal}__t{self.trial:02d}"
+
+
+def job_seed(seed: int, primitive_index: int, goal: int, trial: int) -> int:
+    """Noise seed of a (primitive, goal, trial), the same for every controller (32-bit, from a SeedSequence)."""
+    return int(np.random.SeedSequence([seed, primitive_index, goal, trial]).generate_state(1)[0])
+
+
+def plan_jobs(controllers: Sequence[str], primitives: Sequence[tuple[str, int]], trials: int, seed: int,
+              goals: Sequence[int] | None = None) -> list[Job]:
+    """All jobs, ordered trial-major so that a partial sweep already covers every controller and goal.
+
+    ``primitives``: (name, number of goals) in experiment order; ``goals``: restrict to these goal indices.
+    """
+    jobs = []
+    for trial in range(trials):
+        for p_index, (prim, n_goals) in enumerate(primitives):
+            for g in range(n_goals):
+                if goals is not None and g not in goals:
+                    continue
+                for c in controllers:
+                    jobs.append(Job(c, prim, p_index, g, trial, job_seed(seed, p_index, g, trial)))
+    return jobs
+
+
+def run_path(runs_dir: Path, job: Job) -> Path:
+    return runs_dir / f"{job.name}.npz"
+
+
+def failure_path(runs_dir: Path, job: Job) -> Path:
+    return runs_dir / f"{job.name}.failed.json"
+
+
+def read_failure(path: Path) -> str | None:
+    """The recorded reason of a failed job, or None when the file is absent or unreadable."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return str(data.get("reason", "")) if isinstance(data, dict) else None
+
+
+def is_finished(runs_dir: Path, job: Job, validate: Callable[[Path], bool]) -> bool:
+    """True when the job has a valid run file or a failure record."""
+    p = run_path(runs_dir, job)
+    if p.is_file() and validate(p):
+        return True
+    return read_failure(failure_path(runs_dir, job)) is not None
+
+
+@dataclass
+class JobOutcome:
+    job: Job
+    ok: bool
+    reason: str
+    seconds: float
+
+
+# Worker-process state: the experiment built once per process by the pool initializer.
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(build: Callable[..., Any], build_args: tuple, runs_dir: str) -> None:
+    _WORKER["exp"] = build(*build_args)
+    _WORKER["runs_dir"] = Path(runs_dir)
+
+
+def execute_job(exp: Any, job: Job, runs_dir: Path) -> JobOutcome:
+    """Run one job with ``exp.run_job(job, path)`` (which writes the run file); an exception becomes a failure
+    record. Never raises except for KeyboardInterrupt/SystemExit."""
+    t0 = time.perf_counter()
+    try:
+        exp.run_job(job, run_path(runs_dir, job))
+        return JobOutcome(job, True, "", time.perf_counter() - t0)
+    except Exception as exc:  # noqa: BLE001 - a failed run is data, the sweep goes on
+        reason = f"{type(exc).__name__}: {exc}"
+        write_json_atomic(failure_path(runs_dir, job), {"job": job.name, "reason": reason, "seed": job.seed})
+        return JobOutcome(job, False, reason, time.perf_counter() - t0)
+
+
+def _worker_run(job: Job) -> JobOutcome:
+    return execute_job(_WORKER["exp"], job, _WORKER["runs_dir"])
+
+
+class Progress:
+    """A one-line progress bar on a text stream (redrawn in place on a terminal, every 10 % otherwise)."""
+
+    def __init__(self, total: int, stream: TextIO | None = None, width: int = 30, label: str = "runs"):
+        self.total, self.done, self.failed = total, 0, 0
+        self.stream = stream if stream is not None else sys.stderr
+        self.width, self.label = width, label
+        self.t0 = time.perf_counter()
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._last_decile = -1
+
+    def update(self, ok: bool = True) -> None:
+        self.done += 1
+        self.failed += 0 if ok else 1
+        decile = 10 * self.done // max(self.total, 1)
+        if self.tty or decile != self._last_decile or self.done == self.total:
+            self._last_decile = decile
+            self._draw()
+
+    def _draw(self) -> None:
+        elapsed = time.perf_counter() - self.t0
+        rate = self.done / elapsed if elapsed > 0 else 0.0
+        eta = (self.total - self.done) / rate if rate > 0 else 0.0
+        filled = self.width * self.done // max(self.total, 1)
+        bar = "#" * filled + "." * (self.width - filled)
+        fail = f"  {self.failed} failed" if self.failed else ""
+        line = f"[{bar}] {self.done}/{self.total} {self.label}  {rate:.1f} {self.label}/s  eta {eta:.0f} s{fail}"
+        self.stream.write(("\r" + line) if self.tty else (line + "\n"))
+        if self.tty and self.done == self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+@dataclass
+class SweepStats:
+    """What a sweep did: jobs planned, skipped (already finished), run now, failed now; wall time [s]."""
+
+    planned: int
+    skipped: int
+    ran: int
+    failed: int
+    seconds: float
+
+    @property
+    def runs_per_second(self) -> float:
+        return self.ran / self.seconds if self.seconds > 0 else float("nan")
+
+
+def run_sweep(jobs: Sequence[Job], runs_dir: Path, build: Callable[..., Any], build_args: tuple,
+              workers: int = 1, validate: Callable[[Path], bool] | None = None,
+              progress: bool = True, stream: TextIO | None = None) -> SweepStats:
+    """Run every unfinished job; ``build(*build_args)`` makes the experiment object in each process (it must be
+    importable at module level for spawn); ``validate(path)`` says whether a run file is complete."""
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    check = validate if validate is not None else (lambda p: p.is_file())
+    todo = [j for j in jobs if not is_finished(runs_dir, j, check)]
+    bar = Progress(len(todo), stream) if progress and todo else None
+    t0 = time.perf_counter()
+    failed = 0
+    if workers <= 1 or len(todo) <= 1:
+        exp = build(*build_args) if todo else None
+        for job in todo:
+            out = execute_job(exp, job, runs_dir)
+            failed += not out.ok
+            if bar:
+                bar.update(out.ok)
+    else:
+        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+        ctx = mp.get_context(method)
+        with ctx.Pool(workers, initializer=_init_worker, initargs=(build, build_args, str(runs_dir))) as pool:
+            for out in pool.imap_unordered(_worker_run, todo, chunksize=1):
+                failed += not out.ok
+                if bar:
+                    bar.update(out.ok)
+    return SweepStats(len(jobs), len(jobs) - len(todo), len(todo), failed, time.perf_counter() - t0)
