@@ -14,7 +14,8 @@ Image formation per frame (SPEC section 3), all seeded from one ``numpy`` Genera
 
 The ground truth YAML uses the demo keys (``frame``, ``timestamps``, ``positions``, ``orientations``: the pose actually
 rendered) plus ``intended_positions``/``intended_orientations`` (the trajectory before jitter),
-``visible_markers`` per frame, ``hidden_frames`` (fewer than two markers fully visible) and ``occluded_frames``.
+``camera_positions``/``camera_orientations`` (the rendered pose in the camera frame), ``visible_markers`` per
+frame, ``hidden_frames`` (fewer than two markers fully visible) and ``occluded_frames``.
 """
 
 from __future__ import annotations
@@ -382,6 +383,7 @@ def render_frames(t: np.ndarray, positions: np.ndarray, quaternions: np.ndarray,
         "intended_positions": pos_i.tolist(),
         "intended_orientations": quat_i.tolist(),
         "camera_positions": pos_c.tolist(),
+        "camera_orientations": quat_c.tolist(),
         "visible_markers": visible,
         "occluded_frames": occluded,
         "seed": int(seed),
