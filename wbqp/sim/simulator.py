@@ -120,15 +120,21 @@ def _three(node: Node, key: str) -> tuple[float, float, float]:
     return float(vec[0]), float(vec[1]), float(vec[2])
 
 
-def saturate_velocity(u: np.ndarray, v_max: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """Velocity saturation: out = clip(u, -v_max, v_max) per entry."""
-    return np.clip(u, -v_max, v_max, out=out)
+def saturate_velocity(u: np.ndarray, v_max: np.ndarray, out: np.ndarray, neg_v_max: np.ndarray | None = None
+                      ) -> np.ndarray:
+    """Velocity saturation: out = clip(u, -v_max, v_max) per entry (``neg_v_max`` = -v_max, precomputed by callers
+    in the loop: two ufuncs are cheaper than ``np.clip``)."""
+    np.minimum(u, v_max, out=out)
+    return np.maximum(out, -v_max if neg_v_max is None else neg_v_max, out=out)
 
 
 def actuator_lag(v: np.ndarray, u: np.ndarray, decay: np.ndarray, passthrough: np.ndarray) -> np.ndarray:
     """First-order actuator lag, exact discretisation of tau v' = u - v over dt for a command u held over the tick:
     v <- v + alpha (u - v) = u + decay (v - u), alpha = 1 - exp(-dt / tau), decay = exp(-dt / tau).
     Entries with tau = 0 (``passthrough``) take u exactly. Updates ``v`` in place."""
+    if passthrough.all():
+        v[:] = u
+        return v
     v -= u
     v *= decay
     v += u
@@ -140,10 +146,10 @@ def position_limited_velocity(v: np.ndarray, q: np.ndarray, q_min: np.ndarray, q
                               tmp: np.ndarray) -> np.ndarray:
     """Position limits as velocity bounds: v <- clip(v, (q_min - q) / dt, (q_max - q) / dt), in place."""
     np.subtract(q_max, q, out=tmp)
-    tmp /= dt
+    np.divide(tmp, dt, out=tmp)
     np.minimum(v, tmp, out=v)
     np.subtract(q_min, q, out=tmp)
-    tmp /= dt
+    np.divide(tmp, dt, out=tmp)
     np.maximum(v, tmp, out=v)
     return v
 
@@ -180,6 +186,7 @@ class Simulator:
         self.q_lower = np.asarray(q_lower, dtype=float).copy()
         self.q_upper = np.asarray(q_upper, dtype=float).copy()
         self.v_max = np.asarray(v_max, dtype=float).copy()
+        self._neg_v_max = -self.v_max
         self.nq = self.v_max.shape[0]
         if self.nq < 3 or self.q_lower.shape != (self.nq,) or self.q_upper.shape != (self.nq,):
             raise InputError(f"limits must be three arrays of the same length nq >= 3, got shapes "
@@ -194,6 +201,10 @@ class Simulator:
         self._u = np.zeros(self.nq)  # saturated command, base in base axes
         self._v = np.zeros(self.nq)  # actuator state, base in base axes
         self._tmp = np.zeros(self.nq - 3)
+        # arm views and limits, sliced once (no per-tick view objects)
+        self._arm_q, self._arm_qd = self._q[3:], self._qd[3:]
+        self._arm_lo, self._arm_hi = self.q_lower[3:], self.q_upper[3:]
+        self._arm_vmax, self._arm_neg_vmax = self.v_max[3:], self._neg_v_max[3:]
         self._noise = np.zeros(6)
         latency = cfg.pseudo_velocity.latency_ticks if cfg.pseudo_velocity is not None else 0
         self._target = np.zeros(self.nq - 3)
@@ -236,13 +247,13 @@ class Simulator:
         c, s = math.cos(self._q_odom[2]), math.sin(self._q_odom[2])
         u[0], u[1], u[2] = c * qd_cmd[0] + s * qd_cmd[1], c * qd_cmd[1] - s * qd_cmd[0], qd_cmd[2]
         u[3:] = qd_cmd[3:]
-        saturate_velocity(u, self.v_max, out=u)
+        saturate_velocity(u, self.v_max, u, self._neg_v_max)
         actuator_lag(v, u, self._decay, self._passthrough)
-        arm = self._qd[3:]
+        arm = self._arm_qd
         arm[:] = v[3:]
         if cfg.pseudo_velocity is not None:
             self._pseudo_velocity(arm, cfg.pseudo_velocity)
-        position_limited_velocity(arm, q[3:], self.q_lower[3:], self.q_upper[3:], dt, self._tmp)
+        position_limited_velocity(arm, self._arm_q, self._arm_lo, self._arm_hi, dt, self._tmp)
         vx, vy, wz = float(v[0]), float(v[1]), float(v[2])
         if cfg.odometry == "measured":
             ox, oy, ow = vx, vy, wz
@@ -255,8 +266,9 @@ class Simulator:
         self._qd[2] = wz
         integrate_base(self._q_odom, ox, oy, ow, dt)
         np.multiply(arm, dt, out=self._tmp)
-        q[3:] += self._tmp
-        np.clip(q[3:], self.q_lower[3:], self.q_upper[3:], out=q[3:])
+        self._arm_q += self._tmp
+        np.minimum(self._arm_q, self._arm_hi, out=self._arm_q)
+        np.maximum(self._arm_q, self._arm_lo, out=self._arm_q)
         self._q_odom[3:] = q[3:]
         self.tick += 1
 
@@ -266,7 +278,8 @@ class Simulator:
         dt, target = self.config.dt, self._target
         np.multiply(arm, dt, out=self._tmp)
         target += self._tmp
-        np.clip(target, self.q_lower[3:], self.q_upper[3:], out=target)
+        np.minimum(target, self._arm_hi, out=target)
+        np.maximum(target, self._arm_lo, out=target)
         sent = self._sent[self.tick % self._sent.shape[0]]
         if pv.quantum > 0.0:
             np.divide(target, pv.quantum, out=sent)
@@ -275,6 +288,6 @@ class Simulator:
         else:
             sent[:] = target
         reached = self._sent[(self.tick + 1) % self._sent.shape[0]]
-        np.subtract(reached, self._q[3:], out=arm)
+        np.subtract(reached, self._arm_q, out=arm)
         arm /= dt
-        saturate_velocity(arm, self.v_max[3:], out=arm)
+        saturate_velocity(arm, self._arm_vmax, arm, self._arm_neg_vmax)
