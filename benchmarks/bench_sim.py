@@ -4,7 +4,9 @@ Each figure is the median and the 95th percentile of single calls [us], next to 
 run:
   * FK + Jacobian through RobotModel (``update`` + cached placement and Jacobian) vs raw pinocchio calls;
   * the vectorised scan (in place) vs the same ray casting written as a Python loop over beams (numpy per beam);
-  * a simulator step (lag + pseudo velocity + slip on, and all off) vs a bare Euler update ``q += qd dt``.
+  * a simulator step (lag + pseudo velocity + slip on, and all off) vs a bare Euler update ``q += qd dt``;
+  * ground-truth distances against the same 20 obstacles (2D footprint clearance, 3D coal distances per group)
+    vs the FK + Jacobian of the same robot.
 
 Run: ``python benchmarks/bench_sim.py [--repeat N]``.
 """
@@ -20,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbqp.robots import ScannerSpec, load_robot
+from wbqp.sim.distances import CollisionDistances, FootprintClearance
 from wbqp.sim.scanner import Scanner, ray_circles, ray_rectangles
 from wbqp.sim.scene import Scene
 from wbqp.sim.simulator import PseudoVelocity, SimConfig, Simulator, Slip
@@ -135,6 +138,23 @@ def bench_step(repeat: int) -> None:
     row("Simulator.step, lag + pseudo velocity + slip", timed(lambda: full.step(cmd), repeat), peer)
 
 
+def bench_distances(repeat: int) -> None:
+    scene = bench_scene()
+    print(f"Ground-truth distances, {len(scene.obstacles)} obstacles")
+    for name in ("youbot", "hsr"):
+        robot = load_robot(name)
+        q = robot.neutral()
+        peer = timed(lambda robot=robot, q=q: (robot.update(q), robot.frame_jacobian_cached(robot.tool_frame)),
+                     repeat)
+        row(f"{name}: FK + Jacobian (peer)", peer)
+        clearance = FootprintClearance(robot.footprint, scene)
+        row(f"{name}: footprint clearance ({robot.footprint.kind})", timed(lambda c=clearance: c(0.1, 0.2, 0.3),
+                                                                          repeat), peer)
+        coal_d = CollisionDistances(robot, scene)
+        row(f"{name}: 3D distances, {len(coal_d.links)} shapes x {len(coal_d.obstacles)} obstacles (coal)",
+            timed(lambda d=coal_d, q=q: d(q), max(repeat // 4, 50)), peer)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=2000, help="calls per figure (default 2000)")
@@ -143,6 +163,7 @@ def main() -> None:
     bench_kinematics(args.repeat)
     bench_scan(args.repeat)
     bench_step(args.repeat)
+    bench_distances(args.repeat)
 
 
 if __name__ == "__main__":

@@ -23,9 +23,9 @@ from wbqp.sim.scene import Scene
 
 def test_point_rectangle_sdf():
     pts = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.9, 0.0], [0.0, -0.4]])
-    d = point_rectangle_sdf(pts, np.zeros(2), np.array([1.0, 0.5]), 0.0)
+    d = point_rectangle_sdf(pts[:, 0], pts[:, 1], 0.0, 0.0, 1.0, 0.5, 0.0)
     np.testing.assert_allclose(d, [-0.5, 1.0, math.hypot(1.0, 1.5), -0.1, -0.1], atol=1e-12)
-    turned = point_rectangle_sdf(np.array([3.0, 0.0]), np.zeros(2), np.array([1.0, 1.0]), math.pi / 4)
+    turned = point_rectangle_sdf(3.0, 0.0, 0.0, 0.0, 1.0, 1.0, math.pi / 4)
     assert turned == pytest.approx(3.0 - math.sqrt(2), abs=1e-12)
 
 

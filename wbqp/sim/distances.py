@@ -29,22 +29,28 @@ from wbqp.sim.scene import Cylinder, Scene
 BASE_BAND = (0.0, 0.25)
 
 
-def _rect_corners(center: np.ndarray, half: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """Corners (m, 4, 2), counter-clockwise, of rectangles with centres (m, 2), half sizes (m, 2), yaw (m,)."""
-    signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
-    local = signs[None, :, :] * half[:, None, :]
+def _rect_corners(center: np.ndarray, half: np.ndarray, yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Corner coordinates x, y (m, 4), counter-clockwise, of rectangles with centres (m, 2), half sizes (m, 2),
+    yaw (m,)."""
+    ux = half[:, :1] * _SIGNS_X
+    uy = half[:, 1:] * _SIGNS_Y
     c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    return np.stack((center[:, None, 0] + c * local[..., 0] - s * local[..., 1],
-                     center[:, None, 1] + s * local[..., 0] + c * local[..., 1]), axis=-1)
+    return center[:, :1] + c * ux - s * uy, center[:, 1:] + s * ux + c * uy
 
 
-def point_rectangle_sdf(points: np.ndarray, center: np.ndarray, half: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """Signed distance from points (..., 2) to rotated rectangles (broadcast against centres (..., 2), half sizes
-    (..., 2), yaw (...)): with p' = R(-yaw)(p - c) and d = |p'| - h, sdf = |max(d, 0)| + min(max(d_x, d_y), 0)."""
-    rel = points - center
+_SIGNS_X = np.array([[1.0, -1.0, -1.0, 1.0]])
+_SIGNS_Y = np.array([[1.0, 1.0, -1.0, -1.0]])
+
+
+def point_rectangle_sdf(px: np.ndarray, py: np.ndarray, cx: np.ndarray, cy: np.ndarray, hx: np.ndarray,
+                        hy: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Signed distance from points (px, py) to rotated rectangles (centre (cx, cy), half sizes (hx, hy), yaw), all
+    broadcast together: with p' = R(-yaw)(p - c) and d = |p'| - h, sdf = |max(d, 0)| + min(max(d_x, d_y), 0)."""
+    rx, ry = px - cx, py - cy
     c, s = np.cos(yaw), np.sin(yaw)
-    d = np.abs(np.stack((c * rel[..., 0] + s * rel[..., 1], -s * rel[..., 0] + c * rel[..., 1]), axis=-1)) - half
-    return np.linalg.norm(np.maximum(d, 0.0), axis=-1) + np.minimum(np.max(d, axis=-1), 0.0)
+    dx = np.abs(c * rx + s * ry) - hx
+    dy = np.abs(c * ry - s * rx) - hy
+    return np.hypot(np.maximum(dx, 0.0), np.maximum(dy, 0.0)) + np.minimum(np.maximum(dx, dy), 0.0)
 
 
 def rectangle_rectangle_sdf(a_center: np.ndarray, a_half: np.ndarray, a_yaw: float, b_center: np.ndarray,
@@ -56,26 +62,23 @@ def rectangle_rectangle_sdf(a_center: np.ndarray, a_half: np.ndarray, a_yaw: flo
     minus the penetration depth, -min over the axes n of the overlap min(max_A - min_B, max_B - min_A) of the
     projections on n (exact for convex polygons in 2D).
     """
-    m = b_center.shape[0]
-    a_c = np.broadcast_to(np.asarray(a_center, dtype=float), (1, 2))
-    a_h = np.broadcast_to(np.asarray(a_half, dtype=float), (1, 2))
+    a_c = np.asarray(a_center, dtype=float).reshape(1, 2)
+    a_h = np.asarray(a_half, dtype=float).reshape(1, 2)
     a_y = np.array([a_yaw], dtype=float)
-    ca = _rect_corners(a_c, a_h, a_y)[0]  # (4, 2)
-    cb = _rect_corners(b_center, b_half, b_yaw)  # (m, 4, 2)
-    a_to_b = point_rectangle_sdf(ca[None, :, :], b_center[:, None, :], b_half[:, None, :], b_yaw[:, None])
-    b_to_a = point_rectangle_sdf(cb, a_c[0], a_h[0], a_y[0])
-    separated = np.minimum(a_to_b.min(axis=1), b_to_a.min(axis=1))
-    axes = np.concatenate((np.broadcast_to(_axes(a_y)[None, 0], (m, 2, 2)), _axes(b_yaw)), axis=1)  # (m, 4, 2)
-    pa = np.einsum("mkd,id->mki", axes, ca)  # (m, 4 axes, 4 corners)
-    pb = np.einsum("mkd,mid->mki", axes, cb)
-    overlap = np.minimum(pa.max(axis=2) - pb.min(axis=2), pb.max(axis=2) - pa.min(axis=2)).min(axis=1)
+    ax, ay = _rect_corners(a_c, a_h, a_y)  # (1, 4)
+    bx, by = _rect_corners(b_center, b_half, b_yaw)  # (m, 4)
+    bcx, bcy, bhx, bhy, byaw = (b_center[:, :1], b_center[:, 1:], b_half[:, :1], b_half[:, 1:], b_yaw[:, None])
+    a_to_b = point_rectangle_sdf(ax, ay, bcx, bcy, bhx, bhy, byaw).min(axis=1)
+    b_to_a = point_rectangle_sdf(bx, by, a_c[0, 0], a_c[0, 1], a_h[0, 0], a_h[0, 1], a_yaw).min(axis=1)
+    separated = np.minimum(a_to_b, b_to_a)
+    overlap = np.full(b_center.shape[0], np.inf)
+    ca, sa = np.cos(a_yaw), np.sin(a_yaw)
+    cb, sb = np.cos(byaw), np.sin(byaw)
+    for nx, ny in ((ca, sa), (-sa, ca), (cb, sb), (-sb, cb)):  # the edge normals of A and of B
+        pa, pb = nx * ax + ny * ay, nx * bx + ny * by  # projections (m or 1, 4)
+        depth = np.minimum(pa.max(axis=1) - pb.min(axis=1), pb.max(axis=1) - pa.min(axis=1))
+        np.minimum(overlap, depth, out=overlap)
     return np.where(overlap > 0.0, -overlap, separated)
-
-
-def _axes(yaw: np.ndarray) -> np.ndarray:
-    """The two edge normals (m, 2, 2) of rectangles turned by ``yaw`` (m,)."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack((np.stack((c, s), axis=-1), np.stack((-s, c), axis=-1)), axis=1)
 
 
 @dataclass(frozen=True)
@@ -108,13 +111,15 @@ class FootprintClearance:
         fp, sec = self.footprint, self.section
         c, s = np.cos(yaw), np.sin(yaw)
         centre = np.array([x + c * fp.center[0] - s * fp.center[1], y + s * fp.center[0] + c * fp.center[1]])
+        rc, rh, cc = sec.rect_center, sec.rect_half, sec.circ_center
         if fp.kind == "circle":
-            to_rect = point_rectangle_sdf(centre, sec.rect_center, sec.rect_half, sec.rect_yaw) - fp.radius
-            to_circ = np.linalg.norm(sec.circ_center - centre, axis=1) - sec.circ_radius - fp.radius
+            to_rect = point_rectangle_sdf(centre[0], centre[1], rc[:, 0], rc[:, 1], rh[:, 0], rh[:, 1],
+                                          sec.rect_yaw) - fp.radius
+            to_circ = np.hypot(cc[:, 0] - centre[0], cc[:, 1] - centre[1]) - sec.circ_radius - fp.radius
         else:
-            half = np.array(fp.size) / 2
-            to_rect = rectangle_rectangle_sdf(centre, half, yaw, sec.rect_center, sec.rect_half, sec.rect_yaw)
-            to_circ = point_rectangle_sdf(sec.circ_center, centre, half, yaw) - sec.circ_radius
+            hx, hy = fp.size[0] / 2, fp.size[1] / 2
+            to_rect = rectangle_rectangle_sdf(centre, (hx, hy), yaw, rc, rh, sec.rect_yaw)
+            to_circ = point_rectangle_sdf(cc[:, 0], cc[:, 1], centre[0], centre[1], hx, hy, yaw) - sec.circ_radius
         return Clearance(np.concatenate((to_rect, to_circ)), sec.names)
 
 
