@@ -113,18 +113,18 @@ def load_trajectory_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.nd
     p = Path(path)
     if not p.is_file():
         raise ConfigError(p, None, "trajectory CSV does not exist")
-    lines = [ln for ln in p.read_text(encoding="utf-8").splitlines() if ln.strip() and not ln.startswith("#")]
     rows = []
-    for i, line in enumerate(lines):
-        cells = [c.strip() for c in line.split(",")]
+    for number, line in enumerate(p.read_text(encoding="utf-8").splitlines(), start=1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
         try:
-            values = [float(c) for c in cells]
+            values = [float(c) for c in line.split(",")]
         except ValueError:
-            if i == 0:
+            if not rows and any(c.strip().lower() == "t" for c in line.split(",")):
                 continue
-            raise ConfigError(p, f"line {i + 1}", f"expected 8 numbers t,x,y,z,qx,qy,qz,qw, got {line!r}") from None
+            raise ConfigError(p, f"line {number}", f"expected 8 numbers t,x,y,z,qx,qy,qz,qw, got {line!r}") from None
         if len(values) != 8 or not np.all(np.isfinite(values)):
-            raise ConfigError(p, f"line {i + 1}", f"expected 8 finite numbers t,x,y,z,qx,qy,qz,qw, got {line!r}")
+            raise ConfigError(p, f"line {number}", f"expected 8 finite numbers t,x,y,z,qx,qy,qz,qw, got {line!r}")
         rows.append(values)
     if len(rows) < 2:
         raise ConfigError(p, None, "expected at least 2 trajectory rows t,x,y,z,qx,qy,qz,qw")

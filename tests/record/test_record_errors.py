@@ -1,0 +1,142 @@
+"""Bad input gives errors naming the file, the key and what was expected; a failed run never replaces an output."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import sweep
+
+from wbqp.cli import main
+from wbqp.errors import ConfigError, InputError
+from wbqp.record.models import data_path, load_board, load_camera
+from wbqp.record.recorder import record
+from wbqp.record.synth import load_trajectory_csv, parse_noise, render_demo
+
+CAM = str(data_path("camera_640x400.yaml"))
+BOARD = str(data_path("board_4x5.yaml"))
+
+
+@pytest.fixture(scope="module")
+def no_board_video(tmp_path_factory, small_camera, board):
+    """10 frames of background only (the board is 3 m to the side)."""
+    t, pos, quat = sweep(10, small_camera.fps, board)
+    pos[:, 0] += 3.0
+    return render_demo((t, pos, quat), small_camera, board, tmp_path_factory.mktemp("nb") / "empty.avi").video
+
+
+def _write(path, text):
+    path.write_text(text)
+    return path
+
+
+def test_missing_video(small_camera, board, tmp_path):
+    with pytest.raises(InputError, match="nothere.avi: no such video file"):
+        record(tmp_path / "nothere.avi", small_camera, board)
+
+
+def test_unreadable_video(small_camera, board, tmp_path):
+    bad = tmp_path / "garbage.avi"
+    bad.write_bytes(b"RIFF" + bytes(range(256)) * 40)
+    with pytest.raises(InputError, match=r"garbage\.avi: (cannot open as a video|no frame could be decoded)"):
+        record(bad, small_camera, board)
+
+
+def test_empty_folder(small_camera, board, tmp_path):
+    (tmp_path / "frames").mkdir()
+    (tmp_path / "frames" / "notes.txt").write_text("no image here")
+    with pytest.raises(InputError, match=r"frames: the folder holds no image \(expected files ending in .png"):
+        record(tmp_path / "frames", small_camera, board)
+
+
+def test_camera_needs_an_end(small_camera, board):
+    with pytest.raises(InputError, match="camera 7: a live camera needs an end time"):
+        record(7, small_camera, board)
+
+
+def test_video_without_board_fails_and_keeps_the_existing_output(no_board_video, tmp_path, capsys):
+    out = _write(tmp_path / "demo.yaml", "previous: content\n")
+    with pytest.raises(InputError, match=r"empty\.avi: the board .*DICT_4X4_50, ids 0\.\.19.* not found in any of 10"):
+        record(no_board_video, load_camera(CAM), load_board(BOARD))
+    assert main(["record", str(no_board_video), "--camera", CAM, "--board", BOARD, "-o", str(out)]) == 2
+    assert "wbqp: error:" in capsys.readouterr().err
+    assert out.read_text() == "previous: content\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo.yaml"]
+
+
+def test_image_size_must_match_the_camera(no_board_video, board):
+    hd = load_camera(data_path("camera_1280x800.yaml"))
+    with pytest.raises(InputError, match=r"images are 640 x 400 px but .*camera_1280x800.yaml .* 1280 x 800"):
+        record(no_board_video, hd, board)
+
+
+def test_codec_that_cannot_be_opened_keeps_existing_files(tmp_path, small_camera, board):
+    video = tmp_path / "out.mp4"
+    video.write_bytes(b"old video")
+    truth = _write(tmp_path / "out.mp4.truth.yaml", "old: truth\n")
+    t, pos, quat = sweep(5, small_camera.fps, board)
+    with pytest.raises(InputError, match=r"out\.mp4: cannot open a video writer with codec H264"):
+        render_demo((t, pos, quat), small_camera, board, video, codec="H264")
+    assert video.read_bytes() == b"old video" and truth.read_text() == "old: truth\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.mp4", "out.mp4.truth.yaml"]
+    with pytest.raises(InputError, match="unknown video file ending"):
+        render_demo((t, pos, quat), small_camera, board, tmp_path / "out.xyz")
+
+
+def test_unknown_dictionary(tmp_path):
+    path = _write(tmp_path / "board.yaml", "type: grid\ndictionary: DICT_4X4_51\nmarkers: [4, 5]\n"
+                                           "marker_length: 0.04\nmarker_separation: 0.01\n")
+    with pytest.raises(ConfigError, match=r"board.yaml: key 'dictionary': expected an OpenCV predefined dictionary "
+                                          r"name \(DICT_4X4_100, .*got 'DICT_4X4_51'"):
+        load_board(path)
+
+
+def test_board_needs_enough_ids(tmp_path):
+    path = _write(tmp_path / "board.yaml", "type: grid\ndictionary: DICT_4X4_50\nmarkers: [8, 8]\n"
+                                           "marker_length: 0.04\nmarker_separation: 0.01\n")
+    with pytest.raises(ConfigError, match="key 'markers': expected at most 50 markers"):
+        load_board(path)
+
+
+@pytest.mark.parametrize(("k_text", "expected"), [
+    ("[[450, 0, 320], [0, 450, 200]]", "expected a 3 x 3 matrix"),
+    ("[[450, 0, 320, 0], [0, 450, 200, 0], [0, 0, 1, 0]]", "expected a 3 x 3 matrix"),
+    ("[[450, 0, 320], [0, 450, 200], [0, 0, 2]]", r"expected \[\[fx, s, cx\], \[0, fy, cy\], \[0, 0, 1\]\]"),
+])
+def test_k_must_be_3x3_intrinsics(tmp_path, k_text, expected):
+    path = _write(tmp_path / "cam.yaml", f"width: 640\nheight: 400\nfps: 30\nK: {k_text}\ndist: [0, 0, 0, 0]\n")
+    with pytest.raises(ConfigError, match=rf"cam.yaml: key 'K': {expected}"):
+        load_camera(path)
+
+
+def test_dist_length_and_cli_error(tmp_path, capsys, no_board_video):
+    path = _write(tmp_path / "cam.yaml", "width: 640\nheight: 400\nfps: 30\n"
+                                         "K: [[450, 0, 320], [0, 450, 200], [0, 0, 1]]\ndist: [0, 0, 0]\n")
+    with pytest.raises(ConfigError, match="key 'dist': expected 0, 4, 5, 8, 12, 14 coefficients"):
+        load_camera(path)
+    assert main(["record", str(no_board_video), "--camera", str(path), "--board", BOARD, "-o",
+                 str(tmp_path / "d.yaml")]) == 2
+    assert "cam.yaml: key 'dist'" in capsys.readouterr().err
+    assert not (tmp_path / "d.yaml").exists()
+
+
+def test_bad_trajectory_csv_and_noise(tmp_path):
+    with pytest.raises(ConfigError, match="key 'line 3': expected 8 finite numbers"):
+        load_trajectory_csv(_write(tmp_path / "a.csv", "t,x,y,z,qx,qy,qz,qw\n0,0,0,1,0,0,0,1\n1,0,0,1,0,0,0\n"))
+    with pytest.raises(ConfigError, match="key 't': expected strictly increasing times"):
+        load_trajectory_csv(_write(tmp_path / "b.csv", "0,0,0,1,0,0,0,1\n0,0,0,1,0,0,0,1\n"))
+    with pytest.raises(InputError, match="--noise 'blurr=1': expected KEY=VALUE with KEY one of"):
+        parse_noise(["blurr=1"])
+    with pytest.raises(InputError, match="expected a float value for jitter"):
+        parse_noise(["jitter=much"])
+    assert parse_noise(["background=false", "jitter=0.002"]).background is False
+
+
+def test_corrupt_image_in_folder_fails_without_output(tmp_path, small_camera, board, capsys):
+    t, pos, quat = sweep(4, small_camera.fps, board)
+    render_demo((t, pos, quat), small_camera, board, tmp_path / "frames")
+    (tmp_path / "frames" / "frame_00002.png").write_bytes(b"not a png")
+    out = tmp_path / "demo.yaml"
+    assert main(["record", str(tmp_path / "frames"), "--camera", CAM, "--board", BOARD, "-o", str(out)]) == 2
+    assert "frame_00002.png: cannot read the image" in capsys.readouterr().err
+    assert not out.exists()
+    assert np.all([p.suffix == ".png" for p in (tmp_path / "frames").iterdir()])
