@@ -1,0 +1,127 @@
+"""The baseline resolver: the thesis's linear split (SPEC 4.2) + WDLS for the arm (SPEC 4.1).
+
+Per tick, with the believed configuration q and the desired tool twist [v; w] (world axes)::
+
+    s      = singular values of Wx J_arm Wq,  s_min over the weighted rows            (wdls)
+    split  = split_velocity(s_min, params, d)   -> v_ee = a v, v_b = b v                  (split)
+    base   : qd_base = [v_b,x, v_b,y, 0]        (translation only, world axes; the base does not rotate; the z share
+             of v_b, which a planar base cannot realise, is handed back to the arm)
+    arm    : qd_arm  = WDLS(J_arm, [v; w] - J_base qd_base)   (v_ee relative to the moving base, rotation to the arm)
+
+With the base locked (``robot.base_locked`` or ``base: fixed``) the whole twist goes to the arm (no split).
+Optionally (``scale_to_velocity_limits``) the command is scaled uniformly so that no joint exceeds its velocity limit
+(direction kept; status DEGRADED). Aborted split -> zero command, STOPPED.
+
+Controller YAML (``type: baseline``; see ``data/baseline_youbot.yaml`` for a documented example)::
+
+    type: baseline
+    robot: youbot                 # optional; must match the experiment's robot when given
+    name: baseline_youbot         # optional
+    base: mobile                  # mobile | fixed
+    wdls: {Wx: [1, 1, 1, 0, 0, 0], Wq: [1, 1, 1, 1, 1], lambda: 0.01}   # diagonals or full matrices
+    split: {s_low: 0.01, s_high: 0.085, obstacles: false, d_low: 0.05, d_high: 0.15, abort_threshold: 0.05,
+            front_half_angle: 1.5708, corridor_half_width: 0.0}
+    scale_to_velocity_limits: true
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbqp.config import Node
+from wbqp.control.interface import ResolverInput, ResolverOutput, Status
+from wbqp.control.split import SplitParams, front_distance, split_velocity
+from wbqp.control.wdls import WDLSSolver
+
+
+class BaselineResolver:
+    """Split + WDLS (see the module doc). ``robot``: a :class:`~wbqp.robots.RobotModel`."""
+
+    def __init__(self, robot, wdls: WDLSSolver, split: SplitParams, base_fixed: bool = False,
+                 scale_to_velocity_limits: bool = True, name: str = "baseline"):
+        self.robot = robot
+        self.name = name
+        self.wdls = wdls
+        self.split = split
+        self.base_fixed = bool(base_fixed or robot.base_locked)
+        self.scale_to_velocity_limits = scale_to_velocity_limits
+        self._fid = robot.frame_id(robot.tool_frame)
+        self._qd_base = np.zeros(3)
+        self._twist_arm = np.zeros(6)
+        self._v_max = robot.v_max.copy()
+
+    def reset(self, q0: np.ndarray) -> None:
+        """Stateless between ticks: nothing to clear."""
+
+    def solve(self, inp: ResolverInput) -> ResolverOutput:
+        """One tick (module doc)."""
+        robot = self.robot
+        robot.update(inp.q)
+        J = robot.frame_jacobian_cached(self._fid)
+        J_arm = J[:, 3:]
+        twist = inp.twist
+        s = self.wdls.decompose(J_arm)
+        s_min = self.wdls.s_min(s)
+        info = {"s_min": s_min, "m_cap": 1.0, "b_cap": float("nan"), "d_obs": float("nan")}
+        qd = np.zeros(robot.nv)
+        qb = self._qd_base
+        qb[:] = 0.0
+        if not self.base_fixed:
+            d = float("inf")
+            if self.split.obstacles:
+                d = front_distance(inp.scan_angles, inp.scan_ranges, self.split.front_half_angle,
+                                   self.split.corridor_half_width)
+                info["d_obs"] = d
+            sp = split_velocity(s_min, self.split, d)
+            info["m_cap"], info["b_cap"] = sp.m_cap, sp.b_cap
+            if sp.aborted:
+                return ResolverOutput(qd, Status.STOPPED,
+                                      f"m_cap + b_cap < {self.split.abort_threshold:g}: motion impossible", info)
+            qb[0] = sp.base_share * twist[0]
+            qb[1] = sp.base_share * twist[1]
+        ta = self._twist_arm
+        np.subtract(twist, J[:, :3] @ qb, out=ta)
+        qd[3:] = self.wdls.apply(ta)
+        qd[:3] = qb
+        status, reason = Status.OK, ""
+        if self.scale_to_velocity_limits:
+            ratio = np.max(np.abs(qd) / np.where(self._v_max > 0, self._v_max, np.inf))
+            if ratio > 1.0:
+                qd /= ratio
+                status, reason = Status.DEGRADED, f"scaled by 1/{ratio:.3g} to the velocity limits"
+        return ResolverOutput(qd, status, reason, info)
+
+
+def _weight(node: Node, key: str, n: int) -> np.ndarray:
+    """A weight given as a diagonal (n,) or a full (n, n) matrix."""
+    raw = node.raw(key)
+    if isinstance(raw, list) and raw and isinstance(raw[0], list):
+        return node.matrix(key, (n, n))
+    return np.diag(node.vector(key, n))
+
+
+def baseline_from_config(robot, node: Node) -> BaselineResolver:
+    """Build a :class:`BaselineResolver` from a controller YAML node (format in the module doc)."""
+    node.check_keys(["type", "robot", "name", "base", "wdls", "split", "scale_to_velocity_limits", "description"])
+    w = node.child("wdls")
+    w.check_keys(["Wx", "Wq", "lambda"])
+    solver = WDLSSolver(_weight(w, "Wx", 6), _weight(w, "Wq", robot.n_arm), w.number("lambda", 0.0, min=0.0))
+    sp = node.child("split")
+    sp.check_keys(["s_low", "s_high", "obstacles", "d_low", "d_high", "abort_threshold", "front_half_angle",
+                   "corridor_half_width"])
+    s_low = sp.number("s_low", min=0.0)
+    s_high = sp.number("s_high", min=0.0)
+    if s_high <= s_low:
+        raise sp.error("s_high", f"expected a number > s_low = {s_low}, got {s_high}")
+    d_low = sp.number("d_low", 0.05, min=0.0)
+    d_high = sp.number("d_high", 0.15, min=0.0)
+    if d_high <= d_low:
+        raise sp.error("d_high", f"expected a number > d_low = {d_low}, got {d_high}")
+    params = SplitParams(s_low, s_high, sp.boolean("obstacles", False), d_low, d_high,
+                         sp.number("abort_threshold", 0.05, min=0.0),
+                         sp.number("front_half_angle", float(np.pi / 2), min=0.0),
+                         sp.number("corridor_half_width", 0.0, min=0.0))
+    base = node.string("base", "mobile", choices=("mobile", "fixed"))
+    return BaselineResolver(robot, solver, params, base_fixed=base == "fixed",
+                            scale_to_velocity_limits=node.boolean("scale_to_velocity_limits", True),
+                            name=node.string("name", "baseline"))

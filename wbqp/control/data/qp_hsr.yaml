@@ -1,0 +1,40 @@
+# Task-priority QP resolver for the Toyota HSR (SPEC 5; format: docs/qp.md). Units: m, rad, s.
+type: qp
+name: qp
+damping: 1.0e-3          # lambda: cost + lambda^2 ||Wq^-1 qd||^2 (same lambda as the baseline's WDLS)
+# Wq of the WDLS per variable [x, y, yaw, arm_lift, arm_flex, arm_roll, wrist_flex, wrist_roll] (diagonal).
+joint_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+base: free               # free | locked
+backend: daqp-direct     # daqp-direct | qpsolvers:<daqp|proxqp|osqp|quadprog> | placo
+slack_penalty: 1.0e+6     # rho of the infeasibility fallback (slack on the rows)
+tasks:
+  - type: frame          # priority 0: the end-effector twist from the executor
+    priority: 0
+    # the HSR's 5-DOF arm + base give 8 dofs: position rows 1 and orientation rows 0.3 (keeps the hand's
+    # orientation loosely; 0 reproduces the thesis's position-only Wx)
+    Wx: [1.0, 1.0, 1.0, 0.3, 0.3, 0.3]
+    weight: 1.0
+    gain: 0.0            # [1/s]
+  - type: base_orientation   # priority 1: face the reference (the HSR's arm reaches forward)
+    priority: 1
+    weight: 0.2
+    gain: 1.0            # [1/s] on the heading error
+    mode: reference
+    offset: 0.0          # [rad]
+  - type: base_regularization
+    priority: 1
+    weight: 0.3
+    base_weights: [1.0, 1.0, 0.5]
+  - type: posture
+    priority: 1
+    target: home         # the HSR "go" pose
+    weight: 0.1
+    gain: 0.5            # [1/s]
+constraints:
+  velocity: {scale: 1.0, base_axes: true}
+  joint_position: {gain: 0.5}
+  base_obstacles:
+    d_s: 0.05            # [m]
+    d_i: 0.30            # [m]
+    xi: 0.15             # [m/s] (the HSR's base tops out at 0.222 m/s)
+    sectors: 8

@@ -1,0 +1,40 @@
+# Task-priority QP resolver for the KUKA youBot (SPEC 5; format: docs/qp.md). Units: m, rad, s.
+type: qp
+name: qp
+damping: 1.0e-3          # lambda: cost + lambda^2 ||Wq^-1 qd||^2 (same lambda as the baseline's WDLS)
+# Wq of the WDLS, one value per variable [x, y, yaw, arm_joint_1..5] (diagonal; a 8 x 8 list of lists is a full
+# matrix). Larger = that joint is cheaper to move; the QP regularises with Wr = Wq^-1.
+joint_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+base: free               # free | locked (locked: the base is not a variable; the command's base part is 0)
+backend: daqp-direct     # daqp-direct | qpsolvers:<daqp|proxqp|osqp|quadprog> | placo
+slack_penalty: 1.0e+6     # rho of the infeasibility fallback (slack on the rows), [1/(m/s)^2]
+tasks:
+  - type: frame          # priority 0: the end-effector twist from the executor
+    priority: 0
+    # Wx: the WDLS's 6x6 task weight (diagonal here): position rows 1, orientation rows 0 as in the thesis on
+    # the 5-DOF arm (position only). A list of 6 lists gives a full matrix.
+    Wx: [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]
+    weight: 1.0          # scales Wx (cost weight^2)
+    gain: 0.0            # extra pose feedback [1/s] on top of the executor's twist (0: the executor closes the loop)
+  - type: base_regularization   # priority 1: among the solutions of level 0, prefer the arm
+    priority: 1
+    weight: 0.3          # cost 0.09 ||qd_base||^2 [1/(m/s)^2]
+    base_weights: [1.0, 1.0, 0.5]   # x, y [per m/s], yaw [per rad/s]: turning is cheaper than translating
+  - type: posture        # priority 1: joint-centering towards the middle of the limits
+    priority: 1
+    target: center
+    weight: 0.1
+    gain: 0.5            # [1/s]: 50 % of the posture error per second
+  - type: manipulability # priority 1: push away from singular arm configurations
+    priority: 1
+    weight: 1.0
+    gain: 2.0            # [1/s] on (m_min - m)
+    m_min: 0.005         # [m^3]: threshold of the position manipulability sqrt(det(Jv Jv^T))
+constraints:
+  velocity: {scale: 1.0, base_axes: true}   # |qd| <= scale v_max (robot YAML); base x, y limits in base axes
+  joint_position: {gain: 0.5}               # (q_min - q)/dt*gain <= qd <= (q_max - q)/dt*gain
+  base_obstacles:
+    d_s: 0.05            # safety distance [m] footprint -> scanner point
+    d_i: 0.30            # influence distance [m]: rows only for points closer than this
+    xi: 0.20             # damper gain [m/s]: approach speed allowed at d_i, 0 at d_s
+    sectors: 8           # at most one row per 45 degree sector around the base
