@@ -62,23 +62,39 @@ def rectangle_rectangle_sdf(a_center: np.ndarray, a_half: np.ndarray, a_yaw: flo
     minus the penetration depth, -min over the axes n of the overlap min(max_A - min_B, max_B - min_A) of the
     projections on n (exact for convex polygons in 2D).
     """
-    a_c = np.asarray(a_center, dtype=float).reshape(1, 2)
-    a_h = np.asarray(a_half, dtype=float).reshape(1, 2)
-    a_y = np.array([a_yaw], dtype=float)
-    ax, ay = _rect_corners(a_c, a_h, a_y)  # (1, 4)
-    bx, by = _rect_corners(b_center, b_half, b_yaw)  # (m, 4)
-    bcx, bcy, bhx, bhy, byaw = (b_center[:, :1], b_center[:, 1:], b_half[:, :1], b_half[:, 1:], b_yaw[:, None])
-    a_to_b = point_rectangle_sdf(ax, ay, bcx, bcy, bhx, bhy, byaw).min(axis=1)
-    b_to_a = point_rectangle_sdf(bx, by, a_c[0, 0], a_c[0, 1], a_h[0, 0], a_h[0, 1], a_yaw).min(axis=1)
-    separated = np.minimum(a_to_b, b_to_a)
-    overlap = np.full(b_center.shape[0], np.inf)
+    return _rectangle_rectangle_sdf(np.asarray(a_center, dtype=float), np.asarray(a_half, dtype=float), a_yaw,
+                                    _RectangleSet(b_center, b_half, b_yaw))
+
+
+class _RectangleSet:
+    """m rectangles with the quantities :func:`rectangle_rectangle_sdf` needs, computed once."""
+
+    def __init__(self, center: np.ndarray, half: np.ndarray, yaw: np.ndarray):
+        self.cx, self.cy, self.hx, self.hy = center[:, :1], center[:, 1:], half[:, :1], half[:, 1:]
+        self.yaw = yaw[:, None]
+        self.cos, self.sin = np.cos(self.yaw), np.sin(self.yaw)
+        self.x, self.y = _rect_corners(center, half, yaw)  # (m, 4)
+        self.px, self.py = self.cos * self.x + self.sin * self.y, self.cos * self.y - self.sin * self.x
+        self.own_axes = ((self.px.min(axis=1), self.px.max(axis=1)), (self.py.min(axis=1), self.py.max(axis=1)))
+
+
+def _rectangle_rectangle_sdf(a_center: np.ndarray, a_half: np.ndarray, a_yaw: float, b: _RectangleSet
+                             ) -> np.ndarray:
+    """:func:`rectangle_rectangle_sdf` against a precomputed :class:`_RectangleSet`."""
+    ax, ay = _rect_corners(a_center.reshape(1, 2), a_half.reshape(1, 2), np.array([a_yaw]))  # (1, 4)
+    a_to_b = point_rectangle_sdf(ax, ay, b.cx, b.cy, b.hx, b.hy, b.yaw).min(axis=1)
+    b_to_a = point_rectangle_sdf(b.x, b.y, a_center[0], a_center[1], a_half[0], a_half[1], a_yaw).min(axis=1)
     ca, sa = np.cos(a_yaw), np.sin(a_yaw)
-    cb, sb = np.cos(byaw), np.sin(byaw)
-    for nx, ny in ((ca, sa), (-sa, ca), (cb, sb), (-sb, cb)):  # the edge normals of A and of B
-        pa, pb = nx * ax + ny * ay, nx * bx + ny * by  # projections (m or 1, 4)
-        depth = np.minimum(pa.max(axis=1) - pb.min(axis=1), pb.max(axis=1) - pa.min(axis=1))
+    overlap = np.full(b.x.shape[0], np.inf)
+    for nx, ny in ((ca, sa), (-sa, ca)):  # A's edge normals: project B's corners
+        pa, pb = nx * ax + ny * ay, nx * b.x + ny * b.y
+        depth = np.minimum(pa.max() - pb.min(axis=1), pb.max(axis=1) - pa.min())
         np.minimum(overlap, depth, out=overlap)
-    return np.where(overlap > 0.0, -overlap, separated)
+    for (lo, hi), (nx, ny) in zip(b.own_axes, ((b.cos, b.sin), (-b.sin, b.cos))):  # B's normals: project A's
+        pa = nx * ax + ny * ay
+        depth = np.minimum(pa.max(axis=1) - lo, hi - pa.min(axis=1))
+        np.minimum(overlap, depth, out=overlap)
+    return np.where(overlap > 0.0, -overlap, np.minimum(a_to_b, b_to_a))
 
 
 @dataclass(frozen=True)
@@ -105,6 +121,7 @@ class FootprintClearance:
         self.footprint = footprint
         self.band = band
         self.section = scene.cross_section(*band)
+        self._rects = _RectangleSet(self.section.rect_center, self.section.rect_half, self.section.rect_yaw)
 
     def __call__(self, x: float, y: float, yaw: float) -> Clearance:
         """Clearance with ``base_link`` at (x, y [m], yaw [rad]) in the world."""
@@ -118,7 +135,7 @@ class FootprintClearance:
             to_circ = np.hypot(cc[:, 0] - centre[0], cc[:, 1] - centre[1]) - sec.circ_radius - fp.radius
         else:
             hx, hy = fp.size[0] / 2, fp.size[1] / 2
-            to_rect = rectangle_rectangle_sdf(centre, (hx, hy), yaw, rc, rh, sec.rect_yaw)
+            to_rect = _rectangle_rectangle_sdf(centre, np.array([hx, hy]), yaw, self._rects)
             to_circ = point_rectangle_sdf(cc[:, 0], cc[:, 1], centre[0], centre[1], hx, hy, yaw) - sec.circ_radius
         return Clearance(np.concatenate((to_rect, to_circ)), sec.names)
 
