@@ -1,0 +1,163 @@
+"""QP backends: DAQP called directly (the default, fast path) and every installed qpsolvers solver.
+
+A backend solves a :class:`~wbqp.control.qp.problem.QPData` and returns (x, ok). Tolerances are set so that all
+agree to 1e-6 on the resolver's problems (tests/qp): ProxQP with its duality-gap check on, OSQP with tight eps and
+polishing, DAQP and quadprog (active-set, exact up to round-off) with their defaults tightened.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Protocol
+
+import numpy as np
+
+from wbqp.control.qp.problem import QPData
+from wbqp.errors import InputError
+
+#: DAQP's "infinite" bound (it treats |b| >= 1e30 as no bound).
+DAQP_INF = 1e30
+
+#: Settings per qpsolvers solver so that their solutions agree to 1e-6 (SPEC 5; FACTS: ProxQP needs its
+#: duality-gap check, OSQP's default eps 1e-3 leaves limits violated).
+QPSOLVERS_SETTINGS: dict[str, dict] = {
+    "daqp": {"primal_tol": 1e-10},
+    # The resolver's QPs are badly conditioned (curvature lambda^2 = 1e-6 in the task's null space): an error e in
+    # the optimality conditions moves x by e / lambda^2, so the first-order solvers need e ~ 1e-13 for 1e-6 in x.
+    # ProxQP also flags some of these feasible problems as primal infeasible after one iteration; its "closest
+    # primal feasible" mode solves them (every result is checked against the constraints).
+    "proxqp": {"eps_abs": 1e-13, "eps_rel": 0.0, "check_duality_gap": True, "eps_duality_gap_abs": 1e-13,
+               "eps_duality_gap_rel": 0.0, "max_iter": 10000, "primal_infeasibility_solving": True},
+    # OSQP: ADMM to 1e-10 then its active-set polishing with refinement gives the exact solution.
+    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 400000, "polishing": True, "polish_refine_iter": 10,
+             "verbose": False},
+    "quadprog": {},
+    "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
+    "highs": {},
+    "cvxopt": {"abstol": 1e-10, "reltol": 1e-10, "feastol": 1e-10},
+    "ecos": {"abstol": 1e-10, "reltol": 1e-10, "feastol": 1e-10},
+    "scs": {"eps_abs": 1e-10, "eps_rel": 1e-10},
+    "piqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
+}
+
+
+class Backend(Protocol):
+    name: str
+
+    def solve(self, qp: QPData) -> tuple[np.ndarray, bool]:
+        """(x, ok): ok False when the solver reports infeasibility or failure (x is then meaningless)."""
+
+
+class DaqpDirect:
+    """DAQP without the qpsolvers layer: one ``daqp.Model`` per problem shape, updated in place each tick (its
+    workspace is allocated once; the previous active set is its warm start). Bounds beyond +-1e30 are none."""
+
+    name = "daqp-direct"
+
+    def __init__(self, primal_tol: float = 1e-10):
+        import daqp
+
+        self._daqp = daqp
+        self.primal_tol = primal_tol
+        self._models: dict[tuple[int, int], object] = {}
+        self._bufs: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
+
+    def reset(self) -> None:
+        """Forget warm starts."""
+        self._models.clear()
+
+    def solve(self, qp: QPData) -> tuple[np.ndarray, bool]:
+        n, m = qp.n, qp.C.shape[0]
+        key = (n, m)
+        bufs = self._bufs.get(key)
+        if bufs is None:  # a problem without rows gets one empty row (0 x <= inf): DAQP's update needs one
+            mm = max(m, 1)
+            bufs = self._bufs[key] = (np.full(n + mm, DAQP_INF), np.full(n + mm, -DAQP_INF),
+                                      np.zeros(n + mm, dtype=np.int32), np.zeros((mm, n)))
+        bu, bl, sense, C0 = bufs
+        np.clip(qp.ub, -DAQP_INF, DAQP_INF, out=bu[:n])
+        np.clip(qp.lb, -DAQP_INF, DAQP_INF, out=bl[:n])
+        if m:
+            np.clip(qp.cu, -DAQP_INF, DAQP_INF, out=bu[n:])
+            np.clip(qp.cl, -DAQP_INF, DAQP_INF, out=bl[n:])
+        C = qp.C if m else C0
+        model = self._models.get(key)
+        if model is None:
+            model = self._daqp.Model()
+            model.setup(qp.H, qp.f, C, bu, bl, sense)
+            s = model.settings
+            s["primal_tol"] = self.primal_tol
+            model.settings = s
+            self._models[key] = model
+        else:
+            model.update(H=qp.H, f=qp.f, A=C, bupper=bu, blower=bl)
+        x, _, flag, _ = model.solve()
+        if flag < 0:  # a failed solve can leave a bad working set: start the next one cold
+            del self._models[key]
+        return x, flag >= 0
+
+
+class QpsolversBackend:
+    """Any solver of qpsolvers (``solver`` a name of ``qpsolvers.available_solvers``) with the agreement settings
+    of :data:`QPSOLVERS_SETTINGS`. Two-sided rows become G x <= h rows; infinite bounds are dropped. A result that
+    violates the constraints by more than ``feasibility_tol`` counts as a failure."""
+
+    def __init__(self, solver: str):
+        import qpsolvers
+
+        if solver not in qpsolvers.available_solvers:
+            raise InputError(f"qpsolvers backend '{solver}' is not installed "
+                             f"(installed: {', '.join(qpsolvers.available_solvers)})")
+        self._solve_problem, self._Problem = qpsolvers.solve_problem, qpsolvers.Problem
+        self.solver = solver
+        self.name = f"qpsolvers:{solver}"
+        self.settings = dict(QPSOLVERS_SETTINGS.get(solver, {}))
+        self.feasibility_tol = 1e-6
+
+    def reset(self) -> None:
+        """No state."""
+
+    def solve(self, qp: QPData) -> tuple[np.ndarray, bool]:
+        up = np.isfinite(qp.cu)
+        lo = np.isfinite(qp.cl)
+        G = np.vstack([qp.C[up], -qp.C[lo]]) if qp.C.shape[0] else None
+        h = np.concatenate([qp.cu[up], -qp.cl[lo]]) if qp.C.shape[0] else None
+        if G is not None and G.shape[0] == 0:
+            G = h = None
+        bl = np.isfinite(qp.lb)
+        bu = np.isfinite(qp.ub)
+        lb = ub = None
+        if np.all(bl) and np.all(bu):
+            lb, ub = qp.lb, qp.ub
+        elif np.any(bl) or np.any(bu):  # partial bounds as rows
+            eye = np.eye(qp.n)
+            rows = [eye[bu], -eye[bl]]
+            rhs = [qp.ub[bu], -qp.lb[bl]]
+            if G is not None:
+                rows.insert(0, G)
+                rhs.insert(0, h)
+            G, h = np.vstack(rows), np.concatenate(rhs)
+        with warnings.catch_warnings():  # failures are reported through ok, not as warnings
+            warnings.simplefilter("ignore")
+            sol = self._solve_problem(self._Problem(qp.H, qp.f, G, h, lb=lb, ub=ub), solver=self.solver,
+                                      **self.settings)
+        x = sol.x
+        if x is None or not np.all(np.isfinite(x)) or qp.max_violation(x) > self.feasibility_tol:
+            return np.zeros(qp.n), False
+        return np.asarray(x, dtype=float), True
+
+
+def installed_qpsolvers() -> list[str]:
+    """Names of the installed qpsolvers solvers that take dense problems (sorted)."""
+    import qpsolvers
+
+    return sorted(s for s in qpsolvers.available_solvers if s in QPSOLVERS_SETTINGS)
+
+
+def make_backend(name: str) -> Backend:
+    """``daqp-direct`` (default) or ``qpsolvers:<solver>``."""
+    if name == "daqp-direct":
+        return DaqpDirect()
+    if name.startswith("qpsolvers:"):
+        return QpsolversBackend(name.split(":", 1)[1])
+    raise InputError(f"unknown QP backend {name!r}; expected 'daqp-direct', 'qpsolvers:<solver>' or 'placo'")

@@ -1,0 +1,62 @@
+"""One QP of the resolver and the assembly of its data (SPEC 5).
+
+Every backend solves the same form::
+
+    minimise   1/2 x^T H x + f^T x
+    subject to lb <= x <= ub                 (simple bounds, -inf / +inf allowed)
+               cl <= C x <= cu               (general rows, -inf / +inf allowed)
+
+For a priority level with tasks k: H = sum_k A_k^T A_k + lambda^2 Wr^T Wr, f = -sum_k A_k^T b_k, where
+(A_k, b_k) = (W_k J_k, W_k v_k) are the tasks' weighted rows, so the cost is sum_k ||W_k (J_k qd - v_k)||^2 plus
+the damping lambda^2 ||Wr qd||^2 (times 1/2). Wr = Wq^-1 for the WDLS's joint weight Wq (docs/qp.md: "mirror").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class QPData:
+    """min 1/2 x'Hx + f'x s.t. lb <= x <= ub, cl <= C x <= cu (see the module docstring)."""
+
+    H: np.ndarray
+    f: np.ndarray
+    lb: np.ndarray
+    ub: np.ndarray
+    C: np.ndarray
+    cl: np.ndarray
+    cu: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.f.shape[0]
+
+    def max_violation(self, x: np.ndarray) -> float:
+        """Largest violation of the bounds and rows by x (0 when feasible)."""
+        v = max(float(np.max(self.lb - x, initial=0.0)), float(np.max(x - self.ub, initial=0.0)))
+        if self.C.shape[0]:
+            Cx = self.C @ x
+            v = max(v, float(np.max(self.cl - Cx, initial=0.0)), float(np.max(Cx - self.cu, initial=0.0)))
+        return v
+
+
+def accumulate_cost(objectives: list, H: np.ndarray, f: np.ndarray, tmp: np.ndarray) -> None:
+    """H += sum A^T A, f -= sum A^T b over the (A, b) rows of ``objectives`` (in place; ``tmp`` is n x n)."""
+    for A, b in objectives:
+        np.matmul(A.T, A, out=tmp)
+        H += tmp
+        f -= A.T @ b
+
+
+def intersect_bounds(lo: np.ndarray, hi: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """Intersect [lo, hi] with [lower, upper] in place, by precedence: the new interval is clipped into the current
+    one, so where they do not meet it collapses onto the current interval's nearer end (the earlier constraint
+    wins). Returns True when the two did not meet somewhere (a conflict the resolver reports as degraded)."""
+    conflict = bool(np.any(lower > hi) or np.any(upper < lo))
+    new_lo = np.clip(lower, lo, hi)
+    np.clip(upper, lo, hi, out=hi)
+    lo[:] = new_lo
+    return conflict

@@ -1,0 +1,45 @@
+"""Base orientation task (SPEC 5): turn the base towards the end-effector reference."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from wbqp.errors import InputError
+from wbqp.tasks.base import Objective, TickContext
+
+
+def wrap_angle(a: float) -> float:
+    """a wrapped to [-pi, pi) [rad]."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def heading_to(q: np.ndarray, target_xy: np.ndarray, offset: float) -> float:
+    """Yaw [rad] that points the base's x axis at ``target_xy`` (world), plus ``offset`` (e.g. pi/2 for an arm that
+    reaches sideways)."""
+    return math.atan2(target_xy[1] - q[1], target_xy[0] - q[0]) + offset
+
+
+class BaseOrientationTask:
+    """cost = weight^2 (yawdot - gain wrap(yaw_des - yaw))^2, yaw_des = :func:`heading_to` the reference position
+    (``mode: reference``) or a fixed ``yaw`` [rad] (``mode: fixed``); ``gain`` [1/s]."""
+
+    def __init__(self, robot, cols: slice, *, weight: float = 1.0, gain: float = 1.0, mode: str = "reference",
+                 yaw: float = 0.0, offset: float = 0.0, priority: int = 1, name: str = "base_orientation"):
+        if (cols.start or 0) != 0:
+            raise InputError(f"task {name}: the base is locked, a base task has no variable to act on")
+        if mode not in ("reference", "fixed"):
+            raise InputError(f"task {name}: mode must be 'reference' or 'fixed', got {mode!r}")
+        self.name, self.priority, self.weight, self.gain = name, int(priority), float(weight), float(gain)
+        self.mode, self.yaw, self.offset = mode, float(yaw), float(offset)
+        n = len(range(*cols.indices(robot.nv)))
+        self._A = np.zeros((1, n))
+        self._A[0, 2] = self.weight
+        self._b = np.zeros(1)
+
+    def objective(self, ctx: TickContext) -> Objective:
+        q = ctx.q
+        yaw_des = heading_to(q, ctx.inp.x_ref, self.offset) if self.mode == "reference" else self.yaw
+        self._b[0] = self.weight * self.gain * wrap_angle(yaw_des - q[2])
+        return Objective(self._A, self._b)

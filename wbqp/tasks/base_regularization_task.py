@@ -1,0 +1,31 @@
+"""Base regularisation task (SPEC 5): penalises base motion so that the arm moves first."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbqp.errors import InputError
+from wbqp.tasks.base import Objective, TickContext
+
+
+class BaseRegularizationTask:
+    """cost = weight^2 || diag(w) qd_base ||^2, qd_base = [xdot, ydot, yawdot] (world axes) [m/s, rad/s].
+
+    ``base_weights`` w (3,) weigh translation and rotation separately (default 1, 1, 1).
+    """
+
+    def __init__(self, robot, cols: slice, *, weight: float = 1.0, base_weights: np.ndarray | None = None,
+                 priority: int = 1, name: str = "base"):
+        if (cols.start or 0) != 0:
+            raise InputError(f"task {name}: the base is locked, a base task has no variable to act on")
+        self.name, self.priority, self.weight = name, int(priority), float(weight)
+        w = np.ones(3) if base_weights is None else np.asarray(base_weights, dtype=float)
+        if w.shape != (3,):
+            raise InputError(f"task {name}: base_weights needs 3 values, got {w.size}")
+        n = len(range(*cols.indices(robot.nv)))
+        self._A = np.zeros((3, n))
+        self._A[np.arange(3), np.arange(3)] = self.weight * w
+        self._b = np.zeros(3)
+
+    def objective(self, ctx: TickContext) -> Objective:
+        return Objective(self._A, self._b)

@@ -1,0 +1,57 @@
+"""End-effector frame task with the WDLS's 6 x 6 task-space weight Wx (SPEC 5, mirrors SPEC 4.1)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from wbqp.errors import InputError
+from wbqp.tasks.base import Objective, TickContext
+
+
+def frame_task_velocity(twist: np.ndarray, gain: float, p: np.ndarray, R: np.ndarray, p_ref: np.ndarray,
+                        R_ref: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Desired frame twist v = twist + gain [p_ref - p; log3(R_ref R^T)] (world axes, at the frame origin).
+
+    ``twist`` is the executor's desired twist [m/s; rad/s]; ``gain`` [1/s] adds pose feedback on top of it (0 in the
+    shipped configs: the executor already closes the loop, and the WDLS mirror needs v = twist exactly).
+    """
+    out[:] = twist
+    if gain != 0.0:
+        out[:3] += gain * (p_ref - p)
+        out[3:] += gain * pin.log3(R_ref @ R.T)
+    return out
+
+
+class FrameTask:
+    """cost = weight^2 || Wx (J qd - v) ||^2, J the world-aligned 6 x n Jacobian of ``frame`` [v; w].
+
+    ``Wx`` is the same 6 x 6 task-space weight as the WDLS's (full or diagonal; a zero row drops that component,
+    e.g. orientation rows 0 on a 5-DOF arm); ``v`` from :func:`frame_task_velocity`.
+    """
+
+    def __init__(self, robot, cols: slice, Wx: np.ndarray, *, frame: str | None = None, weight: float = 1.0,
+                 gain: float = 0.0, priority: int = 0, name: str = "ee"):
+        Wx = np.asarray(Wx, dtype=float)
+        if Wx.shape != (6, 6) or not np.all(np.isfinite(Wx)):
+            raise InputError(f"task {name}: Wx must be a finite 6 x 6 matrix, got shape {Wx.shape}")
+        self.name, self.priority, self.gain = name, int(priority), float(gain)
+        self.frame = frame or robot.tool_frame
+        self.fid = robot.frame_id(self.frame)
+        self.cols = cols
+        self.Wx = Wx
+        self.weight = float(weight)
+        self.W = self.weight * Wx
+        n = len(range(*cols.indices(robot.nv)))
+        self._A = np.zeros((6, n))
+        self._b = np.zeros(6)
+        self._v = np.zeros(6)
+
+    def objective(self, ctx: TickContext) -> Objective:
+        robot, inp = ctx.robot, ctx.inp
+        J = robot.frame_jacobian_cached(self.fid)
+        M = robot.frame_placement_cached(self.fid)
+        v = frame_task_velocity(inp.twist, self.gain, M.translation, M.rotation, inp.x_ref, inp.R_ref, self._v)
+        np.matmul(self.W, J[:, self.cols], out=self._A)
+        np.matmul(self.W, v, out=self._b)
+        return Objective(self._A, self._b)

@@ -1,0 +1,38 @@
+"""Joint position limits as velocity bounds (SPEC 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbqp.tasks.base import Bounds, TickContext
+
+
+def position_limit_bounds(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, dt: float, gain: float,
+                          lower: np.ndarray, upper: np.ndarray) -> Bounds:
+    """(q_min - q) / dt * gain <= qd <= (q_max - q) / dt * gain, into ``lower``/``upper`` (inf for unbounded
+    joints). ``gain`` in (0, 1]: the fraction of the remaining range that one tick may use."""
+    k = gain / dt
+    np.subtract(q_min, q, out=lower)
+    lower *= k
+    np.subtract(q_max, q, out=upper)
+    upper *= k
+    return Bounds(lower, upper)
+
+
+class JointPositionLimit:
+    """Position limits of the arm joints (base positions are unbounded) as velocity bounds
+    (:func:`position_limit_bounds`). A joint found outside its limits (sensor noise) gets a bound that pushes it
+    back inside; the resolver intersects it with the velocity limit (see ``docs/qp.md``, fallbacks)."""
+
+    def __init__(self, robot, cols: slice, *, gain: float = 0.5, name: str = "joint_position"):
+        self.name, self.gain = name, float(gain)
+        self.cols = cols
+        self.q_min = robot.q_lower[cols].copy()
+        self.q_max = robot.q_upper[cols].copy()
+        n = self.q_min.shape[0]
+        self._lo = np.zeros(n)
+        self._hi = np.zeros(n)
+
+    def bounds(self, ctx: TickContext) -> Bounds:
+        return position_limit_bounds(ctx.q[self.cols], self.q_min, self.q_max, ctx.dt, self.gain, self._lo,
+                                     self._hi)

@@ -1,0 +1,71 @@
+"""Manipulability task (SPEC 5): a gradient step that keeps the arm away from singular configurations."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbqp.tasks.base import Objective, TickContext
+
+
+def manipulability_and_gradient(Jv: np.ndarray, Jw: np.ndarray, eps: float = 1e-12) -> tuple[float, np.ndarray]:
+    """Yoshikawa manipulability m = sqrt(det(Jv Jv^T)) of the arm's position Jacobian and its gradient dm/dq.
+
+    ``Jv``, ``Jw`` (3, n_arm): world-aligned linear and angular columns of the arm joints at the frame point p,
+    in chain order. A revolute joint has a unit axis z_j = Jw[:, j]; a prismatic one has Jw[:, j] = 0 and the axis
+    Jv[:, j]. The derivative of column j with respect to joint i (serial chain) is::
+
+        dJv_j/dq_i = z_i x Jv_j   (i <= j, i revolute)        dJv_j/dq_i = z_j x Jv_i   (i > j, j revolute)
+
+    and 0 otherwise (a prismatic joint turns nothing). With M = Jv Jv^T,
+    dm/dq_i = m tr(M^-1 (dJv/dq_i) Jv^T) = m sum(dJv/dq_i * (M^-1 Jv)).
+    Units: m in m^3 per rad^3 for three revolute joints; gradient in m per rad.
+    """
+    n = Jv.shape[1]
+    M = Jv @ Jv.T
+    det = max(float(np.linalg.det(M)), 0.0)
+    m = float(np.sqrt(det))
+    if m < eps:
+        return m, np.zeros(n)
+    K = np.linalg.solve(M, Jv)  # (3, n)
+    rev = np.linalg.norm(Jw, axis=0) > 0.5
+    Z = Jw.T  # (n, 3) axes of revolute joints
+    # D[i, j] = dJv_j / dq_i (n, n, 3)
+    upper = np.cross(Z[:, None, :], Jv.T[None, :, :])  # z_i x Jv_j
+    lower = np.cross(Z[None, :, :], Jv.T[:, None, :])  # z_j x Jv_i
+    i_le_j = np.triu(np.ones((n, n), dtype=bool))
+    D = np.where((i_le_j & rev[:, None])[:, :, None], upper, 0.0)
+    D += np.where((~i_le_j & rev[None, :])[:, :, None], lower, 0.0)
+    grad = m * np.einsum("ija,aj->i", D, K)
+    return m, grad
+
+
+class ManipulabilityTask:
+    """cost = weight^2 (grad_m^T qd_arm - gain max(0, m_min - m))^2 while m < m_min, else no cost.
+
+    Below the threshold ``m_min`` the task asks the manipulability to grow at rate gain (m_min - m) [1/s] along its
+    gradient (:func:`manipulability_and_gradient`, arm joints, position rows of ``frame``); above it the row is zero.
+    """
+
+    def __init__(self, robot, cols: slice, *, frame: str | None = None, weight: float = 1.0, gain: float = 1.0,
+                 m_min: float = 0.01, priority: int = 1, name: str = "manipulability"):
+        self.name, self.priority = name, int(priority)
+        self.weight, self.gain, self.m_min = float(weight), float(gain), float(m_min)
+        self.fid = robot.frame_id(frame or robot.tool_frame)
+        self.cols = cols
+        n = len(range(*cols.indices(robot.nv)))
+        self._off = 3 - (cols.start or 0)
+        self._A = np.zeros((1, n))
+        self._b = np.zeros(1)
+        self.m = 0.0
+
+    def objective(self, ctx: TickContext) -> Objective:
+        J = ctx.robot.frame_jacobian_cached(self.fid)
+        m, grad = manipulability_and_gradient(J[:3, 3:], J[3:, 3:])
+        self.m = m
+        if m < self.m_min:
+            self._A[0, self._off:] = self.weight * grad
+            self._b[0] = self.weight * self.gain * (self.m_min - m)
+        else:
+            self._A[:] = 0.0
+            self._b[0] = 0.0
+        return Objective(self._A, self._b)

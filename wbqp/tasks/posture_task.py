@@ -1,0 +1,53 @@
+"""Posture (joint-centering) task (SPEC 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbqp.errors import InputError
+from wbqp.tasks.base import Objective, TickContext
+
+
+def posture_target(robot, target: str | np.ndarray) -> np.ndarray:
+    """The arm target (n_arm,): ``"center"`` = midpoint of each joint's limits (0 for an unbounded joint), a named
+    configuration of the robot (``"home"``...), or explicit values [rad or m]."""
+    if isinstance(target, str):
+        if target == "center":
+            lo, hi = robot.q_lower[3:], robot.q_upper[3:]
+            finite = np.isfinite(lo) & np.isfinite(hi)
+            return np.where(finite, 0.5 * (np.where(finite, lo, 0.0) + np.where(finite, hi, 0.0)), 0.0)
+        return robot.named_configuration(target)[3:].copy()
+    arr = np.asarray(target, dtype=float)
+    if arr.shape != (robot.n_arm,):
+        raise InputError(f"posture target: expected {robot.n_arm} arm joint values, got {arr.size}")
+    return arr
+
+
+class PostureTask:
+    """cost = weight^2 || diag(w) (qd_arm - gain (q_target - q_arm)) ||^2 over the arm joints.
+
+    ``gain`` [1/s] pulls the arm towards ``q_target`` (joint-centering with the limits' midpoint); ``joint_weights``
+    w (n_arm,) scale each joint's row (default 1).
+    """
+
+    def __init__(self, robot, cols: slice, *, target: str | np.ndarray = "center", weight: float = 1.0,
+                 gain: float = 1.0, joint_weights: np.ndarray | None = None, priority: int = 1,
+                 name: str = "posture"):
+        self.name, self.priority = name, int(priority)
+        self.gain, self.weight = float(gain), float(weight)
+        self.q_target = posture_target(robot, target)
+        w = np.ones(robot.n_arm) if joint_weights is None else np.asarray(joint_weights, dtype=float)
+        if w.shape != (robot.n_arm,):
+            raise InputError(f"task {name}: joint_weights needs {robot.n_arm} values, got {w.size}")
+        self._w = self.weight * w
+        n = len(range(*cols.indices(robot.nv)))
+        off = 3 - (cols.start or 0)  # column of the first arm joint
+        self._A = np.zeros((robot.n_arm, n))
+        self._A[np.arange(robot.n_arm), off + np.arange(robot.n_arm)] = self._w
+        self._b = np.zeros(robot.n_arm)
+        self._wg = self._w * self.gain
+
+    def objective(self, ctx: TickContext) -> Objective:
+        np.subtract(self.q_target, ctx.q[3:], out=self._b)
+        self._b *= self._wg
+        return Objective(self._A, self._b)

@@ -1,0 +1,56 @@
+"""Joint and base velocity limits (SPEC 5)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from wbqp.tasks.base import Bounds, Inequality, TickContext
+
+
+class JointVelocityLimit:
+    """|qd_j| <= scale v_max_j for every variable whose limit is not expressed elsewhere: the arm joints and the base
+    yaw rate (bounds). With ``base_axes`` the base translation limits are rows in base axes
+    (:class:`BaseVelocityLimit`) and only yaw is bounded here; otherwise |xdot|, |ydot| are bounded in world axes."""
+
+    def __init__(self, robot, cols: slice, *, scale: float = 1.0, base_axes: bool = True,
+                 name: str = "joint_velocity"):
+        self.name = name
+        vmax = scale * robot.v_max[cols]
+        if (cols.start or 0) == 0 and base_axes:
+            vmax = vmax.copy()
+            vmax[:2] = np.inf
+        self._lo = -vmax
+        self._hi = vmax.copy()
+
+    def bounds(self, ctx: TickContext) -> Bounds:
+        return Bounds(self._lo, self._hi)
+
+
+def base_velocity_rows(yaw: float, vx_max: float, vy_max: float, G: np.ndarray, h: np.ndarray) -> Inequality:
+    """Base translation limits in ``base_link`` axes as rows on the world-axis velocity (xdot, ydot):
+    |c xdot + s ydot| <= vx_max, |-s xdot + c ydot| <= vy_max, c = cos(yaw), s = sin(yaw) (what a base driver and the
+    simulator saturate). Writes the 4 rows into columns 0, 1 of ``G`` (4, n) and into ``h`` (4,)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    G[0, 0], G[0, 1], G[1, 0], G[1, 1] = c, s, -c, -s
+    G[2, 0], G[2, 1], G[3, 0], G[3, 1] = -s, c, s, -c
+    h[0] = h[1] = vx_max
+    h[2] = h[3] = vy_max
+    return Inequality(G, h)
+
+
+class BaseVelocityLimit:
+    """Base translation limits in base axes (:func:`base_velocity_rows`), scaled by ``scale``."""
+
+    max_rows = 4
+
+    def __init__(self, robot, cols: slice, *, scale: float = 1.0, name: str = "base_velocity"):
+        self.name = name
+        n = len(range(*cols.indices(robot.nv)))
+        self.vx_max, self.vy_max = scale * robot.v_max[0], scale * robot.v_max[1]
+        self._G = np.zeros((4, n))
+        self._h = np.zeros(4)
+
+    def inequality(self, ctx: TickContext) -> Inequality:
+        return base_velocity_rows(float(ctx.q[2]), self.vx_max, self.vy_max, self._G, self._h)
