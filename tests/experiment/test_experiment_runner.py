@@ -53,7 +53,7 @@ def _valid(p: Path) -> bool:
 def _records(runs: Path, jobs) -> list[RunRecord]:
     out = []
     for j in jobs:
-        rec = RunRecord("fake", "bot", j.controller, j.primitive, j.goal, j.trial, j.seed)
+        rec = RunRecord("fake", "bot", j.controller, j.primitive, j.goal + 1, j.trial, j.seed)
         reason = read_failure(runs / f"{j.name}.failed.json")
         if reason is not None:
             rec.failed, rec.reason = True, reason
@@ -80,7 +80,7 @@ def test_failure_recorded_sweep_continues_and_resume_skips_finished(tmp_path: Pa
     FakeExperiment.calls = []
     stats = run_sweep(jobs[:5], runs, _build, (), workers=1, validate=_valid, stream=io.StringIO())
     assert stats.ran == 5 and stats.failed == 1
-    assert "solver exploded" in read_failure(runs / "bad__p__g1__t00.failed.json")
+    assert "solver exploded" in read_failure(runs / "bad__p__g2__t00.failed.json")
     # "interrupted" after 5 jobs; a half-written file from the crash must not count as finished
     (runs / f"{jobs[5].name}.npz").write_bytes(b"garbage")
     FakeExperiment.calls = []
@@ -99,7 +99,7 @@ def test_parallel_sweep_gives_the_same_summary_bytes(tmp_path: Path) -> None:
     assert texts[0] == texts[1]
     lines = texts[0].splitlines()
     assert lines[0].startswith("experiment,robot,controller,primitive,goal,trials,failures,success_rate")
-    bad_g1 = next(line for line in lines if line.startswith("fake,bot,bad,p,1,"))
+    bad_g1 = next(line for line in lines if line.startswith("fake,bot,bad,p,2,"))
     assert bad_g1.split(",")[5:8] == ["3", "3", "0"]  # 3 trials, 3 failures, success 0
 
 

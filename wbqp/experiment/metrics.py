@@ -9,6 +9,7 @@ a ratio. Keys the metrics read beyond the required run-file keys (the sweep writ
 key                       shape       meaning
 ========================  ==========  ===================================================================
 ``planned_path``          (M, 3)      planned tool path (the DMP rollout), odom frame = world at t = 0 [m]
+                                      (``path_planned`` is read when ``planned_path`` is absent)
 ``path_demo``             (K, 3)      demonstrated path mapped to the same frame [m]
 ``goal``                  (3,)        goal of the primitive [m]
 ``q_min``, ``q_max``      (nq,)       joint position limits (base entries +-inf)
@@ -189,6 +190,8 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
     finite = bool(np.all(np.isfinite(q_true)) and np.all(np.isfinite(ee_true)))
     m["finite"] = float(finite)
     planned = _get(run, "planned_path")
+    if planned is None:
+        planned = _get(run, "path_planned")
     demo = _get(run, "path_demo")
     goal = _get(run, "goal")
     for name, ref in (("path", planned), ("demo", demo)):

@@ -31,7 +31,8 @@ from wbqp.io import write_json_atomic
 
 @dataclass(frozen=True)
 class Job:
-    """One run of one controller on one (primitive, goal, trial)."""
+    """One run of one controller on one (primitive, goal, trial); ``goal`` is the 0-based index (file names and
+    tables number goals from 1, as the thesis does: g1..g5)."""
 
     controller: str
     primitive: str
@@ -42,7 +43,7 @@ class Job:
 
     @property
     def name(self) -> str:
-        return f"{self.controller}__{self.primitive}__g{self.goal}__t{self.trial:02d}"
+        return f"{self.controller}__{self.primitive}__g{self.goal + 1}__t{self.trial:02d}"
 
 
 def job_seed(seed: int, primitive_index: int, goal: int, trial: int) -> int:
@@ -75,21 +76,24 @@ def failure_path(runs_dir: Path, job: Job) -> Path:
     return runs_dir / f"{job.name}.failed.json"
 
 
-def read_failure(path: Path) -> str | None:
-    """The recorded reason of a failed job, or None when the file is absent or unreadable."""
+def read_failure(path: Path, token: str = "") -> str | None:
+    """The recorded reason of a failed job, or None when the file is absent, unreadable or was written for another
+    configuration (its ``token`` differs)."""
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return None
-    return str(data.get("reason", "")) if isinstance(data, dict) else None
+    if not isinstance(data, dict) or data.get("token", "") != token:
+        return None
+    return str(data.get("reason", ""))
 
 
-def is_finished(runs_dir: Path, job: Job, validate: Callable[[Path], bool]) -> bool:
-    """True when the job has a valid run file or a failure record."""
+def is_finished(runs_dir: Path, job: Job, validate: Callable[[Path], bool], token: str = "") -> bool:
+    """True when the job has a valid run file or a failure record of the same configuration ``token``."""
     p = run_path(runs_dir, job)
     if p.is_file() and validate(p):
         return True
-    return read_failure(failure_path(runs_dir, job)) is not None
+    return read_failure(failure_path(runs_dir, job), token) is not None
 
 
 @dataclass
@@ -104,12 +108,13 @@ class JobOutcome:
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(build: Callable[..., Any], build_args: tuple, runs_dir: str) -> None:
+def _init_worker(build: Callable[..., Any], build_args: tuple, runs_dir: str, token: str) -> None:
     _WORKER["exp"] = build(*build_args)
     _WORKER["runs_dir"] = Path(runs_dir)
+    _WORKER["token"] = token
 
 
-def execute_job(exp: Any, job: Job, runs_dir: Path) -> JobOutcome:
+def execute_job(exp: Any, job: Job, runs_dir: Path, token: str = "") -> JobOutcome:
     """Run one job with ``exp.run_job(job, path)`` (which writes the run file); an exception becomes a failure
     record. Never raises except for KeyboardInterrupt/SystemExit."""
     t0 = time.perf_counter()
@@ -118,12 +123,13 @@ def execute_job(exp: Any, job: Job, runs_dir: Path) -> JobOutcome:
         return JobOutcome(job, True, "", time.perf_counter() - t0)
     except Exception as exc:  # noqa: BLE001 - a failed run is data, the sweep goes on
         reason = f"{type(exc).__name__}: {exc}"
-        write_json_atomic(failure_path(runs_dir, job), {"job": job.name, "reason": reason, "seed": job.seed})
+        write_json_atomic(failure_path(runs_dir, job),
+                          {"job": job.name, "reason": reason, "seed": job.seed, "token": token})
         return JobOutcome(job, False, reason, time.perf_counter() - t0)
 
 
 def _worker_run(job: Job) -> JobOutcome:
-    return execute_job(_WORKER["exp"], job, _WORKER["runs_dir"])
+    return execute_job(_WORKER["exp"], job, _WORKER["runs_dir"], _WORKER["token"])
 
 
 class Progress:
@@ -175,27 +181,28 @@ class SweepStats:
 
 
 def run_sweep(jobs: Sequence[Job], runs_dir: Path, build: Callable[..., Any], build_args: tuple,
-              workers: int = 1, validate: Callable[[Path], bool] | None = None,
+              workers: int = 1, validate: Callable[[Path], bool] | None = None, token: str = "",
               progress: bool = True, stream: TextIO | None = None) -> SweepStats:
     """Run every unfinished job; ``build(*build_args)`` makes the experiment object in each process (it must be
-    importable at module level for spawn); ``validate(path)`` says whether a run file is complete."""
+    importable at module level for spawn); ``validate(path)`` says whether a run file is complete and belongs to
+    this configuration; ``token`` identifies the configuration in failure records."""
     runs_dir.mkdir(parents=True, exist_ok=True)
     check = validate if validate is not None else (lambda p: p.is_file())
-    todo = [j for j in jobs if not is_finished(runs_dir, j, check)]
+    todo = [j for j in jobs if not is_finished(runs_dir, j, check, token)]
     bar = Progress(len(todo), stream) if progress and todo else None
     t0 = time.perf_counter()
     failed = 0
     if workers <= 1 or len(todo) <= 1:
         exp = build(*build_args) if todo else None
         for job in todo:
-            out = execute_job(exp, job, runs_dir)
+            out = execute_job(exp, job, runs_dir, token)
             failed += not out.ok
             if bar:
                 bar.update(out.ok)
     else:
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
         ctx = mp.get_context(method)
-        with ctx.Pool(workers, initializer=_init_worker, initargs=(build, build_args, str(runs_dir))) as pool:
+        with ctx.Pool(workers, initializer=_init_worker, initargs=(build, build_args, str(runs_dir), token)) as pool:
             for out in pool.imap_unordered(_worker_run, todo, chunksize=1):
                 failed += not out.ok
                 if bar:

@@ -1,0 +1,71 @@
+"""``wbqp compare``: run every controller of an experiment on the same references and noise, write the tables,
+the report and the figures (docs/experiment.md)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from wbqp.cli import add_json_flag
+
+    p = subparsers.add_parser(
+        "compare", help="compare controllers on an experiment (summary.csv, report.md, figures, run files)",
+        description="Run every controller x primitive x goal x trial of EXPERIMENT.yaml with the same references "
+                    "and noise seeds, in parallel, resumable; write DIR/summary.csv, runs.csv, timing.csv, "
+                    "report.md, *.png and runs/*.npz, and print the table.")
+    p.add_argument("experiment", help="experiment YAML (see experiments/)")
+    p.add_argument("--out", required=True, help="output folder (re-running resumes: finished runs are kept)")
+    p.add_argument("--trials", type=int, default=None, help="trials per goal (default: the YAML's compare.trials)")
+    p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
+    p.add_argument("--seed", type=int, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
+    p.add_argument("--controllers", default=None,
+                   help="comma-separated controller names or YAML paths (default: the YAML's controllers)")
+    p.add_argument("--primitives", default=None, help="comma-separated primitive names (default: all)")
+    p.add_argument("--goals", default=None, help="comma-separated goal numbers, from 1 (default: all)")
+    p.add_argument("--no-slip", action="store_true", help="switch the base slip off")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--html", action="store_true", help="also write one meshcat HTML per primitive and goal")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_json_flag(p)
+    p.set_defaults(func=_compare)
+
+
+def _csv(text: str | None) -> tuple[str, ...] | None:
+    if text is None:
+        return None
+    items = tuple(s.strip() for s in text.split(",") if s.strip())
+    return items or None
+
+
+def _goals(text: str | None) -> tuple[int, ...] | None:
+    from wbqp.errors import InputError
+
+    items = _csv(text)
+    if items is None:
+        return None
+    try:
+        return tuple(int(s) for s in items)
+    except ValueError:
+        raise InputError(f"--goals: expected comma-separated integers, got {text!r}") from None
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from wbqp.cli import emit
+    from wbqp.experiment.compare import CompareOptions, compare, summary_json
+    from wbqp.experiment.report import TABLE_HEADER, table_rows, text_table
+
+    opts = CompareOptions(trials=args.trials, seed=args.seed, controllers=_csv(args.controllers),
+                          primitives=_csv(args.primitives), goals=_goals(args.goals), workers=args.workers,
+                          no_slip=args.no_slip, html=args.html, figures=not args.no_figures,
+                          progress=not args.quiet)
+    result = compare(args.experiment, args.out, opts)
+    tmap = {(t["experiment"], t["robot"], t["controller"], t["primitive"], t["goal"]): t for t in result.timing}
+    s = result.stats
+    text = "\n".join([
+        text_table(TABLE_HEADER, table_rows(result.summary, tmap)), "",
+        (f"{s.ran} runs in {s.seconds:.1f} s ({s.runs_per_second:.2f} runs/s), {s.skipped} reused, "
+        f"{sum(r.failed for r in result.records)} failed with an error; outputs in {result.out}/ "
+        f"(summary.csv, timing.csv, report.md, {len(result.files) - 4} figure/HTML files)")])
+    emit(args, summary_json(result), text)
+    return 0

@@ -1,0 +1,335 @@
+"""``wbqp compare``: every controller of an experiment on the same references and noise seeds, then the tables,
+the report, the figures and (optionally) the HTML playbacks. docs/experiment.md describes the outputs.
+
+The experiment YAML is read by :func:`wbqp.control.experiment.load_experiment`; the comparison reads its own
+optional top-level section::
+
+    compare:
+      trials: 10                    # trials per goal (default 1; --trials overrides)
+      seed: 0                       # default sweep seed (--seed overrides)
+      notes:                        # what the thesis observed at a goal (goals numbered from 1), quoted in the report
+        square_wave_1: {4: "zero goal separation in x: the classic DMP cannot take off"}
+      variants:                     # primitive -> the primitive it re-runs with the other DMP formulation
+        square_wave_1_robust: square_wave_1
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wbqp.errors import InputError
+from wbqp.experiment.runner import Job, SweepStats, failure_path, plan_jobs, read_failure, run_path, run_sweep
+from wbqp.experiment.summary import (
+    RUN_COLUMNS,
+    SUMMARY_COLUMNS,
+    TIMING_COLUMNS,
+    RunRecord,
+    csv_text,
+    run_rows,
+    summarize,
+    timing_rows,
+)
+from wbqp.io import write_json_atomic, write_text_atomic
+
+#: run-file keys kept in memory for the figures (the executed path is decimated by FIGURE_DECIMATION)
+FIGURE_KEYS = ("t", "ee_true", "planned_path", "path_planned", "path_demo", "s_min", "clearance_base", "clearance_arm")
+FIGURE_DECIMATION = 5
+
+
+@dataclass(frozen=True)
+class CompareOptions:
+    """Options of one comparison (the CLI flags). ``goals`` are numbered from 1; None = all."""
+
+    trials: int | None = None
+    seed: int | None = None
+    controllers: tuple[str, ...] | None = None
+    primitives: tuple[str, ...] | None = None
+    goals: tuple[int, ...] | None = None
+    workers: int = 1
+    no_slip: bool = False
+    html: bool = False
+    figures: bool = True
+    progress: bool = True
+
+
+@dataclass
+class CompareResult:
+    """What a comparison produced: rows of summary.csv and timing.csv, the per-run records, the sweep statistics."""
+
+    out: Path
+    summary: list[dict[str, object]]
+    timing: list[dict[str, object]]
+    records: list[RunRecord]
+    stats: SweepStats
+    files: list[str] = field(default_factory=list)
+
+
+def _compare_section(exp: Any) -> Any:
+    node = exp.node.child("compare", {})
+    node.check_keys(["trials", "seed", "notes", "variants"])
+    return node
+
+
+def config_token(experiment_path: Path, no_slip: bool, controller_files: Sequence[Path]) -> str:
+    """sha256 over the experiment YAML, the controller YAMLs and the options that change runs: a run file or a
+    failure record made under another token is not reused on resume."""
+    h = hashlib.sha256()
+    h.update(Path(experiment_path).read_bytes())
+    for p in controller_files:
+        h.update(Path(p).read_bytes())
+    h.update(b"no_slip" if no_slip else b"slip")
+    return h.hexdigest()[:16]
+
+
+class SweepExperiment:
+    """What a worker process holds: the loaded experiment; :meth:`run_job` runs one job and writes its run file."""
+
+    def __init__(self, path: str, no_slip: bool, token: str, controller_files: dict[str, str]):
+        from wbqp.config import Node
+        from wbqp.control.experiment import load_experiment
+
+        self.exp = load_experiment(path)
+        if no_slip:
+            sim = dict(self.exp.sim_node.data)
+            sim["slip"] = {"multiplicative": 0.0, "additive": 0.0}
+            self.exp.sim_node = Node(sim, self.exp.sim_node.file, self.exp.sim_node.path)
+        self.token = token
+        self.controller_files = controller_files
+
+    def run_job(self, job: Job, path: Path) -> None:
+        from wbqp.control.experiment import run_experiment
+        from wbqp.control.runfile import save_run
+
+        _, arrays, meta = run_experiment(self.exp, self.controller_files[job.controller], goal=job.goal,
+                                         seed=job.seed, primitive=job.primitive_index)
+        meta.update(controller=job.controller, trial=job.trial, job=job.name, token=self.token, seed=job.seed)
+        save_run(path, arrays, meta)
+
+
+def _build(path: str, no_slip: bool, token: str, controller_files: dict[str, str]) -> SweepExperiment:
+    return SweepExperiment(path, no_slip, token, controller_files)
+
+
+def resolve_controller(name: str, robot_name: str, folder: Path) -> Path:
+    """A controller name -> its YAML: a registered type = the robot's default config; else a path, tried relative to
+    the current directory and then to the experiment's folder."""
+    from wbqp.control.registry import RESOLVER_TYPES, controller_path
+
+    if name not in RESOLVER_TYPES and not Path(name).is_file() and (folder / name).is_file():
+        return (folder / name).resolve()
+    return controller_path(name, robot_name).resolve()
+
+
+def controller_label(name: str) -> str:
+    """Column label of a controller: its name, or a YAML file's stem."""
+    return Path(name).stem if name.endswith((".yaml", ".yml")) else name
+
+
+def _valid_run(token: str):
+    from wbqp.control.runfile import load_run
+
+    def check(path: Path) -> bool:
+        try:
+            meta = load_run(path)["meta"]
+        except Exception:  # noqa: BLE001 - any unreadable file is simply not finished
+            return False
+        return isinstance(meta, dict) and meta.get("token") == token
+
+    return check
+
+
+def _slim(run: dict[str, Any]) -> dict[str, np.ndarray]:
+    out = {k: np.asarray(run[k]) for k in FIGURE_KEYS if k in run}
+    if "planned_path" not in out and "path_planned" in out:
+        out["planned_path"] = out.pop("path_planned")
+    for k in ("t", "ee_true", "s_min", "clearance_base", "clearance_arm"):
+        if k in out:
+            out[k] = out[k][::FIGURE_DECIMATION]
+    return out
+
+
+def collect(jobs: Sequence[Job], runs_dir: Path, experiment: str, robot: str, token: str,
+            goal_tolerance: float, safety_distance: float
+            ) -> tuple[list[RunRecord], dict[tuple[str, str, int, int], dict[str, np.ndarray]]]:
+    """Per-run records (metrics from the run files, failures from their records) and slim arrays for the figures."""
+    from wbqp.control.runfile import load_run
+    from wbqp.experiment.metrics import run_metrics
+
+    records, slim = [], {}
+    for job in jobs:
+        rec = RunRecord(experiment, robot, controller_label(job.controller), job.primitive, job.goal + 1, job.trial,
+                        job.seed)
+        reason = read_failure(failure_path(runs_dir, job), token)
+        if reason is not None:
+            rec.failed, rec.reason = True, reason
+            rec.metrics = {"success": 0.0}
+        else:
+            run = load_run(run_path(runs_dir, job))
+            rec.metrics = run_metrics(run, goal_tolerance, safety_distance)
+            rec.reason = _stop_reason(run)
+            slim[(rec.controller, job.primitive, job.goal + 1, job.trial)] = _slim(run)
+        records.append(rec)
+    return records, slim
+
+
+def _stop_reason(run: dict[str, Any]) -> str:
+    """The resolver's reason at the last tick when the run ended stopped (from ``reasons``/``reason_code``)."""
+    meta = run.get("meta", {})
+    outcome = meta.get("outcome", "") if isinstance(meta, dict) else ""
+    if outcome.startswith("stopped") or outcome == "timeout":
+        return outcome
+    return ""
+
+
+def compare(experiment_path: str | Path, out: str | Path, options: CompareOptions | None = None) -> CompareResult:
+    """Run the comparison (module doc) and write every output file into ``out``."""
+    from wbqp.control.experiment import load_experiment
+    from wbqp.experiment.report import ReportInfo, report_markdown
+
+    opt = options if options is not None else CompareOptions()
+    path = Path(experiment_path).resolve()
+    exp = load_experiment(path)
+    section = _compare_section(exp)
+    trials = opt.trials if opt.trials is not None else section.integer("trials", 1, min=1)
+    seed = opt.seed if opt.seed is not None else section.integer("seed", 0, min=0)
+    if trials < 1:
+        raise InputError(f"--trials must be >= 1, got {trials}")
+    if opt.workers < 1:
+        raise InputError(f"--workers must be >= 1, got {opt.workers}")
+    names = list(opt.controllers) if opt.controllers else list(exp.controllers)
+    if len(set(names)) != len(names):
+        raise InputError(f"controllers listed twice: {names}")
+    files = {n: str(resolve_controller(n, exp.robot.name, path.parent)) for n in names}
+    prims = [(p.name, p.goals.shape[0]) for p in exp.primitives]
+    if opt.primitives:
+        unknown = sorted(set(opt.primitives) - {p for p, _ in prims})
+        if unknown:
+            raise InputError(f"unknown primitive(s) {unknown}; {path.name} has {[p for p, _ in prims]}")
+    goals = None
+    if opt.goals:
+        bad = [g for g in opt.goals if g < 1 or all(g > n for _, n in prims)]
+        if bad:
+            raise InputError(f"goals are numbered from 1 to at most {max(n for _, n in prims)}, got {bad}")
+        goals = [g - 1 for g in opt.goals]
+    jobs = [j for j in plan_jobs(names, prims, trials, seed, goals)
+            if opt.primitives is None or j.primitive in opt.primitives]
+    token = config_token(path, opt.no_slip, [Path(f) for f in files.values()])
+    out_dir = Path(out)
+    runs_dir = out_dir / "runs"
+    stats = run_sweep(jobs, runs_dir, _build, (str(path), opt.no_slip, token, files), workers=opt.workers,
+                      validate=_valid_run(token), token=token, progress=opt.progress)
+    tol, d_safe = exp.run["goal_tolerance"], exp.run["safety_distance"]
+    records, slim = collect(jobs, runs_dir, exp.name, exp.robot.name, token, tol, d_safe)
+    labels = [controller_label(n) for n in names]
+    summary = summarize(records, order=labels)
+    timing = timing_rows(records)
+    written = ["summary.csv", "runs.csv", "timing.csv"]
+    write_text_atomic(out_dir / "summary.csv", csv_text(summary, SUMMARY_COLUMNS))
+    write_text_atomic(out_dir / "runs.csv", csv_text(run_rows(records), RUN_COLUMNS))
+    write_text_atomic(out_dir / "timing.csv", csv_text(timing, TIMING_COLUMNS))
+    used = [p for p, _ in prims if opt.primitives is None or p in opt.primitives]
+    figures = write_figures(out_dir, used, labels, records, slim) if opt.figures else []
+    notes = _notes(section)
+    variants = {str(k): str(v) for k, v in section.raw("variants", {}).items()} if "variants" in section else {}
+    info = ReportInfo(exp.name, str(exp.node.raw("description", "")), exp.robot.name, labels, trials, seed, tol,
+                      d_safe, notes, {p.name: str(p.dmp.get("formulation", "")) for p in exp.primitives}, variants)
+    sweep = (f"Sweep: {stats.planned} runs planned, {stats.skipped} reused from an earlier sweep, {stats.ran} run now"
+             f"{'' if opt.no_slip is False else ', base slip switched off (--no-slip)'}.")
+    write_text_atomic(out_dir / "report.md", report_markdown(info, summary, timing, records, figures, sweep))
+    written += ["report.md", *figures]
+    if opt.html:
+        written += write_htmls(out_dir, jobs, runs_dir, used, names)
+    write_json_atomic(out_dir / "sweep.json", {
+        "experiment": str(path), "trials": trials, "seed": seed, "controllers": labels, "token": token,
+        "planned": stats.planned, "skipped": stats.skipped, "ran": stats.ran, "failed_now": stats.failed,
+        "seconds": round(stats.seconds, 3), "runs_per_second": _finite_or_none(stats.runs_per_second),
+        "workers": opt.workers, "no_slip": opt.no_slip})
+    return CompareResult(out_dir, summary, timing, records, stats, written)
+
+
+def _finite_or_none(x: float) -> float | None:
+    return round(x, 3) if math.isfinite(x) else None
+
+
+def _notes(section: Any) -> dict[tuple[str, int], str]:
+    if "notes" not in section:
+        return {}
+    raw = section.raw("notes")
+    if not isinstance(raw, dict):
+        raise section.error("notes", "a mapping primitive -> {goal number: note}")
+    out = {}
+    for prim, goals in raw.items():
+        if not isinstance(goals, dict):
+            raise section.error(f"notes.{prim}", "a mapping {goal number: note}")
+        for g, text in goals.items():
+            out[(str(prim), int(g))] = str(text)
+    return out
+
+
+def write_figures(out_dir: Path, primitives: Sequence[str], controllers: Sequence[str],
+                  records: Sequence[RunRecord], slim: dict[tuple[str, str, int, int], dict[str, np.ndarray]]
+                  ) -> list[str]:
+    """paths_<primitive>.png, timeseries_<primitive>.png, errors.png; returns the file names."""
+    from wbqp.experiment.figures import errors_figure, paths_figure, timeseries_figure
+
+    names = []
+    for p in primitives:
+        runs = {(c, g, t): v for (c, pp, g, t), v in slim.items() if pp == p}
+        if not runs:
+            continue
+        paths_figure(out_dir / f"paths_{p}.png", p, controllers, runs)
+        first = {k: v for k, v in runs.items() if k[2] == min(t for (_, _, t) in runs)}
+        timeseries_figure(out_dir / f"timeseries_{p}.png", p, controllers, first)
+        names += [f"paths_{p}.png", f"timeseries_{p}.png"]
+    if records:
+        errors_figure(out_dir / "errors.png", list(primitives), list(controllers), records)
+        names.append("errors.png")
+    return names
+
+
+def write_htmls(out_dir: Path, jobs: Sequence[Job], runs_dir: Path, primitives: Sequence[str],
+                controllers: Sequence[str]) -> list[str]:
+    """One meshcat HTML per (primitive, goal): trial 0 of every controller replayed together."""
+    from wbqp.viz.html import write_html
+
+    first_trial = min(j.trial for j in jobs)
+    names = []
+    for p in primitives:
+        for g in sorted({j.goal for j in jobs if j.primitive == p}):
+            runs = [run_path(runs_dir, j) for c in controllers for j in jobs
+                    if j.primitive == p and j.goal == g and j.trial == first_trial and j.controller == c]
+            runs = [r for r in runs if r.is_file()]
+            if runs:
+                name = f"{p}_g{g + 1}.html"
+                write_html(runs, out_dir / name, title=f"{p} goal {g + 1}: " + " vs ".join(
+                    controller_label(c) for c in controllers))
+                names.append(name)
+    return names
+
+
+def summary_json(result: CompareResult) -> dict[str, Any]:
+    """The JSON form of a comparison (``--json``); NaN becomes null."""
+    return _clean({
+        "out": str(result.out), "files": result.files, "summary": result.summary, "timing": result.timing,
+        "sweep": {"planned": result.stats.planned, "skipped": result.stats.skipped, "ran": result.stats.ran,
+                  "failed_now": result.stats.failed, "seconds": result.stats.seconds,
+                  "runs_per_second": result.stats.runs_per_second}})
+
+
+def _clean(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, (np.integer, np.bool_)):
+        return x.item()
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(float(x)) else None
+    return x
