@@ -100,7 +100,7 @@ def _weight(node: Node, key: str, n: int) -> np.ndarray:
     return np.diag(node.vector(key, n))
 
 
-def baseline_from_config(robot, node: Node) -> BaselineResolver:
+def baseline_from_node(node: Node, robot) -> BaselineResolver:
     """Build a :class:`BaselineResolver` from a controller YAML node (format in the module doc)."""
     node.check_keys(["type", "robot", "name", "base", "wdls", "split", "scale_to_velocity_limits", "description"])
     w = node.child("wdls")

@@ -1,11 +1,11 @@
 """Controller configs: YAML -> resolver, by the config's ``type:`` key.
 
 A controller YAML names its resolver type (``type: baseline``, ``type: qp``); the registry maps the type to a factory
-``factory(robot: RobotModel, node: wbqp.config.Node) -> Resolver`` (``node`` is the whole YAML, ``type`` included).
+``factory(node: wbqp.config.Node, robot: RobotModel) -> Resolver`` (``node`` is the whole YAML, ``type`` included).
 Factories are registered as ``"module:function"`` strings so that a resolver's module is imported only when used::
 
-    RESOLVER_TYPES = {"baseline": "wbqp.control.baseline:baseline_from_config",
-                      "qp": "wbqp.control.qp:qp_from_config"}
+    RESOLVER_TYPES = {"baseline": "wbqp.control.baseline:baseline_from_node",
+                      "qp": "wbqp.control.qp:qp_from_node"}
     register_resolver("my_type", my_factory)      # a callable or a "module:function" string
 
 Controller names on the command line (``wbqp run ... --controller NAME``): ``baseline`` / ``qp`` (any registered type)
@@ -25,18 +25,18 @@ from wbqp.errors import ConfigError, InputError
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 
-RESOLVER_TYPES: dict[str, str | Callable[[Any, Node], Any]] = {
-    "baseline": "wbqp.control.baseline:baseline_from_config",
-    "qp": "wbqp.control.qp:qp_from_config",
+RESOLVER_TYPES: dict[str, str | Callable[[Node, Any], Any]] = {
+    "baseline": "wbqp.control.baseline:baseline_from_node",
+    "qp": "wbqp.control.qp:qp_from_node",
 }
 
 
-def register_resolver(type_name: str, factory: str | Callable[[Any, Node], Any]) -> None:
+def register_resolver(type_name: str, factory: str | Callable[[Node, Any], Any]) -> None:
     """Make ``type: <type_name>`` controller YAMLs build with ``factory`` (callable or ``"module:function"``)."""
     RESOLVER_TYPES[type_name] = factory
 
 
-def _factory(type_name: str, node: Node) -> Callable[[Any, Node], Any]:
+def _factory(type_name: str, node: Node) -> Callable[[Node, Any], Any]:
     if type_name not in RESOLVER_TYPES:
         raise node.error("type", f"expected one of {sorted(RESOLVER_TYPES)}, got {type_name!r}")
     factory = RESOLVER_TYPES[type_name]
@@ -77,4 +77,4 @@ def load_controller(path: str | Path, robot) -> tuple[Any, Node]:
     type_name = node.string("type")
     if "robot" in node and node.string("robot") != robot.name:
         raise ConfigError(node.file, "robot", f"a config for robot {robot.name!r}, got {node.string('robot')!r}")
-    return _factory(type_name, node)(robot, node), node
+    return _factory(type_name, node)(node, robot), node

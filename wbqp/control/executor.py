@@ -1,0 +1,195 @@
+"""Executors (SPEC 4.3): a reference -> the desired tool twist [v; w] (world axes), shared by every resolver.
+
+Three ways to follow a reference, one class each, all with ``reset(p0, R0)`` and
+``command(t, p, R, twist_out) -> Command`` (``p``, ``R``: the tool pose as the controller believes it)::
+
+    PathFollower   (the thesis's)  v = k_ff (p[i+1] - p[i]) + k_fb (p[i+1] - p_ee), |v| <= speed cap;
+                   i advances while |p[i+1] - p_ee| < waypoint_tolerance (position feedback, not time)
+    TimeTracker                    v = xd_ref(t) + K (x_ref(t) - p_ee)
+    OnlineDMP                      the DMP is stepped every tick with the error coupling e = error_gain |x_ref - p_ee|
+                                   (its phase slows by c = 1 / (1 + e) when the robot lags), then v as TimeTracker
+
+Orientation, every executor: w = w_ref + K_rot log(R_ref R^T) (:func:`orientation_error`, the SO(3) log in world
+axes); the position primitives hold the start orientation (w_ref = 0). A non-finite reference or pose gives a zero
+twist and ``Command.valid = False`` (the loop turns it into a STOPPED status); nothing raises.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+
+@dataclass
+class Command:
+    """One executor tick: the reference pose it steered to, whether the goal is reached, whether it is valid."""
+
+    x_ref: np.ndarray  #: (3,) reference position [m]
+    R_ref: np.ndarray  #: (3, 3) reference orientation
+    done: bool
+    valid: bool = True
+
+
+def orientation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """e_R = log(R_ref R^T) (3,) [rad], world axes: the rotation vector taking R to R_ref."""
+    return pin.log3(R_ref @ R.T)
+
+
+def cap_speed(v: np.ndarray, cap: float) -> None:
+    """Scale v in place so that |v| <= cap (cap <= 0: no cap)."""
+    n = math.sqrt(float(v @ v))
+    if cap > 0.0 and n > cap:
+        v *= cap / n
+
+
+def _finish(twist: np.ndarray, cmd: Command, p: np.ndarray, R: np.ndarray) -> Command:
+    if not (np.all(np.isfinite(twist)) and np.all(np.isfinite(cmd.x_ref)) and np.all(np.isfinite(p))
+            and np.all(np.isfinite(R))):
+        twist[:] = 0.0
+        cmd.valid = False
+        cmd.done = False
+    return cmd
+
+
+class PathFollower:
+    """The thesis's path follower (SPEC 4.3) over the planned path ``path`` (N, 3) [m].
+
+    v = k_ff (p[i+1] - p[i]) + k_fb (p[i+1] - p_ee) capped at ``speed_cap`` [m/s]; at the last waypoint
+    v = k_fb (p[N-1] - p_ee). Done when |p[N-1] - p_ee| < ``goal_tolerance`` [m].
+    Gains: k_ff [1/s per waypoint step], k_fb [1/s]; thesis youBot values 60 and 10.
+    """
+
+    def __init__(self, path: np.ndarray, k_ff: float = 60.0, k_fb: float = 10.0, speed_cap: float = 0.05,
+                 waypoint_tolerance: float = 0.005, goal_tolerance: float = 0.001, k_rot: float = 1.0):
+        self.path = np.asarray(path, dtype=float)
+        self.k_ff, self.k_fb, self.speed_cap = k_ff, k_fb, speed_cap
+        self.waypoint_tolerance, self.goal_tolerance, self.k_rot = waypoint_tolerance, goal_tolerance, k_rot
+        self.i = 0
+        self.R_ref = np.eye(3)
+        self._cmd = Command(self.path[0].copy(), self.R_ref, False)
+
+    def reset(self, p0: np.ndarray, R0: np.ndarray) -> None:
+        self.i = 0
+        self.R_ref = np.array(R0, dtype=float)
+        self._cmd = Command(self.path[0].copy(), self.R_ref, False)
+
+    def command(self, t: float, p: np.ndarray, R: np.ndarray, twist: np.ndarray) -> Command:
+        P, last = self.path, self.path.shape[0] - 1
+        while self.i < last and np.linalg.norm(P[self.i + 1] - p) < self.waypoint_tolerance:
+            self.i += 1
+        v = twist[:3]
+        if self.i < last:
+            target = P[self.i + 1]
+            np.subtract(target, P[self.i], out=v)
+            v *= self.k_ff
+            v += self.k_fb * (target - p)
+        else:
+            target = P[last]
+            np.subtract(target, p, out=v)
+            v *= self.k_fb
+        cap_speed(v, self.speed_cap)
+        twist[3:] = self.k_rot * orientation_error(self.R_ref, R)
+        cmd = self._cmd
+        cmd.x_ref[:] = target
+        cmd.done = bool(self.i == last and np.linalg.norm(P[last] - p) < self.goal_tolerance)
+        cmd.valid = True
+        return _finish(twist, cmd, p, R)
+
+
+class TimeTracker:
+    """Time-indexed tracking (SPEC 4.3): v = xd_ref(t) + K (x_ref(t) - p_ee), x_ref/xd_ref linearly interpolated in
+    the samples (t (N,) [s], X (N, 3) [m], V (N, 3) [m/s]), held at the end. Optional speed cap [m/s]. Done when
+    t >= t[N-1] and |X[N-1] - p_ee| < ``goal_tolerance``."""
+
+    def __init__(self, t: np.ndarray, X: np.ndarray, V: np.ndarray, K: float = 10.0, speed_cap: float = 0.0,
+                 goal_tolerance: float = 0.001, k_rot: float = 1.0):
+        self.t, self.X, self.V = np.asarray(t, float), np.asarray(X, float), np.asarray(V, float)
+        self.K, self.speed_cap, self.goal_tolerance, self.k_rot = K, speed_cap, goal_tolerance, k_rot
+        self.R_ref = np.eye(3)
+        self._cmd = Command(self.X[0].copy(), self.R_ref, False)
+        self._xd = np.zeros(3)
+
+    def reset(self, p0: np.ndarray, R0: np.ndarray) -> None:
+        self.R_ref = np.array(R0, dtype=float)
+        self._cmd = Command(self.X[0].copy(), self.R_ref, False)
+
+    def sample(self, t: float, x_out: np.ndarray, xd_out: np.ndarray) -> None:
+        """x_ref(t), xd_ref(t) by linear interpolation; held (xd = 0) past the end, the first sample before it."""
+        ts = self.t
+        if t >= ts[-1]:
+            x_out[:] = self.X[-1]
+            xd_out[:] = 0.0
+            return
+        k = max(int(np.searchsorted(ts, t, side="right")) - 1, 0)
+        a = 0.0 if t <= ts[0] else (t - ts[k]) / (ts[k + 1] - ts[k])
+        np.multiply(self.X[k], 1.0 - a, out=x_out)
+        x_out += a * self.X[k + 1]
+        np.multiply(self.V[k], 1.0 - a, out=xd_out)
+        xd_out += a * self.V[k + 1]
+
+    def command(self, t: float, p: np.ndarray, R: np.ndarray, twist: np.ndarray) -> Command:
+        cmd = self._cmd
+        self.sample(t, cmd.x_ref, self._xd)
+        v = twist[:3]
+        np.subtract(cmd.x_ref, p, out=v)
+        v *= self.K
+        v += self._xd
+        cap_speed(v, self.speed_cap)
+        twist[3:] = self.k_rot * orientation_error(self.R_ref, R)
+        cmd.done = bool(t >= self.t[-1] and np.linalg.norm(self.X[-1] - p) < self.goal_tolerance)
+        cmd.valid = True
+        return _finish(twist, cmd, p, R)
+
+
+class OnlineDMP:
+    """Online DMP stepping with error coupling (SPEC 4.3, 2.2). ``dmp``: a ``wbqp.dmp.DiscreteDMP`` already fitted
+    (its ``dt`` is the control period); ``y0``, ``goal`` (3,) [m]; ``tau`` the speed factor; ``duration`` the run time
+    of the primitive (1.0 normalised: the rollout lasts duration / tau [s]).
+
+    Per tick: e = error_gain |y_prev - p_ee| (the last reference against the tool), (y, yd) = dmp.step(tau, e),
+    v = yd + K (y - p_ee) (capped at ``speed_cap`` when > 0). Done when the primitive's time is over and
+    |goal - p_ee| < ``goal_tolerance``; after that the goal is held (v = K (goal - p_ee)).
+    """
+
+    def __init__(self, dmp: Any, y0: np.ndarray, goal: np.ndarray, tau: float = 1.0, duration: float = 1.0,
+                 K: float = 10.0, error_gain: float = 1.0, speed_cap: float = 0.0, goal_tolerance: float = 0.001,
+                 k_rot: float = 1.0):
+        self.dmp, self.tau, self.duration = dmp, tau, duration
+        self.y0, self.goal = np.asarray(y0, float), np.asarray(goal, float)
+        self.K, self.error_gain, self.speed_cap = K, error_gain, speed_cap
+        self.goal_tolerance, self.k_rot = goal_tolerance, k_rot
+        self.R_ref = np.eye(3)
+        self._cmd = Command(self.y0.copy(), self.R_ref, False)
+        self._steps = int(int(round(duration / dmp.dt, 9)) / tau)
+        self._k = 0
+
+    def reset(self, p0: np.ndarray, R0: np.ndarray) -> None:
+        self.dmp.reset(y0=self.y0, goal=self.goal)
+        self.R_ref = np.array(R0, dtype=float)
+        self._cmd = Command(self.y0.copy(), self.R_ref, False)
+        self._k = 0
+
+    def command(self, t: float, p: np.ndarray, R: np.ndarray, twist: np.ndarray) -> Command:
+        cmd = self._cmd
+        v = twist[:3]
+        if self._k < self._steps:
+            e = self.error_gain * float(np.linalg.norm(cmd.x_ref - p))
+            y, yd, _ = self.dmp.step(tau=self.tau, error=e if math.isfinite(e) else 0.0)
+            cmd.x_ref[:] = y
+            np.subtract(y, p, out=v)
+            v *= self.K
+            v += yd
+            self._k += 1
+        else:
+            cmd.x_ref[:] = self.goal
+            np.subtract(self.goal, p, out=v)
+            v *= self.K
+        cap_speed(v, self.speed_cap)
+        twist[3:] = self.k_rot * orientation_error(self.R_ref, R)
+        cmd.done = bool(self._k >= self._steps and np.linalg.norm(self.goal - p) < self.goal_tolerance)
+        cmd.valid = True
+        return _finish(twist, cmd, p, R)

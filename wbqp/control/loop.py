@@ -1,0 +1,161 @@
+"""The closed loop: reference -> executor -> resolver -> simulator -> scanner, recorded every tick.
+
+One tick at time t = k dt (:func:`run_loop`)::
+
+    scan     = scanner(true scanner pose)                     hits mapped to odom through the believed base pose
+    p, R     = tool pose from q_odom                          (what the controller believes)
+    cmd      = executor.command(t, p, R, twist)               desired twist, reference pose, done?
+    out, us  = safe_solve(resolver, input)                    never raises; a NaN reference -> STOPPED
+    record   (true and believed poses, command, status, diagnostics, scan every ``scan_every`` ticks)
+    stop when cmd.done ("reached") or, with ``end_on_stop``, when the status is STOPPED ("stopped: reason")
+    sim.step(out.qd)
+
+Recording arrays are allocated once for the whole run (``max_time / dt + 1`` rows) and trimmed at the end; the keys
+are those of ``docs/runfile.md`` plus :data:`wbqp.control.runfile.OPTIONAL_KEYS`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from wbqp.control.interface import ResolverInput, ResolverOutput, Status, safe_solve
+
+KNOWN_INFO = ("s_min", "m_cap", "b_cap", "d_obs")
+
+
+@dataclass
+class LoopResult:
+    """``arrays``: the run-file arrays (without ``meta``); ``outcome``: "reached", "timeout" or "stopped: <reason>"."""
+
+    arrays: dict[str, np.ndarray]
+    outcome: str
+    ticks: int
+    extra_meta: dict = field(default_factory=dict)
+
+
+class _Recorder:
+    """Preallocated per-tick arrays (T_max rows)."""
+
+    def __init__(self, T: int, nq: int, beams: int, scan_rows: int):
+        self.a = {"t": np.zeros(T), "q_true": np.zeros((T, nq)), "q_odom": np.zeros((T, nq)),
+                  "qd_cmd": np.zeros((T, nq)), "ee_true": np.zeros((T, 7)), "ee_believed": np.zeros((T, 7)),
+                  "ee_ref": np.zeros((T, 7)), "status": np.zeros(T, np.int8), "tick_us": np.zeros(T),
+                  "twist_cmd": np.zeros((T, 6)), "reason_code": np.zeros(T, np.int16),
+                  "ref_valid": np.zeros(T, bool), "waypoint": np.full(T, -1, np.int32),
+                  "clearance_base": np.full(T, np.nan), "clearance_arm": np.full(T, np.nan), "scan_t": np.zeros(scan_rows),
+                  "scan_points": np.full((scan_rows, beams, 2), np.nan, np.float32)}
+        for key in KNOWN_INFO:
+            self.a[key] = np.full(T, np.nan)
+        self.T = T
+        self.extra: dict[str, np.ndarray] = {}
+        self.reasons = {"": 0}
+
+    def info(self, k: int, info: dict[str, float]) -> None:
+        for key, value in info.items():
+            arr = self.a.get(key) if key in KNOWN_INFO else self.extra.get(key)
+            if arr is None:
+                arr = self.extra[key] = np.full(self.T, np.nan)
+            arr[k] = value
+
+    def reason(self, k: int, text: str) -> None:
+        code = self.reasons.setdefault(text, len(self.reasons))
+        self.a["reason_code"][k] = code
+
+    def arrays(self, n: int, n_scans: int) -> dict[str, np.ndarray]:
+        out = {k: (v[:n_scans] if k.startswith("scan_") else v[:n]) for k, v in self.a.items()}
+        out["reasons"] = np.array(list(self.reasons), dtype=str)
+        names = sorted(self.extra)
+        out["info_names"] = np.array(names, dtype=str)
+        out["info"] = np.column_stack([self.extra[k][:n] for k in names]) if names else np.zeros((n, 0))
+        return out
+
+
+def pose7(M: pin.SE3, out: np.ndarray) -> None:
+    """SE3 -> [x, y, z, qx, qy, qz, qw] into ``out``."""
+    out[:3] = M.translation
+    out[3:] = pin.Quaternion(M.rotation).coeffs()
+
+
+def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, scan_every: int = 10,
+             end_on_stop: bool = True,
+             clearance: Callable[[np.ndarray], tuple[float, float]] | None = None) -> LoopResult:
+    """Run one closed loop from the simulator's current state until reached, stopped or ``max_time`` [s].
+
+    ``sim``: a ``wbqp.sim.simulator.Simulator`` (reset by the caller); ``scanner``: a ``wbqp.sim.scanner.Scanner`` or
+    None; ``clearance(q_true) -> (base, arm)``: ground-truth clearances [m] for the record, or None.
+    """
+    dt = sim.config.dt
+    T = math.floor(max_time / dt + 1e-9) + 1
+    beams = scanner.spec.beams if scanner is not None else 0
+    rec = _Recorder(T, robot.nq, beams, T // scan_every + 1)
+    a = rec.a
+    q0 = sim.q_odom.copy()
+    resolver.reset(q0)
+    M0 = robot.frame_placement(q0, robot.tool_frame)
+    executor.reset(M0.translation.copy(), M0.rotation.copy())
+    twist = np.zeros(6)
+    inp = ResolverInput(0.0, dt, q0.copy(), np.zeros(robot.nq), twist, np.zeros(3), np.eye(3))
+    scan, scan_off = None, None
+    if scanner is not None:
+        scan = scanner.new_scan()
+        ps, Rs = robot.frame_pose_in_base(q0, scanner.spec.frame)
+        scan_off = (ps[0], ps[1], math.atan2(Rs[1, 0], Rs[0, 0]))
+        inp.scan_angles = scanner.angles
+        inp.scan_ranges = scan.ranges
+    outcome, n, n_scans = "timeout", 0, 0
+    for k in range(T):
+        t = k * dt
+        q_true, q_odom = sim.q_true, sim.q_odom
+        if scanner is not None:
+            scanner.scan(*_scanner_pose(q_true, scan_off), out=scan)
+            inp.obstacle_points = _believed_hits(scan, q_odom, scan_off)
+            if k % scan_every == 0:
+                a["scan_t"][n_scans] = t
+                a["scan_points"][n_scans] = scan.points_world[:, :2]
+                n_scans += 1
+        M = robot.frame_placement(q_odom, robot.tool_frame)
+        pose7(M, a["ee_believed"][k])
+        cmd = executor.command(t, M.translation, M.rotation, twist)
+        if cmd.valid:
+            inp.t, inp.q[:], inp.x_ref, inp.R_ref = t, q_odom, cmd.x_ref, cmd.R_ref
+            out, us = safe_solve(resolver, inp)
+        else:
+            out, us = ResolverOutput(np.zeros(robot.nq), Status.STOPPED, "non-finite reference or pose"), 0.0
+        a["t"][k], a["q_true"][k], a["q_odom"][k], a["qd_cmd"][k] = t, q_true, q_odom, out.qd
+        pose7(robot.frame_placement(q_true, robot.tool_frame), a["ee_true"][k])
+        a["ee_ref"][k, :3], a["ee_ref"][k, 3:] = cmd.x_ref, pin.Quaternion(cmd.R_ref).coeffs()
+        a["status"][k], a["tick_us"][k], a["twist_cmd"][k], a["ref_valid"][k] = int(out.status), us, twist, cmd.valid
+        a["waypoint"][k] = getattr(executor, "i", -1)
+        rec.info(k, out.info)
+        rec.reason(k, out.reason)
+        if clearance is not None:
+            a["clearance_base"][k], a["clearance_arm"][k] = clearance(q_true)
+        n = k + 1
+        if cmd.done:
+            outcome = "reached"
+            break
+        if end_on_stop and out.status == Status.STOPPED:
+            outcome = f"stopped: {out.reason}"
+            break
+        sim.step(out.qd)
+        inp.qd_prev[:] = out.qd
+    return LoopResult(rec.arrays(n, n_scans), outcome, n)
+
+
+def _scanner_pose(q: np.ndarray, off: tuple[float, float, float]) -> tuple[float, float, float]:
+    """World (x, y, yaw) of the scanner mounted at ``off`` = (x, y, yaw) in ``base_link`` of base pose q[:3]."""
+    c, s = math.cos(q[2]), math.sin(q[2])
+    return q[0] + c * off[0] - s * off[1], q[1] + s * off[0] + c * off[1], q[2] + off[2]
+
+
+def _believed_hits(scan, q_odom: np.ndarray, off: tuple[float, float, float]) -> np.ndarray:
+    """Valid hits (n, 2) mapped from the scanner frame to odom through the believed base pose."""
+    x, y, yaw = _scanner_pose(q_odom, off)
+    valid = ~np.isnan(scan.ranges)
+    r, ang = scan.ranges[valid], scan.angles[valid] + yaw
+    return np.column_stack((x + r * np.cos(ang), y + r * np.sin(ang)))

@@ -1,0 +1,124 @@
+"""Run files (``.npz``): save and load one closed-loop run, with a format version and key checks.
+
+The keys are documented in ``docs/runfile.md`` (required keys) and in :data:`OPTIONAL_KEYS` (the loop's extras).
+Files hold numeric arrays and unicode strings only (no pickles); ``meta`` is a JSON string. Writing is atomic
+(:func:`wbqp.io.atomic_path`): a failed run never leaves a half-written file or replaces an existing one.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wbqp.errors import ConfigError, InputError
+from wbqp.io import atomic_path
+
+#: Format version stored in every run file (key ``version``); bump on incompatible changes.
+RUNFILE_VERSION = 1
+
+#: Required keys -> (number of dimensions, description); T ticks, nq = nv joints.
+REQUIRED_KEYS: dict[str, tuple[int, str]] = {
+    "t": (1, "time [s] (T,)"),
+    "q_true": (2, "true configuration (T, nq)"),
+    "q_odom": (2, "believed configuration (T, nq)"),
+    "qd_cmd": (2, "commanded joint velocities, base in world axes (T, nv)"),
+    "ee_true": (2, "tool pose from q_true, position + quaternion xyzw, world (T, 7)"),
+    "ee_believed": (2, "tool pose from q_odom, odom frame (T, 7)"),
+    "ee_ref": (2, "reference tool pose, odom frame (T, 7)"),
+    "status": (1, "resolver status code (T,) int8: 0 ok, 1 degraded, 2 stopped"),
+    "tick_us": (1, "resolver wall time per tick [us] (T,)"),
+    "meta": (0, "JSON string"),
+}
+
+#: Keys the loop adds (all present in files written by ``wbqp run``).
+OPTIONAL_KEYS: dict[str, tuple[int, str]] = {
+    "version": (0, "run-file format version (int)"),
+    "twist_cmd": (2, "desired tool twist from the executor [v; w] (T, 6), world axes [m/s, rad/s]"),
+    "s_min": (1, "smallest singular value of the weighted arm Jacobian (T,), NaN if the resolver gives none"),
+    "m_cap": (1, "split policy manipulability cap (T,), NaN if not a split resolver"),
+    "b_cap": (1, "split policy obstacle cap (T,), NaN without the obstacle variant"),
+    "d_obs": (1, "front obstacle distance the resolver used [m] (T,), NaN if none"),
+    "reason_code": (1, "index into `reasons` of the status reason (T,) int16; 0 = ''"),
+    "reasons": (1, "distinct status reasons (R,) str; reasons[0] = ''"),
+    "ref_valid": (1, "executor reference finite (T,) bool"),
+    "waypoint": (1, "path follower waypoint index i (T,) int32; -1 for the other executors"),
+    "path_planned": (2, "planned tool path (P, 3), odom frame = world at t = 0 [m]"),
+    "planned_t": (1, "time stamps of path_planned (P,) [s]"),
+    "path_demo": (2, "the demonstration mapped to the same frame (K, 3) [m]"),
+    "goal": (1, "goal of the primitive (3,), world [m]"),
+    "q_min": (1, "joint position limits (nq,), base entries -inf"),
+    "q_max": (1, "joint position limits (nq,), base entries +inf"),
+    "v_max": (1, "velocity limits (nv,), base entries in base axes (vx, vy, wz); 0 = locked"),
+    "goal_tolerance": (0, "success radius around the goal [m]"),
+    "safety_distance": (0, "clearance below which time is counted [m]"),
+    "completed": (0, "bool: the executor reported the goal reached"),
+    "scan_t": (1, "time of the recorded scans (S,) [s]"),
+    "scan_points": (3, "scanner hit points in world (S, B, 2) float32 [m], NaN = no return"),
+    "clearance_base": (1, "ground-truth distance footprint-obstacles (T,) [m], NaN without obstacles"),
+    "clearance_arm": (1, "ground-truth distance arm links-obstacles (T,) [m], NaN without obstacles"),
+    "info_names": (1, "names of any further resolver diagnostics recorded in `info` (K,) str"),
+    "info": (2, "further resolver diagnostics (T, K), NaN when a tick did not report one"),
+}
+
+STATUS_CODES = {0: "ok", 1: "degraded", 2: "stopped"}
+
+
+def save_run(path: str | Path, arrays: dict[str, Any], meta: dict[str, Any]) -> Path:
+    """Write a run file atomically; checks the required keys and that every (T, ...) array has T rows."""
+    data = {k: np.asarray(v) for k, v in arrays.items() if k != "meta"}
+    missing = [k for k in REQUIRED_KEYS if k != "meta" and k not in data]
+    if missing:
+        raise InputError(f"run file {path}: missing keys {missing}")
+    data["meta"] = np.array(json.dumps(meta, sort_keys=True))
+    data["version"] = np.array(RUNFILE_VERSION)
+    _check(data, str(path))
+    with atomic_path(path, suffix=".npz") as tmp, open(tmp, "wb") as fh:
+        np.savez_compressed(fh, **data)
+    return Path(path)
+
+
+def load_run(path: str | Path) -> dict[str, Any]:
+    """Read a run file: arrays by key, ``meta`` parsed to a dict. Raises :class:`ConfigError` for a file that is not
+    a run file, has another version or lacks a required key."""
+    p = Path(path)
+    try:
+        with np.load(p, allow_pickle=False) as npz:
+            data = {k: npz[k] for k in npz.files}
+    except FileNotFoundError:
+        raise ConfigError(p, None, "file does not exist") from None
+    except (OSError, ValueError, zipfile.BadZipFile) as exc:
+        raise ConfigError(p, None, f"expected a run file (.npz), cannot read it ({exc})") from None
+    version = int(data["version"]) if "version" in data else None
+    if version != RUNFILE_VERSION:
+        raise ConfigError(p, "version", f"run-file version {RUNFILE_VERSION}, got {version}")
+    _check(data, str(p))
+    try:
+        data["meta"] = json.loads(str(data["meta"]))
+    except json.JSONDecodeError as exc:
+        raise ConfigError(p, "meta", f"a JSON string ({exc})") from None
+    return data
+
+
+def _check(data: dict[str, Any], where: str) -> None:
+    for key, (ndim, what) in REQUIRED_KEYS.items():
+        if key not in data:
+            raise ConfigError(where, key, f"missing required key ({what})")
+        if data[key].ndim != ndim:
+            raise ConfigError(where, key, f"{ndim} dimensions ({what}), got shape {data[key].shape}")
+    T = data["t"].shape[0]
+    per_tick = [k for k, (nd, what) in {**REQUIRED_KEYS, **OPTIONAL_KEYS}.items()
+                if k in data and nd >= 1 and "(T" in what]
+    for key in per_tick:
+        if data[key].shape[0] != T:
+            raise ConfigError(where, key, f"{T} rows (one per tick), got shape {data[key].shape}")
+    for key in ("ee_true", "ee_believed", "ee_ref"):
+        if data[key].shape[1] != 7:
+            raise ConfigError(where, key, f"7 columns (position + quaternion xyzw), got {data[key].shape}")
+    nq = data["q_true"].shape[1]
+    for key in ("q_odom", "qd_cmd"):
+        if data[key].shape[1] != nq:
+            raise ConfigError(where, key, f"{nq} columns like q_true, got {data[key].shape}")
