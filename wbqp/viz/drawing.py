@@ -1,0 +1,303 @@
+"""Build the meshcat scene of one or more runs: robots, obstacles, paths, trails, scan hits, markers, animation.
+
+Everything is drawn under the meshcat path ``/wbqp``, translated by minus the centre of the drawn content so that
+the camera (which meshcat's orbit controls aim at the world origin) looks at the runs::
+
+    /wbqp/floor, /wbqp/grid             floor slab and a 0.5 m grid around the content
+    /wbqp/obstacles/<name>              scene primitives (tables split into top and legs)
+    /wbqp/run<i>/robot/j<joint>/<geom>  URDF visual geometry, grouped by pinocchio joint (one animated node per joint)
+    /wbqp/run<i>/planned                planned tool path (tube, light colour)
+    /wbqp/run<i>/trail/<k>              executed tool path in chunks that appear as the run reaches them
+    /wbqp/run<i>/base_trail/<k>         executed base path on the floor, chunked the same way
+    /wbqp/run<i>/scan/<k>               scan hits, chunk k visible from scan_t[k] to the next drawn scan
+    /wbqp/run<i>/start, goal            spheres at the first and last planned points
+
+The animation is one meshcat ``set_animation`` command whose clips have ``fps = speed``: a key at run time t
+[s after the first tick] plays at t / speed. Track values are sent as float32 typed arrays (three.js
+``KeyframeTrack`` JSON with ``times``/``values``), about 4 bytes per number. The first run is opaque, the others
+translucent; run i uses colour pair :data:`PALETTE` [i mod 4] (executed, planned).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from wbqp.viz.geometry import decimate_path, frame_indices, tube_mesh, view_box
+from wbqp.viz.playback import Playback
+
+#: (executed, planned) colours of run i, as 0xRRGGBB.
+PALETTE = ((0x1F77B4, 0x9ECAE9), (0xD62728, 0xF7A6A6), (0x2CA02C, 0xA8DCA0), (0x9467BD, 0xCFB8E4))
+SCAN_COLOR = (0.85, 0.1, 0.75)
+OBSTACLE_COLOR = 0x9A8878
+FLOOR_COLOR = 0xF2F2F2
+GRID_COLOR = 0xD0D0D0
+#: Opacity of every robot after the first.
+GHOST_OPACITY = 0.4
+ROOT = "wbqp"
+#: Spacing [m] of the points kept along drawn paths.
+PATH_STEP = 0.015
+
+
+@dataclass
+class Legend:
+    """One legend line: the run's label and its two colours (CSS hex)."""
+
+    label: str
+    executed: str
+    planned: str
+
+
+@dataclass
+class SceneSummary:
+    """What :func:`draw_runs` drew: duration [s] (longest run), animation frames, legend, per-run notes."""
+
+    duration: float
+    frames: int
+    fps: float
+    speed: float
+    legend: list[Legend] = field(default_factory=list)
+    notes: dict[str, list[str]] = field(default_factory=dict)
+
+
+class Animation:
+    """A meshcat animation built from whole tracks (``times`` (F,) [s], ``values`` (F, d) float32), not key by key.
+
+    ``lower()`` gives what :class:`meshcat.commands.SetAnimation` sends: one clip per scene path.
+    """
+
+    def __init__(self, speed: float = 1.0):
+        self.speed = float(speed)
+        self.clips: dict[str, list[dict[str, Any]]] = {}
+
+    def track(self, path: str, prop: str, jstype: str, times: np.ndarray, values: np.ndarray | list) -> None:
+        """Add a track on ``prop`` (``position``: vector3, ``quaternion`` xyzw, ``visible``: bool)."""
+        import umsgpack
+
+        def packed(a: np.ndarray) -> umsgpack.Ext:
+            return umsgpack.Ext(0x17, np.ascontiguousarray(a, dtype=np.float32).tobytes())
+
+        vals = list(values) if jstype == "bool" else packed(np.asarray(values).reshape(-1))
+        self.clips.setdefault(path, []).append(
+            {"name": "." + prop, "type": jstype, "times": packed(np.asarray(times, dtype=float)), "values": vals})
+
+    def lower(self) -> list[dict[str, Any]]:
+        return [{"path": path, "clip": {"fps": self.speed, "name": "default", "tracks": tracks}}
+                for path, tracks in self.clips.items()]
+
+
+def draw_runs(vis: Any, runs: Sequence[Playback], *, fps: float = 20.0, speed: float = 1.0,
+              chunk_s: float = 0.3, max_chunks: int = 60, max_scans: int = 150, play: bool = True) -> SceneSummary:
+    """Draw ``runs`` into the meshcat visualizer ``vis`` and send their animation (``fps`` frames per run second).
+
+    Returns a :class:`SceneSummary`. ``vis`` may talk to a live server or record into an HTML file.
+    """
+    import meshcat.geometry as mg
+    from meshcat.commands import SetAnimation
+
+    if not runs:
+        raise ValueError("draw_runs needs at least one run")
+    if speed <= 0 or fps <= 0:
+        raise ValueError(f"speed and fps must be positive, got {speed}, {fps}")
+    from wbqp.robots import load_robot
+
+    robots = {name: load_robot(name) for name in dict.fromkeys(r.robot for r in runs)}
+    content = [np.vstack([r.ee, r.planned, np.column_stack([r.q[:, :2], np.zeros(len(r.q))])]) for r in runs]
+    for r in runs:
+        if r.scene is not None:
+            for p in r.scene.primitives():
+                content.append(np.array(_primitive_corners(p)))
+    centre, radius = view_box(np.vstack(content))
+    radius = max(radius, 0.8)
+    root = vis[ROOT]
+    root.set_transform(_translation(-centre))
+    _draw_environment(vis, root, runs, centre, radius, mg)
+
+    anim = Animation(speed)
+    summary = SceneSummary(duration=max(r.duration for r in runs), frames=0, fps=fps, speed=speed)
+    for i, run in enumerate(runs):
+        exe, plan = PALETTE[i % len(PALETTE)]
+        node = root[f"run{i}"]
+        frames = _draw_robot(node["robot"], robots[run.robot], run, anim, fps,
+                             1.0 if i == 0 else GHOST_OPACITY)
+        summary.frames = max(summary.frames, frames)
+        chunks = int(np.clip(round(run.duration / chunk_s), 1, max_chunks))
+        _draw_paths(node, run, anim, exe, plan, chunks, mg)
+        if run.scan_points is not None:
+            _draw_scans(node["scan"], robots[run.robot], run, anim, max_scans, mg)
+        summary.legend.append(Legend(run.label, f"#{exe:06x}", f"#{plan:06x}"))
+        summary.notes[run.name] = list(run.notes)
+    vis.window.send(SetAnimation(anim, play=play, repetitions=1))
+    return summary
+
+
+def _translation(p: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = p
+    return T
+
+
+def _pose(x: float, y: float, z: float, yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    T = np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]])
+    return T
+
+
+def _primitive_corners(p: Any) -> list[tuple[float, float, float]]:
+    from wbqp.sim.scene import Box
+
+    cx, cy, cz = p.center
+    if isinstance(p, Box):
+        hx, hy, hz = (s / 2 for s in p.size)
+        reach = float(np.hypot(hx, hy))
+    else:
+        reach, hz = p.radius, p.height / 2
+    return [(cx - reach, cy - reach, cz - hz), (cx + reach, cy + reach, cz + hz)]
+
+
+def _draw_environment(vis: Any, root: Any, runs: Sequence[Playback], centre: np.ndarray, radius: float,
+                      mg: Any) -> None:
+    """Floor, grid, obstacles, white background, meshcat's own grid and axes hidden, camera on the content."""
+    from wbqp.sim.scene import Box
+
+    vis["/Grid"].set_property("visible", False)
+    vis["/Axes"].set_property("visible", False)
+    vis["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
+    vis["/Background"].set_property("bottom_color", [1.0, 1.0, 1.0])
+    half = np.ceil((radius + 0.5) * 2) / 2
+    cx, cy = np.round(centre[:2] * 2) / 2
+    root["floor"].set_object(mg.Box([2 * half, 2 * half, 0.002]), mg.MeshLambertMaterial(color=FLOOR_COLOR))
+    root["floor"].set_transform(_translation(np.array([cx, cy, -0.0015])))
+    ticks = np.arange(-half, half + 1e-9, 0.5)
+    seg = []
+    for v in ticks:
+        seg += [[cx + v, cy - half, 0.0], [cx + v, cy + half, 0.0], [cx - half, cy + v, 0.0], [cx + half, cy + v, 0.0]]
+    root["grid"].set_object(mg.LineSegments(mg.PointsGeometry(np.array(seg, dtype=np.float32).T),
+                                            mg.LineBasicMaterial(color=GRID_COLOR)))
+    seen: set[str] = set()
+    for run in runs:
+        if run.scene is None:
+            continue
+        for p in run.scene.primitives():
+            if p.name in seen:
+                continue
+            seen.add(p.name)
+            node = root["obstacles"][p.name]
+            material = mg.MeshLambertMaterial(color=OBSTACLE_COLOR)
+            if isinstance(p, Box):
+                node.set_object(mg.Box(list(p.size)), material)
+                node.set_transform(_pose(*p.center, p.yaw))
+            else:
+                node.set_object(mg.Cylinder(p.height, p.radius), material)
+                T = _translation(np.array(p.center))
+                T[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]  # meshcat cylinders run along y
+                node.set_transform(T)
+    dist = 1.8 * radius
+    offset = dist * np.array([-0.45, -0.8, 0.6]) / np.linalg.norm([-0.45, -0.8, 0.6])
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
+
+
+def _draw_robot(node: Any, robot: Any, run: Playback, anim: Animation, fps: float, opacity: float) -> int:
+    """Load the URDF visual geometry under one node per pinocchio joint and animate those nodes (returns frames)."""
+    import pinocchio as pin
+    from pinocchio.visualize import MeshcatVisualizer
+
+    model, vmodel = robot.pin_model, robot.visual_model
+    loader = MeshcatVisualizer(model, None, vmodel)
+    loader.viewer = node
+    joints = sorted({g.parentJoint for g in vmodel.geometryObjects})
+    for g in vmodel.geometryObjects:
+        loader.viewerVisualGroupName = f"j{g.parentJoint}"
+        color = None if opacity >= 1.0 else [*np.asarray(g.meshColor)[:3], opacity]
+        loader.loadViewerGeometryObject(g, pin.GeometryType.VISUAL, color)
+        T = g.placement.homogeneous @ np.diag([*np.asarray(g.meshScale).reshape(3), 1.0])
+        node[f"j{g.parentJoint}"][g.name].set_transform(T)
+    idx, times = frame_indices(run.t, fps)
+    data = model.createData()
+    pos = np.empty((len(joints), idx.size, 3))
+    quat = np.empty((len(joints), idx.size, 4))
+    for f, k in enumerate(idx):
+        pin.forwardKinematics(model, data, robot.to_pin(run.q[k]))
+        for j, jid in enumerate(joints):
+            M = data.oMi[jid]
+            pos[j, f] = M.translation
+            quat[j, f] = pin.Quaternion(M.rotation).coeffs()
+    rel = times - run.t[0]
+    for j, jid in enumerate(joints):
+        path = node[f"j{jid}"].path.lower()
+        node[f"j{jid}"].set_transform(pin.XYZQUATToSE3(np.r_[pos[j, 0], quat[j, 0]]).homogeneous)
+        anim.track(path, "position", "vector3", rel, pos[j])
+        anim.track(path, "quaternion", "quaternion", rel, quat[j])
+    return int(idx.size)
+
+
+def _chunks(t: np.ndarray, keep: np.ndarray, n: int) -> list[np.ndarray]:
+    """Split the kept tick indices into at most ``n`` consecutive groups of equal duration, each starting with the
+    previous group's last index (so that drawn chunks join)."""
+    t0, t1 = t[0], t[-1]
+    if t1 <= t0:
+        return [keep]
+    edges = t0 + (t1 - t0) * np.arange(1, n + 1) / n
+    group = np.minimum(np.searchsorted(edges, t[keep], side="left"), n - 1)
+    out = []
+    prev = None
+    for g in np.unique(group):
+        members = keep[group == g]
+        out.append(members if prev is None else np.r_[prev, members])
+        prev = members[-1]
+    return out
+
+
+def _draw_paths(node: Any, run: Playback, anim: Animation, exe: int, plan: int, chunks: int, mg: Any) -> None:
+    """Planned path tube, executed tool and base trails (chunks shown as the run reaches them), start/goal."""
+    if run.planned.shape[0] >= 2:
+        v, f = tube_mesh(run.planned[decimate_path(run.planned, PATH_STEP)], 0.008)
+        if f.size:
+            node["planned"].set_object(mg.TriangularMeshGeometry(v, f), mg.MeshLambertMaterial(color=plan))
+    if run.planned.shape[0]:
+        node["start"].set_object(mg.Sphere(0.02), mg.MeshLambertMaterial(color=plan))
+        node["start"].set_transform(_translation(run.planned[0]))
+        node["goal"].set_object(mg.Sphere(0.035), mg.MeshLambertMaterial(color=exe))
+        node["goal"].set_transform(_translation(run.planned[-1]))
+    base = np.column_stack([run.q[:, :2], np.full(len(run.q), 0.01)])
+    for name, pts, radius in (("trail", run.ee, 0.012), ("base_trail", base, 0.008)):
+        keep = decimate_path(pts, PATH_STEP)
+        for k, members in enumerate(_chunks(run.t, keep, chunks)):
+            v, f = tube_mesh(pts[members], radius)
+            if not f.size:
+                continue
+            chunk = node[name][str(k)]
+            chunk.set_object(mg.TriangularMeshGeometry(v, f), mg.MeshLambertMaterial(color=exe))
+            shown = float(run.t[members[-1]] - run.t[0])
+            if shown > 0:
+                chunk.set_property("visible", False)
+                anim.track(chunk.path.lower(), "visible", "bool", np.array([0.0, shown]), [False, True])
+
+
+def _draw_scans(node: Any, robot: Any, run: Playback, anim: Animation, max_scans: int, mg: Any) -> None:
+    """Scan hit clouds at the scanner height; cloud k is visible from scan_t[k] until the next drawn scan."""
+    assert run.scan_t is not None and run.scan_points is not None
+    if run.scan_t.size == 0 or robot.scanner is None:
+        return
+    z = float(robot.frame_pose(run.q[0], robot.scanner.frame)[0][2])
+    pick = np.unique(np.linspace(0, run.scan_t.size - 1, min(max_scans, run.scan_t.size)).round().astype(int))
+    rel = run.scan_t - run.t[0]
+    for n, k in enumerate(pick):
+        hits = run.scan_points[k, :, :2]
+        hits = hits[np.all(np.isfinite(hits), axis=1)]
+        if hits.shape[0] == 0:
+            continue
+        xyz = np.column_stack([hits, np.full(hits.shape[0], z)]).astype(np.float32).T
+        colors = np.tile(np.array(SCAN_COLOR, dtype=np.float32)[:, None], (1, xyz.shape[1]))
+        cloud = node[str(n)]
+        cloud.set_object(mg.PointsGeometry(xyz, colors), mg.PointsMaterial(size=0.03))
+        start = max(float(rel[k]), 0.0)
+        keys_t, shown = ([0.0], [True]) if start == 0.0 else ([0.0, start], [False, True])
+        if n + 1 < pick.size:
+            keys_t.append(max(float(rel[pick[n + 1]]), start + 1e-3))
+            shown.append(False)
+        cloud.set_property("visible", shown[0])
+        anim.track(cloud.path.lower(), "visible", "bool", np.array(keys_t), shown)

@@ -1,0 +1,141 @@
+"""What the viewer draws of one run: a :class:`Playback`, read from a run file (``docs/runfile.md``).
+
+A run file is read with :func:`wbqp.control.runfile.load_run` (key, shape and version checks). Then the viewer
+picks, for the chosen ``source``:
+
+- ``ground-truth`` (default): the robot at ``q_true``, the executed tool path ``ee_true`` (world);
+- ``odometry``: the robot at ``q_odom``, the executed tool path ``ee_believed`` (odom frame).
+
+The planned tool path is ``planned_path`` when the file has it, else the reference positions ``ee_ref``; both are
+in the odom frame, which is the world frame at the start of the run. The goal marker is the planned path's last
+point, the start marker its first. Scan hits are ``scan_points`` (S, B, 2) at times ``scan_t``, drawn at the
+scanner height of the robot. The obstacles are ``meta["scene"]``: a scene mapping (``{obstacles: [...]}``, the
+format of ``wbqp.sim.scene``) or the path of a scene YAML (relative to the run file's folder); a run without a scene
+is drawn without obstacles. Every optional item that is absent is simply not drawn.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wbqp.errors import ConfigError
+
+#: Configuration / executed tool path keys for each ``source``.
+SOURCES = {"ground-truth": ("q_true", "ee_true"), "odometry": ("q_odom", "ee_believed")}
+
+
+@dataclass
+class Playback:
+    """One run prepared for drawing (arrays in metres, seconds, radians; T ticks, nq = 3 + n_arm).
+
+    ``t`` (T,), ``q`` (T, nq) public configurations, ``ee`` (T, 3) executed tool positions, ``planned`` (P, 3)
+    planned tool positions, ``scan_t`` (S,) and ``scan_points`` (S, B, 2) or None, ``scene`` a
+    :class:`wbqp.sim.scene.Scene` or None, ``notes`` what could not be drawn and why.
+    """
+
+    name: str
+    robot: str
+    t: np.ndarray
+    q: np.ndarray
+    ee: np.ndarray
+    planned: np.ndarray
+    source: str = "ground-truth"
+    scan_t: np.ndarray | None = None
+    scan_points: np.ndarray | None = None
+    scene: Any = None
+    meta: dict[str, Any] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def duration(self) -> float:
+        """Run length [s] (last minus first time stamp)."""
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def label(self) -> str:
+        """A short legend text: controller, experiment, trial when the metadata names them, else the file name."""
+        parts = [str(self.meta[k]) for k in ("controller", "experiment") if self.meta.get(k) is not None]
+        if self.meta.get("trial") is not None:
+            parts.append(f"trial {self.meta['trial']}")
+        return " / ".join(parts) if parts else self.name
+
+
+def load_playback(run: str | Path | Mapping[str, Any], source: str = "ground-truth",
+                  name: str | None = None) -> Playback:
+    """A :class:`Playback` from a run file path or from the mapping :func:`~wbqp.control.runfile.load_run` returns.
+
+    Raises :class:`~wbqp.errors.ConfigError` naming the file and the key for a missing, unreadable or foreign file.
+    """
+    from wbqp.control.runfile import load_run
+
+    if source not in SOURCES:
+        raise ConfigError(None, "source", f"one of {sorted(SOURCES)}, got {source!r}")
+    if isinstance(run, Mapping):
+        data, where, folder = dict(run), name or "<run>", Path.cwd()
+    else:
+        path = Path(run)
+        data, where, folder = load_run(path), str(path), path.resolve().parent
+    meta = data.get("meta")
+    if not isinstance(meta, Mapping):
+        raise ConfigError(where, "meta", "a JSON object with at least 'robot'")
+    robot = meta.get("robot")
+    if not isinstance(robot, str) or not robot:
+        raise ConfigError(where, "meta", f"a 'robot' entry (youbot, hsr, tiago or a robot YAML), got {robot!r}")
+    q_key, ee_key = SOURCES[source]
+    t = _finite(data, "t", where)
+    q = _finite(data, q_key, where)
+    ee = _finite(data, ee_key, where)[:, :3]
+    if t.shape[0] < 1:
+        raise ConfigError(where, "t", "at least one tick, got an empty run")
+    if np.any(np.diff(t) < 0):
+        raise ConfigError(where, "t", "non-decreasing time stamps")
+    notes: list[str] = []
+    if "planned_path" in data and np.asarray(data["planned_path"]).size:
+        planned = _finite(data, "planned_path", where, allow_nan=True)[:, :3]
+    else:
+        planned = _finite(data, "ee_ref", where, allow_nan=True)[:, :3]
+        notes.append("no planned_path key: the planned path is ee_ref")
+    planned = planned[np.all(np.isfinite(planned), axis=1)]
+    scan_t = scan_points = None
+    if "scan_points" in data and "scan_t" in data:
+        scan_t = np.asarray(data["scan_t"], dtype=float)
+        scan_points = np.asarray(data["scan_points"], dtype=float)
+        if scan_points.ndim != 3 or scan_points.shape[0] != scan_t.shape[0] or scan_points.shape[2] < 2:
+            raise ConfigError(where, "scan_points", f"shape (S, B, 2) with S = len(scan_t) = {scan_t.shape[0]}, "
+                                                    f"got {scan_points.shape}")
+    else:
+        notes.append("no scan_points/scan_t keys: no scan hits drawn")
+    scene = _scene(meta.get("scene"), where, folder, notes)
+    label = name or (Path(where).stem if where != "<run>" else "run")
+    return Playback(label, robot, t, q, ee, planned, source, scan_t, scan_points, scene, dict(meta), notes)
+
+
+def _finite(data: Mapping[str, Any], key: str, where: str, allow_nan: bool = False) -> np.ndarray:
+    if key not in data:
+        raise ConfigError(where, key, "missing key (a run file of another wbqp version?)")
+    arr = np.asarray(data[key], dtype=float)
+    if not allow_nan and not np.all(np.isfinite(arr)):
+        raise ConfigError(where, key, "finite values, got NaN or infinity")
+    return arr
+
+
+def _scene(spec: Any, where: str, folder: Path, notes: list[str]) -> Any:
+    from wbqp.sim.scene import Scene
+
+    if spec is None:
+        notes.append("no scene in meta: no obstacles drawn")
+        return None
+    if isinstance(spec, Mapping):
+        return Scene.from_dict(dict(spec), f"{where}: meta.scene")
+    if isinstance(spec, str):
+        p = Path(spec) if Path(spec).is_absolute() else folder / spec
+        if p.is_file():
+            return Scene.from_yaml(p)
+        notes.append(f"scene file {spec} not found: no obstacles drawn")
+        return None
+    raise ConfigError(where, "meta", f"'scene' as a mapping or a scene YAML path, got {type(spec).__name__}")
