@@ -1,0 +1,61 @@
+"""SPEC 2.1's documented failure modes of the classic form, and the robust form (with exact integration) fixing
+them: no take-off when g == y0, mirroring when g - y0 flips sign, oscillation at large tau."""
+
+import numpy as np
+import pytest
+
+from wbqp.dmp import DiscreteDMP
+
+
+def test_classic_cannot_take_off_when_demo_goal_equals_start(reach_demo):
+    dmp = DiscreteDMP(n_bfs=50, dt=0.01).fit(reach_demo, dt=0.01)
+    assert dmp.goal[2] == pytest.approx(0.11 + 1e-4)
+    z = dmp.rollout(goal=[0.75, 0.3, 0.21]).y[:, 2]
+    assert np.abs(z - 0.11).max() < 0.02  # asked to go 0.1 m up, z stays near its start
+
+
+def test_robust_takes_off_when_demo_goal_equals_start(reach_demo):
+    for integrator in ("euler", "exact"):
+        dmp = DiscreteDMP(n_bfs=50, dt=0.01, formulation="robust", integrator=integrator).fit(reach_demo, dt=0.01)
+        assert dmp.goal[2] == 0.11
+        end = dmp.rollout(goal=[0.75, 0.3, 0.21]).y[-1]
+        assert np.abs(end - [0.75, 0.3, 0.21]).max() < 0.005
+
+
+def test_classic_mirrors_when_the_goal_offset_flips_sign(parabola_demo):
+    dmp = DiscreteDMP(n_bfs=50, dt=0.01).fit(parabola_demo, dt=0.01)
+    x0 = parabola_demo[0, 0]
+    own = dmp.rollout().y[:, 0] - x0
+    flipped = dmp.rollout(goal=[x0 - 0.024, 0.023, 0.074]).y[:, 0] - x0
+    assert own.max() > 0.09
+    np.testing.assert_allclose(flipped, -own, atol=1e-9)  # the outward bulge becomes an inward one
+
+
+def test_robust_keeps_the_shape_when_the_goal_offset_flips_sign(parabola_demo):
+    dmp = DiscreteDMP(n_bfs=50, dt=0.01, formulation="robust").fit(parabola_demo, dt=0.01)
+    x0 = parabola_demo[0, 0]
+    x = dmp.rollout(goal=[x0 - 0.012, 0.023, 0.074]).y[:, 0] - x0
+    assert x.max() > 0.07 and x.min() > -0.02
+
+
+def _sign_changes(v, floor=0.0):
+    """Sign changes of ``v``, ignoring values under ``floor`` (drift at rest is no oscillation)."""
+    s = np.sign(np.where(np.abs(v) <= floor, 0.0, v))
+    s = s[s != 0]
+    return int(np.sum(s[1:] != s[:-1]))
+
+
+def test_classic_oscillates_at_large_tau(line_demo):
+    dmp = DiscreteDMP(n_bfs=50, dt=0.01).fit(line_demo, dt=0.01)
+    roll = dmp.rollout(tau=10.0, duration=2.0)  # the thesis's tau 10, dt 0.01
+    assert _sign_changes(roll.yd[:, 0]) >= 5
+    assert np.abs(roll.y[:, 0]).max() > 10.0  # a monotone 0 -> 1 motion blows up
+
+
+def test_exact_integration_does_not_oscillate_at_large_tau(line_demo):
+    for formulation in ("classic", "robust"):
+        dmp = DiscreteDMP(n_bfs=50, dt=0.01, formulation=formulation, integrator="exact").fit(line_demo, dt=0.01)
+        roll = dmp.rollout(tau=10.0, duration=2.0)
+        assert _sign_changes(roll.yd[:, 0], floor=0.01 * np.abs(roll.yd[:, 0]).max()) <= 1
+        assert roll.y[:, 0].max() < 1.02
+        assert abs(roll.y[-1, 0] - 1.0) < 0.01
