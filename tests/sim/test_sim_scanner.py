@@ -159,3 +159,15 @@ def test_pose_from_transform():
     tilted = np.array([[1, 0, 0], [0, math.cos(0.1), -math.sin(0.1)], [0, math.sin(0.1), math.cos(0.1)]])
     with pytest.raises(ValueError, match="not horizontal"):
         pose_from_transform(np.zeros(3), tilted)
+
+
+def test_in_place_scan_equals_a_fresh_scan():
+    sc = Scanner(spec(beams=361), scene({"type": "box", "center": [2, 0.5, 0.5], "size": [1, 1, 1], "yaw": 0.2},
+                                        {"type": "cylinder", "center": [-1, 1, 0.5], "radius": 0.3, "height": 1}),
+                 0.2)
+    out = sc.new_scan()
+    for pose in ((0.0, 0.0, 0.0), (0.3, -0.2, 2.0), (1.0, 1.0, -1.0)):
+        fresh = sc.scan(*pose)
+        again = sc.scan(*pose, out=out)
+        np.testing.assert_array_equal(again.ranges, fresh.ranges)
+        np.testing.assert_array_equal(again.points_world, fresh.points_world)

@@ -174,3 +174,15 @@ def test_config_errors(data, key, expected):
     with pytest.raises(ConfigError) as info:
         SimConfig.from_dict(data, "exp.yaml")
     assert "exp.yaml" in str(info.value) and f"'{key}'" in str(info.value) and expected in str(info.value)
+
+
+def test_pseudo_velocity_joint_follows_the_delayed_target_after_a_stop():
+    s = sim(SimConfig(dt=0.01, pseudo_velocity=PseudoVelocity(latency_ticks=3, quantum=0.0)))
+    for _ in range(10):  # asks 3 rad/s: saturated to 1.5 rad/s before the position loop
+        s.step(np.array([0.0, 0.0, 0.0, 3.0, 0.0]))
+    assert s.q_true[3] == pytest.approx(0.015 * 7, abs=1e-12)
+    stopped = []
+    for _ in range(5):  # commanded to stop, the joint still reaches the 3 targets already sent
+        s.step(np.zeros(5))
+        stopped.append(s.q_true[3])
+    np.testing.assert_allclose(stopped, [0.015 * 8, 0.015 * 9, 0.15, 0.15, 0.15], atol=1e-12)
