@@ -12,7 +12,7 @@ from typing import Any
 _EXPORTS = {"write_html": "wbqp.viz.html", "play_live": "wbqp.viz.live", "Playback": "wbqp.viz.playback",
             "load_playback": "wbqp.viz.playback"}
 
-__all__ = sorted(_EXPORTS)
+__all__ = ["Playback", "load_playback", "play_live", "write_html"]
 
 
 def __getattr__(name: str) -> Any:
