@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from wbqp.errors import InputError
 from wbqp.robots.spec import ScannerSpec
 from wbqp.sim.scanner import Scanner, pose_from_transform
 from wbqp.sim.scene import Scene
@@ -171,3 +172,10 @@ def test_in_place_scan_equals_a_fresh_scan():
         again = sc.scan(*pose, out=out)
         np.testing.assert_array_equal(again.ranges, fresh.ranges)
         np.testing.assert_array_equal(again.points_world, fresh.points_world)
+
+
+@pytest.mark.parametrize("bad", [{"beams": 0}, {"range_min": 5.0, "range_max": 1.0}, {"noise": -0.1},
+                                 {"dropout": 1.5}])
+def test_bad_spec_is_rejected(bad):
+    with pytest.raises(InputError, match="scanner laser"):
+        Scanner(spec(**bad), Scene(), 0.1)

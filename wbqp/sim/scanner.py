@@ -4,7 +4,8 @@ The scan plane is the scanner frame's x-y plane, assumed horizontal (a base lase
 from a :class:`~wbqp.robots.spec.ScannerSpec`, a :class:`~wbqp.sim.scene.Scene` and the plane height z [m] above the
 floor; it keeps the scene's cross-section at that height (every primitive whose closed z-range contains z: boxes as
 rotated rectangles, cylinders as circles; a table's top only when the plane crosses the slab, its legs below it) and
-all work arrays, so :meth:`Scanner.scan` allocates nothing when given ``out``.
+all work arrays, so :meth:`Scanner.scan` allocates no arrays when given ``out`` (numpy's transient broadcasting
+buffer aside).
 
 Beam k leaves the scanner origin o = (x, y) in the world direction theta_k = yaw + a_k, with a_k the spec's angles.
 Its range is the nearest intersection t >= 0 of o + t (cos theta_k, sin theta_k) with any shape
@@ -182,6 +183,10 @@ class Scanner:
 
     def __init__(self, spec: ScannerSpec, scene: Scene, height: float, *, seed: int = 0,
                  rng: np.random.Generator | None = None):
+        if spec.beams < 1 or not 0.0 <= spec.range_min < spec.range_max or spec.noise < 0.0 \
+                or not 0.0 <= spec.dropout <= 1.0:
+            raise InputError(f"scanner {spec.frame}: expected beams >= 1, 0 <= range_min < range_max, noise >= 0 and "
+                             f"dropout in [0, 1], got {spec}")
         self.spec = spec
         self.height = float(height)
         self.section = scene.cross_section(self.height)
