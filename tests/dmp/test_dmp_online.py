@@ -81,11 +81,17 @@ def test_error_coupling_slows_the_phase_and_tau_speeds_it_up():
 
 
 def test_tau_change_mid_motion_keeps_velocity_continuous():
-    dmp = DiscreteDMP(n_bfs=30, dt=0.002, formulation="robust").fit(np.stack((MJ, 0.5 * MJ), axis=1), dt=0.01)
-    dmp.reset()
-    yd = np.array([dmp.step(tau=1.0 if k < 200 else 2.0)[1] for k in range(600)])
-    assert np.abs(yd[200] - yd[199]).max() < 0.05 * np.abs(yd).max()  # the speed-up changes ydd, not yd
-    assert np.abs(dmp.y - [1.0, 0.5]).max() < 0.01
+    """A tau change steps the acceleration, so the velocity change across it is O(dt): it halves with dt."""
+    demo = np.stack((MJ, 0.5 * MJ), axis=1)
+    jumps = []
+    for dt in (0.002, 0.001):
+        dmp = DiscreteDMP(n_bfs=30, dt=dt, formulation="robust").fit(demo, dt=0.01)
+        dmp.reset()
+        k_switch = round(0.4 / dt)
+        yd = np.array([dmp.step(tau=1.0 if k < k_switch else 2.0)[1] for k in range(round(1.2 / dt))])
+        jumps.append(np.abs(yd[k_switch] - yd[k_switch - 1]).max())
+        assert np.abs(dmp.y - [1.0, 0.5]).max() < 0.01
+    assert 1.6 < jumps[0] / jumps[1] < 2.4
 
 
 def test_exact_step_matches_exact_rollout():
