@@ -83,4 +83,11 @@ def test_robot_scanner_follows_the_base(name):
         assert math.remainder(pyaw - yaw, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
         assert z == pytest.approx(rs.scanner.height, abs=1e-12)
         ref = Scanner(robot.scanner, scene, z).scan(x, y, yaw).ranges
-        np.testing.assert_allclose(rs.scan(q).ranges, ref, atol=1e-9)
+        scan = rs.scan(q)
+        np.testing.assert_allclose(scan.ranges, ref, atol=1e-9)
+        # base_link points, moved by the base pose, are the world hit points
+        pb = rs.points_in_base(scan)
+        c, s = math.cos(q[2]), math.sin(q[2])
+        world = np.column_stack((q[0] + c * pb[:, 0] - s * pb[:, 1], q[1] + s * pb[:, 0] + c * pb[:, 1]))
+        np.testing.assert_allclose(world, scan.points_world[:, :2], atol=1e-9)
+        assert scan.valid.sum() > 0

@@ -299,6 +299,7 @@ class RobotScanner:
             raise ModelError(f"robot {robot.name}: scanner frame '{spec.frame}': {exc}") from None
         self.robot, self.offset = robot, (dx, dy, dyaw)
         self.scanner = Scanner(spec, scene, z, seed=seed, rng=rng)
+        self._beam_base = (np.cos(self.scanner.angles + dyaw), np.sin(self.scanner.angles + dyaw))  # in base_link
 
     def pose(self, q: np.ndarray) -> tuple[float, float, float]:
         """World pose (x, y, yaw) of the scanner for the public configuration ``q``."""
@@ -309,3 +310,13 @@ class RobotScanner:
     def scan(self, q: np.ndarray, rng: np.random.Generator | None = None, out: Scan | None = None) -> Scan:
         """Scan with the robot at ``q`` (see :meth:`Scanner.scan`)."""
         return self.scanner.scan(*self.pose(q), rng=rng, out=out)
+
+    def points_in_base(self, scan: Scan, out: np.ndarray | None = None) -> np.ndarray:
+        """The scan's points (n, 2) in ``base_link`` (what a controller can use without knowing the true pose):
+        p_base = (dx, dy) + R(dyaw) (r cos a, r sin a); NaN rows for no return. Fills ``out`` (n, 2) if given."""
+        pts = out if out is not None else np.empty((scan.ranges.shape[0], 2))
+        np.multiply(scan.ranges, self._beam_base[0], out=pts[:, 0])
+        np.multiply(scan.ranges, self._beam_base[1], out=pts[:, 1])
+        pts[:, 0] += self.offset[0]
+        pts[:, 1] += self.offset[1]
+        return pts
