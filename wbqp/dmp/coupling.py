@@ -90,6 +90,15 @@ class StaticPotentialField:
     eta: float = 1.0
     p0: float = 0.1
 
+    def potential(self, t: float, y: np.ndarray, yd: np.ndarray) -> float:
+        """``U`` summed over the obstacles."""
+        total = 0.0
+        for obs in self.obstacles:
+            _, _, _, p = obs.relative(t, y, yd)
+            if p <= self.p0:
+                total += 0.5 * self.eta * (1.0 / p - 1.0 / self.p0) ** 2
+        return total
+
     def acceleration(self, t: float, y: np.ndarray, yd: np.ndarray) -> np.ndarray:
         out = np.zeros(y.size)
         for obs in self.obstacles:
@@ -113,6 +122,18 @@ class DynamicPotentialField:
     obstacles: Sequence[Obstacle]
     lam: float = 1.0
     beta: float = 2.0
+
+    def potential(self, t: float, y: np.ndarray, yd: np.ndarray) -> float:
+        """``U`` summed over the obstacles."""
+        total = 0.0
+        for obs in self.obstacles:
+            x, v, dist, p = obs.relative(t, y, yd)
+            speed = float(np.linalg.norm(v))
+            if speed > 0.0 and dist > 0.0:
+                cos_t = float(x @ v) / (speed * dist)
+                if cos_t < 0.0:
+                    total += self.lam * (-cos_t) ** self.beta * speed / p
+        return total
 
     def acceleration(self, t: float, y: np.ndarray, yd: np.ndarray) -> np.ndarray:
         out = np.zeros(y.size)
