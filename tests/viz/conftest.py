@@ -53,5 +53,11 @@ def write_synthetic_run(path: Path, **kwargs) -> Path:
 
 
 @pytest.fixture(scope="session")
+def make_run():
+    """The run-file factory :func:`write_synthetic_run` (path, **synthetic_arrays options) -> path."""
+    return write_synthetic_run
+
+
+@pytest.fixture(scope="session")
 def youbot_run(tmp_path_factory) -> Path:
     return write_synthetic_run(tmp_path_factory.mktemp("runs") / "youbot.npz")

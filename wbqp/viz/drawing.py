@@ -10,7 +10,7 @@ the camera (which meshcat's orbit controls aim at the world origin) looks at the
     /wbqp/run<i>/trail/<k>              executed tool path in chunks that appear as the run reaches them
     /wbqp/run<i>/base_trail/<k>         executed base path on the floor, chunked the same way
     /wbqp/run<i>/scan/<k>               scan hits, chunk k visible from scan_t[k] to the next drawn scan
-    /wbqp/run<i>/start, goal            spheres at the first and last planned points
+    /wbqp/run<i>/start, goal            spheres at the first planned point and at the goal
 
 The animation is one meshcat ``set_animation`` command whose clips have ``fps = speed``: a key at run time t
 [s after the first tick] plays at t / speed. Track values are sent as float32 typed arrays (three.js
@@ -116,6 +116,8 @@ def draw_runs(vis: Any, runs: Sequence[Playback], *, fps: float = 20.0, speed: f
     root.set_transform(_translation(-centre))
     _draw_environment(vis, root, runs, centre, radius, mg)
 
+    labels = [r.label for r in runs]
+    labels = [f"{lab} ({r.name})" if labels.count(lab) > 1 else lab for lab, r in zip(labels, runs)]
     anim = Animation(speed)
     summary = SceneSummary(duration=max(r.duration for r in runs), frames=0, fps=fps, speed=speed)
     for i, run in enumerate(runs):
@@ -128,7 +130,7 @@ def draw_runs(vis: Any, runs: Sequence[Playback], *, fps: float = 20.0, speed: f
         _draw_paths(node, run, anim, exe, plan, chunks, mg)
         if run.scan_points is not None:
             _draw_scans(node["scan"], robots[run.robot], run, anim, max_scans, mg)
-        summary.legend.append(Legend(run.label, f"#{exe:06x}", f"#{plan:06x}"))
+        summary.legend.append(Legend(labels[i], f"#{exe:06x}", f"#{plan:06x}"))
         summary.notes[run.name] = list(run.notes)
     vis.window.send(SetAnimation(anim, play=play, repetitions=1))
     return summary
@@ -260,8 +262,9 @@ def _draw_paths(node: Any, run: Playback, anim: Animation, exe: int, plan: int, 
     if run.planned.shape[0]:
         node["start"].set_object(mg.Sphere(0.02), mg.MeshLambertMaterial(color=plan))
         node["start"].set_transform(_translation(run.planned[0]))
+    if run.goal is not None:
         node["goal"].set_object(mg.Sphere(0.035), mg.MeshLambertMaterial(color=exe))
-        node["goal"].set_transform(_translation(run.planned[-1]))
+        node["goal"].set_transform(_translation(run.goal))
     base = np.column_stack([run.q[:, :2], np.full(len(run.q), 0.01)])
     for name, pts, radius in (("trail", run.ee, 0.012), ("base_trail", base, 0.008)):
         keep = decimate_path(pts, PATH_STEP)

@@ -6,12 +6,17 @@ picks, for the chosen ``source``:
 - ``ground-truth`` (default): the robot at ``q_true``, the executed tool path ``ee_true`` (world);
 - ``odometry``: the robot at ``q_odom``, the executed tool path ``ee_believed`` (odom frame).
 
-The planned tool path is ``planned_path`` when the file has it, else the reference positions ``ee_ref``; both are
-in the odom frame, which is the world frame at the start of the run. The goal marker is the planned path's last
-point, the start marker its first. Scan hits are ``scan_points`` (S, B, 2) at times ``scan_t``, drawn at the
-scanner height of the robot. The obstacles are ``meta["scene"]``: a scene mapping (``{obstacles: [...]}``, the
-format of ``wbqp.sim.scene``) or the path of a scene YAML (relative to the run file's folder); a run without a scene
-is drawn without obstacles. Every optional item that is absent is simply not drawn.
+The planned tool path is ``path_planned`` when the file has it, else the reference positions ``ee_ref``; both are
+in the odom frame, which is the world frame at the start of the run. The goal marker is at ``goal`` (else the
+planned path's last point), the start marker at the planned path's first point. Scan hits are ``scan_points``
+(S, B, 2) at times ``scan_t``, drawn at the scanner height of the robot. The obstacles come from ``meta["scene"]``:
+
+- a scene mapping (``{obstacles: [...]}``, the format of ``wbqp.sim.scene``);
+- ``"inline"``: the ``scene`` section of the experiment YAML ``meta["experiment_file"]``;
+- any other string: the path of a scene YAML (as given, else relative to the run file's folder);
+- ``None``: no obstacles.
+
+Every optional item that is absent (or whose file is gone) is not drawn, and :attr:`Playback.notes` says so.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ class Playback:
     """One run prepared for drawing (arrays in metres, seconds, radians; T ticks, nq = 3 + n_arm).
 
     ``t`` (T,), ``q`` (T, nq) public configurations, ``ee`` (T, 3) executed tool positions, ``planned`` (P, 3)
-    planned tool positions, ``scan_t`` (S,) and ``scan_points`` (S, B, 2) or None, ``scene`` a
+    planned tool positions, ``goal`` (3,) or None, ``scan_t`` (S,) and ``scan_points`` (S, B, 2) or None, ``scene`` a
     :class:`wbqp.sim.scene.Scene` or None, ``notes`` what could not be drawn and why.
     """
 
@@ -44,6 +49,7 @@ class Playback:
     q: np.ndarray
     ee: np.ndarray
     planned: np.ndarray
+    goal: np.ndarray | None = None
     source: str = "ground-truth"
     scan_t: np.ndarray | None = None
     scan_points: np.ndarray | None = None
@@ -95,12 +101,19 @@ def load_playback(run: str | Path | Mapping[str, Any], source: str = "ground-tru
     if np.any(np.diff(t) < 0):
         raise ConfigError(where, "t", "non-decreasing time stamps")
     notes: list[str] = []
-    if "planned_path" in data and np.asarray(data["planned_path"]).size:
-        planned = _finite(data, "planned_path", where, allow_nan=True)[:, :3]
+    if "path_planned" in data and np.asarray(data["path_planned"]).size:
+        planned = _finite(data, "path_planned", where, allow_nan=True).reshape(-1, 3)
     else:
         planned = _finite(data, "ee_ref", where, allow_nan=True)[:, :3]
-        notes.append("no planned_path key: the planned path is ee_ref")
+        notes.append("no path_planned key: the planned path is ee_ref")
     planned = planned[np.all(np.isfinite(planned), axis=1)]
+    goal = None
+    if "goal" in data:
+        goal = _finite(data, "goal", where, allow_nan=True).reshape(-1)[:3]
+        if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+            goal = None
+    if goal is None and planned.shape[0]:
+        goal = planned[-1]
     scan_t = scan_points = None
     if "scan_points" in data and "scan_t" in data:
         scan_t = np.asarray(data["scan_t"], dtype=float)
@@ -110,9 +123,9 @@ def load_playback(run: str | Path | Mapping[str, Any], source: str = "ground-tru
                                                     f"got {scan_points.shape}")
     else:
         notes.append("no scan_points/scan_t keys: no scan hits drawn")
-    scene = _scene(meta.get("scene"), where, folder, notes)
+    scene = _scene(meta, where, folder, notes)
     label = name or (Path(where).stem if where != "<run>" else "run")
-    return Playback(label, robot, t, q, ee, planned, source, scan_t, scan_points, scene, dict(meta), notes)
+    return Playback(label, robot, t, q, ee, planned, goal, source, scan_t, scan_points, scene, dict(meta), notes)
 
 
 def _finite(data: Mapping[str, Any], key: str, where: str, allow_nan: bool = False) -> np.ndarray:
@@ -124,18 +137,28 @@ def _finite(data: Mapping[str, Any], key: str, where: str, allow_nan: bool = Fal
     return arr
 
 
-def _scene(spec: Any, where: str, folder: Path, notes: list[str]) -> Any:
+def _scene(meta: Mapping[str, Any], where: str, folder: Path, notes: list[str]) -> Any:
+    from wbqp.config import load_yaml
     from wbqp.sim.scene import Scene
 
+    spec = meta.get("scene")
     if spec is None:
         notes.append("no scene in meta: no obstacles drawn")
         return None
     if isinstance(spec, Mapping):
         return Scene.from_dict(dict(spec), f"{where}: meta.scene")
-    if isinstance(spec, str):
-        p = Path(spec) if Path(spec).is_absolute() else folder / spec
+    if not isinstance(spec, str):
+        raise ConfigError(where, "meta", f"'scene' as a mapping or a scene YAML path, got {type(spec).__name__}")
+    if spec == "inline":
+        exp = meta.get("experiment_file")
+        if isinstance(exp, str) and Path(exp).is_file():
+            node = load_yaml(exp)
+            if node.raw("scene", None) is not None:
+                return Scene.from_node(node.child("scene"))
+        notes.append(f"inline scene of experiment file {exp} not readable: no obstacles drawn")
+        return None
+    for p in (Path(spec), folder / spec):
         if p.is_file():
             return Scene.from_yaml(p)
-        notes.append(f"scene file {spec} not found: no obstacles drawn")
-        return None
-    raise ConfigError(where, "meta", f"'scene' as a mapping or a scene YAML path, got {type(spec).__name__}")
+    notes.append(f"scene file {spec} not found: no obstacles drawn")
+    return None
