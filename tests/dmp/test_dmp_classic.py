@@ -69,4 +69,4 @@ def test_step_equals_rollout():
     roll = dmp.rollout(tau=1.3)
     dmp.reset()
     ys = np.array([dmp.step(tau=1.3)[0] for _ in range(roll.t.size)])
-    np.testing.assert_array_equal(ys, roll.y)
+    np.testing.assert_allclose(ys, roll.y, rtol=0, atol=1e-12)

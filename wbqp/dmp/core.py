@@ -103,6 +103,35 @@ def normalised_forcing(x: np.ndarray, weights: np.ndarray, centres: np.ndarray,
     return phi, e_min > UNDERFLOW_EXPONENT
 
 
+def band_limits(x: float, centres: np.ndarray, widths: np.ndarray) -> tuple[int, int, float]:
+    """For one phase value: the band ``[lo, hi)`` of basis functions of :func:`basis_band` and ``e_min``."""
+    n_bfs = centres.size
+    k = n_bfs - int(np.searchsorted(centres[::-1], x))
+    near = [j for j in (k - 1, k) if 0 <= j < n_bfs]
+    e_min = min(widths[j] * (x - centres[j]) ** 2 for j in near)
+    a = (e_min + EXPONENT_CUT) / (widths[0] * centres[0])
+    root = math.sqrt(max(a * x + 0.25 * a * a, 0.0))
+    c_low, c_high = x + 0.5 * a - root, x + 0.5 * a + root
+    ascending = centres[::-1]
+    asc_lo = max(int(np.searchsorted(ascending, c_low, side="left")) - 1, 0)
+    asc_hi = min(int(np.searchsorted(ascending, c_high, side="right")) + 1, n_bfs)
+    return n_bfs - asc_hi, n_bfs - asc_lo, float(e_min)
+
+
+def forcing_at(x: float, weights: np.ndarray, centres: np.ndarray, widths: np.ndarray, y0: np.ndarray,
+               goal: np.ndarray, formulation: str, stiffness: float) -> np.ndarray:
+    """:func:`forcing_term` at one phase value (d,), without building a sparse matrix (the per-tick path)."""
+    lo, hi, e_min = band_limits(x, centres, widths)
+    psi = np.exp(-(widths[lo:hi] * (x - centres[lo:hi]) ** 2 - e_min))
+    phi = (weights[:, lo:hi] @ psi) / psi.sum()
+    span = goal - y0
+    if formulation == "classic":
+        if e_min > UNDERFLOW_EXPONENT:
+            return np.zeros_like(span)
+        return (x * span) * phi
+    return stiffness * (x * phi - x * span)
+
+
 def forcing_term(x: np.ndarray, weights: np.ndarray, centres: np.ndarray, widths: np.ndarray,
                  y0: np.ndarray, goal: np.ndarray, formulation: str, stiffness: float) -> np.ndarray:
     """Forcing acceleration ``F`` added inside the transformation system, (T, d) for T phase values.

@@ -194,6 +194,11 @@ class DiscreteDMP:
         kwargs.setdefault("source", str(demo.source) if getattr(demo, "source", None) else "")
         return cls(**kwargs).fit(demo.positions, timestamps=demo.timestamps)
 
+    def forcing_at(self, x: float, y0: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """Forcing term ``F`` (d,) at one phase value (the per-tick path of :meth:`step`)."""
+        return core.forcing_at(x, self.weights, self.centres, self.widths, y0, goal, self.formulation,
+                               self.stiffness)
+
     def forcing(self, x: np.ndarray, y0: np.ndarray | None = None, goal: np.ndarray | None = None) -> np.ndarray:
         """Forcing term ``F`` (T, d) at phase values ``x`` (see :func:`~wbqp.dmp.core.forcing_term`)."""
         self._require_fit()
@@ -238,7 +243,7 @@ class DiscreteDMP:
 
         def rhs(s: float, z: np.ndarray) -> np.ndarray:
             x = math.exp(-self.alpha_x * tau * s)
-            f = self.forcing(np.array([x]), y0, goal)[0]
+            f = self.forcing_at(x, y0, goal)
             ext = total_coupling(couplings, s, z[:d], z[d:]) if couplings else None
             dy, dyd, _ = core.transformation_rhs(z[:d], z[d:], goal, f, self.alpha_y, self.beta_y, tau, 1.0, ext)
             return np.concatenate((dy, dyd))
@@ -289,7 +294,7 @@ class DiscreteDMP:
             self.g = self.goal_target.copy()
         if self.integrator == "euler":
             self.x += (-self.alpha_x * self.x * c) * tau * dt
-            f = self.forcing(np.array([self.x]), self.y_start, self.g)[0]
+            f = self.forcing_at(self.x, self.y_start, self.g)
             ext = total_coupling(couplings, self.t, self.y, self.yd) if couplings else None
             _, _, ydd = core.euler_step(self.y, self.yd, self.g, f, self.alpha_y, self.beta_y, tau, dt, c, ext)
             self.ydd = ydd * tau * c
@@ -303,7 +308,7 @@ class DiscreteDMP:
 
         def rhs(s: float, z: np.ndarray) -> np.ndarray:
             x = x0 * math.exp(-self.alpha_x * tau * c * s)
-            f = self.forcing(np.array([x]), self.y_start, self.g)[0]
+            f = self.forcing_at(x, self.y_start, self.g)
             ext = total_coupling(couplings, t0 + s, z[:d], z[d:]) if couplings else None
             dy, dyd, _ = core.transformation_rhs(z[:d], z[d:], self.g, f, self.alpha_y, self.beta_y, tau, c, ext)
             return np.concatenate((dy, dyd))

@@ -232,7 +232,8 @@ class QuaternionDMP:
         else:
             self.g = self.goal_target.copy()
         self.x = x
-        f = self.forcing(np.array([x]), self.q_start, self.g)[0]
+        e0 = quat_log(quat_multiply(self.g, quat_conjugate(self.q_start)))
+        f = core.forcing_at(x, self.weights, self.centres, self.widths, np.zeros(3), e0, "robust", self.stiffness)
         self.q, self.omega, self.omega_dot = self._transform(self.q, self.omega, self.g, f, tau, dt, c)
         return self.q.copy(), self.omega.copy()
 
