@@ -24,6 +24,11 @@ robot at its start pose, as in the thesis, and converted to world with the start
     run: {max_time: 60, goal_tolerance: 0.005, safety_distance: 0.05, scan_every: 10, end_on_stop: true}
     controllers: [baseline, qp]        # names or controller YAML paths (the comparison's list)
 
+Per primitive (added for the comparisons, docs/experiment.md): ``start: [x, y, z]`` gives the primitive its own start
+tool position (IK from ``start.arm_seed``); ``via: [x, y, z]`` with ``then: {demo: {...}, dmp: {...}}`` makes it a
+sequence of two learned parts (part 1 from the start to ``via``, part 2 from there to each goal, with continuous
+position and velocity; ``then.dmp`` defaults to the primitive's ``dmp``, ``then.demo.start`` to ``via``).
+
 The demo starts at ``start.tool_position`` unless ``demo.start`` is given; its other keys are those of
 ``wbqp.experiment.shapes.ShapeSpec``. Unknown top-level sections are left to their readers (the comparison adds its
 own); unknown keys inside the sections above are errors.
@@ -60,6 +65,11 @@ class Primitive:
     dmp: dict[str, Any]
     goals: np.ndarray
     node: Node
+    #: start configuration of this primitive (its ``start:`` tool position, by IK); None = the experiment's start
+    q_start: np.ndarray | None = None
+    #: sequencing (``via:`` + ``then:``): the first part's goal (``base_link``) and the second part's demo and DMP
+    via: np.ndarray | None = None
+    then: dict[str, Any] | None = None
 
 
 @dataclass
@@ -84,6 +94,11 @@ class Experiment:
         if not 0 <= index < len(self.primitives):
             raise InputError(f"{self.path}: primitive {index} does not exist (0..{len(self.primitives) - 1})")
         return self.primitives[index]
+
+    def start_of(self, index: int) -> np.ndarray:
+        """Start configuration of primitive ``index``: its own ``start:`` if it has one, else the experiment's."""
+        q = self.primitive(index).q_start
+        return q if q is not None else self.q_start
 
 
 @dataclass
@@ -133,6 +148,9 @@ def load_experiment(path: str | Path) -> Experiment:
     prims = [_primitive(p, i) for i, p in enumerate(node.children("primitives"))]
     if not prims:
         raise node.error("primitives", "at least one primitive")
+    for prim in prims:
+        if "start" in prim.node:
+            prim.q_start = _primitive_start(robot, start, base, prim.node)
     ex = node.child("executor", {})
     ex.string("type", "path_follower", choices=EXECUTORS)
     rn = node.child("run", {})
@@ -161,34 +179,65 @@ def _start_configuration(robot, start: Node, base: np.ndarray) -> np.ndarray:
         raise start.error("tool_position", f"a position the arm reaches from arm_seed ({exc})") from None
 
 
+def _primitive_start(robot, start: Node, base: np.ndarray, prim: Node) -> np.ndarray:
+    """IK start of a primitive with its own ``start: [x, y, z]`` (tool position, ``base_link``), from the
+    experiment's ``start.arm_seed``."""
+    seed_raw = start.raw("arm_seed", "home")
+    seed = (robot.named_configuration(seed_raw, tuple(base)) if isinstance(seed_raw, str)
+            else np.concatenate([base, start.vector("arm_seed", robot.n_arm)]))
+    try:
+        return tool_position_ik(robot, base_to_world(robot, base, prim.vector("start", 3)), seed).q
+    except InputError as exc:
+        raise prim.error("start", f"a tool position the arm reaches from start.arm_seed ({exc})") from None
+
+
+def _dmp_params(dmp: Node, defaults: dict[str, Any] | None = None) -> dict[str, Any]:
+    d = defaults or {"n_bfs": 50, "tau": 1.0, "dt": 0.01, "formulation": "classic", "integrator": "euler",
+                     "alpha_y": 25.0}
+    dmp.check_keys(["n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y"])
+    return {"n_bfs": dmp.integer("n_bfs", d["n_bfs"], min=1),
+            "tau": dmp.number("tau", d["tau"], min=0.0, strict_min=True),
+            "dt": dmp.number("dt", d["dt"], min=0.0, strict_min=True),
+            "formulation": dmp.string("formulation", d["formulation"], choices=("classic", "robust")),
+            "integrator": dmp.string("integrator", d["integrator"], choices=("euler", "exact")),
+            "alpha_y": dmp.number("alpha_y", d["alpha_y"], min=0.0, strict_min=True)}
+
+
 def _primitive(node: Node, index: int) -> Primitive:
-    node.check_keys(["name", "demo", "dmp", "learn", "goals", "description"])
+    node.check_keys(["name", "demo", "dmp", "learn", "goals", "description", "start", "via", "then"])
     demo = node.child("demo")
     demo.check_keys(list(SHAPE_KEYS))
     demo_spec = {k: demo.raw(k) for k in demo}
     learn = node.boolean("learn", True)
-    dmp = node.child("dmp", {})
-    dmp.check_keys(["n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y"])
-    dmp_params = {"n_bfs": dmp.integer("n_bfs", 50, min=1), "tau": dmp.number("tau", 1.0, min=0.0, strict_min=True),
-                  "dt": dmp.number("dt", 0.01, min=0.0, strict_min=True),
-                  "formulation": dmp.string("formulation", "classic", choices=("classic", "robust")),
-                  "integrator": dmp.string("integrator", "euler", choices=("euler", "exact")),
-                  "alpha_y": dmp.number("alpha_y", 25.0, min=0.0, strict_min=True)}
+    dmp_params = _dmp_params(node.child("dmp", {}))
     goals = node.matrix("goals", (None, 3))
     if goals.shape[0] == 0:
         raise node.error("goals", "at least one goal [x, y, z]")
-    return Primitive(node.string("name", f"primitive{index}"), demo_spec, learn, dmp_params, goals, node)
+    via, then = None, None
+    if ("via" in node) != ("then" in node):
+        raise node.error("then" if "via" in node else "via", "'via' and 'then' together (a sequence of two parts)")
+    if "then" in node:
+        if not learn:
+            raise node.error("learn", "true for a sequence (via/then): the parts are learned DMPs")
+        via = node.vector("via", 3)
+        tn = node.child("then")
+        tn.check_keys(["demo", "dmp"])
+        tdemo = tn.child("demo")
+        tdemo.check_keys(list(SHAPE_KEYS))
+        then = {"demo": {k: tdemo.raw(k) for k in tdemo}, "dmp": _dmp_params(tn.child("dmp", {}), dmp_params)}
+    return Primitive(node.string("name", f"primitive{index}"), demo_spec, learn, dmp_params, goals, node,
+                     via=via, then=then)
 
 
 def plan(exp: Experiment, primitive: int = 0, goal: int = 0) -> Plan:
     """Synthesise the demo, learn it (or not) and roll it out to goal ``goal``; everything mapped to world."""
-    from wbqp.dmp import DiscreteDMP
+    from wbqp.dmp import DiscreteDMP, rollout_sequence
     from wbqp.experiment.shapes import ShapeSpec, min_jerk_progress, shape_path, synthesize
 
     prim = exp.primitive(primitive)
     if not 0 <= goal < prim.goals.shape[0]:
         raise InputError(f"{exp.path}: primitive {prim.name} has goals 0..{prim.goals.shape[0] - 1}, got {goal}")
-    q0 = exp.q_start
+    q0 = exp.start_of(primitive)
     p0_base, _ = exp.robot.frame_pose_in_base(q0)
     spec = dict(prim.demo)
     spec.setdefault("start", p0_base.tolist())
@@ -202,7 +251,21 @@ def plan(exp: Experiment, primitive: int = 0, goal: int = 0) -> Plan:
         pr = prim.dmp
         dmp = DiscreteDMP(n_bfs=pr["n_bfs"], dt=pr["dt"], formulation=pr["formulation"],
                           integrator=pr["integrator"], alpha_y=pr["alpha_y"]).fit(demo, timestamps=demo_t)
-        roll = dmp.rollout(y0=p0_base, goal=g_base, tau=pr["tau"])
+        if prim.then is None:
+            roll = dmp.rollout(y0=p0_base, goal=g_base, tau=pr["tau"])
+        else:  # sequence: part 2 starts at the end position and velocity of part 1 (SPEC 2.2 sequencing)
+            spec2 = dict(prim.then["demo"])
+            spec2.setdefault("start", prim.via.tolist())
+            try:
+                t2, demo2 = synthesize(ShapeSpec(**{k: tuple(v) if isinstance(v, list) else v
+                                                    for k, v in spec2.items()}))
+            except (TypeError, ValueError) as exc:
+                raise prim.node.error("then.demo", f"a valid shape description ({exc})") from None
+            p2 = prim.then["dmp"]
+            dmp2 = DiscreteDMP(n_bfs=p2["n_bfs"], dt=p2["dt"], formulation=p2["formulation"],
+                               integrator=p2["integrator"], alpha_y=p2["alpha_y"]).fit(demo2, timestamps=t2)
+            roll = rollout_sequence([dmp, dmp2], [prim.via, g_base], tau=pr["tau"], y0=p0_base)
+            demo = np.vstack([demo, demo2])
         t, path, vel = np.concatenate([[0.0], roll.t]), np.vstack([p0_base, roll.y]), np.vstack([np.zeros(3), roll.yd])
     else:
         spec_goal = ShapeSpec(**{**{k: tuple(v) if isinstance(v, list) else v for k, v in spec.items()},
@@ -275,7 +338,7 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
     sim_cfg = SimConfig(sim_cfg.dt, sim_cfg.lag_base, sim_cfg.lag_arm, sim_cfg.pseudo_velocity,
                         type(sim_cfg.slip)(sim_cfg.slip.multiplicative, sim_cfg.slip.additive, int(seeds[0])),
                         sim_cfg.odometry)
-    sim = Simulator.for_robot(robot, sim_cfg, exp.q_start)
+    sim = Simulator.for_robot(robot, sim_cfg, exp.start_of(primitive))
     scanner, clearance = None, None
     if robot.scanner is not None:
         from wbqp.sim.scene import Scene
