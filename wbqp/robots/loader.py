@@ -9,7 +9,7 @@ Format (paths relative to the YAML file)::
       type: planar                      # planar: wbqp adds x, y, yaw | joints: the URDF has them | fixed
       joints: [x_joint, y_joint, yaw_joint]   # only for type: joints (prismatic x, prismatic y, revolute z)
       height: 0.0815                    # base_link above the floor [m] (planar and fixed)
-      velocity_limits: [0.475, 0.475, 1.23]   # |xdot|, |ydot| [m/s], |yawdot| [rad/s], world axes
+      velocity_limits: [0.475, 0.475, 1.23]   # |vx|, |vy| [m/s] in base_link axes, |yawdot| [rad/s]
     tool_frame: gripper_palm_link
     tcp_frame: gripper_tcp              # optional second tool frame
     arm_joints: [j1, j2, ...]           # every other joint is locked at its neutral value

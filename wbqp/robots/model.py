@@ -47,7 +47,7 @@ class RobotDescription:
     base_type: str  # "planar" | "joints" | "fixed"
     base_joints: tuple[str, str, str] | None
     base_height: float
-    base_velocity_limits: np.ndarray  # (3,) |xdot|, |ydot| [m/s], |yawdot| [rad/s]
+    base_velocity_limits: np.ndarray  # (3,) |vx|, |vy| [m/s] in base_link axes, |yawdot| [rad/s]
     tool_frame: str
     tcp_frame: str | None
     arm_joints: list[str]
