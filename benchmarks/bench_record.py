@@ -15,6 +15,7 @@ Run: ``/work/venv/bin/python benchmarks/bench_record.py [--frames 150] [--aprilt
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -62,7 +63,9 @@ def run_condition(name: str, noise: SynthNoise, n_frames: int, n_april: int, fol
     t0 = time.perf_counter()
     result = render_demo((t, pos, quat), camera, board, folder / f"{name}.avi", seed=1, noise=noise)
     render_fps = n_frames / (time.perf_counter() - t0)
-    print(f"\n== {name} noise: {n_frames} frames 1280 x 800 MJPG (rendered at {render_fps:.1f} fps)")
+    load = os.getloadavg()[0]
+    print(f"\n== {name} noise: {n_frames} frames 1280 x 800 MJPG (rendered at {render_fps:.1f} fps); "
+          f"load average {load:.1f} on {os.cpu_count()} cores (timings are per process, shared machine)")
     t0 = time.perf_counter()
     rec = record(result.video, camera, board)
     e2e_fps = rec.n_frames / (time.perf_counter() - t0)

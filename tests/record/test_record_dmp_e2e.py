@@ -4,18 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 from conftest import look_at
-from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from wbqp.dmp import DiscreteDMP
+from wbqp.dmp import DiscreteDMP, load_demo, path_errors
 from wbqp.record.cleaning import FilterOptions
-from wbqp.record.recorder import record
+from wbqp.record.recorder import record, save_recording
 from wbqp.record.synth import render_demo
-
-
-def _mean_nearest(p: np.ndarray, q: np.ndarray) -> float:
-    """E(P, Q): mean over the points of P of the distance to the nearest point of Q (SPEC 2.2, thesis eq. 3.14)."""
-    return float(np.mean(cKDTree(q).query(p)[0]))
 
 
 def test_parabola_video_to_dmp_rollout_follows_the_true_path(tmp_path, small_camera, board):
@@ -34,10 +28,12 @@ def test_parabola_video_to_dmp_rollout_follows_the_true_path(tmp_path, small_cam
     render_demo((t, path(t / 3.0), quat), small_camera, board, video, extrinsic=ext, seed=11)
     rec = record(video, small_camera, board, extrinsic=ext, filtering=FilterOptions("savgol"))
     assert len(rec.segments) == 1 and not rec.dropped_frames
-    demo = rec.segments[0]
-    dmp = DiscreteDMP(n_bfs=50, dt=0.01).fit(demo.positions, timestamps=demo.timestamps)
+    demo = load_demo(save_recording(rec, tmp_path / "parabola.yaml")[0])
+    assert demo.frame == "base_link" and demo.n_samples == 91
+    dmp = DiscreteDMP.from_demo(demo, n_bfs=50, dt=0.01)
     roll = dmp.rollout(goal=demo.positions[-1])
     true_path = path(np.linspace(0.0, 1.0, 3001))
-    forward, reverse = _mean_nearest(roll.y, true_path), _mean_nearest(true_path, roll.y)
-    print(f"DMP rollout vs true parabola: E(P,Q) = {forward * 1e3:.2f} mm, E(Q,P) = {reverse * 1e3:.2f} mm")
-    assert forward <= 0.003 and reverse <= 0.003
+    err = path_errors(roll.y, true_path)
+    print(f"DMP rollout vs true parabola: E(P,Q) = {err.forward * 1e3:.2f} mm, E(Q,P) = {err.reverse * 1e3:.2f} mm, "
+          f"Hausdorff {err.hausdorff * 1e3:.2f} mm")
+    assert err.forward <= 0.003 and err.reverse <= 0.003

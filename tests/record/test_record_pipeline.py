@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import yaml
 from conftest import facing_poses, sweep
 from scipy.spatial.transform import Rotation
 
 from wbqp.cli import main
+from wbqp.dmp import load_demo
 from wbqp.record.cleaning import FilterOptions
 from wbqp.record.models import data_path, load_extrinsic
 from wbqp.record.poses import compose, rotation_angle_between
 from wbqp.record.recorder import record, save_recording
-from wbqp.record.synth import Occlusion, SynthNoise, render_demo, save_trajectory_csv
+from wbqp.record.synth import Occlusion, SynthNoise, load_truth, render_demo, save_trajectory_csv
 
 
 def _errors(segment, truth, key="positions"):
@@ -58,15 +58,16 @@ def test_report_mode_writes_one_file_and_split_mode_one_per_segment(gappy_video,
     rec = record(gappy_video.video, small_camera, board, long_gap="report")
     paths = save_recording(rec, tmp_path / "one.yaml")
     assert paths == [tmp_path / "one.yaml"]
-    data = yaml.safe_load(paths[0].read_text())
-    assert data["long_gaps"] == [[40, 52]]
-    assert len(data["positions"]) == 40 + 7 and len(data["orientations"][0]) == 4
-    assert data["dropped_frames"] == list(range(20, 24)) + list(range(40, 53))
-    assert data["interpolated"] == [20, 21, 22, 23]
+    demo = load_demo(paths[0])
+    assert demo.meta["long_gaps"] == [[40, 52]]
+    assert demo.positions.shape == (40 + 7, 3) and demo.orientations.shape == (47, 4)
+    assert demo.meta["dropped_frames"] == list(range(20, 24)) + list(range(40, 53))
+    assert demo.meta["interpolated"] == [20, 21, 22, 23]
+    assert np.allclose(demo.timestamps, np.r_[0:40, 53:60] / 30)
     split = record(gappy_video.video, small_camera, board)
     paths = save_recording(split, tmp_path / "demo.yaml")
     assert [p.name for p in paths] == ["demo_1.yaml", "demo_2.yaml"]
-    assert len(yaml.safe_load(paths[1].read_text())["timestamps"]) == 7
+    assert load_demo(paths[1]).n_samples == 7
 
 
 def test_start_end_select_frames(gappy_video, small_camera, board):
@@ -133,8 +134,10 @@ def test_cli_record_and_synth_demo(tmp_path, small_camera, board, capsys):
                  str(tmp_path / "demo.yaml"), "--filter", "lowpass", "--progress-every", "10", "--json"]) == 0
     captured = capsys.readouterr()
     assert "record: frame 10/20" in captured.err
-    demo = yaml.safe_load((tmp_path / "demo.yaml").read_text())
-    assert demo["frame"] == "camera" and demo["filter"] == "lowpass" and len(demo["positions"]) == 20
+    demo = load_demo(tmp_path / "demo.yaml")
+    assert demo.frame == "camera" and demo.meta["filter"] == "lowpass" and demo.n_samples == 20
+    truth = load_truth(tmp_path / "v.mp4.truth.yaml")
+    assert len(truth["intended_positions"]) == 20 and load_demo(tmp_path / "v.mp4.truth.yaml").n_samples == 20
 
 
 def test_image_folder_source(tmp_path, small_camera, board):

@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 
 from wbqp.errors import InputError
-from wbqp.io import write_yaml_atomic
 from wbqp.record.cleaning import (
     CleaningOptions,
     FilterOptions,
@@ -39,9 +38,16 @@ LONG_GAP_MODES = ("split", "report")
 ProgressCallback = Callable[[int, "int | None", float], None]
 
 
+#: Fewest samples of a demonstration segment (:class:`wbqp.dmp.Demo` needs 3); shorter runs are discarded.
+MIN_SEGMENT_SAMPLES = 3
+
+#: Names of the position dofs written to DEMO.yaml.
+DOF_NAMES = ["x", "y", "z"]
+
+
 @dataclass
 class DemoSegment:
-    """One demonstration in the DEMO.yaml format shared with :mod:`wbqp.dmp` (see :meth:`to_dict`).
+    """One demonstration, written as the demo YAML of :mod:`wbqp.dmp` (see :meth:`to_demo`).
 
     ``frame_indices`` (n,) are source frame numbers; ``timestamps`` = frame_indices / fps [s]; ``positions`` n x 3
     [m]; ``orientations`` n x 4 (x, y, z, w); ``dropped_frames``: frames in the processed range without a board;
@@ -62,13 +68,9 @@ class DemoSegment:
     filter: str = "none"
     source: str = ""
 
-    def to_dict(self) -> dict:
-        """The YAML mapping: the DMP demo keys first, then the recorder's bookkeeping."""
+    def meta(self) -> dict:
+        """The recorder's bookkeeping, stored under ``meta`` of the demo YAML."""
         return {
-            "frame": self.frame,
-            "timestamps": [float(t) for t in self.timestamps],
-            "positions": np.round(self.positions, 9).tolist(),
-            "orientations": np.round(self.orientations, 9).tolist(),
             "dropped_frames": [int(k) for k in self.dropped_frames],
             "interpolated": [int(k) for k in self.interpolated],
             "rejected_frames": [int(k) for k in self.rejected_frames],
@@ -78,6 +80,13 @@ class DemoSegment:
             "filter": self.filter,
             "source": self.source,
         }
+
+    def to_demo(self):
+        """This segment as a :class:`wbqp.dmp.Demo` (positions and orientations, ``meta`` = :meth:`meta`)."""
+        from wbqp.dmp import Demo
+
+        return Demo(self.timestamps, self.positions, self.orientations, frame=self.frame,
+                    dof_names=list(DOF_NAMES), meta=self.meta())
 
 
 @dataclass
@@ -98,6 +107,7 @@ class Recording:
     segments: list[DemoSegment]
     processing_fps: float
     warnings: list[str]
+    discarded_segments: list[tuple[int, int]] = field(default_factory=list)
 
     @property
     def n_frames(self) -> int:
@@ -117,6 +127,7 @@ class Recording:
             "interpolated": len(self.gaps.interpolated),
             "segments": [[int(a), int(b)] for a, b in self.gaps.segments],
             "long_gaps": [[int(a), int(b)] for a, b in self.gaps.long_gaps],
+            "discarded_segments": [[int(a), int(b)] for a, b in self.discarded_segments],
             "median_reprojection_error_px": float(np.nanmedian(self.reprojection_error))
             if np.any(np.isfinite(self.reprojection_error)) else None,
             "processing_fps": round(self.processing_fps, 1),
@@ -239,15 +250,24 @@ def _clean(frame_name: str, fps: float, frame_idx: np.ndarray, pos: np.ndarray, 
     report = GapReport([(int(frame_idx[a]), int(frame_idx[b])) for a, b in gaps.segments], interpolated,
                        [(int(frame_idx[a]), int(frame_idx[b])) for a, b in gaps.long_gaps])
     segments = []
+    discarded = [(int(frame_idx[a]), int(frame_idx[b])) for a, b in gaps.segments if b - a + 1 < MIN_SEGMENT_SAMPLES]
+    for first, last in discarded:
+        warnings.append(f"frames {first}-{last}: fewer than {MIN_SEGMENT_SAMPLES} frames between long gaps, "
+                        "discarded")
     for a, b in gaps.segments:
+        if b - a + 1 < MIN_SEGMENT_SAMPLES:
+            continue
         sel = slice(a, b + 1)
         p, q = smooth_poses(filled_pos[sel], filled_quat[sel], fps, filtering)
         segments.append(DemoSegment(frame_name, frame_idx[sel], times[sel], p, q, dropped, interpolated,
                                     rejected_frames, reasons, report.long_gaps, filtering.method, source))
+    if not segments:
+        raise InputError(f"{source}: no run of at least {MIN_SEGMENT_SAMPLES} frames with the board "
+                         f"(runs: {report.segments})")
     if long_gap == "report" and len(segments) > 1:
         segments = [merge_segments(segments)]
     return Recording(frame_name, fps, frame_idx, pos, quat, errors, markers, dropped, rejected, report,
-                     segments, len(frame_idx) / max(elapsed, 1e-9), warnings)
+                     segments, len(frame_idx) / max(elapsed, 1e-9), warnings, discarded)
 
 
 def segment_paths(output: str | Path, n_segments: int) -> list[Path]:
@@ -259,8 +279,12 @@ def segment_paths(output: str | Path, n_segments: int) -> list[Path]:
 
 
 def save_recording(recording: Recording, output: str | Path) -> list[Path]:
-    """Write each segment of ``recording`` as DEMO.yaml (atomically; see :func:`segment_paths`)."""
+    """Write each segment of ``recording`` as demo YAML with :func:`wbqp.dmp.save_demo` (atomically; file names in
+    :func:`segment_paths`). The recorder's bookkeeping (dropped_frames, interpolated, ...) is under ``meta``."""
+    from wbqp.dmp import save_demo
+
     paths = segment_paths(output, len(recording.segments))
-    for path, seg in zip(paths, recording.segments):
-        write_yaml_atomic(path, seg.to_dict())
+    demos = [seg.to_demo() for seg in recording.segments]
+    for path, demo in zip(paths, demos):
+        save_demo(path, demo)
     return paths

@@ -12,10 +12,10 @@ Image formation per frame (SPEC section 3), all seeded from one ``numpy`` Genera
 3. photometry: optional occluders, a lighting change (slow global gain and a gradient), Gaussian blur,
    additive Gaussian pixel noise.
 
-The ground truth YAML uses the demo keys (``frame``, ``timestamps``, ``positions``, ``orientations``: the pose actually
-rendered) plus ``intended_positions``/``intended_orientations`` (the trajectory before jitter),
-``camera_positions``/``camera_orientations`` (the rendered pose in the camera frame), ``visible_markers`` per
-frame, ``hidden_frames`` (fewer than two markers fully visible) and ``occluded_frames``.
+The ground truth YAML is a demo YAML of :mod:`wbqp.dmp` (``frame``, ``timestamps``, ``positions``, ``orientations``:
+the pose actually rendered); under ``meta`` it holds ``intended_positions``/``intended_orientations`` (the trajectory
+before jitter), ``camera_positions``/``camera_orientations`` (the rendered pose in the camera frame),
+``visible_markers`` per frame, ``hidden_frames`` (fewer than two markers fully visible) and ``occluded_frames``.
 """
 
 from __future__ import annotations
@@ -439,5 +439,29 @@ def render_demo(trajectory: str | Path | tuple[np.ndarray, np.ndarray, np.ndarra
     truth["video"] = out.name
     truth["camera"] = camera.source
     truth["board"] = board.source
-    write_yaml_atomic(truth_file, truth)
+    write_yaml_atomic(truth_file, truth_to_demo_yaml(truth))
     return SynthResult(out, truth_file, truth)
+
+
+#: Keys of the truth that are demo keys of :mod:`wbqp.dmp` (the rest goes under ``meta``).
+TRUTH_DEMO_KEYS = ("frame", "timestamps", "positions", "orientations")
+
+
+def truth_to_demo_yaml(truth: dict) -> dict:
+    """The truth as a demo YAML mapping (loadable by :func:`wbqp.dmp.load_demo`): the demo keys, the rest in
+    ``meta``."""
+    data = {k: truth[k] for k in TRUTH_DEMO_KEYS}
+    data["dof_names"] = ["x", "y", "z"]
+    data["meta"] = {k: v for k, v in truth.items() if k not in TRUTH_DEMO_KEYS}
+    return data
+
+
+def load_truth(path: str | Path) -> dict:
+    """Read a truth YAML written by :func:`render_demo` back into the flat dict of :attr:`SynthResult.truth`."""
+    from wbqp.config import load_yaml
+
+    node = load_yaml(path)
+    data = dict(node.data)
+    meta = data.pop("meta", None) or {}
+    data.pop("dof_names", None)
+    return data | meta
