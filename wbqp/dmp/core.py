@@ -123,7 +123,7 @@ def forcing_at(x: float, weights: np.ndarray, centres: np.ndarray, widths: np.nd
     """:func:`forcing_term` at one phase value (d,), without building a sparse matrix (the per-tick path)."""
     lo, hi, e_min = band_limits(x, centres, widths)
     psi = np.exp(-(widths[lo:hi] * (x - centres[lo:hi]) ** 2 - e_min))
-    phi = (weights[:, lo:hi] @ psi) / psi.sum()
+    phi = (weights[:, lo:hi] * psi).sum(axis=1) / psi.sum()
     span = goal - y0
     if formulation == "classic":
         if e_min > UNDERFLOW_EXPONENT:
@@ -194,7 +194,7 @@ def fit_weights(x_track: np.ndarray, target: np.ndarray, centres: np.ndarray, wi
     with np.errstate(divide="ignore", invalid="ignore"):
         w = numer / denom
     w[:, (e_min > UNDERFLOW_EXPONENT) | ~np.isfinite(denom) | (denom == 0)] = 0.0
-    return np.nan_to_num(w, nan=0.0)
+    return np.ascontiguousarray(np.nan_to_num(w, nan=0.0))
 
 
 def euler_step(y: np.ndarray, yd: np.ndarray, goal: np.ndarray, forcing: np.ndarray, alpha_y: float,

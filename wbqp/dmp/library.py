@@ -22,7 +22,8 @@ same bits and gives a bit-identical rollout)::
     weights: [[...], [...], [...]]  # one list of n_bfs weights per dof
     orientation: {q0: [x, y, z, w], goal: [x, y, z, w], weights: [[...], [...], [...]]}   # pose only
     source: demos/reach.yaml      # the demo it was learned from
-    checksum: sha256:...          # of everything above; a mismatch means a corrupted or edited file
+    checksum: sha256:...          # of everything above, required: a mismatch means a corrupted or edited file,
+                                  # a missing one a truncated file; 'none' accepts a hand-written file
 """
 
 from __future__ import annotations
@@ -137,9 +138,13 @@ def load_primitive(path: str | Path) -> DiscreteDMP | PoseDMP:
         ori.check_keys(("q0", "goal", "weights"))
         q0, q_goal = ori.vector("q0", 4), ori.vector("goal", 4)
         q_weights = _matrix(ori, "weights", (3, n_bfs))
-    if "checksum" in node and node.string("checksum") != _checksum(node.data):
+    if "checksum" not in node:
+        raise node.error("checksum", "a checksum as the last key: the file is truncated or was not written by "
+                                     "wbqp (write 'checksum: none' to accept a hand-written file)")
+    checksum = node.string("checksum")
+    if checksum != "none" and checksum != _checksum(node.data):
         raise node.error("checksum", "the checksum of the content: the file is corrupted or was edited "
-                                     "(remove the checksum key to accept an edited file)")
+                                     "(write 'checksum: none' to accept an edited file)")
     try:
         if kind == "pose":
             dmp = PoseDMP(**kwargs)
