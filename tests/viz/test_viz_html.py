@@ -120,3 +120,31 @@ def test_chromium_compare_draws_two_colours(make_run, tmp_path):
     red = ((hsv[..., 0] <= 4) | (hsv[..., 0] >= 174)) & (hsv[..., 1] > 150) & (hsv[..., 2] > 80)
     blue = (hsv[..., 0] >= 96) & (hsv[..., 0] <= 110) & (hsv[..., 1] > 140)
     assert red.sum() > 200 and blue.sum() > 200
+
+
+def test_real_run_from_the_loop_with_an_inline_scene(tmp_path):
+    """A short closed-loop run (``wbqp run``) of the youBot whole-body experiment with an inline scene: the HTML
+    draws its obstacles (read back from the experiment file), planned path, goal and scan hits."""
+    import yaml
+
+    from wbqp.cli import main
+
+    src = Path(__file__).resolve().parents[2] / "experiments" / "youbot_whole_body.yaml"
+    exp = yaml.safe_load(src.read_text(encoding="utf-8"))
+    exp["scene"] = {"obstacles": [{"type": "box", "center": [1.2, 0.0, 0.3], "size": [0.2, 1.0, 0.6],
+                                   "name": "front_wall"}]}
+    exp_file = tmp_path / "exp.yaml"
+    exp_file.write_text(yaml.safe_dump(exp), encoding="utf-8")
+    run = tmp_path / "run.npz"
+    assert main(["run", str(exp_file), "-o", str(run)]) == 0
+    play = load_playback(run)
+    assert play.scene is not None and [p.name for p in play.scene.primitives()] == ["front_wall"]
+    assert play.goal is not None and play.scan_points is not None
+    assert not play.notes
+    html = tmp_path / "real.html"
+    info = write_html([run], html)
+    assert abs(info["frames"] - (play.duration * 20 + 1)) <= 1
+    text = html.read_text(encoding="utf-8")
+    blobs = [base64.b64decode(b) for b in re.findall(r'"([A-Za-z0-9+/=]{40,})"', text)]
+    for name in (b"front_wall", b"/planned", b"/goal", b"/scan/", b"/trail/", b"/base_trail/", b"/robot/j"):
+        assert any(name in b for b in blobs), name

@@ -13,7 +13,8 @@ planned path's last point), the start marker at the planned path's first point. 
 
 - a scene mapping (``{obstacles: [...]}``, the format of ``wbqp.sim.scene``);
 - ``"inline"``: the ``scene`` section of the experiment YAML ``meta["experiment_file"]``;
-- any other string: the path of a scene YAML (as given, else relative to the run file's folder);
+- any other string: the path (as given, else relative to the run file's folder) of a scene YAML, or of an
+  experiment YAML whose ``scene`` section is used (the loop names the experiment file for an inline scene);
 - ``None``: no obstacles.
 
 Every optional item that is absent (or whose file is gone) is not drawn, and :attr:`Playback.notes` says so.
@@ -85,7 +86,11 @@ def load_playback(run: str | Path | Mapping[str, Any], source: str = "ground-tru
         data, where, folder = dict(run), name or "<run>", Path.cwd()
     else:
         path = Path(run)
-        data, where, folder = load_run(path), str(path), path.resolve().parent
+        try:
+            data = load_run(path)
+        except EOFError:
+            raise ConfigError(path, None, "expected a run file (.npz), cannot read it (the file is empty)") from None
+        where, folder = str(path), path.resolve().parent
     meta = data.get("meta")
     if not isinstance(meta, Mapping):
         raise ConfigError(where, "meta", "a JSON object with at least 'robot'")
@@ -138,7 +143,6 @@ def _finite(data: Mapping[str, Any], key: str, where: str, allow_nan: bool = Fal
 
 
 def _scene(meta: Mapping[str, Any], where: str, folder: Path, notes: list[str]) -> Any:
-    from wbqp.config import load_yaml
     from wbqp.sim.scene import Scene
 
     spec = meta.get("scene")
@@ -152,13 +156,25 @@ def _scene(meta: Mapping[str, Any], where: str, folder: Path, notes: list[str]) 
     if spec == "inline":
         exp = meta.get("experiment_file")
         if isinstance(exp, str) and Path(exp).is_file():
-            node = load_yaml(exp)
-            if node.raw("scene", None) is not None:
-                return Scene.from_node(node.child("scene"))
+            return _scene_file(Path(exp))
         notes.append(f"inline scene of experiment file {exp} not readable: no obstacles drawn")
         return None
     for p in (Path(spec), folder / spec):
         if p.is_file():
-            return Scene.from_yaml(p)
+            return _scene_file(p)
     notes.append(f"scene file {spec} not found: no obstacles drawn")
     return None
+
+
+def _scene_file(path: Path) -> Any:
+    """A scene YAML, or the ``scene`` section of an experiment YAML (inline mapping or scene file path)."""
+    from wbqp.config import load_yaml
+    from wbqp.sim.scene import Scene
+
+    node = load_yaml(path)
+    if "scene" not in node:
+        return Scene.from_node(node)
+    raw = node.raw("scene", None)
+    if raw is None:
+        return None
+    return Scene.from_yaml(node.path_value("scene")) if isinstance(raw, str) else Scene.from_node(node.child("scene"))
