@@ -29,7 +29,7 @@ def reference(demo, n_bfs, dt, tau, goal=None, y0=None):
 
 @pytest.mark.parametrize(("demo", "n_bfs", "dt", "tau"), [
     ("sines", 10, 0.01, 1.0), ("sines", 50, 0.001, 1.0), ("sines", 500, 0.005, 0.5), ("step", 30, 0.01, 2.0),
-    ("step", 2000, 0.01, 1.0), ("step", 2000, 0.05, 1.0), ("parabola", 50, 0.01, 10.0),
+    ("step", 2000, 0.01, 1.0), ("step", 2000, 0.05, 1.0), ("sines", 10000, 0.01, 1.0), ("parabola", 50, 0.01, 10.0),
     ("parabola", 100, 0.002, 3.0),
 ])
 def test_matches_pydmps(demo, n_bfs, dt, tau):
