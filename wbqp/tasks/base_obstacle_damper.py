@@ -9,7 +9,8 @@ The velocity damper keeps d above the safety distance d_s::
     n^T J_c qd >= -xi (d - d_s) / (d_i - d_s)      for every row with d < d_i (influence distance)
 
 written as G qd <= h with G = -n^T J_c, h = xi (d - d_s) / (d_i - d_s). Rows are reduced to one per angular
-sector around the footprint centre (the closest point of each sector).
+sector of the footprint (sectors of the closest footprint point's bearing from the footprint centre; the closest
+obstacle point of each sector).
 """
 
 from __future__ import annotations
@@ -60,7 +61,10 @@ def footprint_distance(points_b: np.ndarray, fp: Footprint) -> tuple[np.ndarray,
 
 def sector_reduce(points_b: np.ndarray, d: np.ndarray, center: np.ndarray, sectors: int) -> np.ndarray:
     """Indices of the closest point (smallest ``d``) in each of ``sectors`` equal angular sectors around
-    ``center`` (base_link), sorted by sector; sectors without points are skipped."""
+    ``center`` (base_link), sorted by sector; sectors without points are skipped. The resolver passes the closest
+    *footprint* points, so that a sector is a part of the footprint (a corner, the middle of a side): a wall along
+    the side of a rectangle then keeps one row at the front corner and one at the rear corner, and turning the
+    base cannot swing the unconstrained corner into it."""
     ang = np.arctan2(points_b[:, 1] - center[1], points_b[:, 0] - center[0])
     sec = np.minimum(((ang + math.pi) * (sectors / (2.0 * math.pi))).astype(np.intp), sectors - 1)
     order = np.lexsort((d, sec))
@@ -68,28 +72,86 @@ def sector_reduce(points_b: np.ndarray, d: np.ndarray, center: np.ndarray, secto
     return order[first]
 
 
+def footprint_radius(fp: Footprint) -> float:
+    """Radius [m] of the smallest circle about the base origin containing the footprint."""
+    cx, cy = abs(fp.center[0]), abs(fp.center[1])
+    if fp.kind == "circle":
+        return math.hypot(cx, cy) + fp.radius
+    return math.hypot(cx + fp.size[0] / 2.0, cy + fp.size[1] / 2.0)
+
+
+def densify(points: np.ndarray, max_gap: float, pieces: int) -> np.ndarray:
+    """``points`` (k, 2) in scan order plus ``pieces - 1`` evenly spaced points on every segment between consecutive
+    points closer than ``max_gap`` [m] (the surface between two beams' hits). A scan samples a wall beside the base
+    at a grazing angle only every few centimetres, so the nearest hit can be much farther than the wall; the
+    interpolated points bound that error by the segment length / (2 pieces)."""
+    if points.shape[0] < 2 or max_gap <= 0.0 or pieces < 2:
+        return points
+    a, b = points[:-1], points[1:]
+    seg = b - a
+    close = np.hypot(seg[:, 0], seg[:, 1]) < max_gap
+    if not np.any(close):
+        return points
+    t = np.arange(1, pieces) / pieces
+    extra = a[close][:, None, :] + t[None, :, None] * seg[close][:, None, :]
+    return np.concatenate([points, extra.reshape(-1, 2)])
+
+
+def extrapolate_edges(points: np.ndarray, length: float, step: float, max_gap: float) -> np.ndarray:
+    """Virtual points continuing the surface seen at both ends of a scan (``points`` (k, 2) in beam order).
+
+    A scanner with a limited field of view (the youBot's front laser: +-90 deg) sees a wall beside the base only
+    up to the edge of its view; the base's rear can still turn or slide into the part it does not see. When the
+    last two hits at an end of the scan are closer than ``max_gap`` (a surface, not a gap), the surface is assumed to
+    go on: points every ``step`` [m] up to ``length`` [m] along the line through them, beyond the end hit. Returns
+    the virtual points (m, 2) (empty when neither end qualifies)."""
+    if points.shape[0] < 2 or length <= 0.0:
+        return points[:0]
+    out = []
+    t = np.arange(1, int(length / step) + 1) * step
+    for end, prev in ((points[-1], points[-2]), (points[0], points[1])):
+        u = end - prev
+        g = math.hypot(u[0], u[1])
+        if 1e-9 < g < max_gap:
+            out.append(end + t[:, None] * (u / g))
+    return np.concatenate(out) if out else points[:0]
+
+
 def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, d_i: float, xi: float,
-                sectors: int, G: np.ndarray, h: np.ndarray, base_col: int = 0) -> tuple[Inequality, float]:
+                sectors: int, G: np.ndarray, h: np.ndarray, base_col: int = 0, max_gap: float = 0.0,
+                pieces: int = 1) -> tuple[Inequality, float]:
     """Velocity-damper rows (module docstring) for the world points ``points_w`` (k, 2) at the base pose q[:3].
 
-    Writes up to ``sectors`` rows into ``G`` (columns base_col..base_col + 2 are xdot, ydot, yawdot) and ``h``;
-    returns (the rows as views, the smallest signed distance seen [m], inf without points).
+    Points within d_i + max_gap are first :func:`densify`-ed (in their order). Writes up to ``sectors`` rows into
+    ``G`` (columns base_col..base_col + 2 are xdot, ydot, yawdot) and ``h``; returns (the rows as views, the
+    smallest signed distance seen [m], inf without points).
     """
     if points_w.shape[0] == 0:
         return Inequality(G[:0], h[:0]), math.inf
     c, s = math.cos(q[2]), math.sin(q[2])
+    reach = footprint_radius(fp) + d_i + max_gap
     dx = points_w[:, 0] - q[0]
     dy = points_w[:, 1] - q[1]
-    pb = np.empty((points_w.shape[0], 2))
+    close = dx * dx + dy * dy < reach * reach
+    if not np.all(close):
+        if not np.any(close):
+            return Inequality(G[:0], h[:0]), math.inf
+        dx, dy = dx[close], dy[close]
+    pb = np.empty((dx.shape[0], 2))
     pb[:, 0] = c * dx + s * dy
     pb[:, 1] = -s * dx + c * dy
     d, cb, nb = footprint_distance(pb, fp)
+    if max_gap > 0.0 and pieces > 1:
+        pb = densify(pb[d < d_i + max_gap], max_gap, pieces)
+        if pb.shape[0] == 0:
+            return Inequality(G[:0], h[:0]), float(d.min())
+        d, cb, nb = footprint_distance(pb, fp)
     d_min = float(d.min())
     near = d < d_i
     if not np.any(near):
         return Inequality(G[:0], h[:0]), d_min
     pb, d, cb, nb = pb[near], d[near], cb[near], nb[near]
-    keep = sector_reduce(pb, d, np.asarray(fp.center), sectors)
+    keep = sector_reduce(cb, d, np.asarray(fp.center), sectors)
     k = keep.shape[0]
     d, cb, nb = d[keep], cb[keep], nb[keep]
     nwx = c * nb[:, 0] - s * nb[:, 1]
@@ -105,15 +167,47 @@ def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, 
     return Inequality(Gk, h[:k]), d_min
 
 
+class PointMemory:
+    """The last ``size`` scans (one kept every ``stride`` ticks) of obstacle points in the odom frame, so that the
+    dampers also hold for obstacles the scanner no longer sees (a front laser is blind behind and beside the rear
+    of the base). ``size`` 0 keeps nothing. At most ``width`` points per stored scan."""
+
+    def __init__(self, size: int, stride: int, width: int):
+        self.size, self.stride, self.width = int(size), max(int(stride), 1), int(width)
+        self._buf = np.full((self.size, self.width, 2), np.nan)
+        self._tick = 0
+
+    def reset(self) -> None:
+        self._buf[:] = np.nan
+        self._tick = 0
+
+    def points(self, current: np.ndarray) -> np.ndarray:
+        """``current`` (k, 2) together with the remembered points; stores ``current`` every ``stride`` ticks."""
+        if self.size == 0:
+            return current
+        if self._tick % self.stride == 0:
+            slot = self._buf[(self._tick // self.stride) % self.size]
+            k = min(current.shape[0], self.width)
+            slot[:k] = current[:k]
+            slot[k:] = np.nan
+        self._tick += 1
+        flat = self._buf.reshape(-1, 2)
+        return np.concatenate([current, flat[~np.isnan(flat[:, 0])]])
+
+
 class BaseObstacleDamper:
     """The base-obstacle constraint of SPEC 5 over the scanner points of the tick (:func:`damper_rows`).
 
     Parameters: ``d_s`` safety distance [m], ``d_i`` influence distance [m] (> d_s), ``xi`` damper gain [m/s]
-    (approach speed allowed at d_i), ``sectors`` rows at most. ``d_min`` holds the smallest distance of the tick.
+    (approach speed allowed at d_i), ``sectors`` rows at most, ``memory`` scans remembered (one every
+    ``memory_stride`` ticks, :class:`PointMemory`; 0 = only the current scan), ``max_gap`` [m] and ``pieces`` of
+    :func:`densify` (``max_gap`` 0: the hits alone), ``extrapolate`` [m] of :func:`extrapolate_edges` (0: off;
+    the obstacle points must then be in beam order). ``d_min`` holds the smallest distance of the tick.
     """
 
     def __init__(self, robot, cols: slice, *, d_s: float = 0.05, d_i: float = 0.3, xi: float = 0.2,
-                 sectors: int = 8, name: str = "base_obstacles"):
+                 sectors: int = 8, memory: int = 0, memory_stride: int = 5, max_gap: float = 0.1, pieces: int = 4,
+                 extrapolate: float = 0.0, name: str = "base_obstacles"):
         if (cols.start or 0) != 0:
             raise InputError(f"constraint {name}: the base is locked, base-obstacle rows have no variable")
         if not 0.0 <= d_s < d_i:
@@ -126,8 +220,18 @@ class BaseObstacleDamper:
         self._G = np.zeros((self.max_rows, n))
         self._h = np.zeros(self.max_rows)
         self.d_min = math.inf
+        width = robot.scanner.beams if robot.scanner is not None else 1
+        self.memory = PointMemory(memory, memory_stride, width)
+        self.max_gap, self.pieces, self.extrapolate = float(max_gap), int(pieces), float(extrapolate)
+
+    def reset(self) -> None:
+        """Forget remembered points."""
+        self.memory.reset()
 
     def inequality(self, ctx: TickContext) -> Inequality:
-        ineq, self.d_min = damper_rows(ctx.q, ctx.inp.obstacle_points, self.footprint, self.d_s, self.d_i, self.xi,
-                                       self.max_rows, self._G, self._h)
+        pts = ctx.inp.obstacle_points
+        if self.extrapolate > 0.0:
+            pts = np.concatenate([pts, extrapolate_edges(pts, self.extrapolate, 0.02, self.max_gap)])
+        ineq, self.d_min = damper_rows(ctx.q, self.memory.points(pts), self.footprint, self.d_s, self.d_i, self.xi,
+                                       self.max_rows, self._G, self._h, max_gap=self.max_gap, pieces=self.pieces)
         return ineq

@@ -27,15 +27,19 @@ def manipulability_and_gradient(Jv: np.ndarray, Jw: np.ndarray, eps: float = 1e-
     if m < eps:
         return m, np.zeros(n)
     K = np.linalg.solve(M, Jv)  # (3, n)
-    rev = np.linalg.norm(Jw, axis=0) > 0.5
-    Z = Jw.T  # (n, 3) axes of revolute joints
-    # D[i, j] = dJv_j / dq_i (n, n, 3)
-    upper = np.cross(Z[:, None, :], Jv.T[None, :, :])  # z_i x Jv_j
-    lower = np.cross(Z[None, :, :], Jv.T[:, None, :])  # z_j x Jv_i
-    i_le_j = np.triu(np.ones((n, n), dtype=bool))
-    D = np.where((i_le_j & rev[:, None])[:, :, None], upper, 0.0)
-    D += np.where((~i_le_j & rev[None, :])[:, :, None], lower, 0.0)
-    grad = m * np.einsum("ija,aj->i", D, K)
+    rev = (Jw * Jw).sum(axis=0) > 0.25
+    # skew(z_i) per joint (n, 3, 3); prismatic joints have z = 0 here, so their rows vanish by themselves
+    S = np.zeros((n, 3, 3))
+    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -Jw[2], Jw[1], -Jw[0]
+    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = Jw[2], -Jw[1], Jw[0]
+    SJ = S @ Jv  # SJ[i, :, j] = z_i x Jv_j
+    # dm/dq_i = m (sum_{j >= i} <z_i x Jv_j, K_j> + sum_{j < i, j revolute} <z_j x Jv_i, K_j>)
+    P = np.einsum("iaj,aj->ij", SJ, K)  # P[i, j] = <z_i x Jv_j, K_j>
+    up = np.triu(np.ones((n, n)))
+    grad = (P * up).sum(axis=1) * rev
+    Q = np.einsum("jai,aj->ij", SJ, K)  # Q[i, j] = <z_j x Jv_i, K_j>
+    grad += (Q * np.tril(np.ones((n, n)), -1) * rev[None, :]).sum(axis=1)
+    grad *= m
     return m, grad
 
 

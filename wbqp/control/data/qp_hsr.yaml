@@ -37,4 +37,9 @@ constraints:
     d_s: 0.05            # [m]
     d_i: 0.30            # [m]
     xi: 0.15             # [m/s] (the HSR's base tops out at 0.222 m/s)
-    sectors: 8
+    sectors: 8           # at most one row per 45 degree sector
+    memory: 10           # scans remembered (odom frame): the scanner is blind behind the base
+    memory_stride: 10    # one kept every 10 ticks (10 x 10 ticks = 1 s at 100 Hz)
+    max_gap: 0.10        # [m] hits closer than this are joined: the surface between them is sampled too
+    pieces: 4            # points per joined segment (a hit is then within max_gap / 8 of the sampled surface)
+    extrapolate: 0.8     # [m] a surface seen at the edge of the view is assumed to go on this far (blind rear)

@@ -38,3 +38,8 @@ constraints:
     d_i: 0.30            # influence distance [m]: rows only for points closer than this
     xi: 0.20             # damper gain [m/s]: approach speed allowed at d_i, 0 at d_s
     sectors: 8           # at most one row per 45 degree sector around the base
+    memory: 10           # scans remembered (odom frame): the front laser is blind behind the base
+    memory_stride: 10    # one kept every 10 ticks (10 x 10 ticks = 1 s at 100 Hz)
+    max_gap: 0.10        # [m] hits closer than this are joined: the surface between them is sampled too
+    pieces: 4            # points per joined segment (a hit is then within max_gap / 8 of the sampled surface)
+    extrapolate: 0.8     # [m] a surface seen at the edge of the view is assumed to go on this far (blind rear)

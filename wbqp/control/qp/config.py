@@ -108,13 +108,16 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
         if locked:
             raise cons.error("base_obstacles", "no base-obstacle constraint with the base locked")
         ob = cons.child("base_obstacles")
-        ob.check_keys(("d_s", "d_i", "xi", "sectors"))
+        ob.check_keys(("d_s", "d_i", "xi", "sectors", "memory", "memory_stride", "max_gap", "pieces", "extrapolate"))
         d_s = ob.number("d_s", 0.05, min=0)
         d_i = ob.number("d_i", 0.3, min=0)
         if d_i <= d_s:
             raise ob.error("d_i", f"a distance > d_s = {d_s}")
         rows.append(BaseObstacleDamper(robot, cols, d_s=d_s, d_i=d_i, xi=ob.number("xi", 0.2, min=0, strict_min=True),
-                                       sectors=ob.integer("sectors", 8, min=1)))
+                                       sectors=ob.integer("sectors", 8, min=1), memory=ob.integer("memory", 0, min=0),
+                                       memory_stride=ob.integer("memory_stride", 5, min=1),
+                                       max_gap=ob.number("max_gap", 0.1, min=0), pieces=ob.integer("pieces", 4, min=1),
+                                       extrapolate=ob.number("extrapolate", 0.0, min=0)))
     Wq = weight_matrix(node, "joint_weights", n) if "joint_weights" in node else np.eye(n)
     try:
         Wr = np.linalg.inv(Wq)

@@ -90,6 +90,9 @@ class QPResolver:
         reset = getattr(self.backend, "reset", None)
         if reset is not None:
             reset()
+        for c in self.rows:
+            if hasattr(c, "reset"):
+                c.reset()
         self.last_x[:] = 0.0
 
     # ----------------------------------------------------------------------------------------------- tick
