@@ -148,10 +148,11 @@ def merge_segments(segments: list[DemoSegment]) -> DemoSegment:
 
 
 def stderr_progress(every: int = 100) -> ProgressCallback:
-    """A progress callback printing ``record: frame k/N (p %), f fps`` to stderr every ``every`` frames."""
+    """A progress callback printing ``record: frame k/N (p %), f fps`` to stderr every ``every`` frames (and at the
+    last frame of a source longer than ``every``; shorter sources stay silent)."""
 
     def report(done: int, total: int | None, fps: float) -> None:
-        if done % every == 0 or (total is not None and done == total):
+        if done % every == 0 or (total is not None and done == total and total >= every):
             share = f" ({100.0 * done / total:.0f} %)" if total else ""
             of = f"/{total}" if total else ""
             print(f"record: frame {done}{of}{share}, {fps:.1f} fps", file=sys.stderr, flush=True)
