@@ -10,7 +10,7 @@ from wbqp.errors import InputError
 
 S = np.linspace(0.0, 1.0, 60)
 MJ = 10 * S**3 - 15 * S**4 + 6 * S**5
-PROPS = settings(max_examples=15, deadline=None)
+PROPS = settings(max_examples=15, deadline=None, derandomize=True)  # seeded: same examples every run
 
 
 def random_demo(rng: np.random.Generator, d: int) -> np.ndarray:
@@ -36,11 +36,12 @@ def test_converges_to_random_goals(seed, formulation):
 
 
 @PROPS
-@given(seed=st.integers(0, 2**32 - 1), switch=st.floats(0.1, 0.8))
-def test_goal_change_mid_motion_converges_without_velocity_jump(seed, switch):
+@given(seed=st.integers(0, 2**32 - 1), switch=st.floats(0.1, 0.8),
+       formulation=st.sampled_from(["classic", "robust"]))
+def test_goal_change_mid_motion_converges_without_velocity_jump(seed, switch, formulation):
     rng = np.random.default_rng(seed)
     demo = random_demo(rng, 3)
-    dmp = DiscreteDMP(n_bfs=30, dt=0.002, formulation="robust", goal_alpha=20.0).fit(demo, dt=0.01)
+    dmp = DiscreteDMP(n_bfs=30, dt=0.002, formulation=formulation, goal_alpha=20.0).fit(demo, dt=0.01)
     new_goal = rng.uniform(-1.5, 1.5, 3)
     dmp.reset()
     n = int(2.0 / dmp.dt)
