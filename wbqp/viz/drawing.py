@@ -20,6 +20,7 @@ translucent; run i uses colour pair :data:`PALETTE` [i mod 4] (executed, planned
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -31,7 +32,7 @@ from wbqp.viz.playback import Playback
 
 #: (executed, planned) colours of run i, as 0xRRGGBB.
 PALETTE = ((0x1F77B4, 0x9ECAE9), (0xD62728, 0xF7A6A6), (0x2CA02C, 0xA8DCA0), (0x9467BD, 0xCFB8E4))
-SCAN_COLOR = (0.85, 0.1, 0.75)
+SCAN_COLOR = 0xD91ABF
 OBSTACLE_COLOR = 0x9A8878
 FLOOR_COLOR = 0xF2F2F2
 GRID_COLOR = 0xD0D0D0
@@ -90,7 +91,8 @@ class Animation:
 
 
 def draw_runs(vis: Any, runs: Sequence[Playback], *, fps: float = 20.0, speed: float = 1.0,
-              chunk_s: float = 0.3, max_chunks: int = 60, max_scans: int = 150, play: bool = True) -> SceneSummary:
+              chunk_s: float = 0.3, max_chunks: int = 60, max_scans: int = 150, max_scan_points: int = 180,
+              play: bool = True) -> SceneSummary:
     """Draw ``runs`` into the meshcat visualizer ``vis`` and send their animation (``fps`` frames per run second).
 
     Returns a :class:`SceneSummary`. ``vis`` may talk to a live server or record into an HTML file.
@@ -129,7 +131,7 @@ def draw_runs(vis: Any, runs: Sequence[Playback], *, fps: float = 20.0, speed: f
         chunks = int(np.clip(round(run.duration / chunk_s), 1, max_chunks))
         _draw_paths(node, run, anim, exe, plan, chunks, mg)
         if run.scan_points is not None:
-            _draw_scans(node["scan"], robots[run.robot], run, anim, max_scans, mg)
+            _draw_scans(node["scan"], robots[run.robot], run, anim, max_scans, max_scan_points, mg)
         summary.legend.append(Legend(labels[i], f"#{exe:06x}", f"#{plan:06x}"))
         summary.notes[run.name] = list(run.notes)
     vis.window.send(SetAnimation(anim, play=play, repetitions=1))
@@ -280,23 +282,38 @@ def _draw_paths(node: Any, run: Playback, anim: Animation, exe: int, plan: int, 
                 anim.track(chunk.path.lower(), "visible", "bool", np.array([0.0, shown]), [False, True])
 
 
-def _draw_scans(node: Any, robot: Any, run: Playback, anim: Animation, max_scans: int, mg: Any) -> None:
-    """Scan hit clouds at the scanner height; cloud k is visible from scan_t[k] until the next drawn scan."""
+@functools.cache
+def _plain_points_material() -> type:
+    """A meshcat ``PointsMaterial`` of one colour (meshcat's own always asks for per-vertex colours)."""
+    import meshcat.geometry as mg
+
+    class PlainPointsMaterial(mg.PointsMaterial):
+        def lower(self, object_data: Any) -> dict[str, Any]:
+            return {**super().lower(object_data), "vertexColors": 0}
+
+    return PlainPointsMaterial
+
+
+def _draw_scans(node: Any, robot: Any, run: Playback, anim: Animation, max_scans: int, max_points: int,
+                mg: Any) -> None:
+    """Scan hit clouds at the scanner height (at most ``max_scans`` scans of ``max_points`` beams, evenly
+    picked); cloud k is visible from scan_t[k] until the next drawn scan."""
     assert run.scan_t is not None and run.scan_points is not None
     if run.scan_t.size == 0 or robot.scanner is None:
         return
     z = float(robot.frame_pose(run.q[0], robot.scanner.frame)[0][2])
     pick = np.unique(np.linspace(0, run.scan_t.size - 1, min(max_scans, run.scan_t.size)).round().astype(int))
+    stride = max(1, int(np.ceil(run.scan_points.shape[1] / max_points)))
+    material = _plain_points_material()(size=0.03, color=SCAN_COLOR)
     rel = run.scan_t - run.t[0]
     for n, k in enumerate(pick):
-        hits = run.scan_points[k, :, :2]
+        hits = run.scan_points[k, ::stride, :2]
         hits = hits[np.all(np.isfinite(hits), axis=1)]
         if hits.shape[0] == 0:
             continue
         xyz = np.column_stack([hits, np.full(hits.shape[0], z)]).astype(np.float32).T
-        colors = np.tile(np.array(SCAN_COLOR, dtype=np.float32)[:, None], (1, xyz.shape[1]))
         cloud = node[str(n)]
-        cloud.set_object(mg.PointsGeometry(xyz, colors), mg.PointsMaterial(size=0.03))
+        cloud.set_object(mg.PointsGeometry(xyz), material)
         start = max(float(rel[k]), 0.0)
         keys_t, shown = ([0.0], [True]) if start == 0.0 else ([0.0, start], [False, True])
         if n + 1 < pick.size:
