@@ -6,6 +6,8 @@ name the source and what was expected.
 
 from __future__ import annotations
 
+import queue
+import threading
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +18,9 @@ from wbqp.errors import InputError
 
 #: Image file name endings read from a folder source.
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm")
+#: Frames decoded ahead by the reader thread (decoding overlaps tracking; memory = depth frames).
+PREFETCH_DEPTH = 8
+_END = object()
 
 
 @dataclass
@@ -30,10 +35,47 @@ class FrameSource:
     _frames: Iterator[tuple[int, np.ndarray]] = field(repr=False)
     _close: object = field(default=None, repr=False)
 
+    _stop: threading.Event = field(default_factory=threading.Event, repr=False)
+    _thread: threading.Thread | None = field(default=None, repr=False)
+
     def __iter__(self) -> Iterator[tuple[int, np.ndarray]]:
-        return self._frames
+        """Frames in order, decoded by a reader thread up to :data:`PREFETCH_DEPTH` frames ahead (OpenCV releases the
+        GIL while decoding, so decoding and tracking run on two cores). A reader error is raised here."""
+        buffer: queue.Queue = queue.Queue(maxsize=PREFETCH_DEPTH)
+
+        def put(item: object) -> bool:
+            while not self._stop.is_set():
+                try:
+                    buffer.put(item, timeout=0.1)
+                    return True
+                except queue.Full:
+                    continue
+            return False
+
+        def reader() -> None:
+            try:
+                for item in self._frames:
+                    if not put(item):
+                        return
+                put(_END)
+            except BaseException as exc:  # noqa: BLE001 - handed to the consumer, re-raised there
+                put(exc)
+
+        self._thread = threading.Thread(target=reader, name=f"wbqp-reader {self.name}", daemon=True)
+        self._thread.start()
+        while True:
+            item = buffer.get()
+            if item is _END:
+                return
+            if isinstance(item, BaseException):
+                raise item
+            yield item
 
     def close(self) -> None:
+        """Stop the reader thread and release the capture device or file."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
         if self._close is not None:
             self._close()
 
