@@ -104,18 +104,29 @@ def normalised_forcing(x: np.ndarray, weights: np.ndarray, centres: np.ndarray,
 
 
 def band_limits(x: float, centres: np.ndarray, widths: np.ndarray) -> tuple[int, int, float]:
-    """For one phase value: the band ``[lo, hi)`` of basis functions of :func:`basis_band` and ``e_min``."""
+    """For one phase value: the band ``[lo, hi)`` of :func:`basis_band` and the smallest exponent ``e_min``.
+
+    Scalar arithmetic only (the per-tick path): with ``c_j = exp(-alpha_x j / (n - 1))`` the index of a centre
+    value ``c`` is ``-(n - 1) ln(c) / alpha_x``, so no search is needed.
+    """
     n_bfs = centres.size
-    k = n_bfs - int(np.searchsorted(centres[::-1], x))
-    near = [j for j in (k - 1, k) if 0 <= j < n_bfs]
-    e_min = min(widths[j] * (x - centres[j]) ** 2 for j in near)
-    a = (e_min + EXPONENT_CUT) / (widths[0] * centres[0])
+    if n_bfs == 1:
+        return 0, 1, float(widths[0] * (x - centres[0]) ** 2)
+    scale = (n_bfs - 1) / -math.log(centres[-1])
+
+    def index(c: float) -> float:
+        return -math.log(c) * scale if c > 0 else math.inf
+
+    k = min(max(int(index(x)) if x > 0 else n_bfs - 1, 0), n_bfs - 1)
+    near = (k, k + 1) if k + 1 < n_bfs else (k - 1, k)
+    e_min = min(float(widths[j] * (x - centres[j]) ** 2) for j in near)
+    a = (e_min + EXPONENT_CUT) / float(widths[0] * centres[0])
     root = math.sqrt(max(a * x + 0.25 * a * a, 0.0))
     c_low, c_high = x + 0.5 * a - root, x + 0.5 * a + root
-    ascending = centres[::-1]
-    asc_lo = max(int(np.searchsorted(ascending, c_low, side="left")) - 1, 0)
-    asc_hi = min(int(np.searchsorted(ascending, c_high, side="right")) + 1, n_bfs)
-    return n_bfs - asc_hi, n_bfs - asc_lo, float(e_min)
+    lo_f, hi_f = index(c_high), index(c_low)
+    lo = max(math.floor(lo_f) - 1, 0) if math.isfinite(lo_f) else min(near)
+    hi = min(math.ceil(hi_f) + 2, n_bfs) if math.isfinite(hi_f) else n_bfs
+    return min(lo, min(near)), max(hi, max(near) + 1), e_min
 
 
 def forcing_at(x: float, weights: np.ndarray, centres: np.ndarray, widths: np.ndarray, y0: np.ndarray,
