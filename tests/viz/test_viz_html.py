@@ -148,3 +148,24 @@ def test_real_run_from_the_loop_with_an_inline_scene(tmp_path):
     blobs = [base64.b64decode(b) for b in re.findall(r'"([A-Za-z0-9+/=]{40,})"', text)]
     for name in (b"front_wall", b"/planned", b"/goal", b"/scan/", b"/trail/", b"/base_trail/", b"/robot/j"):
         assert any(name in b for b in blobs), name
+
+
+def test_mesh_robot_is_drawn_from_its_meshes(make_run, tmp_path):
+    """TIAGo (example-robot-data, STL meshes): every visual geometry is sent, meshes as triangle buffers."""
+    import meshcat
+    import umsgpack
+
+    from wbqp.robots import load_robot
+    from wbqp.viz.drawing import draw_runs
+    from wbqp.viz.html import RecordingWindow
+
+    run = make_run(tmp_path / "tiago.npz", robot_name="tiago", duration=1.0, scans=False)
+    window = RecordingWindow()
+    draw_runs(meshcat.Visualizer(window=window), [load_playback(run)])
+    objects = [umsgpack.unpackb(c) for c in window.commands()]
+    objects = [c for c in objects if c["type"] == "set_object" and "/run0/robot/" in c["path"]]
+    robot = load_robot("tiago")
+    assert len(objects) == len(robot.visual_model.geometryObjects)
+    buffers = [c for c in objects if c["object"]["geometries"][0]["type"] == "BufferGeometry"]
+    n_mesh = sum(1 for g in robot.visual_model.geometryObjects if g.meshPath.lower().endswith(".stl"))
+    assert len(buffers) == n_mesh > 10

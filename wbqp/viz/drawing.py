@@ -206,6 +206,7 @@ def _draw_environment(vis: Any, root: Any, runs: Sequence[Playback], centre: np.
 
 def _draw_robot(node: Any, robot: Any, run: Playback, anim: Animation, fps: float, opacity: float) -> int:
     """Load the URDF visual geometry under one node per pinocchio joint and animate those nodes (returns frames)."""
+    import meshcat.geometry as mg
     import pinocchio as pin
     from pinocchio.visualize import MeshcatVisualizer
 
@@ -214,11 +215,17 @@ def _draw_robot(node: Any, robot: Any, run: Playback, anim: Animation, fps: floa
     loader.viewer = node
     joints = sorted({g.parentJoint for g in vmodel.geometryObjects})
     for g in vmodel.geometryObjects:
+        target = node[f"j{g.parentJoint}"][g.name]
+        rgba = np.asarray(g.meshColor, dtype=float)
+        mesh = _bvh_mesh(g.geometry)
+        if mesh is not None:
+            alpha = float(min(rgba[3], opacity))
+            target.set_object(mesh, mg.MeshPhongMaterial(color=_rgb(rgba), opacity=alpha, transparent=alpha < 1.0))
+            target.set_transform(g.placement.homogeneous)
+            continue
         loader.viewerVisualGroupName = f"j{g.parentJoint}"
-        color = None if opacity >= 1.0 else [*np.asarray(g.meshColor)[:3], opacity]
-        loader.loadViewerGeometryObject(g, pin.GeometryType.VISUAL, color)
-        T = g.placement.homogeneous @ np.diag([*np.asarray(g.meshScale).reshape(3), 1.0])
-        node[f"j{g.parentJoint}"][g.name].set_transform(T)
+        loader.loadViewerGeometryObject(g, pin.GeometryType.VISUAL, None if opacity >= 1.0 else [*rgba[:3], opacity])
+        target.set_transform(g.placement.homogeneous @ np.diag([*np.asarray(g.meshScale).reshape(3), 1.0]))
     idx, times = frame_indices(run.t, fps)
     data = model.createData()
     pos = np.empty((len(joints), idx.size, 3))
@@ -236,6 +243,24 @@ def _draw_robot(node: Any, robot: Any, run: Playback, anim: Animation, fps: floa
         anim.track(path, "position", "vector3", rel, pos[j])
         anim.track(path, "quaternion", "quaternion", rel, quat[j])
     return int(idx.size)
+
+
+def _rgb(rgba: np.ndarray) -> int:
+    r, g, b = (round(255 * float(np.clip(c, 0.0, 1.0))) for c in rgba[:3])
+    return (r << 16) | (g << 8) | b
+
+
+def _bvh_mesh(geometry: Any) -> Any:
+    """A meshcat triangle mesh of a coal BVH model (a URDF mesh as pinocchio loaded it, scale applied), or None
+    for any other geometry. Smaller than embedding the mesh file (12 bytes per vertex and per triangle)."""
+    import coal
+    import meshcat.geometry as mg
+
+    if not isinstance(geometry, coal.BVHModelBase) or geometry.num_tris == 0:
+        return None
+    faces = np.array([[tr[0], tr[1], tr[2]] for tr in (geometry.tri_indices(k) for k in range(geometry.num_tris))],
+                     dtype=np.uint32)
+    return mg.TriangularMeshGeometry(np.asarray(geometry.vertices(), dtype=np.float32), faces)
 
 
 def _chunks(t: np.ndarray, keep: np.ndarray, n: int) -> list[np.ndarray]:
