@@ -71,12 +71,12 @@ def basis_band(x: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> tuple[
     functions within :data:`EXPONENT_CUT` of the row's smallest exponent ``e_min_t``), so that
     ``psi_i(x_t) = exp(-e_min_t) P[t, i]``. Requires ``h_i c_i`` constant (the discrete basis): the exponent
     ``(h_i c_i) (x - c)^2 / c`` is then convex in ``c``, its minimum over the centres lies at one of the two
-    centres around ``x`` and the band is an interval of centres, found in closed form.
+    centres around ``|x|`` and the band is an interval of centres, found in closed form.
     """
     x = np.asarray(x, dtype=float).ravel()
     n_bfs = centres.size
     ascending = centres[::-1]
-    k = np.searchsorted(ascending, x)
+    k = np.searchsorted(ascending, np.abs(x))
     near = n_bfs - 1 - np.clip(np.stack([k - 1, k]), 0, n_bfs - 1)
     e_min = (widths[near] * (x - centres[near]) ** 2).min(axis=0)
     a = (e_min + EXPONENT_CUT) / (widths[0] * centres[0])
@@ -107,7 +107,8 @@ def band_limits(x: float, centres: np.ndarray, widths: np.ndarray) -> tuple[int,
     """For one phase value: the band ``[lo, hi)`` of :func:`basis_band` and the smallest exponent ``e_min``.
 
     Scalar arithmetic only (the per-tick path): with ``c_j = exp(-alpha_x j / (n - 1))`` the index of a centre
-    value ``c`` is ``-(n - 1) ln(c) / alpha_x``, so no search is needed.
+    value ``c`` is ``-(n - 1) ln(c) / alpha_x``, so no search is needed. The exponent ``(h c)(x - c)^2 / c`` is
+    smallest at ``c = |x|`` (a negative phase only occurs when ``alpha_x tau dt > 1``).
     """
     n_bfs = centres.size
     if n_bfs == 1:
@@ -117,7 +118,7 @@ def band_limits(x: float, centres: np.ndarray, widths: np.ndarray) -> tuple[int,
     def index(c: float) -> float:
         return -math.log(c) * scale if c > 0 else math.inf
 
-    k = min(max(int(index(x)) if x > 0 else n_bfs - 1, 0), n_bfs - 1)
+    k = min(max(int(index(abs(x))) if x != 0 else n_bfs - 1, 0), n_bfs - 1)
     near = (k, k + 1) if k + 1 < n_bfs else (k - 1, k)
     e_min = min(float(widths[j] * (x - centres[j]) ** 2) for j in near)
     a = (e_min + EXPONENT_CUT) / float(widths[0] * centres[0])
