@@ -151,8 +151,10 @@ class OnlineDMP:
     of the primitive (1.0 normalised: the rollout lasts duration / tau [s]).
 
     Per tick: e = error_gain |y_prev - p_ee| (the last reference against the tool), (y, yd) = dmp.step(tau, e),
-    v = yd + K (y - p_ee) (capped at ``speed_cap`` when > 0). Done when the primitive's time is over and
-    |goal - p_ee| < ``goal_tolerance``; after that the goal is held (v = K (goal - p_ee)).
+    v = yd + K (y - p_ee) (capped at ``speed_cap`` when > 0). The primitive's own clock advances by
+    c dt = dt / (1 + e) per tick (the DMP's coupling); once it has covered the N = int(int(duration/dt)/tau) steps
+    of an uncoupled rollout, the goal is held (v = K (goal - p_ee)). Done when |goal - p_ee| < ``goal_tolerance``
+    after that.
     """
 
     def __init__(self, dmp: Any, y0: np.ndarray, goal: np.ndarray, tau: float = 1.0, duration: float = 1.0,
@@ -164,32 +166,38 @@ class OnlineDMP:
         self.goal_tolerance, self.k_rot = goal_tolerance, k_rot
         self.R_ref = np.eye(3)
         self._cmd = Command(self.y0.copy(), self.R_ref, False)
-        self._steps = int(int(round(duration / dmp.dt, 9)) / tau)
-        self._k = 0
+        self._span = int(int(round(duration / dmp.dt, 9)) / tau) * dmp.dt - 1e-12
+        self._clock = 0.0
 
     def reset(self, p0: np.ndarray, R0: np.ndarray) -> None:
         self.dmp.reset(y0=self.y0, goal=self.goal)
         self.R_ref = np.array(R0, dtype=float)
         self._cmd = Command(self.y0.copy(), self.R_ref, False)
-        self._k = 0
+        self._clock = 0.0
+
+    @property
+    def primitive_clock(self) -> float:
+        """Time the primitive has advanced, sum of c dt [s] (slower than wall time when the robot lags)."""
+        return self._clock
 
     def command(self, t: float, p: np.ndarray, R: np.ndarray, twist: np.ndarray) -> Command:
         cmd = self._cmd
         v = twist[:3]
-        if self._k < self._steps:
+        if self._clock < self._span:
             e = self.error_gain * float(np.linalg.norm(cmd.x_ref - p))
-            y, yd, _ = self.dmp.step(tau=self.tau, error=e if math.isfinite(e) else 0.0)
+            e = e if math.isfinite(e) else 0.0
+            y, yd, _ = self.dmp.step(tau=self.tau, error=e)
             cmd.x_ref[:] = y
             np.subtract(y, p, out=v)
             v *= self.K
             v += yd
-            self._k += 1
+            self._clock += self.dmp.dt / (1.0 + e)
         else:
             cmd.x_ref[:] = self.goal
             np.subtract(self.goal, p, out=v)
             v *= self.K
         cap_speed(v, self.speed_cap)
         twist[3:] = self.k_rot * orientation_error(self.R_ref, R)
-        cmd.done = bool(self._k >= self._steps and np.linalg.norm(self.goal - p) < self.goal_tolerance)
+        cmd.done = bool(self._clock >= self._span and np.linalg.norm(self.goal - p) < self.goal_tolerance)
         cmd.valid = True
         return _finish(twist, cmd, p, R)
