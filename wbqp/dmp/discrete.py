@@ -192,6 +192,8 @@ class DiscreteDMP:
         """A DMP fitted to the positions of a :class:`~wbqp.dmp.demo.Demo` (its timestamps, dof names)."""
         kwargs.setdefault("dof_names", demo.dof_names)
         kwargs.setdefault("source", str(demo.source) if getattr(demo, "source", None) else "")
+        if demo.dt is not None:
+            return cls(**kwargs).fit(demo.positions, dt=demo.dt)
         return cls(**kwargs).fit(demo.positions, timestamps=demo.timestamps)
 
     def forcing_at(self, x: float, y0: np.ndarray, goal: np.ndarray) -> np.ndarray:

@@ -284,14 +284,18 @@ class PoseDMP:
             raise InputError("the demo has no orientations")
         kwargs.setdefault("dof_names", demo.dof_names)
         kwargs.setdefault("source", str(demo.source) if getattr(demo, "source", None) else "")
+        if demo.dt is not None:
+            return cls(**kwargs).fit(demo.positions, demo.orientations, dt=demo.dt)
         return cls(**kwargs).fit(demo.positions, demo.orientations, timestamps=demo.timestamps)
 
     def rollout(self, y0: np.ndarray | Sequence | None = None, goal: np.ndarray | Sequence | None = None,
                 q0: np.ndarray | Sequence | None = None, q_goal: np.ndarray | Sequence | None = None,
-                tau: float = 1.0, dt: float | None = None, duration: float = 1.0) -> PoseRollout:
-        """Roll out position and orientation with the same phase, steps and times."""
+                tau: float = 1.0, dt: float | None = None, duration: float = 1.0,
+                couplings: Sequence = ()) -> PoseRollout:
+        """Roll out position and orientation with the same phase, steps and times (``couplings`` act on the
+        positions)."""
         dt = self.position.dt if dt is None else core.check_positive("dt", dt)
-        pos: Rollout = self.position.rollout(y0, goal, tau, dt, duration)
+        pos: Rollout = self.position.rollout(y0, goal, tau, dt, duration, couplings=couplings)
         if self.position.integrator == "exact":
             x = np.exp(-self.position.alpha_x * tau * pos.t)
         else:
