@@ -1,9 +1,9 @@
 """Build the meshcat scene of one or more runs: robots, obstacles, paths, trails, scan hits, markers, animation.
 
-Everything is drawn under the meshcat path ``/wbqp``, translated by minus the centre of the drawn content so that
-the camera (which meshcat's orbit controls aim at the world origin) looks at the runs::
+Everything is drawn under the meshcat path ``/wbqp``, translated by minus the centre of the robots' motion (tool
+and base paths) so that the camera (which meshcat's orbit controls aim at the world origin) looks at the runs::
 
-    /wbqp/floor, /wbqp/grid             floor slab and a 0.5 m grid around the content
+    /wbqp/floor, /wbqp/grid             floor slab and grid around the motion and the obstacles
     /wbqp/obstacles/<name>              scene primitives (tables split into top and legs)
     /wbqp/run<i>/robot/j<joint>/<geom>  URDF visual geometry, grouped by pinocchio joint (one animated node per joint)
     /wbqp/run<i>/planned                planned tool path (tube, light colour)
@@ -35,10 +35,13 @@ PALETTE = ((0x1F77B4, 0x9ECAE9), (0xD62728, 0xF7A6A6), (0x2CA02C, 0xA8DCA0), (0x
 SCAN_COLOR = 0xD91ABF
 OBSTACLE_COLOR = 0x9A8878
 FLOOR_COLOR = 0xF2F2F2
-GRID_COLOR = 0xD0D0D0
+GRID_COLOR = 0xDDDDDD
 #: Opacity of every robot after the first.
 GHOST_OPACITY = 0.4
 ROOT = "wbqp"
+#: Smallest half diagonal [m] the camera frames; direction (world axes) from the motion's centre to the camera.
+MIN_VIEW_RADIUS = 0.8
+CAMERA_DIRECTION = np.array([-0.4, -0.75, 0.85])
 #: Spacing [m] of the points kept along drawn paths.
 PATH_STEP = 0.015
 
@@ -107,16 +110,17 @@ def draw_runs(vis: Any, runs: Sequence[Playback], *, fps: float = 20.0, speed: f
     from wbqp.robots import load_robot
 
     robots = {name: load_robot(name) for name in dict.fromkeys(r.robot for r in runs)}
-    content = [np.vstack([r.ee, r.planned, np.column_stack([r.q[:, :2], np.zeros(len(r.q))])]) for r in runs]
-    for r in runs:
-        if r.scene is not None:
-            for p in r.scene.primitives():
-                content.append(np.array(_primitive_corners(p)))
-    centre, radius = view_box(np.vstack(content))
-    radius = max(radius, 0.8)
+    motion = np.vstack([np.vstack([r.ee, r.planned, np.column_stack([r.q[:, :2], np.zeros(len(r.q))])])
+                        for r in runs])
+    everything = [motion] + [np.array(_primitive_corners(p)) for r in runs if r.scene is not None
+                             for p in r.scene.primitives()]
+    centre, radius = view_box(motion)
+    radius = max(radius, MIN_VIEW_RADIUS)
+    floor_centre, floor_radius = view_box(np.vstack(everything))
     root = vis[ROOT]
     root.set_transform(_translation(-centre))
-    _draw_environment(vis, root, runs, centre, radius, mg)
+    _draw_environment(vis, root, runs, floor_centre, max(floor_radius, radius), mg)
+    _place_camera(vis, radius)
 
     labels = [r.label for r in runs]
     labels = [f"{lab} ({r.name})" if labels.count(lab) > 1 else lab for lab, r in zip(labels, runs)]
@@ -164,7 +168,8 @@ def _primitive_corners(p: Any) -> list[tuple[float, float, float]]:
 
 def _draw_environment(vis: Any, root: Any, runs: Sequence[Playback], centre: np.ndarray, radius: float,
                       mg: Any) -> None:
-    """Floor, grid, obstacles, white background, meshcat's own grid and axes hidden, camera on the content."""
+    """Floor and grid around ``centre`` (``radius`` + 0.5 m), obstacles, white background, meshcat's own grid and
+    axes hidden. Grid spacing 0.5 m, 1 m for floors wider than 6 m."""
     from wbqp.sim.scene import Box
 
     vis["/Grid"].set_property("visible", False)
@@ -175,7 +180,7 @@ def _draw_environment(vis: Any, root: Any, runs: Sequence[Playback], centre: np.
     cx, cy = np.round(centre[:2] * 2) / 2
     root["floor"].set_object(mg.Box([2 * half, 2 * half, 0.002]), mg.MeshLambertMaterial(color=FLOOR_COLOR))
     root["floor"].set_transform(_translation(np.array([cx, cy, -0.0015])))
-    ticks = np.arange(-half, half + 1e-9, 0.5)
+    ticks = np.arange(-half, half + 1e-9, 0.5 if half <= 3.0 else 1.0)
     seg = []
     for v in ticks:
         seg += [[cx + v, cy - half, 0.0], [cx + v, cy + half, 0.0], [cx - half, cy + v, 0.0], [cx + half, cy + v, 0.0]]
@@ -199,8 +204,12 @@ def _draw_environment(vis: Any, root: Any, runs: Sequence[Playback], centre: np.
                 T = _translation(np.array(p.center))
                 T[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]  # meshcat cylinders run along y
                 node.set_transform(T)
-    dist = 1.8 * radius
-    offset = dist * np.array([-0.45, -0.8, 0.6]) / np.linalg.norm([-0.45, -0.8, 0.6])
+
+
+def _place_camera(vis: Any, radius: float) -> None:
+    """Camera at 1.8 ``radius`` [m] from the origin (the motion's centre, see the module doc), from the -y side and
+    about 45 degrees above the floor."""
+    offset = 1.8 * radius * CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
     vis["/Cameras/default/rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
 
 
