@@ -26,36 +26,47 @@ from wbqp.errors import InputError
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product ``a * b`` of (..., 4) quaternions (x, y, z, w)."""
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack((aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz), axis=-1)
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = aw * bx + ax * bw + ay * bz - az * by
+    out[..., 1] = aw * by - ax * bz + ay * bw + az * bx
+    out[..., 2] = aw * bz + ax * by - ay * bx + az * bw
+    out[..., 3] = aw * bw - ax * bx - ay * by - az * bz
+    return out
 
 
 def quat_conjugate(q: np.ndarray) -> np.ndarray:
     """Conjugate (inverse of a unit quaternion)."""
-    return q * np.array([-1.0, -1.0, -1.0, 1.0])
+    return q * _CONJ
+
+
+_CONJ = np.array([-1.0, -1.0, -1.0, 1.0])
+_ZERO3 = np.zeros(3)
 
 
 def quat_log(q: np.ndarray) -> np.ndarray:
     """Rotation vector ``2 log(q)`` (rad) of (..., 4) unit quaternions, shortest rotation (angle <= pi)."""
-    q = np.where(q[..., 3:4] < 0, -q, q)
-    v, w = q[..., :3], q[..., 3]
-    s = np.linalg.norm(v, axis=-1)
-    safe = np.where(s > 1e-12, s, 1.0)
-    factor = np.where(s > 1e-12, 2.0 * np.arctan2(s, w) / safe, 2.0 / np.maximum(w, 1e-300))
+    q = np.asarray(q, dtype=float)
+    sign = np.where(q[..., 3] < 0, -1.0, 1.0)
+    v, w = q[..., :3] * sign[..., None], q[..., 3] * sign
+    s = np.sqrt(np.einsum("...i,...i->...", v, v))
+    small = s < 1e-12
+    factor = np.where(small, 2.0 / np.maximum(w, 1e-300), 2.0 * np.arctan2(s, w) / np.where(small, 1.0, s))
     return v * factor[..., None]
 
 
 def quat_exp(r: np.ndarray) -> np.ndarray:
     """Unit quaternion ``exp(r / 2)`` of (..., 3) rotation vectors (rad)."""
-    angle = np.linalg.norm(r, axis=-1)
-    half = 0.5 * angle
-    safe = np.where(angle > 1e-12, angle, 1.0)
-    scale = np.where(angle > 1e-12, np.sin(half) / safe, 0.5)
-    return np.concatenate((r * scale[..., None], np.cos(half)[..., None]), axis=-1)
+    r = np.asarray(r, dtype=float)
+    angle = np.sqrt(np.einsum("...i,...i->...", r, r))
+    small = angle < 1e-12
+    scale = np.where(small, 0.5, np.sin(0.5 * angle) / np.where(small, 1.0, angle))
+    out = np.empty(r.shape[:-1] + (4,))
+    out[..., :3] = r * scale[..., None]
+    out[..., 3] = np.cos(0.5 * angle)
+    return out
 
 
 def as_quaternions(q: np.ndarray | Sequence, n: int | None = None, what: str = "orientations") -> np.ndarray:
@@ -233,7 +244,7 @@ class QuaternionDMP:
             self.g = self.goal_target.copy()
         self.x = x
         e0 = quat_log(quat_multiply(self.g, quat_conjugate(self.q_start)))
-        f = core.forcing_at(x, self.weights, self.centres, self.widths, np.zeros(3), e0, "robust", self.stiffness)
+        f = core.forcing_at(x, self.weights, self.centres, self.widths, _ZERO3, e0, "robust", self.stiffness)
         self.q, self.omega, self.omega_dot = self._transform(self.q, self.omega, self.g, f, tau, dt, c)
         return self.q.copy(), self.omega.copy()
 
