@@ -158,3 +158,17 @@ def test_baseline_splits_and_keeps_the_twist(youbot):
     fixed = _baseline(youbot, base_fixed=True).solve(
         ResolverInput(0.0, 0.01, q, np.zeros(8), twist, np.zeros(3), np.eye(3)))
     np.testing.assert_array_equal(fixed.qd[:3], 0.0)
+
+
+def test_baseline_scales_into_the_velocity_limits_in_base_axes(youbot):
+    from wbqp.control.interface import ResolverInput, base_twist_in_base_axes
+
+    q = _start(youbot, (0.55, 0.0, 0.05))
+    q[2] = 0.7  # rotated base: the base limits act along its own axes
+    res = _baseline(youbot)
+    twist = np.array([3.0, -2.0, 0.0, 0, 0, 0])  # far beyond every limit
+    out = res.solve(ResolverInput(0.0, 0.01, q, np.zeros(8), twist, np.zeros(3), np.eye(3)))
+    assert out.status == Status.DEGRADED and "scaled" in out.reason
+    axes = np.concatenate([base_twist_in_base_axes(q, out.qd), out.qd[3:]])
+    limit = np.where(youbot.v_max > 0, youbot.v_max, np.inf)
+    assert np.max(np.abs(axes) / limit) == pytest.approx(1.0)

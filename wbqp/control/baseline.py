@@ -10,7 +10,7 @@ Per tick, with the believed configuration q and the desired tool twist [v; w] (w
 
 With the base locked (``robot.base_locked`` or ``base: fixed``) the whole twist goes to the arm (no split).
 Optionally (``scale_to_velocity_limits``) the command is scaled uniformly so that no joint exceeds its velocity limit
-(direction kept; status DEGRADED). Aborted split -> zero command, STOPPED.
+(the base's in base axes, as the robot YAML gives them; direction kept; status DEGRADED). Aborted split -> zero command, STOPPED.
 
 Controller YAML (``type: baseline``; see ``data/baseline_youbot.yaml`` for a documented example)::
 
@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from wbqp.config import Node
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status
+from wbqp.control.interface import ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
 from wbqp.control.split import SplitParams, front_distance, split_velocity
 from wbqp.control.wdls import WDLSSolver
 
@@ -48,7 +48,8 @@ class BaselineResolver:
         self._fid = robot.frame_id(robot.tool_frame)
         self._qd_base = np.zeros(3)
         self._twist_arm = np.zeros(6)
-        self._v_max = robot.v_max.copy()
+        self._v_cap = np.where(robot.v_max > 0, robot.v_max, np.inf)
+        self._axes = np.zeros(robot.nv)
 
     def reset(self, q0: np.ndarray) -> None:
         """Stateless between ticks: nothing to clear."""
@@ -85,7 +86,10 @@ class BaselineResolver:
         qd[:3] = qb
         status, reason = Status.OK, ""
         if self.scale_to_velocity_limits:
-            ratio = np.max(np.abs(qd) / np.where(self._v_max > 0, self._v_max, np.inf))
+            axes = self._axes
+            axes[:3] = base_twist_in_base_axes(inp.q, qd)  # the base limits act in base axes (vx, vy, wz)
+            axes[3:] = qd[3:]
+            ratio = np.max(np.abs(axes) / self._v_cap)
             if ratio > 1.0:
                 qd /= ratio
                 status, reason = Status.DEGRADED, f"scaled by 1/{ratio:.3g} to the velocity limits"
