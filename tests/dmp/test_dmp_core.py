@@ -39,3 +39,16 @@ def test_banded_regression_equals_dense(n_bfs, dt):
     with np.errstate(invalid="ignore", divide="ignore"):
         dense = np.nan_to_num(((x[:, None] * target).T @ psi) / ((x**2) @ psi))
     np.testing.assert_allclose(core.fit_weights(x, target, c, h), dense, rtol=1e-9, atol=1e-12)
+
+
+def test_public_api_is_complete_and_lazy():
+    import subprocess
+    import sys
+
+    from wbqp import dmp
+
+    assert sorted(dmp.__all__) == sorted(dmp._EXPORTS)
+    assert all(getattr(dmp, name) is not None for name in dmp.__all__)
+    code = "import sys, wbqp.dmp.cli; print('numpy' in sys.modules, 'scipy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "False"]

@@ -1,22 +1,37 @@
 """Dynamic Movement Primitives (SPEC section 2): the thesis's classic form and its extensions.
 
-See docs/dmp.md for the API and the file formats.
+See docs/dmp.md for the API and the file formats. The names below are imported on first use, so that
+``wbqp.dmp.cli`` (and ``wbqp --help``) do not load numpy and scipy.
 """
 
-from wbqp.dmp.coupling import (
-    CouplingTerm,
-    DynamicPotentialField,
-    Obstacle,
-    StaticPotentialField,
-    SteeringAngle,
-)
-from wbqp.dmp.demo import Demo, load_demo, save_demo
-from wbqp.dmp.discrete import DiscreteDMP, Rollout
-from wbqp.dmp.library import Library, load_primitive, save_primitive
-from wbqp.dmp.metrics import PathErrors, path_errors
-from wbqp.dmp.quaternion import PoseDMP, PoseRollout, QuaternionDMP, QuaternionRollout
-from wbqp.dmp.rhythmic import RhythmicDMP
-from wbqp.dmp.sequence import rollout_sequence
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "CouplingTerm": "coupling",
+    "DynamicPotentialField": "coupling",
+    "Obstacle": "coupling",
+    "StaticPotentialField": "coupling",
+    "SteeringAngle": "coupling",
+    "Demo": "demo",
+    "load_demo": "demo",
+    "save_demo": "demo",
+    "DiscreteDMP": "discrete",
+    "Rollout": "discrete",
+    "Library": "library",
+    "load_primitive": "library",
+    "save_primitive": "library",
+    "PathErrors": "metrics",
+    "path_errors": "metrics",
+    "PoseDMP": "quaternion",
+    "PoseRollout": "quaternion",
+    "QuaternionDMP": "quaternion",
+    "QuaternionRollout": "quaternion",
+    "RhythmicDMP": "rhythmic",
+    "rollout_sequence": "sequence",
+}
 
 __all__ = [
     "CouplingTerm",
@@ -41,3 +56,15 @@ __all__ = [
     "save_demo",
     "save_primitive",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'wbqp.dmp' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"wbqp.dmp.{_EXPORTS[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
