@@ -49,15 +49,3 @@ def sweep(n: int, fps: float, board: BoardModel, z: tuple[float, float] = (0.6, 
     pos, quat = facing_poses(centres, axis * angle[:, None], board)
     return t, pos, quat
 
-
-def look_at(eye: np.ndarray, target: np.ndarray):
-    """The camera pose in ``base_link`` (a :class:`~wbqp.record.poses.Pose`) at ``eye`` looking at ``target``,
-    image x axis horizontal (camera z forward, y down)."""
-    from wbqp.record.poses import Pose
-
-    fwd = np.asarray(target, float) - np.asarray(eye, float)
-    fwd /= np.linalg.norm(fwd)
-    right = np.cross(fwd, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    rot = np.column_stack([right, np.cross(fwd, right), fwd])
-    return Pose(np.asarray(eye, float), Rotation.from_matrix(rot).as_quat())

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from conftest import facing_poses, sweep
@@ -159,3 +161,10 @@ def test_single_pose_frames_recover_rotation(tmp_path, small_camera, board):
     rec = record(result.video, small_camera, board)
     _, ang_err = _errors(rec.segments[0], result.truth)
     assert np.median(ang_err) < 0.5
+
+
+def test_timestamps_follow_the_camera_fps_and_a_mismatch_is_warned(gappy_video, small_camera, board):
+    cam25 = dataclasses.replace(small_camera, fps=25.0)
+    rec = record(gappy_video.video, cam25, board, end=0.4)
+    assert np.allclose(rec.segments[0].timestamps, np.arange(11) / 25.0)
+    assert any("reports 30 fps; timestamps use" in w for w in rec.warnings)

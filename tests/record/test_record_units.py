@@ -22,7 +22,7 @@ def test_example_files_load():
     assert board.size == pytest.approx((0.21, 0.265))
     ext = load_extrinsic(data_path("extrinsic_example.yaml"))
     forward = ext.rotation[:, 2]
-    assert forward[0] < -0.9 and forward[2] < 0  # looks back at the robot, pitched down
+    assert np.allclose(forward, [-0.848, 0.0, -0.530], atol=1e-3)  # looks back at the robot, 32 deg down
 
 
 def test_compose_and_inverse_round_trip():

@@ -11,7 +11,8 @@ Python API (imported lazily so that ``wbqp --help`` does not load OpenCV)::
 
 Modules: :mod:`~wbqp.record.models` (YAML formats), :mod:`~wbqp.record.sources` (video, folder, camera),
 :mod:`~wbqp.record.tracking` (detection + PnP), :mod:`~wbqp.record.cleaning` (outliers, gaps, filters),
-:mod:`~wbqp.record.recorder` (the pipeline), :mod:`~wbqp.record.synth` (the renderer), :mod:`~wbqp.record.poses`.
+:mod:`~wbqp.record.recorder` (the pipeline), :mod:`~wbqp.record.synth` (the renderer), :mod:`~wbqp.record.endtoend`
+(trajectory -> video -> demo in one call, for experiments), :mod:`~wbqp.record.accuracy`, :mod:`~wbqp.record.poses`.
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ _EXPORTS = {
     "DemoSegment": "recorder", "Recording": "recorder", "record": "recorder", "save_recording": "recorder",
     "stderr_progress": "recorder",
     "Occlusion": "synth", "SynthNoise": "synth", "SynthResult": "synth", "render_demo": "synth",
-    "render_frames": "synth", "load_trajectory_csv": "synth", "save_trajectory_csv": "synth",
+    "render_frames": "synth", "load_trajectory_csv": "synth", "save_trajectory_csv": "synth", "load_truth": "synth",
+    "SyntheticDemonstration": "endtoend", "synthetic_demonstration": "endtoend", "facing_camera": "endtoend",
 }
 
 __all__ = list(_EXPORTS)

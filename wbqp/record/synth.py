@@ -320,6 +320,8 @@ def render_frames(t: np.ndarray, positions: np.ndarray, quaternions: np.ndarray,
 
     Returns the truth (a dict: timestamps, poses rendered and intended, visibility) and an iterator of gray uint8
     frames. Frame k shows the pose at t[0] + k / fps, for every k with that time <= t[-1] (within 1e-6 frame).
+    ``truth["visible_markers"]`` (an int array) and ``truth["occluded_frames"]`` are filled while the frames are
+    iterated.
     """
     import cv2
 
