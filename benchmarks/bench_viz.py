@@ -87,6 +87,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=30.0)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
+        write_html([make_run("youbot", 1.0, Path(tmp) / "warm.npz")], Path(tmp) / "warm.html")  # imports
         print(f"{'robot':8} {'ticks':>6} {'scans':>6} {'HTML MB':>8} {'export s':>9} {'anim kB':>8} "
               f"{'meshcat anim kB':>16} {'ratio':>6}")
         for name in ("youbot", "hsr", "tiago"):

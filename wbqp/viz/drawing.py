@@ -34,8 +34,8 @@ from wbqp.viz.playback import Playback
 PALETTE = ((0x1F77B4, 0x9ECAE9), (0xD62728, 0xF7A6A6), (0x2CA02C, 0xA8DCA0), (0x9467BD, 0xCFB8E4))
 SCAN_COLOR = 0xD91ABF
 OBSTACLE_COLOR = 0x9A8878
-FLOOR_COLOR = 0xF2F2F2
-GRID_COLOR = 0xDDDDDD
+FLOOR_COLOR = 0xEEEEEE
+GRID_COLOR = 0xD4D4D4
 #: Opacity of every robot after the first.
 GHOST_OPACITY = 0.4
 ROOT = "wbqp"
@@ -178,7 +178,7 @@ def _draw_environment(vis: Any, root: Any, runs: Sequence[Playback], centre: np.
     vis["/Background"].set_property("bottom_color", [1.0, 1.0, 1.0])
     half = np.ceil((radius + 0.5) * 2) / 2
     cx, cy = np.round(centre[:2] * 2) / 2
-    root["floor"].set_object(mg.Box([2 * half, 2 * half, 0.002]), mg.MeshLambertMaterial(color=FLOOR_COLOR))
+    root["floor"].set_object(mg.Box([2 * half, 2 * half, 0.002]), mg.MeshBasicMaterial(color=FLOOR_COLOR))
     root["floor"].set_transform(_translation(np.array([cx, cy, -0.0015])))
     ticks = np.arange(-half, half + 1e-9, 0.5 if half <= 3.0 else 1.0)
     seg = []
