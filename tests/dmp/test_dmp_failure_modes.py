@@ -59,3 +59,13 @@ def test_exact_integration_does_not_oscillate_at_large_tau(line_demo):
         assert _sign_changes(roll.yd[:, 0], floor=0.01 * np.abs(roll.yd[:, 0]).max()) <= 1
         assert roll.y[:, 0].max() < 1.02
         assert abs(roll.y[-1, 0] - 1.0) < 0.01
+
+
+def test_euler_stability_limit(line_demo):
+    dmp = DiscreteDMP(n_bfs=50, dt=0.01).fit(line_demo, dt=0.01)
+    limit = dmp.max_stable_dt(tau=10.0)
+    assert limit == pytest.approx(4 * (np.sqrt(2) - 1) / 25 / 10)
+    inside = dmp.rollout(tau=10.0, dt=0.97 * limit, duration=3.0).y[:, 0]
+    outside = dmp.rollout(tau=10.0, dt=1.03 * limit, duration=3.0).y[:, 0]
+    assert abs(inside[-1] - 1.0) < 0.05
+    assert np.abs(outside[-20:]).max() > np.abs(outside[:20]).max()  # grows without bound

@@ -225,6 +225,19 @@ def euler_step(y: np.ndarray, yd: np.ndarray, goal: np.ndarray, forcing: np.ndar
     return y, yd, ydd
 
 
+def euler_stability_limit(alpha_y: float, beta_y: float) -> float:
+    """Largest ``tau dt`` for which :func:`euler_step` is stable (without forcing and coupling).
+
+    Per step, with ``a = alpha_y tau dt`` and ``b = alpha_y beta_y (tau dt)^2``, the error and the scaled velocity
+    evolve with the characteristic polynomial ``z^2 - (2 - a - b) z + (1 - a)``; by the Jury criterion it is
+    stable iff ``a < 2`` and ``2 a + b < 4``, i.e. ``tau dt < min(2 / D, (sqrt(D^2 + 4 K) - D) / K)`` with
+    ``D = alpha_y``, ``K = alpha_y beta_y``. At critical damping this is ``4 (sqrt 2 - 1) / alpha_y`` (0.066 for
+    alpha_y = 25: the thesis's tau 10 at dt 0.01, tau dt = 0.1, diverges).
+    """
+    d, k = alpha_y, alpha_y * beta_y
+    return min(2.0 / d, (math.sqrt(d * d + 4.0 * k) - d) / k)
+
+
 def transformation_rhs(y: np.ndarray, yd: np.ndarray, goal: np.ndarray, forcing: np.ndarray, alpha_y: float,
                        beta_y: float, tau: float, coupling: float,
                        external: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

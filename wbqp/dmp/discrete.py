@@ -122,6 +122,11 @@ class DiscreteDMP:
         """``K = alpha_y beta_y`` (1/s^2 in phase time)."""
         return self.alpha_y * self.beta_y
 
+    def max_stable_dt(self, tau: float = 1.0) -> float:
+        """Largest Euler step (s) that does not diverge at speed factor ``tau``
+        (:func:`~wbqp.dmp.core.euler_stability_limit`; the exact integrator has no limit)."""
+        return core.euler_stability_limit(self.alpha_y, self.beta_y) / core.check_positive("tau", tau)
+
     def set_parameters(self, weights: np.ndarray, y0: np.ndarray, goal: np.ndarray) -> DiscreteDMP:
         """Set learned parameters directly: ``weights`` (d, n_bfs), ``y0`` and ``goal`` (d,). NaN is rejected."""
         w = np.array(weights, dtype=float, ndmin=2)
