@@ -63,3 +63,19 @@ def test_smallest_singular_value_over_the_weighted_rows():
     qd, _ = solver.solve(J, np.ones(6))
     ref, _ = wdls(J, np.ones(6), Wx, np.eye(5), 0.01)
     np.testing.assert_allclose(qd, ref, atol=1e-13)
+
+
+def test_kdl_damping_mode_inverts_large_singular_values_exactly_and_damps_small_ones():
+    rng = np.random.default_rng(11)
+    J, Wx, Wq, v = _random_case(rng, 6, 5, 5)
+    qd, s = wdls(J, v, Wx, Wq, 0.1, eps=1e-5, damping="kdl")
+    assert s[-1] > 1e-5  # full rank: KDL's wdls is the exact weighted pseudo-inverse, whatever lambda
+    np.testing.assert_allclose(qd, Wq @ np.linalg.pinv(Wx @ J @ Wq) @ Wx @ v, rtol=1e-8)
+    U, s_, Vt = np.linalg.svd(Wx @ J @ Wq, full_matrices=False)
+    s_small = s_.copy()
+    s_small[-1] = 1e-7  # one tiny singular value, 5 joints: sigma_min = 0, lambda_s = lambda
+    Jt = U @ np.diag(s_small) @ Vt
+    qd, s2 = wdls(np.linalg.solve(Wx, Jt) @ np.linalg.inv(Wq), v, Wx, Wq, 0.1, eps=1e-5, damping="kdl")
+    gains = np.where(s2 < 1e-5, s2 / (s2**2 + 0.1**2), 1.0 / s2)
+    U2, _, Vt2 = np.linalg.svd(Jt, full_matrices=False)
+    np.testing.assert_allclose(qd, Wq @ Vt2.T @ (gains * (U2.T @ Wx @ v)), rtol=1e-6, atol=1e-9)

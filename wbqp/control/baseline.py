@@ -18,7 +18,8 @@ Controller YAML (``type: baseline``; see ``data/baseline_youbot.yaml`` for a doc
     robot: youbot                 # optional; must match the experiment's robot when given
     name: baseline_youbot         # optional
     base: mobile                  # mobile | fixed
-    wdls: {Wx: [1, 1, 1, 0, 0, 0], Wq: [1, 1, 1, 1, 1], lambda: 0.01}   # diagonals or full matrices
+    wdls: {Wx: [1, 1, 1, 0, 0, 0], Wq: [1, 1, 1, 1, 1], lambda: 0.01,   # diagonals or full matrices
+           damping: all, eps: 1.0e-12}   # all (SPEC 4.1) | kdl (KDL's CartToJnt: damp only s < eps, eps 1e-5)
     split: {s_low: 0.01, s_high: 0.085, obstacles: false, d_low: 0.05, d_high: 0.15, abort_threshold: 0.05,
             front_half_angle: 1.5708, corridor_half_width: 0.0}
     scale_to_velocity_limits: true
@@ -31,7 +32,7 @@ import numpy as np
 from wbqp.config import Node
 from wbqp.control.interface import ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
 from wbqp.control.split import SplitParams, front_distance, split_velocity
-from wbqp.control.wdls import WDLSSolver
+from wbqp.control.wdls import DAMPING_MODES, WDLSSolver
 
 
 class BaselineResolver:
@@ -108,8 +109,10 @@ def baseline_from_node(node: Node, robot) -> BaselineResolver:
     """Build a :class:`BaselineResolver` from a controller YAML node (format in the module doc)."""
     node.check_keys(["type", "robot", "name", "base", "wdls", "split", "scale_to_velocity_limits", "description"])
     w = node.child("wdls")
-    w.check_keys(["Wx", "Wq", "lambda"])
-    solver = WDLSSolver(_weight(w, "Wx", 6), _weight(w, "Wq", robot.n_arm), w.number("lambda", 0.0, min=0.0))
+    w.check_keys(["Wx", "Wq", "lambda", "damping", "eps"])
+    damping = w.string("damping", "all", choices=DAMPING_MODES)
+    solver = WDLSSolver(_weight(w, "Wx", 6), _weight(w, "Wq", robot.n_arm), w.number("lambda", 0.0, min=0.0),
+                        damping, w.number("eps", 1e-5 if damping == "kdl" else 1e-12, min=0.0, strict_min=True))
     sp = node.child("split")
     sp.check_keys(["s_low", "s_high", "obstacles", "d_low", "d_high", "abort_threshold", "front_half_angle",
                    "corridor_half_width"])
