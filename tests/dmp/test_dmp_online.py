@@ -56,7 +56,7 @@ def test_goal_change_mid_motion_converges_without_velocity_jump(seed, switch, fo
 
 def test_goal_change_without_filter_acts_at_once():
     demo = np.stack((MJ, -MJ), axis=1)
-    dmp = DiscreteDMP(n_bfs=30, dt=0.01, formulation="robust").fit(demo, dt=0.01)
+    dmp = DiscreteDMP(n_bfs=30, dt=0.01, formulation="robust", goal_alpha=0.0).fit(demo, dt=0.01)
     dmp.reset()
     for _ in range(20):
         dmp.step()

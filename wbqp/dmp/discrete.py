@@ -82,7 +82,7 @@ class DiscreteDMP:
 
     def __init__(self, n_bfs: int = 50, dt: float = 0.01, formulation: str = "classic", integrator: str = "euler",
                  alpha_y: float = 25.0, beta_y: float | None = None, alpha_x: float | None = None,
-                 goal_alpha: float = 0.0, dof_names: Sequence[str] | None = None, name: str = "",
+                 goal_alpha: float = 12.5, dof_names: Sequence[str] | None = None, name: str = "",
                  labels: Sequence[str] = (), source: str = ""):
         if isinstance(n_bfs, bool) or int(n_bfs) != n_bfs or n_bfs < 1:
             raise InputError(f"n_bfs must be an integer >= 1, got {n_bfs!r}")

@@ -120,7 +120,7 @@ class QuaternionDMP:
     """Orientation primitive on unit quaternions (robust form, Euler + exponential map; module docstring)."""
 
     def __init__(self, n_bfs: int = 50, dt: float = 0.01, alpha_y: float = 25.0, beta_y: float | None = None,
-                 alpha_x: float | None = None, goal_alpha: float = 0.0):
+                 alpha_x: float | None = None, goal_alpha: float = 12.5):
         shape = DiscreteDMP(n_bfs=n_bfs, dt=dt, formulation="robust", alpha_y=alpha_y, beta_y=beta_y,
                             alpha_x=alpha_x, goal_alpha=goal_alpha)
         self.n_bfs, self.dt, self.alpha_y, self.beta_y = shape.n_bfs, shape.dt, shape.alpha_y, shape.beta_y
@@ -267,7 +267,7 @@ class PoseDMP:
 
     def __init__(self, n_bfs: int = 50, dt: float = 0.01, formulation: str = "classic", integrator: str = "euler",
                  alpha_y: float = 25.0, beta_y: float | None = None, alpha_x: float | None = None,
-                 goal_alpha: float = 0.0, dof_names: Sequence[str] | None = None, name: str = "",
+                 goal_alpha: float = 12.5, dof_names: Sequence[str] | None = None, name: str = "",
                  labels: Sequence[str] = (), source: str = ""):
         self.position = DiscreteDMP(n_bfs, dt, formulation, integrator, alpha_y, beta_y, alpha_x, goal_alpha,
                                     dof_names, name, labels, source)
