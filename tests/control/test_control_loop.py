@@ -119,6 +119,19 @@ def test_loop_nan_reference_stops(youbot):
     assert np.all(np.isfinite(res.arrays["q_true"]))
 
 
+class _BrokenExecutor(PathFollower):
+    def command(self, t, p, R, twist):
+        raise ValueError("no reference")
+
+
+def test_loop_executor_error_becomes_status(youbot):
+    q0 = _start(youbot)
+    p0, _ = youbot.frame_pose(q0)
+    sim = Simulator.for_robot(youbot, SimConfig(dt=0.01), q0)
+    res = run_loop(youbot, _baseline(youbot), _BrokenExecutor(np.vstack([p0, p0])), sim, max_time=1.0)
+    assert res.outcome == "stopped: executor error: ValueError: no reference" and res.ticks == 1
+
+
 def test_loop_reaches_a_short_path_and_run_file_round_trip(youbot, tmp_path):
     q0 = _start(youbot)
     p0, _ = youbot.frame_pose(q0)

@@ -7,7 +7,8 @@ One tick at time t = k dt (:func:`run_loop`)::
     cmd      = executor.command(t, p, R, twist)               desired twist, reference pose, done?
     out, us  = safe_solve(resolver, input)                    never raises; a NaN reference -> STOPPED
     record   (true and believed poses, command, status, diagnostics, scan every ``scan_every`` ticks)
-    stop when cmd.done ("reached") or, with ``end_on_stop``, when the status is STOPPED ("stopped: reason")
+    stop when cmd.done ("reached") or, with ``end_on_stop``, when the status is STOPPED ("stopped: reason");
+             an executor exception or a non-finite reference or pose is a STOPPED tick too
     sim.step(out.qd)
 
 Recording arrays are allocated once for the whole run (``max_time / dt + 1`` rows) and trimmed at the end; the keys
@@ -18,11 +19,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
+from wbqp.control.executor import Command
 from wbqp.control.interface import ResolverInput, ResolverOutput, Status, safe_solve
 
 KNOWN_INFO = ("s_min", "m_cap", "b_cap", "d_obs")
@@ -35,7 +37,6 @@ class LoopResult:
     arrays: dict[str, np.ndarray]
     outcome: str
     ticks: int
-    extra_meta: dict = field(default_factory=dict)
 
 
 class _Recorder:
@@ -120,12 +121,12 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
                 n_scans += 1
         M = robot.frame_placement(q_odom, robot.tool_frame)
         pose7(M, a["ee_believed"][k])
-        cmd = executor.command(t, M.translation, M.rotation, twist)
+        cmd, why = _safe_command(executor, t, M, twist)
         if cmd.valid:
             inp.t, inp.q[:], inp.x_ref, inp.R_ref = t, q_odom, cmd.x_ref, cmd.R_ref
             out, us = safe_solve(resolver, inp)
         else:
-            out, us = ResolverOutput(np.zeros(robot.nq), Status.STOPPED, "non-finite reference or pose"), 0.0
+            out, us = ResolverOutput(np.zeros(robot.nq), Status.STOPPED, why), 0.0
         a["t"][k], a["q_true"][k], a["q_odom"][k], a["qd_cmd"][k] = t, q_true, q_odom, out.qd
         pose7(robot.frame_placement(q_true, robot.tool_frame), a["ee_true"][k])
         a["ee_ref"][k, :3], a["ee_ref"][k, 3:] = cmd.x_ref, pin.Quaternion(cmd.R_ref).coeffs()
@@ -145,6 +146,15 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
         sim.step(out.qd)
         inp.qd_prev[:] = out.qd
     return LoopResult(rec.arrays(n, n_scans), outcome, n)
+
+
+def _safe_command(executor, t: float, M: pin.SE3, twist: np.ndarray) -> tuple[Command, str]:
+    """The executor's command; an exception becomes an invalid command (zero twist), never an escape."""
+    try:
+        return executor.command(t, M.translation, M.rotation, twist), "non-finite reference or pose"
+    except Exception as exc:  # noqa: BLE001 - the loop never raises: reported as a status
+        twist[:] = 0.0
+        return Command(np.full(3, np.nan), np.eye(3), False, False), f"executor error: {type(exc).__name__}: {exc}"
 
 
 def _scanner_pose(q: np.ndarray, off: tuple[float, float, float]) -> tuple[float, float, float]:
