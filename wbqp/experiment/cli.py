@@ -53,17 +53,16 @@ def _goals(text: str | None) -> tuple[int, ...] | None:
 def _compare(args: argparse.Namespace) -> int:
     from wbqp.cli import emit
     from wbqp.experiment.compare import CompareOptions, compare, summary_json
-    from wbqp.experiment.report import TABLE_HEADER, table_rows, text_table
+    from wbqp.experiment.report import text_table
 
     opts = CompareOptions(trials=args.trials, seed=args.seed, controllers=_csv(args.controllers),
                           primitives=_csv(args.primitives), goals=_goals(args.goals), workers=args.workers,
                           no_slip=args.no_slip, html=args.html, figures=not args.no_figures,
                           progress=not args.quiet)
     result = compare(args.experiment, args.out, opts)
-    tmap = {(t["experiment"], t["robot"], t["controller"], t["primitive"], t["goal"]): t for t in result.timing}
     s = result.stats
     text = "\n".join([
-        text_table(TABLE_HEADER, table_rows(result.summary, tmap)), "",
+        text_table(result.table_header, result.table), "",
         (f"{s.ran} runs in {s.seconds:.1f} s ({s.runs_per_second:.2f} runs/s), {s.skipped} reused, "
         f"{sum(r.failed for r in result.records)} failed with an error; outputs in {result.out}/ "
         f"(summary.csv, timing.csv, report.md, {len(result.files) - 4} figure/HTML files)")])

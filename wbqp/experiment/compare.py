@@ -69,6 +69,9 @@ class CompareResult:
     records: list[RunRecord]
     stats: SweepStats
     files: list[str] = field(default_factory=list)
+    #: the printed table: header and rows (the summary table, or the DMP study's table)
+    table_header: tuple[str, ...] = ()
+    table: list[list[str]] = field(default_factory=list)
 
 
 def _compare_section(exp: Any) -> Any:
@@ -190,11 +193,15 @@ def _stop_reason(run: dict[str, Any]) -> str:
 
 def compare(experiment_path: str | Path, out: str | Path, options: CompareOptions | None = None) -> CompareResult:
     """Run the comparison (module doc) and write every output file into ``out``."""
+    from wbqp.config import load_yaml
     from wbqp.control.experiment import load_experiment
-    from wbqp.experiment.report import ReportInfo, report_markdown
+    from wbqp.experiment.report import TABLE_HEADER, ReportInfo, report_markdown, table_rows
 
     opt = options if options is not None else CompareOptions()
     path = Path(experiment_path).resolve()
+    head = load_yaml(path)
+    if "study" in head:
+        return _study(head, Path(out))
     exp = load_experiment(path)
     section = _compare_section(exp)
     trials = opt.trials if opt.trials is not None else section.integer("trials", 1, min=1)
@@ -251,7 +258,21 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         "planned": stats.planned, "skipped": stats.skipped, "ran": stats.ran, "failed_now": stats.failed,
         "seconds": round(stats.seconds, 3), "runs_per_second": _finite_or_none(stats.runs_per_second),
         "workers": opt.workers, "no_slip": opt.no_slip})
-    return CompareResult(out_dir, summary, timing, records, stats, written)
+    tmap = {(t["experiment"], t["robot"], t["controller"], t["primitive"], t["goal"]): t for t in timing}
+    return CompareResult(out_dir, summary, timing, records, stats, written, TABLE_HEADER,
+                         table_rows(summary, tmap))
+
+
+def _study(node: Any, out: Path) -> CompareResult:
+    """The DMP parameter study branch (``study:`` section; wbqp.experiment.study)."""
+    import time
+
+    from wbqp.experiment.study import STUDY_HEADER, run_dmp_study, study_table
+
+    t0 = time.perf_counter()
+    rows, timing, files = run_dmp_study(node, out)
+    stats = SweepStats(len(rows), 0, len(rows), 0, time.perf_counter() - t0)
+    return CompareResult(out, rows, timing, [], stats, files, STUDY_HEADER, study_table(rows))
 
 
 def _finite_or_none(x: float) -> float | None:
