@@ -51,7 +51,7 @@ def main() -> None:
     time_wbqp(y, 10, args.dt)
     print(f"learn + rollout, 3 dofs, dt {args.dt}, median of {args.repeats} (ms)")
     print(f"{'n_bfs':>6} | {'pydmps learn':>12} {'roll':>8} {'total':>8} | {'wbqp learn':>10} {'roll':>7} "
-          f"{'total':>7} | {'ratio':>6} | max |dy|")
+          f"{'total':>7} | {'ratio':>6} | max |y_wbqp - y_pydmps|")
     for n_bfs in (50, 2000, 10000):
         ref = [time_pydmps(y, n_bfs, args.dt) for _ in range(args.repeats)]
         ours = [time_wbqp(y, n_bfs, args.dt) for _ in range(args.repeats)]
