@@ -185,3 +185,23 @@ def test_baseline_scales_into_the_velocity_limits_in_base_axes(youbot):
     axes = np.concatenate([base_twist_in_base_axes(q, out.qd), out.qd[3:]])
     limit = np.where(youbot.v_max > 0, youbot.v_max, np.inf)
     assert np.max(np.abs(axes) / limit) == pytest.approx(1.0)
+
+
+def test_registry_names_paths_and_errors(youbot, tmp_path):
+    from wbqp.control.registry import controller_path, load_controller, register_resolver
+
+    assert controller_path("baseline", "youbot").name == "baseline_youbot.yaml"
+    assert controller_path("baseline_youbot_production", "youbot").name == "baseline_youbot_production.yaml"
+    with pytest.raises(InputError):
+        controller_path("nothing_like_this", "youbot")
+    wrong = tmp_path / "hsr_for_youbot.yaml"
+    wrong.write_text((controller_path("baseline", "hsr")).read_text())
+    with pytest.raises(ConfigError, match="robot"):
+        load_controller(wrong, youbot)
+    custom = tmp_path / "custom.yaml"
+    custom.write_text("type: constant\nspeed: 0.0\n")
+    register_resolver("constant", lambda node, robot: ("built", node.number("speed"), robot.name))
+    assert load_controller(custom, youbot)[0] == ("built", 0.0, "youbot")
+    custom.write_text("type: unheard_of\n")
+    with pytest.raises(ConfigError, match="type"):
+        load_controller(custom, youbot)
