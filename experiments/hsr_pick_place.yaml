@@ -39,6 +39,7 @@ run:
   max_time: 50.0
   goal_tolerance: 0.01
   safety_distance: 0.05
+  stall_time: 3.0        # end a run whose tool moved < 1 mm in 3 s (stuck): it counts as a failure
 controllers: [baseline, qp]
 compare:
   trials: 13

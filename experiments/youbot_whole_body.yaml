@@ -86,6 +86,7 @@ run:
   max_time: 40.0          # the longest planned path is ~1.1 m at <= 0.05 m/s
   goal_tolerance: 0.01    # success: true final error <= 10 mm (slip moves the truth away from the belief)
   safety_distance: 0.05
+  stall_time: 3.0        # end a run whose tool moved < 1 mm in 3 s (stuck): it counts as a failure
 controllers: [baseline, qp]
 compare:
   trials: 10

@@ -21,7 +21,8 @@ robot at its start pose, as in the thesis, and converted to world with the start
         goals: [[0.537, 0.161, 0.044], ...]
     executor: {type: path_follower, k_ff: 60, k_fb: 10, speed_cap: 0.05, waypoint_tolerance: 0.005,
                goal_tolerance: 0.001}      # or time_tracker {K, speed_cap} or online_dmp {K, error_gain}
-    run: {max_time: 60, goal_tolerance: 0.005, safety_distance: 0.05, scan_every: 10, end_on_stop: true}
+    run: {max_time: 60, goal_tolerance: 0.005, safety_distance: 0.05, scan_every: 10, end_on_stop: true,
+          stall_time: 0}                 # stall_time > 0 [s]: end a run whose tool stopped moving (wbqp.control.loop)
     controllers: [baseline, qp]        # names or controller YAML paths (the comparison's list)
 
 Per primitive (added for the comparisons, docs/experiment.md): ``start: [x, y, z]`` gives the primitive its own start
@@ -154,11 +155,12 @@ def load_experiment(path: str | Path) -> Experiment:
     ex = node.child("executor", {})
     ex.string("type", "path_follower", choices=EXECUTORS)
     rn = node.child("run", {})
-    rn.check_keys(["max_time", "goal_tolerance", "safety_distance", "scan_every", "end_on_stop"])
+    rn.check_keys(["max_time", "goal_tolerance", "safety_distance", "scan_every", "end_on_stop", "stall_time"])
     run = {"max_time": rn.number("max_time", 60.0, min=0.0, strict_min=True),
            "goal_tolerance": rn.number("goal_tolerance", 0.005, min=0.0),
            "safety_distance": rn.number("safety_distance", 0.05, min=0.0),
-           "scan_every": rn.integer("scan_every", 10, min=1), "end_on_stop": rn.boolean("end_on_stop", True)}
+           "scan_every": rn.integer("scan_every", 10, min=1), "end_on_stop": rn.boolean("end_on_stop", True),
+           "stall_time": rn.number("stall_time", 0.0, min=0.0)}
     return Experiment(node.string("name", Path(path).stem), Path(path), robot, scene, node.child("simulation", {}),
                       base, base_fixed, q_start, prims, ex, run, node.strings("controllers", ["baseline"]), node)
 
@@ -348,7 +350,8 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
         if exp.scene is not None and exp.scene.primitives():
             clearance = _clearance(robot, exp.scene)
     result = run_loop(robot, resolver, executor, sim, scanner, max_time=exp.run["max_time"],
-                      scan_every=exp.run["scan_every"], end_on_stop=exp.run["end_on_stop"], clearance=clearance)
+                      scan_every=exp.run["scan_every"], end_on_stop=exp.run["end_on_stop"], clearance=clearance,
+                      stall_time=exp.run["stall_time"])
     arrays = dict(result.arrays)
     arrays.update(path_planned=pl.path, planned_t=pl.t, path_demo=pl.demo, goal=pl.goal, q_min=robot.q_lower,
                   q_max=robot.q_upper, v_max=robot.v_max, goal_tolerance=np.array(exp.run["goal_tolerance"]),

@@ -84,11 +84,14 @@ def pose7(M: pin.SE3, out: np.ndarray) -> None:
 
 def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, scan_every: int = 10,
              end_on_stop: bool = True,
-             clearance: Callable[[np.ndarray], tuple[float, float]] | None = None) -> LoopResult:
+             clearance: Callable[[np.ndarray], tuple[float, float]] | None = None,
+             stall_time: float = 0.0, stall_distance: float = 0.001) -> LoopResult:
     """Run one closed loop from the simulator's current state until reached, stopped or ``max_time`` [s].
 
     ``sim``: a ``wbqp.sim.simulator.Simulator`` (reset by the caller); ``scanner``: a ``wbqp.sim.scanner.Scanner`` or
     None; ``clearance(q_true) -> (base, arm)``: ground-truth clearances [m] for the record, or None.
+    ``stall_time`` > 0 [s]: end the run as ``"stalled"`` when the believed tool position has stayed within
+    ``stall_distance`` [m] of where it was ``stall_time`` ago (a stuck controller; saves the rest of ``max_time``).
     """
     dt = sim.config.dt
     T = math.floor(max_time / dt + 1e-9) + 1
@@ -109,6 +112,8 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
         inp.scan_angles = scanner.angles
         inp.scan_ranges = scan.ranges
     outcome, n, n_scans = "timeout", 0, 0
+    stall_ticks = math.ceil(stall_time / dt) if stall_time > 0.0 else 0
+    anchor, anchor_k = M0.translation.copy(), 0
     for k in range(T):
         t = k * dt
         q_true, q_odom = sim.q_true, sim.q_odom
@@ -143,6 +148,13 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
         if end_on_stop and out.status == Status.STOPPED:
             outcome = f"stopped: {out.reason}"
             break
+        if stall_ticks:
+            p = M.translation
+            if math.dist(p, anchor) > stall_distance:
+                anchor[:], anchor_k = p, k
+            elif k - anchor_k >= stall_ticks:
+                outcome = f"stalled: the tool moved less than {stall_distance} m in {stall_time} s"
+                break
         sim.step(out.qd)
         inp.qd_prev[:] = out.qd
     return LoopResult(rec.arrays(n, n_scans), outcome, n)
