@@ -57,14 +57,14 @@ class Legend:
 
 @dataclass
 class SceneSummary:
-    """What :func:`draw_runs` drew: duration [s] (longest run), animation frames, legend, per-run notes."""
+    """What :func:`draw_runs` drew: duration [s] (longest run), animation frames, legend and notes (one per run)."""
 
     duration: float
     frames: int
     fps: float
     speed: float
     legend: list[Legend] = field(default_factory=list)
-    notes: dict[str, list[str]] = field(default_factory=dict)
+    notes: list[list[str]] = field(default_factory=list)
 
 
 class Animation:
@@ -137,7 +137,7 @@ def draw_runs(vis: Any, runs: Sequence[Playback], *, fps: float = 20.0, speed: f
         if run.scan_points is not None:
             _draw_scans(node["scan"], robots[run.robot], run, anim, max_scans, max_scan_points, mg)
         summary.legend.append(Legend(labels[i], f"#{exe:06x}", f"#{plan:06x}"))
-        summary.notes[run.name] = list(run.notes)
+        summary.notes.append(list(run.notes))
     vis.window.send(SetAnimation(anim, play=play, repetitions=1))
     return summary
 

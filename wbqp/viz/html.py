@@ -165,5 +165,5 @@ def write_html(runs: Sequence[str | Path | Playback], path: str | Path, *, speed
     write_text_atomic(path, page)
     return {"html": str(path), "bytes": len(page.encode("utf-8")), "duration": summary.duration,
             "frames": summary.frames, "speed": speed, "source": source,
-            "runs": [{"name": p.name, "label": p.label, "robot": p.robot, "ticks": int(p.t.size),
-                      "notes": summary.notes[p.name]} for p in plays]}
+            "runs": [{"name": p.name, "label": p.label, "robot": p.robot, "ticks": int(p.t.size), "notes": notes}
+                     for p, notes in zip(plays, summary.notes)]}
