@@ -97,3 +97,14 @@ def test_hsr_table_obstacle_split_slows_the_base(tmp_path):
     exp.run["max_time"] = 3.0
     res, a, _ = run_experiment(exp, str(path))
     assert res.outcome == "timeout" and np.all(a["status"] == 0)
+
+
+def test_hsr_thesis_split_touches_an_obstacle_dead_ahead():
+    """d is measured from the scanner (SPEC 4.2), 0.0625 m behind the HSR footprint's front: with a box dead ahead the
+    base stops at d = 0.055 m already inside it (documented in docs/control.md)."""
+    exp = load_experiment(EXP / "hsr_table_abort.yaml")
+    exp.scene = Scene.from_dict({"obstacles": [{"type": "box", "center": [0.75, 0.0, 0.2], "size": [0.1, 0.3, 0.4]}]})
+    res, a, _ = run_experiment(exp, "baseline")
+    assert res.outcome.startswith("stopped: m_cap + b_cap")
+    assert a["d_obs"][-1] == pytest.approx(0.055, abs=0.002)
+    assert np.nanmin(a["clearance_base"]) < 0.0
