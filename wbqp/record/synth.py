@@ -207,6 +207,9 @@ class BoardRenderer:
             self._ppm.append(self._ppm[-1] / 2.0)
         self._masks = [np.full_like(level, 255) for level in self._levels]
         self._origin = m_px / ppm
+        tw, th = w / ppm - self._origin, h / ppm - self._origin
+        self._outline = np.array([[-self._origin, -self._origin, 0], [tw, -self._origin, 0], [tw, th, 0],
+                                  [-self._origin, th, 0]])
         self._corners = np.asarray(cv_board.getObjPoints(), dtype=np.float64)
         s = float(self.ss)
         self._S = np.array([[s, 0, (s - 1) / 2], [0, s, (s - 1) / 2], [0, 0, 1.0]])
@@ -244,27 +247,38 @@ class BoardRenderer:
         import cv2
 
         w, h = self.camera.size
-        corners = self._corners.reshape(-1, 3) @ rotation.T + translation
-        if np.any(corners[:, 2] <= 0.05):
+        outline = self._outline @ rotation.T + translation
+        if np.any(outline[:, 2] <= 0.05):
             return background.copy(), np.zeros((h, w), np.float32)
         H = self._S @ self.camera.K @ np.column_stack([rotation[:, 0], rotation[:, 1], translation])
-        scale = self.ss * float(self.camera.K[0, 0]) / float(corners[:, 2].min())
+        # only the output pixels the texture can cover are rendered (its outline's bounding box + 2 px)
+        proj = (self.camera.K @ outline.T).T
+        uv = proj[:, :2] / proj[:, 2:3]
+        x0, y0 = np.maximum(np.floor(uv.min(axis=0)).astype(int) - 2, 0)
+        x1, y1 = np.minimum(np.ceil(uv.max(axis=0)).astype(int) + 3, [w, h])
+        if x1 <= x0 or y1 <= y0:
+            return background.copy(), np.zeros((h, w), np.float32)
+        scale = self.ss * float(self.camera.K[0, 0]) / float(outline[:, 2].min())
         level = 0
         while level + 1 < len(self._levels) and self._ppm[level + 1] >= scale:
             level += 1
         ppm = self._ppm[level]
         A = np.array([[1 / ppm, 0, 0.5 / ppm - self._origin], [0, 1 / ppm, 0.5 / ppm - self._origin], [0, 0, 1]])
-        M = H @ A
-        size = (w * self.ss, h * self.ss)
+        shift = np.array([[1.0, 0, -x0 * self.ss], [0, 1.0, -y0 * self.ss], [0, 0, 1]])
+        M = shift @ H @ A
+        size = ((x1 - x0) * self.ss, (y1 - y0) * self.ss)
         tex = cv2.warpPerspective(self._levels[level], M, size, flags=cv2.INTER_LINEAR,
                                   borderMode=cv2.BORDER_CONSTANT, borderValue=0)
         alpha = cv2.warpPerspective(self._masks[level], M, size, flags=cv2.INTER_LINEAR,
                                     borderMode=cv2.BORDER_CONSTANT, borderValue=0)
         if self.ss > 1:
-            tex = cv2.resize(tex, (w, h), interpolation=cv2.INTER_AREA)
-            alpha = cv2.resize(alpha, (w, h), interpolation=cv2.INTER_AREA)
-        a = alpha.astype(np.float32) * (1.0 / 255.0)
-        return background * (1.0 - a) + tex.astype(np.float32), a
+            tex = cv2.resize(tex, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
+            alpha = cv2.resize(alpha, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
+        a = np.zeros((h, w), np.float32)
+        a[y0:y1, x0:x1] = alpha.astype(np.float32) * (1.0 / 255.0)
+        image = background.copy()
+        image[y0:y1, x0:x1] = background[y0:y1, x0:x1] * (1.0 - a[y0:y1, x0:x1]) + tex.astype(np.float32)
+        return image, a
 
     def distort(self, image: np.ndarray) -> np.ndarray:
         """Apply the camera's lens distortion to a pinhole image (identity without distortion)."""
@@ -343,8 +357,9 @@ def render_frames(t: np.ndarray, positions: np.ndarray, quaternions: np.ndarray,
     light_phase = float(rng.uniform(0, 2 * np.pi))
     light_freq = float(rng.uniform(0.1, 0.3))
     gx, gy = rng.normal(size=2)
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-    gradient = ((xx / w - 0.5) * gx + (yy / h - 0.5) * gy).astype(np.float32)
+    gradient = ((np.arange(w, dtype=np.float32) / w - 0.5) * gx)[None, :] \
+        + ((np.arange(h, dtype=np.float32) / h - 0.5) * gy)[:, None]
+    spatial_gain = (1.0 + noise.lighting * gradient).astype(np.float32)
     visible = np.zeros(n, dtype=int)
     occluded: list[int] = []
     pixel_noise_seeds = rng.integers(0, 2 ** 31, size=n)
@@ -367,15 +382,16 @@ def render_frames(t: np.ndarray, positions: np.ndarray, quaternions: np.ndarray,
                     if k not in occluded:
                         occluded.append(k)
             visible[k] = int(inside.sum())
-            gain = (1.0 + noise.lighting * np.sin(2 * np.pi * light_freq * tk + light_phase)) \
-                * (1.0 + noise.lighting * gradient)
-            image = renderer.distort(image * gain)
+            gain = 1.0 + noise.lighting * np.sin(2 * np.pi * light_freq * tk + light_phase)
+            image = renderer.distort(cv2.multiply(image, spatial_gain, scale=float(gain)))
             if noise.blur > 0:
                 image = cv2.GaussianBlur(image, (0, 0), noise.blur)
             if noise.pixel > 0:
-                image = image + np.random.default_rng(int(pixel_noise_seeds[k])).normal(
-                    0.0, noise.pixel, size=image.shape).astype(np.float32)
-            yield np.clip(image + 0.5, 0, 255).astype(np.uint8)
+                grain = np.random.default_rng(int(pixel_noise_seeds[k])).standard_normal(image.shape, np.float32)
+                grain *= noise.pixel
+                image += grain
+            image += 0.5
+            yield np.clip(image, 0, 255, out=image).astype(np.uint8)
 
     truth = {
         "frame": "base_link" if extrinsic is not None else "camera",
