@@ -86,3 +86,13 @@ def test_steering_turns_velocity_away_from_the_obstacle():
     assert a[1] < 0 and abs(a[0]) < 1e-12  # perpendicular to v, away from the obstacle's side
     a2 = SteeringAngle([Obstacle([1.0, 0.05])]).acceleration(0.0, np.zeros(2), np.array([1.0, 0.0]))
     np.testing.assert_allclose(a2, a[:2])
+
+
+def test_exact_integrator_with_coupling(arc):
+    dmp, free = arc
+    exact = DiscreteDMP(n_bfs=50, dt=0.01, formulation="robust", integrator="exact")
+    exact.set_parameters(dmp.weights, dmp.y0, dmp.goal)
+    obs = spheres(free)["moving_y"]
+    roll = exact.rollout(duration=1.5, couplings=[StaticPotentialField([obs], eta=0.05, p0=0.1)])
+    assert clearance(roll, obs) >= RADIUS
+    assert clearance(exact.rollout(duration=1.5), obs) < 0.2 * RADIUS

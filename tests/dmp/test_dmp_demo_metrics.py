@@ -90,3 +90,17 @@ def test_path_errors_match_brute_force_and_are_directional():
     assert err.forward == 0.0 and err.reverse == pytest.approx(23.5 / 31) and err.hausdorff == pytest.approx(2.0)
     with pytest.raises(InputError):
         path_errors(P, Q[:, :2])
+
+
+def shape(s):
+    return np.stack((10 * s**3 - 15 * s**4 + 6 * s**5, np.sin(np.pi * s) ** 2), axis=1)
+
+
+def test_timestamps_map_the_demo_onto_the_run_time():
+    rng = np.random.default_rng(5)
+    ts = np.sort(np.concatenate(([0.0, 2.0], rng.uniform(0, 2.0, 198))))
+    uneven = DiscreteDMP(n_bfs=50, dt=0.005).fit(shape(ts / 2.0), timestamps=ts)
+    even = DiscreteDMP(n_bfs=50, dt=0.005).fit(shape(np.linspace(0, 1, 200)), dt=0.01)
+    assert np.abs(uneven.rollout().y - even.rollout().y).max() < 2e-3
+    same = DiscreteDMP(n_bfs=50, dt=0.005).fit(shape(np.linspace(0, 1, 200)), timestamps=np.arange(200) * 0.01)
+    np.testing.assert_allclose(same.rollout().y, even.rollout().y, atol=1e-12)

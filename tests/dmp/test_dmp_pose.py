@@ -68,3 +68,16 @@ def test_error_coupling_slows_both_parts_together():
         free.step()
     assert dmp.orientation.x == dmp.position.x > free.x
     assert angle_between(dmp.orientation.q, q[0]) < angle_between(free.q, q[0])
+
+
+def test_pose_dmp_with_exact_integrator_shares_the_exact_phase():
+    p, q = pose_demo()
+    dmp = PoseDMP(n_bfs=100, dt=0.01, formulation="robust", integrator="exact").fit(p, q, dt=0.01)
+    roll = dmp.rollout(tau=10.0, duration=1.5)  # Euler would diverge here (alpha_y tau dt = 2.5)
+    assert np.abs(roll.y[-1] - p[-1]).max() < 1e-3
+    assert np.degrees(angle_between(roll.q[-1], q[-1])) < 1.0
+    assert np.abs(np.linalg.norm(roll.q, axis=1) - 1).max() < 1e-12
+    dmp.reset()
+    steps = [dmp.step(tau=10.0) for _ in range(roll.t.size)]
+    np.testing.assert_allclose(np.array([s[0] for s in steps]), roll.y, atol=1e-7)
+    np.testing.assert_allclose(angle_between(np.array([s[2] for s in steps]), roll.q), 0.0, atol=1e-7)

@@ -7,8 +7,10 @@ the position one, in the robust form (SPEC 2.2)::
     ydd = tau (alpha_y (beta_y e - omega / tau) + F),   F = K (x f(x) - x e0),   e0 = 2 log(g * conj(q0))
     omega <- omega + ydd tau dt c,                      q <- exp(omega dt c / 2) * q
 
-with ``K = alpha_y beta_y``, ``f = sum(psi w) / sum(psi)`` per rotation axis. It is integrated by Euler on the
-angular velocity and the exact exponential map on the quaternion (unit norm kept).
+with ``K = alpha_y beta_y``, ``f = sum(psi w) / sum(psi)`` per rotation axis. ``integrator="euler"``: Euler on
+the angular velocity and the exact exponential map on the quaternion (unit norm kept); ``"exact"``: the
+continuous system ``q' = c omega * q / 2``, ``omega' = c tau ydd`` with the closed-form phase, integrated by
+DOP853 (rtol 1e-10) and sampled at the output times (renormalised), independent of dt.
 """
 
 from __future__ import annotations
@@ -18,9 +20,10 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from wbqp.dmp import core
-from wbqp.dmp.discrete import DiscreteDMP, Rollout, demo_progress
+from wbqp.dmp.discrete import EXACT_ATOL, EXACT_RTOL, DiscreteDMP, Rollout, demo_progress
 from wbqp.errors import InputError
 
 
@@ -117,12 +120,13 @@ class PoseRollout(NamedTuple):
 
 
 class QuaternionDMP:
-    """Orientation primitive on unit quaternions (robust form, Euler + exponential map; module docstring)."""
+    """Orientation primitive on unit quaternions (robust form; Euler + exponential map or exact integration)."""
 
     def __init__(self, n_bfs: int = 50, dt: float = 0.01, alpha_y: float = 25.0, beta_y: float | None = None,
-                 alpha_x: float | None = None, goal_alpha: float = 12.5):
-        shape = DiscreteDMP(n_bfs=n_bfs, dt=dt, formulation="robust", alpha_y=alpha_y, beta_y=beta_y,
-                            alpha_x=alpha_x, goal_alpha=goal_alpha)
+                 alpha_x: float | None = None, goal_alpha: float = 12.5, integrator: str = "euler"):
+        shape = DiscreteDMP(n_bfs=n_bfs, dt=dt, formulation="robust", integrator=integrator, alpha_y=alpha_y,
+                            beta_y=beta_y, alpha_x=alpha_x, goal_alpha=goal_alpha)
+        self.integrator = shape.integrator
         self.n_bfs, self.dt, self.alpha_y, self.beta_y = shape.n_bfs, shape.dt, shape.alpha_y, shape.beta_y
         self.alpha_x, self.goal_alpha = shape.alpha_x, shape.goal_alpha
         self.centres, self.widths = shape.centres, shape.widths
@@ -192,6 +196,43 @@ class QuaternionDMP:
         q = quat_multiply(quat_exp(omega * dt * c), q)
         return q / np.linalg.norm(q), omega, ydd * tau * c
 
+    def _rhs(self, q0: np.ndarray, goal: np.ndarray, tau: float, c: float, x0: float):
+        """Right-hand side of the continuous orientation system over ``z = (q, omega)``, phase
+        ``x(s) = x0 exp(-alpha_x tau c s)``."""
+        e0 = quat_log(quat_multiply(goal, quat_conjugate(q0)))
+
+        def rhs(s: float, z: np.ndarray) -> np.ndarray:
+            q, omega = z[:4] / np.linalg.norm(z[:4]), z[4:]
+            x = x0 * math.exp(-self.alpha_x * tau * c * s)
+            f = core.forcing_at(x, self.weights, self.centres, self.widths, _ZERO3, e0, "robust", self.stiffness)
+            err = quat_log(quat_multiply(goal, quat_conjugate(q)))
+            ydd = (self.alpha_y * (self.beta_y * err - omega / tau) + f) * tau
+            spin = np.concatenate((omega, [0.0]))
+            return np.concatenate((0.5 * c * quat_multiply(spin, q), c * tau * ydd))
+
+        return rhs
+
+    def _integrate(self, rhs, z0: np.ndarray, t: np.ndarray, tau: float) -> np.ndarray:
+        max_step = core.phase_time_width(self.centres, self.widths, self.alpha_x, tau)
+        sol = solve_ivp(rhs, (0.0, float(t[-1])), z0, method="DOP853", t_eval=t, rtol=EXACT_RTOL,
+                        atol=EXACT_ATOL, max_step=max_step)
+        if not sol.success:
+            raise InputError(f"exact integration failed: {sol.message}")
+        return sol.y.T
+
+    def rollout_exact(self, t: np.ndarray, q0: np.ndarray | Sequence | None = None,
+                      goal: np.ndarray | Sequence | None = None, tau: float = 1.0) -> QuaternionRollout:
+        """Exact rollout sampled at times ``t`` (s, increasing, > 0), phase ``x = exp(-alpha_x tau t)``."""
+        self._require_fit()
+        tau = core.check_positive("tau", tau)
+        q0 = self.q0 if q0 is None else as_quaternions(q0, 1, "q0")[0]
+        goal = self.goal if goal is None else as_quaternions(goal, 1, "goal")[0]
+        rhs = self._rhs(q0, goal, tau, 1.0, 1.0)
+        z = self._integrate(rhs, np.concatenate((q0, np.zeros(3))), np.asarray(t, dtype=float), tau)
+        q = z[:, :4] / np.linalg.norm(z[:, :4], axis=1)[:, None]
+        omega_dot = np.array([rhs(s, zk)[4:] for s, zk in zip(t, z, strict=True)])
+        return QuaternionRollout(np.asarray(t, dtype=float), q, z[:, 4:].copy(), omega_dot)
+
     def rollout_on_phase(self, x: np.ndarray, q0: np.ndarray | Sequence | None = None,
                          goal: np.ndarray | Sequence | None = None, tau: float = 1.0,
                          dt: float | None = None) -> QuaternionRollout:
@@ -212,9 +253,12 @@ class QuaternionDMP:
 
     def rollout(self, q0: np.ndarray | Sequence | None = None, goal: np.ndarray | Sequence | None = None,
                 tau: float = 1.0, dt: float | None = None, duration: float = 1.0) -> QuaternionRollout:
-        """Roll out from ``q0`` to ``goal`` (defaults: learned), ``int(int(duration/dt)/tau)`` Euler steps."""
+        """Roll out from ``q0`` to ``goal`` (defaults: learned), ``int(int(duration/dt)/tau)`` steps."""
         dt = self.dt if dt is None else core.check_positive("dt", dt)
-        x = core.canonical_phase(core.timesteps(duration, dt, tau), self.alpha_x, tau, dt)
+        n = core.timesteps(duration, dt, tau)
+        if self.integrator == "exact":
+            return self.rollout_exact((np.arange(n) + 1) * dt, q0, goal, tau)
+        x = core.canonical_phase(n, self.alpha_x, tau, dt)
         return self.rollout_on_phase(x, q0, goal, tau, dt)
 
     def reset(self, q0: np.ndarray | Sequence | None = None, goal: np.ndarray | Sequence | None = None) -> None:
@@ -242,6 +286,13 @@ class QuaternionDMP:
             self.g = quat_multiply(quat_exp(rel * gain), self.g)
         else:
             self.g = self.goal_target.copy()
+        if self.integrator == "exact":
+            rhs = self._rhs(self.q_start, self.g, tau, c, self.x)
+            z = self._integrate(rhs, np.concatenate((self.q, self.omega)), np.array([dt]), tau * c)[-1]
+            self.q, self.omega = z[:4] / np.linalg.norm(z[:4]), z[4:].copy()
+            self.omega_dot = rhs(dt, z)[4:]
+            self.x = x
+            return self.q.copy(), self.omega.copy()
         self.x = x
         e0 = quat_log(quat_multiply(self.g, quat_conjugate(self.q_start)))
         f = core.forcing_at(x, self.weights, self.centres, self.widths, _ZERO3, e0, "robust", self.stiffness)
@@ -250,18 +301,21 @@ class QuaternionDMP:
 
     def step(self, tau: float = 1.0, error: float = 0.0, goal: np.ndarray | Sequence | None = None,
              dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Advance its own phase by one Euler step, then the orientation; returns ``(q, omega)``."""
+        """Advance its own phase by one step, then the orientation; returns ``(q, omega)``."""
         dt = self.dt if dt is None else core.check_positive("dt", dt)
         c = 1.0 / (1.0 + error)
-        x = self.x + (-self.alpha_x * self.x * c) * tau * dt
+        if self.integrator == "exact":
+            x = self.x * math.exp(-self.alpha_x * tau * c * dt)
+        else:
+            x = self.x + (-self.alpha_x * self.x * c) * tau * dt
         return self.step_on_phase(x, tau, error, goal, dt)
 
 
 class PoseDMP:
     """6D pose primitive: a position :class:`DiscreteDMP` and a :class:`QuaternionDMP` on ONE shared phase.
 
-    ``formulation`` and ``integrator`` apply to the position part; the orientation part is the robust
-    quaternion form, stepped on the position part's phase values (Euler phase, or the exact phase
+    ``formulation`` applies to the position part (the orientation part is the robust quaternion form),
+    ``integrator`` to both; both run on the position part's phase values (Euler phase, or the exact phase
     ``x(t) = exp(-alpha_x tau t)`` with the exact integrator).
     """
 
@@ -271,7 +325,7 @@ class PoseDMP:
                  labels: Sequence[str] = (), source: str = ""):
         self.position = DiscreteDMP(n_bfs, dt, formulation, integrator, alpha_y, beta_y, alpha_x, goal_alpha,
                                     dof_names, name, labels, source)
-        self.orientation = QuaternionDMP(n_bfs, dt, alpha_y, beta_y, self.position.alpha_x, goal_alpha)
+        self.orientation = QuaternionDMP(n_bfs, dt, alpha_y, beta_y, self.position.alpha_x, goal_alpha, integrator)
 
     def __getattr__(self, item: str):
         if item in ("position", "orientation"):
@@ -308,10 +362,10 @@ class PoseDMP:
         dt = self.position.dt if dt is None else core.check_positive("dt", dt)
         pos: Rollout = self.position.rollout(y0, goal, tau, dt, duration, couplings=couplings)
         if self.position.integrator == "exact":
-            x = np.exp(-self.position.alpha_x * tau * pos.t)
+            ori = self.orientation.rollout_exact(pos.t, q0, q_goal, tau)
         else:
             x = core.canonical_phase(pos.t.size, self.position.alpha_x, tau, dt)
-        ori = self.orientation.rollout_on_phase(x, q0, q_goal, tau, dt)
+            ori = self.orientation.rollout_on_phase(x, q0, q_goal, tau, dt)
         return PoseRollout(pos.t, pos.y, pos.yd, pos.ydd, ori.q, ori.omega, ori.omega_dot)
 
     def reset(self, y0: np.ndarray | Sequence | None = None, goal: np.ndarray | Sequence | None = None,
