@@ -110,10 +110,12 @@ def test_filters_reduce_error_against_truth_under_hand_shake(tmp_path, small_cam
 
 def test_outlier_frames_are_rejected(tmp_path, small_camera, board):
     """Two frames render a pose 8 cm off the smooth path (as a wrong PnP solution would): rejected as jumps and
-    interpolated, the rest unchanged."""
+    interpolated, the rest unchanged; frame numbers stay source frame numbers when reading from a later start."""
     t, pos, quat = sweep(30, small_camera.fps, board, z=(0.7, 0.8))
     pos[[10, 17], 1] += 0.08
     result = render_demo((t, pos, quat), small_camera, board, tmp_path / "jump.avi", seed=2)
+    late = record(result.video, small_camera, board, start=5 / 30)
+    assert late.rejected == {10: "jump", 17: "jump"} and late.gaps.interpolated == [10, 17]
     rec = record(result.video, small_camera, board)
     assert rec.rejected == {10: "jump", 17: "jump"}
     assert rec.gaps.interpolated == [10, 17]

@@ -91,8 +91,9 @@ class DemoSegment:
 
 @dataclass
 class Recording:
-    """Everything :func:`record` measured: the per-frame raw poses (NaN where none), the cleaned demo(s) and
-    statistics (``n_frames``, ``processing_fps``, ``median_reprojection_error`` [px])."""
+    """Everything :func:`record` measured: per processed frame (``frame_indices``) the raw pose (NaN where none),
+    reprojection error [px] and marker count; ``dropped_frames``, ``rejected`` (source frame -> reason) and the gap
+    report (source frame numbers); the cleaned demo segment(s); ``processing_fps`` and ``warnings``."""
 
     frame: str
     fps: float
@@ -247,6 +248,7 @@ def _clean(frame_name: str, fps: float, frame_idx: np.ndarray, pos: np.ndarray, 
     filled_pos, filled_quat, gaps = fill_gaps(times, pos, quat, kept, cleaning.max_gap)
     rejected_frames = [int(frame_idx[i]) for i in rejected]
     reasons = list(rejected.values())
+    rejected_by_frame = dict(zip(rejected_frames, reasons))
     interpolated = [int(frame_idx[i]) for i in gaps.interpolated]
     report = GapReport([(int(frame_idx[a]), int(frame_idx[b])) for a, b in gaps.segments], interpolated,
                        [(int(frame_idx[a]), int(frame_idx[b])) for a, b in gaps.long_gaps])
@@ -267,7 +269,7 @@ def _clean(frame_name: str, fps: float, frame_idx: np.ndarray, pos: np.ndarray, 
                          f"(runs: {report.segments})")
     if long_gap == "report" and len(segments) > 1:
         segments = [merge_segments(segments)]
-    return Recording(frame_name, fps, frame_idx, pos, quat, errors, markers, dropped, rejected, report,
+    return Recording(frame_name, fps, frame_idx, pos, quat, errors, markers, dropped, rejected_by_frame, report,
                      segments, len(frame_idx) / max(elapsed, 1e-9), warnings, discarded)
 
 
