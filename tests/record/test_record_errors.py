@@ -8,6 +8,7 @@ from conftest import sweep
 
 from wbqp.cli import main
 from wbqp.errors import ConfigError, InputError
+from wbqp.record.cleaning import CleaningOptions
 from wbqp.record.models import data_path, load_board, load_camera
 from wbqp.record.recorder import record
 from wbqp.record.synth import load_trajectory_csv, parse_noise, render_demo
@@ -140,3 +141,12 @@ def test_corrupt_image_in_folder_fails_without_output(tmp_path, small_camera, bo
     assert "frame_00002.png: cannot read the image" in capsys.readouterr().err
     assert not out.exists()
     assert np.all([p.suffix == ".png" for p in (tmp_path / "frames").iterdir()])
+
+
+def test_start_after_the_end_of_the_video_and_bad_cleaning_bounds(no_board_video, small_camera, board):
+    with pytest.raises(InputError, match=r"empty\.avi: the start is frame 300 but the video has 10 frames"):
+        record(no_board_video, small_camera, board, start=10.0)
+    with pytest.raises(InputError, match="start/end: expected 0 <= start <= end"):
+        record(no_board_video, small_camera, board, start=1.0, end=0.5)
+    with pytest.raises(InputError, match="cleaning: expected jump_window >= 0 and max_gap >= 0 s"):
+        CleaningOptions(max_gap=-1.0)

@@ -30,6 +30,7 @@ class CleaningOptions:
     ``max_jump`` [m] and ``max_jump_angle`` [deg]: a pose farther than this from the per-component median of the
     ``jump_window`` valid poses on each side (see :func:`hampel_reference`) is rejected.
     ``max_gap`` [s]: longest run of missing frames that is interpolated; longer runs split the demo.
+    ``jump_window`` 0 turns the jump test off.
     """
 
     max_reprojection_error: float = 2.0
@@ -37,6 +38,14 @@ class CleaningOptions:
     max_jump_angle: float = 10.0
     jump_window: int = 3
     max_gap: float = 0.25
+
+    def __post_init__(self) -> None:
+        if not (self.max_reprojection_error > 0 and self.max_jump > 0 and self.max_jump_angle > 0):
+            raise InputError("cleaning: expected max_reprojection_error, max_jump and max_jump_angle > 0, got "
+                             f"{self.max_reprojection_error}, {self.max_jump}, {self.max_jump_angle}")
+        if self.jump_window < 0 or self.max_gap < 0:
+            raise InputError(f"cleaning: expected jump_window >= 0 and max_gap >= 0 s, got {self.jump_window}, "
+                             f"{self.max_gap}")
 
 
 @dataclass(frozen=True)

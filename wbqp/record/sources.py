@@ -127,6 +127,9 @@ def open_source(source: str | int | Path, start_frame: int = 0, end_frame: int |
                          "expected e.g. MJPG .avi or mp4v .mp4)")
     total = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
     native_fps = float(cap.get(cv2.CAP_PROP_FPS)) or None
+    if 0 < total <= start_frame:
+        cap.release()
+        raise InputError(f"{path}: the start is frame {start_frame} but the video has {total} frames")
     if start_frame > 0:
         cap.set(cv2.CAP_PROP_POS_FRAMES, start_frame)
     ok, frame = cap.read()
