@@ -169,3 +169,9 @@ def test_mesh_robot_is_drawn_from_its_meshes(make_run, tmp_path):
     buffers = [c for c in objects if c["object"]["geometries"][0]["type"] == "BufferGeometry"]
     n_mesh = sum(1 for g in robot.visual_model.geometryObjects if g.meshPath.lower().endswith(".stl"))
     assert len(buffers) == n_mesh > 10
+
+
+def test_same_run_gives_the_same_bytes(youbot_run, tmp_path):
+    write_html([youbot_run], tmp_path / "a.html")
+    write_html([youbot_run], tmp_path / "b.html")
+    assert (tmp_path / "a.html").read_bytes() == (tmp_path / "b.html").read_bytes()

@@ -17,6 +17,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,8 @@ class RecordingWindow:
     Rules (those of meshcat's server): ``set_object`` replaces a node's object and clears its properties;
     ``set_transform`` replaces its transform; ``set_property`` appends; ``delete`` removes a subtree; the
     animation is kept once and replayed last. Floats are packed in single precision (the viewer uses float32).
+    meshcat's time-based element UUIDs are renumbered in order of appearance, so that the same scene gives the
+    same bytes.
     """
 
     def __init__(self) -> None:
@@ -38,12 +41,13 @@ class RecordingWindow:
 
         self.tree = SceneTree()
         self.animation: bytes | None = None
+        self._ids: dict[str, str] = {}
 
     def send(self, command: Any) -> None:
         import umsgpack
         from meshcat.servers.tree import SceneTree, find_node
 
-        data = command.lower()
+        data = _renumber(command.lower(), self._ids)
         kind = data["type"]
         blob = umsgpack.packb(data, force_float_precision="single")
         path = [p for p in data.get("path", "").split("/") if p]
@@ -80,6 +84,20 @@ class RecordingWindow:
         if self.animation is not None:
             out.append(self.animation)
         return out
+
+
+_UUID = re.compile(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}")
+
+
+def _renumber(obj: Any, ids: dict[str, str]) -> Any:
+    """``obj`` with every UUID string replaced by a counter-based one (the same UUID maps to the same number)."""
+    if isinstance(obj, str) and _UUID.fullmatch(obj):
+        return ids.setdefault(obj, f"00000000-0000-4000-8000-{len(ids):012x}")
+    if isinstance(obj, dict):
+        return {k: _renumber(v, ids) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_renumber(v, ids) for v in obj]
+    return obj
 
 
 _PAGE = """<!DOCTYPE html>
