@@ -21,6 +21,9 @@ before jitter), ``camera_positions``/``camera_orientations`` (the rendered pose 
 from __future__ import annotations
 
 import dataclasses
+import os
+import shutil
+import tempfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -410,6 +413,26 @@ def render_frames(t: np.ndarray, positions: np.ndarray, quaternions: np.ndarray,
     return truth, frames()
 
 
+def _write_frame_folder(out: Path, frames: Iterator[np.ndarray]) -> None:
+    """PNG frames ``frame_00000.png``... into the folder ``out``: rendered into a temporary folder beside it and moved
+    in only when every frame was written (the old ``frame_*.png`` of ``out`` are then removed first)."""
+    import cv2
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    try:
+        for k, frame in enumerate(frames):
+            if not cv2.imwrite(str(tmp / f"frame_{k:05d}.png"), frame):
+                raise InputError(f"{out}: cannot write PNG frames there")
+        out.mkdir(exist_ok=True)
+        for old in out.glob("frame_*.png"):
+            old.unlink()
+        for new in sorted(tmp.iterdir()):
+            os.replace(new, out / new.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def render_demo(trajectory: str | Path | tuple[np.ndarray, np.ndarray, np.ndarray], camera: CameraModel,
                 board: BoardModel, output: str | Path, *, extrinsic: Pose | None = None, seed: int = 0,
                 noise: SynthNoise = SynthNoise(), occlusions: Sequence[Occlusion] = (), codec: str | None = None,
@@ -418,7 +441,8 @@ def render_demo(trajectory: str | Path | tuple[np.ndarray, np.ndarray, np.ndarra
 
     ``trajectory`` is a TRAJ.csv path or arrays (t, positions n x 3, quaternions n x 4). ``output`` is a video file
     (``.avi`` -> MJPG, ``.mp4`` -> mp4v unless ``codec`` says otherwise) or a folder (PNG frames
-    ``frame_00000.png``...). Neither output replaces an existing file unless the whole run succeeded.
+    ``frame_00000.png``..., see :func:`_write_frame_folder`). No output replaces an existing file unless the whole
+    rendering succeeded.
     """
     import cv2
 
@@ -432,11 +456,7 @@ def render_demo(trajectory: str | Path | tuple[np.ndarray, np.ndarray, np.ndarra
     truth, frames = render_frames(t, positions, quaternions, camera, board, extrinsic=extrinsic, seed=seed,
                                   noise=noise, occlusions=occlusions)
     if out.suffix == "":
-        out.mkdir(parents=True, exist_ok=True)
-        for k, frame in enumerate(frames):
-            with atomic_path(out / f"frame_{k:05d}.png") as tmp:
-                if not cv2.imwrite(str(tmp), frame):
-                    raise InputError(f"{out}: cannot write PNG frames there")
+        _write_frame_folder(out, frames)
     else:
         fourcc = codec or _default_codec(out)
         if len(fourcc) != 4:
