@@ -90,7 +90,7 @@ def load_run(path: str | Path) -> dict[str, Any]:
             data = {k: npz[k] for k in npz.files}
     except FileNotFoundError:
         raise ConfigError(p, None, "file does not exist") from None
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ConfigError(p, None, f"expected a run file (.npz), cannot read it ({exc})") from None
     version = int(data["version"]) if "version" in data else None
     if version != RUNFILE_VERSION:
