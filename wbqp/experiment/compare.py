@@ -167,8 +167,7 @@ def collect(jobs: Sequence[Job], runs_dir: Path, experiment: str, robot: str, to
 
     records, slim = [], {}
     for job in jobs:
-        rec = RunRecord(experiment, robot, controller_label(job.controller), job.primitive, job.goal + 1, job.trial,
-                        job.seed)
+        rec = RunRecord(experiment, robot, job.controller, job.primitive, job.goal + 1, job.trial, job.seed)
         reason = read_failure(failure_path(runs_dir, job), token)
         if reason is not None:
             rec.failed, rec.reason = True, reason
@@ -213,7 +212,10 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     names = list(opt.controllers) if opt.controllers else list(exp.controllers)
     if len(set(names)) != len(names):
         raise InputError(f"controllers listed twice: {names}")
-    files = {n: str(resolve_controller(n, exp.robot.name, path.parent)) for n in names}
+    labels = [controller_label(n) for n in names]
+    if len(set(labels)) != len(labels):
+        raise InputError(f"controllers must have distinct names (file stems), got {labels}")
+    files = {controller_label(n): str(resolve_controller(n, exp.robot.name, path.parent)) for n in names}
     prims = [(p.name, p.goals.shape[0]) for p in exp.primitives]
     if opt.primitives:
         unknown = sorted(set(opt.primitives) - {p for p, _ in prims})
@@ -225,7 +227,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         if bad:
             raise InputError(f"goals are numbered from 1 to at most {max(n for _, n in prims)}, got {bad}")
         goals = [g - 1 for g in opt.goals]
-    jobs = [j for j in plan_jobs(names, prims, trials, seed, goals)
+    jobs = [j for j in plan_jobs(labels, prims, trials, seed, goals)
             if opt.primitives is None or j.primitive in opt.primitives]
     token = config_token(path, opt.no_slip, [Path(f) for f in files.values()])
     out_dir = Path(out)
@@ -234,7 +236,6 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
                       validate=_valid_run(token), token=token, progress=opt.progress)
     tol, d_safe = exp.run["goal_tolerance"], exp.run["safety_distance"]
     records, slim = collect(jobs, runs_dir, exp.name, exp.robot.name, token, tol, d_safe)
-    labels = [controller_label(n) for n in names]
     summary = summarize(records, order=labels)
     timing = timing_rows(records)
     written = ["summary.csv", "runs.csv", "timing.csv"]
@@ -252,7 +253,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     write_text_atomic(out_dir / "report.md", report_markdown(info, summary, timing, records, figures, sweep))
     written += ["report.md", *figures]
     if opt.html:
-        written += write_htmls(out_dir, jobs, runs_dir, used, names)
+        written += write_htmls(out_dir, jobs, runs_dir, used, labels)
     write_json_atomic(out_dir / "sweep.json", {
         "experiment": str(path), "trials": trials, "seed": seed, "controllers": labels, "token": token,
         "planned": stats.planned, "skipped": stats.skipped, "ran": stats.ran, "failed_now": stats.failed,
@@ -329,8 +330,7 @@ def write_htmls(out_dir: Path, jobs: Sequence[Job], runs_dir: Path, primitives: 
             runs = [r for r in runs if r.is_file()]
             if runs:
                 name = f"{p}_g{g + 1}.html"
-                write_html(runs, out_dir / name, title=f"{p} goal {g + 1}: " + " vs ".join(
-                    controller_label(c) for c in controllers))
+                write_html(runs, out_dir / name, title=f"{p} goal {g + 1}: " + " vs ".join(controllers))
                 names.append(name)
     return names
 

@@ -1,0 +1,84 @@
+"""wbqp compare end to end on small slices of the real experiments: outputs, byte-identical summary, resume,
+failures recorded, workers, the CLI, and the public tracking helper's failure message."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from wbqp.cli import main
+from wbqp.experiment.compare import CompareOptions, compare
+from wbqp.experiment.summary import SUMMARY_COLUMNS
+from wbqp.testing import Thresholds, assert_tracking, check_tracking
+
+ROOT = Path(__file__).resolve().parents[2]
+WHOLE_BODY = ROOT / "experiments" / "youbot_whole_body.yaml"
+SMALL = CompareOptions(trials=2, controllers=("baseline",), primitives=("parabola",), goals=(1,), figures=False,
+                       progress=False)
+
+
+def test_same_seed_same_summary_bytes_and_resume_redoes_nothing(tmp_path: Path) -> None:
+    a = compare(WHOLE_BODY, tmp_path / "a", SMALL)
+    b = compare(WHOLE_BODY, tmp_path / "b", CompareOptions(**{**SMALL.__dict__, "workers": 2}))
+    assert (tmp_path / "a" / "summary.csv").read_bytes() == (tmp_path / "b" / "summary.csv").read_bytes()
+    assert (tmp_path / "a" / "runs.csv").read_bytes() == (tmp_path / "b" / "runs.csv").read_bytes()
+    header = (tmp_path / "a" / "summary.csv").read_text().splitlines()[0].split(",")
+    assert tuple(header) == SUMMARY_COLUMNS
+    assert a.stats.ran == 2 and b.stats.ran == 2
+    again = compare(WHOLE_BODY, tmp_path / "a", SMALL)
+    assert again.stats.skipped == 2 and again.stats.ran == 0
+    assert (tmp_path / "a" / "summary.csv").read_bytes() == (tmp_path / "b" / "summary.csv").read_bytes()
+    other = compare(WHOLE_BODY, tmp_path / "c", CompareOptions(**{**SMALL.__dict__, "seed": 1}))
+    assert other.summary[0]["goal_err_mm"] != a.summary[0]["goal_err_mm"]  # slip noise follows the seed
+    assert sorted(p.name for p in (tmp_path / "a" / "runs").iterdir()) == [
+        "baseline__parabola__g1__t00.npz", "baseline__parabola__g1__t01.npz"]
+
+
+def test_failed_runs_are_recorded_and_do_not_abort(tmp_path: Path) -> None:
+    bad = tmp_path / "broken_controller.yaml"
+    bad.write_text("type: baseline\nrobot: youbot\nwdls: {Wx: [1, 1, 1]}\n")  # wrong length: fails in every run
+    res = compare(WHOLE_BODY, tmp_path / "out", CompareOptions(**{**SMALL.__dict__, "trials": 1,
+                                                                  "controllers": ("baseline", str(bad))}))
+    rows = {r["controller"]: r for r in res.summary}
+    assert rows["broken_controller"]["failures"] == 1 and rows["broken_controller"]["success_rate"] == 0
+    assert rows["baseline"]["failures"] == 0
+    records = [r for r in res.records if r.failed]
+    assert len(records) == 1 and "ConfigError" in records[0].reason
+    failures = list((tmp_path / "out" / "runs").glob("*.failed.json"))
+    assert len(failures) == 1 and "ConfigError" in json.loads(failures[0].read_text())["reason"]
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "error: ConfigError" in report
+
+
+def test_cli_prints_the_table_and_writes_every_output(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "cli"
+    rc = main(["compare", str(WHOLE_BODY), "--out", str(out), "--trials", "1", "--controllers", "baseline",
+               "--primitives", "parabola", "--goals", "1", "--quiet"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "baseline" in text and "parabola" in text and "tick med/p95 us" in text
+    for name in ("summary.csv", "runs.csv", "timing.csv", "report.md", "sweep.json", "paths_parabola.png",
+                 "timeseries_parabola.png", "errors.png"):
+        assert (out / name).is_file(), name
+    assert "tick_median_us" in (out / "timing.csv").read_text().splitlines()[0]
+    assert main(["compare", str(WHOLE_BODY), "--out", str(out), "--goals", "9"]) == 2
+    assert "goals are numbered" in capsys.readouterr().err
+
+
+def test_check_tracking_names_metric_goal_and_margin() -> None:
+    row = {"controller": "qp", "primitive": "parabola", "goal": 3, "success_rate": 0.5, "path_err_mean_mm": 7.5,
+           "path_err_max_mm": 9.0, "goal_err_mm": 2.0, "worst_clearance_m": float("nan"), "collisions": 0,
+           "limit_violations": 1, "trials": 2, "failures": 0}
+    problems = check_tracking([row], Thresholds(path_err_mm=5.0))
+    assert "qp, parabola goal 3: path_err_mean_mm = 7.5 > 5 (exceeds by 2.5)" in problems
+    assert any("success_rate = 0.5 < 1 (short by 0.5)" in p for p in problems)
+    assert any("limit_violations = 1 > 0" in p for p in problems)
+    assert not any("worst_clearance" in p for p in problems)  # no scene: not measured, not a failure
+
+
+def test_assert_tracking_raises_a_readable_error(tmp_path: Path) -> None:
+    with pytest.raises(AssertionError, match=r"baseline, parabola goal 1: path_err_mean_mm = .* > 0\.001"):
+        assert_tracking(WHOLE_BODY, tmp_path, controllers=["baseline"], primitives=["parabola"], goals=[1],
+                        thresholds=Thresholds(path_err_mm=0.001))
