@@ -71,3 +71,15 @@ def test_rhythmic_matches_pydmps_and_repeats():
     roll = RhythmicDMP(n_bfs=50, dt=0.01).fit(demo.T).rollout(periods=4.0)
     period = int(2 * np.pi / 0.01)
     np.testing.assert_allclose(roll.y[-period:], roll.y[-2 * period:-period], atol=0.02)  # a limit cycle
+
+
+def test_roll_a_pose_primitive(tmp_path):
+    q = [[0.0, 0.0, np.sin(0.3 * m), np.cos(0.3 * m)] for m in MJ]
+    path = tmp_path / "pose.yaml"
+    save_demo(path, Demo.sampled(np.stack((MJ, 0.5 * MJ, 0 * MJ), axis=1), 0.01, orientations=np.array(q)))
+    prim, out = tmp_path / "prim.yaml", tmp_path / "pose.csv"
+    assert main(["dmp", "learn", str(path), "-o", str(prim), "--n-bfs", "20", "--formulation", "robust"]) == 0
+    assert main(["dmp", "roll", str(prim), "-o", str(out), "--q-goal", "0", "0", "0.2", "0.9797959"]) == 0
+    rows = list(csv.reader(out.open()))
+    assert rows[0] == ["t", "dof0", "dof1", "dof2", "qx", "qy", "qz", "qw"]
+    np.testing.assert_allclose(np.array(rows[-1][4:], dtype=float), [0, 0, 0.2, 0.9797959], atol=0.01)

@@ -29,8 +29,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     roll.add_argument("-o", "--output", required=True, metavar="PATH.csv")
     roll.add_argument("--goal", type=float, nargs="+", default=None, metavar="G", help="goal, one value per dof")
     roll.add_argument("--start", type=float, nargs="+", default=None, metavar="Y0", help="start, one per dof")
+    roll.add_argument("--q-goal", type=float, nargs=4, default=None, metavar=("QX", "QY", "QZ", "QW"),
+                      help="orientation goal of a pose primitive (unit quaternion x y z w)")
     roll.add_argument("--tau", type=float, default=1.0, help="speed factor, > 1 faster (default 1)")
     roll.add_argument("--dt", type=float, default=None, help="integration step, s (default: the primitive's)")
+    roll.add_argument("--duration", type=float, default=1.0,
+                      help="run time in phase time (default 1, the demo's; > 1 keeps integrating after it)")
     add_json_flag(roll)
     roll.set_defaults(func=_roll)
 
@@ -66,16 +70,20 @@ def _roll(args: argparse.Namespace) -> int:
 
     from wbqp.cli import emit
     from wbqp.dmp import PoseDMP, load_primitive
+    from wbqp.errors import InputError
     from wbqp.io import write_text_atomic
 
     dmp = load_primitive(args.primitive)
     pos = dmp.position if isinstance(dmp, PoseDMP) else dmp
+    if args.q_goal is not None and not isinstance(dmp, PoseDMP):
+        raise InputError(f"--q-goal needs a pose primitive; {args.primitive} has positions only")
     if isinstance(dmp, PoseDMP):
-        roll = dmp.rollout(y0=args.start, goal=args.goal, tau=args.tau, dt=args.dt)
+        roll = dmp.rollout(y0=args.start, goal=args.goal, q_goal=args.q_goal, tau=args.tau, dt=args.dt,
+                           duration=args.duration)
         table = np.column_stack((roll.t, roll.y, roll.q))
         extra = ["qx", "qy", "qz", "qw"]
     else:
-        roll = dmp.rollout(y0=args.start, goal=args.goal, tau=args.tau, dt=args.dt)
+        roll = dmp.rollout(y0=args.start, goal=args.goal, tau=args.tau, dt=args.dt, duration=args.duration)
         table = np.column_stack((roll.t, roll.y))
         extra = []
     names = pos.dof_names or [f"dof{i}" for i in range(pos.n_dofs)]
