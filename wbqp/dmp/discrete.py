@@ -137,9 +137,9 @@ class DiscreteDMP:
                              f"{y0.size}, {goal.size}")
         if not (np.all(np.isfinite(w)) and np.all(np.isfinite(y0)) and np.all(np.isfinite(goal))):
             raise InputError("weights, y0 and goal must be finite (no NaN)")
-        self.weights, self.y0, self.goal = w, y0, goal
         if self.dof_names is not None and len(self.dof_names) != y0.size:
             raise InputError(f"{len(self.dof_names)} dof names for {y0.size} dofs")
+        self.weights, self.y0, self.goal = w, y0, goal
         self.reset()
         return self
 
@@ -170,6 +170,8 @@ class DiscreteDMP:
         Classic: ``g += 1e-4`` where ``g == y0`` (the thesis's offset).
         """
         y_demo = as_demo_array(positions)
+        if self.dof_names is not None and len(self.dof_names) != y_demo.shape[1]:
+            raise InputError(f"{len(self.dof_names)} dof names for {y_demo.shape[1]} dofs")
         progress = demo_progress(y_demo.shape[0], dt, None if timestamps is None else np.asarray(timestamps))
         y0 = y_demo[0].copy()
         goal = y_demo[-1].copy()
@@ -187,8 +189,6 @@ class DiscreteDMP:
             target = f_target / self.stiffness + x_track[:, None] * (goal - y0)
         self.weights = core.fit_weights(x_track, target, self.centres, self.widths)
         self.y0, self.goal = y0, goal
-        if self.dof_names is not None and len(self.dof_names) != y0.size:
-            raise InputError(f"{len(self.dof_names)} dof names for {y0.size} dofs")
         self.reset()
         return self
 
