@@ -69,3 +69,21 @@ def test_euler_stability_limit(line_demo):
     outside = dmp.rollout(tau=10.0, dt=1.03 * limit, duration=3.0).y[:, 0]
     assert abs(inside[-1] - 1.0) < 0.05
     assert np.abs(outside[-20:]).max() > np.abs(outside[:20]).max()  # grows without bound
+
+
+def test_classic_scales_the_shape_wildly_for_a_far_goal_robust_does_not():
+    s = np.linspace(0.0, 1.0, 100)
+    mj = 10 * s**3 - 15 * s**4 + 6 * s**5
+    demo = np.stack((mj, 0.01 * mj + 0.1 * np.sin(np.pi * mj) ** 2), axis=1)  # y: +1 cm net, a 10 cm bump
+    for formulation, low, high in (("classic", 1.5, 3.0), ("robust", 0.05, 0.4)):
+        dmp = DiscreteDMP(n_bfs=50, dt=0.01, formulation=formulation).fit(demo, dt=0.01)
+        y = dmp.rollout(goal=[1.0, 0.2], duration=1.5).y[:, 1]
+        bump = np.max(y - np.linspace(0.0, 0.2, y.size))
+        assert low < bump < high, (formulation, bump)  # classic: 20 x the demo's bump
+
+
+def test_classic_oscillates_at_large_dt_exact_does_not(line_demo):
+    for integrator, bounded in (("euler", False), ("exact", True)):
+        dmp = DiscreteDMP(n_bfs=20, dt=0.08, integrator=integrator).fit(line_demo, dt=0.01)
+        y = dmp.rollout(duration=3.0).y[:, 0]
+        assert (np.abs(y).max() < 1.05) == bounded
