@@ -97,6 +97,19 @@ primitives:
       - [0.44, 0.17, 0.08]
       - [0.46, 0.12, 0.10]
       - [0.50, 0.13, 0.07]
+  - name: square_wave_robust
+    start: [0.46, -0.10, 0.08]
+    demo: {shape: square_wave, end: [0.46, 0.15, 0.08], amplitude: 0.025, periods: 2, normal: [1.0, 0.0, 0.0],
+           duration: 6.0, dt: 0.01, shake: 0.0005, seed: 25}
+    # robust re-run: the demo has no x separation (start and end x equal), so the classic form divides the x forcing
+    # by 1e-4 and multiplies it by the new goal's x separation (2 cm at g2: 200x the hand shake)
+    dmp: {n_bfs: 500, tau: 1.0, dt: 0.01, formulation: robust}
+    goals:
+      - [0.46, 0.15, 0.08]
+      - [0.48, 0.15, 0.08]
+      - [0.44, 0.17, 0.08]
+      - [0.46, 0.12, 0.10]
+      - [0.50, 0.13, 0.07]
 executor:
   type: path_follower
   k_ff: 60
@@ -109,15 +122,20 @@ run:
   goal_tolerance: 0.005   # success: final error <= 5 mm
   safety_distance: 0.05
   stall_time: 3.0        # end a run whose tool moved < 1 mm in 3 s (stuck): it counts as a failure
-controllers: [baseline, qp]
+controllers: [baseline, controllers/youbot_arm/qp.yaml]   # the QP without base variables (base locked)
 compare:
   trials: 10
   seed: 0
   notes:
     parabola_3:
       2: "g - y0 changes sign in x: the thesis's classic DMP mirrors the shape in x"
+    square_wave:
+      2: "the demo has no x separation: the classic DMP scales its x forcing by (g - y0) / 1e-4 (SPEC 2.1), the path leaves the workspace"
+      3: "as goal 2"
+      5: "as goal 2"
     step:
       2: "the thesis obtained this goal by swapping the x and y weights; the demo has no x separation, so the classic DMP scales the x forcing by 0.061 / 1e-4"
   variants:
     parabola_3_robust: parabola_3
     step_robust: step
+    square_wave_robust: square_wave
