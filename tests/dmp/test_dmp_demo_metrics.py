@@ -104,3 +104,14 @@ def test_timestamps_map_the_demo_onto_the_run_time():
     assert np.abs(uneven.rollout().y - even.rollout().y).max() < 2e-3
     same = DiscreteDMP(n_bfs=50, dt=0.005).fit(shape(np.linspace(0, 1, 200)), timestamps=np.arange(200) * 0.01)
     np.testing.assert_allclose(same.rollout().y, even.rollout().y, atol=1e-12)
+
+
+def test_demo_keeps_the_recorder_flags(tmp_path):
+    demo = Demo(np.arange(5) * 0.1, np.zeros((5, 3)), dropped_frames=[2], interpolated=[2])
+    save_demo(tmp_path / "d.yaml", demo)
+    back = load_demo(tmp_path / "d.yaml")
+    assert back.dropped_frames == [2] and back.interpolated == [2]
+    (tmp_path / "bad.yaml").write_text((tmp_path / "d.yaml").read_text().replace("interpolated: [2]",
+                                                                                  "interpolated: [x]"))
+    with pytest.raises(ConfigError, match="interpolated"):
+        load_demo(tmp_path / "bad.yaml")

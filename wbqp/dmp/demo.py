@@ -8,6 +8,8 @@ Format (one file per demonstration)::
     positions: [[x, y, z], ...]    # n x d (d >= 1), metres (or radians for joint-space demos)
     orientations: [[qx, qy, qz, qw], ...]   # optional, n x 4 unit quaternions (x, y, z, w)
     dof_names: [x, y, z]           # optional, d names
+    dropped_frames: [12, 13]       # optional, written by the recorder: source frames without a board
+    interpolated: [12, 13]         # optional, written by the recorder: samples filled across short gaps
     meta: {...}                    # optional, free-form (recorder settings, flags); kept, not interpreted
 """
 
@@ -23,7 +25,8 @@ from wbqp.config import load_yaml
 from wbqp.errors import ConfigError, InputError
 from wbqp.io import write_yaml_atomic
 
-DEMO_KEYS = ("frame", "dt", "timestamps", "positions", "orientations", "dof_names", "meta")
+DEMO_KEYS = ("frame", "dt", "timestamps", "positions", "orientations", "dof_names", "dropped_frames", "interpolated",
+             "meta")
 #: Orientation quaternions whose norm differs from 1 by more than this are rejected (they are renormalised).
 UNIT_TOLERANCE = 1e-3
 
@@ -44,6 +47,8 @@ class Demo:
     dt: float | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     source: Path | None = None
+    dropped_frames: list[int] = field(default_factory=list)
+    interpolated: list[int] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.timestamps = np.asarray(self.timestamps, dtype=float).ravel()
@@ -130,8 +135,14 @@ def load_demo(path: str | Path) -> Demo:
     meta = node.raw("meta", {})
     if not isinstance(meta, dict):
         raise node.error("meta", "a mapping")
+    flags = {}
+    for key in ("dropped_frames", "interpolated"):
+        value = node.raw(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, int) and not isinstance(v, bool) for v in value):
+            raise node.error(key, "a list of integer indices")
+        flags[key] = list(value)
     return Demo(timestamps, positions, orientations, frame=node.string("frame", "base_link"), dof_names=dof_names,
-                dt=dt, meta=meta, source=Path(path))
+                dt=dt, meta=meta, source=Path(path), **flags)
 
 
 def _matrix(node, key: str, value: Any, shape: tuple[int | None, int | None] | None) -> np.ndarray:
@@ -162,6 +173,9 @@ def save_demo(path: str | Path, demo: Demo) -> None:
         data["orientations"] = [[float(v) for v in row] for row in demo.orientations]
     if demo.dof_names is not None:
         data["dof_names"] = list(demo.dof_names)
+    for key in ("dropped_frames", "interpolated"):
+        if getattr(demo, key):
+            data[key] = [int(v) for v in getattr(demo, key)]
     if demo.meta:
         data["meta"] = demo.meta
     write_yaml_atomic(path, data)
