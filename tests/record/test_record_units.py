@@ -62,8 +62,21 @@ def test_reject_outliers_by_reprojection_and_jumps():
     valid[12] = False
     err = np.full(len(t), 0.3)
     err[9] = 5.0
-    rej = reject_outliers(pos, quat, valid, err, CleaningOptions())
+    rej = reject_outliers(t, pos, quat, valid, err, CleaningOptions())
     assert rej == {0: "jump", 5: "jump", 9: "reprojection", 20: "jump"}
+
+
+def test_jump_test_does_not_reach_across_long_gaps():
+    """Three frames seen 20 cm away between two 0.2 s gaps are judged on their own (kept), not against the frames
+    beyond the gaps (which would reject them when the gaps count as short)."""
+    t, pos, quat = _line(40)
+    pos[16:19, 1] += 0.2
+    valid = np.zeros(len(t), bool)
+    valid[0:10] = valid[16:19] = valid[25:] = True
+    err = np.full(len(t), 0.3)
+    assert reject_outliers(t, pos, quat, valid, err, CleaningOptions(max_gap=0.1)) == {}
+    assert reject_outliers(t, pos, quat, valid, err, CleaningOptions(max_gap=1.0)) == {16: "jump", 17: "jump",
+                                                                                    18: "jump"}
 
 
 def test_fill_gaps_interpolates_short_and_splits_long():

@@ -68,12 +68,13 @@ class FilterOptions:
                              f"lowpass_order >= 1, got {self}")
 
 
-def reject_outliers(positions: np.ndarray, quaternions: np.ndarray, valid: np.ndarray,
+def reject_outliers(times: np.ndarray, positions: np.ndarray, quaternions: np.ndarray, valid: np.ndarray,
                     reprojection_error: np.ndarray, options: CleaningOptions) -> dict[int, str]:
     """Frames whose pose is rejected, with the reason (``"reprojection"``, ``"jump"``).
 
-    Reprojection: e_k > e_max. Jump (a Hampel-type test over the remaining valid frames, in frame order): each pose
-    is compared with a robust reference from its neighbours (:func:`hampel_reference`),
+    Reprojection: e_k > e_max. Jump (a Hampel-type test over the remaining valid frames, in frame order, within each
+    run of valid frames not interrupted by a gap longer than ``max_gap``; runs of fewer than 4 frames are not
+    tested): each pose is compared with a robust reference from its neighbours (:func:`hampel_reference`),
     |p_k - p_ref|_inf > max_jump or angle(q_k, q_ref) > max_jump_angle.
     """
     rejected: dict[int, str] = {}
@@ -83,16 +84,20 @@ def reject_outliers(positions: np.ndarray, quaternions: np.ndarray, valid: np.nd
     idx = np.array([k for k in np.flatnonzero(valid) if int(k) not in rejected], dtype=int)
     if len(idx) < 4 or options.jump_window < 1:
         return rejected
-    pos = positions[idx]
-    quat = quaternions[idx]
+    breaks = np.flatnonzero(np.diff(np.asarray(times, dtype=float)[idx]) > options.max_gap + 1e-9) + 1
     max_angle = np.deg2rad(options.max_jump_angle)
-    for i in range(len(idx)):
-        signs = np.where(quat @ quat[i] < 0, -1.0, 1.0)[:, None]
-        ref = hampel_reference(np.hstack([pos, quat * signs]), i, options.jump_window)
-        q_ref = ref[3:] / np.linalg.norm(ref[3:])
-        if (np.max(np.abs(pos[i] - ref[:3])) > options.max_jump
-                or rotation_angle_between(quat[i], q_ref)[0] > max_angle):
-            rejected[int(idx[i])] = "jump"
+    for run in np.split(idx, breaks):
+        if len(run) < 4:
+            continue
+        pos = positions[run]
+        quat = quaternions[run]
+        for i in range(len(run)):
+            signs = np.where(quat @ quat[i] < 0, -1.0, 1.0)[:, None]
+            ref = hampel_reference(np.hstack([pos, quat * signs]), i, options.jump_window)
+            q_ref = ref[3:] / np.linalg.norm(ref[3:])
+            if (np.max(np.abs(pos[i] - ref[:3])) > options.max_jump
+                    or rotation_angle_between(quat[i], q_ref)[0] > max_angle):
+                rejected[int(run[i])] = "jump"
     return dict(sorted(rejected.items()))
 
 

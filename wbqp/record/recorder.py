@@ -240,7 +240,7 @@ def _clean(frame_name: str, fps: float, frame_idx: np.ndarray, pos: np.ndarray, 
            ) -> Recording:
     times = frame_idx / fps
     dropped = frame_idx[~valid].tolist()
-    rejected = reject_outliers(pos, quat, valid, errors, cleaning)
+    rejected = reject_outliers(times, pos, quat, valid, errors, cleaning)
     kept = valid.copy()
     kept[list(rejected)] = False
     if not kept.any():
