@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import sweep
 
 from wbqp.cli import main
 from wbqp.errors import ConfigError, InputError
+from wbqp.record.accuracy import sweep_trajectory
 from wbqp.record.cleaning import CleaningOptions
 from wbqp.record.models import data_path, load_board, load_camera
 from wbqp.record.recorder import record
@@ -20,7 +20,7 @@ BOARD = str(data_path("board_4x5.yaml"))
 @pytest.fixture(scope="module")
 def no_board_video(tmp_path_factory, small_camera, board):
     """10 frames of background only (the board is 3 m to the side)."""
-    t, pos, quat = sweep(10, small_camera.fps, board)
+    t, pos, quat = sweep_trajectory(10, small_camera.fps, board)
     pos[:, 0] += 3.0
     return render_demo((t, pos, quat), small_camera, board, tmp_path_factory.mktemp("nb") / "empty.avi").video
 
@@ -74,7 +74,7 @@ def test_codec_that_cannot_be_opened_keeps_existing_files(tmp_path, small_camera
     video = tmp_path / "out.mp4"
     video.write_bytes(b"old video")
     truth = _write(tmp_path / "out.mp4.truth.yaml", "old: truth\n")
-    t, pos, quat = sweep(5, small_camera.fps, board)
+    t, pos, quat = sweep_trajectory(5, small_camera.fps, board)
     with pytest.raises(InputError, match=r"out\.mp4: cannot open a video writer with codec H264"):
         render_demo((t, pos, quat), small_camera, board, video, codec="H264")
     assert video.read_bytes() == b"old video" and truth.read_text() == "old: truth\n"
@@ -133,7 +133,7 @@ def test_bad_trajectory_csv_and_noise(tmp_path):
 
 
 def test_corrupt_image_in_folder_fails_without_output(tmp_path, small_camera, board, capsys):
-    t, pos, quat = sweep(4, small_camera.fps, board)
+    t, pos, quat = sweep_trajectory(4, small_camera.fps, board)
     render_demo((t, pos, quat), small_camera, board, tmp_path / "frames")
     (tmp_path / "frames" / "frame_00002.png").write_bytes(b"not a png")
     out = tmp_path / "demo.yaml"

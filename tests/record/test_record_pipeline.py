@@ -6,11 +6,11 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import facing_poses, sweep
 from scipy.spatial.transform import Rotation
 
 from wbqp.cli import main
 from wbqp.dmp import load_demo
+from wbqp.record.accuracy import facing_poses, sweep_trajectory
 from wbqp.record.cleaning import FilterOptions
 from wbqp.record.models import data_path, load_extrinsic
 from wbqp.record.poses import compose, rotation_angle_between
@@ -29,7 +29,7 @@ def _errors(segment, truth, key="positions"):
 @pytest.fixture(scope="module")
 def gappy_video(tmp_path_factory, small_camera, board):
     """60 frames: the board fully occluded in frames 20-23 (short gap), out of view in 40-52 (long gap)."""
-    t, pos, quat = sweep(60, small_camera.fps, board)
+    t, pos, quat = sweep_trajectory(60, small_camera.fps, board)
     pos[40:53, 0] += 2.0
     out = tmp_path_factory.mktemp("gappy") / "gappy.avi"
     occl = [Occlusion(20 / 30 - 1e-6, 24 / 30 - 1e-6, 1.0)]
@@ -80,7 +80,7 @@ def test_start_end_select_frames(gappy_video, small_camera, board):
 
 def test_extrinsic_gives_base_link_poses(tmp_path, small_camera, board):
     ext = load_extrinsic(data_path("extrinsic_example.yaml"))
-    t, pos_c, quat_c = sweep(30, small_camera.fps, board, z=(0.7, 0.9))
+    t, pos_c, quat_c = sweep_trajectory(30, small_camera.fps, board, depth=(0.7, 0.9))
     pos_b, quat_b = compose(ext, pos_c, quat_c)
     csv = tmp_path / "traj.csv"
     save_trajectory_csv(csv, t, pos_b, quat_b)
@@ -95,7 +95,7 @@ def test_extrinsic_gives_base_link_poses(tmp_path, small_camera, board):
 
 
 def test_filters_reduce_error_against_truth_under_hand_shake(tmp_path, small_camera, board):
-    t, pos, quat = sweep(60, small_camera.fps, board, z=(0.6, 0.8), tilt_deg=15.0)
+    t, pos, quat = sweep_trajectory(60, small_camera.fps, board, depth=(0.6, 0.8), tilt_deg=15.0)
     noise = SynthNoise(jitter=0.003, jitter_rotation=0.5)
     result = render_demo((t, pos, quat), small_camera, board, tmp_path / "shake.avi", seed=5, noise=noise)
     rms = {}
@@ -111,7 +111,7 @@ def test_filters_reduce_error_against_truth_under_hand_shake(tmp_path, small_cam
 def test_outlier_frames_are_rejected(tmp_path, small_camera, board):
     """Two frames render a pose 8 cm off the smooth path (as a wrong PnP solution would): rejected as jumps and
     interpolated, the rest unchanged; frame numbers stay source frame numbers when reading from a later start."""
-    t, pos, quat = sweep(30, small_camera.fps, board, z=(0.7, 0.8))
+    t, pos, quat = sweep_trajectory(30, small_camera.fps, board, depth=(0.7, 0.8))
     pos[[10, 17], 1] += 0.08
     result = render_demo((t, pos, quat), small_camera, board, tmp_path / "jump.avi", seed=2)
     late = record(result.video, small_camera, board, start=5 / 30)
@@ -126,7 +126,7 @@ def test_outlier_frames_are_rejected(tmp_path, small_camera, board):
 
 
 def test_cli_record_and_synth_demo(tmp_path, small_camera, board, capsys):
-    t, pos, quat = sweep(20, small_camera.fps, board)
+    t, pos, quat = sweep_trajectory(20, small_camera.fps, board)
     csv = tmp_path / "traj.csv"
     save_trajectory_csv(csv, t, pos, quat)
     cam, brd = str(data_path("camera_640x400.yaml")), str(data_path("board_4x5.yaml"))
@@ -145,7 +145,7 @@ def test_cli_record_and_synth_demo(tmp_path, small_camera, board, capsys):
 
 
 def test_image_folder_source(tmp_path, small_camera, board):
-    t, pos, quat = sweep(12, small_camera.fps, board)
+    t, pos, quat = sweep_trajectory(12, small_camera.fps, board)
     result = render_demo((t, pos, quat), small_camera, board, tmp_path / "frames", seed=6)
     assert len(list((tmp_path / "frames").glob("frame_*.png"))) == 12
     rec = record(tmp_path / "frames", small_camera, board)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import sweep
 from scipy.spatial.transform import Rotation
 
 from wbqp.errors import InputError
+from wbqp.record.accuracy import sweep_trajectory
 from wbqp.record.cleaning import CleaningOptions, FilterOptions, fill_gaps, reject_outliers, smooth_poses
 from wbqp.record.models import data_path, load_board, load_camera, load_extrinsic
 from wbqp.record.poses import Pose, compose, continuous_quaternions, interpolate_poses, rotation_angle_between
@@ -119,7 +119,7 @@ def test_filter_options_are_checked():
 def test_renderer_is_seeded():
     cam = load_camera(data_path("camera_640x400.yaml"))
     board = load_board(data_path("board_4x5.yaml"))
-    t, pos, quat = sweep(3, cam.fps, board)
+    t, pos, quat = sweep_trajectory(3, cam.fps, board)
     noise = SynthNoise(jitter=0.002, occlusion=2.0)
 
     def run(seed):

@@ -25,6 +25,31 @@ def board_centre_offset(board: BoardModel) -> np.ndarray:
     return np.array([board.size[0] / 2, board.size[1] / 2, 0.0])
 
 
+def facing_poses(centres: np.ndarray, tilt_rotvecs: np.ndarray, board: BoardModel) -> tuple[np.ndarray, np.ndarray]:
+    """Camera-frame board poses whose centre is at ``centres`` (n x 3) [m], the board facing the camera (board axes
+    parallel to the camera's) and tilted by ``tilt_rotvecs`` (n x 3, axis * angle [rad]).
+
+    Returns (board origin positions n x 3, quaternions n x 4): p = c - R (w / 2, h / 2, 0).
+    """
+    rot = Rotation.from_rotvec(np.asarray(tilt_rotvecs, dtype=float).reshape(-1, 3))
+    return np.asarray(centres, dtype=float) - rot.apply(board_centre_offset(board)), rot.as_quat()
+
+
+def sweep_trajectory(n: int, fps: float, board: BoardModel, *, depth: tuple[float, float] = (0.6, 1.0),
+                     tilt_deg: float = 30.0, lateral: float = 0.08) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A smooth camera-frame trajectory of ``n`` frames at ``fps``: depth from ``depth[0]`` to ``depth[1]`` [m], the
+    centre on a lateral ellipse of ``lateral`` [m per m of depth], a tilt of amplitude ``tilt_deg`` about an
+    in-plane axis turning once. Returns (t [s], positions n x 3, quaternions n x 4)."""
+    t = np.arange(n) / fps
+    s = np.linspace(0.0, 1.0, n)
+    z = depth[0] + (depth[1] - depth[0]) * s
+    centres = np.column_stack([lateral * np.sin(2 * np.pi * s) * z, 0.5 * lateral * np.cos(2 * np.pi * s) * z, z])
+    angle = np.deg2rad(tilt_deg) * np.sin(np.pi * s + 0.3)
+    axis = np.column_stack([np.cos(2 * np.pi * s), np.sin(2 * np.pi * s), np.zeros(n)])
+    pos, quat = facing_poses(centres, axis * angle[:, None], board)
+    return t, pos, quat
+
+
 def accuracy_trajectory(camera: CameraModel, board: BoardModel, n: int, *, depth: tuple[float, float] = (0.5, 1.5),
                         max_tilt_deg: float = 50.0, tilt_cycles: float = 3.0, fill: float = 0.5
                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -43,8 +68,8 @@ def accuracy_trajectory(camera: CameraModel, board: BoardModel, n: int, *, depth
     centres = np.column_stack([half_x * z * np.sin(2 * np.pi * 2 * s), half_y * z * np.sin(2 * np.pi * 3 * s + 0.5), z])
     tilt = np.deg2rad(max_tilt_deg) * np.abs(np.sin(np.pi * tilt_cycles * s))
     axis = np.column_stack([np.cos(2 * np.pi * 1.5 * s), np.sin(2 * np.pi * 1.5 * s), np.zeros(n)])
-    rot = Rotation.from_rotvec(axis * tilt[:, None])
-    return t, centres - rot.apply(board_centre_offset(board)), rot.as_quat()
+    pos, quat = facing_poses(centres, axis * tilt[:, None], board)
+    return t, pos, quat
 
 
 @dataclass(frozen=True)
