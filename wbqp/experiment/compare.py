@@ -182,12 +182,11 @@ def collect(jobs: Sequence[Job], runs_dir: Path, experiment: str, robot: str, to
 
 
 def _stop_reason(run: dict[str, Any]) -> str:
-    """The resolver's reason at the last tick when the run ended stopped (from ``reasons``/``reason_code``)."""
+    """How a run that did not reach its goal ended (the loop's outcome: "stopped: <reason>", "stalled: ...",
+    "timeout"); empty for a reached goal."""
     meta = run.get("meta", {})
-    outcome = meta.get("outcome", "") if isinstance(meta, dict) else ""
-    if outcome.startswith("stopped") or outcome == "timeout":
-        return outcome
-    return ""
+    outcome = str(meta.get("outcome", "")) if isinstance(meta, dict) else ""
+    return "" if outcome == "reached" else outcome
 
 
 def compare(experiment_path: str | Path, out: str | Path, options: CompareOptions | None = None) -> CompareResult:

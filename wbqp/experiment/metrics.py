@@ -232,7 +232,7 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
                                  if v_max is not None else np.nan)
     m["peak_acc"], m["peak_jerk"] = peak_derivatives(qd, dt)
     s_min = _get(run, "s_min")
-    if s_min is not None and s_min.size:
+    if s_min is not None and np.any(np.isfinite(s_min)):
         m["s_min_min"], m["s_min_mean"] = float(np.nanmin(s_min)), float(np.nanmean(s_min))
     else:
         m["s_min_min"] = m["s_min_mean"] = np.nan

@@ -7,7 +7,6 @@ damping: 1.0e-3
 joint_weights: [1.0, 1.0, 1.0, 1.0, 1.0]   # arm joints only (the locked base is not a variable)
 base: locked
 backend: daqp-direct
-slack_penalty: 1.0e+6
 tasks:
   - type: frame          # priority 0: the end-effector twist from the executor (position only, as the WDLS)
     priority: 0
