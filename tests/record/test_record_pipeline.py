@@ -63,8 +63,8 @@ def test_report_mode_writes_one_file_and_split_mode_one_per_segment(gappy_video,
     demo = load_demo(paths[0])
     assert demo.meta["long_gaps"] == [[40, 52]]
     assert demo.positions.shape == (40 + 7, 3) and demo.orientations.shape == (47, 4)
-    assert demo.meta["dropped_frames"] == list(range(20, 24)) + list(range(40, 53))
-    assert demo.meta["interpolated"] == [20, 21, 22, 23]
+    assert demo.dropped_frames == list(range(20, 24)) + list(range(40, 53))
+    assert demo.interpolated == [20, 21, 22, 23]
     assert np.allclose(demo.timestamps, np.r_[0:40, 53:60] / 30)
     split = record(gappy_video.video, small_camera, board)
     paths = save_recording(split, tmp_path / "demo.yaml")

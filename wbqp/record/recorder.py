@@ -69,10 +69,9 @@ class DemoSegment:
     source: str = ""
 
     def meta(self) -> dict:
-        """The recorder's bookkeeping, stored under ``meta`` of the demo YAML."""
+        """The recorder's further bookkeeping, stored under ``meta`` of the demo YAML (``dropped_frames`` and
+        ``interpolated`` are top-level keys of the demo format)."""
         return {
-            "dropped_frames": [int(k) for k in self.dropped_frames],
-            "interpolated": [int(k) for k in self.interpolated],
             "rejected_frames": [int(k) for k in self.rejected_frames],
             "rejection_reasons": list(self.rejection_reasons),
             "long_gaps": [[int(a), int(b)] for a, b in self.long_gaps],
@@ -82,11 +81,14 @@ class DemoSegment:
         }
 
     def to_demo(self):
-        """This segment as a :class:`wbqp.dmp.Demo` (positions and orientations, ``meta`` = :meth:`meta`)."""
+        """This segment as a :class:`wbqp.dmp.Demo` (positions, orientations, dropped and interpolated frames;
+        ``meta`` = :meth:`meta`)."""
         from wbqp.dmp import Demo
 
         return Demo(self.timestamps, self.positions, self.orientations, frame=self.frame,
-                    dof_names=list(DOF_NAMES), meta=self.meta())
+                    dof_names=list(DOF_NAMES), meta=self.meta(),
+                    dropped_frames=[int(k) for k in self.dropped_frames],
+                    interpolated=[int(k) for k in self.interpolated])
 
 
 @dataclass
@@ -283,7 +285,7 @@ def segment_paths(output: str | Path, n_segments: int) -> list[Path]:
 
 def save_recording(recording: Recording, output: str | Path) -> list[Path]:
     """Write each segment of ``recording`` as demo YAML with :func:`wbqp.dmp.save_demo` (atomically; file names in
-    :func:`segment_paths`). The recorder's bookkeeping (dropped_frames, interpolated, ...) is under ``meta``."""
+    :func:`segment_paths`). ``dropped_frames`` and ``interpolated`` are top-level keys; the rest of the bookkeeping is under ``meta``."""
     from wbqp.dmp import save_demo
 
     paths = segment_paths(output, len(recording.segments))
