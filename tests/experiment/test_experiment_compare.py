@@ -58,7 +58,7 @@ def test_cli_prints_the_table_and_writes_every_output(tmp_path: Path, capsys: py
                "--primitives", "parabola", "--goals", "1", "--quiet"])
     assert rc == 0
     text = capsys.readouterr().out
-    assert "baseline" in text and "parabola" in text and "tick med/p95 us" in text
+    assert "baseline" in text and "parabola" in text and "tick med/p95 us" in text and "shape err mm" in text
     for name in ("summary.csv", "runs.csv", "timing.csv", "report.md", "sweep.json", "paths_parabola.png",
                  "timeseries_parabola.png", "errors.png"):
         assert (out / name).is_file(), name

@@ -106,7 +106,7 @@ def test_missing_optional_keys_give_nan_not_numbers() -> None:
     for k in ("planned_path", "path_demo", "goal", "clearance_base", "clearance_arm", "s_min", "q_min", "v_max"):
         del run[k]
     m = M.run_metrics(run)
-    for k in ("path_err_mean_mm", "demo_err_max_mm", "goal_err_mm", "min_clearance_m", "s_min_min",
+    for k in ("path_err_mean_mm", "demo_err_max_mm", "shape_err_mean_mm", "goal_err_mm", "min_clearance_m", "s_min_min",
               "joint_limit_ticks", "velocity_limit_ticks"):
         assert np.isnan(m[k]), k
     assert m["success"] == 0.0  # no goal: success cannot be claimed
@@ -130,3 +130,15 @@ def test_path_error_directions_catch_a_path_that_stops_short() -> None:
     e = M.path_errors_mm(half, ref)
     assert e.forward == pytest.approx(0.0, abs=1e-9)
     assert e.reverse > 100.0 and e.hausdorff == pytest.approx(500.0)
+
+
+def test_goal_adapted_demo_keeps_the_shape_and_moves_the_ends() -> None:
+    s = np.linspace(0, 1, 201)
+    demo = np.column_stack([s, 0.1 * np.sin(np.pi * s), np.zeros_like(s)])
+    moved = M.goal_adapted_demo(demo, np.zeros(3), np.array([1.0, 0.2, 0.0]))
+    assert np.allclose(moved[0], 0.0) and np.allclose(moved[-1], [1.0, 0.2, 0.0])
+    assert np.allclose(moved[:, 1] - demo[:, 1], 0.2 * M.arc_progress(demo))  # the bump rides on the new chord
+    run = _run()
+    run["path_demo"] = run["planned_path"].copy()
+    m = M.run_metrics(run)
+    assert m["shape_err_mean_mm"] == pytest.approx(0.0, abs=1e-9)  # executed = demo moved to its own goal

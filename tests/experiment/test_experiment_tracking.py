@@ -38,9 +38,11 @@ def test_whole_body_baseline_succeeds_near_and_fails_far_where_the_qp_succeeds(t
 
 
 def test_whole_body_square_wave_zero_separation_goal_with_slip(tmp_path: Path) -> None:
-    assert_tracking(EXP / "youbot_whole_body.yaml", tmp_path, controllers=["qp"],
-                    primitives=["square_wave_1", "square_wave_1_robust"], goals=[4],
-                    thresholds=Thresholds(success_rate=1.0, path_err_mm=5.0, goal_err_mm=10.0))
+    rows = assert_tracking(EXP / "youbot_whole_body.yaml", tmp_path, controllers=["qp"],
+                           primitives=["square_wave_1", "square_wave_1_robust"], goals=[4],
+                           thresholds=Thresholds(success_rate=1.0, path_err_mm=5.0, goal_err_mm=10.0))
+    shape = {r["primitive"]: r["shape_err_mean_mm"] for r in rows}
+    assert shape["square_wave_1"] > 2.5 * shape["square_wave_1_robust"]  # classic: no take-off, wave flattened
 
 
 @pytest.mark.parametrize("controller", ["baseline", "controllers/youbot_arm/qp.yaml"])

@@ -112,8 +112,15 @@ class SweepExperiment:
 
         _, arrays, meta = run_experiment(self.exp, self.controller_files[job.controller], goal=job.goal,
                                          seed=job.seed, primitive=job.primitive_index)
+        arrays["s_min_arm"] = arm_s_min(self.exp.robot, arrays["q_true"])
         meta.update(controller=job.controller, trial=job.trial, job=job.name, token=self.token, seed=job.seed)
         save_run(path, arrays, meta)
+
+
+def arm_s_min(robot: Any, q: np.ndarray) -> np.ndarray:
+    """Smallest singular value of the arm's position Jacobian (tool frame) at every configuration (T,): the same
+    measure for every controller (the baseline's own s_min is of the weighted Jacobian it uses)."""
+    return np.array([robot.singular_values(qk)[-1] for qk in np.asarray(q, dtype=float)])
 
 
 def _build(path: str, no_slip: bool, token: str, controller_files: dict[str, str]) -> SweepExperiment:

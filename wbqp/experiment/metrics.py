@@ -16,7 +16,8 @@ key                       shape       meaning
 ``v_max``                 (nv,)       velocity limits (base entries in base axes: vx, vy, wz)
 ``clearance_base``        (T,)        true distance footprint-obstacles [m] (NaN = not measured)
 ``clearance_arm``         (T,)        true distance arm links-obstacles [m]
-``s_min``                 (T,)        smallest singular value of the weighted arm Jacobian
+``s_min_arm``             (T,)        smallest singular value of the arm's position Jacobian at q_true (the sweep
+                                      computes it for every controller; ``s_min``, the resolver's own, otherwise)
 ``goal_tolerance``        ()          success radius around the goal [m]
 ``safety_distance``       ()          clearance below which time is counted [m]
 ========================  ==========  ===================================================================
@@ -59,6 +60,24 @@ def path_errors_mm(executed: np.ndarray, reference: np.ndarray) -> PathErrorsMM:
         return PathErrorsMM(np.nan, np.nan, np.nan)
     e = path_errors(P, Q)
     return PathErrorsMM(1e3 * float(e.forward), 1e3 * float(e.reverse), 1e3 * float(e.hausdorff))
+
+
+def arc_progress(path: np.ndarray) -> np.ndarray:
+    """Normalised arc length s_k = L(p_0..p_k) / L(path) in [0, 1] (index fraction when the path has no length)."""
+    p = np.asarray(path, dtype=float)
+    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    total = float(seg.sum())
+    if p.shape[0] < 2 or total == 0.0:
+        return np.linspace(0.0, 1.0, p.shape[0])
+    return np.concatenate([[0.0], np.cumsum(seg)]) / total
+
+
+def goal_adapted_demo(demo: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The demonstration moved to a new start and goal with its shape kept (the ideal generalisation):
+    d'(s) = d(s) + (1 - s) (start - d(0)) + s (goal - d(1)), s = :func:`arc_progress` of the demo."""
+    d = np.asarray(demo, dtype=float)
+    s = arc_progress(d)[:, None]
+    return d + (1.0 - s) * (np.asarray(start, float) - d[0]) + s * (np.asarray(goal, float) - d[-1])
 
 
 def goal_error_m(final_position: np.ndarray, goal: np.ndarray) -> float:
@@ -197,6 +216,11 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
     for name, ref in (("path", planned), ("demo", demo)):
         e = path_errors_mm(ee_true, ref) if ref is not None else PathErrorsMM(np.nan, np.nan, np.nan)
         m[f"{name}_err_mean_mm"], m[f"{name}_err_rev_mm"], m[f"{name}_err_max_mm"] = e
+    if demo is not None and goal is not None and t.size:
+        adapted = goal_adapted_demo(demo, ee_true[0], goal)
+        m["shape_err_mean_mm"], _, m["shape_err_max_mm"] = path_errors_mm(ee_true, adapted)
+    else:
+        m["shape_err_mean_mm"] = m["shape_err_max_mm"] = np.nan
     e_bel = path_errors_mm(ee_bel, planned) if planned is not None else PathErrorsMM(np.nan, np.nan, np.nan)
     m["path_err_believed_mm"] = e_bel.forward
     if goal is not None and t.size:
@@ -231,7 +255,9 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
     m["velocity_limit_ticks"] = (float(velocity_limit_violations(base_axes_command(q_odom, qd), v_max))
                                  if v_max is not None else np.nan)
     m["peak_acc"], m["peak_jerk"] = peak_derivatives(qd, dt)
-    s_min = _get(run, "s_min")
+    s_min = _get(run, "s_min_arm")
+    if s_min is None:
+        s_min = _get(run, "s_min")
     if s_min is not None and np.any(np.isfinite(s_min)):
         m["s_min_min"], m["s_min_mean"] = float(np.nanmin(s_min)), float(np.nanmean(s_min))
     else:

@@ -56,7 +56,7 @@ def _pm(row: Mapping[str, object], key: str) -> str:
 
 
 TABLE_HEADER = ("controller", "primitive", "goal", "success", "path err mm", "path max mm", "goal err mm",
-                "demo err mm", "min clear. m", "coll.", "limit viol.", "s_min", "base share", "tick med/p95 us")
+                "shape err mm", "min clear. m", "coll.", "limit viol.", "s_min", "base share", "tick med/p95 us")
 
 
 def table_rows(summary: Sequence[Mapping[str, object]], timing: Mapping[tuple, Mapping[str, object]]
@@ -69,7 +69,7 @@ def table_rows(summary: Sequence[Mapping[str, object]], timing: Mapping[tuple, M
         out.append([
             str(r["controller"]), str(r["primitive"]), str(r["goal"]),
             f"{round(100 * float(r['success_rate']))} % ({r['trials']})",
-            _pm(r, "path_err_mean_mm"), _pm(r, "path_err_max_mm"), _pm(r, "goal_err_mm"), _pm(r, "demo_err_mean_mm"),
+            _pm(r, "path_err_mean_mm"), _pm(r, "path_err_max_mm"), _pm(r, "goal_err_mm"), _pm(r, "shape_err_mean_mm"),
             _num(r["worst_clearance_m"]), str(r["collisions"]), str(r["limit_violations"]), _num(r["s_min_min"]),
             _num(r["base_share"], 2), f"{_num(t.get('tick_median_us'))}/{_num(t.get('tick_p95_us'))}",
         ])
@@ -174,8 +174,27 @@ def verdict(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
             lines.append("  - " + _compare("goal error", _mean(a.goal_err), _mean(b.goal_err), ch, ref, "mm"))
             ca = min(a.clearance) if a.clearance else math.nan
             cb = min(b.clearance) if b.clearance else math.nan
-            lines.append("  - " + _compare("worst true clearance", ca, cb, ch, ref, "m", lower_better=False))
+            line = "  - " + _compare("worst true clearance", ca, cb, ch, ref, "m", lower_better=False)
+            if math.isfinite(ca) and math.isfinite(cb) and min(ca, cb) >= info.safety_distance:
+                line += f"; both stay above the safety distance {info.safety_distance} m"
+            lines.append(line)
     return lines
+
+
+def _qualifiers(r: RunRecord) -> list[str]:
+    """Measured circumstances of an unsuccessful run: joints at their limits, the arm near a singularity,
+    odometry drift."""
+    q = []
+    share = r.value("at_limit_share")
+    if math.isfinite(share) and share > 0.05:
+        q.append(f"a joint at its limit for {100 * share:.0f} % of the run")
+    s = r.value("s_min_min")
+    if math.isfinite(s) and s < 0.02:
+        q.append(f"arm s_min down to {s:.3f}")
+    g, gb = r.value("goal_err_mm"), r.value("goal_err_believed_mm")
+    if math.isfinite(g) and math.isfinite(gb) and g > gb + 2.0:
+        q.append(f"odometry believes {gb:.1f} mm, truth {g:.1f} mm")
+    return q
 
 
 def failure_causes(runs: Sequence[RunRecord], tolerance_mm: float) -> list[str]:
@@ -191,17 +210,13 @@ def failure_causes(runs: Sequence[RunRecord], tolerance_mm: float) -> list[str]:
         elif r.value("collision_ticks") > 0:
             cause = "true collision"
         elif r.value("finished") == 0.0:
-            cause = "motion stopped before the goal" + (f" ({r.reason})" if r.reason else "")
+            cause = f"did not reach the end of the path ({r.reason.split(':')[0] if r.reason else 'unknown'})"
         else:
-            g = r.value("goal_err_mm")
-            cause = f"goal missed (error > {tolerance_mm:.0f} mm)"
-            if r.value("at_limit_share") > 0.05:
-                cause += ", arm at a joint limit"
-            elif math.isfinite(r.value("s_min_min")) and r.value("s_min_min") < 0.02:
-                cause += ", arm near a singularity"
-            if math.isfinite(g) and math.isfinite(r.value("goal_err_believed_mm")) and \
-                    r.value("goal_err_believed_mm") < tolerance_mm <= g:
-                cause += ", believed reached (odometry drift)"
+            cause = f"goal missed (true error > {tolerance_mm:.0f} mm)"
+        if not r.failed:
+            quals = _qualifiers(r)
+            if quals:
+                cause += ": " + ", ".join(quals)
         causes[cause] = causes.get(cause, 0) + 1
     return [f"{n}x {c}" for c, n in sorted(causes.items(), key=lambda kv: (-kv[1], kv[0]))]
 
@@ -239,19 +254,20 @@ def formulation_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[
                 a, b = by.get((c, base, g), []), by.get((c, variant, g), [])
                 if not a or not b:
                     continue
-                da = _mean([r.value("demo_err_mean_mm") for r in a if math.isfinite(r.value("demo_err_mean_mm"))])
-                db = _mean([r.value("demo_err_mean_mm") for r in b if math.isfinite(r.value("demo_err_mean_mm"))])
+                da = _mean([r.value("shape_err_mean_mm") for r in a if math.isfinite(r.value("shape_err_mean_mm"))])
+                db = _mean([r.value("shape_err_mean_mm") for r in b if math.isfinite(r.value("shape_err_mean_mm"))])
                 sa = sum(r.value("success") == 1.0 for r in a)
                 sb = sum(r.value("success") == 1.0 for r in b)
                 changed = sa != sb or (math.isfinite(da) and math.isfinite(db) and abs(da - db) > 0.25 * max(da, db))
                 if not changed:
                     continue
                 fa, fb = info.formulations.get(base, "?"), info.formulations.get(variant, "?")
-                lines.append(f"- {c}, {base} goal {g}: {fa} DMP -> {fb} DMP: distance to the demonstrated shape "
+                lines.append(f"- {c}, {base} goal {g}: {fa} DMP -> {fb} DMP: shape error (executed vs the demo "
+                             "moved to this goal) "
                              f"{_num(da)} mm -> {_num(db)} mm, success {sa}/{len(a)} -> {sb}/{len(b)}"
                              + (f" (note: {info.notes[(base, g)]})" if (base, g) in info.notes else "") + ".")
     if info.variants and not lines:
-        lines.append("- the robust formulation changes no outcome beyond 25 % in shape error, nor any success.")
+        lines.append("- the other formulation changes no success and no shape error by more than 25 %.")
     return lines
 
 
@@ -264,8 +280,8 @@ def report_markdown(info: ReportInfo, summary: Sequence[Mapping[str, object]],
            (f"Robot {info.robot}; controllers {', '.join(info.controllers)}; {info.trials} trial(s) per goal; seed "
            f"{info.seed}; success = goal within {1e3 * info.goal_tolerance:.0f} mm, no true collision, run not "
            f"stopped; safety distance {info.safety_distance} m. Errors are mean ± std over trials; path err = "
-           "E(executed, planned) (thesis eq. 3.14), path max = Hausdorff distance, demo err = E(executed, "
-           "demonstration); min clear. = worst true clearance over trials; limit viol. = trials with a joint- or "
+           "E(executed, planned) (thesis eq. 3.14), path max = Hausdorff distance, shape err = E(executed, "
+           "the demonstration moved to the run's start and goal with its shape kept); min clear. = worst true clearance over trials; limit viol. = trials with a joint- or "
            "velocity-limit violation."), ""]
     if sweep_line:
         out += [sweep_line, ""]

@@ -23,7 +23,7 @@ KEY_COLUMNS = ("experiment", "robot", "controller", "primitive", "goal")
 #: metrics averaged over the trials of a goal (mean, and ``<name>_std``), in the column order of summary.csv
 MEAN_METRICS = (
     "path_err_mean_mm", "path_err_rev_mm", "path_err_max_mm",
-    "demo_err_mean_mm", "demo_err_rev_mm", "demo_err_max_mm",
+    "demo_err_mean_mm", "demo_err_rev_mm", "demo_err_max_mm", "shape_err_mean_mm", "shape_err_max_mm",
     "goal_err_mm", "goal_err_believed_mm", "path_err_believed_mm", "odom_drift_mm",
     "min_clearance_m", "min_clearance_base_m", "min_clearance_arm_m",
     "time_below_safety_s", "joint_limit_ticks", "velocity_limit_ticks", "at_limit_share",
