@@ -12,10 +12,15 @@ from typing import Any
 
 import yaml
 
+from wbqp.errors import InputError
+
 
 @contextlib.contextmanager
 def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically, on error it is removed.
+
+    Missing parent folders are created. An output path that is a directory, or a folder that cannot be written,
+    is an :class:`~wbqp.errors.InputError` raised before anything is written.
 
     Use it for any writer that wants a file name (``np.savez``, ``cv2.VideoWriter``, ``fig.savefig``)::
 
@@ -23,9 +28,14 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
             np.savez(tmp, ...)
     """
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
+    if target.is_dir():
+        raise InputError(f"{target}: expected an output file, got an existing directory")
     sfx = suffix if suffix is not None else "".join(target.suffixes)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{sfx}", dir=target.parent)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{sfx}", dir=target.parent)
+    except OSError as exc:
+        raise InputError(f"{target}: cannot write the output file here ({exc.strerror or exc})") from exc
     os.close(fd)
     tmp = Path(tmp_name)
     umask = os.umask(0)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from wbqp.config import as_matrix, load_yaml
-from wbqp.errors import ConfigError
+from wbqp.errors import ConfigError, InputError
 from wbqp.io import atomic_path, write_text_atomic
 
 
@@ -57,3 +57,13 @@ def test_matrix_shape_and_nan():
         as_matrix([[1, 2], [3, 4]], (3, 3), "k.yaml", "K")
     with pytest.raises(ConfigError, match="NaN"):
         as_matrix([[1, float("nan")], [3, 4]], (2, 2), "k.yaml", "K")
+
+
+def test_output_path_that_is_a_directory_or_unwritable_is_a_clear_error(tmp_path):
+    with pytest.raises(InputError, match="existing directory"), atomic_path(tmp_path) as tmp:
+        tmp.write_text("never")
+    blocker = tmp_path / "file"
+    blocker.write_text("old")
+    with pytest.raises(InputError, match="cannot write"):
+        write_text_atomic(blocker / "out.txt", "new")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"] and blocker.read_text() == "old"
