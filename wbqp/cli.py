@@ -13,7 +13,7 @@ import importlib
 import json
 import os
 import sys
-from typing import Any
+from typing import Any, NoReturn
 
 from wbqp import __version__
 from wbqp.errors import WbqpError
@@ -54,8 +54,21 @@ def add_json_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with usage errors in the same one-line form as :class:`~wbqp.errors.WbqpError` (exit status 2).
+
+    Subcommand parsers inherit the class, so ``wbqp robot fk youbot --q abc`` prints
+    ``wbqp: error: robot fk: argument --q: invalid float value: 'abc' (see wbqp robot fk --help)``.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        command = self.prog.removeprefix("wbqp").strip()
+        where = f"{command}: " if command else ""
+        self.exit(2, f"wbqp: error: {where}{message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="wbqp", description="Whole-body motion of mobile manipulators.")
+    parser = _Parser(prog="wbqp", description="Whole-body motion of mobile manipulators.")
     parser.add_argument("--version", action="version", version=f"wbqp {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:

@@ -1,0 +1,22 @@
+"""Usage errors caught by argparse print one line ``wbqp: error: ...`` and exit with status 2, like WbqpError."""
+
+from __future__ import annotations
+
+import pytest
+
+from wbqp.cli import main
+
+
+@pytest.mark.parametrize(("argv", "needle"), [
+    (["robot", "fk", "youbot", "--q", "abc"], "robot fk: argument --q: invalid float value: 'abc'"),
+    (["robot", "fk", "youbot"], "robot fk: the following arguments are required: --q"),
+    (["robot", "nope"], "robot: argument"),
+    (["--no-such-flag"], "unrecognized arguments: --no-such-flag"),
+])
+def test_usage_errors_are_one_line_with_status_2(capsys, argv, needle):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.startswith("wbqp: error: ") and needle in err
+    assert err.count("\n") == 1 and "Traceback" not in err
