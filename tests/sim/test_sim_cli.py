@@ -91,3 +91,10 @@ def test_robot_scanner_follows_the_base(name):
         world = np.column_stack((q[0] + c * pb[:, 0] - s * pb[:, 1], q[1] + s * pb[:, 0] + c * pb[:, 1]))
         np.testing.assert_allclose(world, scan.points_world[:, :2], atol=1e-9)
         assert scan.valid.sum() > 0
+
+
+def test_scan_negative_seed_is_a_usage_error(scene_file, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["scan", str(scene_file), "--robot", "youbot", "--q", *["0"] * 8, "--seed", "-1"])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and err.startswith("wbqp: error: scan: argument --seed: expected an integer >= 0")
