@@ -41,7 +41,13 @@ def test_cli_errors_exit_2_without_traceback(tmp_path, demo_file, capsys):
     assert main(["dmp", "roll", str(prim), "-o", str(tmp_path / "p.csv"), "--goal", "1", "2"]) == 2
     assert main(["dmp", "learn", str(tmp_path / "missing.yaml"), "-o", str(prim)]) == 2
     err = capsys.readouterr().err
-    assert "goal must have 3 entries" in err and "missing.yaml" in err and "Traceback" not in err
+    assert "--goal: expected 3 values" in err and "missing.yaml" in err and "Traceback" not in err
+    assert not (tmp_path / "p.csv").exists()
+    bad = {"--goal: expected 3 values": ["--goal", "1"], "--start: expected finite": ["--start", "0", "nan", "0"],
+           "--goal: expected 3 values, got 4": ["--goal", "1", "2", "3", "4"]}
+    for needle, argv in bad.items():
+        assert main(["dmp", "roll", str(prim), "-o", str(tmp_path / "p.csv"), *argv]) == 2
+        assert needle in capsys.readouterr().err
     assert not (tmp_path / "p.csv").exists()
 
 

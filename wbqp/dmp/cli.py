@@ -77,6 +77,12 @@ def _roll(args: argparse.Namespace) -> int:
     pos = dmp.position if isinstance(dmp, PoseDMP) else dmp
     if args.q_goal is not None and not isinstance(dmp, PoseDMP):
         raise InputError(f"--q-goal needs a pose primitive; {args.primitive} has positions only")
+    for flag, values in (("--goal", args.goal), ("--start", args.start)):
+        if values is not None and len(values) != pos.n_dofs:
+            raise InputError(f"{flag}: expected {pos.n_dofs} values (one per dof of {args.primitive}), "
+                             f"got {len(values)}")
+        if values is not None and not np.all(np.isfinite(values)):
+            raise InputError(f"{flag}: expected finite values, got {values}")
     if isinstance(dmp, PoseDMP):
         roll = dmp.rollout(y0=args.start, goal=args.goal, q_goal=args.q_goal, tau=args.tau, dt=args.dt,
                            duration=args.duration)
