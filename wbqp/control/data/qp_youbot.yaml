@@ -7,7 +7,6 @@ damping: 1.0e-3          # lambda: cost + lambda^2 ||Wq^-1 qd||^2 (same lambda a
 joint_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
 base: free               # free | locked (locked: the base is not a variable; the command's base part is 0)
 backend: daqp-direct     # daqp-direct | qpsolvers:<daqp|proxqp|osqp|quadprog> | placo
-slack_penalty: 1.0e+6     # rho of the infeasibility fallback (slack on the rows), [1/(m/s)^2]
 tasks:
   - type: frame          # priority 0: the end-effector twist from the executor
     priority: 0

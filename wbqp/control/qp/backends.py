@@ -12,7 +12,7 @@ from typing import Protocol
 
 import numpy as np
 
-from wbqp.control.qp.problem import QPData
+from wbqp.control.qp.problem import QPData, polish
 from wbqp.errors import InputError
 
 #: DAQP's "infinite" bound (it treats |b| >= 1e30 as no bound).
@@ -25,9 +25,10 @@ QPSOLVERS_SETTINGS: dict[str, dict] = {
     # The resolver's QPs are badly conditioned (curvature lambda^2 = 1e-6 in the task's null space): an error e in
     # the optimality conditions moves x by e / lambda^2, so the first-order solvers need e ~ 1e-13 for 1e-6 in x.
     # ProxQP also flags some of these feasible problems as primal infeasible after one iteration; its "closest
-    # primal feasible" mode solves them (every result is checked against the constraints).
+    # primal feasible" mode solves them: it is tried second (:data:`QPSOLVERS_RETRY`), being slow (it runs to
+    # max_iter: 300 iterations, ~5 ms here, instead of ~0.4 ms); every result is checked against the constraints.
     "proxqp": {"eps_abs": 1e-13, "eps_rel": 0.0, "check_duality_gap": True, "eps_duality_gap_abs": 1e-13,
-               "eps_duality_gap_rel": 0.0, "max_iter": 10000, "primal_infeasibility_solving": True},
+               "eps_duality_gap_rel": 0.0, "max_iter": 10000},
     # OSQP: ADMM to 1e-10 then its active-set polishing with refinement gives the exact solution.
     "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 400000, "polishing": True, "polish_refine_iter": 10,
              "verbose": False},
@@ -39,6 +40,15 @@ QPSOLVERS_SETTINGS: dict[str, dict] = {
     "scs": {"eps_abs": 1e-10, "eps_rel": 1e-10},
     "piqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
 }
+
+
+#: Settings added for a second attempt when the first one fails.
+QPSOLVERS_RETRY: dict[str, dict] = {"proxqp": {"primal_infeasibility_solving": True, "max_iter": 300}}
+
+#: Solvers whose result goes through :func:`~wbqp.control.qp.problem.polish` (first-order methods: with the
+#: curvature lambda^2 = 1e-6 of the damping in the task's null space, a solution that is optimal to 1e-7 in the
+#: objective can still be 0.5 away in x; their active set is right, and the KKT solve on it is exact).
+POLISHED = ("osqp", "proxqp", "scs", "clarabel", "piqp", "ecos", "cvxopt")
 
 
 class Backend(Protocol):
@@ -112,6 +122,7 @@ class QpsolversBackend:
         self.solver = solver
         self.name = f"qpsolvers:{solver}"
         self.settings = dict(QPSOLVERS_SETTINGS.get(solver, {}))
+        self.retry = QPSOLVERS_RETRY.get(solver)
         self.feasibility_tol = 1e-6
 
     def reset(self) -> None:
@@ -137,14 +148,25 @@ class QpsolversBackend:
                 rows.insert(0, G)
                 rhs.insert(0, h)
             G, h = np.vstack(rows), np.concatenate(rhs)
+        x = self._attempt(qp, G, h, lb, ub, self.settings)
+        if x is None and self.retry is not None:
+            x = self._attempt(qp, G, h, lb, ub, {**self.settings, **self.retry})
+        if x is None:
+            return np.zeros(qp.n), False
+        if self.solver in POLISHED:
+            xp = polish(qp, x)
+            if xp is not None:
+                x = xp
+        return x, True
+
+    def _attempt(self, qp: QPData, G, h, lb, ub, settings: dict) -> np.ndarray | None:
         with warnings.catch_warnings():  # failures are reported through ok, not as warnings
             warnings.simplefilter("ignore")
-            sol = self._solve_problem(self._Problem(qp.H, qp.f, G, h, lb=lb, ub=ub), solver=self.solver,
-                                      **self.settings)
+            sol = self._solve_problem(self._Problem(qp.H, qp.f, G, h, lb=lb, ub=ub), solver=self.solver, **settings)
         x = sol.x
         if x is None or not np.all(np.isfinite(x)) or qp.max_violation(x) > self.feasibility_tol:
-            return np.zeros(qp.n), False
-        return np.asarray(x, dtype=float), True
+            return None
+        return np.asarray(x, dtype=float)
 
 
 def installed_qpsolvers() -> list[str]:

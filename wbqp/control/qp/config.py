@@ -30,8 +30,7 @@ from wbqp.tasks.base import variable_columns
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 
-TOP_KEYS = ("type", "name", "robot", "damping", "joint_weights", "base", "backend", "slack_penalty", "tasks",
-            "constraints")
+TOP_KEYS = ("type", "name", "robot", "damping", "joint_weights", "base", "backend", "tasks", "constraints")
 TASK_TYPES = ("frame", "posture", "base_regularization", "manipulability", "base_orientation")
 
 
@@ -125,7 +124,6 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
         raise node.error("joint_weights", "an invertible joint weight Wq (Wr = Wq^-1)") from None
     return {"tasks": tasks, "bounds": bounds, "rows": rows, "damping": node.number("damping", 1e-3, min=0),
             "Wr": Wr, "Wq": Wq, "base_locked": locked, "backend": node.string("backend", "daqp-direct"),
-            "slack_penalty": node.number("slack_penalty", 1e6, min=0, strict_min=True),
             "name": node.string("name", "qp")}
 
 
@@ -146,7 +144,7 @@ def qp_from_node(node: Node, robot, backend: str | None = None):
         raise node.error("backend", str(exc)) from None
     return QPResolver(robot, parts["tasks"], parts["bounds"], parts["rows"], damping=parts["damping"],
                       Wr=parts["Wr"], base_locked=parts["base_locked"], backend=be,
-                      slack_penalty=parts["slack_penalty"], name=parts["name"])
+                      name=parts["name"])
 
 
 def qp_from_mapping(data: dict, robot, file: str | Path | None = None, backend: str | None = None):

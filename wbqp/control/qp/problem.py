@@ -60,3 +60,41 @@ def intersect_bounds(lo: np.ndarray, hi: np.ndarray, lower: np.ndarray, upper: n
     np.clip(upper, lo, hi, out=hi)
     lo[:] = new_lo
     return conflict
+
+
+def polish(qp: QPData, x: np.ndarray, active_tol: float = 1e-6, tol: float = 1e-9) -> np.ndarray | None:
+    """The exact optimum from an approximate one, by its active set (as OSQP's polishing does).
+
+    The bounds and rows within ``active_tol`` of a limit at ``x`` are taken as active, g_i^T x = beta_i (signed so
+    that g_i^T x <= beta_i is the constraint), and the KKT system [H G^T; G 0] [x; mu] = [-f; beta] is solved.
+    The result is returned if it is feasible to ``tol`` and every multiplier is >= -tol (then it is the optimum
+    of the strictly convex QP); else None.
+    """
+    n = qp.n
+    eye = np.eye(n)
+    rows, rhs = [], []
+    for mask, sign, lim, M in ((x >= qp.ub - active_tol, 1.0, qp.ub, eye), (x <= qp.lb + active_tol, -1.0, qp.lb, eye)):
+        if np.any(mask):
+            rows.append(sign * M[mask])
+            rhs.append(sign * lim[mask])
+    if qp.C.shape[0]:
+        Cx = qp.C @ x
+        for mask, sign, lim in ((Cx >= qp.cu - active_tol, 1.0, qp.cu), (Cx <= qp.cl + active_tol, -1.0, qp.cl)):
+            mask &= np.isfinite(lim)
+            if np.any(mask):
+                rows.append(sign * qp.C[mask])
+                rhs.append(sign * lim[mask])
+    G = np.vstack(rows) if rows else np.zeros((0, n))
+    beta = np.concatenate(rhs) if rhs else np.zeros(0)
+    m = G.shape[0]
+    K = np.zeros((n + m, n + m))
+    K[:n, :n] = qp.H
+    K[:n, n:] = G.T
+    K[n:, :n] = G
+    sol = np.linalg.lstsq(K, np.concatenate([-qp.f, beta]), rcond=None)[0]
+    xp, mu = sol[:n], sol[n:]
+    if np.any(mu < -tol) or qp.max_violation(xp) > tol:
+        return None
+    if not np.allclose(qp.H @ xp + qp.f + G.T @ mu, 0.0, atol=1e-9):
+        return None
+    return xp

@@ -9,9 +9,9 @@ axes, base-obstacle dampers) and padded to a fixed count so the DAQP workspace i
 Fallbacks, so that nothing escapes (docs/qp.md):
 1. bounds that do not meet (a joint outside its limits beyond what its velocity limit can undo in one tick, an
    acceleration limit against a position limit) collapse onto the earlier constraint's nearer end -> DEGRADED;
-2. an infeasible level 1 (start inside the safety distance, dampers pushing from both sides) is solved again with
-   one slack s >= 0 per row, rows G x - s <= h, cost + rho/2 ||s||^2 (rho = ``slack_penalty``); the relaxed rows
-   h + s are kept for the lower levels -> DEGRADED, info ``slack`` = max s;
+2. an infeasible level 1 (start inside the safety distance, dampers pushing from both sides): the rows are relaxed
+   by the smallest slack s >= 0 that makes them feasible (a first QP over (x, s)), then level 1 is solved with the
+   rows G x <= h + s; the relaxed rows are kept for the lower levels -> DEGRADED, info ``slack`` = max s;
 3. if that fails too (numerical failure), or anything raises, the command is zero -> STOPPED.
 """
 
@@ -41,7 +41,7 @@ class QPResolver:
             WDLS's joint weight Wq. Default identity.
         base_locked: the base is not a variable (its command is 0).
         backend: a backend object (``solve(QPData) -> (x, ok)``), default :class:`DaqpDirect`.
-        slack_penalty: rho of fallback 2.
+        slack_eps: the small regularisation of x in the relaxation QP of fallback 2.
         active_tol: a bound or row within this of its limit counts as active (status DEGRADED).
     """
 
@@ -49,7 +49,7 @@ class QPResolver:
 
     def __init__(self, robot, tasks: list, bounds: list, rows: list, *, damping: float = 1e-3,
                  Wr: np.ndarray | None = None, base_locked: bool = False, backend=None,
-                 slack_penalty: float = 1e6, active_tol: float = 1e-7, name: str = "qp"):
+                 slack_eps: float = 1e-6, active_tol: float = 1e-7, name: str = "qp"):
         from wbqp.control.qp.backends import DaqpDirect
 
         self.robot, self.name = robot, name
@@ -69,7 +69,7 @@ class QPResolver:
         self.levels = [[t for t in tasks if t.priority == p] for p in prios]
         self.tasks, self.bounds, self.rows = list(tasks), list(bounds), list(rows)
         self.backend = backend if backend is not None else DaqpDirect()
-        self.slack_penalty = float(slack_penalty)
+        self.slack_eps = float(slack_eps)
         self.active_tol = float(active_tol)
         m = self.m = sum(int(r.max_rows) for r in self.rows)
         self._H = np.zeros((n, n))
@@ -139,7 +139,7 @@ class QPResolver:
             info["slack"] = float(s.max(initial=0.0))
             reasons.append(f"constraints relaxed by slack {info['slack']:.3g}")
             hard = QPData(qp.H, qp.f, qp.lb, qp.ub, qp.C, qp.cl, qp.cu.copy())
-            hard.cu[:k] += s
+            hard.cu[:k] += s + 1e-9
         if len(self.levels) > 1:
             first = np.vstack([A for A, _ in objs])
             lower = []
@@ -150,8 +150,11 @@ class QPResolver:
             x, failed = solve_lower_levels(x, first, lower, self.reg, hard, self.backend)
             if failed:
                 reasons.append(f"{failed} lower level(s) failed, higher solution kept")
+        if not np.all(np.isfinite(x)):
+            return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED, "non-finite QP solution", info)
         if conflict:
             reasons.append("limits conflict (joint outside its limits or acceleration limit)")
+        np.clip(x, hard.lb, hard.ub, out=x)  # the lower levels' 1e-9 margins never leave a bound
         active = self._active(hard, x, k)
         if active:
             reasons.append(f"{active} active")
@@ -175,17 +178,23 @@ class QPResolver:
         return " and ".join(names)
 
     def _solve_with_slack(self, qp: QPData, k: int) -> tuple[np.ndarray, np.ndarray, bool]:
-        """Fallback 2: min 1/2 x'Hx + f'x + rho/2 ||s||^2 s.t. bounds, C x - s <= cu, s >= 0 (first k rows)."""
+        """Fallback 2 in two well-conditioned steps: the smallest relaxation s >= 0 of the rows,
+        min 1/2 (||s||^2 + eps ||x||^2) s.t. bounds and C x - s <= cu (always feasible: the bounds are consistent),
+        then level 1 itself with the rows relaxed to cu + s (+ 1e-9). A single QP with the penalty rho ||s||^2
+        would mix curvatures 1e6 and lambda^2 = 1e-6 and make the active-set solvers cycle."""
         n = qp.n
         H = np.zeros((n + k, n + k))
-        H[:n, :n] = qp.H
-        H[n:, n:] = self.slack_penalty * np.eye(k)
-        f = np.concatenate([qp.f, np.zeros(k)])
+        H[:n, :n] = self.slack_eps * np.eye(n)
+        H[n:, n:] = np.eye(k)
         lb = np.concatenate([qp.lb, np.zeros(k)])
         ub = np.concatenate([qp.ub, np.full(k, np.inf)])
         C = np.hstack([qp.C[:k], -np.eye(k)])
-        aug = QPData(H, f, lb, ub, C, np.full(k, -np.inf), qp.cu[:k].copy())
-        y, ok = self.backend.solve(aug)
+        phase1 = QPData(H, np.zeros(n + k), lb, ub, C, np.full(k, -np.inf), qp.cu[:k].copy())
+        y, ok = self.backend.solve(phase1)
         if not ok:
             return np.zeros(n), np.zeros(k), False
-        return y[:n], np.maximum(y[n:], 0.0), True
+        s = np.maximum(y[n:], 0.0)
+        relaxed = QPData(qp.H, qp.f, qp.lb, qp.ub, qp.C, qp.cl, qp.cu.copy())
+        relaxed.cu[:k] += s + 1e-9
+        x, ok = self.backend.solve(relaxed)
+        return x, s, ok

@@ -1,0 +1,99 @@
+"""Footprint distances and velocity-damper rows (SPEC 5)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wbqp.robots.spec import Footprint
+from wbqp.tasks.base_obstacle_damper import (
+    PointMemory,
+    damper_rows,
+    densify,
+    extrapolate_edges,
+    footprint_distance,
+    sector_reduce,
+)
+
+RECT = Footprint("rectangle", size=(0.6, 0.4), center=(0.05, 0.0))
+CIRC = Footprint("circle", radius=0.25, center=(0.0, 0.02))
+
+
+def _outline(fp, n=4000):
+    if fp.kind == "circle":
+        a = np.linspace(0, 2 * np.pi, n)
+        return np.c_[np.cos(a), np.sin(a)] * fp.radius + fp.center
+    c = fp.corners()
+    t = np.linspace(0, 1, n // 4)[:, None]
+    return np.concatenate([c[i] + t * (c[(i + 1) % 4] - c[i]) for i in range(4)])
+
+
+@pytest.mark.parametrize("fp", [RECT, CIRC], ids=["rectangle", "circle"])
+def test_footprint_distance_matches_sampled_outline(fp):
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(-0.8, 0.8, (300, 2))
+    d, c, n = footprint_distance(pts, fp)
+    outline = _outline(fp)
+    brute = np.min(np.hypot(*(pts[:, None, :] - outline[None]).transpose(2, 0, 1)), axis=1)
+    np.testing.assert_allclose(np.abs(d), brute, atol=2e-3)
+    np.testing.assert_allclose(np.hypot(n[:, 0], n[:, 1]), 1.0)
+    outside = d > 0
+    np.testing.assert_allclose(c[outside] + 0.0, pts[outside] + n[outside] * d[outside, None], atol=1e-12)
+
+
+@pytest.mark.parametrize("fp", [RECT, CIRC], ids=["rectangle", "circle"])
+def test_damper_row_is_the_distance_rate(fp):
+    """n^T J_c qd equals the finite-difference rate of the footprint distance, base rotation included."""
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        q = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi)]
+        ang = rng.uniform(-np.pi, np.pi)
+        p = q[:2] + (0.45 + 0.1 * rng.random()) * np.array([math.cos(ang), math.sin(ang)])
+        G, h = np.zeros((8, 3)), np.zeros(8)
+        (Gk, hk), dmin = damper_rows(q, p[None], fp, 0.05, 0.6, 0.2, 8, G, h)
+        assert Gk.shape[0] == 1
+        qd = rng.standard_normal(3)
+
+        def dist(qq, p=p):
+            c, s = math.cos(qq[2]), math.sin(qq[2])
+            rel = p - qq[:2]
+            pb = np.array([[c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]]])
+            return footprint_distance(pb, fp)[0][0]
+
+        eps = 1e-6
+        rate = (dist(q + eps * qd) - dist(q - eps * qd)) / (2 * eps)
+        assert np.isclose(-Gk[0] @ qd, rate, atol=1e-6)
+        assert np.isclose(dmin, dist(q))
+        assert np.isclose(hk[0], 0.2 * (dmin - 0.05) / (0.6 - 0.05))
+
+
+def test_sectors_keep_the_closest_point_of_each():
+    pts = np.array([[1.0, 0.0], [2.0, 0.1], [0.0, 1.0], [0.1, 3.0], [-1.0, -0.1]])
+    d = np.hypot(pts[:, 0], pts[:, 1])
+    keep = sector_reduce(pts, d, np.zeros(2), 4)
+    assert sorted(keep.tolist()) == [0, 2, 4]
+
+
+def test_side_wall_keeps_front_and_rear_corner_rows():
+    wall = np.c_[np.linspace(-0.6, 0.6, 61), np.full(61, 0.35)]  # parallel to the long side, 15 cm away
+    G, h = np.zeros((8, 3)), np.zeros(8)
+    (Gk, _), _ = damper_rows(np.zeros(3), wall, Footprint("rectangle", size=(0.6, 0.4)), 0.05, 0.3, 0.2, 8, G, h)
+    assert Gk.shape[0] == 4  # front corner, the two sectors of the side, rear corner
+    yaw_coeff = Gk[:, 2]
+    assert yaw_coeff.max() > 0 > yaw_coeff.min()  # turning either way is limited by one of the corners
+
+
+def test_densify_extrapolate_memory():
+    pts = np.array([[0.0, 0.0], [0.05, 0.0], [0.5, 0.0]])
+    dense = densify(pts, 0.1, 4)
+    assert dense.shape[0] == 3 + 3 and np.allclose(dense[3:, 0], [0.0125, 0.025, 0.0375])
+    ext = extrapolate_edges(np.array([[0.0, 0.0], [0.02, 0.0], [0.04, 0.0]]), 0.1, 0.02, 0.1)
+    assert np.allclose(ext[:5, 0], [0.06, 0.08, 0.10, 0.12, 0.14]) and np.allclose(ext[5:, 0], -ext[:5, 0] + 0.04)
+    mem = PointMemory(2, 1, 3)
+    a = mem.points(np.array([[1.0, 1.0]]))
+    b = mem.points(np.array([[2.0, 2.0]]))
+    c = mem.points(np.array([[3.0, 3.0]]))
+    assert a.shape[0] == 2 and b.shape[0] == 3 and c.shape[0] == 3  # the oldest scan is dropped
+    assert not np.any(np.all(c == 1.0, axis=1))
