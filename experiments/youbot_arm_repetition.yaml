@@ -19,9 +19,11 @@ start:
   arm_seed: [2.95, 2.2, -1.5, 2.2, 2.923]
 primitives:
   - name: parabola_1
-    # demo to g1 bulging 4 cm forward (+x); n_bfs 50; tau 1 (tau 10 at dt 0.01 diverges, docs/experiment.md)
+    # demo to g1 bulging 4 cm forward (+x), recorded end to end: rendered as a synthetic ArUco video (640 x 400
+    # camera 1.3 m in front of the base) and recorded back by wbqp.record (detection, PnP, Savitzky-Golay), so the
+    # DMP learns what the recorder measured; n_bfs 50; tau 1 (tau 10 at dt 0.01 diverges, docs/experiment.md)
     demo: {shape: parabola, end: [0.537, 0.161, 0.044], bulge: [0.04, 0.0, 0.0], duration: 4.0, dt: 0.01,
-           shake: 0.0005, seed: 21}
+           shake: 0.0005, seed: 21, recorded: true}
     dmp: {n_bfs: 50, tau: 1.0, dt: 0.01, formulation: classic}
     goals:
       - [0.537, 0.161, 0.044]

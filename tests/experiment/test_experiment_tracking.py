@@ -52,6 +52,12 @@ def test_arm_repetition_tracks_parabola_and_step(tmp_path: Path, controller: str
                     thresholds=Thresholds(success_rate=1.0, path_err_mm=5.0, goal_err_mm=5.0))
 
 
+def test_arm_repetition_recorded_demonstration_end_to_end(tmp_path: Path) -> None:
+    """parabola_1 learns from a demo rendered as a synthetic ArUco video and recorded back (wbqp.record)."""
+    assert_tracking(EXP / "youbot_arm_repetition.yaml", tmp_path, controllers=["baseline"], primitives=["parabola_1"],
+                    goals=[1], thresholds=Thresholds(success_rate=1.0, path_err_mm=5.0, goal_err_mm=5.0))
+
+
 def test_arm_repetition_robust_dmp_rescues_the_square_wave(tmp_path: Path) -> None:
     res = compare(EXP / "youbot_arm_repetition.yaml", tmp_path, CompareOptions(
         trials=1, controllers=("baseline",), primitives=("square_wave", "square_wave_robust"), goals=(2,),

@@ -30,6 +30,9 @@ tool position (IK from ``start.arm_seed``); ``via: [x, y, z]`` with ``then: {dem
 sequence of two learned parts (part 1 from the start to ``via``, part 2 from there to each goal, with continuous
 position and velocity; ``then.dmp`` defaults to the primitive's ``dmp``, ``then.demo.start`` to ``via``).
 
+``demo.recorded: true`` renders the synthesised demo as a synthetic ArUco video and records it back with
+wbqp.record (:func:`recorded_demo`), so the primitive learns from what the recorder measured.
+
 The demo starts at ``start.tool_position`` unless ``demo.start`` is given; its other keys are those of
 ``wbqp.experiment.shapes.ShapeSpec``. Unknown top-level sections are left to their readers (the comparison adds its
 own); unknown keys inside the sections above are errors.
@@ -208,7 +211,7 @@ def _dmp_params(dmp: Node, defaults: dict[str, Any] | None = None) -> dict[str, 
 def _primitive(node: Node, index: int) -> Primitive:
     node.check_keys(["name", "demo", "dmp", "learn", "goals", "description", "start", "via", "then"])
     demo = node.child("demo")
-    demo.check_keys(list(SHAPE_KEYS))
+    demo.check_keys([*SHAPE_KEYS, "recorded"])
     demo_spec = {k: demo.raw(k) for k in demo}
     learn = node.boolean("learn", True)
     dmp_params = _dmp_params(node.child("dmp", {}))
@@ -243,10 +246,13 @@ def plan(exp: Experiment, primitive: int = 0, goal: int = 0) -> Plan:
     p0_base, _ = exp.robot.frame_pose_in_base(q0)
     spec = dict(prim.demo)
     spec.setdefault("start", p0_base.tolist())
+    recorded = bool(spec.pop("recorded", False))
     try:
         demo_t, demo = synthesize(ShapeSpec(**{k: tuple(v) if isinstance(v, list) else v for k, v in spec.items()}))
     except (TypeError, ValueError) as exc:
         raise prim.node.error("demo", f"a valid shape description ({exc})") from None
+    if recorded:
+        demo_t, demo = recorded_demo(demo_t, demo, int(spec.get("seed", 0)))
     g_base = prim.goals[goal]
     dmp = None
     if prim.learn:
@@ -278,6 +284,26 @@ def plan(exp: Experiment, primitive: int = 0, goal: int = 0) -> Plan:
     R = _yaw_matrix(exp.base[2])
     return Plan(base_to_world(exp.robot, exp.base, demo), t, base_to_world(exp.robot, exp.base, path), vel @ R.T,
                 base_to_world(exp.robot, exp.base, g_base), dmp, dict(prim.dmp))
+
+
+#: recorded demonstrations of this process, by (seed, samples): recording takes seconds, every run reuses it
+_RECORDED: dict[tuple[int, bytes], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def recorded_demo(t: np.ndarray, positions: np.ndarray, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """``demo: {recorded: true}``: the synthesised path (``base_link``) rendered as a synthetic ArUco video and
+    recorded back (wbqp.record.synthetic_demonstration: render -> detect -> PnP -> filter), so the demonstration
+    carries the recorder's real errors. Deterministic for a seed; cached per process. Returns (timestamps, n x 3)."""
+    import tempfile
+
+    from wbqp.record import synthetic_demonstration
+
+    key = (seed, np.ascontiguousarray(positions).tobytes() + np.ascontiguousarray(t).tobytes())
+    if key not in _RECORDED:
+        with tempfile.TemporaryDirectory(prefix="wbqp_demo_") as tmp:
+            made = synthetic_demonstration(t, positions, tmp, seed=seed)
+        _RECORDED[key] = (np.asarray(made.demo.timestamps, float), np.asarray(made.demo.positions, float)[:, :3])
+    return _RECORDED[key]
 
 
 def _yaw_matrix(yaw: float) -> np.ndarray:

@@ -80,11 +80,14 @@ def _compare_section(exp: Any) -> Any:
     return node
 
 
-def config_token(experiment_path: Path, no_slip: bool, controller_files: Sequence[Path]) -> str:
-    """sha256 over the experiment YAML, the controller YAMLs and the options that change runs: a run file or a
-    failure record made under another token is not reused on resume."""
+def config_token(experiment_path: Path, no_slip: bool, controller_files: Sequence[Path],
+                 scene_file: Path | None = None) -> str:
+    """sha256 over the experiment YAML, its scene YAML, the controller YAMLs and the options that change runs: a run
+    file or a failure record made under another token is not reused on resume."""
     h = hashlib.sha256()
     h.update(Path(experiment_path).read_bytes())
+    if scene_file is not None:
+        h.update(Path(scene_file).read_bytes())
     for p in controller_files:
         h.update(Path(p).read_bytes())
     h.update(b"no_slip" if no_slip else b"slip")
@@ -235,7 +238,9 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         goals = [g - 1 for g in opt.goals]
     jobs = [j for j in plan_jobs(labels, prims, trials, seed, goals)
             if opt.primitives is None or j.primitive in opt.primitives]
-    token = config_token(path, opt.no_slip, [Path(f) for f in files.values()])
+    scene_file = getattr(exp.scene, "file", None) if exp.scene is not None else None
+    token = config_token(path, opt.no_slip, [Path(f) for f in files.values()],
+                         Path(scene_file) if scene_file is not None else None)
     out_dir = Path(out)
     runs_dir = out_dir / "runs"
     stats = run_sweep(jobs, runs_dir, _build, (str(path), opt.no_slip, token, files), workers=opt.workers,
