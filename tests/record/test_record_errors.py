@@ -150,3 +150,13 @@ def test_start_after_the_end_of_the_video_and_bad_cleaning_bounds(no_board_video
         record(no_board_video, small_camera, board, start=1.0, end=0.5)
     with pytest.raises(InputError, match="cleaning: expected jump_window >= 0 and max_gap >= 0 s"):
         CleaningOptions(max_gap=-1.0)
+
+
+def test_negative_seed_is_a_usage_error(tmp_path, capsys):
+    traj = _write(tmp_path / "t.csv", "t,x,y,z,qx,qy,qz,qw\n0,0,0,0.8,0,0,0,1\n1,0,0,0.8,0,0,0,1\n")
+    with pytest.raises(SystemExit) as info:
+        main(["synth-demo", str(traj), "--camera", CAM, "--board", BOARD, "-o", str(tmp_path / "v.avi"),
+              "--seed", "-1"])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and err.startswith("wbqp: error: synth-demo: argument --seed: expected an integer")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv"]

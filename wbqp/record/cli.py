@@ -50,7 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     syn.add_argument("--board", required=True, metavar="BOARD.yaml")
     syn.add_argument("--extrinsic", metavar="EXT.yaml")
     syn.add_argument("-o", "--output", required=True, metavar="VIDEO")
-    syn.add_argument("--seed", type=int, default=0)
+    syn.add_argument("--seed", type=_seed, default=0, help="seed of the noise, background and jitter (default 0)")
     syn.add_argument("--codec", default=None, metavar="FOURCC", help="default: MJPG for .avi, mp4v for .mp4")
     syn.add_argument("--truth", default=None, metavar="TRUTH.yaml", help="default: VIDEO.truth.yaml")
     syn.add_argument("--noise", nargs="*", default=[], metavar="KEY=VALUE",
@@ -60,9 +60,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     syn.set_defaults(func=_synth)
 
 
+def _seed(text: str) -> int:
+    """A render seed: an integer >= 0 (what numpy's generators accept)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
+def _quiet_opencv() -> None:
+    """Silence OpenCV's and FFmpeg's own log lines ([ WARN ], [h264 @ ...]) before cv2 is imported: the command
+    reports each failure itself in one ``wbqp: error:`` line. A value the user set in the environment is kept."""
+    import os
+
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+
+
 def _record(args: argparse.Namespace) -> int:
     import sys
 
+    _quiet_opencv()
     from wbqp.cli import emit
     from wbqp.record.cleaning import CleaningOptions, FilterOptions
     from wbqp.record.models import load_board, load_camera, load_extrinsic
@@ -92,6 +113,7 @@ def _record(args: argparse.Namespace) -> int:
 
 
 def _synth(args: argparse.Namespace) -> int:
+    _quiet_opencv()
     from wbqp.cli import emit
     from wbqp.record.models import load_board, load_camera, load_extrinsic
     from wbqp.record.synth import parse_noise, render_demo
