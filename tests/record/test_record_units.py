@@ -130,3 +130,20 @@ def test_renderer_is_seeded():
     assert np.array_equal(a, b) and ta["positions"] == tb["positions"]
     assert not np.array_equal(a, c)
     assert np.allclose(ta["intended_positions"], pos)
+
+
+def test_board_seen_from_behind_is_not_drawn_and_counts_as_hidden():
+    cam = load_camera(data_path("camera_640x400.yaml"))
+    board = load_board(data_path("board_4x5.yaml"))
+    t, pos, quat = sweep_trajectory(2, cam.fps, board)
+    # turned half a turn about its x axis and moved along its y axis by its height: the same area of the image,
+    # seen from the back
+    flipped = (Rotation.from_quat(quat) * Rotation.from_rotvec([np.pi, 0, 0])).as_quat()
+    behind = pos + Rotation.from_quat(quat).as_matrix()[:, :, 1] * 0.265
+    noise = SynthNoise(blur=0.0, pixel=0.0, lighting=0.0)
+    truth_front, front = render_frames(t, pos, quat, cam, board, seed=4, noise=noise)
+    truth_back, back = render_frames(t, behind, flipped, cam, board, seed=4, noise=noise)
+    front, back = np.stack(list(front)), np.stack(list(back))
+    assert min(truth_front["visible_markers"]) == 20 and max(truth_back["visible_markers"]) == 0
+    _, empty = render_frames(t, pos + [5.0, 0, 0], quat, cam, board, seed=4, noise=noise)
+    assert np.array_equal(back, np.stack(list(empty))) and not np.array_equal(front, back)

@@ -240,18 +240,25 @@ class BoardRenderer:
         img, _ = cv2.projectPoints(pts, rvec, translation.astype(np.float64), self.camera.K, self.camera.dist)
         return img.reshape(-1, 4, 2), depth.reshape(-1, 4)
 
+    @staticmethod
+    def faces_camera(rotation: np.ndarray, translation: np.ndarray) -> bool:
+        """Whether the camera sees the printed side: the board's z axis (away from the print, as OpenCV's GridBoard
+        object points define it) points away from the camera, ``R[:, 2] . t > 0`` for ``T_camera_board`` = (R, t)."""
+        return float(rotation[:, 2] @ translation) > 0.0
+
     def render(self, rotation: np.ndarray, translation: np.ndarray, background: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray]:
         """Board composited over ``background`` (float32 h x w, 0..255) at ``T_camera_board`` = (R, t).
 
         Returns the pinhole image (float32, before distortion and photometry) and the board's coverage
-        alpha (float32 0..1).
+        alpha (float32 0..1). A board seen from its back (:meth:`faces_camera` false) is not drawn: its markers
+        would otherwise appear mirrored, which no real board shows.
         """
         import cv2
 
         w, h = self.camera.size
         outline = self._outline @ rotation.T + translation
-        if np.any(outline[:, 2] <= 0.05):
+        if np.any(outline[:, 2] <= 0.05) or not self.faces_camera(rotation, translation):
             return background.copy(), np.zeros((h, w), np.float32)
         H = self._S @ self.camera.K @ np.column_stack([rotation[:, 0], rotation[:, 1], translation])
         # only the output pixels the texture can cover are rendered (its outline's bounding box + 2 px)
@@ -373,6 +380,7 @@ def render_frames(t: np.ndarray, positions: np.ndarray, quaternions: np.ndarray,
             img_pts, depth = renderer.marker_corners_image(rot_c[k], pos_c[k])
             inside = ((img_pts[..., 0] >= 2) & (img_pts[..., 0] <= w - 3) & (img_pts[..., 1] >= 2)
                       & (img_pts[..., 1] <= h - 3) & (depth > 0.05)).all(axis=1)
+            inside &= renderer.faces_camera(rot_c[k], pos_c[k])
             tk = times[k] - times[0]
             for oc in occl:
                 if oc.start <= tk < oc.end and alpha.any():
