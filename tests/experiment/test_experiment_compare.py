@@ -54,7 +54,7 @@ def test_failed_runs_are_recorded_and_do_not_abort(tmp_path: Path) -> None:
 
 def test_cli_prints_the_table_and_writes_every_output(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "cli"
-    rc = main(["compare", str(WHOLE_BODY), "--out", str(out), "--trials", "1", "--controllers", "baseline",
+    rc = main(["compare", str(WHOLE_BODY), "--out", str(out), "--trials", "1", "--controllers", "baseline,qp",
                "--primitives", "parabola", "--goals", "1", "--quiet"])
     assert rc == 0
     text = capsys.readouterr().out

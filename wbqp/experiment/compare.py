@@ -39,7 +39,8 @@ from wbqp.experiment.summary import (
 from wbqp.io import write_json_atomic, write_text_atomic
 
 #: run-file keys kept in memory for the figures (the executed path is decimated by FIGURE_DECIMATION)
-FIGURE_KEYS = ("t", "ee_true", "planned_path", "path_planned", "path_demo", "s_min", "clearance_base", "clearance_arm")
+FIGURE_KEYS = ("t", "ee_true", "planned_path", "path_planned", "path_demo", "s_min_arm", "clearance_base",
+               "clearance_arm")
 FIGURE_DECIMATION = 5
 
 
@@ -162,7 +163,7 @@ def _slim(run: dict[str, Any]) -> dict[str, np.ndarray]:
     out = {k: np.asarray(run[k]) for k in FIGURE_KEYS if k in run}
     if "planned_path" not in out and "path_planned" in out:
         out["planned_path"] = out.pop("path_planned")
-    for k in ("t", "ee_true", "s_min", "clearance_base", "clearance_arm"):
+    for k in ("t", "ee_true", "s_min_arm", "clearance_base", "clearance_arm"):
         if k in out:
             out[k] = out[k][::FIGURE_DECIMATION]
     return out

@@ -5,8 +5,8 @@
   demonstration in grey; trial 0 bold, the other trials thin.
 - ``errors.png``: path error E(executed, planned) per goal and trial, one panel per primitive, one marker per
   controller.
-- ``timeseries_<primitive>.png``: s_min and the true clearance (base and arm, the smaller) over time, trial 0 of
-  every goal, one colour per goal, one line style per controller.
+- ``timeseries_<primitive>.png``: s_min (of the arm's position Jacobian, ``s_min_arm``) and the true clearance
+  (base and arm, the smaller) over time, trial 0 of every goal, one colour per goal, one line style per controller.
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ def paths_figure(path: Path, primitive: str, controllers: Sequence[str],
         ax.set_title(f"{c}: {primitive}")
         ax.set_xlabel(f"{AXES[a]} [m]")
         ax.set_ylabel(f"{AXES[b]} [m]")
-        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_aspect("equal", adjustable="box")
         ax.grid(True, lw=0.3)
     axes[0][0].legend(fontsize=7, loc="best")
     fig.suptitle("planned (dashed) vs executed (solid) tool paths", fontsize=9)
@@ -126,12 +126,12 @@ def timeseries_figure(path: Path, primitive: str, controllers: Sequence[str],
             t = np.asarray(r["t"])
             style = STYLES[ci % len(STYLES)]
             label = f"{c} goal {g}"
-            if "s_min" in r:
-                axes[0].plot(t, r["s_min"], style, color=cmap(gi % 10), lw=1.0, label=label)
+            if "s_min_arm" in r:
+                axes[0].plot(t, r["s_min_arm"], style, color=cmap(gi % 10), lw=1.0, label=label)
             clear = [np.asarray(r[k]) for k in ("clearance_base", "clearance_arm") if k in r]
             if clear:
                 axes[1].plot(t, np.fmin.reduce(clear), style, color=cmap(gi % 10), lw=1.0, label=label)
-    axes[0].set_ylabel("s_min")
+    axes[0].set_ylabel("s_min (arm, position)")
     axes[1].set_ylabel("true clearance [m]")
     axes[1].set_xlabel("t [s]")
     for ax in axes:
