@@ -92,8 +92,11 @@ def test_bad_compare_file_and_bad_speed(youbot_run, tmp_path, capsys):
     rc, _, err = _play([str(youbot_run), "--compare", str(tmp_path / "other.npz"), "--html", str(out)], capsys)
     assert rc == 2 and "other.npz" in err
     assert out.read_text(encoding="utf-8") == "previous"
-    rc, _, err = _play([str(youbot_run), "--speed", "0", "--html", str(out)], capsys)
-    assert rc == 2 and "--speed" in err
+    for flag, value in (("--speed", "0"), ("--speed", "inf"), ("--speed", "nan"), ("--hold", "nan"),
+                        ("--hold", "-1")):
+        rc, _, err = _play([str(youbot_run), flag, value, "--html", str(out)], capsys)
+        assert rc == 2 and err.startswith(f"wbqp: error: {flag}: expected a finite")
+    assert out.read_text(encoding="utf-8") == "previous"
 
 
 def _start_live(run: Path, *extra: str) -> tuple[subprocess.Popen, dict]:

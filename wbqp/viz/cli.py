@@ -31,13 +31,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _play(args: argparse.Namespace) -> int:
+    import math
+
     from wbqp.errors import InputError
     from wbqp.viz.playback import load_playback
 
-    if not args.speed > 0:
-        raise InputError(f"--speed: expected a positive factor, got {args.speed}")
-    if args.hold is not None and args.hold < 0:
-        raise InputError(f"--hold: expected seconds >= 0, got {args.hold}")
+    if not 0 < args.speed < math.inf:
+        raise InputError(f"--speed: expected a finite positive factor, got {args.speed}")
+    if args.hold is not None and not 0 <= args.hold < math.inf:
+        raise InputError(f"--hold: expected a finite number of seconds >= 0, got {args.hold}")
     runs = [load_playback(args.run, args.source)]
     if args.compare:
         runs.append(load_playback(args.compare, args.source))
