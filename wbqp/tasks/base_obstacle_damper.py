@@ -67,9 +67,34 @@ def sector_reduce(points_b: np.ndarray, d: np.ndarray, center: np.ndarray, secto
     base cannot swing the unconstrained corner into it."""
     ang = np.arctan2(points_b[:, 1] - center[1], points_b[:, 0] - center[0])
     sec = np.minimum(((ang + math.pi) * (sectors / (2.0 * math.pi))).astype(np.intp), sectors - 1)
-    order = np.lexsort((d, sec))
-    _, first = np.unique(sec[order], return_index=True)
+    span = float(d.max() - d.min()) + 1.0
+    order = np.argsort(sec + (d - d.min()) / span)  # by sector, then by distance within it
+    ss = sec[order]
+    first = np.empty(ss.shape[0], dtype=bool)
+    first[0] = True
+    np.not_equal(ss[1:], ss[:-1], out=first[1:])
     return order[first]
+
+
+def closest_footprint_points(points_b: np.ndarray, fp: Footprint) -> tuple[np.ndarray, np.ndarray]:
+    """The signed distances and closest footprint points of :func:`footprint_distance` without the normals, in
+    fewer array operations (the per-tick pass over every scan point); points inside a rectangle take the full
+    function."""
+    if fp.kind == "circle":
+        d, c, _ = footprint_distance(points_b, fp)
+        return d, c
+    h = np.array([fp.size[0] / 2.0, fp.size[1] / 2.0])
+    centred = fp.center != (0.0, 0.0)
+    rel = points_b - np.asarray(fp.center) if centred else points_b
+    c = np.minimum(np.maximum(rel, -h), h)
+    diff = rel - c
+    d = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+    if (d == 0.0).any():
+        d, c, _ = footprint_distance(points_b, fp)
+        return d, c
+    if centred:
+        c += np.asarray(fp.center)
+    return d, c
 
 
 def footprint_radius(fp: Footprint) -> float:
@@ -130,30 +155,29 @@ def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, 
         return Inequality(G[:0], h[:0]), math.inf
     c, s = math.cos(q[2]), math.sin(q[2])
     reach = footprint_radius(fp) + d_i + max_gap
-    dx = points_w[:, 0] - q[0]
-    dy = points_w[:, 1] - q[1]
-    close = dx * dx + dy * dy < reach * reach
-    if not np.all(close):
-        if not np.any(close):
+    rel = points_w - q[:2]
+    if points_w.shape[0] > 64:  # a cheap radius test first on a full scan
+        rel = rel[np.einsum("ij,ij->i", rel, rel) < reach * reach]
+        if rel.shape[0] == 0:
             return Inequality(G[:0], h[:0]), math.inf
-        dx, dy = dx[close], dy[close]
-    pb = np.empty((dx.shape[0], 2))
-    pb[:, 0] = c * dx + s * dy
-    pb[:, 1] = -s * dx + c * dy
-    d, cb, nb = footprint_distance(pb, fp)
+    pb = rel @ np.array([[c, -s], [s, c]])  # world offsets -> base_link: R(yaw)^T (p - b), row-wise
+    d, cb = closest_footprint_points(pb, fp)
     if max_gap > 0.0 and pieces > 1:
         pb = densify(pb[d < d_i + max_gap], max_gap, pieces)
         if pb.shape[0] == 0:
             return Inequality(G[:0], h[:0]), float(d.min())
-        d, cb, nb = footprint_distance(pb, fp)
+        d, cb = closest_footprint_points(pb, fp)
     d_min = float(d.min())
     near = d < d_i
-    if not np.any(near):
+    if not near.any():
         return Inequality(G[:0], h[:0]), d_min
-    pb, d, cb, nb = pb[near], d[near], cb[near], nb[near]
-    keep = sector_reduce(cb, d, np.asarray(fp.center), sectors)
+    keep = np.flatnonzero(near)[sector_reduce(cb[near], d[near], np.asarray(fp.center), sectors)]
     k = keep.shape[0]
-    d, cb, nb = d[keep], cb[keep], nb[keep]
+    d, cb = d[keep], cb[keep]
+    if fp.kind == "rectangle" and d.min() > 1e-9:  # all outside: n = (c - p) / d
+        nb = (cb - pb[keep]) / d[:, None]
+    else:
+        d, cb, nb = footprint_distance(pb[keep], fp)
     nwx = c * nb[:, 0] - s * nb[:, 1]
     nwy = s * nb[:, 0] + c * nb[:, 1]
     rx = c * cb[:, 0] - s * cb[:, 1]

@@ -7,6 +7,9 @@ polishing, DAQP and quadprog (active-set, exact up to round-off) with their defa
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 import warnings
 from typing import Protocol
 
@@ -85,11 +88,11 @@ class DaqpDirect:
             bufs = self._bufs[key] = (np.full(n + mm, DAQP_INF), np.full(n + mm, -DAQP_INF),
                                       np.zeros(n + mm, dtype=np.int32), np.zeros((mm, n)))
         bu, bl, sense, C0 = bufs
-        np.clip(qp.ub, -DAQP_INF, DAQP_INF, out=bu[:n])
-        np.clip(qp.lb, -DAQP_INF, DAQP_INF, out=bl[:n])
+        np.minimum(qp.ub, DAQP_INF, out=bu[:n])  # the upper limits are never -inf, the lower never +inf
+        np.maximum(qp.lb, -DAQP_INF, out=bl[:n])
         if m:
-            np.clip(qp.cu, -DAQP_INF, DAQP_INF, out=bu[n:])
-            np.clip(qp.cl, -DAQP_INF, DAQP_INF, out=bl[n:])
+            np.minimum(qp.cu, DAQP_INF, out=bu[n:])
+            np.maximum(qp.cl, -DAQP_INF, out=bl[n:])
         C = qp.C if m else C0
         model = self._models.get(key)
         if model is None:
@@ -160,13 +163,31 @@ class QpsolversBackend:
         return x, True
 
     def _attempt(self, qp: QPData, G, h, lb, ub, settings: dict) -> np.ndarray | None:
-        with warnings.catch_warnings():  # failures are reported through ok, not as warnings
+        with warnings.catch_warnings(), _quiet_stdout(self.solver == "osqp"):  # failures are reported via ok
             warnings.simplefilter("ignore")
             sol = self._solve_problem(self._Problem(qp.H, qp.f, G, h, lb=lb, ub=ub), solver=self.solver, **settings)
         x = sol.x
         if x is None or not np.all(np.isfinite(x)) or qp.max_violation(x) > self.feasibility_tol:
             return None
         return np.asarray(x, dtype=float)
+
+
+@contextlib.contextmanager
+def _quiet_stdout(enabled: bool):
+    """Silence the C library's stdout (OSQP prints "Polishing not needed..." even with verbose off)."""
+    if not enabled:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
 
 
 def installed_qpsolvers() -> list[str]:

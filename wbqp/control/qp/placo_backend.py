@@ -19,7 +19,6 @@ manipulability task (placo's differs) or a non-diagonal Wx cannot be expressed a
 
 from __future__ import annotations
 
-import math
 import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -167,16 +166,17 @@ class PlacoResolver:
         for n, v in zip(self.names, q):
             rw.set_joint(n, float(v))
         rw.update_kinematics()
-        robot.update(q)
         ctx = self._ctx
         ctx.q, ctx.dt, ctx.inp = q, dt, inp
         for t, pos, ori in self._frame:
-            M = robot.frame_placement_cached(t.fid)
-            obj_v = t.objective(ctx).b  # W v (the task's own v with its gain)
-            v = np.linalg.lstsq(t.W, obj_v, rcond=None)[0] if t.gain else inp.twist
-            pos.target_world = M.translation + v[:3] * dt
+            T = rw.get_T_world_frame(t.frame)
+            v = inp.twist
+            if t.gain:  # the task's own v (twist plus pose feedback) from wbqp's kinematics
+                robot.update(q)
+                v = np.linalg.lstsq(t.W, t.objective(ctx).b, rcond=None)[0]
+            pos.target_world = T[:3, 3] + v[:3] * dt
             if ori is not None:
-                ori.R_world_frame = pin.exp3(v[3:] * dt) @ M.rotation
+                ori.R_world_frame = pin.exp3(v[3:] * dt) @ T[:3, :3]
         for t, row, col, jt in self._joint_tasks:
             target = float(q[col])
             if isinstance(t, PostureTask):
@@ -200,29 +200,26 @@ class PlacoResolver:
         for bc in self.parts["bounds"]:
             lb, ub = bc.bounds(ctx)
             intersect_bounds(lo, hi, lb, ub)
-        rows = []
-        for k in range(self.robot.nv):
-            if math.isfinite(hi[k]):
-                rows.append((k, 1.0, hi[k]))
-            if math.isfinite(lo[k]):
-                rows.append((k, -1.0, -lo[k]))
         A, b = self._A, self._b
         A[:] = 0.0
         cols = self._hs_cols
-        qp = np.zeros(self._hs_width)
-        qp[cols] = q
         m = 0
-        for k, sign, h in rows:
-            A[m, cols[k]] = sign
-            b[m] = h * dt + sign * q[k]
-            m += 1
+        for sign, lim in ((1.0, hi), (-1.0, lo)):  # bounds as rows: sign qd_k <= sign lim_k
+            k = np.flatnonzero(np.isfinite(lim))
+            A[m + np.arange(k.size), cols[k]] = sign
+            b[m:m + k.size] = sign * lim[k] * dt + sign * q[k]
+            m += k.size
         for rc in self.parts["rows"]:
             G, h = rc.inequality(ctx)
             r = h.shape[0]
             A[m:m + r, cols] = G
             b[m:m + r] = h * dt + G @ q
             m += r
-        if self._hs is not None:
-            self.solver.remove_constraint(self._hs)
-        self._hs = self.solver.add_joint_space_half_spaces_constraint(A[:m].copy(), b[:m].copy())
-        self._hs.configure("limits_and_obstacles", "hard", 1.0)
+        if self._hs is None or self._hs.A.shape[0] != m:
+            if self._hs is not None:
+                self.solver.remove_constraint(self._hs)
+            self._hs = self.solver.add_joint_space_half_spaces_constraint(A[:m], b[:m])
+            self._hs.configure("limits_and_obstacles", "hard", 1.0)
+        else:
+            self._hs.A = A[:m]
+            self._hs.b = b[:m]

@@ -55,10 +55,11 @@ def intersect_bounds(lo: np.ndarray, hi: np.ndarray, lower: np.ndarray, upper: n
     """Intersect [lo, hi] with [lower, upper] in place, by precedence: the new interval is clipped into the current
     one, so where they do not meet it collapses onto the current interval's nearer end (the earlier constraint
     wins). Returns True when the two did not meet somewhere (a conflict the resolver reports as degraded)."""
-    conflict = bool(np.any(lower > hi) or np.any(upper < lo))
-    new_lo = np.clip(lower, lo, hi)
-    np.clip(upper, lo, hi, out=hi)
-    lo[:] = new_lo
+    conflict = bool((lower > hi).any() or (upper < lo).any())
+    np.minimum(upper, hi, out=hi)  # min(max(upper, lo), hi) with hi >= lo
+    np.maximum(hi, lo, out=hi)
+    np.maximum(lower, lo, out=lo)  # min(max(lower, lo), hi_old): lower <= upper keeps it <= the new hi
+    np.minimum(lo, hi, out=lo)
     return conflict
 
 

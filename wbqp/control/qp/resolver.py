@@ -171,9 +171,9 @@ class QPResolver:
     def _active(self, qp: QPData, x: np.ndarray, k: int) -> str:
         tol = self.active_tol
         names = []
-        if np.any(x <= qp.lb + tol) or np.any(x >= qp.ub - tol):
+        if (x - qp.lb <= tol).any() or (qp.ub - x <= tol).any():
             names.append("bound")
-        if k and np.any(qp.C[:k] @ x >= qp.cu[:k] - tol):
+        if k and (qp.C[:k] @ x >= qp.cu[:k] - tol).any():
             names.append("row")
         return " and ".join(names)
 
