@@ -195,3 +195,15 @@ def test_extra_frames_and_joints_base(tmp_path):
     q[:3] = (1.0, 2.0, math.pi / 2)
     p, _ = robot.frame_pose(q, "my_laser")
     assert np.allclose(p, [1.0, 2.3, 0.0815 + 0.1], atol=1e-12)
+
+
+def test_fixed_base_keeps_the_public_layout_and_cannot_move(tmp_path):
+    """``base: {type: fixed}``: q keeps (x, y, yaw) as the mounting pose, the base velocity limits are zero, and FK
+    equals the planar robot's at the same q."""
+    fixed = load_robot(_write_robot(tmp_path, GOOD.replace("type: planar", "type: fixed")))
+    planar = load_robot(_write_robot(tmp_path, GOOD))
+    assert fixed.nq == planar.nq == 8 and fixed.base_locked and not planar.base_locked
+    np.testing.assert_array_equal(fixed.v_max[:3], 0.0)
+    np.testing.assert_array_equal(fixed.v_max[3:], planar.v_max[3:])
+    q = planar.random_configuration(np.random.default_rng(4))
+    np.testing.assert_allclose(fixed.frame_pose(q)[0], planar.frame_pose(q)[0], rtol=0, atol=1e-12)
