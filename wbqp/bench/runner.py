@@ -119,6 +119,7 @@ def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
     from wbqp.control.qp.placo_backend import PlacoResolver
     from wbqp.robots import load_robot
     from wbqp.sim import RobotScanner, Scene
+    from wbqp.tasks.base_obstacle_damper import damper_rows
 
     robot = load_robot(robot_name)
     q0 = robot.neutral()
@@ -143,6 +144,8 @@ def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
     placo = PlacoResolver(robot, qp_parts(Node(CONFIG, None), robot), dt=DT)
     methods.append(_Method("placo", "placo", robot, q0, lambda inp, r=placo: r.solve(inp).qd))
 
+    damper = default.rows[-1]
+    shared: list[float] = []
     for k in range(steps):
         t = k * DT
         x_ref, xd_ref = target(t, x0, phase)
@@ -164,6 +167,11 @@ def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
             m.q += qd * DT
             m.times.append(time.perf_counter() - t0)
             inp.qd_prev[:] = qd
+            if m is methods[0]:  # the obstacle rows alone, as every method's step computes them (reference)
+                t0 = time.perf_counter()
+                damper_rows(m.q, inp.obstacle_points, robot.footprint, damper.d_s, damper.d_i, damper.xi,
+                            damper.max_rows, damper._G, damper._h)
+                shared.append(time.perf_counter() - t0)
 
     results = []
     for m in methods:
@@ -172,9 +180,9 @@ def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
         results.append({"method": m.method, "backend": m.backend, "median_us": float(np.median(us)),
                         "p95_us": float(np.percentile(us, 95)), "err_mean_mm": float(err.mean()),
                         "err_max_mm": float(err.max())})
-    rows = default.rows[-1]
-    return {"machine": _machine(), "robot": robot.name, "steps": steps, "dt": DT, "obstacle_rows": rows.max_rows,
-            "qpsolvers": qpsolvers.__version__, "results": results}
+    return {"machine": _machine(), "robot": robot.name, "steps": steps, "dt": DT, "obstacle_rows": damper.max_rows,
+            "obstacle_rows_median_us": float(np.median(shared) * 1e6), "qpsolvers": qpsolvers.__version__,
+            "results": results}
 
 
 def _machine() -> dict:
@@ -203,4 +211,9 @@ def format_results(data: dict) -> str:
         lines.append(f"wbqp / placo time: {w / by['placo']['median_us']:.2f} (target <= 2)")
     if "pink" in by:
         lines.append(f"pink / wbqp time: {by['pink']['median_us'] / w:.2f} (target >= 4)")
+    sh = data["obstacle_rows_median_us"]
+    lines.append(f"obstacle rows from the scan (in every method's time): {sh:.1f} us median")
+    if "placo" in by and "pink" in by and w > sh:
+        lines.append(f"without them: wbqp / placo {(w - sh) / (by['placo']['median_us'] - sh):.2f}, "
+                     f"pink / wbqp {(by['pink']['median_us'] - sh) / (w - sh):.2f}")
     return "\n".join(lines)

@@ -8,6 +8,8 @@ polishing, DAQP and quadprog (active-set, exact up to round-off) with their defa
 from __future__ import annotations
 
 import contextlib
+import functools
+import io
 import os
 import sys
 import warnings
@@ -183,11 +185,21 @@ def _quiet_stdout(enabled: bool):
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 1)
-        yield
+        with contextlib.redirect_stdout(io.StringIO()):  # and what goes through Python's sys.stdout
+            yield
     finally:
+        _libc().fflush(None)  # the C library's buffered output goes to /dev/null, not to the restored stdout
         os.dup2(saved, 1)
         os.close(saved)
         os.close(devnull)
+
+
+@functools.cache
+def _libc():
+    import ctypes
+    import ctypes.util
+
+    return ctypes.CDLL(ctypes.util.find_library("c"))
 
 
 def installed_qpsolvers() -> list[str]:
