@@ -160,3 +160,16 @@ def test_negative_seed_is_a_usage_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert info.value.code == 2 and err.startswith("wbqp: error: synth-demo: argument --seed: expected an integer")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv"]
+
+
+def test_video_in_a_codec_that_cannot_be_decoded(no_board_video, tmp_path, capsys):
+    """A well-formed AVI whose stream says codec ZZZZ (no decoder): a clear one-line error, the output kept."""
+    data = no_board_video.read_bytes()
+    assert data.count(b"MJPG") >= 1
+    video = tmp_path / "zz.avi"
+    video.write_bytes(data.replace(b"MJPG", b"ZZZZ"))
+    out = _write(tmp_path / "demo.yaml", "previous: content\n")
+    assert main(["record", str(video), "--camera", CAM, "--board", BOARD, "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("wbqp: error: ") and "zz.avi: cannot open as a video" in err and err.count("\n") == 1
+    assert out.read_text() == "previous: content\n"
