@@ -53,8 +53,8 @@ def test_rotated_box_vertex_edge_from_a_moved_scanner():
 
 def test_cylinder_and_behind():
     d, r = 3.0, 0.4
-    sc = Scanner(spec(angle_min=-math.pi, angle_max=math.pi, beams=721),
-                 scene({"type": "cylinder", "center": [d, 0, 0.5], "radius": r, "height": 1.0}), 0.5)
+    cylinder = scene({"type": "cylinder", "center": [d, 0, 0.5], "radius": r, "height": 1.0})
+    sc = Scanner(spec(angle_min=-math.pi, angle_max=math.pi, beams=721), cylinder, 0.5)
     s = sc.scan(0.0, 0.0, 0.0)
     a = s.angles
     front = (np.abs(d * np.sin(a)) <= r) & (np.cos(a) > 0)
@@ -62,8 +62,7 @@ def test_cylinder_and_behind():
     np.testing.assert_allclose(s.ranges[front], expected, rtol=0, atol=1e-9)
     assert front.sum() >= 3 and np.all(np.isnan(s.ranges[~front]))
     # the same scene seen with the scanner turned around: the cylinder is behind, nothing returns
-    half = Scanner(spec(), sc.section and scene({"type": "cylinder", "center": [d, 0, 0.5], "radius": r,
-                                                 "height": 1.0}), 0.5)
+    half = Scanner(spec(), cylinder, 0.5)
     assert np.all(np.isnan(half.scan(0.0, 0.0, math.pi).ranges))
 
 
