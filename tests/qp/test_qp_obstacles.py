@@ -36,7 +36,7 @@ def run_trials(robot, resolver, scene_name: str, n: int, seed: int, ticks: int =
     scanner = RobotScanner(robot, scene)
     clearance = FootprintClearance(robot.footprint, scene)
     rng = np.random.default_rng(seed)
-    worst, pos_viol, vel_viol, near, progress = np.inf, 0, 0, 0, []
+    worst, pos_viol, vel_viol, near, progress, below = np.inf, 0, 0, 0, [], 0
     scan = None
     for _ in range(n):
         q0 = robot.neutral()
@@ -59,7 +59,8 @@ def run_trials(robot, resolver, scene_name: str, n: int, seed: int, ticks: int =
             c, s = np.cos(q[2]), np.sin(q[2])
             pts = q[:2] + pb @ np.array([[c, s], [-s, c]])
             out = resolver.solve(ResolverInput(k * DT, DT, q, qd_prev, np.r_[v, 0.0, 0.0, 0.0], target, np.eye(3),
-                                               obstacle_points=pts))
+                                               obstacle_points=pts, scan_angles=scan.angles,
+                                               scan_ranges=scan.ranges))
             qd = out.qd
             nxt = q[3:] + qd[3:] * DT
             pos_viol += int(np.any(nxt < robot.q_lower[3:] - 1e-9) or np.any(nxt > robot.q_upper[3:] + 1e-9))
@@ -71,8 +72,9 @@ def run_trials(robot, resolver, scene_name: str, n: int, seed: int, ticks: int =
         worst = min(worst, trial_min)
         near += trial_min < D_S + 0.05
         progress.append(np.linalg.norm(target - robot.frame_pose(sim.q_true)[0]) / e0)
+        below += trial_min < D_S - 1e-3
     return {"min_clearance": worst, "pos_violations": pos_viol, "vel_violations": vel_viol, "near": near,
-            "progress": float(np.median(progress))}
+            "progress": float(np.median(progress)), "trials_below": below}
 
 
 @pytest.fixture(scope="module")
