@@ -103,7 +103,7 @@ class ControllerTotals:
     path_err: list[float] = field(default_factory=list)
     goal_err: list[float] = field(default_factory=list)
     clearance: list[float] = field(default_factory=list)
-    demo_err: list[float] = field(default_factory=list)
+    base_share: list[float] = field(default_factory=list)
 
     @property
     def success_rate(self) -> float:
@@ -120,7 +120,7 @@ def totals(records: Sequence[RunRecord]) -> dict[str, ControllerTotals]:
         t.collisions += r.value("collision_ticks") > 0
         t.limit_violations += (r.value("joint_limit_ticks") > 0) or (r.value("velocity_limit_ticks") > 0)
         for lst, key in ((t.path_err, "path_err_mean_mm"), (t.goal_err, "goal_err_mm"),
-                         (t.clearance, "min_clearance_m"), (t.demo_err, "demo_err_mean_mm")):
+                         (t.clearance, "min_clearance_m"), (t.base_share, "base_share")):
             v = r.value(key)
             if math.isfinite(v):
                 lst.append(v)
@@ -172,6 +172,8 @@ def verdict(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
             lines.append("  - " + _compare("path error (executed vs planned)", _mean(a.path_err), _mean(b.path_err),
                                            ch, ref, "mm"))
             lines.append("  - " + _compare("goal error", _mean(a.goal_err), _mean(b.goal_err), ch, ref, "mm"))
+            lines.append("  - " + _compare("base share of the motion", _mean(a.base_share), _mean(b.base_share), ch, ref,
+                                           "", lower_better=False).replace(" better", " moves the base more"))
             ca = min(a.clearance) if a.clearance else math.nan
             cb = min(b.clearance) if b.clearance else math.nan
             line = "  - " + _compare("worst true clearance", ca, cb, ch, ref, "m", lower_better=False)
@@ -181,44 +183,55 @@ def verdict(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
     return lines
 
 
-def _qualifiers(r: RunRecord) -> list[str]:
-    """Measured circumstances of an unsuccessful run: joints at their limits, the arm near a singularity,
-    odometry drift."""
+def _category(r: RunRecord, tolerance_mm: float) -> str:
+    if r.failed:
+        return f"error: {r.reason}"
+    if r.value("finite") == 0.0:
+        return "non-finite state (NaN)"
+    if r.value("collision_ticks") > 0:
+        return "true collision"
+    if r.value("finished") == 0.0:
+        return "did not reach the end of the path"
+    return f"goal missed (true error > {tolerance_mm:.0f} mm)"
+
+
+def _qualifiers(runs: Sequence[RunRecord]) -> list[str]:
+    """Measured circumstances shared by unsuccessful runs: how they ended, joints at their limits, the arm near a
+    singularity, odometry drift (believed vs true goal error)."""
     q = []
-    share = r.value("at_limit_share")
-    if math.isfinite(share) and share > 0.05:
-        q.append(f"a joint at its limit for {100 * share:.0f} % of the run")
-    s = r.value("s_min_min")
-    if math.isfinite(s) and s < 0.02:
-        q.append(f"arm s_min down to {s:.3f}")
-    g, gb = r.value("goal_err_mm"), r.value("goal_err_believed_mm")
-    if math.isfinite(g) and math.isfinite(gb) and g > gb + 2.0:
-        q.append(f"odometry believes {gb:.1f} mm, truth {g:.1f} mm")
+    ends: dict[str, int] = {}
+    for r in runs:
+        if r.reason and not r.failed:
+            key = r.reason.split(":")[0]
+            ends[key] = ends.get(key, 0) + 1
+    if ends:
+        q.append(", ".join(f"{n} {k}" for k, n in sorted(ends.items())))
+    shares = [r.value("at_limit_share") for r in runs if math.isfinite(r.value("at_limit_share"))]
+    if shares and float(np.mean(shares)) > 0.05:
+        q.append(f"a joint at its position limit for {100 * float(np.mean(shares)):.0f} % of the run on average")
+    smins = [r.value("s_min_min") for r in runs if math.isfinite(r.value("s_min_min"))]
+    if smins and min(smins) < 0.02:
+        q.append(f"arm s_min down to {min(smins):.3f}")
+    drift = [(r.value("goal_err_believed_mm"), r.value("goal_err_mm")) for r in runs
+             if math.isfinite(r.value("goal_err_mm")) and math.isfinite(r.value("goal_err_believed_mm"))
+             and r.value("goal_err_mm") > r.value("goal_err_believed_mm") + 2.0]
+    if drift:
+        b, g = np.mean(drift, axis=0)
+        q.append(f"odometry drift: believed goal error {b:.1f} mm, true {g:.1f} mm (mean of {len(drift)})")
     return q
 
 
 def failure_causes(runs: Sequence[RunRecord], tolerance_mm: float) -> list[str]:
     """Measured causes of the unsuccessful runs of one (controller, primitive, goal), most frequent first."""
-    causes: dict[str, int] = {}
+    groups: dict[str, list[RunRecord]] = {}
     for r in runs:
-        if r.value("success") == 1.0:
-            continue
-        if r.failed:
-            cause = f"error: {r.reason}"
-        elif r.value("finite") == 0.0:
-            cause = "non-finite state (NaN)"
-        elif r.value("collision_ticks") > 0:
-            cause = "true collision"
-        elif r.value("finished") == 0.0:
-            cause = f"did not reach the end of the path ({r.reason.split(':')[0] if r.reason else 'unknown'})"
-        else:
-            cause = f"goal missed (true error > {tolerance_mm:.0f} mm)"
-        if not r.failed:
-            quals = _qualifiers(r)
-            if quals:
-                cause += ": " + ", ".join(quals)
-        causes[cause] = causes.get(cause, 0) + 1
-    return [f"{n}x {c}" for c, n in sorted(causes.items(), key=lambda kv: (-kv[1], kv[0]))]
+        if r.value("success") != 1.0:
+            groups.setdefault(_category(r, tolerance_mm), []).append(r)
+    out = []
+    for cat, rs in sorted(groups.items(), key=lambda kv: (-len(kv[1]), kv[0])):
+        quals = _qualifiers(rs) if not cat.startswith("error") else []
+        out.append(f"{len(rs)}x {cat}" + (f" ({'; '.join(quals)})" if quals else ""))
+    return out
 
 
 def failures_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
@@ -242,7 +255,8 @@ def failures_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[str
 
 
 def formulation_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
-    """Where re-running a primitive with the other DMP formulation changes the outcome (same demo, same goals)."""
+    """Where re-running a primitive with the other DMP formulation changes the outcome (same demo, same goals): a
+    different number of successes, or a shape error that differs by more than 25 % and :data:`SHAPE_CHANGE_MM`."""
     lines = []
     by: dict[tuple[str, str, int], list[RunRecord]] = {}
     for r in records:
@@ -258,7 +272,8 @@ def formulation_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[
                 db = _mean([r.value("shape_err_mean_mm") for r in b if math.isfinite(r.value("shape_err_mean_mm"))])
                 sa = sum(r.value("success") == 1.0 for r in a)
                 sb = sum(r.value("success") == 1.0 for r in b)
-                changed = sa != sb or (math.isfinite(da) and math.isfinite(db) and abs(da - db) > 0.25 * max(da, db))
+                changed = sa != sb or (math.isfinite(da) and math.isfinite(db)
+                                       and abs(da - db) > max(0.25 * max(da, db), SHAPE_CHANGE_MM))
                 if not changed:
                     continue
                 fa, fb = info.formulations.get(base, "?"), info.formulations.get(variant, "?")
@@ -267,8 +282,13 @@ def formulation_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[
                              f"{_num(da)} mm -> {_num(db)} mm, success {sa}/{len(a)} -> {sb}/{len(b)}"
                              + (f" (note: {info.notes[(base, g)]})" if (base, g) in info.notes else "") + ".")
     if info.variants and not lines:
-        lines.append("- the other formulation changes no success and no shape error by more than 25 %.")
+        lines.append(f"- the other formulation changes no success and no shape error by more than 25 % and "
+                     f"{SHAPE_CHANGE_MM:g} mm.")
     return lines
+
+
+#: a shape-error difference between formulations smaller than this [mm] (or than 25 %) is not reported
+SHAPE_CHANGE_MM = 5.0
 
 
 def report_markdown(info: ReportInfo, summary: Sequence[Mapping[str, object]],
