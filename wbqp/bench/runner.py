@@ -39,7 +39,7 @@ CONFIG = {
     "tasks": [{"type": "frame", "Wx": [1.0, 1.0, 1.0, 0.01, 0.01, 0.01]}],
     "constraints": {"velocity": {"scale": 1.0}, "joint_position": {"gain": 0.5},
                     "base_obstacles": {"d_s": 0.05, "d_i": 1.5, "xi": 0.3, "sectors": 8, "memory": 0,
-                                       "max_gap": 0.0, "extrapolate": 0.0}},
+                                       "max_gap": 0.0, "extrapolate": 0.0, "reduce": False}},
 }
 ROOM = {"obstacles": [{"type": "box", "center": [0.3, 1.3, 0.3], "size": [3.2, 0.1, 0.6]},
                       {"type": "box", "center": [0.3, -1.3, 0.3], "size": [3.2, 0.1, 0.6]},
@@ -83,6 +83,7 @@ def _pink_step(robot, parts):
 
     ctx = TickContext(robot, np.zeros(robot.nq), DT, None)  # type: ignore[arg-type]
     lo, hi = np.zeros(robot.nv), np.zeros(robot.nv)
+    lbp, ubp = np.zeros(model.nv), np.zeros(model.nv)
     vidx = np.array([robot.to_pin_v(e).argmax() for e in np.eye(robot.nv)])
 
     def step(inp: ResolverInput) -> np.ndarray:
@@ -97,12 +98,13 @@ def _pink_step(robot, parts):
         hi[:] = np.inf
         for bc in parts["bounds"]:
             intersect_bounds(lo, hi, *bc.bounds(ctx))
+        lbp[vidx] = lo * DT
+        ubp[vidx] = hi * DT
         rows = [rc.inequality(ctx) for rc in parts["rows"]]
-        G = np.vstack([G for G, _ in rows] + [np.eye(robot.nv), -np.eye(robot.nv)])
-        h = np.concatenate([h for _, h in rows] + [hi, -lo]) * DT
-        Gp = np.zeros((G.shape[0], model.nv))
-        Gp[:, vidx] = G
-        problem.G, problem.h = Gp, h
+        G = np.zeros((sum(h.shape[0] for _, h in rows), model.nv))
+        G[:, vidx] = np.vstack([G for G, _ in rows])
+        problem.G, problem.h = G, np.concatenate([h for _, h in rows]) * DT
+        problem.lb, problem.ub = lbp, ubp
         sol = qpsolvers.solve_problem(problem, solver="daqp")
         return robot.from_pin_v(sol.x) / DT
 
@@ -119,7 +121,7 @@ def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
     from wbqp.control.qp.placo_backend import PlacoResolver
     from wbqp.robots import load_robot
     from wbqp.sim import RobotScanner, Scene
-    from wbqp.tasks.base_obstacle_damper import damper_rows
+    from wbqp.tasks.base_obstacle_damper import sector_points
 
     robot = load_robot(robot_name)
     q0 = robot.neutral()
@@ -161,17 +163,16 @@ def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
             pb = scanner.points_in_base(scan)
             pb = pb[~np.isnan(pb[:, 0])]
             c, s = math.cos(m.q[2]), math.sin(m.q[2])
-            inp.obstacle_points = m.q[:2] + pb @ np.array([[c, s], [-s, c]])
+            pw = m.q[:2] + pb @ np.array([[c, s], [-s, c]])
+            t0 = time.perf_counter()  # shared, not timed: the scan reduced to one point per footprint sector
+            inp.obstacle_points = sector_points(m.q, pw, robot.footprint, damper.d_i, damper.max_rows)
+            if m is methods[0]:
+                shared.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
             qd = m.step(inp)
             m.q += qd * DT
             m.times.append(time.perf_counter() - t0)
             inp.qd_prev[:] = qd
-            if m is methods[0]:  # the obstacle rows alone, as every method's step computes them (reference)
-                t0 = time.perf_counter()
-                damper_rows(m.q, inp.obstacle_points, robot.footprint, damper.d_s, damper.d_i, damper.xi,
-                            damper.max_rows, damper._G, damper._h)
-                shared.append(time.perf_counter() - t0)
 
     results = []
     for m in methods:
@@ -181,7 +182,7 @@ def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
                         "p95_us": float(np.percentile(us, 95)), "err_mean_mm": float(err.mean()),
                         "err_max_mm": float(err.max())})
     return {"machine": _machine(), "robot": robot.name, "steps": steps, "dt": DT, "obstacle_rows": damper.max_rows,
-            "obstacle_rows_median_us": float(np.median(shared) * 1e6), "qpsolvers": qpsolvers.__version__,
+            "scan_points": int(pw.shape[0]), "scan_reduction_median_us": float(np.median(shared) * 1e6), "qpsolvers": qpsolvers.__version__,
             "results": results}
 
 
@@ -211,9 +212,92 @@ def format_results(data: dict) -> str:
         lines.append(f"wbqp / placo time: {w / by['placo']['median_us']:.2f} (target <= 2)")
     if "pink" in by:
         lines.append(f"pink / wbqp time: {by['pink']['median_us'] / w:.2f} (target >= 4)")
-    sh = data["obstacle_rows_median_us"]
-    lines.append(f"obstacle rows from the scan (in every method's time): {sh:.1f} us median")
-    if "placo" in by and "pink" in by and w > sh:
-        lines.append(f"without them: wbqp / placo {(w - sh) / (by['placo']['median_us'] - sh):.2f}, "
-                     f"pink / wbqp {(by['pink']['median_us'] - sh) / (w - sh):.2f}")
+    lines.append(f"scan ({data['scan_points']} points) -> one point per footprint sector, shared and not timed: "
+                 f"{data['scan_reduction_median_us']:.1f} us median")
+    return "\n".join(lines)
+
+
+def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
+    """Per-phase time of wbqp's default path on the benchmark problem (median microseconds over ``steps`` ticks).
+
+    Phases, timed with ``time.perf_counter_ns`` around each step of :meth:`QPResolver.build` / ``solve`` replayed
+    one by one: ``kinematics`` (``robot.update``: FK + joint Jacobians), ``tasks`` (the level's objectives and
+    H = A^T A + reg, f = -A^T b), ``bounds`` (velocity and position limits, intersected), ``base_rows`` (base
+    velocity in base axes), ``obstacle_rows`` (the damper's 8 rows from the 8 reduced points), ``solve``
+    (DaqpDirect), and, not in the tick, ``scan_reduction`` (the scan to one point per sector, shared) and
+    ``damper_full_scan`` (the damper's rows from the whole scan, what a resolver fed the raw scan pays). ``tick``
+    is the whole ``resolver.solve`` as the benchmark times it (plus the integration)."""
+    from wbqp.control.qp.config import qp_from_mapping
+    from wbqp.robots import load_robot
+    from wbqp.sim import RobotScanner, Scene
+    from wbqp.tasks.base_obstacle_damper import damper_rows, sector_points
+
+    robot = load_robot(robot_name)
+    q = robot.neutral()
+    if robot.name == "youbot":
+        q[3:] = [2.95, 1.0, -1.6, 2.2, 2.95]
+    phase = float(np.random.default_rng(seed).uniform(0, 2 * math.pi))
+    x0, R0 = robot.frame_pose(q)
+    scanner = RobotScanner(robot, Scene.from_dict(ROOM), spec=dataclasses.replace(
+        robot.scanner, angle_min=-math.pi, angle_max=math.pi * (1 - 2 / 360), beams=360))
+    scan = scanner.scan(q)
+    res = qp_from_mapping(CONFIG, robot)
+    base_rows, damper = res.rows
+    inp = ResolverInput(0.0, DT, q, np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3))
+    names = ("kinematics", "tasks", "bounds", "base_rows", "obstacle_rows", "solve", "tick", "scan_reduction",
+             "damper_full_scan")
+    ns = np.zeros((steps, len(names)))
+    G, h = np.zeros((damper.max_rows, robot.nv)), np.zeros(damper.max_rows)
+    clock = time.perf_counter_ns
+    for k in range(steps):
+        x_ref, xd_ref = target(k * DT, x0, phase)
+        x, R = robot.frame_pose(q)
+        inp.twist[:3] = xd_ref + GAIN * (x_ref - x)
+        inp.twist[3:] = GAIN * pin.log3(R0 @ R.T)
+        inp.x_ref[:] = x_ref
+        scanner.scan(q, out=scan)
+        pb = scanner.points_in_base(scan)
+        pb = pb[~np.isnan(pb[:, 0])]
+        c, s = math.cos(q[2]), math.sin(q[2])
+        pw = q[:2] + pb @ np.array([[c, s], [-s, c]])
+        row = ns[k]
+        t0 = clock()
+        inp.obstacle_points = sector_points(q, pw, robot.footprint, damper.d_i, damper.max_rows)
+        t1 = clock()
+        damper_rows(q, pw, robot.footprint, damper.d_s, damper.d_i, damper.xi, damper.max_rows, G, h)
+        row[7], row[8] = t1 - t0, clock() - t1
+        ctx = res._ctx
+        t0 = clock()
+        robot.update(q)
+        ctx.q, ctx.dt, ctx.inp = q, DT, inp
+        t1 = clock()
+        A, b = res.levels[0][0].objective(ctx)
+        np.matmul(A.T, A, out=res._H)
+        res._H += res.reg
+        np.matmul(A.T, b, out=res._f)
+        t2 = clock()
+        for bc in res.bounds:
+            bc.bounds(ctx)
+        t3 = clock()
+        base_rows.inequality(ctx)
+        t4 = clock()
+        damper.inequality(ctx)
+        t5 = clock()
+        res.build(inp)
+        t6 = clock()
+        res.backend.solve(res._qp)
+        t7 = clock()
+        out = res.solve(inp)
+        q += out.qd * DT
+        t8 = clock()
+        row[:7] = t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t7 - t6, t8 - t7
+        inp.qd_prev[:] = out.qd
+    med = np.median(ns, axis=0) / 1e3
+    return {"robot": robot.name, "steps": steps, "median_us": dict(zip(names, med.tolist()))}
+
+
+def format_breakdown(data: dict) -> str:
+    """The per-phase table of :func:`run_breakdown`."""
+    lines = [f"wbqp default path, per phase ({data['robot']}, {data['steps']} ticks, median us):"]
+    lines += [f"  {k:18s} {v:8.1f}" for k, v in data["median_us"].items()]
     return "\n".join(lines)

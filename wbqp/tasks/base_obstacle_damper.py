@@ -15,6 +15,7 @@ obstacle point of each sector).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -59,41 +60,53 @@ def footprint_distance(points_b: np.ndarray, fp: Footprint) -> tuple[np.ndarray,
     return d, c + np.asarray(fp.center), n
 
 
-def sector_reduce(points_b: np.ndarray, d: np.ndarray, center: np.ndarray, sectors: int) -> np.ndarray:
-    """Indices of the closest point (smallest ``d``) in each of ``sectors`` equal angular sectors around
-    ``center`` (base_link), sorted by sector; sectors without points are skipped. The resolver passes the closest
-    *footprint* points, so that a sector is a part of the footprint (a corner, the middle of a side): a wall along
-    the side of a rectangle then keeps one row at the front corner and one at the rear corner, and turning the
-    base cannot swing the unconstrained corner into it."""
+def sector_reduce(points_b: np.ndarray, d: np.ndarray, center: np.ndarray, sectors: int,
+                  limit: float = math.inf) -> np.ndarray:
+    """Indices of the closest point (smallest ``d``, only points with d < ``limit`` count) in each of ``sectors``
+    equal angular sectors around ``center`` (base_link), sorted by sector; sectors without such points are skipped.
+    The resolver passes the closest *footprint* points, so that a sector is a part of the footprint (a corner, the
+    middle of a side): a wall along the side of a rectangle then keeps one row at the front corner and one at the
+    rear corner, and turning the base cannot swing the unconstrained corner into it.
+
+    Vectorised over the points: the distances are scattered into a (sectors, k) table (inf elsewhere) and each
+    sector's row is reduced with argmin (the first of equal distances)."""
+    k = d.shape[0]
     ang = np.arctan2(points_b[:, 1] - center[1], points_b[:, 0] - center[0])
-    sec = np.minimum(((ang + math.pi) * (sectors / (2.0 * math.pi))).astype(np.intp), sectors - 1)
-    span = float(d.max() - d.min()) + 1.0
-    order = np.argsort(sec + (d - d.min()) / span)  # by sector, then by distance within it
-    ss = sec[order]
-    first = np.empty(ss.shape[0], dtype=bool)
-    first[0] = True
-    np.not_equal(ss[1:], ss[:-1], out=first[1:])
-    return order[first]
+    ang += math.pi
+    ang *= sectors / (2.0 * math.pi)
+    sec = ang.astype(np.intp)
+    np.minimum(sec, sectors - 1, out=sec)
+    table = np.full((sectors, k), math.inf)
+    table[sec, np.arange(k)] = d
+    best = table.argmin(axis=1)
+    return best[table[np.arange(sectors), best] < limit]
+
+
+@functools.lru_cache(maxsize=32)
+def _rectangle_constants(fp: Footprint) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """(-h, h, centre, centre != 0) of a rectangle footprint, h its half sizes (computed once per footprint)."""
+    h = np.array([fp.size[0] / 2.0, fp.size[1] / 2.0])
+    return -h, h, np.asarray(fp.center, dtype=float), bool(fp.center != (0.0, 0.0))
 
 
 def closest_footprint_points(points_b: np.ndarray, fp: Footprint) -> tuple[np.ndarray, np.ndarray]:
     """The signed distances and closest footprint points of :func:`footprint_distance` without the normals, in
-    fewer array operations (the per-tick pass over every scan point); points inside a rectangle take the full
+    fewer array operations (the per-tick pass over every scan point); points inside or on a rectangle take the full
     function."""
     if fp.kind == "circle":
         d, c, _ = footprint_distance(points_b, fp)
         return d, c
-    h = np.array([fp.size[0] / 2.0, fp.size[1] / 2.0])
-    centred = fp.center != (0.0, 0.0)
-    rel = points_b - np.asarray(fp.center) if centred else points_b
-    c = np.minimum(np.maximum(rel, -h), h)
+    lo, hi, center, centred = _rectangle_constants(fp)
+    rel = points_b - center if centred else points_b
+    c = np.maximum(rel, lo)
+    np.minimum(c, hi, out=c)
     diff = rel - c
-    d = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-    if (d == 0.0).any():
+    d = np.hypot(diff[:, 0], diff[:, 1])
+    if not d.all():
         d, c, _ = footprint_distance(points_b, fp)
         return d, c
     if centred:
-        c += np.asarray(fp.center)
+        c += center
     return d, c
 
 
@@ -142,53 +155,78 @@ def extrapolate_edges(points: np.ndarray, length: float, step: float, max_gap: f
     return np.concatenate(out) if out else points[:0]
 
 
-def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, d_i: float, xi: float,
-                sectors: int, G: np.ndarray, h: np.ndarray, base_col: int = 0, max_gap: float = 0.0,
-                pieces: int = 1) -> tuple[Inequality, float]:
-    """Velocity-damper rows (module docstring) for the world points ``points_w`` (k, 2) at the base pose q[:3].
-
-    Points within d_i + max_gap are first :func:`densify`-ed (in their order). Writes up to ``sectors`` rows into
-    ``G`` (columns base_col..base_col + 2 are xdot, ydot, yawdot) and ``h``; returns (the rows as views, the
-    smallest signed distance seen [m], inf without points).
-    """
-    if points_w.shape[0] == 0:
-        return Inequality(G[:0], h[:0]), math.inf
+def _scan_in_base(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_i: float, max_gap: float, pieces: int):
+    """The points of a scan that matter, in ``base_link``: (pb (k, 2), d (k,), cb (k, 2), rot, d_min) with the
+    signed distances d and closest footprint points cb of :func:`closest_footprint_points`, rot = R(yaw) and d_min
+    the smallest distance seen (inf without points). A radius test drops far points of a full scan; points within
+    d_i + max_gap are :func:`densify`-ed (in their order). pb is None when nothing is within reach."""
     c, s = math.cos(q[2]), math.sin(q[2])
-    reach = footprint_radius(fp) + d_i + max_gap
+    rot = np.array([[c, -s], [s, c]])  # R(yaw)
+    if points_w.shape[0] == 0:
+        return None, None, None, rot, math.inf
     rel = points_w - q[:2]
     if points_w.shape[0] > 64:  # a cheap radius test first on a full scan
+        reach = footprint_radius(fp) + d_i + max_gap
         rel = rel[np.einsum("ij,ij->i", rel, rel) < reach * reach]
         if rel.shape[0] == 0:
-            return Inequality(G[:0], h[:0]), math.inf
-    pb = rel @ np.array([[c, -s], [s, c]])  # world offsets -> base_link: R(yaw)^T (p - b), row-wise
+            return None, None, None, rot, math.inf
+    pb = rel @ rot  # world offsets -> base_link: R(yaw)^T (p - b), row-wise
     d, cb = closest_footprint_points(pb, fp)
     if max_gap > 0.0 and pieces > 1:
         pb = densify(pb[d < d_i + max_gap], max_gap, pieces)
         if pb.shape[0] == 0:
-            return Inequality(G[:0], h[:0]), float(d.min())
+            return None, None, None, rot, float(d.min())
         d, cb = closest_footprint_points(pb, fp)
-    d_min = float(d.min())
-    near = d < d_i
-    if not near.any():
+    return pb, d, cb, rot, float(d.min())
+
+
+def sector_points(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_i: float, sectors: int,
+                  max_gap: float = 0.0, pieces: int = 1) -> np.ndarray:
+    """The reduction of a scan alone: the world points (k <= ``sectors``, 2) that :func:`damper_rows` keeps (the
+    closest point of each footprint sector within d_i), in sector order. :func:`damper_rows` with
+    ``reduce=False`` on them gives the same rows as :func:`damper_rows` on the whole scan."""
+    pb, d, cb, rot, d_min = _scan_in_base(q, points_w, fp, d_i, max_gap, pieces)
+    if pb is None or d_min >= d_i:
+        return points_w[:0]
+    return q[:2] + pb[sector_reduce(cb, d, fp.center, sectors, d_i)] @ rot.T
+
+
+def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, d_i: float, xi: float,
+                sectors: int, G: np.ndarray, h: np.ndarray, base_col: int = 0, max_gap: float = 0.0,
+                pieces: int = 1, reduce: bool = True) -> tuple[Inequality, float]:
+    """Velocity-damper rows (module docstring) for the world points ``points_w`` (k, 2) at the base pose q[:3].
+
+    Points within d_i + max_gap are first :func:`densify`-ed (in their order). Writes up to ``sectors`` rows into
+    ``G`` (columns base_col..base_col + 2 are xdot, ydot, yawdot; the other columns are never written and must be
+    zero) and ``h``; returns (the rows as views, the smallest signed distance seen [m], inf without points).
+    With ``reduce`` False the points are taken as already reduced (:func:`sector_points`): one row per point within
+    d_i, the first ``sectors`` of them.
+    """
+    pb, d, cb, rot, d_min = _scan_in_base(q, points_w, fp, d_i, max_gap, pieces)
+    if pb is None or d_min >= d_i:
         return Inequality(G[:0], h[:0]), d_min
-    keep = np.flatnonzero(near)[sector_reduce(cb[near], d[near], np.asarray(fp.center), sectors)]
-    k = keep.shape[0]
-    d, cb = d[keep], cb[keep]
-    if fp.kind == "rectangle" and d.min() > 1e-9:  # all outside: n = (c - p) / d
-        nb = (cb - pb[keep]) / d[:, None]
+    if reduce:
+        keep = sector_reduce(cb, d, fp.center, sectors, d_i)
+    elif d.shape[0] <= sectors and d.max() < d_i:  # already reduced, every point in range: all of them
+        keep = None
     else:
-        d, cb, nb = footprint_distance(pb[keep], fp)
-    nwx = c * nb[:, 0] - s * nb[:, 1]
-    nwy = s * nb[:, 0] + c * nb[:, 1]
-    rx = c * cb[:, 0] - s * cb[:, 1]
-    ry = s * cb[:, 0] + c * cb[:, 1]
+        keep = np.flatnonzero(d < d_i)[:sectors]
+    if keep is not None:
+        d, cb, pb = d[keep], cb[keep], pb[keep]
+    k = d.shape[0]
+    if fp.kind == "rectangle" and d_min > 1e-9:  # all outside: n = (c - p) / d
+        nb = cb - pb
+        nb /= d[:, None]
+    else:
+        d, cb, nb = footprint_distance(pb, fp)
+    # G = -n_w^T J_c = [-n_w, -(r_w x n_w)]: n_w = R n_b, and the 2-D cross product is the same in base_link axes
     Gk = G[:k]
-    Gk[:] = 0.0
-    Gk[:, base_col] = -nwx
-    Gk[:, base_col + 1] = -nwy
-    Gk[:, base_col + 2] = -(nwy * rx - nwx * ry)
-    h[:k] = xi * (d - d_s) / (d_i - d_s)
-    return Inequality(Gk, h[:k]), d_min
+    np.matmul(nb, -rot.T, out=Gk[:, base_col:base_col + 2])
+    Gk[:, base_col + 2] = nb[:, 0] * cb[:, 1] - nb[:, 1] * cb[:, 0]
+    hk = h[:k]
+    np.subtract(d, d_s, out=hk)
+    hk *= xi / (d_i - d_s)
+    return Inequality(Gk, hk), d_min
 
 
 class PointMemory:
@@ -226,12 +264,14 @@ class BaseObstacleDamper:
     (approach speed allowed at d_i), ``sectors`` rows at most, ``memory`` scans remembered (one every
     ``memory_stride`` ticks, :class:`PointMemory`; 0 = only the current scan), ``max_gap`` [m] and ``pieces`` of
     :func:`densify` (``max_gap`` 0: the hits alone), ``extrapolate`` [m] of :func:`extrapolate_edges` (0: off;
-    the obstacle points must then be in beam order). ``d_min`` holds the smallest distance of the tick.
+    the obstacle points must then be in beam order), ``reduce`` False when the obstacle points arrive already
+    reduced to one per sector (:func:`sector_points` upstream: one row per point). ``d_min`` holds the smallest
+    distance of the tick.
     """
 
     def __init__(self, robot, cols: slice, *, d_s: float = 0.05, d_i: float = 0.3, xi: float = 0.2,
                  sectors: int = 8, memory: int = 0, memory_stride: int = 5, max_gap: float = 0.1, pieces: int = 4,
-                 extrapolate: float = 0.0, name: str = "base_obstacles"):
+                 extrapolate: float = 0.0, reduce: bool = True, name: str = "base_obstacles"):
         if (cols.start or 0) != 0:
             raise InputError(f"constraint {name}: the base is locked, base-obstacle rows have no variable")
         if not 0.0 <= d_s < d_i:
@@ -247,6 +287,7 @@ class BaseObstacleDamper:
         width = robot.scanner.beams if robot.scanner is not None else 1
         self.memory = PointMemory(memory, memory_stride, width)
         self.max_gap, self.pieces, self.extrapolate = float(max_gap), int(pieces), float(extrapolate)
+        self.reduce = bool(reduce)
 
     def reset(self) -> None:
         """Forget remembered points."""
@@ -257,5 +298,6 @@ class BaseObstacleDamper:
         if self.extrapolate > 0.0:
             pts = np.concatenate([pts, extrapolate_edges(pts, self.extrapolate, 0.02, self.max_gap)])
         ineq, self.d_min = damper_rows(ctx.q, self.memory.points(pts), self.footprint, self.d_s, self.d_i, self.xi,
-                                       self.max_rows, self._G, self._h, max_gap=self.max_gap, pieces=self.pieces)
+                                       self.max_rows, self._G, self._h, max_gap=self.max_gap, pieces=self.pieces,
+                                       reduce=self.reduce)
         return ineq

@@ -107,7 +107,8 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
         if locked:
             raise cons.error("base_obstacles", "no base-obstacle constraint with the base locked")
         ob = cons.child("base_obstacles")
-        ob.check_keys(("d_s", "d_i", "xi", "sectors", "memory", "memory_stride", "max_gap", "pieces", "extrapolate"))
+        ob.check_keys(("d_s", "d_i", "xi", "sectors", "memory", "memory_stride", "max_gap", "pieces", "extrapolate",
+                       "reduce"))
         d_s = ob.number("d_s", 0.05, min=0)
         d_i = ob.number("d_i", 0.3, min=0)
         if d_i <= d_s:
@@ -116,7 +117,8 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
                                        sectors=ob.integer("sectors", 8, min=1), memory=ob.integer("memory", 0, min=0),
                                        memory_stride=ob.integer("memory_stride", 5, min=1),
                                        max_gap=ob.number("max_gap", 0.1, min=0), pieces=ob.integer("pieces", 4, min=1),
-                                       extrapolate=ob.number("extrapolate", 0.0, min=0)))
+                                       extrapolate=ob.number("extrapolate", 0.0, min=0),
+                                       reduce=ob.boolean("reduce", True)))
     Wq = weight_matrix(node, "joint_weights", n) if "joint_weights" in node else np.eye(n)
     try:
         Wr = np.linalg.inv(Wq)

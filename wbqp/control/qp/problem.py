@@ -44,23 +44,48 @@ class QPData:
 
 
 def accumulate_cost(objectives: list, H: np.ndarray, f: np.ndarray, tmp: np.ndarray) -> None:
-    """H += sum A^T A, f -= sum A^T b over the (A, b) rows of ``objectives`` (in place; ``tmp`` is n x n)."""
+    """H += sum A^T A, f -= sum A^T b over the (A, b) rows of ``objectives`` (in place; ``tmp`` is n x n, and
+    (n,) scratch is its first row)."""
+    v = tmp[0]
     for A, b in objectives:
+        np.matmul(A.T, b, out=v)
+        f -= v
         np.matmul(A.T, A, out=tmp)
         H += tmp
-        f -= A.T @ b
 
 
 def intersect_bounds(lo: np.ndarray, hi: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
     """Intersect [lo, hi] with [lower, upper] in place, by precedence: the new interval is clipped into the current
     one, so where they do not meet it collapses onto the current interval's nearer end (the earlier constraint
-    wins). Returns True when the two did not meet somewhere (a conflict the resolver reports as degraded)."""
-    conflict = bool((lower > hi).any() or (upper < lo).any())
-    np.minimum(upper, hi, out=hi)  # min(max(upper, lo), hi) with hi >= lo
-    np.maximum(hi, lo, out=hi)
-    np.maximum(lower, lo, out=lo)  # min(max(lower, lo), hi_old): lower <= upper keeps it <= the new hi
-    np.minimum(lo, hi, out=lo)
+    wins): hi' = max(min(upper, hi), lo), lo' = min(max(lower, lo), hi'). Returns True when the two did not meet
+    somewhere (max(lower, lo) > min(upper, hi): a conflict the resolver reports as degraded)."""
+    a = np.maximum(lower, lo)
+    b = np.minimum(upper, hi)
+    conflict = bool((a > b).any())
+    np.maximum(b, lo, out=hi)
+    np.minimum(a, hi, out=lo)
     return conflict
+
+
+def whitened(qp: QPData) -> tuple[QPData, np.ndarray] | None:
+    """The same QP in whitened coordinates y = L^T x, H = L L^T (Cholesky): x = M y with M = L^-T, so
+
+        min 1/2 ||y||^2 + (M^T f)^T y   s.t.   lb <= M y <= ub,   cl <= C M y <= cu
+
+    (the bounds become rows). Its Hessian is the identity: a first-order solver's error in y is not amplified by the
+    1/lambda^2 of the damping's flat directions (only by ||M|| = 1/sqrt(min eig H) when mapped back). Returns
+    (the whitened QP, M), or None when H is not positive definite."""
+    try:
+        L = np.linalg.cholesky(qp.H)
+    except np.linalg.LinAlgError:
+        return None
+    M = np.linalg.inv(L).T
+    n = qp.n
+    inf = np.full(n, np.inf)
+    C = np.vstack([M, qp.C @ M]) if qp.C.shape[0] else M
+    cl = np.concatenate([qp.lb, qp.cl])
+    cu = np.concatenate([qp.ub, qp.cu])
+    return QPData(np.eye(n), M.T @ qp.f, -inf, inf, C, cl, cu), M
 
 
 def polish(qp: QPData, x: np.ndarray, active_tol: float = 1e-6, tol: float = 1e-9) -> np.ndarray | None:

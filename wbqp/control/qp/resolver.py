@@ -81,7 +81,9 @@ class QPResolver:
         self._cl = np.full(m, -np.inf)
         self._cu = np.full(m, np.inf)
         self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu)
+        self._k_prev = m
         self._ctx = TickContext(robot, np.zeros(robot.nq), 0.01, None)  # type: ignore[arg-type]
+        self._full = n == robot.nv
         self.last_qp: QPData | None = None
         self.last_x = np.zeros(n)
 
@@ -102,17 +104,29 @@ class QPResolver:
         robot.update(inp.q)
         ctx.q, ctx.dt, ctx.inp = inp.q, inp.dt, inp
         H, f = self._H, self._f
-        H[:] = self.reg
-        f[:] = 0.0
         objs = [t.objective(ctx) for t in self.levels[0]]
-        accumulate_cost(objs, H, f, self._tmp)
+        if len(objs) == 1:  # H = A^T A + reg, f = -A^T b, written in place
+            A, b = objs[0]
+            np.matmul(A.T, A, out=H)
+            H += self.reg
+            np.matmul(A.T, b, out=f)
+            np.negative(f, out=f)
+        else:
+            np.copyto(H, self.reg)
+            f.fill(0.0)
+            accumulate_cost(objs, H, f, self._tmp)
         lb, ub = self._lb, self._ub
-        lb[:] = -np.inf
-        ub[:] = np.inf
         conflict = False
-        for bc in self.bounds:
-            lo, hi = bc.bounds(ctx)
-            conflict |= intersect_bounds(lb, ub, lo, hi)
+        if self.bounds:
+            lo, hi = self.bounds[0].bounds(ctx)  # the first bound as it is, the others by precedence
+            np.copyto(lb, lo)
+            np.copyto(ub, hi)
+            for bc in self.bounds[1:]:
+                lo, hi = bc.bounds(ctx)
+                conflict |= intersect_bounds(lb, ub, lo, hi)
+        else:
+            lb.fill(-np.inf)
+            ub.fill(np.inf)
         k = 0
         C, cu = self._C, self._cu
         for rc in self.rows:
@@ -121,23 +135,25 @@ class QPResolver:
             C[k:k + r] = G
             cu[k:k + r] = h
             k += r
-        C[k:] = 0.0
-        cu[k:] = np.inf
+        if k < self._k_prev:  # rows beyond the real ones: 0 x <= inf (cleared only where last tick wrote)
+            C[k:self._k_prev] = 0.0
+            cu[k:self._k_prev] = np.inf
+        self._k_prev = k
         return self._qp, objs, conflict, k
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
         qp, objs, conflict, k = self.build(inp)
         self.last_qp = qp
-        reasons: list[str] = []
         info: dict[str, float] = {"rows": float(k)}
         x, ok = self.backend.solve(qp)
         hard = qp
+        reasons = ""
         if not ok:
             x, s, ok = self._solve_with_slack(qp, k)
             if not ok:
                 return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED, "qp infeasible, slack fallback failed", info)
             info["slack"] = float(s.max(initial=0.0))
-            reasons.append(f"constraints relaxed by slack {info['slack']:.3g}")
+            reasons = f"constraints relaxed by slack {info['slack']:.3g}"
             hard = QPData(qp.H, qp.f, qp.lb, qp.ub, qp.C, qp.cl, qp.cu.copy())
             hard.cu[:k] += s + 1e-9
         if len(self.levels) > 1:
@@ -149,33 +165,36 @@ class QPResolver:
                 lower.append((np.vstack([A for A, _ in lobjs]), np.concatenate([b for _, b in lobjs])))
             x, failed = solve_lower_levels(x, first, lower, self.reg, hard, self.backend)
             if failed:
-                reasons.append(f"{failed} lower level(s) failed, higher solution kept")
-        if not np.all(np.isfinite(x)):
+                reasons = _join(reasons, f"{failed} lower level(s) failed, higher solution kept")
+        if not math.isfinite(float(x.sum())):
             return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED, "non-finite QP solution", info)
         if conflict:
-            reasons.append("limits conflict (joint outside its limits or acceleration limit)")
+            reasons = _join(reasons, "limits conflict (joint outside its limits or acceleration limit)")
         np.clip(x, hard.lb, hard.ub, out=x)  # the lower levels' 1e-9 margins never leave a bound
         active = self._active(hard, x, k)
         if active:
-            reasons.append(f"{active} active")
-        qd = np.zeros(self.robot.nv)
-        qd[self.cols] = x
+            reasons = _join(reasons, f"{active} active")
+        if self._full:
+            qd = x.copy()
+        else:
+            qd = np.zeros(self.robot.nv)
+            qd[self.cols] = x
         self.last_x[:] = x
-        d_min = min((getattr(r, "d_min", math.inf) for r in self.rows), default=math.inf)
-        if math.isfinite(d_min):
-            info["d_obs"] = d_min
-        status = Status.DEGRADED if reasons else Status.OK
-        return ResolverOutput(qd, status, "; ".join(reasons), info)
+        for r in self.rows:
+            d_min = getattr(r, "d_min", math.inf)
+            if math.isfinite(d_min):
+                info["d_obs"] = min(d_min, info.get("d_obs", math.inf))
+        return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
 
     # ------------------------------------------------------------------------------------------- helpers
     def _active(self, qp: QPData, x: np.ndarray, k: int) -> str:
+        """"bound", "row", "bound and row" or "" (a bound or one of the k real rows within ``active_tol``)."""
         tol = self.active_tol
-        names = []
-        if (x - qp.lb <= tol).any() or (qp.ub - x <= tol).any():
-            names.append("bound")
-        if k and (qp.C[:k] @ x >= qp.cu[:k] - tol).any():
-            names.append("row")
-        return " and ".join(names)
+        bound = float(np.subtract(x, qp.lb).min()) <= tol or float(np.subtract(qp.ub, x).min()) <= tol
+        row = k > 0 and float(np.subtract(qp.cu[:k], qp.C[:k] @ x).min()) <= tol
+        if bound and row:
+            return "bound and row"
+        return "bound" if bound else ("row" if row else "")
 
     def _solve_with_slack(self, qp: QPData, k: int) -> tuple[np.ndarray, np.ndarray, bool]:
         """Fallback 2 in two well-conditioned steps: the smallest relaxation s >= 0 of the rows,
@@ -198,3 +217,8 @@ class QPResolver:
         relaxed.cu[:k] += s + 1e-9
         x, ok = self.backend.solve(relaxed)
         return x, s, ok
+
+
+def _join(reasons: str, more: str) -> str:
+    """The status reasons so far with one more ("; "-separated)."""
+    return f"{reasons}; {more}" if reasons else more
