@@ -25,7 +25,7 @@ primitives:
     goals:                    # objects 0.12-0.14 m above their support (SPEC 7 gives none: wbqp's choice)
       - [0.85, 0.10, 0.74]    # 1 counter, within reach
       - [1.00, -0.25, 0.74]   # 2 counter, far side: the base must approach the counter
-      - [0.10, 0.98, 1.00]    # 3 on top of the shelf to the left: base motion along +y
+      - [0.10, 0.98, 1.05]    # 3 on top of the shelf to the left (0.15 m above it: the forearm clears its edge)
       - [0.20, -0.85, 0.52]   # 4 coffee table to the right, low, past the chair leg
       - [0.65, 0.65, 0.50]    # 5 on the bin
       - [0.77, 0.35, 0.74]    # 6 counter, near corner

@@ -28,12 +28,12 @@ primitives:
     then:
       # part 2: inverted parabola to the high table, the arc rising 0.15 m above the chord (bulge -0.15 in z,
       # inverted), 6 s demo to goal 1
-      demo: {shape: inverted_parabola, end: [0.35, 0.95, 0.83], bulge: [0.0, 0.0, -0.15], duration: 6.0,
+      demo: {shape: inverted_parabola, end: [0.35, 0.95, 0.88], bulge: [0.0, 0.0, -0.15], duration: 6.0,
              dt: 0.01, shake: 0.001, seed: 32}
-    goals:                # place positions on the high table (SPEC 7 gives none: wbqp's choice)
-      - [0.35, 0.95, 0.83]
-      - [0.20, 1.00, 0.83]
-      - [0.50, 0.92, 0.83]
+    goals:                # place positions above the high table (SPEC 7 gives none: wbqp's choice)
+      - [0.35, 0.95, 0.88]   # 10 cm above the top: neither controller avoids obstacles with the arm, so the
+      - [0.20, 1.00, 0.88]   # references keep the arm's links clear of the table (at 5 cm the upper arm
+      - [0.50, 0.92, 0.88]   # touched the top in 1 of 13 trials)
 executor: {type: path_follower, k_ff: 60, k_fb: 10, speed_cap: 0.05, waypoint_tolerance: 0.005, goal_tolerance: 0.001}
 run:
   max_time: 50.0
