@@ -67,15 +67,20 @@ def test_active_set_backends_agree_with_direct_path(level_one_problems, solver):
     assert errors.max() <= 1e-6, f"{solver}: max |x - x_daqp| = {errors.max():.2e}"
 
 
+#: States (of 1000) on which a first-order backend must agree with the direct path to 1e-6 (measured: OSQP 1000,
+#: ProxQP 995: on 5 it flags the feasible problem primal infeasible in both forms, and its closest-feasible retry
+#: returns a feasible but suboptimal point that the active-set polish cannot repair; docs/qp.md).
+FIRST_ORDER_AGREEING = {"osqp": 1000, "proxqp": 990}
+
+
 @pytest.mark.parametrize("solver", FIRST_ORDER)
-def test_first_order_backends_mostly_agree(level_one_problems, solver):
-    """OSQP and ProxQP with the tight settings of QPSOLVERS_SETTINGS agree to 1e-6 on most states; on the rest
-    they stop in the flat directions of the damping (curvature lambda^2 = 1e-6) or, ProxQP, flag a feasible
-    problem infeasible and return a feasible but suboptimal point from its closest-feasible retry (docs/qp.md)."""
+def test_first_order_backends_agree(level_one_problems, solver):
+    """OSQP and ProxQP solve the whitened QP (identity Hessian, :func:`~wbqp.control.qp.problem.whitened`) with the
+    settings of QPSOLVERS_SETTINGS, then the active-set polish: OSQP agrees to 1e-6 on every state; ProxQP on all but
+    its false infeasibility reports."""
     errors, _ = _agreement(level_one_problems, solver)
-    frac = float(np.mean(errors <= 1e-6))
-    assert errors.size >= 990
-    assert frac >= 0.95, f"{solver}: {frac:.1%} of the states within 1e-6"
+    agreeing = int(np.count_nonzero(errors <= 1e-6))
+    assert agreeing >= FIRST_ORDER_AGREEING.get(solver, 1000), f"{solver}: {agreeing} / 1000 states within 1e-6"
 
 
 @pytest.mark.parametrize("solver", EXACT)

@@ -1,8 +1,9 @@
 """QP backends: DAQP called directly (the default, fast path) and every installed qpsolvers solver.
 
-A backend solves a :class:`~wbqp.control.qp.problem.QPData` and returns (x, ok). Tolerances are set so that all
-agree to 1e-6 on the resolver's problems (tests/qp): ProxQP with its duality-gap check on, OSQP with tight eps and
-polishing, DAQP and quadprog (active-set, exact up to round-off) with their defaults tightened.
+A backend solves a :class:`~wbqp.control.qp.problem.QPData` and returns (x, ok). DAQP and quadprog (active-set,
+exact up to round-off) run with tightened defaults; the first-order solvers (OSQP, ProxQP...) solve the whitened
+QP (identity Hessian, :func:`~wbqp.control.qp.problem.whitened`) with tight tolerances, then the QP as it is if that
+fails, and their result goes through the active-set polish (agreement measured in tests/qp, docs/qp.md).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
-from wbqp.control.qp.problem import QPData, polish
+from wbqp.control.qp.problem import QPData, polish, whitened
 from wbqp.errors import InputError
 
 #: DAQP's "infinite" bound (it treats |b| >= 1e30 as no bound).
@@ -134,6 +135,32 @@ class QpsolversBackend:
         """No state."""
 
     def solve(self, qp: QPData) -> tuple[np.ndarray, bool]:
+        """First-order solvers (:data:`POLISHED`) try the whitened QP first (:func:`whitened`: identity Hessian,
+        x = M y), then the QP as it is (then its retry settings); every result is polished on the original QP."""
+        forms: list[tuple[QPData, np.ndarray | None]] = []
+        if self.solver in POLISHED:
+            w = whitened(qp)
+            if w is not None:
+                forms.append(w)
+        forms.append((qp, None))
+        x = None
+        for form, M in forms:
+            x = self._solve_form(form)
+            if x is not None:
+                if M is not None:
+                    x = M @ x
+                break
+        if x is None:
+            return np.zeros(qp.n), False
+        if self.solver in POLISHED:
+            xp = polish(qp, x)
+            if xp is not None:
+                x = xp
+        return x, True
+
+    def _solve_form(self, qp: QPData) -> np.ndarray | None:
+        """One QP through qpsolvers (two-sided rows as G x <= h, partial bounds as rows), with the retry settings
+        when the first attempt fails; None on failure."""
         up = np.isfinite(qp.cu)
         lo = np.isfinite(qp.cl)
         G = np.vstack([qp.C[up], -qp.C[lo]]) if qp.C.shape[0] else None
@@ -156,13 +183,7 @@ class QpsolversBackend:
         x = self._attempt(qp, G, h, lb, ub, self.settings)
         if x is None and self.retry is not None:
             x = self._attempt(qp, G, h, lb, ub, {**self.settings, **self.retry})
-        if x is None:
-            return np.zeros(qp.n), False
-        if self.solver in POLISHED:
-            xp = polish(qp, x)
-            if xp is not None:
-                x = xp
-        return x, True
+        return x
 
     def _attempt(self, qp: QPData, G, h, lb, ub, settings: dict) -> np.ndarray | None:
         with warnings.catch_warnings(), _quiet_stdout(self.solver == "osqp"):  # failures are reported via ok
