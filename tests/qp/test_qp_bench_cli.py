@@ -27,3 +27,10 @@ def test_bench_writes_json(tmp_path, capfd):
 def test_bench_rejects_bad_steps(capsys):
     assert main(["bench", "--steps", "3"]) == 2
     assert "wbqp: error: --steps" in capsys.readouterr().err
+
+
+def test_bench_breakdown(capfd):
+    assert main(["bench", "--robot", "youbot", "--steps", "20", "--breakdown"]) == 0
+    printed = capfd.readouterr().out
+    for phase in ("kinematics", "tasks", "bounds", "obstacle_rows", "solve", "post", "tick", "scan_reduction"):
+        assert phase in printed

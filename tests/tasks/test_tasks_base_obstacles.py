@@ -14,6 +14,7 @@ from wbqp.tasks.base_obstacle_damper import (
     densify,
     extrapolate_edges,
     footprint_distance,
+    sector_points,
     sector_reduce,
 )
 
@@ -97,3 +98,35 @@ def test_densify_extrapolate_memory():
     c = mem.points(np.array([[3.0, 3.0]]))
     assert a.shape[0] == 2 and b.shape[0] == 3 and c.shape[0] == 3  # the oldest scan is dropped
     assert not np.any(np.all(c == 1.0, axis=1))
+
+
+def _sort_by_sector(points, center, sectors):
+    """The reference reduction: per sector (by bearing from ``center``), the index of the smallest distance."""
+    ang = np.arctan2(points[:, 1] - center[1], points[:, 0] - center[0])
+    return np.minimum(((ang + math.pi) * sectors / (2 * math.pi)).astype(int), sectors - 1)
+
+
+@pytest.mark.parametrize("fp", [RECT, CIRC], ids=["rectangle", "circle"])
+def test_reduced_points_give_the_same_rows(fp):
+    """sector_points then damper_rows(reduce=False) gives the rows of damper_rows on the whole scan, and the
+    vectorised sector_reduce keeps the closest point of each sector (brute force per sector)."""
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        q = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-math.pi, math.pi)]
+        ang = np.sort(rng.uniform(-math.pi, math.pi, 300))
+        rad = rng.uniform(0.3, 1.2, 300)
+        pts = q[:2] + np.c_[np.cos(ang), np.sin(ang)] * rad[:, None]
+        G1, h1, G2, h2 = np.zeros((8, 5)), np.zeros(8), np.zeros((8, 5)), np.zeros(8)
+        (Ga, ha), da = damper_rows(q, pts, fp, 0.05, 0.5, 0.2, 8, G1, h1)
+        red = sector_points(q, pts, fp, 0.5, 8)
+        (Gb, hb), db = damper_rows(q, red, fp, 0.05, 0.5, 0.2, 8, G2, h2, reduce=False)
+        assert red.shape[0] == Ga.shape[0] > 0
+        np.testing.assert_allclose(Gb, Ga, atol=1e-12)
+        np.testing.assert_allclose(hb, ha, atol=1e-12)
+        assert db <= da + 1e-12
+        d = rng.uniform(0, 1, 300)
+        keep = sector_reduce(pts, d, np.zeros(2), 8, limit=0.6)
+        sec = _sort_by_sector(pts, np.zeros(2), 8)
+        expect = [np.flatnonzero(sec == k)[np.argmin(d[sec == k])] for k in range(8) if np.any(sec == k)]
+        expect = [i for i in expect if d[i] < 0.6]
+        assert keep.tolist() == expect

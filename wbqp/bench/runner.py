@@ -218,16 +218,19 @@ def format_results(data: dict) -> str:
 
 
 def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
-    """Per-phase time of wbqp's default path on the benchmark problem (median microseconds over ``steps`` ticks).
+    """Per-phase time of wbqp's default path on the benchmark problem (median microseconds).
 
-    Phases, timed with ``time.perf_counter_ns`` around each step of :meth:`QPResolver.build` / ``solve`` replayed
-    one by one: ``kinematics`` (``robot.update``: FK + joint Jacobians), ``tasks`` (the level's objectives and
-    H = A^T A + reg, f = -A^T b), ``bounds`` (velocity and position limits, intersected), ``base_rows`` (base
-    velocity in base axes), ``obstacle_rows`` (the damper's 8 rows from the 8 reduced points), ``solve``
-    (DaqpDirect), and, not in the tick, ``scan_reduction`` (the scan to one point per sector, shared) and
-    ``damper_full_scan`` (the damper's rows from the whole scan, what a resolver fed the raw scan pays). ``tick``
-    is the whole ``resolver.solve`` as the benchmark times it (plus the integration)."""
+    The benchmark's loop for the ``wbqp`` method alone (the same target, scan and shared reduction each tick). On
+    even ticks ``tick`` times ``resolver.solve`` + the integration, as the benchmark does; on odd ticks the same work
+    is done phase by phase, each once, timed with ``time.perf_counter_ns``: ``kinematics`` (``robot.update``: FK +
+    joint Jacobians), ``tasks`` (the frame task's rows, H = A^T A + reg, f = -A^T b), ``bounds`` (velocity and
+    position limits, intersected), ``base_rows`` (base velocity in base axes), ``obstacle_rows`` (the damper's rows
+    from the reduced points), ``solve`` (DaqpDirect), ``post`` (clip, active-constraint status, output, integration).
+    Outside the tick: ``scan_reduction`` (the scan to one point per sector, shared by every method in the benchmark)
+    and ``damper_full_scan`` (the rows straight from the whole scan: what a resolver fed the raw scan pays)."""
+    from wbqp.control.interface import ResolverOutput, Status
     from wbqp.control.qp.config import qp_from_mapping
+    from wbqp.control.qp.problem import intersect_bounds
     from wbqp.robots import load_robot
     from wbqp.sim import RobotScanner, Scene
     from wbqp.tasks.base_obstacle_damper import damper_rows, sector_points
@@ -243,11 +246,14 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
     scan = scanner.scan(q)
     res = qp_from_mapping(CONFIG, robot)
     base_rows, damper = res.rows
+    vel, pos = res.bounds
     inp = ResolverInput(0.0, DT, q, np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3))
-    names = ("kinematics", "tasks", "bounds", "base_rows", "obstacle_rows", "solve", "tick", "scan_reduction",
+    names = ("kinematics", "tasks", "bounds", "base_rows", "obstacle_rows", "solve", "post", "tick", "scan_reduction",
              "damper_full_scan")
-    ns = np.zeros((steps, len(names)))
+    ns = np.full((steps, len(names)), np.nan)
     G, h = np.zeros((damper.max_rows, robot.nv)), np.zeros(damper.max_rows)
+    H, f, lb, ub, C, cu = res._H, res._f, res._lb, res._ub, res._C, res._cu
+    ctx = res._ctx
     clock = time.perf_counter_ns
     for k in range(steps):
         x_ref, xd_ref = target(k * DT, x0, phase)
@@ -265,39 +271,56 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
         inp.obstacle_points = sector_points(q, pw, robot.footprint, damper.d_i, damper.max_rows)
         t1 = clock()
         damper_rows(q, pw, robot.footprint, damper.d_s, damper.d_i, damper.xi, damper.max_rows, G, h)
-        row[7], row[8] = t1 - t0, clock() - t1
-        ctx = res._ctx
+        row[8], row[9] = t1 - t0, clock() - t1
+        if k % 2 == 0:
+            t0 = clock()
+            qd = res.solve(inp).qd
+            q += qd * DT
+            row[7] = clock() - t0
+            inp.qd_prev[:] = qd
+            continue
         t0 = clock()
         robot.update(q)
         ctx.q, ctx.dt, ctx.inp = q, DT, inp
         t1 = clock()
         A, b = res.levels[0][0].objective(ctx)
-        np.matmul(A.T, A, out=res._H)
-        res._H += res.reg
-        np.matmul(A.T, b, out=res._f)
+        np.matmul(A.T, A, out=H)
+        H += res.reg
+        np.matmul(A.T, b, out=f)
+        np.negative(f, out=f)
         t2 = clock()
-        for bc in res.bounds:
-            bc.bounds(ctx)
+        lo, hi = vel.bounds(ctx)
+        np.copyto(lb, lo)
+        np.copyto(ub, hi)
+        intersect_bounds(lb, ub, *pos.bounds(ctx))
         t3 = clock()
-        base_rows.inequality(ctx)
+        Gb, hb = base_rows.inequality(ctx)
+        C[:4] = Gb
+        cu[:4] = hb
         t4 = clock()
-        damper.inequality(ctx)
+        Gd, hd = damper.inequality(ctx)
+        r = 4 + hd.shape[0]
+        C[4:r] = Gd
+        cu[4:r] = hd
+        C[r:] = 0.0
+        cu[r:] = np.inf
         t5 = clock()
-        res.build(inp)
+        x, _ = res.backend.solve(res._qp)
         t6 = clock()
-        res.backend.solve(res._qp)
+        np.clip(x, lb, ub, out=x)
+        active = res._active(res._qp, x, r)
+        qd = ResolverOutput(x.copy(), Status.DEGRADED if active else Status.OK, active, {"rows": float(r)}).qd
+        q += qd * DT
         t7 = clock()
-        out = res.solve(inp)
-        q += out.qd * DT
-        t8 = clock()
-        row[:7] = t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t7 - t6, t8 - t7
-        inp.qd_prev[:] = out.qd
-    med = np.median(ns, axis=0) / 1e3
+        row[:7] = t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5, t7 - t6
+        inp.qd_prev[:] = qd
+    med = np.nanmedian(ns, axis=0) / 1e3
     return {"robot": robot.name, "steps": steps, "median_us": dict(zip(names, med.tolist()))}
 
 
 def format_breakdown(data: dict) -> str:
     """The per-phase table of :func:`run_breakdown`."""
-    lines = [f"wbqp default path, per phase ({data['robot']}, {data['steps']} ticks, median us):"]
+    lines = [(f"wbqp default path, per phase ({data['robot']}, {data['steps']} ticks, median us; phases on odd "
+              "ticks, the whole tick on even ticks):")]
     lines += [f"  {k:18s} {v:8.1f}" for k, v in data["median_us"].items()]
     return "\n".join(lines)
