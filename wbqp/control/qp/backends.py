@@ -91,11 +91,14 @@ class DaqpDirect:
             bufs = self._bufs[key] = (np.full(n + mm, DAQP_INF), np.full(n + mm, -DAQP_INF),
                                       np.zeros(n + mm, dtype=np.int32), np.zeros((mm, n)))
         bu, bl, sense, C0 = bufs
-        np.minimum(qp.ub, DAQP_INF, out=bu[:n])  # the upper limits are never -inf, the lower never +inf
-        np.maximum(qp.lb, -DAQP_INF, out=bl[:n])
-        if m:
-            np.minimum(qp.cu, DAQP_INF, out=bu[n:])
-            np.maximum(qp.cl, -DAQP_INF, out=bl[n:])
+        if m and qp.stacked is not None:  # the resolver's buffers: DAQP takes +-inf as no bound
+            bl, bu = qp.stacked
+        else:
+            np.minimum(qp.ub, DAQP_INF, out=bu[:n])  # the upper limits are never -inf, the lower never +inf
+            np.maximum(qp.lb, -DAQP_INF, out=bl[:n])
+            if m:
+                np.minimum(qp.cu, DAQP_INF, out=bu[n:])
+                np.maximum(qp.cl, -DAQP_INF, out=bl[n:])
         C = qp.C if m else C0
         model = self._models.get(key)
         if model is None:

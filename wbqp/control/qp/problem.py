@@ -13,7 +13,7 @@ the damping lambda^2 ||Wr qd||^2 (times 1/2). Wr = Wq^-1 for the WDLS's joint we
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -29,6 +29,9 @@ class QPData:
     C: np.ndarray
     cl: np.ndarray
     cu: np.ndarray
+    #: optional (lower, upper) arrays of n + m whose first n entries are lb/ub and the rest cl/cu (the resolver's
+    #: level-1 buffers are laid out so), for a backend that takes bounds and rows stacked (DAQP)
+    stacked: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def n(self) -> int:

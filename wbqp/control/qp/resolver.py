@@ -75,12 +75,11 @@ class QPResolver:
         self._H = np.zeros((n, n))
         self._f = np.zeros(n)
         self._tmp = np.zeros((n, n))
-        self._lb = np.zeros(n)
-        self._ub = np.zeros(n)
+        lower, upper = np.full(n + m, -np.inf), np.full(n + m, np.inf)  # [bounds; rows], as DAQP takes them
+        self._lb, self._cl = lower[:n], lower[n:]
+        self._ub, self._cu = upper[:n], upper[n:]
         self._C = np.zeros((m, n))
-        self._cl = np.full(m, -np.inf)
-        self._cu = np.full(m, np.inf)
-        self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu)
+        self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu, stacked=(lower, upper))
         self._k_prev = m
         self._ctx = TickContext(robot, np.zeros(robot.nq), 0.01, None)  # type: ignore[arg-type]
         self._full = n == robot.nv
