@@ -50,8 +50,11 @@ class FrameTask:
     def objective(self, ctx: TickContext) -> Objective:
         robot, inp = ctx.robot, ctx.inp
         J = robot.frame_jacobian_cached(self.fid)
-        M = robot.frame_placement_cached(self.fid)
-        v = frame_task_velocity(inp.twist, self.gain, M.translation, M.rotation, inp.x_ref, inp.R_ref, self._v)
+        v = inp.twist  # v = twist exactly without pose feedback
+        if self.gain != 0.0:
+            M = robot.frame_placement_cached(self.fid)
+            v = frame_task_velocity(inp.twist, self.gain, M.translation, M.rotation, inp.x_ref, inp.R_ref, self._v)
         np.matmul(self.W, J[:, self.cols], out=self._A)
         np.matmul(self.W, v, out=self._b)
         return Objective(self._A, self._b)
+

@@ -169,7 +169,8 @@ class QPResolver:
             return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED, "non-finite QP solution", info)
         if conflict:
             reasons = _join(reasons, "limits conflict (joint outside its limits or acceleration limit)")
-        np.clip(x, hard.lb, hard.ub, out=x)  # the lower levels' 1e-9 margins never leave a bound
+        np.maximum(x, hard.lb, out=x)  # clipped into the bounds: the lower levels' 1e-9 margins never leave a bound
+        np.minimum(x, hard.ub, out=x)
         active = self._active(hard, x, k)
         if active:
             reasons = _join(reasons, f"{active} active")
