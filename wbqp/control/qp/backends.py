@@ -57,6 +57,11 @@ QPSOLVERS_RETRY: dict[str, dict] = {"proxqp": {"primal_infeasibility_solving": T
 POLISHED = ("osqp", "proxqp", "scs", "clarabel", "piqp", "ecos", "cvxopt")
 
 
+#: Solvers whose reported status is checked as well (qpsolvers' ``found``): ProxQP returns its last iterate with
+#: PROXQP_PRIMAL_INFEASIBLE, which can be feasible but far from the optimum.
+STATUS_CHECKED = ("proxqp",)
+
+
 class Backend(Protocol):
     name: str
 
@@ -193,6 +198,8 @@ class QpsolversBackend:
             warnings.simplefilter("ignore")
             sol = self._solve_problem(self._Problem(qp.H, qp.f, G, h, lb=lb, ub=ub), solver=self.solver, **settings)
         x = sol.x
+        if self.solver in STATUS_CHECKED and not sol.found:  # ProxQP returns an iterate with "primal infeasible"
+            return None
         if x is None or not np.all(np.isfinite(x)) or qp.max_violation(x) > self.feasibility_tol:
             return None
         return np.asarray(x, dtype=float)
