@@ -65,3 +65,23 @@ def test_non_finite_input_is_stopped(robots):
     out, _ = safe_solve(res, _inp(robot, q, [np.nan, 0, 0, 0, 0, 0], []))
     assert out.status == Status.STOPPED
     assert np.all(out.qd == 0.0)
+
+
+def test_slack_relaxes_obstacle_rows_never_the_velocity_limits(robots, tmp_path):
+    """A base inside the safety distance whose dampers (a stiff xi = 1 m/s) ask to back away faster than the base
+    can go: the fallback relaxes the dampers only; the base velocity limits (rows in base axes) stay hard."""
+    robot = robots["hsr"]
+    cfg = tmp_path / "qp_stiff.yaml"
+    cfg.write_text(default_config_path("hsr").read_text().replace("xi: 0.15 ", "xi: 1.0 "))
+    res = load_qp(cfg, robot)
+    q = robot.neutral()
+    q[2] = 0.7  # rotated base: the limits are rows on the world-axis velocity
+    c, s = np.cos(q[2]), np.sin(q[2])
+    r = robot.footprint.radius - 0.15  # 15 cm inside the footprint
+    local = np.c_[np.full(5, r), np.linspace(-0.04, 0.04, 5)]
+    pts = local @ np.array([[c, s], [-s, c]])
+    out, _ = safe_solve(res, _inp(robot, q, [0.2 * c, 0.2 * s, 0, 0, 0, 0], pts))
+    assert out.status == Status.DEGRADED and "slack" in out.reason
+    assert _within_velocity_limits(robot, q, out.qd)
+    vb = base_twist_in_base_axes(q, out.qd)
+    assert vb[0] < -0.9 * robot.v_max[0]  # backs away at (nearly) full speed

@@ -266,8 +266,11 @@ class BaseObstacleDamper:
     :func:`densify` (``max_gap`` 0: the hits alone), ``extrapolate`` [m] of :func:`extrapolate_edges` (0: off;
     the obstacle points must then be in beam order), ``reduce`` False when the obstacle points arrive already
     reduced to one per sector (:func:`sector_points` upstream: one row per point). ``d_min`` holds the smallest
-    distance of the tick.
+    distance of the tick. Its rows are ``relaxable``: when they cannot all be met (the base starts inside d_s, rows
+    pushing from both sides) the resolver's fallback relaxes them by the smallest slack; limit rows never are.
     """
+
+    relaxable = True
 
     def __init__(self, robot, cols: slice, *, d_s: float = 0.05, d_i: float = 0.3, xi: float = 0.2,
                  sectors: int = 8, memory: int = 0, memory_stride: int = 5, max_gap: float = 0.1, pieces: int = 4,

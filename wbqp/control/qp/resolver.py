@@ -79,6 +79,7 @@ class QPResolver:
         self._lb, self._cl = lower[:n], lower[n:]
         self._ub, self._cu = upper[:n], upper[n:]
         self._C = np.zeros((m, n))
+        self._soft = np.zeros(m, bool)  # rows the infeasibility fallback may relax (obstacle dampers only)
         self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu, stacked=(lower, upper))
         self._k_prev = m
         self._ctx = TickContext(robot, np.zeros(robot.nq), 0.01, None)  # type: ignore[arg-type]
@@ -133,6 +134,7 @@ class QPResolver:
             r = h.shape[0]
             C[k:k + r] = G
             cu[k:k + r] = h
+            self._soft[k:k + r] = getattr(rc, "relaxable", False)
             k += r
         if k < self._k_prev:  # rows beyond the real ones: 0 x <= inf (cleared only where last tick wrote)
             C[k:self._k_prev] = 0.0
@@ -197,8 +199,10 @@ class QPResolver:
         return "bound" if bound else ("row" if row else "")
 
     def _solve_with_slack(self, qp: QPData, k: int) -> tuple[np.ndarray, np.ndarray, bool]:
-        """Fallback 2 in two well-conditioned steps: the smallest relaxation s >= 0 of the rows,
-        min 1/2 (||s||^2 + eps ||x||^2) s.t. bounds and C x - s <= cu (always feasible: the bounds are consistent),
+        """Fallback 2 in two well-conditioned steps: the smallest relaxation s >= 0 of the relaxable rows (the
+        obstacle dampers; velocity-limit rows stay hard, s = 0 there),
+        min 1/2 (||s||^2 + eps ||x||^2) s.t. bounds and C x - s <= cu (feasible: x = 0 meets the bounds and the
+        velocity rows),
         then level 1 itself with the rows relaxed to cu + s (+ 1e-9). A single QP with the penalty rho ||s||^2
         would mix curvatures 1e6 and lambda^2 = 1e-6 and make the active-set solvers cycle."""
         n = qp.n
@@ -206,7 +210,7 @@ class QPResolver:
         H[:n, :n] = self.slack_eps * np.eye(n)
         H[n:, n:] = np.eye(k)
         lb = np.concatenate([qp.lb, np.zeros(k)])
-        ub = np.concatenate([qp.ub, np.full(k, np.inf)])
+        ub = np.concatenate([qp.ub, np.where(self._soft[:k], np.inf, 0.0)])
         C = np.hstack([qp.C[:k], -np.eye(k)])
         phase1 = QPData(H, np.zeros(n + k), lb, ub, C, np.full(k, -np.inf), qp.cu[:k].copy())
         y, ok = self.backend.solve(phase1)
