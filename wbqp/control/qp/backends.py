@@ -144,65 +144,67 @@ class QpsolversBackend:
 
     def solve(self, qp: QPData) -> tuple[np.ndarray, bool]:
         """First-order solvers (:data:`POLISHED`) try the whitened QP first (:func:`whitened`: identity Hessian,
-        x = M y), then the QP as it is (then its retry settings); every result is polished on the original QP."""
+        x = M y), then the QP as it is, each with the normal then the retry settings. A feasible result whose active
+        set polishes into a certified optimum (:func:`~wbqp.control.qp.problem.polish`) is taken whatever the
+        solver's status; else a feasible result is taken only when the solver reports success (for the solvers of
+        :data:`STATUS_CHECKED`)."""
         forms: list[tuple[QPData, np.ndarray | None]] = []
         if self.solver in POLISHED:
             w = whitened(qp)
             if w is not None:
                 forms.append(w)
         forms.append((qp, None))
-        x = None
+        attempts = [self.settings] if self.retry is None else [self.settings, {**self.settings, **self.retry}]
         for form, M in forms:
-            x = self._solve_form(form)
-            if x is not None:
+            args = _qpsolvers_form(form)
+            for settings in attempts:
+                x, found = self._attempt(form, *args, settings)
+                if x is None:
+                    continue
                 if M is not None:
                     x = M @ x
-                break
-        if x is None:
-            return np.zeros(qp.n), False
-        if self.solver in POLISHED:
-            xp = polish(qp, x)
-            if xp is not None:
-                x = xp
-        return x, True
+                if self.solver in POLISHED:
+                    xp = polish(qp, x)
+                    if xp is not None:
+                        return xp, True
+                if found or self.solver not in STATUS_CHECKED:
+                    return x, True
+        return np.zeros(qp.n), False
 
-    def _solve_form(self, qp: QPData) -> np.ndarray | None:
-        """One QP through qpsolvers (two-sided rows as G x <= h, partial bounds as rows), with the retry settings
-        when the first attempt fails; None on failure."""
-        up = np.isfinite(qp.cu)
-        lo = np.isfinite(qp.cl)
-        G = np.vstack([qp.C[up], -qp.C[lo]]) if qp.C.shape[0] else None
-        h = np.concatenate([qp.cu[up], -qp.cl[lo]]) if qp.C.shape[0] else None
-        if G is not None and G.shape[0] == 0:
-            G = h = None
-        bl = np.isfinite(qp.lb)
-        bu = np.isfinite(qp.ub)
-        lb = ub = None
-        if np.all(bl) and np.all(bu):
-            lb, ub = qp.lb, qp.ub
-        elif np.any(bl) or np.any(bu):  # partial bounds as rows
-            eye = np.eye(qp.n)
-            rows = [eye[bu], -eye[bl]]
-            rhs = [qp.ub[bu], -qp.lb[bl]]
-            if G is not None:
-                rows.insert(0, G)
-                rhs.insert(0, h)
-            G, h = np.vstack(rows), np.concatenate(rhs)
-        x = self._attempt(qp, G, h, lb, ub, self.settings)
-        if x is None and self.retry is not None:
-            x = self._attempt(qp, G, h, lb, ub, {**self.settings, **self.retry})
-        return x
-
-    def _attempt(self, qp: QPData, G, h, lb, ub, settings: dict) -> np.ndarray | None:
+    def _attempt(self, qp: QPData, G, h, lb, ub, settings: dict) -> tuple[np.ndarray | None, bool]:
+        """(x or None when missing, non-finite or infeasible beyond ``feasibility_tol``, the solver's success)."""
         with warnings.catch_warnings(), _quiet_stdout(self.solver == "osqp"):  # failures are reported via ok
             warnings.simplefilter("ignore")
             sol = self._solve_problem(self._Problem(qp.H, qp.f, G, h, lb=lb, ub=ub), solver=self.solver, **settings)
         x = sol.x
-        if self.solver in STATUS_CHECKED and not sol.found:  # ProxQP returns an iterate with "primal infeasible"
-            return None
         if x is None or not np.all(np.isfinite(x)) or qp.max_violation(x) > self.feasibility_tol:
-            return None
-        return np.asarray(x, dtype=float)
+            return None, False
+        return np.asarray(x, dtype=float), bool(sol.found)
+
+
+def _qpsolvers_form(qp: QPData) -> tuple:
+    """(G, h, lb, ub) of qpsolvers for ``qp``: two-sided rows as G x <= h, infinite limits dropped, partial bounds
+    as rows."""
+    up = np.isfinite(qp.cu)
+    lo = np.isfinite(qp.cl)
+    G = np.vstack([qp.C[up], -qp.C[lo]]) if qp.C.shape[0] else None
+    h = np.concatenate([qp.cu[up], -qp.cl[lo]]) if qp.C.shape[0] else None
+    if G is not None and G.shape[0] == 0:
+        G = h = None
+    bl = np.isfinite(qp.lb)
+    bu = np.isfinite(qp.ub)
+    lb = ub = None
+    if np.all(bl) and np.all(bu):
+        lb, ub = qp.lb, qp.ub
+    elif np.any(bl) or np.any(bu):
+        eye = np.eye(qp.n)
+        rows = [eye[bu], -eye[bl]]
+        rhs = [qp.ub[bu], -qp.lb[bl]]
+        if G is not None:
+            rows.insert(0, G)
+            rhs.insert(0, h)
+        G, h = np.vstack(rows), np.concatenate(rhs)
+    return G, h, lb, ub
 
 
 @contextlib.contextmanager

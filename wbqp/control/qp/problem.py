@@ -96,8 +96,13 @@ def polish(qp: QPData, x: np.ndarray, active_tol: float = 1e-6, tol: float = 1e-
 
     The bounds and rows within ``active_tol`` of a limit at ``x`` are taken as active, g_i^T x = beta_i (signed so
     that g_i^T x <= beta_i is the constraint), and the KKT system [H G^T; G 0] [x; mu] = [-f; beta] is solved.
-    The result is returned if it is feasible to ``tol`` and every multiplier is >= -tol (then it is the optimum
-    of the strictly convex QP); else None.
+    While a multiplier is below -tol, the constraint with the most negative one is dropped and the system solved
+    again (the drop step of a primal active-set method; a constraint taken as active by ``active_tol`` that is not
+    active at the optimum). If that ends infeasible (dependent active rows, more than n at a vertex), the first
+    solution is kept with multipliers >= 0 from nonnegative least squares (and complementary to 1e-13: the
+    least-squares solution of dependent rows need not sit exactly on each of them). The result is returned if it is
+    feasible to ``tol``, its multipliers are >= -tol and it is stationary to 1e-12: then it is the optimum of the
+    strictly convex QP; else None.
     """
     n = qp.n
     eye = np.eye(n)
@@ -115,15 +120,41 @@ def polish(qp: QPData, x: np.ndarray, active_tol: float = 1e-6, tol: float = 1e-
                 rhs.append(sign * lim[mask])
     G = np.vstack(rows) if rows else np.zeros((0, n))
     beta = np.concatenate(rhs) if rhs else np.zeros(0)
-    m = G.shape[0]
+    active = np.ones(G.shape[0], dtype=bool)
+    first = None
+    while True:  # drop steps of a primal active-set method: at most one per active constraint
+        Ga = G[active]
+        xp, mu = _kkt(qp.H, qp.f, Ga, beta[active])
+        if first is None:
+            first = xp, mu
+        if qp.max_violation(xp) > tol:
+            break
+        if mu.shape[0] == 0 or mu.min() >= -tol:
+            return xp if _stationary(qp, xp, Ga, mu) else None
+        active[np.flatnonzero(active)[np.argmin(mu)]] = False
+    xp, mu = first  # dependent active rows (more than n at a vertex): multipliers >= 0 by nonnegative least squares
+    if G.shape[0] == 0 or qp.max_violation(xp) > tol:
+        return None
+    from scipy.optimize import nnls
+
+    mu = nnls(G.T, -(qp.H @ xp + qp.f))[0]
+    if float(np.max(mu * np.abs(beta - G @ xp))) > 1e-13:  # complementarity: a row with a multiplier sits on its limit
+        return None
+    return xp if _stationary(qp, xp, G, mu) else None
+
+
+def _kkt(H: np.ndarray, f: np.ndarray, G: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x, mu) of [H G^T; G 0] [x; mu] = [-f; beta] (least squares: G may have dependent rows)."""
+    n, m = H.shape[0], G.shape[0]
     K = np.zeros((n + m, n + m))
-    K[:n, :n] = qp.H
+    K[:n, :n] = H
     K[:n, n:] = G.T
     K[n:, :n] = G
-    sol = np.linalg.lstsq(K, np.concatenate([-qp.f, beta]), rcond=None)[0]
-    xp, mu = sol[:n], sol[n:]
-    if np.any(mu < -tol) or qp.max_violation(xp) > tol:
-        return None
-    if not np.allclose(qp.H @ xp + qp.f + G.T @ mu, 0.0, atol=1e-9):
-        return None
-    return xp
+    sol = np.linalg.lstsq(K, np.concatenate([-f, beta]), rcond=None)[0]
+    return sol[:n], sol[n:]
+
+
+def _stationary(qp: QPData, x: np.ndarray, G: np.ndarray, mu: np.ndarray, tol: float = 1e-12) -> bool:
+    """H x + f + G^T mu = 0 to ``tol``: tight, because an error e certifies a point up to e / lambda^2 away along
+    the damping's flat directions (curvature lambda^2 = 1e-6)."""
+    return bool(np.abs(qp.H @ x + qp.f + G.T @ mu).max(initial=0.0) <= tol)
