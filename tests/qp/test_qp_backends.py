@@ -67,21 +67,14 @@ def test_active_set_backends_agree_with_direct_path(level_one_problems, solver):
     assert errors.max() <= 1e-6, f"{solver}: max |x - x_daqp| = {errors.max():.2e}"
 
 
-#: States (of 1000) a first-order backend must solve; every solution it returns must agree with the direct path
-#: to 1e-6 (measured: OSQP 1000,
-#: ProxQP 998: on 2 it reports "solved" on the whitened QP at a point 0.03-0.4 outside the constraints and
-#: "primal infeasible" on the plain one, so the backend reports a failure; docs/qp.md).
-FIRST_ORDER_AGREEING = {"osqp": 1000, "proxqp": 995}
-
-
 @pytest.mark.parametrize("solver", FIRST_ORDER)
 def test_first_order_backends_agree(level_one_problems, solver):
     """OSQP and ProxQP solve the whitened QP (identity Hessian, :func:`~wbqp.control.qp.problem.whitened`) with the
-    settings of QPSOLVERS_SETTINGS, then the active-set polish: OSQP agrees to 1e-6 on every state; ProxQP on all but
-    two, where it fails (reported, never a wrong answer accepted)."""
-    errors, _ = _agreement(level_one_problems, solver)
-    assert errors.max() <= 1e-6, f"{solver}: a returned solution is {errors.max():.2e} from the direct path's"
-    assert errors.size >= FIRST_ORDER_AGREEING.get(solver, 1000), f"{solver}: {errors.size} / 1000 solved"
+    settings of QPSOLVERS_SETTINGS, and their result is certified by the active-set polish: every one of the 1000
+    states solved and within 1e-6 of the direct path."""
+    errors, same_ok = _agreement(level_one_problems, solver)
+    assert same_ok == len(level_one_problems) == errors.size
+    assert errors.max() <= 1e-6, f"{solver}: max |x - x_daqp| = {errors.max():.2e}"
 
 
 @pytest.mark.parametrize("solver", EXACT)
