@@ -3,7 +3,7 @@
 # object 1 and generalised to all six. Positions in base_link of the robot at its start pose [m].
 name: hsr_grasping
 description: >
-  HSR grasping (thesis): six objects on a table, a shelf, a coffee table and a bin, some beyond the arm's reach so
+  HSR grasping (thesis): six objects on a table, a shelf, a low cabinet and a bin, some beyond the arm's reach so
   that the base has to move among the furniture; the obstacle-aware split (baseline) against the QP.
 robot: hsr
 scene: scenes/hsr_grasping.yaml
@@ -26,7 +26,7 @@ primitives:
       - [0.85, 0.10, 0.74]    # 1 counter, within reach
       - [1.00, -0.25, 0.74]   # 2 counter, far side: the base must approach the counter
       - [0.10, 0.98, 1.05]    # 3 on top of the shelf to the left (0.15 m above it: the forearm clears its edge)
-      - [0.20, -0.85, 0.52]   # 4 coffee table to the right, low, past the chair leg
+      - [0.20, -0.85, 0.52]   # 4 low cabinet to the right, low, past the chair leg
       - [0.65, 0.65, 0.50]    # 5 on the bin
       - [0.77, 0.35, 0.74]    # 6 counter, near corner
 executor: {type: path_follower, k_ff: 60, k_fb: 10, speed_cap: 0.05, waypoint_tolerance: 0.005, goal_tolerance: 0.001}

@@ -9,9 +9,10 @@ backend: daqp-direct     # daqp-direct | qpsolvers:<daqp|proxqp|osqp|quadprog> |
 tasks:
   - type: frame          # priority 0: the end-effector twist from the executor
     priority: 0
-    # the HSR's 5-DOF arm + base give 8 dofs: position rows 1 and orientation rows 0.3 (keeps the hand's
-    # orientation loosely; 0 reproduces the thesis's position-only Wx)
-    Wx: [1.0, 1.0, 1.0, 0.3, 0.3, 0.3]
+    # position rows 1 as in the WDLS's Wx (baseline_hsr.yaml); orientation rows 0.03 where the thesis has 0: with
+    # 0 the hand's orientation drifts freely and the wrist met the low table in hsr_pick_place; with 0.3 the QP
+    # traded position for orientation at the wrist-flex limit and the hand ran 30 cm off the path (measured)
+    Wx: [1.0, 1.0, 1.0, 0.03, 0.03, 0.03]
     weight: 1.0
     gain: 0.0            # [1/s]
   - type: base_orientation   # priority 1: face the reference (the HSR's arm reaches forward)
