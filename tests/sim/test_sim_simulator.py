@@ -136,11 +136,15 @@ def test_step_allocates_nothing():
     cmd = np.array([0.1, 0.2, 0.3, 0.1, -0.1])
     s.step(cmd)
     tracemalloc.start()
-    for _ in range(20):
+    for _ in range(20):  # a first traced block: one-off caches of numpy and the generator land here
+        s.step(cmd)
+    tracemalloc.reset_peak()
+    base, _ = tracemalloc.get_traced_memory()
+    for _ in range(200):
         s.step(cmd)
     current, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    assert current < 512 and peak < 2048, (current, peak)
+    assert current - base < 512 and peak - base < 2048, (current - base, peak - base)
 
 
 def test_state_is_read_only():
