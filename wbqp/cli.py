@@ -49,6 +49,17 @@ def _jsonable(obj: Any) -> Any:
     return str(obj)
 
 
+def seed_arg(text: str) -> int:
+    """argparse type of every ``--seed``: an integer >= 0 (what numpy's generators accept)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
     """Every command takes ``--json`` for machine-readable output."""
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")

@@ -6,8 +6,7 @@ See docs/dmp.md for the API and the file formats. The names below are imported o
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from wbqp._lazy import lazy_exports
 
 _EXPORTS = {
     "CouplingTerm": "coupling",
@@ -57,14 +56,4 @@ __all__ = [
     "save_primitive",
 ]
 
-
-def __getattr__(name: str) -> Any:
-    if name not in _EXPORTS:
-        raise AttributeError(f"module 'wbqp.dmp' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"wbqp.dmp.{_EXPORTS[name]}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

@@ -17,8 +17,7 @@ Modules: :mod:`~wbqp.record.models` (YAML formats), :mod:`~wbqp.record.sources` 
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from wbqp._lazy import lazy_exports
 
 _EXPORTS = {
     "BoardModel": "models", "CameraModel": "models", "load_board": "models", "load_camera": "models",
@@ -35,8 +34,4 @@ _EXPORTS = {
 
 __all__ = list(_EXPORTS)
 
-
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(f"wbqp.record.{_EXPORTS[name]}"), name)
-    raise AttributeError(f"module 'wbqp.record' has no attribute {name!r}")
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

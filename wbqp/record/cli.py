@@ -6,7 +6,7 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_json_flag
+    from wbqp.cli import add_json_flag, seed_arg
 
     rec = subparsers.add_parser(
         "record", help="record a demonstration: ArUco board poses from a video, image folder or camera",
@@ -50,7 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     syn.add_argument("--board", required=True, metavar="BOARD.yaml")
     syn.add_argument("--extrinsic", metavar="EXT.yaml")
     syn.add_argument("-o", "--output", required=True, metavar="VIDEO")
-    syn.add_argument("--seed", type=_seed, default=0, help="seed of the noise, background and jitter (default 0)")
+    syn.add_argument("--seed", type=seed_arg, default=0, help="seed of the noise, background and jitter (default 0)")
     syn.add_argument("--codec", default=None, metavar="FOURCC", help="default: MJPG for .avi, mp4v for .mp4")
     syn.add_argument("--truth", default=None, metavar="TRUTH.yaml", help="default: VIDEO.truth.yaml")
     syn.add_argument("--noise", nargs="*", default=[], metavar="KEY=VALUE",
@@ -59,16 +59,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_json_flag(syn)
     syn.set_defaults(func=_synth)
 
-
-def _seed(text: str) -> int:
-    """A render seed: an integer >= 0 (what numpy's generators accept)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
-    return value
 
 
 def _quiet_opencv() -> None:

@@ -5,8 +5,7 @@ The names below are imported on first use, so that ``wbqp.robots.cli`` (and ``wb
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from wbqp._lazy import lazy_exports
 
 _EXPORTS = {
     "BUILTIN": "loader",
@@ -22,14 +21,4 @@ _EXPORTS = {
 __all__ = ["BUILTIN", "Footprint", "RobotDescription", "RobotModel", "ScannerSpec", "load_robot",
            "read_description", "robot_yaml_path"]
 
-
-def __getattr__(name: str) -> Any:
-    if name not in _EXPORTS:
-        raise AttributeError(f"module 'wbqp.robots' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"wbqp.robots.{_EXPORTS[name]}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

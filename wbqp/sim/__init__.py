@@ -6,8 +6,7 @@ and coal.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from wbqp._lazy import lazy_exports
 
 _EXPORTS = {
     "BASE_BAND": "distances",
@@ -35,14 +34,4 @@ __all__ = ["BASE_BAND", "TABLE_TOP_THICKNESS", "Box", "Clearance", "CollisionDis
            "FootprintClearance", "GroupDistance", "PseudoVelocity", "RobotScanner", "Scan", "Scanner", "Scene",
            "SimConfig", "Simulator", "Slip", "Table", "pose_from_transform"]
 
-
-def __getattr__(name: str) -> Any:
-    if name not in _EXPORTS:
-        raise AttributeError(f"module 'wbqp.sim' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"wbqp.sim.{_EXPORTS[name]}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from wbqp.cli import add_json_flag, emit
+from wbqp.cli import add_json_flag, emit, seed_arg
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -13,20 +13,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", required=True, help="youbot, hsr, tiago or a robot YAML path")
     p.add_argument("--q", nargs="+", type=float, required=True, metavar="Q",
                    help="full configuration q = [x, y, yaw, arm joints...]")
-    p.add_argument("--seed", type=_seed, default=0, help="seed of the scanner's noise and dropout (default 0)")
+    p.add_argument("--seed", type=seed_arg, default=0, help="seed of the scanner's noise and dropout (default 0)")
     add_json_flag(p)
     p.set_defaults(func=_scan)
 
-
-def _seed(text: str) -> int:
-    """A noise seed: an integer >= 0 (what numpy's generators accept)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
-    return value
 
 
 def _scan(args: argparse.Namespace) -> int:

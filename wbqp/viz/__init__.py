@@ -6,16 +6,11 @@ does not load numpy, meshcat or pinocchio.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from wbqp._lazy import lazy_exports
 
-_EXPORTS = {"write_html": "wbqp.viz.html", "play_live": "wbqp.viz.live", "Playback": "wbqp.viz.playback",
-            "load_playback": "wbqp.viz.playback"}
+_EXPORTS = {"write_html": "html", "play_live": "live", "Playback": "playback",
+            "load_playback": "playback"}
 
 __all__ = ["Playback", "load_playback", "play_live", "write_html"]
 
-
-def __getattr__(name: str) -> Any:
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'wbqp.viz' has no attribute {name!r}")
+__getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)
