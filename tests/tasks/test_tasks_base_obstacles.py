@@ -130,3 +130,33 @@ def test_reduced_points_give_the_same_rows(fp):
         expect = [np.flatnonzero(sec == k)[np.argmin(d[sec == k])] for k in range(8) if np.any(sec == k)]
         expect = [i for i in expect if d[i] < 0.6]
         assert keep.tolist() == expect
+
+
+@pytest.mark.parametrize("fp", [RECT, CIRC], ids=["rectangle", "circle"])
+def test_few_reduced_points_give_the_rows_of_the_equations(fp):
+    """damper_rows(reduce=False) on at most ``sectors`` points (computed in floats, or by the general code when a point
+    is inside the footprint) gives G = [-(R n)^T, n_x c_y - n_y c_x], h = xi (d - d_s)/(d_i - d_s) for the points
+    within d_i and the smallest distance of all, from footprint_distance in base_link."""
+    rng = np.random.default_rng(9)
+    d_s, d_i, xi = 0.05, 0.5, 0.2
+    for trial in range(200):
+        q = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-math.pi, math.pi)]
+        k = int(rng.integers(0, 9))
+        ang = rng.uniform(-math.pi, math.pi, k)
+        rad = rng.uniform(0.0 if trial % 10 == 0 else 0.3, 1.2, k)
+        pb = np.c_[np.cos(ang), np.sin(ang)] * rad[:, None]
+        c, s = math.cos(q[2]), math.sin(q[2])
+        R = np.array([[c, -s], [s, c]])
+        pts = q[:2] + pb @ R.T
+        base_col = 2 * (trial % 2)
+        G, h = np.zeros((8, 3 + base_col)), np.zeros(8)
+        (Gk, hk), dmin = damper_rows(q, pts, fp, d_s, d_i, xi, 8, G, h, base_col=base_col, reduce=False)
+        d, cb, nb = footprint_distance(pb, fp)
+        near = d < d_i
+        assert dmin == pytest.approx(d.min() if k else math.inf, abs=1e-12)
+        assert Gk.shape[0] == int(near.sum())
+        n, cn = nb[near], cb[near]
+        np.testing.assert_allclose(Gk[:, base_col:base_col + 2], -(n @ R.T), atol=1e-12)
+        np.testing.assert_allclose(Gk[:, base_col + 2], n[:, 0] * cn[:, 1] - n[:, 1] * cn[:, 0], atol=1e-12)
+        np.testing.assert_allclose(hk, xi * (d[near] - d_s) / (d_i - d_s), atol=1e-12)
+        assert not np.any(Gk[:, :base_col])

@@ -200,8 +200,13 @@ def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, 
     ``G`` (columns base_col..base_col + 2 are xdot, ydot, yawdot; the other columns are never written and must be
     zero) and ``h``; returns (the rows as views, the smallest signed distance seen [m], inf without points).
     With ``reduce`` False the points are taken as already reduced (:func:`sector_points`): one row per point within
-    d_i, the first ``sectors`` of them.
+    d_i, the first ``sectors`` of them; at most ``sectors`` such points (without :func:`densify`) take
+    :func:`_few_point_rows`, the same rows with fewer array operations.
     """
+    if not reduce and points_w.shape[0] <= sectors and (max_gap <= 0.0 or pieces < 2):
+        few = _few_point_rows(q, points_w, fp, d_s, d_i, xi, G, h, base_col)
+        if few is not None:
+            return few
     pb, d, cb, rot, d_min = _scan_in_base(q, points_w, fp, d_i, max_gap, pieces)
     if pb is None or d_min >= d_i:
         return Inequality(G[:0], h[:0]), d_min
@@ -227,6 +232,74 @@ def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, 
     np.subtract(d, d_s, out=hk)
     hk *= xi / (d_i - d_s)
     return Inequality(Gk, hk), d_min
+
+
+def _few_point_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, d_i: float, xi: float,
+                    G: np.ndarray, h: np.ndarray, base_col: int) -> tuple[Inequality, float] | None:
+    """The rows of :func:`damper_rows` with ``reduce`` False for a few points (the <= ``sectors`` points of
+    :func:`sector_points`), every one a row when within d_i, in floats: a loop over a few points costs less than the
+    two dozen array operations of the general code on them (the same equations, equal to round-off). Per point,
+    p_b = R(yaw)^T (p - b); rectangle (every point outside): c = clip(p_b - centre, -h, h) + centre, d = |c - p_b|,
+    n = (c - p_b) / d; circle: u = (p_b - centre) / rho, rho = max(|p_b - centre|, 1e-12), d = rho - r,
+    c = r u + centre, n = -u (:func:`footprint_distance`); G = [-n_w, -(r_w x n_w)] = [-(R n)^T, n_x c_y - n_y c_x]
+    and h = xi (d - d_s) / (d_i - d_s). None (the caller takes the general code) when a rectangle's point is within
+    1e-9 of the outline or inside it, or a distance is not a number."""
+    x0, y0, yaw = q[:3].tolist()
+    c, s = math.cos(yaw), math.sin(yaw)
+    cx, cy = float(fp.center[0]), float(fp.center[1])
+    scale = xi / (d_i - d_s)
+    ds: list[float] = []
+    rows: list[float] = []
+    hk: list[float] = []
+    hypot = math.hypot
+    if fp.kind == "circle":
+        r = fp.radius
+        for px, py in points_w.tolist():
+            px -= x0
+            py -= y0
+            bx = px * c + py * s - cx  # p_b - centre
+            by = py * c - px * s - cy
+            rho = hypot(bx, by)
+            if not rho > 1e-12:
+                if math.isnan(rho):
+                    return None
+                rho = 1e-12
+            d = rho - r
+            ds.append(d)
+            if d < d_i:
+                nx = -bx / rho
+                ny = -by / rho
+                ex = r * -nx + cx
+                ey = r * -ny + cy
+                rows += (ny * s - nx * c, -(nx * s) - ny * c, nx * ey - ny * ex)
+                hk.append((d - d_s) * scale)
+    else:
+        hx, hy = fp.size[0] / 2.0, fp.size[1] / 2.0
+        for px, py in points_w.tolist():
+            px -= x0
+            py -= y0
+            bx = px * c + py * s - cx  # p_b - centre
+            by = py * c - px * s - cy
+            ex = bx if -hx <= bx <= hx else (hx if bx > hx else -hx)  # clip (NaN gives NaN in d below)
+            ey = by if -hy <= by <= hy else (hy if by > hy else -hy)
+            nx = ex - bx
+            ny = ey - by
+            d = hypot(nx, ny)
+            if not d > 1e-9:  # on or inside the outline, or NaN: footprint_distance's cases
+                return None
+            ds.append(d)
+            if d < d_i:
+                nx /= d
+                ny /= d
+                ex += cx
+                ey += cy
+                rows += (ny * s - nx * c, -(nx * s) - ny * c, nx * ey - ny * ex)
+                hk.append((d - d_s) * scale)
+    k = len(hk)
+    if k:
+        G[:k, base_col:base_col + 3] = np.array(rows).reshape(k, 3)
+        h[:k] = hk
+    return Inequality(G[:k], h[:k]), min(ds, default=math.inf)
 
 
 class PointMemory:
