@@ -85,6 +85,8 @@ def load_run(path: str | Path) -> dict[str, Any]:
     """Read a run file: arrays by key, ``meta`` parsed to a dict. Raises :class:`ConfigError` for a file that is not
     a run file, has another version or lacks a required key."""
     p = Path(path)
+    if p.is_file() and not zipfile.is_zipfile(p):
+        raise ConfigError(p, None, "expected a run file (.npz), cannot read it: not a zip archive")
     try:
         with np.load(p, allow_pickle=False) as npz:
             data = {k: npz[k] for k in npz.files}
