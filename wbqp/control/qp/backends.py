@@ -82,14 +82,21 @@ class DaqpDirect:
         self.primal_tol = primal_tol
         self._models: dict[tuple[int, int], object] = {}
         self._bufs: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
+        #: the multipliers of the last solve ([bounds; rows]; nonzero = in DAQP's final working set)
+        self.multipliers = np.zeros(0)
 
     def reset(self) -> None:
         """Forget warm starts."""
         self._models.clear()
 
     def solve(self, qp: QPData) -> tuple[np.ndarray, bool]:
-        n, m = qp.n, qp.C.shape[0]
+        n, m = qp.f.shape[0], qp.C.shape[0]
         key = (n, m)
+        model = self._models.get(key)
+        if model is not None and m and qp.stacked is not None:  # the resolver's buffers, warm: update and solve
+            lower, upper = qp.stacked
+            model.update(H=qp.H, f=qp.f, A=qp.C, bupper=upper, blower=lower)
+            return self._result(key, model)
         bufs = self._bufs.get(key)
         if bufs is None:  # a problem without rows gets one empty row (0 x <= inf): DAQP's update needs one
             mm = max(m, 1)
@@ -105,7 +112,6 @@ class DaqpDirect:
                 np.minimum(qp.cu, DAQP_INF, out=bu[n:])
                 np.maximum(qp.cl, -DAQP_INF, out=bl[n:])
         C = qp.C if m else C0
-        model = self._models.get(key)
         if model is None:
             model = self._daqp.Model()
             model.setup(qp.H, qp.f, C, bu, bl, sense)
@@ -115,9 +121,13 @@ class DaqpDirect:
             self._models[key] = model
         else:
             model.update(H=qp.H, f=qp.f, A=C, bupper=bu, blower=bl)
-        x, _, flag, _ = model.solve()
+        return self._result(key, model)
+
+    def _result(self, key: tuple[int, int], model) -> tuple[np.ndarray, bool]:
+        x, _, flag, info = model.solve()
         if flag < 0:  # a failed solve can leave a bad working set: start the next one cold
             del self._models[key]
+        self.multipliers = info["lam"]
         return x, flag >= 0
 
 

@@ -22,10 +22,15 @@ import math
 import numpy as np
 
 from wbqp.control.interface import ResolverInput, ResolverOutput, Status
+from wbqp.control.qp.backends import DaqpDirect
 from wbqp.control.qp.hierarchy import solve_lower_levels
 from wbqp.control.qp.problem import QPData, accumulate_cost, intersect_bounds
 from wbqp.errors import InputError
 from wbqp.tasks.base import TickContext, variable_columns
+from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper, damper_rows
+from wbqp.tasks.frame_task import FrameTask, frame_task_velocity
+from wbqp.tasks.joint_position_limit import JointPositionLimit
+from wbqp.tasks.velocity_limit import BaseVelocityLimit, JointVelocityLimit, base_velocity_rows
 
 
 class QPResolver:
@@ -50,8 +55,6 @@ class QPResolver:
     def __init__(self, robot, tasks: list, bounds: list, rows: list, *, damping: float = 1e-3,
                  Wr: np.ndarray | None = None, base_locked: bool = False, backend=None,
                  slack_eps: float = 1e-6, active_tol: float = 1e-7, name: str = "qp"):
-        from wbqp.control.qp.backends import DaqpDirect
-
         self.robot, self.name = robot, name
         self.base_locked = base_locked or robot.base_locked
         self.cols = variable_columns(robot.nv, self.base_locked)
@@ -75,10 +78,19 @@ class QPResolver:
         self._H = np.zeros((n, n))
         self._f = np.zeros(n)
         self._tmp = np.zeros((n, n))
-        lower, upper = np.full(n + m, -np.inf), np.full(n + m, np.inf)  # [bounds; rows], as DAQP takes them
+        # [bounds; rows] as DAQP takes them: lower = [lb; cl], upper = [ub; cu]; upper is the tail of
+        # limits = [-lb; ub; cu] and C the tail of M = [-I; I; C], so that limits - M x holds every slack at once
+        # (x - lb, ub - x, cu - C x: the active-constraint test of the direct path)
+        lower = np.full(n + m, -np.inf)
+        self._limits = np.full(2 * n + m, np.inf)
+        upper = self._limits[n:]
         self._lb, self._cl = lower[:n], lower[n:]
         self._ub, self._cu = upper[:n], upper[n:]
-        self._C = np.zeros((m, n))
+        self._M = np.zeros((2 * n + m, n))
+        self._M[:n] = -np.eye(n)
+        self._M[n:2 * n] = np.eye(n)
+        self._C = self._M[2 * n:]
+        self._slacks = np.zeros(2 * n + m)
         self._soft = np.zeros(m, bool)  # rows the infeasibility fallback may relax (obstacle dampers only)
         self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu, stacked=(lower, upper))
         self._k_prev = m
@@ -86,6 +98,7 @@ class QPResolver:
         self._full = n == robot.nv
         self.last_qp: QPData | None = None
         self.last_x = np.zeros(n)
+        self._direct = self._direct_parts()
 
     def reset(self, q0: np.ndarray) -> None:
         """Forget the backend's warm start."""
@@ -143,10 +156,16 @@ class QPResolver:
         return self._qp, objs, conflict, k
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
+        if self._direct is not None and type(self.backend) is DaqpDirect:
+            return self._solve_direct(inp)
         qp, objs, conflict, k = self.build(inp)
+        x, ok = self.backend.solve(qp)
+        return self._finish(qp, objs, conflict, k, x, ok)
+
+    def _finish(self, qp: QPData, objs: list, conflict: bool, k: int, x: np.ndarray, ok: bool) -> ResolverOutput:
+        """Everything after the level-1 solve (x, ok): the fallbacks, the lower levels, the clip, the status."""
         self.last_qp = qp
         info: dict[str, float] = {"rows": float(k)}
-        x, ok = self.backend.solve(qp)
         hard = qp
         reasons = ""
         if not ok:
@@ -170,7 +189,7 @@ class QPResolver:
         if not math.isfinite(float(x.sum())):
             return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED, "non-finite QP solution", info)
         if conflict:
-            reasons = _join(reasons, "limits conflict (joint outside its limits or acceleration limit)")
+            reasons = _join(reasons, _CONFLICT)
         np.maximum(x, hard.lb, out=x)  # clipped into the bounds: the lower levels' 1e-9 margins never leave a bound
         np.minimum(x, hard.ub, out=x)
         active = self._active(hard, x, k)
@@ -186,6 +205,140 @@ class QPResolver:
             d_min = getattr(r, "d_min", math.inf)
             if math.isfinite(d_min):
                 info["d_obs"] = min(d_min, info.get("d_obs", math.inf))
+        return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
+
+    # ---------------------------------------------------------------------------------------- direct path
+    def _direct_parts(self) -> dict | None:
+        """What :meth:`_solve_direct` needs, or None when the configuration is not its case: one priority level
+        holding one frame task, the rows (if any) the base velocity limits then the base-obstacle dampers."""
+        if len(self.tasks) != 1 or type(self.tasks[0]) is not FrameTask:
+            return None
+        rows = list(self.rows)
+        base = rows.pop(0) if rows and type(rows[0]) is BaseVelocityLimit else None
+        damper = rows.pop(0) if rows and type(rows[0]) is BaseObstacleDamper else None
+        if rows:
+            return None
+        fused = None
+        if [type(b) for b in self.bounds] == [JointVelocityLimit, JointPositionLimit]:
+            vel, pos = self.bounds
+            lo, hi = vel.bounds(self._ctx)  # constant
+            limits = np.stack([pos.q_min, pos.q_max])
+            both = np.zeros_like(limits)
+            fused = (lo, hi, pos, limits, both, both[0], both[1], np.zeros(self.n, bool))
+        task = self.tasks[0]
+        W = task.W
+        diag = bool(np.all(W == np.diag(np.diagonal(W))))
+        A = np.zeros((W.shape[0], self.n))
+        r0 = 4 if base is not None else 0
+        self._soft[:r0] = False
+        self._soft[r0:] = True
+        return {"task": task, "diag": diag, "w": np.diagonal(W)[:, None].copy(), "w_neg": -np.diagonal(W),
+                "W_neg": -W, "A": A, "AT": A.T, "b_neg": np.zeros(W.shape[0]), "base": base, "damper": damper,
+                "r0": r0, "C_base": memoryview(self._C[:r0]), "cu_base": memoryview(self._cu[:r0]),
+                "C_obs": self._C[r0:], "cu_obs": self._cu[r0:], "bounds": fused}
+
+    def _solve_direct(self, inp: ResolverInput) -> ResolverOutput:
+        """:meth:`build` + solve + :meth:`_finish` for the configurations of :meth:`_direct_parts` in fewer array
+        operations and Python calls, with the same results (the same QP in the same buffers; the general code
+        takes over for a failed solve):
+
+        - the frame task's rows and cost in one pass: A = W J (W diagonal: w_i J_i), H = A^T A + lambda^2 Wr^T Wr,
+          f = A^T (-W v) (= -A^T b exactly);
+        - the base velocity rows and the damper rows written straight into the row buffer (a damper without scan
+          memory or extrapolation: :func:`~wbqp.tasks.base_obstacle_damper.damper_rows` on the tick's points);
+        - the active-constraint status first from DAQP's working set (a constraint with a nonzero multiplier sits on
+          its limit), the tolerance test of :meth:`_active` only for the kind (bound, row) not found there."""
+        p = self._direct
+        robot, ctx, q = self.robot, self._ctx, inp.q
+        robot.update(q)
+        ctx.q, ctx.dt, ctx.inp = q, inp.dt, inp
+        task = p["task"]
+        J = robot.frame_jacobian_cached(task.fid)
+        if not self._full:
+            J = J[:, self.cols]
+        v = inp.twist
+        if task.gain != 0.0:
+            M = robot.frame_placement_cached(task.fid)
+            v = frame_task_velocity(inp.twist, task.gain, M.translation, M.rotation, inp.x_ref, inp.R_ref, task._v)
+        A, AT, b_neg, H, f = p["A"], p["AT"], p["b_neg"], self._H, self._f
+        if p["diag"]:
+            np.multiply(p["w"], J, out=A)
+            np.multiply(p["w_neg"], v, out=b_neg)
+        else:
+            np.matmul(task.W, J, out=A)
+            np.matmul(p["W_neg"], v, out=b_neg)
+        np.matmul(AT, A, out=H)
+        H += self.reg
+        np.matmul(AT, b_neg, out=f)
+        lb, ub = self._lb, self._ub
+        conflict = False
+        fused = p["bounds"]
+        if fused is not None:  # velocity then position limits: lb = max(lower, v_lo), ub = min(upper, v_hi)
+            lo, hi, pos, limits, both, lower, upper, gap = fused
+            np.subtract(limits, q if self._full else q[self.cols], out=both)
+            both *= pos.gain / inp.dt  # [lower; upper] of position_limit_bounds
+            np.maximum(lower, lo, out=lb)
+            np.minimum(upper, hi, out=ub)
+            if True in np.greater(lb, ub, out=gap).tolist():  # they do not meet: the precedence intersection
+                np.copyto(lb, lo)
+                np.copyto(ub, hi)
+                conflict = intersect_bounds(lb, ub, *pos.bounds(ctx))
+        elif self.bounds:
+            lo, hi = self.bounds[0].bounds(ctx)
+            np.copyto(lb, lo)
+            np.copyto(ub, hi)
+            for bc in self.bounds[1:]:
+                conflict |= intersect_bounds(lb, ub, *bc.bounds(ctx))
+        else:
+            lb.fill(-np.inf)
+            ub.fill(np.inf)
+        base, damper, k = p["base"], p["damper"], p["r0"]
+        if base is not None:
+            base_velocity_rows(float(q[2]), base.vx_max, base.vy_max, p["C_base"], p["cu_base"])
+        d_min = math.inf
+        if damper is not None:
+            if damper.memory.size == 0 and damper.extrapolate <= 0.0:
+                (_, h), d_min = damper_rows(q, inp.obstacle_points, damper.footprint, damper.d_s, damper.d_i,
+                                            damper.xi, damper.max_rows, p["C_obs"], p["cu_obs"],
+                                            max_gap=damper.max_gap, pieces=damper.pieces, reduce=damper.reduce)
+            else:
+                G, h = damper.inequality(ctx)
+                d_min = damper.d_min
+                p["C_obs"][:h.shape[0]] = G
+                p["cu_obs"][:h.shape[0]] = h
+            damper.d_min = d_min
+            k += h.shape[0]
+        if k < self._k_prev:
+            self._C[k:self._k_prev] = 0.0
+            self._cu[k:self._k_prev] = np.inf
+        self._k_prev = k
+        qp = self._qp
+        x, ok = self.backend.solve(qp)
+        if not ok or not math.isfinite(sum(x.tolist())):  # (builtins: a numpy reduction costs ~1 us here)
+            return self._finish(qp, [], conflict, k, x, ok)
+        self.last_qp = qp
+        np.maximum(x, lb, out=x)
+        np.minimum(x, ub, out=x)
+        lam = self.backend.multipliers.tolist()
+        n = self.n
+        bound = any(lam[:n])
+        row = any(lam[n:n + k])
+        if not (bound and row):  # the tolerance test of _active, every slack in two operations
+            tol, sl = self.active_tol, self._slacks
+            np.negative(lb, out=self._limits[:n])
+            slacks = np.subtract(self._limits, np.matmul(self._M, x, out=sl), out=sl).tolist()
+            bound = bound or min(slacks[:2 * n]) <= tol
+            row = row or (k > 0 and min(slacks[2 * n:2 * n + k]) <= tol)
+        reasons = _REASONS[conflict, bound, row]
+        if self._full:
+            qd = x
+        else:
+            qd = np.zeros(robot.nv)
+            qd[self.cols] = x
+        self.last_x[:] = x
+        info = {"rows": float(k)}
+        if d_min < math.inf:
+            info["d_obs"] = d_min
         return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
 
     # ------------------------------------------------------------------------------------------- helpers
@@ -226,3 +379,10 @@ class QPResolver:
 def _join(reasons: str, more: str) -> str:
     """The status reasons so far with one more ("; "-separated)."""
     return f"{reasons}; {more}" if reasons else more
+
+
+_ACTIVE = {(True, True): "bound and row", (True, False): "bound", (False, True): "row"}
+_CONFLICT = "limits conflict (joint outside its limits or acceleration limit)"
+#: the reasons of :meth:`QPResolver._finish` without slack and lower levels, by (conflict, bound active, row active)
+_REASONS = {(c, b, r): _join(_CONFLICT if c else "", f"{_ACTIVE[b, r]} active" if b or r else "")
+            for c in (False, True) for b in (False, True) for r in (False, True)}
