@@ -222,18 +222,20 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
 
     The benchmark's loop for the ``wbqp`` method alone (the same target, scan and shared reduction each tick). On
     even ticks ``tick`` times ``resolver.solve`` + the integration, as the benchmark does; on odd ticks the same work
-    is done phase by phase, each once, timed with ``time.perf_counter_ns``: ``kinematics`` (``robot.update``: FK +
-    joint Jacobians), ``tasks`` (the frame task's rows, H = A^T A + reg, f = -A^T b), ``bounds`` (velocity and
-    position limits, intersected), ``base_rows`` (base velocity in base axes), ``obstacle_rows`` (the damper's rows
-    from the reduced points), ``solve`` (DaqpDirect), ``post`` (clip, active-constraint status, output, integration).
+    is done phase by phase as the resolver's direct path does it (``QPResolver._solve_direct``), each once, timed with
+    ``time.perf_counter_ns``: ``kinematics`` (``robot.update``: FK + joint Jacobians), ``tasks`` (the frame task's
+    rows, H = A^T A + reg, f = -A^T b), ``bounds`` (velocity and position limits, fused), ``base_rows`` (base velocity
+    in base axes), ``obstacle_rows`` (the damper's rows from the reduced points, into the row buffer), ``solve``
+    (DaqpDirect), ``post`` (clip, active-constraint status from the working set and the slacks, output,
+    integration).
     Outside the tick: ``scan_reduction`` (the scan to one point per sector, shared by every method in the benchmark)
     and ``damper_full_scan`` (the rows straight from the whole scan: what a resolver fed the raw scan pays)."""
     from wbqp.control.interface import ResolverOutput, Status
     from wbqp.control.qp.config import qp_from_mapping
-    from wbqp.control.qp.problem import intersect_bounds
     from wbqp.robots import load_robot
     from wbqp.sim import RobotScanner, Scene
     from wbqp.tasks.base_obstacle_damper import damper_rows, sector_points
+    from wbqp.tasks.velocity_limit import base_velocity_rows
 
     robot = load_robot(robot_name)
     q = robot.neutral()
@@ -246,7 +248,6 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
     scan = scanner.scan(q)
     res = qp_from_mapping(CONFIG, robot)
     base_rows, damper = res.rows
-    vel, pos = res.bounds
     inp = ResolverInput(0.0, DT, q, np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3))
     names = ("kinematics", "tasks", "bounds", "base_rows", "obstacle_rows", "solve", "post", "tick", "scan_reduction",
              "damper_full_scan")
@@ -254,6 +255,9 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
     G, h = np.zeros((damper.max_rows, robot.nv)), np.zeros(damper.max_rows)
     H, f, lb, ub, C, cu = res._H, res._f, res._lb, res._ub, res._C, res._cu
     ctx = res._ctx
+    p = res._direct
+    A, b_neg = p["A"], p["b_neg"]
+    lo, hi, pos, limits, both, _, _, gap = p["bounds"]
     clock = time.perf_counter_ns
     for k in range(steps):
         x_ref, xd_ref = target(k * DT, x0, phase)
@@ -283,33 +287,35 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
         robot.update(q)
         ctx.q, ctx.dt, ctx.inp = q, DT, inp
         t1 = clock()
-        A, b = res.levels[0][0].objective(ctx)
+        np.multiply(p["w"], robot.frame_jacobian_cached(p["task"].fid), out=A)
+        np.multiply(p["w_neg"], inp.twist, out=b_neg)
         np.matmul(A.T, A, out=H)
         H += res.reg
-        np.matmul(A.T, b, out=f)
-        np.negative(f, out=f)
+        np.matmul(A.T, b_neg, out=f)
         t2 = clock()
-        lo, hi = vel.bounds(ctx)
-        np.copyto(lb, lo)
-        np.copyto(ub, hi)
-        intersect_bounds(lb, ub, *pos.bounds(ctx))
+        np.subtract(limits, q, out=both)
+        both *= pos.gain / DT
+        np.maximum(both[0], lo, out=lb)
+        np.minimum(both[1], hi, out=ub)
+        conflict = True in np.greater(lb, ub, out=gap).tolist()
         t3 = clock()
-        Gb, hb = base_rows.inequality(ctx)
-        C[:4] = Gb
-        cu[:4] = hb
+        base_velocity_rows(float(q[2]), base_rows.vx_max, base_rows.vy_max, p["C_base"], p["cu_base"])
         t4 = clock()
-        Gd, hd = damper.inequality(ctx)
+        (_, hd), d_min = damper_rows(q, inp.obstacle_points, damper.footprint, damper.d_s, damper.d_i, damper.xi,
+                                     damper.max_rows, p["C_obs"], p["cu_obs"], reduce=False)
         r = 4 + hd.shape[0]
-        C[4:r] = Gd
-        cu[4:r] = hd
         C[r:] = 0.0
         cu[r:] = np.inf
         t5 = clock()
         x, _ = res.backend.solve(res._qp)
         t6 = clock()
-        np.clip(x, lb, ub, out=x)
-        active = res._active(res._qp, x, r)
-        qd = ResolverOutput(x.copy(), Status.DEGRADED if active else Status.OK, active, {"rows": float(r)}).qd
+        np.maximum(x, lb, out=x)
+        np.minimum(x, ub, out=x)
+        lam = res.backend.multipliers.tolist()
+        np.negative(lb, out=res._limits[:robot.nv])
+        slacks = np.subtract(res._limits, np.matmul(res._M, x, out=res._slacks), out=res._slacks).tolist()
+        active = any(lam) or min(slacks[:r + robot.nv]) <= res.active_tol or conflict
+        qd = ResolverOutput(x, Status.DEGRADED if active else Status.OK, "", {"rows": float(r), "d_obs": d_min}).qd
         q += qd * DT
         t7 = clock()
         row[:7] = t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5, t7 - t6
