@@ -82,6 +82,7 @@ class DaqpDirect:
         self.primal_tol = primal_tol
         self._models: dict[tuple[int, int], object] = {}
         self._bufs: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
+        self._blower: dict[tuple[int, int], np.ndarray] = {}
         #: the multipliers of the last solve ([bounds; rows]; nonzero = in DAQP's final working set)
         self.multipliers = np.zeros(0)
 
@@ -93,9 +94,10 @@ class DaqpDirect:
         n, m = qp.f.shape[0], qp.C.shape[0]
         key = (n, m)
         model = self._models.get(key)
-        if model is not None and m and qp.stacked is not None:  # the resolver's buffers, warm: update and solve
-            lower, upper = qp.stacked
-            model.update(H=qp.H, f=qp.f, A=qp.C, bupper=upper, blower=lower)
+        if model is not None and m and qp.stacked is not None and self._blower.get(key) is qp.stacked[0]:
+            # the resolver's buffers, warm: the model holds the lower-bound array it was last given (its address)
+            # and reads its new values when the bounds are flagged, as bupper does
+            model.update(H=qp.H, f=qp.f, A=qp.C, bupper=qp.stacked[1])
             return self._result(key, model)
         bufs = self._bufs.get(key)
         if bufs is None:  # a problem without rows gets one empty row (0 x <= inf): DAQP's update needs one
@@ -121,6 +123,7 @@ class DaqpDirect:
             self._models[key] = model
         else:
             model.update(H=qp.H, f=qp.f, A=C, bupper=bu, blower=bl)
+        self._blower[key] = bl
         return self._result(key, model)
 
     def _result(self, key: tuple[int, int], model) -> tuple[np.ndarray, bool]:
