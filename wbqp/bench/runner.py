@@ -78,13 +78,14 @@ def _pink_step(robot, parts):
     config = pink.Configuration(model, model.createData(), robot.to_pin(robot.neutral()).copy())
     task = FrameTask(robot.tool_frame, position_cost=1.0, orientation_cost=0.01)
     lam2 = parts["damping"] ** 2
-    from wbqp.control.qp.problem import intersect_bounds
+    from wbqp.control.qp.problem import VelocityPositionBounds, intersect_bounds
     from wbqp.tasks import TickContext
 
     ctx = TickContext(robot, np.zeros(robot.nq), DT, None)  # type: ignore[arg-type]
     lo, hi = np.zeros(robot.nv), np.zeros(robot.nv)
     lbp, ubp = np.zeros(model.nv), np.zeros(model.nv)
     vidx = np.array([robot.to_pin_v(e).argmax() for e in np.eye(robot.nv)])
+    fused = VelocityPositionBounds.of(parts["bounds"], ctx)
 
     def step(inp: ResolverInput) -> np.ndarray:
         q = inp.q
@@ -94,10 +95,13 @@ def _pink_step(robot, parts):
         task.set_target(pin.SE3(pin.exp3(v[3:] * DT) @ T.rotation, T.translation + v[:3] * DT))
         problem = pink.build_ik(config, [task], DT, damping=lam2, limits=[])
         ctx.q, ctx.inp = q, inp
-        lo[:] = -np.inf
-        hi[:] = np.inf
-        for bc in parts["bounds"]:
-            intersect_bounds(lo, hi, *bc.bounds(ctx))
+        if fused is not None:  # the same bound code as wbqp's direct path
+            fused(ctx, lo, hi)
+        else:
+            lo[:] = -np.inf
+            hi[:] = np.inf
+            for bc in parts["bounds"]:
+                intersect_bounds(lo, hi, *bc.bounds(ctx))
         lbp[vidx] = lo * DT
         ubp[vidx] = hi * DT
         rows = [rc.inequality(ctx) for rc in parts["rows"]]
@@ -257,7 +261,6 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
     ctx = res._ctx
     p = res._direct
     A, b_neg = p["A"], p["b_neg"]
-    lo, hi, pos, limits, both, _, _, gap = p["bounds"]
     clock = time.perf_counter_ns
     for k in range(steps):
         x_ref, xd_ref = target(k * DT, x0, phase)
@@ -293,11 +296,7 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
         H += res.reg
         np.matmul(A.T, b_neg, out=f)
         t2 = clock()
-        np.subtract(limits, q, out=both)
-        both *= pos.gain / DT
-        np.maximum(both[0], lo, out=lb)
-        np.minimum(both[1], hi, out=ub)
-        conflict = True in np.greater(lb, ub, out=gap).tolist()
+        conflict = p["bounds"](ctx, lb, ub)
         t3 = clock()
         base_velocity_rows(float(q[2]), base_rows.vx_max, base_rows.vy_max, p["C_base"], p["cu_base"])
         t4 = clock()

@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbqp.control.interface import ResolverInput, ResolverOutput, Status
-from wbqp.control.qp.problem import intersect_bounds
+from wbqp.control.qp.problem import VelocityPositionBounds, intersect_bounds
 from wbqp.errors import InputError
 from wbqp.tasks import BaseOrientationTask, BaseRegularizationTask, FrameTask, PostureTask, TickContext
 from wbqp.tasks.base_orientation_task import heading_to, wrap_angle
@@ -115,6 +115,7 @@ class PlacoResolver:
         self._b = np.zeros(nrows)
         self._hs = None
         self._ctx = TickContext(robot, np.zeros(robot.nq), dt, None)  # type: ignore[arg-type]
+        self._fused = VelocityPositionBounds.of(parts["bounds"], self._ctx)
         self._lo = np.zeros(robot.nv)
         self._hi = np.zeros(robot.nv)
 
@@ -195,11 +196,14 @@ class PlacoResolver:
 
     def _set_half_spaces(self, ctx: TickContext, q: np.ndarray, dt: float) -> None:
         lo, hi = self._lo, self._hi
-        lo[:] = -np.inf
-        hi[:] = np.inf
-        for bc in self.parts["bounds"]:
-            lb, ub = bc.bounds(ctx)
-            intersect_bounds(lo, hi, lb, ub)
+        if self._fused is not None:  # velocity then position limits (the resolver's direct path does the same)
+            self._fused(ctx, lo, hi)
+        else:
+            lo[:] = -np.inf
+            hi[:] = np.inf
+            for bc in self.parts["bounds"]:
+                lb, ub = bc.bounds(ctx)
+                intersect_bounds(lo, hi, lb, ub)
         A, b = self._A, self._b
         A[:] = 0.0
         cols = self._hs_cols

@@ -24,13 +24,12 @@ import numpy as np
 from wbqp.control.interface import ResolverInput, ResolverOutput, Status
 from wbqp.control.qp.backends import DaqpDirect
 from wbqp.control.qp.hierarchy import solve_lower_levels
-from wbqp.control.qp.problem import QPData, accumulate_cost, intersect_bounds
+from wbqp.control.qp.problem import QPData, VelocityPositionBounds, accumulate_cost, intersect_bounds
 from wbqp.errors import InputError
 from wbqp.tasks.base import TickContext, variable_columns
 from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper, damper_rows
 from wbqp.tasks.frame_task import FrameTask, frame_task_velocity
-from wbqp.tasks.joint_position_limit import JointPositionLimit
-from wbqp.tasks.velocity_limit import BaseVelocityLimit, JointVelocityLimit, base_velocity_rows
+from wbqp.tasks.velocity_limit import BaseVelocityLimit, base_velocity_rows
 
 
 class QPResolver:
@@ -218,13 +217,6 @@ class QPResolver:
         damper = rows.pop(0) if rows and type(rows[0]) is BaseObstacleDamper else None
         if rows:
             return None
-        fused = None
-        if [type(b) for b in self.bounds] == [JointVelocityLimit, JointPositionLimit]:
-            vel, pos = self.bounds
-            lo, hi = vel.bounds(self._ctx)  # constant
-            limits = np.stack([pos.q_min, pos.q_max])
-            both = np.zeros_like(limits)
-            fused = (lo, hi, pos, limits, both, both[0], both[1], np.zeros(self.n, bool))
         task = self.tasks[0]
         W = task.W
         diag = bool(np.all(W == np.diag(np.diagonal(W))))
@@ -235,7 +227,8 @@ class QPResolver:
         return {"task": task, "diag": diag, "w": np.diagonal(W)[:, None].copy(), "w_neg": -np.diagonal(W),
                 "W_neg": -W, "A": A, "AT": A.T, "b_neg": np.zeros(W.shape[0]), "base": base, "damper": damper,
                 "r0": r0, "C_base": memoryview(self._C[:r0]), "cu_base": memoryview(self._cu[:r0]),
-                "C_obs": self._C[r0:], "cu_obs": self._cu[r0:], "bounds": fused}
+                "C_obs": self._C[r0:], "cu_obs": self._cu[r0:],
+                "bounds": VelocityPositionBounds.of(self.bounds, self._ctx)}
 
     def _solve_direct(self, inp: ResolverInput) -> ResolverOutput:
         """:meth:`build` + solve + :meth:`_finish` for the configurations of :meth:`_direct_parts` in fewer array
@@ -273,16 +266,8 @@ class QPResolver:
         lb, ub = self._lb, self._ub
         conflict = False
         fused = p["bounds"]
-        if fused is not None:  # velocity then position limits: lb = max(lower, v_lo), ub = min(upper, v_hi)
-            lo, hi, pos, limits, both, lower, upper, gap = fused
-            np.subtract(limits, q if self._full else q[self.cols], out=both)
-            both *= pos.gain / inp.dt  # [lower; upper] of position_limit_bounds
-            np.maximum(lower, lo, out=lb)
-            np.minimum(upper, hi, out=ub)
-            if True in np.greater(lb, ub, out=gap).tolist():  # they do not meet: the precedence intersection
-                np.copyto(lb, lo)
-                np.copyto(ub, hi)
-                conflict = intersect_bounds(lb, ub, *pos.bounds(ctx))
+        if fused is not None:  # velocity then position limits
+            conflict = fused(ctx, lb, ub)
         elif self.bounds:
             lo, hi = self.bounds[0].bounds(ctx)
             np.copyto(lb, lo)
