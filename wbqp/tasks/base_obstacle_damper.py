@@ -247,6 +247,7 @@ def _few_point_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: flo
     x0, y0, yaw = q[:3].tolist()
     c, s = math.cos(yaw), math.sin(yaw)
     cx, cy = float(fp.center[0]), float(fp.center[1])
+    tx, ty = -(x0 * c + y0 * s) - cx, x0 * s - y0 * c - cy  # p_b - centre = R^T p + (tx, ty)
     scale = xi / (d_i - d_s)
     ds: list[float] = []
     rows: list[float] = []
@@ -255,10 +256,8 @@ def _few_point_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: flo
     if fp.kind == "circle":
         r = fp.radius
         for px, py in points_w.tolist():
-            px -= x0
-            py -= y0
-            bx = px * c + py * s - cx  # p_b - centre
-            by = py * c - px * s - cy
+            bx = px * c + py * s + tx  # p_b - centre
+            by = py * c - px * s + ty
             rho = hypot(bx, by)
             if not rho > 1e-12:
                 if math.isnan(rho):
@@ -276,10 +275,8 @@ def _few_point_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: flo
     else:
         hx, hy = fp.size[0] / 2.0, fp.size[1] / 2.0
         for px, py in points_w.tolist():
-            px -= x0
-            py -= y0
-            bx = px * c + py * s - cx  # p_b - centre
-            by = py * c - px * s - cy
+            bx = px * c + py * s + tx  # p_b - centre
+            by = py * c - px * s + ty
             ex = bx if -hx <= bx <= hx else (hx if bx > hx else -hx)  # clip (NaN gives NaN in d below)
             ey = by if -hy <= by <= hy else (hy if by > hy else -hy)
             nx = ex - bx
