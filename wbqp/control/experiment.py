@@ -372,7 +372,7 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
         from wbqp.sim.scene import Scene
 
         scene = exp.scene if exp.scene is not None else Scene()
-        scanner = RobotScanner(robot, scene, seed=int(seeds[1])).scanner
+        scanner = RobotScanner(robot, scene, seed=int(seeds[1]))
         if exp.scene is not None and exp.scene.primitives():
             clearance = _clearance(robot, exp.scene)
     result = run_loop(robot, resolver, executor, sim, scanner, max_time=exp.run["max_time"],

@@ -2,7 +2,7 @@
 
 One tick at time t = k dt (:func:`run_loop`)::
 
-    scan     = scanner(true scanner pose)                     hits mapped to odom through the believed base pose
+    scan     = scanner.scan(q_true)                           hits mapped to odom through scanner.pose(q_odom)
     p, R     = tool pose from q_odom                          (what the controller believes)
     cmd      = executor.command(t, p, R, twist)               desired twist, reference pose, done?
     out, us  = safe_solve(resolver, input)                    never raises; a NaN reference -> STOPPED
@@ -88,14 +88,14 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
              stall_time: float = 0.0, stall_distance: float = 0.001) -> LoopResult:
     """Run one closed loop from the simulator's current state until reached, stopped or ``max_time`` [s].
 
-    ``sim``: a ``wbqp.sim.simulator.Simulator`` (reset by the caller); ``scanner``: a ``wbqp.sim.scanner.Scanner`` or
-    None; ``clearance(q_true) -> (base, arm)``: ground-truth clearances [m] for the record, or None.
+    ``sim``: a ``wbqp.sim.simulator.Simulator`` (reset by the caller); ``scanner``: a
+    ``wbqp.sim.scanner.RobotScanner`` (the base laser on this robot) or None; ``clearance(q_true) -> (base, arm)``: ground-truth clearances [m] for the record, or None.
     ``stall_time`` > 0 [s]: end the run as ``"stalled"`` when the believed tool position has stayed within
     ``stall_distance`` [m] of where it was ``stall_time`` ago (a stuck controller; saves the rest of ``max_time``).
     """
     dt = sim.config.dt
     T = math.floor(max_time / dt + 1e-9) + 1
-    beams = scanner.spec.beams if scanner is not None else 0
+    beams = scanner.scanner.spec.beams if scanner is not None else 0
     rec = _Recorder(T, robot.nq, beams, T // scan_every + 1)
     a = rec.a
     q0 = sim.q_odom.copy()
@@ -104,12 +104,10 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
     executor.reset(M0.translation.copy(), M0.rotation.copy())
     twist = np.zeros(6)
     inp = ResolverInput(0.0, dt, q0.copy(), np.zeros(robot.nq), twist, np.zeros(3), np.eye(3))
-    scan, scan_off = None, None
+    scan = None
     if scanner is not None:
-        scan = scanner.new_scan()
-        ps, Rs = robot.frame_pose_in_base(q0, scanner.spec.frame)
-        scan_off = (ps[0], ps[1], math.atan2(Rs[1, 0], Rs[0, 0]))
-        inp.scan_angles = scanner.angles
+        scan = scanner.scanner.new_scan()
+        inp.scan_angles = scanner.scanner.angles
         inp.scan_ranges = scan.ranges
     outcome, n, n_scans = "timeout", 0, 0
     stall_ticks = math.ceil(stall_time / dt) if stall_time > 0.0 else 0
@@ -118,8 +116,8 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
         t = k * dt
         q_true, q_odom = sim.q_true, sim.q_odom
         if scanner is not None:
-            scanner.scan(*_scanner_pose(q_true, scan_off), out=scan)
-            inp.obstacle_points = _believed_hits(scan, q_odom, scan_off)
+            scanner.scan(q_true, out=scan)
+            inp.obstacle_points = _believed_hits(scan, scanner.pose(q_odom))
             if k % scan_every == 0:
                 a["scan_t"][n_scans] = t
                 a["scan_points"][n_scans] = scan.points_world[:, :2]
@@ -169,15 +167,9 @@ def _safe_command(executor, t: float, M: pin.SE3, twist: np.ndarray) -> tuple[Co
         return Command(np.full(3, np.nan), np.eye(3), False, False), f"executor error: {type(exc).__name__}: {exc}"
 
 
-def _scanner_pose(q: np.ndarray, off: tuple[float, float, float]) -> tuple[float, float, float]:
-    """World (x, y, yaw) of the scanner mounted at ``off`` = (x, y, yaw) in ``base_link`` of base pose q[:3]."""
-    c, s = math.cos(q[2]), math.sin(q[2])
-    return q[0] + c * off[0] - s * off[1], q[1] + s * off[0] + c * off[1], q[2] + off[2]
-
-
-def _believed_hits(scan, q_odom: np.ndarray, off: tuple[float, float, float]) -> np.ndarray:
-    """Valid hits (n, 2) mapped from the scanner frame to odom through the believed base pose."""
-    x, y, yaw = _scanner_pose(q_odom, off)
+def _believed_hits(scan, pose: tuple[float, float, float]) -> np.ndarray:
+    """Valid hits (n, 2) mapped from the scanner frame to odom through the believed scanner pose (x, y, yaw)."""
+    x, y, yaw = pose
     valid = ~np.isnan(scan.ranges)
     r, ang = scan.ranges[valid], scan.angles[valid] + yaw
     return np.column_stack((x + r * np.cos(ang), y + r * np.sin(ang)))
