@@ -141,6 +141,7 @@ def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
     methods = []
     default = qp_from_mapping(CONFIG, robot)
     methods.append(_Method("wbqp", "daqp-direct", robot, q0, lambda inp, r=default: r.solve(inp).qd))
+    path = "python" if default._kernel is None else "kernel"
     for s in installed_qpsolvers():
         res = qp_from_mapping(CONFIG, robot)
         res.backend = QpsolversBackend(s)
@@ -185,7 +186,8 @@ def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
         results.append({"method": m.method, "backend": m.backend, "median_us": float(np.median(us)),
                         "p95_us": float(np.percentile(us, 95)), "err_mean_mm": float(err.mean()),
                         "err_max_mm": float(err.max())})
-    return {"machine": _machine(), "robot": robot.name, "steps": steps, "dt": DT, "obstacle_rows": damper.max_rows,
+    return {"machine": _machine(), "robot": robot.name, "steps": steps, "dt": DT, "wbqp_path": path,
+            "obstacle_rows": damper.max_rows,
             "scan_points": int(pw.shape[0]), "scan_reduction_median_us": float(np.median(shared) * 1e6), "qpsolvers": qpsolvers.__version__,
             "results": results}
 
@@ -216,6 +218,8 @@ def format_results(data: dict) -> str:
         lines.append(f"wbqp / placo time: {w / by['placo']['median_us']:.2f} (target <= 2)")
     if "pink" in by:
         lines.append(f"pink / wbqp time: {by['pink']['median_us'] / w:.2f} (target >= 4)")
+    if "wbqp_path" in data:
+        lines.append(f"wbqp's direct path: {'compiled kernel' if data['wbqp_path'] == 'kernel' else 'pure Python'}")
     lines.append(f"scan ({data['scan_points']} points) -> one point per footprint sector, shared and not timed: "
                  f"{data['scan_reduction_median_us']:.1f} us median")
     return "\n".join(lines)
@@ -233,7 +237,12 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
     (DaqpDirect), ``post`` (clip, active-constraint status from the working set and the slacks, output,
     integration).
     Outside the tick: ``scan_reduction`` (the scan to one point per sector, shared by every method in the benchmark)
-    and ``damper_full_scan`` (the rows straight from the whole scan: what a resolver fed the raw scan pays)."""
+    and ``damper_full_scan`` (the rows straight from the whole scan: what a resolver fed the raw scan pays).
+
+    With the compiled kernel (``QPResolver._solve_kernel``, ``"path": "kernel"``) the odd ticks replay its phases
+    instead: ``kinematics`` (``robot.update`` and the frame Jacobian), ``assemble`` (the kernel's one call: task, H,
+    f, bounds, base and damper rows), ``solve`` (DaqpDirect), ``post`` (the kernel's clip and status, the output,
+    the integration); ``WBQP_PURE_PYTHON=1`` gives the Python phases above (``"path": "python"``)."""
     from wbqp.control.interface import ResolverOutput, Status
     from wbqp.control.qp.config import qp_from_mapping
     from wbqp.robots import load_robot
@@ -253,8 +262,13 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
     res = qp_from_mapping(CONFIG, robot)
     base_rows, damper = res.rows
     inp = ResolverInput(0.0, DT, q, np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3))
-    names = ("kinematics", "tasks", "bounds", "base_rows", "obstacle_rows", "solve", "post", "tick", "scan_reduction",
-             "damper_full_scan")
+    kern = res._kernel
+    if kern is None:
+        names = ("kinematics", "tasks", "bounds", "base_rows", "obstacle_rows", "solve", "post", "tick",
+                 "scan_reduction", "damper_full_scan")
+    else:
+        names = ("kinematics", "assemble", "solve", "post", "tick", "scan_reduction", "damper_full_scan")
+    i_tick = names.index("tick")
     ns = np.full((steps, len(names)), np.nan)
     G, h = np.zeros((damper.max_rows, robot.nv)), np.zeros(damper.max_rows)
     H, f, lb, ub, C, cu = res._H, res._f, res._lb, res._ub, res._C, res._cu
@@ -278,12 +292,35 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
         inp.obstacle_points = sector_points(q, pw, robot.footprint, damper.d_i, damper.max_rows)
         t1 = clock()
         damper_rows(q, pw, robot.footprint, damper.d_s, damper.d_i, damper.xi, damper.max_rows, G, h)
-        row[8], row[9] = t1 - t0, clock() - t1
+        row[i_tick + 1], row[i_tick + 2] = t1 - t0, clock() - t1
         if k % 2 == 0:
             t0 = clock()
             qd = res.solve(inp).qd
             q += qd * DT
-            row[7] = clock() - t0
+            row[i_tick] = clock() - t0
+            inp.qd_prev[:] = qd
+            continue
+        if kern is not None:
+            t0 = clock()
+            robot.update(q)
+            J = robot.frame_jacobian_cached(res._task.fid)
+            t1 = clock()
+            r, conflict, d_min, status = kern.assemble(q, J, inp.twist, DT, inp.obstacle_points, res._k_prev)
+            if status:  # declined (a point on the footprint): the resolver's own fallback, not a phase sample
+                qd = res.solve(inp).qd
+                q += qd * DT
+                inp.qd_prev[:] = qd
+                continue
+            res._k_prev = r
+            t2 = clock()
+            x, _ = res.backend.solve(res._qp)
+            t3 = clock()
+            code = kern.finish(x, res.backend.multipliers, r, res.active_tol)
+            qd = ResolverOutput(x, Status.DEGRADED if code or conflict else Status.OK, "",
+                                {"rows": float(r), "d_obs": d_min}).qd
+            q += qd * DT
+            t4 = clock()
+            row[:4] = t1 - t0, t2 - t1, t3 - t2, t4 - t3
             inp.qd_prev[:] = qd
             continue
         t0 = clock()
@@ -320,12 +357,13 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
         row[:7] = t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5, t7 - t6
         inp.qd_prev[:] = qd
     med = np.nanmedian(ns, axis=0) / 1e3
-    return {"robot": robot.name, "steps": steps, "median_us": dict(zip(names, med.tolist()))}
+    return {"robot": robot.name, "steps": steps, "path": "python" if kern is None else "kernel",
+            "median_us": dict(zip(names, med.tolist()))}
 
 
 def format_breakdown(data: dict) -> str:
     """The per-phase table of :func:`run_breakdown`."""
-    lines = [(f"wbqp default path, per phase ({data['robot']}, {data['steps']} ticks, median us; phases on odd "
-              "ticks, the whole tick on even ticks):")]
+    lines = [(f"wbqp default path ({data.get('path', 'python')}), per phase ({data['robot']}, {data['steps']} "
+              "ticks, median us; phases on odd ticks, the whole tick on even ticks):")]
     lines += [f"  {k:18s} {v:8.1f}" for k, v in data["median_us"].items()]
     return "\n".join(lines)

@@ -85,12 +85,23 @@ class DaqpDirect:
         self._blower: dict[tuple[int, int], np.ndarray] = {}
         #: the multipliers of the last solve ([bounds; rows]; nonzero = in DAQP's final working set)
         self.multipliers = np.zeros(0)
+        self._warm: tuple | None = None  # (the QPData, its model) of the last warm stacked solve
 
     def reset(self) -> None:
         """Forget warm starts."""
         self._models.clear()
+        self._warm = None
 
     def solve(self, qp: QPData) -> tuple[np.ndarray, bool]:
+        warm = self._warm
+        if warm is not None and warm[0] is qp:  # the same buffers as the last warm solve: straight to DAQP
+            model = warm[1]
+            model.update(H=qp.H, f=qp.f, A=qp.C, bupper=qp.stacked[1])
+            x, _, flag, info = model.solve()
+            self.multipliers = info["lam"]
+            if flag < 0:
+                self._drop((qp.f.shape[0], qp.C.shape[0]))
+            return x, flag >= 0
         n, m = qp.f.shape[0], qp.C.shape[0]
         key = (n, m)
         model = self._models.get(key)
@@ -98,6 +109,7 @@ class DaqpDirect:
             # the resolver's buffers, warm: the model holds the lower-bound array it was last given (its address)
             # and reads its new values when the bounds are flagged, as bupper does
             model.update(H=qp.H, f=qp.f, A=qp.C, bupper=qp.stacked[1])
+            self._warm = (qp, model)
             return self._result(key, model)
         bufs = self._bufs.get(key)
         if bufs is None:  # a problem without rows gets one empty row (0 x <= inf): DAQP's update needs one
@@ -124,14 +136,20 @@ class DaqpDirect:
         else:
             model.update(H=qp.H, f=qp.f, A=C, bupper=bu, blower=bl)
         self._blower[key] = bl
+        self._warm = None
         return self._result(key, model)
 
     def _result(self, key: tuple[int, int], model) -> tuple[np.ndarray, bool]:
         x, _, flag, info = model.solve()
-        if flag < 0:  # a failed solve can leave a bad working set: start the next one cold
-            del self._models[key]
+        if flag < 0:
+            self._drop(key)
         self.multipliers = info["lam"]
         return x, flag >= 0
+
+    def _drop(self, key: tuple[int, int]) -> None:
+        """A failed solve can leave a bad working set: the next one of this shape starts cold."""
+        self._models.pop(key, None)
+        self._warm = None
 
 
 class QpsolversBackend:

@@ -24,6 +24,7 @@ import numpy as np
 from wbqp.control.interface import ResolverInput, ResolverOutput, Status
 from wbqp.control.qp.backends import DaqpDirect
 from wbqp.control.qp.hierarchy import solve_lower_levels
+from wbqp.control.qp.kernel import make_kernel
 from wbqp.control.qp.problem import QPData, VelocityPositionBounds, accumulate_cost, intersect_bounds
 from wbqp.errors import InputError
 from wbqp.tasks.base import TickContext, variable_columns
@@ -96,8 +97,11 @@ class QPResolver:
         self._ctx = TickContext(robot, np.zeros(robot.nq), 0.01, None)  # type: ignore[arg-type]
         self._full = n == robot.nv
         self.last_qp: QPData | None = None
-        self.last_x = np.zeros(n)
+        self.last_x = np.zeros(n)  #: the last tick's solution over the variables (the solver's array, not a copy)
         self._direct = self._direct_parts()
+        self._kernel = make_kernel(self, self._direct) if self._direct is not None else None
+        if self._direct is not None:
+            self._task, self._damper = self._direct["task"], self._direct["damper"]
 
     def reset(self, q0: np.ndarray) -> None:
         """Forget the backend's warm start."""
@@ -107,7 +111,7 @@ class QPResolver:
         for c in self.rows:
             if hasattr(c, "reset"):
                 c.reset()
-        self.last_x[:] = 0.0
+        self.last_x = np.zeros(self.n)
 
     # ----------------------------------------------------------------------------------------------- tick
     def build(self, inp: ResolverInput) -> tuple[QPData, list, bool, int]:
@@ -156,6 +160,8 @@ class QPResolver:
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
         if self._direct is not None and type(self.backend) is DaqpDirect:
+            if self._kernel is not None:
+                return self._solve_kernel(inp)
             return self._solve_direct(inp)
         qp, objs, conflict, k = self.build(inp)
         x, ok = self.backend.solve(qp)
@@ -199,7 +205,7 @@ class QPResolver:
         else:
             qd = np.zeros(self.robot.nv)
             qd[self.cols] = x
-        self.last_x[:] = x
+        self.last_x = x
         for r in self.rows:
             d_min = getattr(r, "d_min", math.inf)
             if math.isfinite(d_min):
@@ -320,7 +326,58 @@ class QPResolver:
         else:
             qd = np.zeros(robot.nv)
             qd[self.cols] = x
-        self.last_x[:] = x
+        self.last_x = x
+        info = {"rows": float(k)}
+        if d_min < math.inf:
+            info["d_obs"] = d_min
+        return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
+
+    def _solve_kernel(self, inp: ResolverInput) -> ResolverOutput:
+        """:meth:`_solve_direct` with the work around the DAQP call in the compiled kernel
+        (:mod:`wbqp.control.qp.kernel`): the same QP in the same buffers, the same status. Whatever the kernel
+        declines takes the Python code: a non-finite input the general path, a damper case (a point on or inside
+        the footprint, more points than rows) :func:`~wbqp.tasks.base_obstacle_damper.damper_rows`."""
+        robot, q, task, damper = self.robot, inp.q, self._task, self._damper
+        robot.update(q)
+        v = inp.twist
+        if task.gain != 0.0:
+            M = robot.frame_placement_cached(task.fid)
+            v = frame_task_velocity(inp.twist, task.gain, M.translation, M.rotation, inp.x_ref, inp.R_ref, task._v)
+        k, conflict, d_min, status = self._kernel.assemble(
+            q, robot.frame_jacobian_cached(task.fid), v, inp.dt,
+            inp.obstacle_points if damper is not None else None, self._k_prev)
+        if status:
+            p = self._direct
+            ctx = self._ctx
+            ctx.q, ctx.dt, ctx.inp = q, inp.dt, inp
+            if status < 0:  # a non-finite input: the general code and its fallbacks
+                qp, objs, conflict, k = self.build(inp)
+                x, ok = self.backend.solve(qp)
+                return self._finish(qp, objs, conflict, k, x, ok)
+            (_, h), d_min = damper_rows(q, inp.obstacle_points, damper.footprint, damper.d_s, damper.d_i,
+                                        damper.xi, damper.max_rows, p["C_obs"], p["cu_obs"], reduce=False)
+            k += h.shape[0]
+            if k < self._k_prev:
+                self._C[k:self._k_prev] = 0.0
+                self._cu[k:self._k_prev] = np.inf
+        if damper is not None:
+            damper.d_min = d_min
+        self._k_prev = k
+        qp = self._qp
+        x, ok = self.backend.solve(qp)
+        code = self._kernel.finish(x, self.backend.multipliers, k, self.active_tol) if ok else -1
+        if code < 0:
+            ctx = self._ctx
+            ctx.q, ctx.dt, ctx.inp = q, inp.dt, inp
+            return self._finish(qp, [], conflict, k, x, ok)
+        self.last_qp = qp
+        reasons = _REASONS[bool(conflict), bool(code & 1), bool(code & 2)]
+        if self._full:
+            qd = x
+        else:
+            qd = np.zeros(robot.nv)
+            qd[self.cols] = x
+        self.last_x = x
         info = {"rows": float(k)}
         if d_min < math.inf:
             info["d_obs"] = d_min
