@@ -68,16 +68,29 @@ def test_arm_repetition_robust_dmp_rescues_the_square_wave(tmp_path: Path) -> No
 
 
 def test_hsr_pick_place_qp_places_where_the_baseline_stalls_at_the_table(tmp_path: Path) -> None:
+    """Goal 1, trials 0-2: without the arm-obstacle rows the QP's upper arm went into the high table in trials 1
+    and 2 (clearance -0.079 and -0.027 m); with them every trial places, clear of the table."""
     res = compare(EXP / "hsr_pick_place.yaml", tmp_path, CompareOptions(
-        trials=1, controllers=("baseline", "qp"), goals=(1,), figures=False, progress=False))
+        trials=3, controllers=("baseline", "qp"), goals=(1,), figures=False, progress=False))
     rows = {r["controller"]: r for r in res.summary}
-    assert not check_tracking([rows["qp"]], Thresholds(path_err_mm=5.0, goal_err_mm=10.0))
+    assert not check_tracking([rows["qp"]], Thresholds(success_rate=1.0, path_err_mm=5.0, goal_err_mm=10.0,
+                                                        min_clearance_m=0.0, collisions=0, limit_violations=0))
     assert rows["baseline"]["success_rate"] == 0.0
 
 
 def test_hsr_grasping_first_object_both_controllers(tmp_path: Path) -> None:
     assert_tracking(EXP / "hsr_grasping.yaml", tmp_path, controllers=["baseline", "qp"], goals=[1],
                     thresholds=Thresholds(success_rate=1.0, path_err_mm=5.0, goal_err_mm=10.0))
+
+
+def test_hsr_grasping_shelf_the_qp_reaches_where_the_baseline_aborts(tmp_path: Path) -> None:
+    res = compare(EXP / "hsr_grasping.yaml", tmp_path, CompareOptions(
+        trials=1, controllers=("baseline", "qp"), goals=(3,), figures=False, progress=False))
+    rows = {r["controller"]: r for r in res.summary}
+    assert not check_tracking([rows["qp"]], Thresholds(success_rate=1.0, goal_err_mm=10.0, min_clearance_m=0.0,
+                                                        collisions=0, limit_violations=0))
+    assert rows["baseline"]["success_rate"] == 0.0
+    assert next(r.reason for r in res.records if r.controller == "baseline").startswith("stopped")
 
 
 def test_dmp_parameter_study_error_falls_with_n_bfs_and_grows_with_dt(tmp_path: Path) -> None:

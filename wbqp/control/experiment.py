@@ -198,14 +198,16 @@ def _primitive_start(robot, start: Node, base: np.ndarray, prim: Node) -> np.nda
 
 def _dmp_params(dmp: Node, defaults: dict[str, Any] | None = None) -> dict[str, Any]:
     d = defaults or {"n_bfs": 50, "tau": 1.0, "dt": 0.01, "formulation": "classic", "integrator": "euler",
-                     "alpha_y": 25.0}
-    dmp.check_keys(["n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y"])
+                     "alpha_y": 25.0, "duration": 1.0}
+    dmp.check_keys(["n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y", "duration"])
     return {"n_bfs": dmp.integer("n_bfs", d["n_bfs"], min=1),
             "tau": dmp.number("tau", d["tau"], min=0.0, strict_min=True),
             "dt": dmp.number("dt", d["dt"], min=0.0, strict_min=True),
             "formulation": dmp.string("formulation", d["formulation"], choices=("classic", "robust")),
             "integrator": dmp.string("integrator", d["integrator"], choices=("euler", "exact")),
-            "alpha_y": dmp.number("alpha_y", d["alpha_y"], min=0.0, strict_min=True)}
+            "alpha_y": dmp.number("alpha_y", d["alpha_y"], min=0.0, strict_min=True),
+            # rollout length in the DMP's time (pydmps's run_time: 1 = the phase decays to x = exp(-alpha_x))
+            "duration": dmp.number("duration", d["duration"], min=0.0, strict_min=True)}
 
 
 def _primitive(node: Node, index: int) -> Primitive:
@@ -260,7 +262,7 @@ def plan(exp: Experiment, primitive: int = 0, goal: int = 0) -> Plan:
         dmp = DiscreteDMP(n_bfs=pr["n_bfs"], dt=pr["dt"], formulation=pr["formulation"],
                           integrator=pr["integrator"], alpha_y=pr["alpha_y"]).fit(demo, timestamps=demo_t)
         if prim.then is None:
-            roll = dmp.rollout(y0=p0_base, goal=g_base, tau=pr["tau"])
+            roll = dmp.rollout(y0=p0_base, goal=g_base, tau=pr["tau"], duration=pr["duration"])
         else:  # sequence: part 2 starts at the end position and velocity of part 1 (SPEC 2.2 sequencing)
             spec2 = dict(prim.then["demo"])
             spec2.setdefault("start", prim.via.tolist())
@@ -272,7 +274,8 @@ def plan(exp: Experiment, primitive: int = 0, goal: int = 0) -> Plan:
             p2 = prim.then["dmp"]
             dmp2 = DiscreteDMP(n_bfs=p2["n_bfs"], dt=p2["dt"], formulation=p2["formulation"],
                                integrator=p2["integrator"], alpha_y=p2["alpha_y"]).fit(demo2, timestamps=t2)
-            roll = rollout_sequence([dmp, dmp2], [prim.via, g_base], tau=pr["tau"], y0=p0_base)
+            roll = rollout_sequence([dmp, dmp2], [prim.via, g_base], tau=pr["tau"], y0=p0_base,
+                                    duration=pr["duration"])
             demo = np.vstack([demo, demo2])
         t, path, vel = np.concatenate([[0.0], roll.t]), np.vstack([p0_base, roll.y]), np.vstack([np.zeros(3), roll.yd])
     else:
@@ -359,6 +362,8 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
     robot = exp.robot
     cpath = controller_path(controller, robot.name)
     resolver, cnode = load_controller(cpath, robot)
+    if exp.scene is not None and hasattr(resolver, "set_scene"):  # the map, for constraints that use one
+        resolver.set_scene(exp.scene)
     pl = plan(exp, primitive, goal)
     executor = build_executor(exp, pl)
     sim_cfg = SimConfig.from_node(exp.sim_node)

@@ -43,3 +43,8 @@ constraints:
     max_gap: 0.10        # [m] hits closer than this are joined: the surface between them is sampled too
     pieces: 4            # points per joined segment (a hit is then within max_gap / 8 of the sampled surface)
     extrapolate: 0.8     # [m] a surface seen at the edge of the view is assumed to go on this far (blind rear)
+  arm_obstacles:         # the arm's collision shapes against the known scene (the experiment's map; not SPEC 5)
+    d_s: 0.02            # [m] the hand picks 3.3 cm above the low table's top; odometry drift is a few mm
+    d_i: 0.15            # [m] (0.08 measured: the upper arm then met the high table's edge too late and stuck under it)
+    xi: 0.10             # [m/s] approach speed allowed at d_i
+    max_rows: 12         # the closest support points (a box face parallel to a table top holds 4)

@@ -16,6 +16,7 @@ from wbqp.config import Node, load_yaml
 from wbqp.errors import InputError
 from wbqp.tasks import (
     AccelerationLimit,
+    ArmObstacleDamper,
     BaseObstacleDamper,
     BaseOrientationTask,
     BaseRegularizationTask,
@@ -86,7 +87,7 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
     if not tasks:
         raise node.error("tasks", "at least one task")
     cons = node.child("constraints", {})
-    cons.check_keys(("velocity", "joint_position", "acceleration", "base_obstacles"))
+    cons.check_keys(("velocity", "joint_position", "acceleration", "base_obstacles", "arm_obstacles"))
     bounds, rows = [], []
     vel = cons.child("velocity", {})
     vel.check_keys(("scale", "base_axes"))
@@ -119,6 +120,19 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
                                        max_gap=ob.number("max_gap", 0.1, min=0), pieces=ob.integer("pieces", 4, min=1),
                                        extrapolate=ob.number("extrapolate", 0.0, min=0),
                                        reduce=ob.boolean("reduce", True)))
+    if "arm_obstacles" in cons:
+        am = cons.child("arm_obstacles")
+        am.check_keys(("d_s", "d_i", "xi", "max_rows", "links"))
+        d_s = am.number("d_s", 0.02, min=0)
+        d_i = am.number("d_i", 0.15, min=0)
+        if d_i <= d_s:
+            raise am.error("d_i", f"a distance > d_s = {d_s}")
+        links = am.strings("links") if "links" in am else None
+        try:
+            rows.append(ArmObstacleDamper(robot, cols, d_s=d_s, d_i=d_i, xi=am.number("xi", 0.1, min=0, strict_min=True),
+                                          max_rows=am.integer("max_rows", 12, min=1), links=links))
+        except InputError as exc:
+            raise am.error("links" if "links" in str(exc) else "arm_obstacles", str(exc)) from None
     Wq = weight_matrix(node, "joint_weights", n) if "joint_weights" in node else np.eye(n)
     try:
         Wr = np.linalg.inv(Wq)

@@ -81,6 +81,7 @@ class PlacoResolver:
         import placo
 
         self.robot, self.name, self.parts = robot, name, parts
+        self._map_rows = any(hasattr(r, "set_scene") for r in parts["rows"])
         tasks = parts["tasks"]
         if len({t.priority for t in tasks}) > 1:
             raise InputError("placo backend: placo has one soft level; the configuration has several priorities")
@@ -158,6 +159,12 @@ class PlacoResolver:
         else:
             raise InputError(f"placo backend: task '{t.name}' ({type(t).__name__}) has no placo equivalent")
 
+    def set_scene(self, scene) -> None:
+        """The known map for the constraints that use one (:meth:`QPResolver.set_scene`)."""
+        for c in self.parts["rows"]:
+            if hasattr(c, "set_scene"):
+                c.set_scene(scene)
+
     def reset(self, q0: np.ndarray) -> None:
         """No warm start to clear."""
 
@@ -208,6 +215,8 @@ class PlacoResolver:
         A[:] = 0.0
         cols = self._hs_cols
         m = 0
+        if self._map_rows:  # rows over a known map read wbqp's kinematics (the arm-obstacle dampers)
+            self.robot.update(q)
         for sign, lim in ((1.0, hi), (-1.0, lo)):  # bounds as rows: sign qd_k <= sign lim_k
             k = np.flatnonzero(np.isfinite(lim))
             A[m + np.arange(k.size), cols[k]] = sign

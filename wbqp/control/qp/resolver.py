@@ -103,6 +103,13 @@ class QPResolver:
         if self._direct is not None:
             self._task, self._damper = self._direct["task"], self._direct["damper"]
 
+    def set_scene(self, scene) -> None:
+        """Give the constraints that use a known map (``set_scene``: the arm-obstacle dampers) the scene, in the
+        odom frame the controller believes. The base dampers read the scan, not this."""
+        for c in self.rows:
+            if hasattr(c, "set_scene"):
+                c.set_scene(scene)
+
     def reset(self, q0: np.ndarray) -> None:
         """Forget the backend's warm start."""
         reset = getattr(self.backend, "reset", None)
@@ -206,10 +213,11 @@ class QPResolver:
             qd = np.zeros(self.robot.nv)
             qd[self.cols] = x
         self.last_x = x
-        for r in self.rows:
+        for r in self.rows:  # the smallest obstacle distance per kind: d_obs (base, scanner), d_arm (arm, map)
             d_min = getattr(r, "d_min", math.inf)
             if math.isfinite(d_min):
-                info["d_obs"] = min(d_min, info.get("d_obs", math.inf))
+                key = getattr(r, "info_key", "d_obs")
+                info[key] = min(d_min, info.get(key, math.inf))
         return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
 
     # ---------------------------------------------------------------------------------------- direct path

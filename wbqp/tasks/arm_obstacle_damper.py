@@ -1,0 +1,214 @@
+"""Arm-obstacle velocity dampers against a known scene (a map), wbqp's addition to SPEC 5.
+
+SPEC 5 constrains only the base, from the laser scan; a planar base laser cannot see a table top, so nothing kept the
+arm's links out of it (the HSR's upper arm met the high table in ``hsr_pick_place``). With the scene known (the
+experiment's map, in the odom frame the controller believes), every collision shape of the robot that an arm joint
+moves is kept away from every scene primitive by the same velocity damper as the base's, written on the separating
+plane of each close pair (shape, primitive):
+
+    d_k' = -n^T J_s qd >= -xi (d_k - d_s) / (d_i - d_s),      d_k = n^T (p_o - s)  for each support point s,
+
+with coal's signed distance d of the pair, its witness points p_r (robot) and p_o (obstacle) and its unit normal n
+from the robot shape towards the obstacle (n^T (p_o - p_r) = d, also when they overlap). The support points s are the
+robot witness p_r (d_k = d) and the shape's points that are extreme towards the plane: a box's 8 vertices, 4 points on
+each rim of a cylinder (towards n, opposite and at +-90 degrees); a sphere or another shape has the witness alone. A
+single witness is not enough: a box or cylinder face parallel to the obstacle's has no unique witness point, and the
+QP then turns a corner into the obstacle while the witness row allows it (measured: the HSR's palm went 7 cm into a
+table it was pushed against). J_s is the 3 x nv world-aligned Jacobian of the point s fixed to the shape's parent
+joint: J_s = J_v - [s - o]x J_w (o the joint origin). Rows G qd <= h with G = n^T J_s and
+h = xi (d_k - d_s) / (d_i - d_s); the ``max_rows`` with the smallest d_k below d_i. Pairs whose bounding spheres are
+farther apart than d_i are skipped before coal is called.
+
+The rows are ``relaxable``: the resolver's slack fallback relaxes them when they cannot all be met (a link starting
+inside d_s), like the base dampers. Without a scene (``set_scene`` never called, or an empty scene) there are no
+rows. The distances use the believed configuration: odometry drift moves the map relative to the true robot, so
+d_s must cover it (docs/qp.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from wbqp.errors import InputError
+from wbqp.tasks.base import Inequality, TickContext
+
+
+def _radius(shape) -> float:
+    """Radius of a sphere about the shape's origin containing it (its local AABB's half diagonal)."""
+    shape.computeLocalAABB()
+    box = shape.aabb_local
+    corner = np.maximum(np.abs(np.asarray(box.min_)), np.abs(np.asarray(box.max_)))
+    return float(np.linalg.norm(corner))
+
+
+class ArmObstacleDamper:
+    """The arm-obstacle constraint over a known scene (module docstring).
+
+    Parameters: ``d_s`` safety distance [m], ``d_i`` influence distance [m] (> d_s), ``xi`` damper gain [m/s]
+    (approach speed allowed at d_i), ``max_rows`` rows at most (the closest pairs), ``links`` the links whose shapes
+    count (default: every shape an arm joint moves). ``d_min`` holds the smallest distance of the tick (inf without
+    candidate pairs); ``closest`` its (link, obstacle) names.
+    """
+
+    relaxable = True
+    info_key = "d_arm"  #: the resolver reports d_min as info["d_arm"]
+
+    def __init__(self, robot, cols: slice, *, d_s: float = 0.02, d_i: float = 0.15, xi: float = 0.1,
+                 max_rows: int = 12, links: list[str] | None = None, name: str = "arm_obstacles"):
+        if not 0.0 <= d_s < d_i:
+            raise InputError(f"constraint {name}: need 0 <= d_s < d_i, got d_s={d_s}, d_i={d_i}")
+        if xi <= 0 or max_rows < 1:
+            raise InputError(f"constraint {name}: need xi > 0 and max_rows >= 1, got xi={xi}, max_rows={max_rows}")
+        self.name, self.robot, self.cols = name, robot, cols
+        self.d_s, self.d_i, self.xi, self.max_rows = float(d_s), float(d_i), float(xi), int(max_rows)
+        self._kind: list[str] = []
+        model = robot.pin_model
+        arm_ids = {model.getJointId(j) for j in robot.arm_joints}
+        known = {model.frames[o.parentFrame].name for o in robot.collision_model.geometryObjects}
+        if links is not None:
+            unknown = sorted(set(links) - known)
+            if unknown:
+                raise InputError(f"constraint {name}: links {unknown} have no collision shape "
+                                 f"(links with shapes: {', '.join(sorted(known))})")
+        self._shapes = [i for i, o in enumerate(robot.collision_model.geometryObjects)
+                        if any(j in arm_ids for j in model.supports[o.parentJoint])
+                        and (links is None or model.frames[o.parentFrame].name in links)]
+        if not self._shapes:
+            raise InputError(f"constraint {name}: the robot has no collision shape moved by an arm joint")
+        n = len(range(*cols.indices(robot.nv)))
+        self._G = np.zeros((self.max_rows, n))
+        self._h = np.zeros(self.max_rows)
+        self._Jp = np.zeros((3, robot.nv))
+        self.d_min = math.inf
+        self.closest: tuple[str, str] | None = None
+        self._pairs: list[int] = []
+        #: the rows of the last tick: (d_k, shape index, support point (world), normal) each
+        self.support: list[tuple[float, int, np.ndarray, np.ndarray]] = []
+        self.scene = None
+
+    # ------------------------------------------------------------------------------------------- the map
+    def set_scene(self, scene) -> None:
+        """Build the geometry for ``scene`` (:class:`~wbqp.sim.Scene`, odom frame; None or empty: no rows)."""
+        import coal
+
+        from wbqp.sim.scene import Cylinder
+
+        robot = self.robot
+        self.scene = scene
+        prims = list(scene.primitives()) if scene is not None else []
+        gm = pin.GeometryModel()
+        src = robot.collision_model.geometryObjects
+        for i in self._shapes:
+            gm.addGeometryObject(src[i].copy())
+        self._links = [robot.pin_model.frames[src[i].parentFrame].name for i in self._shapes]
+        self._obstacles = [p.name for p in prims]
+        ns = len(self._shapes)
+        for prim in prims:
+            if isinstance(prim, Cylinder):
+                shape, yaw = coal.Cylinder(prim.radius, prim.height), 0.0
+            else:
+                shape, yaw = coal.Box(*prim.size), prim.yaw
+            placement = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.array(prim.center, dtype=float))
+            gm.addGeometryObject(pin.GeometryObject(f"scene/{prim.name}", 0, 0, placement, shape))
+        for i in range(ns):  # pair index i * n_obstacles + k
+            for k in range(len(prims)):
+                gm.addCollisionPair(pin.CollisionPair(i, ns + k))
+        self._gm, self._gd = gm, gm.createData()
+        self._joint = [o.parentJoint for o in gm.geometryObjects[:ns]]
+        self._r_shape = np.array([_radius(o.geometry) for o in gm.geometryObjects[:ns]])
+        self._r_obs = np.array([_radius(o.geometry) for o in gm.geometryObjects[ns:]])
+        self._c_obs = np.array([p.center for p in prims], dtype=float).reshape(-1, 3)
+        self._pairs = list(range(ns * len(prims)))
+        self._reach = self._r_shape[:, None] + self._r_obs[None, :] + self.d_i  # centre distance beyond: skip
+        self._kind, self._box_vertices = [], []
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+        for o in gm.geometryObjects[:ns]:
+            g = o.geometry
+            kind = "box" if isinstance(g, coal.Box) else ("cylinder" if isinstance(g, coal.Cylinder) else "other")
+            self._kind.append(kind)
+            self._box_vertices.append(signs * np.asarray(g.halfSide) if kind == "box" else None)
+
+    # ---------------------------------------------------------------------------------------- each tick
+    def pair_distances(self) -> list[tuple[float, int, np.ndarray, np.ndarray, np.ndarray]]:
+        """(d, pair index, robot witness p_r, obstacle witness p_o, unit normal robot -> obstacle) of the candidate
+        pairs within d_i at the configuration of the robot's last ``update``, closest first."""
+        robot = self.robot
+        gm, gd = self._gm, self._gd
+        pin.updateGeometryPlacements(robot.pin_model, robot.pin_data, gm, gd)
+        ns, no = len(self._shapes), len(self._obstacles)
+        c = np.array([gd.oMg[i].translation for i in range(ns)])
+        dist = np.linalg.norm(c[:, None, :] - self._c_obs[None, :, :], axis=2)
+        out = []
+        for i, k in zip(*np.nonzero(dist < self._reach)):
+            pair = int(i) * no + int(k)
+            res = pin.computeDistance(gm, gd, pair)
+            d = float(res.min_distance)
+            if d < self.d_i:
+                out.append((d, pair, np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()),
+                            np.array(res.normal)))
+        out.sort(key=lambda t: t[0])
+        return out
+
+    def support_points(self, i: int, n: np.ndarray) -> np.ndarray:
+        """The points (m, 3), world, of robot shape ``i`` (its index among the damper's shapes) that are extreme
+        towards a plane of normal ``n`` (module docstring); (0, 3) for a sphere or another shape."""
+        M = self._gd.oMg[i]
+        geom = self._gm.geometryObjects[i].geometry
+        R, t = M.rotation, M.translation
+        if self._kind[i] == "box":
+            return self._box_vertices[i] @ R.T + t
+        if self._kind[i] == "cylinder":
+            nl = R.T @ n
+            u = nl[:2] / max(float(np.hypot(nl[0], nl[1])), 1e-300)
+            if not np.all(np.isfinite(u)) or float(np.hypot(u[0], u[1])) < 0.5:
+                u = np.array([1.0, 0.0])  # the axis along n: the rims are parallel to the plane
+            ring = np.array([u, -u, [-u[1], u[0]], [u[1], -u[0]]]) * geom.radius
+            h = geom.halfLength
+            local = np.vstack([np.c_[ring, np.full(4, h)], np.c_[ring, np.full(4, -h)]])
+            return local @ R.T + t
+        return np.zeros((0, 3))
+
+    def inequality(self, ctx: TickContext) -> Inequality:
+        self.d_min, self.closest, self.support = math.inf, None, []
+        if not self._pairs:
+            return Inequality(self._G[:0], self._h[:0])
+        robot = self.robot
+        model, data = robot.pin_model, robot.pin_data
+        pairs = self.pair_distances()
+        no = len(self._obstacles)
+        if pairs:
+            d, pair, _, _, _ = pairs[0]
+            self.d_min = d
+            self.closest = (self._links[pair // no], self._obstacles[pair % no])
+        cand = []  # (d_k, shape, point, normal) over the support points of every close pair
+        for d, pair, p_r, p_o, n in pairs:
+            i = pair // no
+            cand.append((d, i, p_r, n))
+            pts = self.support_points(i, n)
+            if pts.shape[0]:
+                dk = (p_o - pts) @ n
+                for j in np.flatnonzero(dk < self.d_i):
+                    if float(np.abs(pts[j] - p_r).max()) > 1e-9:
+                        cand.append((float(dk[j]), i, pts[j], n))
+        cand.sort(key=lambda t: t[0])
+        cand = self.support = cand[:self.max_rows]
+        scale = self.xi / (self.d_i - self.d_s)
+        Jp = self._Jp
+        for r, (dk, i, s, n) in enumerate(cand):
+            jid = self._joint[i]
+            J = pin.getJointJacobian(model, data, jid, pin.LOCAL_WORLD_ALIGNED)
+            if not robot._identity_v:
+                J = J[:, robot._pin_v_idx]
+            off = s - data.oMi[jid].translation
+            # J_s = J_v - [off]x J_w  (v_s = v_o + w x off)
+            Jp[:] = J[:3]
+            Jp[0] -= off[1] * J[5] - off[2] * J[4]
+            Jp[1] -= off[2] * J[3] - off[0] * J[5]
+            Jp[2] -= off[0] * J[4] - off[1] * J[3]
+            np.matmul(n, Jp[:, self.cols], out=self._G[r])
+            self._h[r] = (dk - self.d_s) * scale
+        k = len(cand)
+        return Inequality(self._G[:k], self._h[:k])
