@@ -21,7 +21,10 @@ primitives:
            shake: 0.001, seed: 41}
     # robust formulation: goals 3-5 lie across the robot from the demo's goal; the classic form scales the
     # forcing by (g - y0) / (g_demo - y0), up to 40x in y here, and sends the hand into the furniture
-    dmp: {n_bfs: 50, tau: 1.0, dt: 0.01, formulation: robust}
+    # duration 1.5: the robust form's phase (alpha_x = ln 100) has decayed to 1 % at t = 1 but its forcing, scaled
+    # up for the goals across the robot, still holds the path 10-26 mm short of goals 2-5 there; by 1.5 the planned
+    # path ends within 2.9 mm of every goal (measured; the classic form diverges past t = 1, so the others keep 1)
+    dmp: {n_bfs: 50, tau: 1.0, dt: 0.01, formulation: robust, duration: 1.5}
     goals:                    # objects 0.12-0.14 m above their support (SPEC 7 gives none: wbqp's choice)
       - [0.85, 0.10, 0.74]    # 1 counter, within reach
       - [1.00, -0.25, 0.74]   # 2 counter, far side: the base must approach the counter
