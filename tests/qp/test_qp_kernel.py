@@ -113,6 +113,17 @@ def test_more_points_than_rows_and_non_finite_inputs_take_the_python_code(robots
     assert a.solve(inp).status != Status.STOPPED  # and back to normal
 
 
+def test_inputs_of_other_dtypes_take_the_python_code(robots):
+    robot = robots["youbot"]
+    a, b = pair(robot, config())
+    q = robot.neutral()
+    inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.full(6, 0.1), np.zeros(3), np.eye(3),
+                        obstacle_points=np.array([[1, 0], [0, 1]]))  # integers
+    oa, ob = a.solve(inp), b.solve(inp)
+    assert (oa.status, oa.reason) == (ob.status, ob.reason)
+    np.testing.assert_allclose(oa.qd, ob.qd, rtol=0, atol=1e-12)
+
+
 def test_kernel_refuses_wrong_buffers():
     with pytest.raises(ValueError, match="float64"):
         kernel_mod.Kernel(H=np.zeros((3, 3), np.float32), f=np.zeros(3), lb=np.zeros(3), ub=np.zeros(3),

@@ -351,9 +351,12 @@ class QPResolver:
         if task.gain != 0.0:
             M = robot.frame_placement_cached(task.fid)
             v = frame_task_velocity(inp.twist, task.gain, M.translation, M.rotation, inp.x_ref, inp.R_ref, task._v)
-        k, conflict, d_min, status = self._kernel.assemble(
-            q, robot.frame_jacobian_cached(task.fid), v, inp.dt,
-            inp.obstacle_points if damper is not None else None, self._k_prev)
+        try:
+            k, conflict, d_min, status = self._kernel.assemble(
+                q, robot.frame_jacobian_cached(task.fid), v, inp.dt,
+                inp.obstacle_points if damper is not None else None, self._k_prev)
+        except (TypeError, ValueError):  # not float64 arrays of the expected shapes: the Python code converts them
+            return self._solve_direct(inp)
         if status:
             p = self._direct
             ctx = self._ctx
