@@ -13,6 +13,9 @@ import sys
 from wbqp.bench.runner import format_breakdown, format_results, run_bench, run_breakdown
 
 if __name__ == "__main__":
+    if any(a in ("-h", "--help") for a in sys.argv[1:]):
+        print(__doc__)
+        sys.exit(0)
     robot = sys.argv[1] if len(sys.argv) > 1 else "youbot"
     steps = int(sys.argv[2]) if len(sys.argv) > 2 else 3000
     print(format_results(run_bench(robot, steps)))
