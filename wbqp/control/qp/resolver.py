@@ -328,17 +328,7 @@ class QPResolver:
             slacks = np.subtract(self._limits, np.matmul(self._M, x, out=sl), out=sl).tolist()
             bound = bound or min(slacks[:2 * n]) <= tol
             row = row or (k > 0 and min(slacks[2 * n:2 * n + k]) <= tol)
-        reasons = _REASONS[conflict, bound, row]
-        if self._full:
-            qd = x
-        else:
-            qd = np.zeros(robot.nv)
-            qd[self.cols] = x
-        self.last_x = x
-        info = {"rows": float(k)}
-        if d_min < math.inf:
-            info["d_obs"] = d_min
-        return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
+        return self._direct_output(x, k, d_min, conflict, bound, row)
 
     def _solve_kernel(self, inp: ResolverInput) -> ResolverOutput:
         """:meth:`_solve_direct` with the work around the DAQP call in the compiled kernel
@@ -382,11 +372,17 @@ class QPResolver:
             ctx.q, ctx.dt, ctx.inp = q, inp.dt, inp
             return self._finish(qp, [], conflict, k, x, ok)
         self.last_qp = qp
-        reasons = _REASONS[bool(conflict), bool(code & 1), bool(code & 2)]
+        return self._direct_output(x, k, d_min, bool(conflict), bool(code & 1), bool(code & 2))
+
+    def _direct_output(self, x: np.ndarray, k: int, d_min: float, conflict: bool, bound: bool,
+                       row: bool) -> ResolverOutput:
+        """The output of the direct paths: x (clipped) over the variables, k rows, the damper's d_min, the
+        status from (bounds conflict, a bound active, a row active)."""
+        reasons = _REASONS[conflict, bound, row]
         if self._full:
             qd = x
         else:
-            qd = np.zeros(robot.nv)
+            qd = np.zeros(self.robot.nv)
             qd[self.cols] = x
         self.last_x = x
         info = {"rows": float(k)}
