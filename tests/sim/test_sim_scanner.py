@@ -144,7 +144,11 @@ def test_scan_in_place_allocates_nothing():
     tracemalloc.start()
     for _ in range(5):
         result = sc.scan(0.1, 0.2, 0.3, out=out)
-    current, peak = tracemalloc.get_traced_memory()
+    _, peak = tracemalloc.get_traced_memory()
+    # what is still held, counting only memory allocated from wbqp's code: tracemalloc sees every thread, and a
+    # pytest-xdist worker's I/O thread allocates while the scans run (1074 bytes seen once in the full suite)
+    kept = tracemalloc.take_snapshot().filter_traces([tracemalloc.Filter(True, "*/wbqp/*", all_frames=True)])
+    current = sum(st.size for st in kept.statistics("filename"))
     tracemalloc.stop()
     # nothing is kept, and the only transient memory is numpy's broadcasting buffers (a few x bufsize doubles),
     # far below one beams x obstacles array per intermediate (the scan has ~20 of those)
