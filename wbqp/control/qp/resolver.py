@@ -159,10 +159,7 @@ class QPResolver:
             cu[k:k + r] = h
             self._soft[k:k + r] = getattr(rc, "relaxable", False)
             k += r
-        if k < self._k_prev:  # rows beyond the real ones: 0 x <= inf (cleared only where last tick wrote)
-            C[k:self._k_prev] = 0.0
-            cu[k:self._k_prev] = np.inf
-        self._k_prev = k
+        self._end_rows(k)
         return self._qp, objs, conflict, k
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
@@ -307,10 +304,7 @@ class QPResolver:
                 p["cu_obs"][:h.shape[0]] = h
             damper.d_min = d_min
             k += h.shape[0]
-        if k < self._k_prev:
-            self._C[k:self._k_prev] = 0.0
-            self._cu[k:self._k_prev] = np.inf
-        self._k_prev = k
+        self._end_rows(k)
         qp = self._qp
         x, ok = self.backend.solve(qp)
         if not ok or not math.isfinite(sum(x.tolist())):  # (builtins: a numpy reduction costs ~1 us here)
@@ -358,12 +352,11 @@ class QPResolver:
             (_, h), d_min = damper_rows(q, inp.obstacle_points, damper.footprint, damper.d_s, damper.d_i,
                                         damper.xi, damper.max_rows, p["C_obs"], p["cu_obs"], reduce=False)
             k += h.shape[0]
-            if k < self._k_prev:
-                self._C[k:self._k_prev] = 0.0
-                self._cu[k:self._k_prev] = np.inf
+            self._end_rows(k)
+        else:
+            self._k_prev = k  # the kernel cleared the rows beyond k
         if damper is not None:
             damper.d_min = d_min
-        self._k_prev = k
         qp = self._qp
         x, ok = self.backend.solve(qp)
         code = self._kernel.finish(x, self.backend.multipliers, k, self.active_tol) if ok else -1
@@ -391,6 +384,13 @@ class QPResolver:
         return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
 
     # ------------------------------------------------------------------------------------------- helpers
+    def _end_rows(self, k: int) -> None:
+        """k real rows this tick: the rows beyond them read 0 x <= inf (cleared only where last tick wrote)."""
+        if k < self._k_prev:
+            self._C[k:self._k_prev] = 0.0
+            self._cu[k:self._k_prev] = np.inf
+        self._k_prev = k
+
     def _active(self, qp: QPData, x: np.ndarray, k: int) -> str:
         """"bound", "row", "bound and row" or "" (a bound or one of the k real rows within ``active_tol``)."""
         tol = self.active_tol
