@@ -287,6 +287,12 @@ class RobotModel:
         J = pin.getFrameJacobian(self.pin_model, self.pin_data, fid, pin.LOCAL_WORLD_ALIGNED)
         return J if self._identity_v else J[:, self._pin_v_idx]
 
+    def joint_jacobian_cached(self, joint_id: int) -> np.ndarray:
+        """World-aligned 6 x nv Jacobian [v; w] at the origin of pinocchio joint ``joint_id`` after :meth:`update`
+        (public column order)."""
+        J = pin.getJointJacobian(self.pin_model, self.pin_data, joint_id, pin.LOCAL_WORLD_ALIGNED)
+        return J if self._identity_v else J[:, self._pin_v_idx]
+
     def frame_placement(self, q: np.ndarray, frame: str) -> pin.SE3:
         """World placement of ``frame`` at ``q``."""
         fid = self.frame_id(frame)

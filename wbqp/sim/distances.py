@@ -153,6 +153,23 @@ class GroupDistance:
     point_obstacle: np.ndarray
 
 
+def add_scene_geometry(geom_model: Any, scene: Scene | None) -> list[str]:
+    """Append every primitive of ``scene`` to the pinocchio GeometryModel as a coal shape fixed to the world (Box,
+    Cylinder; named ``scene/<name>``); returns the primitives' names in that order (none for None)."""
+    import coal
+    import pinocchio as pin
+
+    prims = scene.primitives() if scene is not None else ()
+    for prim in prims:
+        if isinstance(prim, Cylinder):
+            shape, yaw = coal.Cylinder(prim.radius, prim.height), 0.0
+        else:
+            shape, yaw = coal.Box(*prim.size), prim.yaw
+        placement = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.array(prim.center, dtype=float))
+        geom_model.addGeometryObject(pin.GeometryObject(f"scene/{prim.name}", 0, 0, placement, shape))
+    return [p.name for p in prims]
+
+
 class CollisionDistances:
     """3D distances between a :class:`~wbqp.robots.RobotModel`'s collision shapes and a scene, with coal.
 
@@ -161,7 +178,6 @@ class CollisionDistances:
     """
 
     def __init__(self, robot: Any, scene: Scene):
-        import coal
         import pinocchio as pin
 
         self._pin = pin
@@ -176,14 +192,7 @@ class CollisionDistances:
             moved_by_arm = any(j in arm_ids for j in model.supports[obj.parentJoint])
             self.groups.append("arm" if moved_by_arm else "base")
             self.links.append(model.frames[obj.parentFrame].name)
-        self.obstacles = [p.name for p in scene.primitives()]
-        for prim in scene.primitives():
-            if isinstance(prim, Cylinder):
-                shape, yaw = coal.Cylinder(prim.radius, prim.height), 0.0
-            else:
-                shape, yaw = coal.Box(*prim.size), prim.yaw
-            placement = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.array(prim.center, dtype=float))
-            self.geom_model.addGeometryObject(pin.GeometryObject(f"scene/{prim.name}", 0, 0, placement, shape))
+        self.obstacles = add_scene_geometry(self.geom_model, scene)
         for i in range(n_robot):  # pair index i * n_obstacles + k
             for k in range(len(self.obstacles)):
                 self.geom_model.addCollisionPair(pin.CollisionPair(i, n_robot + k))

@@ -94,7 +94,7 @@ class ArmObstacleDamper:
         """Build the geometry for ``scene`` (:class:`~wbqp.sim.Scene`, odom frame; None or empty: no rows)."""
         import coal
 
-        from wbqp.sim.scene import Cylinder
+        from wbqp.sim.distances import add_scene_geometry
 
         robot = self.robot
         self.scene = scene
@@ -104,15 +104,8 @@ class ArmObstacleDamper:
         for i in self._shapes:
             gm.addGeometryObject(src[i].copy())
         self._links = [robot.pin_model.frames[src[i].parentFrame].name for i in self._shapes]
-        self._obstacles = [p.name for p in prims]
+        self._obstacles = add_scene_geometry(gm, scene)
         ns = len(self._shapes)
-        for prim in prims:
-            if isinstance(prim, Cylinder):
-                shape, yaw = coal.Cylinder(prim.radius, prim.height), 0.0
-            else:
-                shape, yaw = coal.Box(*prim.size), prim.yaw
-            placement = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.array(prim.center, dtype=float))
-            gm.addGeometryObject(pin.GeometryObject(f"scene/{prim.name}", 0, 0, placement, shape))
         for i in range(ns):  # pair index i * n_obstacles + k
             for k in range(len(prims)):
                 gm.addCollisionPair(pin.CollisionPair(i, ns + k))
@@ -176,7 +169,7 @@ class ArmObstacleDamper:
         if not self._pairs:
             return Inequality(self._G[:0], self._h[:0])
         robot = self.robot
-        model, data = robot.pin_model, robot.pin_data
+        data = robot.pin_data
         pairs = self.pair_distances()
         no = len(self._obstacles)
         if pairs:
@@ -199,9 +192,7 @@ class ArmObstacleDamper:
         Jp = self._Jp
         for r, (dk, i, s, n) in enumerate(cand):
             jid = self._joint[i]
-            J = pin.getJointJacobian(model, data, jid, pin.LOCAL_WORLD_ALIGNED)
-            if not robot._identity_v:
-                J = J[:, robot._pin_v_idx]
+            J = robot.joint_jacobian_cached(jid)
             off = s - data.oMi[jid].translation
             # J_s = J_v - [off]x J_w  (v_s = v_o + w x off)
             Jp[:] = J[:3]
