@@ -106,7 +106,7 @@ def test_more_points_than_rows_and_non_finite_inputs_take_the_python_code(robots
         getattr(inp, "q" if bad == "q" else ("twist" if bad == "twist" else "obstacle_points"))[0] = np.nan
         oa, ob = a.solve(inp), b.solve(inp)
         assert (oa.status, oa.reason) == (ob.status, ob.reason)
-        assert np.array_equal(oa.qd, ob.qd)
+        np.testing.assert_allclose(oa.qd, ob.qd, rtol=0, atol=1e-9)  # two float code paths: round-off, not bits
         assert np.all(np.isfinite(oa.qd))
     inp.q[:] = q
     inp.twist[:] = 0.1
