@@ -39,4 +39,4 @@ executor:
 run:
   max_time: 40.0
   goal_tolerance: 0.005   # success: final error <= 5 mm (issue 5)
-controllers: [baseline, qp]
+controllers: [baseline, controllers/youbot_arm/qp.yaml]   # the QP without base variables (base locked)

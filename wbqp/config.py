@@ -7,6 +7,7 @@ file it came from and its dotted key path, so ``node.vector("center", 3)`` on a 
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -18,6 +19,23 @@ import yaml
 from wbqp.errors import ConfigError
 
 _MISSING = object()
+
+#: the most samples one time series may have (run ticks, DMP rollout steps, demo samples): checked before allocating
+MAX_SAMPLES = 500_000
+
+
+def closest(name: object, valid: Sequence[object]) -> str:
+    """``" (did you mean 'X'?)"`` with the valid name closest to ``name`` (difflib), or ``""`` if none is close."""
+    match = difflib.get_close_matches(str(name), [str(v) for v in valid], n=1, cutoff=0.6)
+    return f" (did you mean '{match[0]}'?)" if match else ""
+
+
+def sample_count(duration: float, dt: float, what: str, limit: int = MAX_SAMPLES) -> str | None:
+    """None when ``duration / dt`` samples fit in ``limit``, else the reason (``what`` names the quantity)."""
+    n = duration / dt
+    if n + 1 > limit:
+        return f"{what} = {duration:g} / {dt:g} = {n:.3g} samples, more than the limit of {limit}"
+    return None
 
 
 def load_yaml(path: str | Path) -> Node:
@@ -84,7 +102,8 @@ class Node:
         """Reject unknown keys (catches typos such as ``raduis``)."""
         unknown = [k for k in self.data if k not in allowed]
         if unknown:
-            raise self.error(unknown[0], f"unknown key; expected one of {sorted(allowed)}")
+            raise self.error(str(unknown[0]),
+                             f"unknown key{closest(unknown[0], allowed)}; expected one of {sorted(allowed)}")
 
     # -- nested ------------------------------------------------------------------------------------------
     def child(self, key: str, default: Any = _MISSING) -> Node:
@@ -124,12 +143,14 @@ class Node:
             raise self.error(key, f"expected a number <= {max}, got {value}")
         return value
 
-    def integer(self, key: str, default: Any = _MISSING, *, min: int | None = None) -> int:
+    def integer(self, key: str, default: Any = _MISSING, *, min: int | None = None, max: int | None = None) -> int:
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, f"expected an integer, got {value!r}")
         if min is not None and value < min:
             raise self.error(key, f"expected an integer >= {min}, got {value}")
+        if max is not None and value > max:
+            raise self.error(key, f"expected an integer <= {max} (the limit), got {value}")
         return int(value)
 
     def string(self, key: str, default: Any = _MISSING, *, choices: Sequence[str] | None = None) -> str:

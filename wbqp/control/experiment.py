@@ -34,8 +34,8 @@ position and velocity; ``then.dmp`` defaults to the primitive's ``dmp``, ``then.
 wbqp.record (:func:`recorded_demo`), so the primitive learns from what the recorder measured.
 
 The demo starts at ``start.tool_position`` unless ``demo.start`` is given; its other keys are those of
-``wbqp.experiment.shapes.ShapeSpec``. Unknown top-level sections are left to their readers (the comparison adds its
-own); unknown keys inside the sections above are errors.
+``wbqp.experiment.shapes.ShapeSpec``. An unknown key at any level is an error naming the closest valid one; the
+top-level keys are :data:`TOP_KEYS` (``compare:`` is the comparison's section, read by wbqp.experiment.compare).
 """
 
 from __future__ import annotations
@@ -47,14 +47,27 @@ from typing import Any
 import numpy as np
 
 from wbqp import __version__
-from wbqp.config import Node, load_yaml
+from wbqp.config import Node, load_yaml, sample_count
 from wbqp.control.executor import OnlineDMP, PathFollower, TimeTracker
 from wbqp.control.ik import base_to_world, tool_position_ik
 from wbqp.control.loop import run_loop
-from wbqp.control.registry import controller_path, load_controller
+from wbqp.control.registry import RESOLVER_TYPES, controller_path, load_controller
 from wbqp.errors import InputError
 
+TOP_KEYS = ("name", "description", "robot", "tool_frame", "scene", "simulation", "start", "primitives", "executor",
+            "run", "controllers", "compare")
+START_KEYS = ("base", "base_fixed", "tool_position", "arm_seed", "arm")
+RUN_KEYS = ("max_time", "goal_tolerance", "safety_distance", "scan_every", "end_on_stop", "stall_time")
+PRIMITIVE_KEYS = ("name", "demo", "dmp", "learn", "goals", "description", "start", "via", "then")
+DMP_KEYS = ("n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y", "duration")
+#: the most basis functions of one DMP (its fit builds a demo samples x n_bfs matrix)
+MAX_BFS = 10_000
 EXECUTORS = ("path_follower", "time_tracker", "online_dmp")
+#: executor type -> its keys (each with its default: :func:`executor_params`)
+EXECUTOR_KEYS = {"path_follower": ("type", "k_ff", "k_fb", "speed_cap", "waypoint_tolerance", "goal_tolerance",
+                                   "k_rot"),
+                 "time_tracker": ("type", "K", "speed_cap", "goal_tolerance", "k_rot"),
+                 "online_dmp": ("type", "K", "error_gain", "speed_cap", "goal_tolerance", "k_rot")}
 SHAPE_KEYS = ("shape", "start", "end", "bulge", "axis", "step_width", "amplitude", "periods", "normal", "sharpness",
               "duration", "dt", "shake", "shake_hz", "seed")
 
@@ -130,7 +143,10 @@ def load_experiment(path: str | Path) -> Experiment:
     from wbqp.robots import load_robot
     from wbqp.sim.scene import Scene
 
+    from wbqp.sim.simulator import SimConfig
+
     node = load_yaml(path)
+    node.check_keys(TOP_KEYS)
     robot_name = node.string("robot")
     robot = load_robot(str(node.path_value("robot")) if robot_name.endswith((".yaml", ".yml")) else robot_name)
     if "tool_frame" in node:
@@ -143,7 +159,7 @@ def load_experiment(path: str | Path) -> Experiment:
         raw = node.raw("scene")
         scene = Scene.from_yaml(node.path_value("scene")) if isinstance(raw, str) else Scene.from_node(node.child("scene"))
     start = node.child("start")
-    start.check_keys(["base", "base_fixed", "tool_position", "arm_seed", "arm"])
+    start.check_keys(START_KEYS)
     base = start.vector("base", 3, [0.0, 0.0, 0.0])
     base_fixed = start.boolean("base_fixed", False)
     if base_fixed:
@@ -156,14 +172,18 @@ def load_experiment(path: str | Path) -> Experiment:
         if "start" in prim.node:
             prim.q_start = _primitive_start(robot, start, base, prim.node)
     ex = node.child("executor", {})
-    ex.string("type", "path_follower", choices=EXECUTORS)
+    executor_params(ex)
     rn = node.child("run", {})
-    rn.check_keys(["max_time", "goal_tolerance", "safety_distance", "scan_every", "end_on_stop", "stall_time"])
+    rn.check_keys(RUN_KEYS)
     run = {"max_time": rn.number("max_time", 60.0, min=0.0, strict_min=True),
            "goal_tolerance": rn.number("goal_tolerance", 0.005, min=0.0),
            "safety_distance": rn.number("safety_distance", 0.05, min=0.0),
            "scan_every": rn.integer("scan_every", 10, min=1), "end_on_stop": rn.boolean("end_on_stop", True),
            "stall_time": rn.number("stall_time", 0.0, min=0.0)}
+    too_long = sample_count(run["max_time"], SimConfig.from_node(node.child("simulation", {})).dt,
+                            "run ticks max_time / simulation.dt")
+    if too_long:
+        raise rn.error("max_time", f"a run that fits in memory: {too_long}")
     return Experiment(node.string("name", Path(path).stem), Path(path), robot, scene, node.child("simulation", {}),
                       base, base_fixed, q_start, prims, ex, run, node.strings("controllers", ["baseline"]), node)
 
@@ -199,8 +219,8 @@ def _primitive_start(robot, start: Node, base: np.ndarray, prim: Node) -> np.nda
 def _dmp_params(dmp: Node, defaults: dict[str, Any] | None = None) -> dict[str, Any]:
     d = defaults or {"n_bfs": 50, "tau": 1.0, "dt": 0.01, "formulation": "classic", "integrator": "euler",
                      "alpha_y": 25.0, "duration": 1.0}
-    dmp.check_keys(["n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y", "duration"])
-    return {"n_bfs": dmp.integer("n_bfs", d["n_bfs"], min=1),
+    dmp.check_keys(DMP_KEYS)
+    params = {"n_bfs": dmp.integer("n_bfs", d["n_bfs"], min=1, max=MAX_BFS),
             "tau": dmp.number("tau", d["tau"], min=0.0, strict_min=True),
             "dt": dmp.number("dt", d["dt"], min=0.0, strict_min=True),
             "formulation": dmp.string("formulation", d["formulation"], choices=("classic", "robust")),
@@ -208,10 +228,14 @@ def _dmp_params(dmp: Node, defaults: dict[str, Any] | None = None) -> dict[str, 
             "alpha_y": dmp.number("alpha_y", d["alpha_y"], min=0.0, strict_min=True),
             # rollout length in the DMP's time (pydmps's run_time: 1 = the phase decays to x = exp(-alpha_x))
             "duration": dmp.number("duration", d["duration"], min=0.0, strict_min=True)}
+    too_long = sample_count(params["duration"] / params["tau"], params["dt"], "rollout steps duration / tau / dt")
+    if too_long:
+        raise dmp.error("dt", f"a rollout that fits in memory: {too_long}")
+    return params
 
 
 def _primitive(node: Node, index: int) -> Primitive:
-    node.check_keys(["name", "demo", "dmp", "learn", "goals", "description", "start", "via", "then"])
+    node.check_keys(PRIMITIVE_KEYS)
     demo = node.child("demo")
     demo.check_keys([*SHAPE_KEYS, "recorded"])
     demo_spec = {k: demo.raw(k) for k in demo}
@@ -314,27 +338,33 @@ def _yaw_matrix(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def executor_params(ex: Node) -> tuple[str, dict[str, float]]:
+    """The ``executor:`` section -> (type, keyword arguments of that executor); every key checked."""
+    kind = ex.string("type", "path_follower", choices=EXECUTORS)
+    ex.check_keys(EXECUTOR_KEYS[kind])
+    params = {"goal_tolerance": ex.number("goal_tolerance", 0.001, min=0.0), "k_rot": ex.number("k_rot", 1.0, min=0.0),
+              "speed_cap": ex.number("speed_cap", 0.05 if kind == "path_follower" else 0.0, min=0.0)}
+    if kind == "path_follower":
+        params.update(k_ff=ex.number("k_ff", 60.0, min=0.0), k_fb=ex.number("k_fb", 10.0, min=0.0),
+                      waypoint_tolerance=ex.number("waypoint_tolerance", 0.005, min=0.0))
+    else:
+        params["K"] = ex.number("K", 10.0, min=0.0)
+        if kind == "online_dmp":
+            params["error_gain"] = ex.number("error_gain", 1.0, min=0.0)
+    return kind, params
+
+
 def build_executor(exp: Experiment, pl: Plan):
     """The executor the experiment's ``executor:`` section describes, over the plan ``pl``."""
     ex = exp.executor
-    kind = ex.string("type", "path_follower", choices=EXECUTORS)
-    common = {"goal_tolerance": ex.number("goal_tolerance", 0.001, min=0.0),
-              "k_rot": ex.number("k_rot", 1.0, min=0.0)}
+    kind, params = executor_params(ex)
     if kind == "path_follower":
-        ex.check_keys(["type", "k_ff", "k_fb", "speed_cap", "waypoint_tolerance", "goal_tolerance", "k_rot"])
-        return PathFollower(pl.path, ex.number("k_ff", 60.0, min=0.0), ex.number("k_fb", 10.0, min=0.0),
-                            ex.number("speed_cap", 0.05, min=0.0), ex.number("waypoint_tolerance", 0.005, min=0.0),
-                            **common)
+        return PathFollower(pl.path, **params)
     if kind == "time_tracker":
-        ex.check_keys(["type", "K", "speed_cap", "goal_tolerance", "k_rot"])
-        return TimeTracker(pl.t, pl.path, pl.velocity, ex.number("K", 10.0, min=0.0),
-                           ex.number("speed_cap", 0.0, min=0.0), **common)
-    ex.check_keys(["type", "K", "error_gain", "speed_cap", "goal_tolerance", "k_rot"])
+        return TimeTracker(pl.t, pl.path, pl.velocity, **params)
     if pl.dmp is None:
         raise ex.error("type", "online_dmp needs a learned primitive (learn: true)")
-    return OnlineDMP(_WorldDMP(pl.dmp, exp), pl.path[0], pl.goal, pl.dmp_params["tau"], 1.0,
-                     ex.number("K", 10.0, min=0.0), ex.number("error_gain", 1.0, min=0.0),
-                     ex.number("speed_cap", 0.0, min=0.0), **common)
+    return OnlineDMP(_WorldDMP(pl.dmp, exp), pl.path[0], pl.goal, pl.dmp_params["tau"], 1.0, **params)
 
 
 class _WorldDMP:
@@ -353,6 +383,37 @@ class _WorldDMP:
         return y @ self._R.T + self._o, yd @ self._R.T, ydd @ self._R.T
 
 
+def controller_file(exp: Experiment, name: str) -> Path:
+    """A controller name -> its YAML, for this experiment. A registered type name (``qp``) that the experiment's
+    ``controllers:`` list does not hold itself is the experiment's own config of that type when the list names
+    exactly one (e.g. the base-locked QP of an arm-only experiment), else the robot's default config of that type.
+    Other names are YAML paths (tried from the current folder, then from the experiment's) or shipped config names
+    (:func:`wbqp.control.registry.controller_path`)."""
+    if name in RESOLVER_TYPES and name not in exp.controllers:
+        own = [p for p in (_listed_file(exp, c) for c in exp.controllers) if p is not None and _yaml_type(p) == name]
+        if len(own) == 1:
+            return own[0]
+    listed = _listed_file(exp, name)
+    return listed if listed is not None else controller_path(name, exp.robot.name).resolve()
+
+
+def _listed_file(exp: Experiment, name: str) -> Path | None:
+    """The YAML file a controller name of the experiment names (current folder first), or None for a type name,
+    a shipped config name or a missing file."""
+    if name in RESOLVER_TYPES:
+        return None
+    for p in (Path(name), exp.path.parent / name):
+        if p.is_file():
+            return p.resolve()
+    return None
+
+
+def _yaml_type(path: Path) -> str | None:
+    """The ``type:`` of a controller YAML, None when it has none (the registry reports that when it is loaded)."""
+    node = load_yaml(path)
+    return node.string("type") if "type" in node else None
+
+
 def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 0, primitive: int = 0):
     """One run: (LoopResult, run-file arrays incl. the extras, meta dict). ``controller``: a registered type name
     (the robot's default config) or a controller YAML path. ``seed`` drives the slip and the scanner noise."""
@@ -360,7 +421,7 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
     from wbqp.sim.simulator import SimConfig, Simulator
 
     robot = exp.robot
-    cpath = controller_path(controller, robot.name)
+    cpath = controller_file(exp, controller)
     resolver, cnode = load_controller(cpath, robot)
     if exp.scene is not None and hasattr(resolver, "set_scene"):  # the map, for constraints that use one
         resolver.set_scene(exp.scene)

@@ -17,6 +17,7 @@ import math
 import numpy as np
 from scipy import sparse
 
+from wbqp.config import sample_count
 from wbqp.errors import InputError
 
 #: Basis functions whose exponent exceeds the smallest one by more than this are neglected (exp(-60) ~ 1e-26).
@@ -259,6 +260,9 @@ def phase_time_width(centres: np.ndarray, widths: np.ndarray, alpha_x: float, ta
 
 def timesteps(duration: float, dt: float, tau: float) -> int:
     """Number of integration steps of a rollout: ``int(int(duration / dt) / tau)`` (pydmps semantics)."""
+    too_long = sample_count(duration / tau, dt, "rollout steps duration / tau / dt")
+    if too_long:
+        raise InputError(f"a rollout that fits in memory: {too_long}")
     n = int(int(duration / dt) / tau)
     if n < 1:
         raise InputError(f"a rollout of duration {duration} s with dt {dt} and tau {tau} has no step")

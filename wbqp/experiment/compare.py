@@ -131,14 +131,15 @@ def _build(path: str, no_slip: bool, token: str, controller_files: dict[str, str
     return SweepExperiment(path, no_slip, token, controller_files)
 
 
-def resolve_controller(name: str, robot_name: str, folder: Path) -> Path:
-    """A controller name -> its YAML: a registered type = the robot's default config; else a path, tried relative to
-    the current directory and then to the experiment's folder."""
-    from wbqp.control.registry import RESOLVER_TYPES, controller_path
+def check_controllers(exp: Any, files: dict[str, str]) -> None:
+    """Build every controller of the comparison for the experiment's robot before the first run: a broken or
+    unfitting config (e.g. base tasks with the base locked) stops the comparison with its one-line error."""
+    from wbqp.control.registry import load_controller
 
-    if name not in RESOLVER_TYPES and not Path(name).is_file() and (folder / name).is_file():
-        return (folder / name).resolve()
-    return controller_path(name, robot_name).resolve()
+    for file in files.values():
+        resolver, _ = load_controller(file, exp.robot)
+        if exp.scene is not None and hasattr(resolver, "set_scene"):
+            resolver.set_scene(exp.scene)
 
 
 def controller_label(name: str) -> str:
@@ -203,7 +204,7 @@ def _stop_reason(run: dict[str, Any]) -> str:
 def compare(experiment_path: str | Path, out: str | Path, options: CompareOptions | None = None) -> CompareResult:
     """Run the comparison (module doc) and write every output file into ``out``."""
     from wbqp.config import load_yaml
-    from wbqp.control.experiment import load_experiment
+    from wbqp.control.experiment import controller_file, load_experiment
     from wbqp.experiment.report import TABLE_HEADER, ReportInfo, report_markdown, table_rows
 
     opt = options if options is not None else CompareOptions()
@@ -225,7 +226,8 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     labels = [controller_label(n) for n in names]
     if len(set(labels)) != len(labels):
         raise InputError(f"controllers must have distinct names (file stems), got {labels}")
-    files = {controller_label(n): str(resolve_controller(n, exp.robot.name, path.parent)) for n in names}
+    files = {controller_label(n): str(controller_file(exp, n)) for n in names}
+    check_controllers(exp, files)
     prims = [(p.name, p.goals.shape[0]) for p in exp.primitives]
     if opt.primitives:
         unknown = sorted(set(opt.primitives) - {p for p, _ in prims})

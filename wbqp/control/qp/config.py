@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from wbqp.config import Node, load_yaml
-from wbqp.errors import InputError
+from wbqp.errors import InputError, ModelError
 from wbqp.tasks import (
     AccelerationLimit,
     ArmObstacleDamper,
@@ -83,7 +83,14 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
     locked = base == "locked" or robot.base_locked
     cols = variable_columns(robot.nv, locked)
     n = len(range(*cols.indices(robot.nv)))
-    tasks = [_task(t, robot, cols) for t in node.children("tasks")]
+    tasks = []
+    for t in node.children("tasks"):
+        try:
+            tasks.append(_task(t, robot, cols))
+        except (InputError, ModelError) as exc:  # a task its robot cannot have (unknown frame, base locked)
+            key = "frame" if "frame" in t and "frame" in str(exc) else None
+            hint = " (the experiment locks the base: give it a QP config with base: locked)" if base == "free" else ""
+            raise t.error(key, f"{exc}{hint if robot.base_locked else ''}") from None
     if not tasks:
         raise node.error("tasks", "at least one task")
     cons = node.child("constraints", {})
