@@ -192,6 +192,22 @@ class Node:
         value = self.raw(key, default)
         return as_matrix(value, shape, self.file, _join(self.path, key))
 
+    def weight(self, key: str, n: int, *, definite: bool) -> np.ndarray:
+        """An n x n weight: a list of n numbers (the diagonal) or n lists of n numbers (a full matrix). It must be
+        symmetric positive semidefinite, or positive definite with ``definite`` (a weight that is inverted)."""
+        value = self.raw(key)
+        if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
+            W = self.matrix(key, (n, n))
+            if not np.allclose(W, W.T, rtol=1e-9, atol=1e-12):
+                raise self.error(key, "expected a symmetric matrix, got an asymmetric one")
+        else:
+            W = np.diag(self.vector(key, n))
+        low = float(np.linalg.eigvalsh(W).min())
+        if low < 0 or (definite and low <= 0):
+            kind = "positive definite (every weight > 0)" if definite else "positive semidefinite (weights >= 0)"
+            raise self.error(key, f"expected a {kind} weight, got smallest eigenvalue {low:.3g}")
+        return W
+
 
 def as_vector(value: Any, n: int | None, file: Path | str | None, key: str) -> np.ndarray:
     """Convert ``value`` to a finite float vector of length ``n`` (any length if None) or raise ConfigError."""

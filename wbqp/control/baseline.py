@@ -32,7 +32,7 @@ import numpy as np
 from wbqp.config import Node
 from wbqp.control.interface import ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
 from wbqp.control.split import SplitParams, front_distance, split_velocity
-from wbqp.control.wdls import DAMPING_MODES, WDLSSolver
+from wbqp.control.wdls import DAMPING_MODES, MAX_DAMPING, WDLSSolver
 
 
 class BaselineResolver:
@@ -97,21 +97,14 @@ class BaselineResolver:
         return ResolverOutput(qd, status, reason, info)
 
 
-def _weight(node: Node, key: str, n: int) -> np.ndarray:
-    """A weight given as a diagonal (n,) or a full (n, n) matrix."""
-    raw = node.raw(key)
-    if isinstance(raw, list) and raw and isinstance(raw[0], list):
-        return node.matrix(key, (n, n))
-    return np.diag(node.vector(key, n))
-
-
 def baseline_from_node(node: Node, robot) -> BaselineResolver:
     """Build a :class:`BaselineResolver` from a controller YAML node (format in the module doc)."""
     node.check_keys(["type", "robot", "name", "base", "wdls", "split", "scale_to_velocity_limits", "description"])
     w = node.child("wdls")
     w.check_keys(["Wx", "Wq", "lambda", "damping", "eps"])
     damping = w.string("damping", "all", choices=DAMPING_MODES)
-    solver = WDLSSolver(_weight(w, "Wx", 6), _weight(w, "Wq", robot.n_arm), w.number("lambda", 0.0, min=0.0),
+    solver = WDLSSolver(w.weight("Wx", 6, definite=False), w.weight("Wq", robot.n_arm, definite=True),
+                        w.number("lambda", 0.0, min=0.0, max=MAX_DAMPING),
                         damping, w.number("eps", 1e-5 if damping == "kdl" else 1e-12, min=0.0, strict_min=True))
     sp = node.child("split")
     sp.check_keys(["s_low", "s_high", "obstacles", "d_low", "d_high", "abort_threshold", "front_half_angle",

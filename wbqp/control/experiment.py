@@ -190,8 +190,14 @@ def load_experiment(path: str | Path) -> Experiment:
 
 def _start_configuration(robot, start: Node, base: np.ndarray) -> np.ndarray:
     if "arm" in start:
-        q = np.concatenate([base, start.vector("arm", robot.n_arm)])
-        return robot.check_q(q, f"{start.file}: start.arm")
+        arm = start.vector("arm", robot.n_arm)
+        lo, hi = robot.q_lower[3:], robot.q_upper[3:]
+        out = np.flatnonzero((arm < lo) | (arm > hi))
+        if out.size:
+            j = int(out[0])
+            raise start.error("arm", f"joint values within the limits; {robot.arm_joints[j]} = {arm[j]:g} is outside "
+                                     f"[{lo[j]:g}, {hi[j]:g}] rad")
+        return np.concatenate([base, arm])
     seed_raw = start.raw("arm_seed", "home")
     seed = (robot.named_configuration(seed_raw, tuple(base)) if isinstance(seed_raw, str)
             else np.concatenate([base, start.vector("arm_seed", robot.n_arm)]))
@@ -234,10 +240,33 @@ def _dmp_params(dmp: Node, defaults: dict[str, Any] | None = None) -> dict[str, 
     return params
 
 
+def _check_demo(demo: Node) -> None:
+    """Type and range of every key of a ``demo:`` (wbqp.experiment.shapes.ShapeSpec) before anything is built."""
+    from wbqp.experiment.shapes import SHAPES, ShapeSpec
+
+    d = ShapeSpec("straight", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    demo.string("shape", choices=SHAPES)
+    for key in ("start", "end", "bulge", "normal"):
+        if key in demo or key == "end":
+            demo.vector(key, 3)
+    demo.integer("axis", d.axis, min=0, max=2)
+    for key in ("step_width", "periods", "sharpness", "shake_hz"):
+        demo.number(key, getattr(d, key), min=0.0, strict_min=True)
+    demo.number("amplitude", d.amplitude)
+    demo.number("shake", d.shake, min=0.0)
+    demo.integer("seed", d.seed, min=0)
+    demo.boolean("recorded", False)
+    duration = demo.number("duration", d.duration, min=0.0, strict_min=True)
+    too_long = sample_count(duration, demo.number("dt", d.dt, min=0.0, strict_min=True), "demo samples duration / dt")
+    if too_long:
+        raise demo.error("dt", f"a demonstration that fits in memory: {too_long}")
+
+
 def _primitive(node: Node, index: int) -> Primitive:
     node.check_keys(PRIMITIVE_KEYS)
     demo = node.child("demo")
     demo.check_keys([*SHAPE_KEYS, "recorded"])
+    _check_demo(demo)
     demo_spec = {k: demo.raw(k) for k in demo}
     learn = node.boolean("learn", True)
     dmp_params = _dmp_params(node.child("dmp", {}))
@@ -255,6 +284,7 @@ def _primitive(node: Node, index: int) -> Primitive:
         tn.check_keys(["demo", "dmp"])
         tdemo = tn.child("demo")
         tdemo.check_keys(list(SHAPE_KEYS))
+        _check_demo(tdemo)
         then = {"demo": {k: tdemo.raw(k) for k in tdemo}, "dmp": _dmp_params(tn.child("dmp", {}), dmp_params)}
     return Primitive(node.string("name", f"primitive{index}"), demo_spec, learn, dmp_params, goals, node,
                      via=via, then=then)

@@ -67,6 +67,18 @@ class FilterOptions:
             raise InputError("filter: expected savgol_window > 0, savgol_order >= 0, lowpass_cutoff > 0 and "
                              f"lowpass_order >= 1, got {self}")
 
+    def savgol_samples(self, fps: float) -> int:
+        """The Savitzky-Golay window in samples at ``fps``: N = 2 floor(savgol_window fps / 2) + 1 (odd)."""
+        return 2 * int(self.savgol_window * fps / 2) + 1
+
+    def check_rate(self, fps: float) -> None:
+        """InputError when the Savitzky-Golay order does not fit the window at ``fps`` (order + 2 samples at least)."""
+        window = self.savgol_samples(fps)
+        if self.method == "savgol" and window <= self.savgol_order + 1:
+            raise InputError(f"--savgol-order {self.savgol_order}: expected an order below the window of {window} "
+                             f"samples - 1 (--savgol-window {self.savgol_window:g} s at {fps:g} fps); lower the "
+                             "order or widen the window")
+
 
 def reject_outliers(times: np.ndarray, positions: np.ndarray, quaternions: np.ndarray, valid: np.ndarray,
                     reprojection_error: np.ndarray, options: CleaningOptions) -> dict[int, str]:
@@ -182,9 +194,9 @@ def smooth_poses(positions: np.ndarray, quaternions: np.ndarray, fps: float, opt
         return pos.copy(), quat
     data = np.hstack([pos, quat])
     if options.method == "savgol":
-        window = 2 * int(options.savgol_window * fps / 2) + 1
-        window = min(window, n if n % 2 == 1 else n - 1)
-        if window <= options.savgol_order + 1:
+        options.check_rate(fps)
+        window = min(options.savgol_samples(fps), n if n % 2 == 1 else n - 1)
+        if window <= options.savgol_order + 1:  # a segment shorter than the window is left as measured
             return pos.copy(), quat
         out = signal.savgol_filter(data, window, options.savgol_order, axis=0, mode="interp")
     else:

@@ -174,6 +174,7 @@ def record(source: str | int | Path, camera: CameraModel, board: BoardModel, *, 
     """
     cleaning = cleaning or CleaningOptions()
     filtering = filtering or FilterOptions()
+    filtering.check_rate(camera.fps)
     if long_gap not in LONG_GAP_MODES:
         raise InputError(f"long_gap: expected one of {list(LONG_GAP_MODES)}, got {long_gap!r}")
     if start < 0 or (end is not None and end < start):

@@ -21,6 +21,7 @@ before jitter), ``camera_positions``/``camera_orientations`` (the rendered pose 
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import shutil
 import tempfile
@@ -37,6 +38,8 @@ from wbqp.record.models import BoardModel, CameraModel
 from wbqp.record.poses import Pose, compose, continuous_quaternions, interpolate_poses
 
 #: Default codec per video file ending.
+#: the largest anti-aliasing factor of the warp (its texture and image grow with its square)
+MAX_SUPERSAMPLE = 8
 CODECS_BY_SUFFIX = {".avi": "MJPG", ".mp4": "mp4v", ".mov": "mp4v", ".mkv": "FFV1"}
 
 
@@ -100,11 +103,12 @@ def parse_noise(items: Sequence[str]) -> SynthNoise:
                 values[key] = kind(text)
         except ValueError:
             raise InputError(f"--noise {item!r}: expected a {kind.__name__} value for {key}") from None
-        if kind is not bool and values[key] < 0:  # type: ignore[operator]
-            raise InputError(f"--noise {item!r}: expected a value >= 0")
+        if kind is not bool and not (math.isfinite(values[key]) and values[key] >= 0):  # type: ignore[arg-type]
+            raise InputError(f"--noise {item!r}: expected a finite value >= 0")
     noise = SynthNoise(**values)  # type: ignore[arg-type]
-    if noise.supersample < 1:
-        raise InputError("--noise supersample: expected an integer >= 1")
+    if not 1 <= noise.supersample <= MAX_SUPERSAMPLE:
+        raise InputError(f"--noise supersample: expected an integer from 1 to {MAX_SUPERSAMPLE} (the limit: the warp "
+                         f"renders supersample^2 times the camera's pixels), got {noise.supersample}")
     return noise
 
 

@@ -50,6 +50,10 @@ from wbqp.errors import InputError
 ODOMETRY_SOURCES = ("measured", "commanded")
 
 
+#: the longest pseudo-velocity latency [ticks] (its command queue is allocated for it)
+MAX_LATENCY_TICKS = 10_000
+
+
 @dataclass(frozen=True)
 class PseudoVelocity:
     """HSR-like velocity emulation on a position loop: ``latency_ticks`` ticks of delay, positions sent in
@@ -104,7 +108,7 @@ class SimConfig:
         if node.raw("pseudo_velocity", None) is not None:
             pv = node.child("pseudo_velocity")
             pv.check_keys(["latency_ticks", "quantum"])
-            pseudo = PseudoVelocity(pv.integer("latency_ticks", 0, min=0), pv.number("quantum", 0.0, min=0.0))
+            pseudo = PseudoVelocity(pv.integer("latency_ticks", 0, min=0, max=MAX_LATENCY_TICKS), pv.number("quantum", 0.0, min=0.0))
         sl = node.child("slip", {})
         sl.check_keys(["multiplicative", "additive", "seed"])
         slip = Slip(_three(sl, "multiplicative"), _three(sl, "additive"), sl.integer("seed", 0, min=0))

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from wbqp.config import Node, load_yaml
+from wbqp.control.wdls import MAX_DAMPING
 from wbqp.errors import InputError, ModelError
 from wbqp.tasks import (
     AccelerationLimit,
@@ -35,21 +36,13 @@ TOP_KEYS = ("type", "name", "robot", "damping", "joint_weights", "base", "backen
 TASK_TYPES = ("frame", "posture", "base_regularization", "manipulability", "base_orientation")
 
 
-def weight_matrix(node: Node, key: str, n: int) -> np.ndarray:
-    """An n x n weight from YAML: a list of n numbers (diagonal) or n lists of n numbers (full matrix)."""
-    value = node.raw(key)
-    if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
-        return node.matrix(key, (n, n))
-    return np.diag(node.vector(key, n))
-
-
 def _task(node: Node, robot, cols: slice) -> Any:
     kind = node.string("type", choices=TASK_TYPES)
     common = {"priority": node.integer("priority", 0 if kind == "frame" else 1, min=0)}
     name = node.string("name", kind)
     if kind == "frame":
         node.check_keys(("type", "name", "priority", "frame", "Wx", "weight", "gain"))
-        return FrameTask(robot, cols, weight_matrix(node, "Wx", 6), frame=node.string("frame", robot.tool_frame),
+        return FrameTask(robot, cols, node.weight("Wx", 6, definite=False), frame=node.string("frame", robot.tool_frame),
                          weight=node.number("weight", 1.0, min=0), gain=node.number("gain", 0.0, min=0),
                          name=name, **common)
     if kind == "posture":
@@ -99,7 +92,8 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
     vel = cons.child("velocity", {})
     vel.check_keys(("scale", "base_axes"))
     base_axes = vel.boolean("base_axes", True)
-    scale = vel.number("scale", 1.0, min=0)
+    # scale > 1 would let the QP command more than the robot's velocity limits (the limit switched off)
+    scale = vel.number("scale", 1.0, min=0, max=1.0)
     bounds.append(JointVelocityLimit(robot, cols, scale=scale, base_axes=base_axes))
     if not locked and base_axes:
         rows.append(BaseVelocityLimit(robot, cols, scale=scale))
@@ -110,7 +104,10 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
     if "acceleration" in cons:
         acc = cons.child("acceleration")
         acc.check_keys(("max",))
-        bounds.append(AccelerationLimit(robot, cols, acc.vector("max", robot.nv)))
+        a_max = acc.vector("max", robot.nv)
+        if np.any(a_max <= 0):
+            raise acc.error("max", f"expected acceleration limits > 0 [m/s^2, rad/s^2], got {a_max.tolist()}")
+        bounds.append(AccelerationLimit(robot, cols, a_max))
     if "base_obstacles" in cons:
         if locked:
             raise cons.error("base_obstacles", "no base-obstacle constraint with the base locked")
@@ -140,12 +137,10 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
                                           max_rows=am.integer("max_rows", 12, min=1), links=links))
         except InputError as exc:
             raise am.error("links" if "links" in str(exc) else "arm_obstacles", str(exc)) from None
-    Wq = weight_matrix(node, "joint_weights", n) if "joint_weights" in node else np.eye(n)
-    try:
-        Wr = np.linalg.inv(Wq)
-    except np.linalg.LinAlgError:
-        raise node.error("joint_weights", "an invertible joint weight Wq (Wr = Wq^-1)") from None
-    return {"tasks": tasks, "bounds": bounds, "rows": rows, "damping": node.number("damping", 1e-3, min=0),
+    Wq = node.weight("joint_weights", n, definite=True) if "joint_weights" in node else np.eye(n)
+    Wr = np.linalg.inv(Wq)
+    return {"tasks": tasks, "bounds": bounds, "rows": rows,
+            "damping": node.number("damping", 1e-3, min=0, max=MAX_DAMPING),
             "Wr": Wr, "Wq": Wq, "base_locked": locked, "backend": node.string("backend", "daqp-direct"),
             "name": node.string("name", "qp")}
 
