@@ -51,6 +51,22 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
         raise
 
 
+def output_folder(path: str | Path, what: str = "--out") -> Path:
+    """Create the output folder ``path`` (and its parents) and check that files can be written in it; InputError
+    naming ``what`` when it is a file, under a file, or not writable. Returns it as a Path."""
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"{what} {folder}: expected an output folder, got an existing file")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write_check.", dir=folder)
+    except OSError as exc:
+        raise InputError(f"{what} {folder}: cannot write the output folder here ({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(probe)
+    return folder
+
+
 def write_text_atomic(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` atomically (UTF-8)."""
     with atomic_path(path) as tmp:

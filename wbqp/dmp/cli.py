@@ -69,6 +69,7 @@ def _roll(args: argparse.Namespace) -> int:
     import numpy as np
 
     from wbqp.cli import emit
+    from wbqp.config import sample_count
     from wbqp.dmp import PoseDMP, load_primitive
     from wbqp.errors import InputError
     from wbqp.io import write_text_atomic
@@ -83,6 +84,10 @@ def _roll(args: argparse.Namespace) -> int:
                              f"got {len(values)}")
         if values is not None and not np.all(np.isfinite(values)):
             raise InputError(f"{flag}: expected finite values, got {values}")
+    if args.tau > 0 and (args.dt is None or args.dt > 0) and args.duration > 0:
+        too_long = sample_count(args.duration / args.tau, args.dt or pos.dt, "--duration / --tau / --dt")
+        if too_long:
+            raise InputError(f"a rollout that fits in memory: {too_long}")
     if isinstance(dmp, PoseDMP):
         roll = dmp.rollout(y0=args.start, goal=args.goal, q_goal=args.q_goal, tau=args.tau, dt=args.dt,
                            duration=args.duration)

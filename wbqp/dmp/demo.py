@@ -98,6 +98,10 @@ class Demo:
         return float(self.timestamps[-1] - self.timestamps[0])
 
 
+#: the largest magnitude of a demo position (m or rad): beyond it the DMP's forcing terms overflow
+MAX_POSITION = 1e6
+
+
 def load_demo(path: str | Path) -> Demo:
     """Read a demo YAML (format in this module's docstring); ConfigError naming the file and key when wrong."""
     node = load_yaml(path)
@@ -106,6 +110,10 @@ def load_demo(path: str | Path) -> Demo:
     if isinstance(positions_raw, list) and positions_raw and not isinstance(positions_raw[0], list):
         positions_raw = [[v] for v in positions_raw]
     positions = _matrix(node, "positions", positions_raw, None)
+    big = np.flatnonzero(np.abs(positions).max(axis=1) > MAX_POSITION)
+    if big.size:
+        raise ConfigError(node.file, f"positions[{big[0]}]", f"positions within +-{MAX_POSITION:g} (the demo's units, "
+                                                             f"m or rad), got {positions[big[0]].tolist()}")
     n = positions.shape[0]
     if n < 3:
         raise node.error("positions", f"at least 3 samples, got {n}")

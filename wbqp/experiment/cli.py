@@ -7,7 +7,7 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_json_flag
+    from wbqp.cli import add_json_flag, seed_arg
 
     p = subparsers.add_parser(
         "compare", help="compare controllers on an experiment (summary.csv, report.md, figures, run files)",
@@ -18,7 +18,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, help="output folder (re-running resumes: finished runs are kept)")
     p.add_argument("--trials", type=int, default=None, help="trials per goal (default: the YAML's compare.trials)")
     p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
-    p.add_argument("--seed", type=int, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
+    p.add_argument("--seed", type=seed_arg, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
     p.add_argument("--controllers", default=None,
                    help="comma-separated controller names or YAML paths (default: the YAML's controllers)")
     p.add_argument("--primitives", default=None, help="comma-separated primitive names (default: all)")

@@ -36,7 +36,7 @@ from wbqp.experiment.summary import (
     summarize,
     timing_rows,
 )
-from wbqp.io import write_json_atomic, write_text_atomic
+from wbqp.io import output_folder, write_json_atomic, write_text_atomic
 
 #: run-file keys kept in memory for the figures (the executed path is decimated by FIGURE_DECIMATION)
 FIGURE_KEYS = ("t", "ee_true", "planned_path", "path_planned", "path_demo", "s_min_arm", "clearance_base",
@@ -210,7 +210,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     opt = options if options is not None else CompareOptions()
     path = Path(experiment_path).resolve()
     head = load_yaml(path)
-    if "study" in head:
+    if "study" in head or not {"robot", "primitives"} & set(head.keys()):  # a DMP study (its keys checked there)
         return _study(head, Path(out))
     exp = load_experiment(path)
     section = _compare_section(exp)
@@ -220,6 +220,8 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         raise InputError(f"--trials must be >= 1, got {trials}")
     if opt.workers < 1:
         raise InputError(f"--workers must be >= 1, got {opt.workers}")
+    if seed < 0:
+        raise InputError(f"--seed: expected an integer >= 0, got {seed}")
     names = list(opt.controllers) if opt.controllers else list(exp.controllers)
     if len(set(names)) != len(names):
         raise InputError(f"controllers listed twice: {names}")
@@ -244,7 +246,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     scene_file = getattr(exp.scene, "file", None) if exp.scene is not None else None
     token = config_token(path, opt.no_slip, [Path(f) for f in files.values()],
                          Path(scene_file) if scene_file is not None else None)
-    out_dir = Path(out)
+    out_dir = output_folder(out)
     runs_dir = out_dir / "runs"
     stats = run_sweep(jobs, runs_dir, _build, (str(path), opt.no_slip, token, files), workers=opt.workers,
                       validate=_valid_run(token), token=token, progress=opt.progress)
@@ -282,8 +284,10 @@ def _study(node: Any, out: Path) -> CompareResult:
     """The DMP parameter study branch (``study:`` section; wbqp.experiment.study)."""
     import time
 
-    from wbqp.experiment.study import STUDY_HEADER, run_dmp_study, study_table
+    from wbqp.experiment.study import STUDY_HEADER, run_dmp_study, study_formulations, study_table
 
+    study_formulations(node)
+    output_folder(out)
     t0 = time.perf_counter()
     rows, timing, files = run_dmp_study(node, out)
     stats = SweepStats(len(rows), 0, len(rows), 0, time.perf_counter() - t0)

@@ -30,9 +30,16 @@ STUDY_TIMING_COLUMNS = ("experiment", "formulation", "parameter", "value", "lear
 STUDY_HEADER = ("formulation", "parameter", "value", "E(P, demo)", "E(demo, P)", "Hausdorff")
 
 
+#: the keys of a DMP-study YAML, top level and ``study:``
+TOP_KEYS = ("name", "description", "study")
+STUDY_KEYS = ("formulations",)
+
+
 def study_formulations(node: Node) -> list[str]:
+    """The formulations a DMP-study YAML asks for; every key checked (unknown ones are errors)."""
+    node.check_keys(TOP_KEYS)
     study = node.child("study")
-    study.check_keys(["formulations"])
+    study.check_keys(STUDY_KEYS)
     forms = study.strings("formulations", ["classic", "robust"])
     for f in forms:
         if f not in ("classic", "robust"):

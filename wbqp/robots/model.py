@@ -15,13 +15,19 @@ above it (the root joint is placed there).
 
 from __future__ import annotations
 
+import contextlib
+import math
+import os
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
 
-from wbqp.errors import InputError, ModelError
+from wbqp.errors import ConfigError, InputError, ModelError
 from wbqp.robots.spec import Footprint, ScannerSpec
 
 BASE_NAMES = ("base_x", "base_y", "base_yaw")
@@ -66,6 +72,52 @@ def _composite_planar_root() -> pin.JointModelComposite:
     return root
 
 
+@contextlib.contextmanager
+def quiet_stderr() -> Iterator[None]:
+    """Send file descriptor 2 to /dev/null meanwhile: urdfdom prints its own multi-line console messages there
+    (a parse error reaches the user as pinocchio's exception, in wbqp's one-line error)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+def check_urdf(path: Path) -> None:
+    """What pinocchio accepts without a word but wbqp cannot use: ConfigError naming the URDF and the element for
+    a mass < 0 (or not finite) and a joint limit with lower > upper."""
+    try:
+        root = ElementTree.parse(path).getroot()
+    except (OSError, ElementTree.ParseError) as exc:
+        raise ConfigError(path, None, f"a readable URDF (XML) file ({exc})") from None
+    for link in root.iter("link"):
+        for mass in link.findall("inertial/mass"):
+            text = mass.get("value", "0")
+            try:
+                value = float(text)
+            except ValueError:
+                value = math.nan
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(path, f"link '{link.get('name')}' inertial mass",
+                                  f"a finite mass >= 0 [kg], got {text} (a negative or invalid mass)")
+    for joint in root.iter("joint"):
+        limit = joint.find("limit")
+        if limit is None or joint.get("type") not in ("revolute", "prismatic"):
+            continue
+        try:
+            lower, upper = float(limit.get("lower", "0")), float(limit.get("upper", "0"))
+        except ValueError:
+            raise ConfigError(path, f"joint '{joint.get('name')}' limit",
+                              f"numbers lower and upper, got {limit.attrib}") from None
+        if lower > upper:
+            raise ConfigError(path, f"joint '{joint.get('name')}' limit",
+                              f"lower <= upper, got lower {lower:g} > upper {upper:g}")
+
+
 class RobotModel:
     """A mobile manipulator with the public layout q = [x, y, yaw, arm...] (see the module docstring)."""
 
@@ -86,16 +138,19 @@ class RobotModel:
     def _build(self, desc: RobotDescription) -> None:
         src = desc.source or desc.urdf
         pkg = [str(p) for p in desc.package_dirs]
+        check_urdf(desc.urdf)
         try:
-            if desc.base_type == "joints":
-                full = pin.buildModelFromUrdf(str(desc.urdf))
-            else:
-                full = pin.buildModelFromUrdf(str(desc.urdf), _composite_planar_root())
+            with quiet_stderr():
+                if desc.base_type == "joints":
+                    full = pin.buildModelFromUrdf(str(desc.urdf))
+                else:
+                    full = pin.buildModelFromUrdf(str(desc.urdf), _composite_planar_root())
         except (RuntimeError, ValueError) as exc:
             raise ModelError(f"{desc.urdf}: pinocchio cannot read the URDF ({exc})") from None
         try:
-            geom = pin.buildGeomFromUrdf(full, str(desc.urdf), pin.GeometryType.COLLISION, package_dirs=pkg)
-            vis = pin.buildGeomFromUrdf(full, str(desc.urdf), pin.GeometryType.VISUAL, package_dirs=pkg)
+            with quiet_stderr():
+                geom = pin.buildGeomFromUrdf(full, str(desc.urdf), pin.GeometryType.COLLISION, package_dirs=pkg)
+                vis = pin.buildGeomFromUrdf(full, str(desc.urdf), pin.GeometryType.VISUAL, package_dirs=pkg)
         except (RuntimeError, ValueError) as exc:
             raise ModelError(f"{desc.urdf}: cannot load its geometry ({exc}); set package_dirs") from None
 

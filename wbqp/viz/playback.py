@@ -100,6 +100,7 @@ def load_playback(run: str | Path | Mapping[str, Any], source: str = "ground-tru
     q_key, ee_key = SOURCES[source]
     t = _finite(data, "t", where)
     q = _finite(data, q_key, where)
+    _check_robot(robot, q, q_key, where)
     ee = _finite(data, ee_key, where)[:, :3]
     if t.shape[0] < 1:
         raise ConfigError(where, "t", "at least one tick, got an empty run")
@@ -131,6 +132,18 @@ def load_playback(run: str | Path | Mapping[str, Any], source: str = "ground-tru
     scene = _scene(meta, where, folder, notes)
     label = name or (Path(where).stem if where != "<run>" else "run")
     return Playback(label, robot, t, q, ee, planned, goal, source, scan_t, scan_points, scene, dict(meta), notes)
+
+
+def _check_robot(robot: str, q: np.ndarray, q_key: str, where: str) -> None:
+    """ConfigError unless ``robot`` (the run's ``meta.robot``) is a robot wbqp knows and ``q`` has its width."""
+    from wbqp.robots.loader import BUILTIN, read_description, robot_yaml_path
+
+    if robot not in BUILTIN and not Path(robot).is_file():
+        raise ConfigError(where, "meta.robot", f"a robot wbqp knows ({', '.join(sorted(BUILTIN))} or a robot YAML "
+                                               f"file), got {robot!r}")
+    nq = 3 + len(read_description(robot_yaml_path(robot)).arm_joints)
+    if q.ndim != 2 or q.shape[1] != nq:
+        raise ConfigError(where, q_key, f"{nq} columns (x, y, yaw and the arm joints of {robot}), got shape {q.shape}")
 
 
 def _finite(data: Mapping[str, Any], key: str, where: str, allow_nan: bool = False) -> np.ndarray:

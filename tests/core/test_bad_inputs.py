@@ -1,0 +1,325 @@
+"""Bad inputs, as a table: each row makes an input, runs one ``wbqp`` command and expects its exit code, words of
+its one-line error (file and key) and an untouched pre-existing output file (same sha256).
+
+A row is ``(id, make, code, words)``; ``make(tmp_path)`` writes what the command needs and returns its argv. The
+argv's output (``-o FILE`` or ``--out DIR``, whose ``summary.csv`` is the file checked) exists before the command.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import wbqp
+from wbqp.cli import main
+
+ROOT = Path(wbqp.__file__).resolve().parent
+EXPERIMENTS = ROOT.parent / "experiments"
+ROBOTS = ROOT / "robots" / "data"
+CONTROLLERS = ROOT / "control" / "data"
+RECORD_DATA = ROOT / "record" / "data"
+OLD = b"an earlier output that must survive\n"
+
+
+def _w(path: Path, text: str) -> None:
+    path.write_text(text)
+
+
+def _edit(src: Path, dst: Path, edit: Callable[[dict], None]) -> Path:
+    data = yaml.safe_load(src.read_text())
+    edit(data)
+    dst.write_text(yaml.safe_dump(data, sort_keys=False))
+    return dst
+
+
+def _experiment(tmp: Path, edit: Callable[[dict], None], name: str = "youbot_arm_only.yaml") -> Path:
+    """A copy of a shipped experiment (with its controllers folder), edited; short runs."""
+    if not (tmp / "controllers").exists():
+        shutil.copytree(EXPERIMENTS / "controllers", tmp / "controllers")
+
+    def short(d: dict) -> None:
+        d.setdefault("run", {})["max_time"] = 0.3
+        edit(d)
+
+    return _edit(EXPERIMENTS / name, tmp / name, short)
+
+
+def run(tmp: Path, edit: Callable[[dict], None], *extra: str) -> list[str]:
+    return ["run", str(_experiment(tmp, edit)), "-o", str(tmp / "out.npz"), *extra]
+
+
+def compare(tmp: Path, edit: Callable[[dict], None], *extra: str) -> list[str]:
+    return ["compare", str(_experiment(tmp, edit)), "--out", str(tmp / "out"), "--goals", "1", "--trials", "1",
+            "--no-figures", "--quiet", *extra]
+
+
+def controller(tmp: Path, edit: Callable[[dict], None], src: str = "qp_youbot.yaml") -> list[str]:
+    """``wbqp run`` of the whole-body experiment with an edited copy of a shipped controller."""
+    path = _edit(CONTROLLERS / src, tmp / src, edit)
+    return run(tmp, lambda d: d.update(start={**d["start"], "base_fixed": False}), "--controller", str(path))
+
+
+def robot(tmp: Path, edit: Callable[[dict], None], urdf: Callable[[str], str] | None = None) -> list[str]:
+    """``wbqp robot info`` of an edited copy of the youBot's YAML (and URDF)."""
+    text = (ROBOTS / "youbot.urdf").read_text()
+    (tmp / "youbot.urdf").write_text(urdf(text) if urdf else text)
+    path = _edit(ROBOTS / "youbot.yaml", tmp / "robot.yaml", edit)
+    return ["robot", "info", str(path), "--json"]
+
+
+def _set(path: str, value: object) -> Callable[[dict], None]:
+    """An edit that sets the dotted ``path`` (list indices as numbers) to ``value``."""
+    def edit(d: dict) -> None:
+        *parents, last = [int(p) if p.isdigit() else p for p in path.split(".")]
+        for p in parents:
+            d = d.setdefault(p, {}) if isinstance(d, dict) else d[p]
+        d[last] = value
+    return edit
+
+
+def _rename(path: str, new: str) -> Callable[[dict], None]:
+    def edit(d: dict) -> None:
+        *parents, last = [int(p) if p.isdigit() else p for p in path.split(".")]
+        for p in parents:
+            d = d[p]
+        d[new] = d.pop(last)
+    return edit
+
+
+def _demo_yaml(tmp: Path, positions: object) -> list[str]:
+    (tmp / "demo.yaml").write_text(yaml.safe_dump({"dt": 0.01, "positions": positions}))
+    return ["dmp", "learn", str(tmp / "demo.yaml"), "-o", str(tmp / "out.yaml")]
+
+
+def _primitive(tmp: Path) -> Path:
+    (tmp / "demo.yaml").write_text(yaml.safe_dump({"dt": 0.01, "positions": [[0.01 * i, 0.0] for i in range(50)]}))
+    assert main(["dmp", "learn", str(tmp / "demo.yaml"), "-o", str(tmp / "prim.yaml")]) == 0
+    return tmp / "prim.yaml"
+
+
+def _run_file(tmp: Path, change: Callable[[dict], None]) -> list[str]:
+    """A real run file (0.2 s of the arm-only experiment), rewritten with ``change`` applied; ``wbqp play --html``."""
+    good = tmp / "good.npz"
+    assert main(run(tmp, _set("run.max_time", 0.2))[:-2] + ["-o", str(good)]) == 0
+    with np.load(good, allow_pickle=False) as npz:
+        data = {k: npz[k] for k in npz.files}
+    change(data)
+    np.savez(tmp / "bad.npz", **data)
+    return ["play", str(tmp / "bad.npz"), "--html", str(tmp / "out.html")]
+
+
+def _meta_robot(name: str) -> Callable[[dict], None]:
+    import json
+
+    def change(data: dict) -> None:
+        meta = json.loads(str(data["meta"]))
+        meta["robot"] = name
+        data["meta"] = np.array(json.dumps(meta))
+    return change
+
+
+def _synth(tmp: Path, *noise: str) -> list[str]:
+    (tmp / "traj.csv").write_text("t,x,y,z,qx,qy,qz,qw\n0,0.5,0,0,0,0,0,1\n0.1,0.5,0,0,0,0,0,1\n")
+    return ["synth-demo", str(tmp / "traj.csv"), "--camera", str(RECORD_DATA / "camera_640x400.yaml"), "--board",
+            str(RECORD_DATA / "board_4x5.yaml"), "-o", str(tmp / "out.avi"), "--noise", *noise]
+
+
+def _scene(tmp: Path, obstacle: dict) -> list[str]:
+    (tmp / "scene.yaml").write_text(yaml.safe_dump({"obstacles": [obstacle]}))
+    return ["scan", str(tmp / "scene.yaml"), "--robot", "youbot", "--q", "0", "0", "0", "2.95", "1.13", "-2.55",
+            "1.79", "2.92", "--json"]
+
+
+def _study(tmp: Path, data: dict) -> list[str]:
+    (tmp / "study.yaml").write_text(yaml.safe_dump(data))
+    return ["compare", str(tmp / "study.yaml"), "--out", str(tmp / "out")]
+
+
+def _record_yaml(tmp: Path, kind: str, edit: Callable[[dict], None]) -> list[str]:
+    """``wbqp record`` with an edited camera, board or extrinsic YAML (the error comes before any frame is read)."""
+    files = {"camera": RECORD_DATA / "camera_640x400.yaml", "board": RECORD_DATA / "board_4x5.yaml",
+             "extrinsic": RECORD_DATA / "extrinsic_example.yaml"}
+    files[kind] = _edit(files[kind], tmp / f"{kind}.yaml", edit)
+    return ["record", str(tmp / "no_video.avi"), "--camera", str(files["camera"]), "--board", str(files["board"]),
+            "--extrinsic", str(files["extrinsic"]), "-o", str(tmp / "out.yaml")]
+
+
+ROWS: list[tuple[str, Callable[[Path], list[str]], int, tuple[str, ...]]] = [
+    # -- unknown keys at every level of every YAML kind, with the closest valid name
+    ("experiment top: simulaton", lambda t: run(t, _rename("simulation", "simulaton")), 2,
+     ("youbot_arm_only.yaml", "'simulaton'", "did you mean 'simulation'")),
+    ("experiment top: comapre", lambda t: compare(t, _set("comapre", {"trials": 1})), 2,
+     ("'comapre'", "did you mean 'compare'")),
+    ("experiment top: executer", lambda t: run(t, _rename("executor", "executer")), 2,
+     ("'executer'", "did you mean 'executor'")),
+    ("experiment run.max_tme", lambda t: run(t, _rename("run.max_time", "max_tme")), 2,
+     ("'run.max_tme'", "did you mean 'max_time'")),
+    ("experiment executor.k_f", lambda t: run(t, _rename("executor.k_ff", "k_f")), 2,
+     ("'executor.k_f'", "did you mean 'k_ff'")),
+    ("experiment primitives[0].dmp.nbfs", lambda t: run(t, _rename("primitives.0.dmp.n_bfs", "nbfs")), 2,
+     ("'primitives[0].dmp.nbfs'", "did you mean 'n_bfs'")),
+    ("experiment compare.trails", lambda t: compare(t, _set("compare", {"trails": 2})), 2,
+     ("'compare.trails'", "did you mean 'trials'")),
+    ("experiment simulation.slip.multiplicatve",
+     lambda t: run(t, _set("simulation.slip", {"multiplicatve": 0.1})), 2, ("did you mean 'multiplicative'",)),
+    ("controller top: constrains", lambda t: controller(t, _rename("constraints", "constrains")), 2,
+     ("qp_youbot.yaml", "'constrains'", "did you mean 'constraints'")),
+    ("controller tasks[0].wieght", lambda t: controller(t, _rename("tasks.0.weight", "wieght")), 2,
+     ("'tasks[0].wieght'", "did you mean 'weight'")),
+    ("baseline wdls.lamda", lambda t: controller(t, _rename("wdls.lambda", "lamda"), "baseline_youbot.yaml"), 2,
+     ("baseline_youbot.yaml", "'wdls.lamda'", "did you mean 'lambda'")),
+    ("robot top: scaner", lambda t: robot(t, _rename("scanner", "scaner")), 2,
+     ("robot.yaml", "'scaner'", "did you mean 'scanner'")),
+    ("robot footprint.sise", lambda t: robot(t, _rename("footprint.size", "sise")), 2,
+     ("'footprint.sise'", "did you mean 'size'")),
+    ("scene obstacles[0].raduis", lambda t: _scene(t, {"type": "cylinder", "center": [1, 0, 0.2], "raduis": 0.1,
+                                                       "height": 0.4}), 2,
+     ("scene.yaml", "'obstacles[0].raduis'", "did you mean 'radius'")),
+    ("demo top: positons", lambda t: _w(t / "d.yaml", "dt: 0.01\npositons: [[0], [1], [2]]\n") or
+     ["dmp", "learn", str(t / "d.yaml"), "-o", str(t / "out.yaml")], 2, ("d.yaml", "'positons'", "'positions'")),
+    ("study top: studdy", lambda t: _study(t, {"name": "s", "studdy": {"formulations": ["classic"]}}), 2,
+     ("study.yaml", "'studdy'", "did you mean 'study'")),
+    ("study.formulation", lambda t: _study(t, {"study": {"formulation": ["classic"]}}), 2,
+     ("'study.formulation'", "did you mean 'formulations'")),
+    ("camera top: fsp", lambda t: _record_yaml(t, "camera", _rename("fps", "fsp")), 2,
+     ("camera.yaml", "'fsp'", "did you mean 'fps'")),
+    ("board top: marker_lenght", lambda t: _record_yaml(t, "board", _rename("marker_length", "marker_lenght")), 2,
+     ("board.yaml", "did you mean 'marker_length'")),
+    ("extrinsic T_base_camera.positon",
+     lambda t: _record_yaml(t, "extrinsic", _rename("T_base_camera.position", "positon")), 2,
+     ("extrinsic.yaml", "'T_base_camera.positon'", "did you mean 'position'")),
+    ("primitive library entry: n_bsf", lambda t: (lambda p: _w(p, p.read_text().replace("n_bfs:", "n_bsf:"))
+                                                  or ["dmp", "roll", str(p), "-o", str(t / "out.csv")])(_primitive(t)),
+     2, ("prim.yaml", "'n_bsf'", "did you mean 'n_bfs'")),
+    # -- bad values
+    ("QP joint_weights negative", lambda t: controller(t, _set("joint_weights", [1, 1, 1, -1, 1, 1, 1, 1])), 2,
+     ("qp_youbot.yaml", "'joint_weights'", "positive definite")),
+    ("QP Wx with a negative eigenvalue",
+     lambda t: controller(t, _set("tasks.0.Wx", (np.eye(6) + 2 * np.eye(6)[::-1]).tolist())), 2,
+     ("'tasks[0].Wx'", "positive semidefinite", "eigenvalue")),
+    ("QP Wx asymmetric", lambda t: controller(t, _set("tasks.0.Wx", (np.eye(6) + np.eye(6, k=1)).tolist())), 2,
+     ("'tasks[0].Wx'", "symmetric")),
+    ("baseline Wq negative",
+     lambda t: controller(t, _set("wdls.Wq", [1, 1, -1, 1, 1]), "baseline_youbot.yaml"), 2,
+     ("'wdls.Wq'", "positive definite")),
+    ("baseline Wx negative",
+     lambda t: controller(t, _set("wdls.Wx", [1, 1, -1, 0, 0, 0]), "baseline_youbot.yaml"), 2,
+     ("'wdls.Wx'", "positive semidefinite")),
+    ("QP damping 1e300", lambda t: controller(t, _set("damping", 1e300)), 2, ("'damping'", "<= 1000")),
+    ("baseline lambda 1e300", lambda t: controller(t, _set("wdls.lambda", 1e300), "baseline_youbot.yaml"), 2,
+     ("'wdls.lambda'", "<= 1000")),
+    ("QP velocity.scale switches the limit off", lambda t: controller(t, _set("constraints.velocity.scale", 50)), 2,
+     ("'constraints.velocity.scale'", "<= 1")),
+    ("QP joint_position.gain > 1", lambda t: controller(t, _set("constraints.joint_position.gain", 5)), 2,
+     ("'constraints.joint_position.gain'", "<= 1")),
+    ("QP negative acceleration limit",
+     lambda t: controller(t, _set("constraints.acceleration", {"max": [1, 1, 1, 1, -1, 1, 1, 1]})), 2,
+     ("qp_youbot.yaml", "'constraints.acceleration.max'", "> 0")),
+    ("QP unknown frame in a task", lambda t: controller(t, _set("tasks.0.frame", "no_such_frame")), 2,
+     ("qp_youbot.yaml", "'tasks[0].frame'", "no_such_frame")),
+    ("start.arm outside the joint limits", lambda t: run(t, _set("start", {"base": [0, 0, 0], "base_fixed": True,
+                                                                          "arm": [2.9, 1.1, -2.5, 1.7, 9.0]})), 2,
+     ("'start.arm'", "arm_joint_5", "outside")),
+    ("unknown demo shape", lambda t: run(t, _set("primitives.0.demo.shape", "spiral")), 2,
+     ("'primitives[0].demo.shape'", "spiral")),
+    ("negative demo duration", lambda t: run(t, _set("primitives.0.demo.duration", -4.0)), 2,
+     ("'primitives[0].demo.duration'", "> 0")),
+    ("demo file positions not finite", lambda t: _demo_yaml(t, [[0.0], [float("nan")], [1.0]]), 2,
+     ("demo.yaml", "'positions[1]'", "finite")),
+    ("demo file positions absurd", lambda t: _demo_yaml(t, [[0.0], [1e308], [1.0]]), 2,
+     ("demo.yaml", "'positions[1]'", "1e+06")),
+    ("synth-demo --noise blur=nan", lambda t: _synth(t, "blur=nan"), 2, ("--noise", "blur=nan", "finite")),
+    ("synth-demo --noise jitter=inf", lambda t: _synth(t, "jitter=inf"), 2, ("--noise", "finite")),
+    ("run file scan_points of the wrong shape",
+     lambda t: _run_file(t, lambda d: d.update(scan_points=np.zeros((len(d["scan_t"]), 3), np.float32))), 2,
+     ("bad.npz", "'scan_points'", "(S, B, 2)")),
+    ("run file q_true of the wrong width",
+     lambda t: _run_file(t, lambda d: d.update(q_true=d["q_true"][:, :5], q_odom=d["q_odom"][:, :5],
+                                               qd_cmd=d["qd_cmd"][:, :5])), 2,
+     ("bad.npz", "'q_true'", "8 columns")),
+    ("run file of an unknown robot", lambda t: _run_file(t, _meta_robot("r2d2")), 2,
+     ("bad.npz", "'meta.robot'", "r2d2", "youbot")),
+    ("Savitzky-Golay order that does not fit the window",
+     lambda t: _record_yaml(t, "camera", lambda d: None) + ["--filter", "savgol", "--savgol-window", "0.1",
+                                                             "--savgol-order", "5"], 2,
+     ("--savgol-order 5", "window of 3 samples")),
+    ("URDF with a negative mass",
+     lambda t: robot(t, _set("urdf", "youbot.urdf"), lambda u: u.replace('<mass value="', '<mass value="-', 1)), 2,
+     ("youbot.urdf", "mass", "negative")),
+    ("URDF with lower > upper", lambda t: robot(t, _set("urdf", "youbot.urdf"),
+                                                lambda u: u.replace('lower="', 'lower="9', 1)), 2,
+     ("youbot.urdf", "lower", "upper")),
+    # -- sizes checked before allocating (the limit named)
+    ("run.max_time 1e9", lambda t: run(t, _set("run.max_time", 1e9)), 2,
+     ("'run.max_time'", "limit of 500000")),
+    ("simulation.dt 1e-9", lambda t: run(t, _set("simulation.dt", 1e-9)), 2, ("'run.max_time'", "limit")),
+    ("latency_ticks 1e12", lambda t: run(t, _set("simulation.pseudo_velocity", {"latency_ticks": 10**12})), 2,
+     ("'simulation.pseudo_velocity.latency_ticks'", "<= 10000")),
+    ("n_bfs 1e9", lambda t: run(t, _set("primitives.0.dmp.n_bfs", 10**9)), 2,
+     ("'primitives[0].dmp.n_bfs'", "<= 10000")),
+    ("dmp.dt 1e-9", lambda t: run(t, _set("primitives.0.dmp.dt", 1e-9)), 2, ("'primitives[0].dmp.dt'", "limit")),
+    ("demo.dt 1e-9", lambda t: run(t, _set("primitives.0.demo.dt", 1e-9)), 2, ("'primitives[0].demo.dt'", "limit")),
+    ("dmp roll --duration 1e9", lambda t: ["dmp", "roll", str(_primitive(t)), "-o", str(t / "out.csv"),
+                                           "--duration", "1e9"], 2, ("--duration", "limit of 500000")),
+    ("synth-demo --noise supersample=1000000", lambda t: _synth(t, "supersample=1000000"), 2,
+     ("supersample", "1 to 8")),
+    # -- command-line values
+    ("compare --seed -1", lambda t: compare(t, lambda d: None, "--seed", "-1"), 2, ("--seed", ">= 0")),
+    ("compare --out that is a file", lambda t: _w(t / "afile", "x") or
+     ["compare", str(_experiment(t, lambda d: None)), "--out", str(t / "afile"), "--quiet"], 2,
+     ("--out", "afile", "existing file")),
+    ("compare --out under a file", lambda t: _w(t / "afile", "x") or
+     ["compare", str(_experiment(t, lambda d: None)), "--out", str(t / "afile" / "sub"), "--quiet"], 2,
+     ("--out", "cannot write")),
+    # -- compare stops before the first run on a broken controller or experiment
+    ("compare with a controller unfit for the experiment",
+     lambda t: compare(t, _set("controllers", ["baseline", "qp"])), 2,
+     ("qp_youbot.yaml", "'tasks[1]'", "base is locked")),
+    ("compare with a broken controller file",
+     lambda t: _w(t / "broken.yaml", "type: qp\ntasks: []\n") or
+     compare(t, _set("controllers", ["baseline", "broken.yaml"])), 2, ("broken.yaml", "'tasks'")),
+    ("compare with a broken executor", lambda t: compare(t, _set("executor.k_ff", -1)), 2,
+     ("'executor.k_ff'", ">= 0")),
+]
+
+
+def _output(argv: list[str]) -> Path | None:
+    """The output file of ``argv`` (``--out DIR``: its summary.csv), None for a command that writes none."""
+    for flag in ("-o", "--out", "--html"):
+        if flag in argv:
+            out = Path(argv[argv.index(flag) + 1])
+            return out / "summary.csv" if flag == "--out" else out
+    return None
+
+
+@pytest.mark.parametrize(("make", "code", "words"), [r[1:] for r in ROWS], ids=[r[0] for r in ROWS])
+def test_bad_input_is_one_line_naming_file_and_key(tmp_path, capfd, make, code, words):
+    argv = make(tmp_path)
+    out = _output(argv)
+    try:
+        if out is not None:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_bytes(OLD)
+    except OSError:  # the output is under a file: nothing to keep
+        pass
+    before = hashlib.sha256(out.read_bytes()).hexdigest() if out is not None and out.is_file() else None
+    capfd.readouterr()
+    try:
+        rc = main(argv)
+    except SystemExit as exc:  # argparse's usage errors
+        rc = exc.code
+    assert rc == code
+    stdout, err = capfd.readouterr()
+    assert err.startswith("wbqp: error: ") and err.count("\n") == 1, err
+    for w in words:
+        assert w in err, f"{w!r} not in {err!r}"
+    if before is not None:
+        assert hashlib.sha256(out.read_bytes()).hexdigest() == before
+    if "--out" in argv and out is not None and out.parent.is_dir():
+        assert not (out.parent / "runs").exists() or not any((out.parent / "runs").iterdir()), "a run was made"
