@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -94,7 +95,8 @@ class Node:
         """The raw value of ``key``; without a default a missing key is an error."""
         if key not in self.data or self.data[key] is None:
             if default is _MISSING:
-                raise self.error(key, "missing required key")
+                typo = difflib.get_close_matches(key, [str(k) for k in self.data if k != key], n=1, cutoff=0.6)
+                raise self.error(key, "missing required key" + (f" (found '{typo[0]}': a typo?)" if typo else ""))
             return default
         return self.data[key]
 
@@ -135,7 +137,7 @@ class Node:
                strict_min: bool = False) -> float:
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self.error(key, f"expected a finite number, got {value!r}")
+            raise self.error(key, f"expected a finite number, got {value!r}{_text_number(value)}")
         value = float(value)
         if min is not None and (value < min or (strict_min and value <= min)):
             raise self.error(key, f"expected a number {'>' if strict_min else '>='} {min}, got {value}")
@@ -240,6 +242,13 @@ def as_matrix(value: Any, shape: tuple[int | None, int | None], file: Path | str
     if not np.all(np.isfinite(arr)):
         raise ConfigError(file, key, f"expected {what}, got a NaN or infinite entry")
     return arr
+
+
+def _text_number(value: Any) -> str:
+    """A hint for a number YAML 1.1 reads as text (``1e9``, ``1.0e9``: an exponent needs a dot and a sign)."""
+    if isinstance(value, str) and re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+", value.strip()):
+        return f" (YAML reads {value} as text: write an exponent as 1.0e+9 or 1.0e-9)"
+    return ""
 
 
 def _short(value: Any, limit: int = 60) -> str:

@@ -103,6 +103,13 @@ def _primitive(tmp: Path) -> Path:
     return tmp / "prim.yaml"
 
 
+def _library_typo(tmp: Path) -> list[str]:
+    """``wbqp dmp roll`` of a learned primitive whose ``n_bfs`` key is misspelled."""
+    path = _primitive(tmp)
+    _w(path, path.read_text().replace("n_bfs:", "n_bsf:"))
+    return ["dmp", "roll", str(path), "-o", str(tmp / "out.csv")]
+
+
 def _run_file(tmp: Path, change: Callable[[dict], None]) -> list[str]:
     """A real run file (0.2 s of the arm-only experiment), rewritten with ``change`` applied; ``wbqp play --html``."""
     good = tmp / "good.npz"
@@ -194,9 +201,8 @@ ROWS: list[tuple[str, Callable[[Path], list[str]], int, tuple[str, ...]]] = [
     ("extrinsic T_base_camera.positon",
      lambda t: _record_yaml(t, "extrinsic", _rename("T_base_camera.position", "positon")), 2,
      ("extrinsic.yaml", "'T_base_camera.positon'", "did you mean 'position'")),
-    ("primitive library entry: n_bsf", lambda t: (lambda p: _w(p, p.read_text().replace("n_bfs:", "n_bsf:"))
-                                                  or ["dmp", "roll", str(p), "-o", str(t / "out.csv")])(_primitive(t)),
-     2, ("prim.yaml", "'n_bsf'", "did you mean 'n_bfs'")),
+    ("primitive library entry: n_bsf", lambda t: _library_typo(t), 2,
+     ("prim.yaml", "'n_bsf'", "did you mean 'n_bfs'")),
     # -- bad values
     ("QP joint_weights negative", lambda t: controller(t, _set("joint_weights", [1, 1, 1, -1, 1, 1, 1, 1])), 2,
      ("qp_youbot.yaml", "'joint_weights'", "positive definite")),
@@ -255,6 +261,15 @@ ROWS: list[tuple[str, Callable[[Path], list[str]], int, tuple[str, ...]]] = [
     ("URDF with lower > upper", lambda t: robot(t, _set("urdf", "youbot.urdf"),
                                                 lambda u: u.replace('lower="', 'lower="9', 1)), 2,
      ("youbot.urdf", "lower", "upper")),
+    ("URDF urdfdom rejects: its console text in the one line",
+     lambda t: robot(t, _set("urdf", "youbot.urdf"),
+                     lambda u: u.replace('<parent link="base_link"/><child link="plate_link"/>',
+                                         '<parent link="no_such_link"/><child link="plate_link"/>')), 2,
+     ("youbot.urdf", "parent link [no_such_link] of joint [plate_joint] not found")),
+    ("controller missing type, a typo of it", lambda t: controller(t, _rename("type", "tpye")), 2,
+     ("qp_youbot.yaml", "'type'", "found 'tpye'")),
+    ("a number YAML reads as text", lambda t: run(t, _set("run.max_time", "1e9")), 2,
+     ("'run.max_time'", "YAML reads 1e9 as text")),
     # -- sizes checked before allocating (the limit named)
     ("run.max_time 1e9", lambda t: run(t, _set("run.max_time", 1e9)), 2,
      ("'run.max_time'", "limit of 500000")),
@@ -315,7 +330,7 @@ def test_bad_input_is_one_line_naming_file_and_key(tmp_path, capfd, make, code, 
     except SystemExit as exc:  # argparse's usage errors
         rc = exc.code
     assert rc == code
-    stdout, err = capfd.readouterr()
+    _, err = capfd.readouterr()
     assert err.startswith("wbqp: error: ") and err.count("\n") == 1, err
     for w in words:
         assert w in err, f"{w!r} not in {err!r}"

@@ -88,3 +88,14 @@ def test_every_shipped_experiment_runs_with_every_listed_controller(path, contro
     assert int(arrays["status"][0]) != int(Status.STOPPED)
     moved = np.linalg.norm(arrays["ee_true"][-1, :3] - arrays["ee_true"][0, :3])
     assert moved > 1e-3, f"{path.name} with {controller}: the tool moved {moved * 1e3:.2f} mm in 1.5 s"
+
+
+def test_the_shorthand_names_pick_the_config_that_fits_the_experiment():
+    """``--controller qp`` on an arm-only experiment is the base-locked QP it lists; elsewhere the robot's default."""
+    from wbqp.control.experiment import controller_file, load_experiment
+
+    arm_only = load_experiment(EXPERIMENTS / "youbot_arm_only.yaml")
+    assert controller_file(arm_only, "qp") == (EXPERIMENTS / "controllers" / "youbot_arm" / "qp.yaml").resolve()
+    assert controller_file(arm_only, "baseline") == (ROOT / "control" / "data" / "baseline_youbot.yaml").resolve()
+    whole_body = load_experiment(EXPERIMENTS / "youbot_whole_body.yaml")
+    assert controller_file(whole_body, "qp") == (ROOT / "control" / "data" / "qp_youbot.yaml").resolve()

@@ -142,7 +142,6 @@ def load_experiment(path: str | Path) -> Experiment:
     """Read an experiment YAML (module doc) and build the robot, the scene and the start configuration."""
     from wbqp.robots import load_robot
     from wbqp.sim.scene import Scene
-
     from wbqp.sim.simulator import SimConfig
 
     node = load_yaml(path)

@@ -19,6 +19,7 @@ import contextlib
 import math
 import os
 import sys
+import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -73,18 +74,23 @@ def _composite_planar_root() -> pin.JointModelComposite:
 
 
 @contextlib.contextmanager
-def quiet_stderr() -> Iterator[None]:
-    """Send file descriptor 2 to /dev/null meanwhile: urdfdom prints its own multi-line console messages there
-    (a parse error reaches the user as pinocchio's exception, in wbqp's one-line error)."""
+def captured_stderr() -> Iterator[list[str]]:
+    """Capture file descriptor 2 meanwhile: urdfdom prints its own multi-line console messages there. Yields a list
+    that holds, after the block, the captured text as one line (empty if nothing was printed)."""
+    out: list[str] = []
     sys.stderr.flush()
     saved = os.dup(2)
-    try:
-        with open(os.devnull, "wb") as null:
-            os.dup2(null.fileno(), 2)
-        yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
+    with tempfile.TemporaryFile() as buf:
+        os.dup2(buf.fileno(), 2)
+        try:
+            yield out
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            buf.seek(0)
+            text = " ".join(buf.read().decode("utf-8", "replace").split())
+            if text:
+                out.append(text)
 
 
 def check_urdf(path: Path) -> None:
@@ -140,19 +146,21 @@ class RobotModel:
         pkg = [str(p) for p in desc.package_dirs]
         check_urdf(desc.urdf)
         try:
-            with quiet_stderr():
+            with captured_stderr() as said:
                 if desc.base_type == "joints":
                     full = pin.buildModelFromUrdf(str(desc.urdf))
                 else:
                     full = pin.buildModelFromUrdf(str(desc.urdf), _composite_planar_root())
         except (RuntimeError, ValueError) as exc:
-            raise ModelError(f"{desc.urdf}: pinocchio cannot read the URDF ({exc})") from None
+            why = said[0].split(" at line ")[0].removeprefix("Error: ").strip() if said else str(exc)
+            raise ModelError(f"{desc.urdf}: pinocchio cannot read the URDF ({why})") from None
         try:
-            with quiet_stderr():
+            with captured_stderr() as said:
                 geom = pin.buildGeomFromUrdf(full, str(desc.urdf), pin.GeometryType.COLLISION, package_dirs=pkg)
                 vis = pin.buildGeomFromUrdf(full, str(desc.urdf), pin.GeometryType.VISUAL, package_dirs=pkg)
         except (RuntimeError, ValueError) as exc:
-            raise ModelError(f"{desc.urdf}: cannot load its geometry ({exc}); set package_dirs") from None
+            why = said[0].split(" at line ")[0].removeprefix("Error: ").strip() if said else str(exc)
+            raise ModelError(f"{desc.urdf}: cannot load its geometry ({why}); set package_dirs") from None
 
         if desc.base_type == "joints":
             base_names = list(desc.base_joints or ())
