@@ -3,7 +3,6 @@ failures recorded, workers, the CLI, and the public tracking helper's failure me
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pytest
@@ -36,20 +35,17 @@ def test_same_seed_same_summary_bytes_and_resume_redoes_nothing(tmp_path: Path) 
         "baseline__parabola__g1__t00.npz", "baseline__parabola__g1__t01.npz"]
 
 
-def test_failed_runs_are_recorded_and_do_not_abort(tmp_path: Path) -> None:
+def test_a_broken_controller_stops_the_comparison_before_the_first_run(tmp_path: Path) -> None:
+    """Every controller is built before the sweep (issue 12): a broken one is a ConfigError naming its file and key,
+    no run is made and nothing is written (failures during runs are recorded: test_experiment_runner)."""
+    from wbqp.errors import ConfigError
+
     bad = tmp_path / "broken_controller.yaml"
-    bad.write_text("type: baseline\nrobot: youbot\nwdls: {Wx: [1, 1, 1]}\n")  # wrong length: fails in every run
-    res = compare(WHOLE_BODY, tmp_path / "out", CompareOptions(**{**SMALL.__dict__, "trials": 1,
-                                                                  "controllers": ("baseline", str(bad))}))
-    rows = {r["controller"]: r for r in res.summary}
-    assert rows["broken_controller"]["failures"] == 1 and rows["broken_controller"]["success_rate"] == 0
-    assert rows["baseline"]["failures"] == 0
-    records = [r for r in res.records if r.failed]
-    assert len(records) == 1 and "ConfigError" in records[0].reason
-    failures = list((tmp_path / "out" / "runs").glob("*.failed.json"))
-    assert len(failures) == 1 and "ConfigError" in json.loads(failures[0].read_text())["reason"]
-    report = (tmp_path / "out" / "report.md").read_text()
-    assert "error: ConfigError" in report
+    bad.write_text("type: baseline\nrobot: youbot\nwdls: {Wx: [1, 1, 1]}\n")  # wrong length
+    with pytest.raises(ConfigError, match=r"broken_controller.yaml: key 'wdls.Wx'"):
+        compare(WHOLE_BODY, tmp_path / "out", CompareOptions(**{**SMALL.__dict__, "trials": 1,
+                                                              "controllers": ("baseline", str(bad))}))
+    assert not (tmp_path / "out").exists()
 
 
 def test_cli_prints_the_table_and_writes_every_output(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:

@@ -18,8 +18,11 @@ def _spd(rng, n):
 
 @pytest.mark.parametrize("robot_name", ["youbot", "hsr"])
 @pytest.mark.parametrize("weights", ["diagonal", "full"])
-def test_qp_equals_wdls_with_base_locked(robots, robot_name, weights):
-    robot = robots[robot_name]
+def test_qp_equals_wdls_with_base_locked(robot_name, weights):
+    from wbqp.robots import load_robot
+
+    robot = load_robot(robot_name)
+    robot.v_max[:] *= 1e6  # no velocity limit active (a config's velocity.scale may not exceed 1)
     rng = np.random.default_rng(11)
     n = robot.n_arm
     if weights == "diagonal":
@@ -31,7 +34,7 @@ def test_qp_equals_wdls_with_base_locked(robots, robot_name, weights):
     lam = 0.05
     cfg = {"base": "locked", "damping": lam, "joint_weights": Wq.tolist(),
            "tasks": [{"type": "frame", "Wx": Wx.tolist()}],
-           "constraints": {"velocity": {"scale": 1e6}, "joint_position": {"gain": 1.0}}}
+           "constraints": {"velocity": {"scale": 1.0}, "joint_position": {"gain": 1.0}}}
     res = qp_from_mapping(cfg, robot)
     checked = 0
     for _ in range(60):

@@ -52,6 +52,7 @@ from wbqp.control.executor import OnlineDMP, PathFollower, TimeTracker
 from wbqp.control.ik import base_to_world, tool_position_ik
 from wbqp.control.loop import run_loop
 from wbqp.control.registry import RESOLVER_TYPES, controller_path, load_controller
+from wbqp.dmp.core import MAX_BFS
 from wbqp.errors import InputError
 
 TOP_KEYS = ("name", "description", "robot", "tool_frame", "scene", "simulation", "start", "primitives", "executor",
@@ -60,8 +61,6 @@ START_KEYS = ("base", "base_fixed", "tool_position", "arm_seed", "arm")
 RUN_KEYS = ("max_time", "goal_tolerance", "safety_distance", "scan_every", "end_on_stop", "stall_time")
 PRIMITIVE_KEYS = ("name", "demo", "dmp", "learn", "goals", "description", "start", "via", "then")
 DMP_KEYS = ("n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y", "duration")
-#: the most basis functions of one DMP (its fit builds a demo samples x n_bfs matrix)
-MAX_BFS = 10_000
 EXECUTORS = ("path_follower", "time_tracker", "online_dmp")
 #: executor type -> its keys (each with its default: :func:`executor_params`)
 EXECUTOR_KEYS = {"path_follower": ("type", "k_ff", "k_fb", "speed_cap", "waypoint_tolerance", "goal_tolerance",
@@ -239,6 +238,17 @@ def _dmp_params(dmp: Node, defaults: dict[str, Any] | None = None) -> dict[str, 
     return params
 
 
+#: the largest coordinate of an experiment position [m] (base_link at start): a mobile manipulator's room
+MAX_POSITION = 1e3
+
+
+def _position(node: Node, p: np.ndarray, key: str) -> np.ndarray:
+    """``p`` if every coordinate is within +-MAX_POSITION, else a ConfigError for ``key``."""
+    if np.any(np.abs(p) > MAX_POSITION):
+        raise node.error(key, f"coordinates within +-{MAX_POSITION:g} m, got {p.tolist()}")
+    return p
+
+
 def _check_demo(demo: Node) -> None:
     """Type and range of every key of a ``demo:`` (wbqp.experiment.shapes.ShapeSpec) before anything is built."""
     from wbqp.experiment.shapes import SHAPES, ShapeSpec
@@ -247,7 +257,7 @@ def _check_demo(demo: Node) -> None:
     demo.string("shape", choices=SHAPES)
     for key in ("start", "end", "bulge", "normal"):
         if key in demo or key == "end":
-            demo.vector(key, 3)
+            _position(demo, demo.vector(key, 3), key)
     demo.integer("axis", d.axis, min=0, max=2)
     for key in ("step_width", "periods", "sharpness", "shake_hz"):
         demo.number(key, getattr(d, key), min=0.0, strict_min=True)
@@ -272,6 +282,8 @@ def _primitive(node: Node, index: int) -> Primitive:
     goals = node.matrix("goals", (None, 3))
     if goals.shape[0] == 0:
         raise node.error("goals", "at least one goal [x, y, z]")
+    for i, g in enumerate(goals):
+        _position(node, g, f"goals[{i}]")
     via, then = None, None
     if ("via" in node) != ("then" in node):
         raise node.error("then" if "via" in node else "via", "'via' and 'then' together (a sequence of two parts)")
