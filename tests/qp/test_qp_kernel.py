@@ -80,7 +80,8 @@ def test_kernel_matches_python_direct_path(robots, name):
 def test_kernel_matches_with_a_full_weight_matrix_and_in_closed_loop(robots):
     robot = robots["youbot"]
     rng = np.random.default_rng(4)
-    W = np.diag([1.0, 1.0, 1.0, 0.01, 0.01, 0.01]) + 0.05 * rng.standard_normal((6, 6))
+    B = np.diag([1.0, 1.0, 1.0, 0.1, 0.1, 0.1]) + 0.05 * rng.standard_normal((6, 6))
+    W = B @ B.T  # a full weight: symmetric positive semidefinite, as the config requires
     a, b = pair(robot, config(W=W))
     assert not a._direct["diag"]
     compare(a, b, robot, rng, 300)
