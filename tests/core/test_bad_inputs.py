@@ -305,6 +305,10 @@ ROWS: list[tuple[str, Callable[[Path], list[str]], int, tuple[str, ...]]] = [
     ("compare with a broken controller file",
      lambda t: _w(t / "broken.yaml", "type: qp\ntasks: []\n") or
      compare(t, _set("controllers", ["baseline", "broken.yaml"])), 2, ("broken.yaml", "'tasks'")),
+    ("compare with online_dmp over an unlearned primitive",
+     lambda t: compare(t, lambda d: (d["executor"].clear(), d["executor"].update(type="online_dmp"),
+                                     d["primitives"][0].update(learn=False))), 2,
+     ("'executor.type'", "online_dmp needs learned primitives")),
     ("compare with a broken executor", lambda t: compare(t, _set("executor.k_ff", -1)), 2,
      ("'executor.k_ff'", ">= 0")),
 ]

@@ -170,7 +170,8 @@ def load_experiment(path: str | Path) -> Experiment:
         if "start" in prim.node:
             prim.q_start = _primitive_start(robot, start, base, prim.node)
     ex = node.child("executor", {})
-    executor_params(ex)
+    if executor_params(ex)[0] == "online_dmp" and not all(p.learn for p in prims):
+        raise ex.error("type", "online_dmp needs learned primitives (learn: true in every primitive)")
     rn = node.child("run", {})
     rn.check_keys(RUN_KEYS)
     run = {"max_time": rn.number("max_time", 60.0, min=0.0, strict_min=True),
