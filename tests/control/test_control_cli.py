@@ -18,7 +18,7 @@ EXP = Path(__file__).resolve().parents[2] / "experiments"
 
 def test_wbqp_run_writes_a_run_file_that_loads_back(tmp_path, capsys):
     out = tmp_path / "run.npz"
-    rc = main(["run", str(EXP / "youbot_arm_only.yaml"), "--controller", "baseline", "-o", str(out), "--goal", "1",
+    rc = main(["run", str(EXP / "youbot_arm_only.yaml"), "--controller", "baseline", "-o", str(out), "--goal", "2",
                "--seed", "3", "--json"])
     assert rc == 0
     summary = json.loads(capsys.readouterr().out)
@@ -26,15 +26,18 @@ def test_wbqp_run_writes_a_run_file_that_loads_back(tmp_path, capsys):
     run = load_run(out)
     documented = set(REQUIRED_KEYS) | set(OPTIONAL_KEYS)
     assert set(run) <= documented and set(REQUIRED_KEYS) <= set(run)
-    assert run["meta"]["goal_index"] == 1 and run["meta"]["seed"] == 3 and run["meta"]["robot"] == "youbot"
+    assert run["meta"]["goal_index"] == 1 and run["meta"]["primitive_index"] == 0 and run["meta"]["seed"] == 3 and run["meta"]["robot"] == "youbot"
     assert run["ee_true"].shape == (run["t"].shape[0], 7)
     again = tmp_path / "again.npz"
-    assert main(["run", str(EXP / "youbot_arm_only.yaml"), "-o", str(again), "--goal", "1", "--seed", "3"]) == 0
+    assert main(["run", str(EXP / "youbot_arm_only.yaml"), "-o", str(again), "--goal", "2", "--primitive", "parabola1",
+                 "--seed", "3"]) == 0
     np.testing.assert_array_equal(load_run(again)["q_true"], run["q_true"])  # same seed, same run
 
 
 @pytest.mark.parametrize("args,message", [
-    (["--goal", "9"], "goals 0..4"),
+    (["--goal", "9"], "goals numbered from 1 to 5, got 9"),
+    (["--goal", "0"], "goals numbered from 1 to 5, got 0"),
+    (["--primitive", "nope"], "expected a name or a number from 1 (1 parabola1)"),
     (["--controller", "nope"], "controller 'nope'"),
 ])
 def test_wbqp_run_bad_input(tmp_path, capsys, args, message):

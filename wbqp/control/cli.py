@@ -17,8 +17,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="baseline | qp (the robot's default config of that resolver) | a controller YAML path | "
                         "a shipped config name such as baseline_youbot_production (default: baseline)")
     p.add_argument("-o", "--output", required=True, help="run file to write (.npz)")
-    p.add_argument("--goal", type=int, default=0, help="goal index K of the primitive (default 0)")
-    p.add_argument("--primitive", type=int, default=0, help="primitive index (default 0)")
+    p.add_argument("--goal", type=int, default=1, help="goal number of the primitive, from 1 (default 1)")
+    p.add_argument("--primitive", default="1", help="primitive name or number, from 1 (default 1, the first)")
     p.add_argument("--seed", type=int, default=0, help="seed of the slip and scanner noise (default 0)")
     add_json_flag(p)
     p.set_defaults(func=_run)
@@ -36,8 +36,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise InputError(f"--seed: expected an integer >= 0, got {args.seed}")
     exp = load_experiment(args.experiment)
-    result, arrays, meta = run_experiment(exp, args.controller, goal=args.goal, seed=args.seed,
-                                          primitive=args.primitive)
+    primitive = exp.select_primitive(args.primitive)
+    goal = exp.select_goal(primitive, args.goal)
+    result, arrays, meta = run_experiment(exp, args.controller, goal=goal, seed=args.seed, primitive=primitive)
     save_run(args.output, arrays, meta)
     ee_true, ee_bel = arrays["ee_true"][:, :3], arrays["ee_believed"][:, :3]
     pe = path_errors(ee_true, arrays["path_planned"])

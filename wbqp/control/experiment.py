@@ -99,6 +99,27 @@ class Experiment:
             raise InputError(f"{self.path}: primitive {index} does not exist (0..{len(self.primitives) - 1})")
         return self.primitives[index]
 
+    def select_primitive(self, choice: str, flag: str = "--primitive") -> int:
+        """A primitive chosen on the command line (``wbqp run --primitive``, ``wbqp compare --primitives``): its
+        name or its number from 1 -> its 0-based index. The one convention of both commands."""
+        names = [p.name for p in self.primitives]
+        if choice in names:
+            return names.index(choice)
+        if choice.strip().isdigit() and 1 <= int(choice) <= len(names):
+            return int(choice) - 1
+        listed = ", ".join(f"{i + 1} {n}" for i, n in enumerate(names))
+        raise InputError(f"{flag}: {self.path.name} has no primitive {choice!r}; expected a name or a number from 1 "
+                         f"({listed})")
+
+    def select_goal(self, primitive: int, number: int, flag: str = "--goal") -> int:
+        """A goal chosen on the command line: its number from 1 (as the thesis's g1..g5 and the tables) -> its
+        0-based index."""
+        n = self.primitive(primitive).goals.shape[0]
+        if not 1 <= number <= n:
+            raise InputError(f"{flag}: primitive {self.primitives[primitive].name} of {self.path.name} has goals "
+                             f"numbered from 1 to {n}, got {number}")
+        return number - 1
+
     def start_of(self, index: int) -> np.ndarray:
         """Start configuration of primitive ``index``: its own ``start:`` if it has one, else the experiment's."""
         q = self.primitive(index).q_start

@@ -21,7 +21,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
     p.add_argument("--controllers", default=None,
                    help="comma-separated controller names or YAML paths (default: the YAML's controllers)")
-    p.add_argument("--primitives", default=None, help="comma-separated primitive names (default: all)")
+    p.add_argument("--primitives", default=None,
+                   help="comma-separated primitive names or numbers, from 1 (default: all)")
     p.add_argument("--goals", default=None, help="comma-separated goal numbers, from 1 (default: all)")
     p.add_argument("--no-slip", action="store_true", help="switch the base slip off")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
