@@ -68,14 +68,26 @@ def add_json_flag(parser: argparse.ArgumentParser) -> None:
 class _Parser(argparse.ArgumentParser):
     """argparse with usage errors in the same one-line form as :class:`~wbqp.errors.WbqpError` (exit status 2).
 
-    Subcommand parsers inherit the class, so ``wbqp robot fk youbot --q abc`` prints
-    ``wbqp: error: robot fk: argument --q: invalid float value: 'abc' (see wbqp robot fk --help)``.
+    Subcommand parsers inherit the class, so ``wbqp robot fk youbot --frame`` prints
+    ``wbqp: error: robot fk: argument --frame: expected one argument (see wbqp robot fk --help)``; with ``--json``
+    the same message is also printed on stdout as a JSON object (:func:`main`).
     """
 
     def error(self, message: str) -> NoReturn:
         command = self.prog.removeprefix("wbqp").strip()
         where = f"{command}: " if command else ""
-        self.exit(2, f"wbqp: error: {where}{message} (see {self.prog} --help)\n")
+        raise _UsageError(f"{where}{message} (see {self.prog} --help)")
+
+
+class _UsageError(Exception):
+    """A usage error found by argparse; :func:`main` prints it like a WbqpError and exits with status 2."""
+
+
+def _report_error(message: str, status: int, as_json: bool, kind: str = "error") -> None:
+    """One line ``wbqp: error: ...`` on stderr; with ``--json`` also ``{"error": ..., "status": ...}`` on stdout."""
+    print(f"wbqp: {kind}: {message}" if message else f"wbqp: {kind}", file=sys.stderr)
+    if as_json:
+        print(json.dumps({"error": message or kind, "kind": kind, "status": status}))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -94,26 +106,33 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns its exit status (usage errors exit with status 2 through SystemExit)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    as_json = "--json" in (sys.argv[1:] if argv is None else argv)
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as exc:
+        _report_error(str(exc), 2, as_json)
+        raise SystemExit(2) from None
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    as_json = bool(getattr(args, "json", False))
     try:
         rc = args.func(args)
     except WbqpError as exc:
-        print(f"wbqp: error: {exc}", file=sys.stderr)
+        _report_error(str(exc), 2, as_json)
         return 2
     except KeyboardInterrupt:
-        print("wbqp: interrupted", file=sys.stderr)
+        _report_error("", 130, as_json, "interrupted")
         return 130
     except BrokenPipeError:
         return 0
     except Exception as exc:
         if os.environ.get("WBQP_DEBUG"):
             raise
-        print(f"wbqp: internal error: {type(exc).__name__}: {exc} (set WBQP_DEBUG=1 for a traceback)",
-              file=sys.stderr)
+        _report_error(f"{type(exc).__name__}: {exc} (set WBQP_DEBUG=1 for a traceback)", 1, as_json,
+                      "internal error")
         return 1
     return int(rc or 0)
 

@@ -8,7 +8,7 @@ from wbqp.cli import main
 
 
 @pytest.mark.parametrize(("argv", "needle"), [
-    (["robot", "fk", "youbot", "--q", "abc"], "robot fk: argument --q: invalid float value: 'abc'"),
+    (["robot", "fk", "youbot", "--frame"], "robot fk: argument --frame: expected one argument"),
     (["robot", "fk", "youbot"], "robot fk: the following arguments are required: --q"),
     (["robot", "nope"], "robot: argument"),
     (["--no-such-flag"], "unrecognized arguments: --no-such-flag"),
