@@ -66,10 +66,13 @@ def _learn(args: argparse.Namespace) -> int:
 
 
 def _roll(args: argparse.Namespace) -> int:
+    import sys
+
     import numpy as np
 
     from wbqp.cli import emit
-    from wbqp.dmp import PoseDMP, load_primitive
+    from wbqp.dmp import DiscreteDMP, PoseDMP, load_primitive
+    from wbqp.dmp.metrics import rollout_warnings
     from wbqp.errors import InputError
     from wbqp.io import write_text_atomic
 
@@ -96,8 +99,15 @@ def _roll(args: argparse.Namespace) -> int:
     lines = [",".join(["t", *names, *extra])]
     lines += [",".join(format(v, ".17g") for v in row) for row in table]
     write_text_atomic(args.output, "\n".join(lines) + "\n")
+    warnings = []
+    if isinstance(pos, DiscreteDMP):
+        y0 = pos.y0 if args.start is None else np.asarray(args.start, float)
+        goal = pos.goal if args.goal is None else np.asarray(args.goal, float)
+        warnings = rollout_warnings(pos, roll.y, y0, goal, args.duration)
+    for w in warnings:
+        print(f"wbqp: warning: {args.primitive}: {w}", file=sys.stderr)
     data = {"output": args.output, "rows": int(table.shape[0]), "columns": lines[0].split(","),
-            "final": roll.y[-1].tolist()}
+            "final": roll.y[-1].tolist(), "warnings": warnings}
     emit(args, data, f"{table.shape[0]} steps -> {args.output} (final position {np.round(roll.y[-1], 6).tolist()})")
     return 0
 
