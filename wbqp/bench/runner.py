@@ -26,6 +26,7 @@ import math
 import os
 import platform
 import time
+from typing import TextIO
 
 import numpy as np
 import pinocchio as pin
@@ -115,8 +116,9 @@ def _pink_step(robot, parts):
     return step
 
 
-def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
-    """Run every method for ``steps`` ticks, interleaved; returns the JSON-ready result."""
+def run_bench(robot_name: str, steps: int, seed: int = 0, progress: TextIO | None = None) -> dict:
+    """Run every method for ``steps`` ticks, interleaved; returns the JSON-ready result. ``progress``: a stream for
+    a progress bar over the ticks (none by default)."""
     import qpsolvers
 
     from wbqp.config import Node
@@ -153,7 +155,10 @@ def run_bench(robot_name: str, steps: int, seed: int = 0) -> dict:
 
     damper = default.rows[-1]
     shared: list[float] = []
+    bar = _progress(steps, progress, "ticks")
     for k in range(steps):
+        if bar:
+            bar.update()
         t = k * DT
         x_ref, xd_ref = target(t, x0, phase)
         for m in methods:
@@ -225,7 +230,13 @@ def format_results(data: dict) -> str:
     return "\n".join(lines)
 
 
-def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
+def _progress(steps: int, stream: TextIO | None, label: str):
+    from wbqp.experiment.runner import Progress
+
+    return Progress(steps, stream, label=label) if stream is not None else None
+
+
+def run_breakdown(robot_name: str, steps: int, seed: int = 0, progress: TextIO | None = None) -> dict:
     """Per-phase time of wbqp's default path on the benchmark problem (median microseconds).
 
     The benchmark's loop for the ``wbqp`` method alone (the same target, scan and shared reduction each tick). On
@@ -276,7 +287,10 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0) -> dict:
     p = res._direct
     A, b_neg = p["A"], p["b_neg"]
     clock = time.perf_counter_ns
+    bar = _progress(steps, progress, "ticks")
     for k in range(steps):
+        if bar:
+            bar.update()
         x_ref, xd_ref = target(k * DT, x0, phase)
         x, R = robot.frame_pose(q)
         inp.twist[:3] = xd_ref + GAIN * (x_ref - x)
