@@ -41,12 +41,17 @@ def _play(args: argparse.Namespace) -> int:
     if args.hold is not None and not 0 <= args.hold < math.inf:
         raise InputError(f"--hold: expected a finite number of seconds >= 0, got {args.hold}")
     runs = [load_playback(args.run, args.source)]
+    warnings: list[str] = []
     if args.compare:
         runs.append(load_playback(args.compare, args.source))
+        warnings = compare_warnings(runs[0], runs[1])
+    for w in warnings:
+        print(f"wbqp: warning: {w}", file=sys.stderr)
     if args.html:
         from wbqp.viz.html import write_html
 
         info = write_html(runs, args.html, speed=args.speed, source=args.source)
+        info["warnings"] = warnings
         text = (f"wrote {info['html']} ({info['bytes'] / 1e6:.2f} MB, {info['duration']:.1f} s run, "
                 f"{info['frames']} frames, {len(runs)} run(s))")
         emit(args, info, text)
@@ -54,7 +59,7 @@ def _play(args: argparse.Namespace) -> int:
     from wbqp.viz.live import play_live
 
     def ready(url: str, pid: int, summary: object) -> None:
-        emit(args, {"url": url, "server_pid": pid, "runs": [r.name for r in runs]},
+        emit(args, {"url": url, "server_pid": pid, "runs": [r.name for r in runs], "warnings": warnings},
              f"meshcat viewer: {url}  (server pid {pid}; Ctrl-C to stop)")
         sys.stdout.flush()
 
@@ -62,3 +67,14 @@ def _play(args: argparse.Namespace) -> int:
     if not args.json:
         print(f"stopped the meshcat server ({result['stopped_by']})", file=sys.stderr)
     return 0
+
+
+def compare_warnings(a, b) -> list[str]:
+    """Why two runs drawn together (``--compare``) may not be comparable: another robot, another experiment, another
+    primitive or goal (the experiment's keys from the run files' meta; a key missing in either file is skipped)."""
+    pairs = [("robot", a.robot, b.robot)]
+    pairs += [(key, a.meta.get(key), b.meta.get(key)) for key in ("experiment", "primitive")]
+    goals = [r.meta.get("goal_index") for r in (a, b)]
+    pairs.append(("goal (numbered from 1)", *(g + 1 if isinstance(g, int) else None for g in goals)))
+    return [f"--compare: the two runs differ in {what}: {a.name} has {va!r}, {b.name} has {vb!r}"
+            for what, va, vb in pairs if va is not None and vb is not None and va != vb]
