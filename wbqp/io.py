@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -28,6 +29,22 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
             np.savez(tmp, ...)
     """
     target = Path(path)
+    tmp = _temp_beside(target, suffix)
+    try:
+        yield tmp
+        _replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+
+
+#: the name :func:`atomic_path` gives a temporary file: ``.<target name>.<8 random characters>.tmp<suffix>``
+_TEMP_NAME = re.compile(r"^\..+\.[a-z0-9_]{8}\.tmp(\.[^.]+)*$")
+
+
+def _temp_beside(target: Path, suffix: str | None) -> Path:
+    """An empty temporary file beside ``target`` (named as :data:`_TEMP_NAME`); the parent folder is created."""
     if target.is_dir():
         raise InputError(f"{target}: expected an output file, got an existing directory")
     sfx = suffix if suffix is not None else "".join(target.suffixes)
@@ -37,18 +54,71 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
     except OSError as exc:
         raise InputError(f"{target}: cannot write the output file here ({exc.strerror or exc})") from exc
     os.close(fd)
-    tmp = Path(tmp_name)
+    return Path(tmp_name)
+
+
+def _replace(tmp: Path, target: Path) -> None:
     umask = os.umask(0)
     os.umask(umask)
-    try:
-        yield tmp
-        if tmp.exists():
-            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual permissions
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-        raise
+    if tmp.exists():
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual permissions
+    os.replace(tmp, target)
+
+
+def remove_stale_temps(folder: str | Path) -> list[str]:
+    """Remove the temporary files that writes killed before their end (SIGKILL, power loss) left in ``folder``;
+    a resumed command calls this before it writes. Returns the removed names (sorted)."""
+    removed = []
+    with contextlib.suppress(FileNotFoundError, NotADirectoryError):
+        for entry in sorted(Path(folder).iterdir()):
+            if entry.is_file() and _TEMP_NAME.match(entry.name):
+                with contextlib.suppress(FileNotFoundError):
+                    entry.unlink()
+                    removed.append(entry.name)
+    return removed
+
+
+class StagedOutputs:
+    """Output files of one command that replace their targets only when every one of them is complete.
+
+    ``path(name)`` gives a temporary file beside ``folder/name`` to write; ``commit()`` then replaces every target
+    (one ``os.replace`` each, after all the writing is done); leaving the ``with`` block by an exception, or without
+    ``commit()``, removes the temporary files and leaves every existing target as it was::
+
+        with StagedOutputs(out_dir) as out:
+            out.write_text("summary.csv", text)
+            fig.savefig(out.path("errors.png"))
+            out.commit()
+    """
+
+    def __init__(self, folder: str | Path):
+        self.folder = Path(folder)
+        self._staged: dict[str, Path] = {}
+
+    def path(self, name: str) -> Path:
+        """The temporary file that will become ``folder/name``."""
+        if name not in self._staged:
+            self._staged[name] = _temp_beside(self.folder / name, None)
+        return self._staged[name]
+
+    def write_text(self, name: str, text: str) -> None:
+        """Stage ``text`` (UTF-8) as ``folder/name``."""
+        self.path(name).write_text(text, encoding="utf-8")
+
+    def commit(self) -> None:
+        """Replace every target by its staged file."""
+        for name, tmp in list(self._staged.items()):
+            _replace(tmp, self.folder / name)
+            del self._staged[name]
+
+    def __enter__(self) -> StagedOutputs:  # noqa: PYI034 - py310 has no typing.Self
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for tmp in self._staged.values():
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+        self._staged.clear()
 
 
 def write_text_atomic(path: str | Path, text: str) -> None:

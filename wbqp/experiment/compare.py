@@ -16,6 +16,7 @@ optional top-level section::
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -36,17 +37,18 @@ from wbqp.experiment.summary import (
     summarize,
     timing_rows,
 )
-from wbqp.io import write_json_atomic, write_text_atomic
+from wbqp.io import StagedOutputs, remove_stale_temps
 
 #: run-file keys kept in memory for the figures (the executed path is decimated by FIGURE_DECIMATION)
-FIGURE_KEYS = ("t", "ee_true", "planned_path", "path_planned", "path_demo", "s_min_arm", "clearance_base",
+FIGURE_KEYS = ("t", "ee_true", "planned_path", "path_planned", "path_demo", "goal", "s_min_arm", "clearance_base",
                "clearance_arm")
 FIGURE_DECIMATION = 5
 
 
 @dataclass(frozen=True)
 class CompareOptions:
-    """Options of one comparison (the CLI flags). ``goals`` are numbered from 1; None = all."""
+    """Options of one comparison (the CLI flags). ``primitives``: names or numbers from 1; ``goals``: numbers from
+    1 (the convention of ``wbqp run`` too); None = all."""
 
     trials: int | None = None
     seed: int | None = None
@@ -227,23 +229,24 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         raise InputError(f"controllers must have distinct names (file stems), got {labels}")
     files = {controller_label(n): str(resolve_controller(n, exp.robot.name, path.parent)) for n in names}
     prims = [(p.name, p.goals.shape[0]) for p in exp.primitives]
-    if opt.primitives:
-        unknown = sorted(set(opt.primitives) - {p for p, _ in prims})
-        if unknown:
-            raise InputError(f"unknown primitive(s) {unknown}; {path.name} has {[p for p, _ in prims]}")
+    chosen = ({prims[exp.select_primitive(str(c), "--primitives")][0] for c in opt.primitives}
+              if opt.primitives else None)
     goals = None
     if opt.goals:
         bad = [g for g in opt.goals if g < 1 or all(g > n for _, n in prims)]
         if bad:
             raise InputError(f"goals are numbered from 1 to at most {max(n for _, n in prims)}, got {bad}")
         goals = [g - 1 for g in opt.goals]
-    jobs = [j for j in plan_jobs(labels, prims, trials, seed, goals)
-            if opt.primitives is None or j.primitive in opt.primitives]
+    jobs = [j for j in plan_jobs(labels, prims, trials, seed, goals) if chosen is None or j.primitive in chosen]
+    notes = _notes(section, prims)
+    variants = _variants(section, [p for p, _ in prims])
     scene_file = getattr(exp.scene, "file", None) if exp.scene is not None else None
     token = config_token(path, opt.no_slip, [Path(f) for f in files.values()],
                          Path(scene_file) if scene_file is not None else None)
     out_dir = Path(out)
     runs_dir = out_dir / "runs"
+    for folder in (out_dir, runs_dir):
+        remove_stale_temps(folder)
     stats = run_sweep(jobs, runs_dir, _build, (str(path), opt.no_slip, token, files), workers=opt.workers,
                       validate=_valid_run(token), token=token, progress=opt.progress)
     tol, d_safe = exp.run["goal_tolerance"], exp.run["safety_distance"]
@@ -251,26 +254,28 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     summary = summarize(records, order=labels)
     timing = timing_rows(records)
     written = ["summary.csv", "runs.csv", "timing.csv"]
-    write_text_atomic(out_dir / "summary.csv", csv_text(summary, SUMMARY_COLUMNS))
-    write_text_atomic(out_dir / "runs.csv", csv_text(run_rows(records), RUN_COLUMNS))
-    write_text_atomic(out_dir / "timing.csv", csv_text(timing, TIMING_COLUMNS))
-    used = [p for p, _ in prims if opt.primitives is None or p in opt.primitives]
-    figures = write_figures(out_dir, used, labels, records, slim) if opt.figures else []
-    notes = _notes(section)
-    variants = {str(k): str(v) for k, v in section.raw("variants", {}).items()} if "variants" in section else {}
-    info = ReportInfo(exp.name, str(exp.node.raw("description", "")), exp.robot.name, labels, trials, seed, tol,
-                      d_safe, notes, {p.name: str(p.dmp.get("formulation", "")) for p in exp.primitives}, variants)
-    sweep = (f"Sweep: {stats.planned} runs planned, {stats.skipped} reused from an earlier sweep, {stats.ran} run now"
-             f"{'' if opt.no_slip is False else ', base slip switched off (--no-slip)'}.")
-    write_text_atomic(out_dir / "report.md", report_markdown(info, summary, timing, records, figures, sweep))
-    written += ["report.md", *figures]
-    if opt.html:
-        written += write_htmls(out_dir, jobs, runs_dir, used, labels)
-    write_json_atomic(out_dir / "sweep.json", {
-        "experiment": str(path), "trials": trials, "seed": seed, "controllers": labels, "token": token,
-        "planned": stats.planned, "skipped": stats.skipped, "ran": stats.ran, "failed_now": stats.failed,
-        "seconds": round(stats.seconds, 3), "runs_per_second": _finite_or_none(stats.runs_per_second),
-        "workers": opt.workers, "no_slip": opt.no_slip})
+    with StagedOutputs(out_dir) as staged:  # every output replaces the old one only when all are complete
+        staged.write_text("summary.csv", csv_text(summary, SUMMARY_COLUMNS))
+        staged.write_text("runs.csv", csv_text(run_rows(records), RUN_COLUMNS))
+        staged.write_text("timing.csv", csv_text(timing, TIMING_COLUMNS))
+        used = [p for p, _ in prims if chosen is None or p in chosen]
+        figures = (write_figures(staged, used, labels, records, slim, _figure_context(exp, files))
+                   if opt.figures else [])
+        info = ReportInfo(exp.name, str(exp.node.raw("description", "")), exp.robot.name, labels, trials, seed, tol,
+                          d_safe, notes, {p.name: str(p.dmp.get("formulation", "")) for p in exp.primitives},
+                          variants)
+        sweep = (f"Sweep: {stats.planned} runs planned, {stats.skipped} reused from an earlier sweep, {stats.ran} run "
+                 f"now{'' if opt.no_slip is False else ', base slip switched off (--no-slip)'}.")
+        staged.write_text("report.md", report_markdown(info, summary, timing, records, figures, sweep))
+        written += ["report.md", *figures]
+        if opt.html:
+            written += write_htmls(staged, jobs, runs_dir, used, labels)
+        staged.write_text("sweep.json", json.dumps({
+            "experiment": str(path), "trials": trials, "seed": seed, "controllers": labels, "token": token,
+            "planned": stats.planned, "skipped": stats.skipped, "ran": stats.ran, "failed_now": stats.failed,
+            "seconds": round(stats.seconds, 3), "runs_per_second": _finite_or_none(stats.runs_per_second),
+            "workers": opt.workers, "no_slip": opt.no_slip}, indent=2) + "\n")
+        staged.commit()
     tmap = {(t["experiment"], t["robot"], t["controller"], t["primitive"], t["goal"]): t for t in timing}
     return CompareResult(out_dir, summary, timing, records, stats, written, TABLE_HEADER,
                          table_rows(summary, tmap))
@@ -292,25 +297,66 @@ def _finite_or_none(x: float) -> float | None:
     return round(x, 3) if math.isfinite(x) else None
 
 
-def _notes(section: Any) -> dict[tuple[str, int], str]:
+def _notes(section: Any, prims: Sequence[tuple[str, int]]) -> dict[tuple[str, int], str]:
+    """``compare.notes``: primitive -> {goal number from 1: note}; checked before anything runs or is written."""
     if "notes" not in section:
         return {}
     raw = section.raw("notes")
+    n_goals = dict(prims)
     if not isinstance(raw, dict):
         raise section.error("notes", "a mapping primitive -> {goal number: note}")
     out = {}
     for prim, goals in raw.items():
+        if str(prim) not in n_goals:
+            raise section.error(f"notes.{prim}", f"a primitive of the experiment ({', '.join(n_goals)})")
         if not isinstance(goals, dict):
             raise section.error(f"notes.{prim}", "a mapping {goal number: note}")
         for g, text in goals.items():
-            out[(str(prim), int(g))] = str(text)
+            if isinstance(g, bool) or not isinstance(g, int) or not 1 <= g <= n_goals[str(prim)]:
+                raise section.error(f"notes.{prim}.{g}",
+                                    f"a goal number from 1 to {n_goals[str(prim)]} as the key")
+            if not isinstance(text, str):
+                raise section.error(f"notes.{prim}.{g}", "a note (text)")
+            out[(str(prim), g)] = text
     return out
 
 
-def write_figures(out_dir: Path, primitives: Sequence[str], controllers: Sequence[str],
-                  records: Sequence[RunRecord], slim: dict[tuple[str, str, int, int], dict[str, np.ndarray]]
-                  ) -> list[str]:
-    """paths_<primitive>.png, timeseries_<primitive>.png, errors.png; returns the file names."""
+def _variants(section: Any, names: Sequence[str]) -> dict[str, str]:
+    """``compare.variants``: primitive -> the primitive it re-runs with the other formulation (both in the
+    experiment); checked before anything runs or is written."""
+    if "variants" not in section:
+        return {}
+    raw = section.raw("variants")
+    if not isinstance(raw, dict):
+        raise section.error("variants", "a mapping primitive -> the primitive it re-runs")
+    for variant, base in raw.items():
+        for key, name in ((f"variants.{variant}", variant), (f"variants.{variant}", base)):
+            if not isinstance(name, str) or name not in names:
+                raise section.error(key, f"primitive names of the experiment ({', '.join(names)}), got {name!r}")
+        if variant == base:
+            raise section.error(f"variants.{variant}", "another primitive than itself")
+    return {str(k): str(v) for k, v in raw.items()}
+
+
+def _figure_context(exp: Any, files: dict[str, str]) -> Any:
+    """The scene's obstacles, the baselines' split thresholds (s_l, s_h) and the safety distance for the figures."""
+    from wbqp.config import load_yaml
+    from wbqp.experiment.figures import FigureContext
+
+    thresholds = {}
+    for label, file in files.items():
+        node = load_yaml(file)
+        split = node.raw("split", None)
+        if node.raw("type", None) == "baseline" and isinstance(split, dict) and {"s_low", "s_high"} <= set(split):
+            thresholds[label] = (float(split["s_low"]), float(split["s_high"]))
+    obstacles = exp.scene.primitives() if exp.scene is not None else ()
+    return FigureContext(obstacles, thresholds, float(exp.run["safety_distance"]))
+
+
+def write_figures(out: StagedOutputs, primitives: Sequence[str], controllers: Sequence[str],
+                  records: Sequence[RunRecord], slim: dict[tuple[str, str, int, int], dict[str, np.ndarray]],
+                  context: Any = None) -> list[str]:
+    """paths_<primitive>.png, timeseries_<primitive>.png, errors.png, staged in ``out``; returns the file names."""
     from wbqp.experiment.figures import errors_figure, paths_figure, timeseries_figure
 
     names = []
@@ -318,19 +364,19 @@ def write_figures(out_dir: Path, primitives: Sequence[str], controllers: Sequenc
         runs = {(c, g, t): v for (c, pp, g, t), v in slim.items() if pp == p}
         if not runs:
             continue
-        paths_figure(out_dir / f"paths_{p}.png", p, controllers, runs)
+        paths_figure(out.path(f"paths_{p}.png"), p, controllers, runs, context)
         first = {k: v for k, v in runs.items() if k[2] == min(t for (_, _, t) in runs)}
-        timeseries_figure(out_dir / f"timeseries_{p}.png", p, controllers, first)
+        timeseries_figure(out.path(f"timeseries_{p}.png"), p, controllers, first, context)
         names += [f"paths_{p}.png", f"timeseries_{p}.png"]
     if records:
-        errors_figure(out_dir / "errors.png", list(primitives), list(controllers), records)
+        errors_figure(out.path("errors.png"), list(primitives), list(controllers), records)
         names.append("errors.png")
     return names
 
 
-def write_htmls(out_dir: Path, jobs: Sequence[Job], runs_dir: Path, primitives: Sequence[str],
+def write_htmls(out: StagedOutputs, jobs: Sequence[Job], runs_dir: Path, primitives: Sequence[str],
                 controllers: Sequence[str]) -> list[str]:
-    """One meshcat HTML per (primitive, goal): trial 0 of every controller replayed together."""
+    """One meshcat HTML per (primitive, goal): trial 0 of every controller replayed together, staged in ``out``."""
     from wbqp.viz.html import write_html
 
     first_trial = min(j.trial for j in jobs)
@@ -342,7 +388,7 @@ def write_htmls(out_dir: Path, jobs: Sequence[Job], runs_dir: Path, primitives: 
             runs = [r for r in runs if r.is_file()]
             if runs:
                 name = f"{p}_g{g + 1}.html"
-                write_html(runs, out_dir / name, title=f"{p} goal {g + 1}: " + " vs ".join(controllers))
+                write_html(runs, out.path(name), title=f"{p} goal {g + 1}: " + " vs ".join(controllers))
                 names.append(name)
     return names
 

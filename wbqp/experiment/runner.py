@@ -10,6 +10,8 @@
   sweep; a run with non-finite states is kept as a run file and counted as a failed trial by the metrics.
 - **Parallelism**: ``multiprocessing`` with the ``fork`` start method where it exists (the workers inherit the
   loaded modules), else ``spawn``; each worker builds the experiment once (initializer) and then runs jobs.
+- **Interrupts**: Ctrl-C stops the sweep in the parent only (the workers ignore SIGINT and are terminated); a worker
+  whose parent was killed exits quietly within :data:`ORPHAN_CHECK_S`.
 - **Progress**: a bar on stderr (``[#####.....] 37/120 runs  3.2 runs/s  eta 26 s``).
 """
 
@@ -17,7 +19,10 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -108,7 +113,18 @@ class JobOutcome:
 _WORKER: dict[str, Any] = {}
 
 
+#: how often [s] a worker checks that the sweep's process still exists
+ORPHAN_CHECK_S = 0.2
+
+
 def _init_worker(build: Callable[..., Any], build_args: tuple, runs_dir: str, token: str) -> None:
+    """Pool initializer: Ctrl-C is the parent's (it stops the pool; a worker's KeyboardInterrupt traceback would
+    only add noise), a worker whose parent died exits quietly at once (else it would run the queued jobs and print
+    a BrokenPipeError traceback for each result it cannot send), then the experiment is built once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+    threading.Thread(target=_exit_when_orphaned, args=(parent,), daemon=True, name="wbqp-orphan-check").start()
+    _WORKER["parent"] = parent
     _WORKER["exp"] = build(*build_args)
     _WORKER["runs_dir"] = Path(runs_dir)
     _WORKER["token"] = token
@@ -128,8 +144,17 @@ def execute_job(exp: Any, job: Job, runs_dir: Path, token: str = "") -> JobOutco
         return JobOutcome(job, False, reason, time.perf_counter() - t0)
 
 
+def _exit_when_orphaned(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(ORPHAN_CHECK_S)
+    os._exit(0)  # nobody reads the results any more; a resume redoes the job
+
+
 def _worker_run(job: Job) -> JobOutcome:
-    return execute_job(_WORKER["exp"], job, _WORKER["runs_dir"], _WORKER["token"])
+    out = execute_job(_WORKER["exp"], job, _WORKER["runs_dir"], _WORKER["token"])
+    if os.getppid() != _WORKER["parent"]:
+        os._exit(0)
+    return out
 
 
 class Progress:
