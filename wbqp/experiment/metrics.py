@@ -228,6 +228,8 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
         m["goal_err_believed_mm"] = 1e3 * goal_error_m(ee_bel[-1], goal)
     else:
         m["goal_err_mm"] = m["goal_err_believed_mm"] = np.nan
+    m["plan_end_err_mm"] = (1e3 * goal_error_m(planned[-1], goal) if planned is not None and goal is not None
+                            and len(planned) else np.nan)
     m["odom_drift_mm"] = 1e3 * float(np.linalg.norm(q_true[-1, :2] - q_odom[-1, :2])) if t.size else np.nan
 
     collision_ticks = 0

@@ -49,9 +49,12 @@ def _num(x: object, digits: int = 3) -> str:
 
 
 def _pm(row: Mapping[str, object], key: str) -> str:
+    """'mean ± std' over the trials; the mean alone for one trial (a spread of one value is no information)."""
     mean, std = row.get(key, math.nan), row.get(f"{key}_std", math.nan)
     if not math.isfinite(float(mean)):
         return "–"
+    if int(row.get("trials", 0)) <= 1 or not math.isfinite(float(std)):
+        return f"{float(mean):.1f}"
     return f"{float(mean):.1f} ± {float(std):.1f}"
 
 
@@ -192,6 +195,10 @@ def _category(r: RunRecord, tolerance_mm: float) -> str:
         return "true collision"
     if r.value("finished") == 0.0:
         return "did not reach the end of the path"
+    plan_end = r.value("plan_end_err_mm")
+    if plan_end > tolerance_mm:
+        return (f"the plan ends {plan_end:.1f} mm from the goal (beyond the {tolerance_mm:.0f} mm tolerance: the "
+                "reference misses the goal, not the controller)")
     return f"goal missed (true error > {tolerance_mm:.0f} mm)"
 
 
@@ -299,9 +306,9 @@ def report_markdown(info: ReportInfo, summary: Sequence[Mapping[str, object]],
     out = [f"# {info.name}", "", info.description.strip(), "",
            (f"Robot {info.robot}; controllers {', '.join(info.controllers)}; {info.trials} trial(s) per goal; seed "
            f"{info.seed}; success = goal within {1e3 * info.goal_tolerance:.0f} mm, no true collision, run not "
-           f"stopped; safety distance {info.safety_distance} m. Errors are mean ± std over trials; path err = "
-           "E(executed, planned) (thesis eq. 3.14), path max = Hausdorff distance, shape err = E(executed, "
-           "the demonstration moved to the run's start and goal with its shape kept); min clear. = worst true clearance over trials; limit viol. = trials with a joint- or "
+           f"stopped; safety distance {info.safety_distance} m. Errors are mean ± std over trials (the mean alone for "
+           "one trial); path err = E(executed, planned) (thesis eq. 3.14), path max = Hausdorff distance, shape "
+           "err = E(executed, the demonstration moved to the run's start and goal with its shape kept); min clear. = worst true clearance over trials; limit viol. = trials with a joint- or "
            "velocity-limit violation."), ""]
     if sweep_line:
         out += [sweep_line, ""]
