@@ -26,6 +26,8 @@ SETTINGS = (
     ("tau", (0.1, 1.0, 10.0, 12.0, 15.0), {"n_bfs": 2000, "dt": 0.001}),
 )
 CSV_HEADER = "parameter,value,err_fwd,err_rev,err_max,learn_ms,roll_ms"
+#: axis-label units of the study's parameters
+PARAMETER_UNITS = {"dt": " [s]", "tau": " (speed factor)", "n_bfs": " (basis functions)"}
 
 
 def step_demo(n: int = 100) -> np.ndarray:
@@ -103,17 +105,17 @@ def write_study(out_dir: str | Path, rows: list[StudyRow]) -> list[Path]:
         ax.plot(demo[:, 0], demo[:, 1], "k.", ms=3, label="demo")
         for r in (r for r in rows if r.parameter == parameter):
             ax.plot(r.path[:, 0], r.path[:, 1], lw=1.2, label=f"{parameter} = {r.value:g}")
-        ax.set_xlabel("x")
-        ax.set_ylabel("y")
+        ax.set_xlabel("x [demo units, 0..1]")
+        ax.set_ylabel("y [demo units, 0..1]")
         ax.set_title(f"DMP paths vs {parameter}")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="lower right")  # the step leaves the lower right empty
         fig.tight_layout()
         path = out / f"paths_{parameter}.png"
         with atomic_path(path) as tmp:
             fig.savefig(tmp, format="png", dpi=110)
         plt.close(fig)
         written.append(path)
-    fig, axes = plt.subplots(1, len(parameters), figsize=(4 * len(parameters), 3.5))
+    fig, axes = plt.subplots(1, len(parameters), figsize=(4 * len(parameters), 3.8), layout="constrained")
     for ax, parameter in zip(axes, parameters, strict=True):
         sel = [r for r in rows if r.parameter == parameter]
         v = [r.value for r in sel]
@@ -122,10 +124,9 @@ def write_study(out_dir: str | Path, rows: list[StudyRow]) -> list[Path]:
         ax.plot(v, [r.err_max for r in sel], "^-", label="Hausdorff")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel(parameter)
-        ax.set_ylabel("path error")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
+        ax.set_xlabel(f"{parameter}{PARAMETER_UNITS.get(parameter, '')}")
+        ax.set_ylabel("path error [demo units]")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=7, frameon=False)
     path = out / "errors.png"
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=110)

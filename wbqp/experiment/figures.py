@@ -29,6 +29,8 @@ STYLES = ("-", "--", ":", "-.")
 MARKERS = ("o", "s", "^", "D")
 #: a path panel is never narrower than this share of its longer side (no squashed strip)
 MIN_PANEL_RATIO = 0.6
+#: panels per row of errors.png
+ERRORS_COLUMNS = 4
 #: obstacles closer than this to the paths [m] are brought into the path panels' view
 NEAR_OBSTACLE_M = 0.5
 #: the frame of every position in the figures
@@ -147,8 +149,10 @@ def paths_figure(path: Path, primitive: str, controllers: Sequence[str],
     lo, hi = np.array([xlim[0], ylim[0]]), np.array([xlim[1], ylim[1]])
     hidden = [o.name for o, ol in zip(ctx.obstacles, outlines, strict=True)
               if np.any(ol.max(axis=0) < lo) or np.any(ol.min(axis=0) > hi)]
-    panel_w = float(np.clip(3.6 * (xlim[1] - xlim[0]) / (ylim[1] - ylim[0]), 2.6, 6.0))
-    fig, axes = plt.subplots(1, len(controllers), figsize=(max(len(controllers) * panel_w + 0.8, 6.4), 4.6),
+    panel_h = 3.2  # [in]; the figure adds room for the titles, the labels and the legend below
+    panel_w = float(np.clip(panel_h * (xlim[1] - xlim[0]) / (ylim[1] - ylim[0]), 2.4, 5.6))
+    fig, axes = plt.subplots(1, len(controllers), figsize=(max(len(controllers) * (panel_w + 0.7), 6.4),
+                                                           panel_h + 1.9),
                              squeeze=False, sharex=True, sharey=True, layout="constrained")
     cmap = plt.get_cmap("tab10")
     for ax, c in zip(axes[0], controllers, strict=True):
@@ -188,11 +192,11 @@ def paths_figure(path: Path, primitive: str, controllers: Sequence[str],
                 Line2D([], [], ls="none", marker="*", ms=10, mfc="w", mec="k", label="goal position")]
     if len(hidden) < len(outlines):
         handles.append(Patch(fc="0.75", ec="0.45", alpha=0.6, label="obstacle (projected)"))
-    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 5), fontsize=7, frameon=False)
     note = "" if outlines else "; no obstacles in this experiment"
     if hidden:
         note += f"; beyond the view: {', '.join(hidden)}"
-    fig.suptitle(f"tool paths, {FRAME}{note}", fontsize=9)
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 5), fontsize=7, frameon=False,
+               title=f"tool paths, {FRAME}{note}", title_fontsize=8)
     _save(fig, path)
     plt.close(fig)
 
@@ -201,9 +205,13 @@ def errors_figure(path: Path, primitives: Sequence[str], controllers: Sequence[s
                   records: Sequence[RunRecord]) -> None:
     """Path error per goal and trial (one dot per run)."""
     plt = _plt()
-    fig, axes = plt.subplots(1, len(primitives), figsize=(max(3.6 * len(primitives), 5.0), 3.8), squeeze=False,
+    cols = min(len(primitives), ERRORS_COLUMNS)
+    rows = -(-len(primitives) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(max(3.4 * cols, 5.0), 3.0 * rows + 0.6), squeeze=False,
                              layout="constrained")
-    for ax, p in zip(axes[0], primitives, strict=True):
+    for ax in axes.flat[len(primitives):]:
+        ax.set_visible(False)
+    for ax, p in zip(axes.flat, primitives, strict=False):
         goals: set[int] = set()
         for ci, c in enumerate(controllers):
             rs = [r for r in records if r.primitive == p and r.controller == c]
@@ -245,8 +253,8 @@ def timeseries_figure(path: Path, primitive: str, controllers: Sequence[str],
             style = STYLES[ci % len(STYLES)]
             if "s_min_arm" in r:
                 axes[0].plot(t, r["s_min_arm"], style, color=cmap(gi % 10), lw=1.0)
-            clear = [np.asarray(r[k]) for k in ("clearance_base", "clearance_arm") if k in r]
-            if clear:
+            clear = [np.asarray(r[k], dtype=float) for k in ("clearance_base", "clearance_arm") if k in r]
+            if clear and np.any(np.isfinite(np.fmin.reduce(clear))):  # NaN: not measured (no scene)
                 axes[1].plot(t, np.fmin.reduce(clear), style, color=cmap(gi % 10), lw=1.0)
                 clearance_drawn = True
     thresholds = []
