@@ -89,8 +89,8 @@ run:
   stall_time: 3.0        # end a run whose tool moved < 1 mm in 3 s (stuck): it counts as a failure
 controllers: [baseline, qp]
 compare:
-  # The thesis ran 10 trials; 3 keep the README's main command (this file, default options, 2 workers) within
-  # 3 minutes on 2 cores (120 runs). `--trials 10` reproduces the thesis's count (400 runs).
+  # The thesis ran 10 trials; 3 (120 runs) keep the README's main command (this file, default options, 2 workers)
+  # short: the README gives its measured time. `--trials 10` reproduces the thesis's count (400 runs).
   trials: 3
   seed: 0
   notes:
