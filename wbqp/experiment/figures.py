@@ -258,10 +258,13 @@ def timeseries_figure(path: Path, primitive: str, controllers: Sequence[str],
                 axes[1].plot(t, np.fmin.reduce(clear), style, color=cmap(gi % 10), lw=1.0)
                 clearance_drawn = True
     thresholds = []
-    for label, (s_l, s_h) in ctx.thresholds.items():
-        for value, name, ls in ((s_l, "s_l", (0, (1, 1))), (s_h, "s_h", (0, (4, 2)))):
-            axes[0].axhline(value, color="0.35", lw=0.8, ls=ls)
-            thresholds.append(Line2D([], [], color="0.35", lw=0.8, ls=ls, label=f"{name} = {value:g} ({label})"))
+    for label, (s_l, s_h) in ctx.thresholds.items():  # thin grey lines named at their right end
+        for value, name in ((s_l, "s_l"), (s_h, "s_h")):
+            axes[0].axhline(value, color="0.45", lw=0.7)
+            axes[0].annotate(f"{name} ({label})", (1.0, value), xycoords=("axes fraction", "data"),
+                             xytext=(-2, 2), textcoords="offset points", ha="right", va="bottom", fontsize=6,
+                             color="0.3")
+            thresholds.append(Line2D([], [], color="0.45", lw=0.7, label=f"{name} = {value:g} ({label})"))
     axes[0].set_ylabel("s_min, arm position\nJacobian [m/rad]")
     axes[1].set_ylabel("true clearance [m]")
     axes[1].set_xlabel("t [s]")
