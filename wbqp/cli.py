@@ -28,6 +28,7 @@ COMMAND_MODULES = (
     "wbqp.experiment.cli",  # compare
     "wbqp.viz.cli",  # play
     "wbqp.bench.cli",  # bench
+    "wbqp.ros.cli",  # ros controller, ros sim (the nodes need the extra wbqp[ros])
 )
 
 

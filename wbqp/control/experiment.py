@@ -277,16 +277,28 @@ def plan(exp: Experiment, primitive: int = 0, goal: int = 0) -> Plan:
             roll = rollout_sequence([dmp, dmp2], [prim.via, g_base], tau=pr["tau"], y0=p0_base,
                                     duration=pr["duration"])
             demo = np.vstack([demo, demo2])
-        t, path, vel = np.concatenate([[0.0], roll.t]), np.vstack([p0_base, roll.y]), np.vstack([np.zeros(3), roll.yd])
+        t, path, vel = rolled_path(p0_base, roll)
     else:
         spec_goal = ShapeSpec(**{**{k: tuple(v) if isinstance(v, list) else v for k, v in spec.items()},
                                  "start": tuple(p0_base), "end": tuple(g_base), "shake": 0.0})
         path = shape_path(spec_goal, min_jerk_progress(demo_t.shape[0]))
         t = demo_t
         vel = np.gradient(path, t, axis=0)
-    R = _yaw_matrix(exp.base[2])
-    return Plan(base_to_world(exp.robot, exp.base, demo), t, base_to_world(exp.robot, exp.base, path), vel @ R.T,
-                base_to_world(exp.robot, exp.base, g_base), dmp, dict(prim.dmp))
+    return world_plan(exp.robot, exp.base, demo, t, path, vel, g_base, dmp, prim.dmp)
+
+
+def rolled_path(p0_base: np.ndarray, roll) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A DMP rollout as a planned path: (t (P,) [s], positions (P, 3), velocities (P, 3)) with the start
+    ``p0_base`` at rest prepended (t = 0)."""
+    return np.concatenate([[0.0], roll.t]), np.vstack([p0_base, roll.y]), np.vstack([np.zeros(3), roll.yd])
+
+
+def world_plan(robot, base: np.ndarray, demo: np.ndarray, t: np.ndarray, path: np.ndarray, vel: np.ndarray,
+               g_base: np.ndarray, dmp: Any, dmp_params: dict[str, Any]) -> Plan:
+    """A plan given in ``base_link`` of the robot at base pose ``base`` (x, y, yaw) mapped to world."""
+    R = _yaw_matrix(base[2])
+    return Plan(base_to_world(robot, base, demo), t, base_to_world(robot, base, path), vel @ R.T,
+                base_to_world(robot, base, g_base), dmp, dict(dmp_params))
 
 
 #: recorded demonstrations of this process, by (seed, samples): recording takes seconds, every run reuses it
@@ -316,7 +328,12 @@ def _yaw_matrix(yaw: float) -> np.ndarray:
 
 def build_executor(exp: Experiment, pl: Plan):
     """The executor the experiment's ``executor:`` section describes, over the plan ``pl``."""
-    ex = exp.executor
+    return executor_from_node(exp.executor, pl, exp.robot, exp.base)
+
+
+def executor_from_node(ex: Node, pl: Plan, robot, base: np.ndarray):
+    """The executor an ``executor:`` section describes, over the plan ``pl`` (world frame); ``base`` (x, y, yaw) is
+    the base pose whose ``base_link`` the plan's DMP works in (used by ``online_dmp``)."""
     kind = ex.string("type", "path_follower", choices=EXECUTORS)
     common = {"goal_tolerance": ex.number("goal_tolerance", 0.001, min=0.0),
               "k_rot": ex.number("k_rot", 1.0, min=0.0)}
@@ -332,7 +349,7 @@ def build_executor(exp: Experiment, pl: Plan):
     ex.check_keys(["type", "K", "error_gain", "speed_cap", "goal_tolerance", "k_rot"])
     if pl.dmp is None:
         raise ex.error("type", "online_dmp needs a learned primitive (learn: true)")
-    return OnlineDMP(_WorldDMP(pl.dmp, exp), pl.path[0], pl.goal, pl.dmp_params["tau"], 1.0,
+    return OnlineDMP(_WorldDMP(pl.dmp, robot, base), pl.path[0], pl.goal, pl.dmp_params["tau"], 1.0,
                      ex.number("K", 10.0, min=0.0), ex.number("error_gain", 1.0, min=0.0),
                      ex.number("speed_cap", 0.0, min=0.0), **common)
 
@@ -340,10 +357,10 @@ def build_executor(exp: Experiment, pl: Plan):
 class _WorldDMP:
     """A base_link DMP stepped in world coordinates (the rigid start-base transform applied to y and yd)."""
 
-    def __init__(self, dmp: Any, exp: Experiment):
+    def __init__(self, dmp: Any, robot, base: np.ndarray):
         self.dmp, self.dt = dmp, dmp.dt
-        self._R = _yaw_matrix(exp.base[2])
-        self._o = np.array([exp.base[0], exp.base[1], exp.robot.base_height])
+        self._R = _yaw_matrix(base[2])
+        self._o = np.array([base[0], base[1], robot.base_height])
 
     def reset(self, y0: np.ndarray, goal: np.ndarray) -> None:
         self.dmp.reset(y0=(y0 - self._o) @ self._R, goal=(goal - self._o) @ self._R)
@@ -356,9 +373,6 @@ class _WorldDMP:
 def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 0, primitive: int = 0):
     """One run: (LoopResult, run-file arrays incl. the extras, meta dict). ``controller``: a registered type name
     (the robot's default config) or a controller YAML path. ``seed`` drives the slip and the scanner noise."""
-    from wbqp.sim.scanner import RobotScanner
-    from wbqp.sim.simulator import SimConfig, Simulator
-
     robot = exp.robot
     cpath = controller_path(controller, robot.name)
     resolver, cnode = load_controller(cpath, robot)
@@ -366,20 +380,10 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
         resolver.set_scene(exp.scene)
     pl = plan(exp, primitive, goal)
     executor = build_executor(exp, pl)
-    sim_cfg = SimConfig.from_node(exp.sim_node)
-    seeds = np.random.SeedSequence(seed).generate_state(2)
-    sim_cfg = SimConfig(sim_cfg.dt, sim_cfg.lag_base, sim_cfg.lag_arm, sim_cfg.pseudo_velocity,
-                        type(sim_cfg.slip)(sim_cfg.slip.multiplicative, sim_cfg.slip.additive, int(seeds[0])),
-                        sim_cfg.odometry)
-    sim = Simulator.for_robot(robot, sim_cfg, exp.start_of(primitive))
-    scanner, clearance = None, None
-    if robot.scanner is not None:
-        from wbqp.sim.scene import Scene
-
-        scene = exp.scene if exp.scene is not None else Scene()
-        scanner = RobotScanner(robot, scene, seed=int(seeds[1]))
-        if exp.scene is not None and exp.scene.primitives():
-            clearance = _clearance(robot, exp.scene)
+    sim, scanner = seeded_simulation(robot, exp.sim_node, exp.start_of(primitive), exp.scene, seed)
+    clearance = None
+    if scanner is not None and exp.scene is not None and exp.scene.primitives():
+        clearance = _clearance(robot, exp.scene)
     result = run_loop(robot, resolver, executor, sim, scanner, max_time=exp.run["max_time"],
                       scan_every=exp.run["scan_every"], end_on_stop=exp.run["end_on_stop"], clearance=clearance,
                       stall_time=exp.run["stall_time"])
@@ -396,6 +400,26 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
             "dmp": pl.dmp_params if pl.dmp is not None else None, "base_fixed": exp.base_fixed,
             "status_legend": {"0": "ok", "1": "degraded", "2": "stopped"}}
     return result, arrays, meta
+
+
+def seeded_simulation(robot, sim_node: Node, q0: np.ndarray, scene, seed: int):
+    """The simulator of a ``simulation:`` section starting at ``q0`` and the robot's scanner over ``scene`` (None:
+    an empty one), both seeded from ``seed`` as every run does (slip and scanner noise from one SeedSequence).
+    Returns (Simulator, RobotScanner or None when the robot has no scanner)."""
+    from wbqp.sim.scanner import RobotScanner
+    from wbqp.sim.scene import Scene
+    from wbqp.sim.simulator import SimConfig, Simulator
+
+    sim_cfg = SimConfig.from_node(sim_node)
+    seeds = np.random.SeedSequence(seed).generate_state(2)
+    sim_cfg = SimConfig(sim_cfg.dt, sim_cfg.lag_base, sim_cfg.lag_arm, sim_cfg.pseudo_velocity,
+                        type(sim_cfg.slip)(sim_cfg.slip.multiplicative, sim_cfg.slip.additive, int(seeds[0])),
+                        sim_cfg.odometry)
+    sim = Simulator.for_robot(robot, sim_cfg, q0)
+    scanner = None
+    if robot.scanner is not None:
+        scanner = RobotScanner(robot, scene if scene is not None else Scene(), seed=int(seeds[1]))
+    return sim, scanner
 
 
 def _scene_name(exp: Experiment) -> str | None:

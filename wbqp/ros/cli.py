@@ -1,0 +1,177 @@
+"""``wbqp ros controller`` and ``wbqp ros sim``: wbqp's controller and simulator as ROS 2 nodes (docs/ros.md).
+
+Imports nothing from ROS: the handlers import :mod:`wbqp.ros.nodes` (rclpy) and say how to install the extra when
+it is missing.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from wbqp.cli import seed_arg
+
+    p = subparsers.add_parser("ros", help="ROS 2 nodes: the controller for a real robot, the simulator",
+                              description="wbqp's controller and simulator as ROS 2 nodes (docs/ros.md); needs the "
+                                          "extra: pip install 'wbqp[ros]'.")
+    sub = p.add_subparsers(dest="ros_command", metavar="NODE")
+    c = sub.add_parser("controller", help="the controller node: joint states, odometry, scan, goals in; twist and "
+                                          "arm velocities out",
+                       description="Run a resolver (the same objects as wbqp run) as a ROS 2 node. Prints a JSON "
+                                   "summary line (ticks, latency from joint state in to command out) on exit.")
+    c.add_argument("--robot", required=True, help="youbot, hsr, tiago or a robot YAML")
+    c.add_argument("--controller", default="qp", help="baseline | qp | a controller YAML (as wbqp run; default qp)")
+    c.add_argument("--library", help="primitive library folder or primitive YAML that goal poses are rolled out with")
+    c.add_argument("--rate", type=float, default=100.0, help="control rate [Hz]: watchdog period and the "
+                                                            "resolver's dt (default 100)")
+    c.add_argument("--params", help="parameter YAML (topics, timeouts, executor, rollout; wbqp.ros.params)")
+    c.add_argument("--record", metavar="RUN.npz", help="write each goal's run file here (wbqp play shows it)")
+    c.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
+                   help="everything after it goes to ROS (remapping -r a:=b, -p name:=value, ...)")
+    c.set_defaults(func=_controller)
+    s = sub.add_parser("sim", help="the simulator node: commands in; joint states, odometry, scan out",
+                       description="The kinematic simulator (lag, pseudo velocity, slip, odometry) and the base "
+                                   "scanner as a ROS 2 node. Prints a JSON summary line on exit.")
+    s.add_argument("--robot", help="youbot, hsr, tiago or a robot YAML (default: the experiment's)")
+    s.add_argument("--scene", help="scene YAML (default: the experiment's, else none)")
+    s.add_argument("--experiment", help="take robot, scene, simulation and start from this experiment YAML")
+    s.add_argument("--primitive", type=int, default=0, help="with --experiment: start at this primitive's start "
+                                                           "(default 0)")
+    s.add_argument("--seed", type=seed_arg, default=0, help="seed of the slip and scanner noise, as wbqp run")
+    s.add_argument("--params", help="parameter YAML (topics, frames, simulation, start; wbqp.ros.params)")
+    s.add_argument("--lockstep", action="store_true", help="step once per stamped joint_command (simulated time, "
+                                                           "publishes /clock): reproduces wbqp run")
+    s.add_argument("--clock", action="store_true", help="stamp with simulated time and publish /clock "
+                                                        "(use_sim_time)")
+    s.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
+                   help="everything after it goes to ROS")
+    s.set_defaults(func=_sim)
+    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+
+
+def _nodes():
+    try:
+        from wbqp.ros import nodes
+    except ImportError as exc:
+        from wbqp.errors import WbqpError
+
+        raise WbqpError(f"wbqp ros needs ROS 2 (rclpy and its messages): pip install 'wbqp[ros]' ({exc})") from None
+    return nodes
+
+
+def _library(path: str, name: str | None):
+    from wbqp.dmp.discrete import DiscreteDMP
+    from wbqp.dmp.library import Library, load_primitive
+    from wbqp.errors import InputError
+
+    p = Path(path)
+    if p.is_dir():
+        lib = Library(p)
+        names = lib.names()
+        if name is None and len(names) != 1:
+            raise InputError(f"--library {p}: {len(names)} primitives ({', '.join(names)}); choose one with the "
+                             f"parameter 'primitive'")
+        dmp = lib.get(name if name is not None else names[0])
+    else:
+        dmp = load_primitive(p)
+        if name is not None and getattr(dmp, "name", name) != name:
+            raise InputError(f"--library {p}: holds primitive '{dmp.name}', parameter 'primitive' is '{name}'")
+    if not isinstance(dmp, DiscreteDMP):
+        raise InputError(f"--library {p}: the controller rolls out position primitives (kind: discrete); "
+                         f"'{getattr(dmp, 'name', '?')}' is a pose primitive")
+    return dmp
+
+
+def build_core(args: argparse.Namespace):
+    """The controller's robot, resolver, parameters and core from the command line (everything checked before any
+    ROS set-up: bad input is a one-line error)."""
+    import numpy as np
+
+    from wbqp.control.experiment import Plan, executor_from_node
+    from wbqp.control.registry import controller_path, load_controller
+    from wbqp.errors import InputError
+    from wbqp.robots import load_robot
+    from wbqp.ros.core import ControllerCore
+    from wbqp.ros.params import ControllerParams
+
+    if not np.isfinite(args.rate) or args.rate <= 0:
+        raise InputError(f"--rate: expected a positive number of Hz, got {args.rate}")
+    params = ControllerParams.load(args.params)
+    robot = load_robot(args.robot)
+    if params.tool_frame is not None:
+        if not robot.pin_model.existFrame(params.tool_frame):
+            raise InputError(f"{params.file}: key 'tool_frame': a frame of robot {robot.name}, got "
+                             f"{params.tool_frame!r}")
+        robot.tool_frame = params.tool_frame
+    cpath = controller_path(args.controller, robot.name)
+    resolver, cnode = load_controller(cpath, robot)
+    scene = None
+    if params.scene is not None:
+        from wbqp.sim.scene import Scene
+
+        scene = Scene.from_yaml(params.scene)
+        if hasattr(resolver, "set_scene"):
+            resolver.set_scene(scene)
+    library = _library(args.library, params.primitive) if args.library else None
+    # the executor section is checked now, on a two-point path, not at the first goal
+    dummy = np.zeros((2, 3))
+    executor_from_node(params.executor, Plan(dummy, np.array([0.0, 1.0]), dummy, dummy, dummy[1], library,
+                                             {"tau": params.tau}), robot, np.zeros(3))
+    if args.record:
+        Path(args.record).parent.mkdir(parents=True, exist_ok=True)
+    core = ControllerCore(robot, resolver, params, args.rate, library=library, scene=scene, record=args.record,
+                          controller_file=str(cpath), config=cnode.data)
+    return core, params
+
+
+def _controller(args: argparse.Namespace) -> int:
+    core, params = build_core(args)
+    nodes = _nodes()
+    print(nodes.summary_line(nodes.run_controller(core, params, args.ros_args)), flush=True)
+    return 0
+
+
+def build_sim(args: argparse.Namespace):
+    """The simulator's robot, simulator, scanner and parameters from the command line."""
+    import numpy as np
+
+    from wbqp.control.experiment import load_experiment, seeded_simulation
+    from wbqp.errors import InputError
+    from wbqp.robots import load_robot
+    from wbqp.ros.params import SimParams
+    from wbqp.sim.scene import Scene
+
+    params = SimParams.load(args.params)
+    if args.experiment:
+        exp = load_experiment(args.experiment)
+        if args.robot and args.robot != exp.robot.name:
+            raise InputError(f"--robot {args.robot}: the experiment {args.experiment} is for {exp.robot.name}")
+        exp.primitive(args.primitive)
+        if params.simulation.data or params.start.data:
+            raise InputError(f"{args.params}: 'simulation' and 'start' come from --experiment {args.experiment}; "
+                             "give them in one place")
+        robot, scene, sim_node, q0 = exp.robot, exp.scene, exp.sim_node, exp.start_of(args.primitive)
+    else:
+        if not args.robot:
+            raise InputError("wbqp ros sim: give --robot or --experiment")
+        robot, scene, sim_node = load_robot(args.robot), None, params.simulation
+        st = params.start
+        base = st.vector("base", 3, [0.0, 0.0, 0.0])
+        arm_raw = st.raw("arm", "home")
+        q0 = (robot.named_configuration(arm_raw, tuple(base)) if isinstance(arm_raw, str)
+              else robot.check_q(np.concatenate([base, st.vector("arm", robot.n_arm)]), f"{st.file}: start.arm"))
+    if args.scene:
+        scene = Scene.from_yaml(args.scene)
+    sim, scanner = seeded_simulation(robot, sim_node, q0, scene, args.seed)
+    return robot, sim, scanner, params
+
+
+def _sim(args: argparse.Namespace) -> int:
+    robot, sim, scanner, params = build_sim(args)
+    nodes = _nodes()
+    summary = nodes.run_sim(robot, sim, scanner, params, args.ros_args, lockstep=args.lockstep, clock=args.clock)
+    print(nodes.summary_line(summary), flush=True)
+    return 0
+

@@ -1,0 +1,494 @@
+"""The controller node without ROS: input checks, one tick of the closed loop, the run file (docs/ros.md).
+
+The node (:mod:`wbqp.ros.nodes`) hands every message to a ``on_*`` method as plain values and publishes what
+:meth:`ControllerCore.tick` and :meth:`ControllerCore.watchdog` return. A tick runs the same objects in the same
+order as one iteration of :func:`wbqp.control.loop.run_loop`::
+
+    q        = [odom x, y, yaw, arm joints by name]         the believed configuration
+    hits     = scan ranges mapped to odom through the believed scanner pose (loop._believed_hits)
+    cmd      = executor.command(t, tool pose, twist)      t = joint-state stamp - stamp of the run's first tick
+    out, us  = safe_solve(resolver, input)                never raises
+    publish  out.qd (base in base_link axes); the tick that ends the run (reached, stopped, timeout) publishes zero
+
+Safety (each tick, before anything else): an input older than ``input_timeout`` on the steady clock (default 3
+control periods), a joint state without an arm joint (or with an unknown name in its place), NaN or inf in any
+value used, a goal or path in another frame than odom -> a zero command and a status naming the cause. No method
+raises: an unexpected exception is a zero command with the status ``error``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from enum import IntEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wbqp import __version__
+from wbqp.control.experiment import Plan, executor_from_node, rolled_path, world_plan
+from wbqp.control.interface import ResolverInput, ResolverOutput, Status, base_twist_in_base_axes, safe_solve
+from wbqp.control.loop import _believed_hits, _Recorder, _safe_command, pose7
+from wbqp.errors import WbqpError
+from wbqp.ros.params import ControllerParams
+
+#: run-file scan rows: one scan every this many ticks, as ``run.scan_every`` of an experiment
+SCAN_EVERY = 10
+#: the longest run a run file holds [s] (rows are allocated once per run)
+RECORD_MAX_TIME = 600.0
+
+
+class Level(IntEnum):
+    """diagnostic_msgs/DiagnosticStatus levels of the status topic."""
+
+    OK = 0
+    WARN = 1
+    ERROR = 2
+    STALE = 3
+
+
+#: status word -> level: idle/ok/reached are OK, degraded/timeout WARN, stopped/invalid/error ERROR, stale STALE
+LEVELS = {"idle": Level.OK, "ok": Level.OK, "reached": Level.OK, "degraded": Level.WARN, "timeout": Level.WARN,
+          "stopped": Level.ERROR, "invalid": Level.ERROR, "error": Level.ERROR, "stale": Level.STALE}
+
+
+@dataclass
+class Tick:
+    """What the node publishes after one tick. ``qd`` (nq,) world axes; ``v_base`` (3,) = (vx, vy [m/s], wz
+    [rad/s]) in base_link axes; ``arm`` (n_arm,) [rad/s]; ``state`` a key of :data:`LEVELS`; ``run_tick``: a tick
+    of a running reference whose command the robot executes (the stamped ``joint_command`` is published)."""
+
+    qd: np.ndarray
+    v_base: np.ndarray
+    arm: np.ndarray
+    state: str = "idle"
+    reason: str = ""
+    run_tick: bool = False
+    stamp: int = 0
+
+    @property
+    def level(self) -> Level:
+        return LEVELS[self.state]
+
+
+@dataclass
+class Input:
+    """One input topic: steady-clock time of its last message [s], its stamp [ns], its error ("" = valid)."""
+
+    name: str
+    rx: float = -math.inf
+    stamp: int = -1
+    error: str = ""
+
+
+@dataclass
+class _Run:
+    """The reference being followed: its plan, executor, first stamp, tick count and record."""
+
+    plan: Plan
+    executor: Any
+    source: str
+    stamp0: int = -1
+    k: int = 0
+    rec: _Recorder | None = None
+    n_scans: int = 0
+    executed: list[np.ndarray] = field(default_factory=list)
+
+
+def _finite(values: Any) -> bool:
+    return bool(np.all(np.isfinite(np.asarray(values, dtype=float))))
+
+
+def yaw_of(qx: float, qy: float, qz: float, qw: float) -> float:
+    """Yaw [rad] of a quaternion (x, y, z, w): atan2(2 (w z + x y), 1 - 2 (y^2 + z^2))."""
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+class ControllerCore:
+    """The controller node's logic (module doc). ``library``: the DMP goals are rolled out with (or None);
+    ``scene``: the map given to resolvers that use one; ``record``: run-file path (None: no run file)."""
+
+    def __init__(self, robot, resolver, params: ControllerParams, rate: float, *, library=None, scene=None,
+                 record: str | Path | None = None, controller_file: str = "", config: dict | None = None):
+        self.robot, self.resolver, self.params = robot, resolver, params
+        self.dt = 1.0 / rate
+        self.timeout = params.input_timeout if params.input_timeout is not None else 3.0 * self.dt
+        self.library, self.scene, self.record = library, scene, Path(record) if record is not None else None
+        self.controller_file, self.config = controller_file, config or {}
+        nq, na = robot.nq, robot.n_arm
+        self.q = np.zeros(nq)
+        self._arm = np.zeros(na)
+        self._base = np.zeros(3)
+        self._truth = np.full(3, np.nan)
+        self._q_true = np.zeros(nq)
+        self.twist = np.zeros(6)
+        self.inp = ResolverInput(0.0, self.dt, np.zeros(nq), np.zeros(nq), self.twist, np.zeros(3), np.eye(3))
+        self._zero = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
+        self._out = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
+        self.inputs = {"joint_states": Input("joint_states"), "odom": Input("odom")}
+        self.scanner = None
+        if robot.scanner is not None and params.topics["scan"]:
+            from wbqp.sim.scanner import RobotScanner
+            from wbqp.sim.scene import Scene
+
+            self.scanner = RobotScanner(robot, Scene())
+            self.inputs["scan"] = Input("scan")
+        self.truth_input = Input("ground_truth")
+        self._scan = _ScanView(np.zeros(0), np.zeros(0))
+        self._names: tuple[str, ...] = ()
+        self._index: np.ndarray | None = None
+        self._index_error = ""
+        self.pending: tuple[str, Any] | None = None
+        self.run: _Run | None = None
+        self.note = "waiting for a goal"
+        self.last_stamp = -1
+        self.runs_written: list[Path] = []
+        self.outcomes: list[str] = []
+        self._clearance = None
+        if scene is not None and scene.primitives() and self.record is not None:
+            from wbqp.control.experiment import _clearance
+
+            self._clearance = _clearance(robot, scene)
+
+    # ---------------------------------------------------------------- inputs
+    def on_joint_state(self, names: Sequence[str], positions: Sequence[float], stamp: int, now: float) -> None:
+        """A sensor_msgs/JointState: the arm joints by name (any order, other joints ignored)."""
+        inp = self.inputs["joint_states"]
+        inp.rx, inp.stamp, inp.error = now, stamp, ""
+        key = tuple(names)
+        if key != self._names:
+            self._names, self._index, self._index_error = key, *self._joint_index(key)
+        if self._index is None:
+            inp.error = self._index_error
+            return
+        if len(positions) != len(key):
+            inp.error = f"joint_states: {len(key)} names but {len(positions)} positions"
+            return
+        arm = self._arm
+        for i, j in enumerate(self._index):
+            arm[i] = positions[j]
+        if not _finite(arm):
+            bad = [self.robot.arm_joints[i] for i in np.flatnonzero(~np.isfinite(arm))]
+            inp.error = f"joint_states: non-finite position of {', '.join(bad)}"
+
+    def _joint_index(self, names: tuple[str, ...]) -> tuple[np.ndarray | None, str]:
+        where = {n: i for i, n in enumerate(names)}
+        if len(where) != len(names):
+            return None, "joint_states: a joint name appears twice"
+        missing = [n for n in self.robot.arm_joints if n not in where]
+        if missing:
+            unknown = sorted(set(names) - set(self.robot.arm_joints))
+            extra = f" (it has {', '.join(unknown)})" if unknown else ""
+            return None, f"joint_states: no {', '.join(missing)}{extra}"
+        return np.array([where[n] for n in self.robot.arm_joints]), ""
+
+    def on_odom(self, frame: str, x: float, y: float, quat: Sequence[float], stamp: int, now: float) -> None:
+        """A nav_msgs/Odometry: the base pose (x, y, yaw of the quaternion) in the odom frame."""
+        inp = self.inputs["odom"]
+        inp.rx, inp.stamp, inp.error = now, stamp, ""
+        if frame != self.params.frames["odom"]:
+            inp.error = f"odom: frame '{frame}', expected '{self.params.frames['odom']}'"
+        elif not (_finite((x, y)) and _finite(quat)):
+            inp.error = "odom: non-finite pose"
+        else:
+            self._base[:] = x, y, yaw_of(*quat)
+
+    def on_ground_truth(self, x: float, y: float, quat: Sequence[float], stamp: int, now: float) -> None:
+        """The true base pose (simulator only): recorded as ``q_true``, never used to control."""
+        ti = self.truth_input
+        ti.rx, ti.stamp = now, stamp
+        self._truth[:] = (x, y, yaw_of(*quat)) if _finite((x, y)) and _finite(quat) else np.nan
+
+    def on_scan(self, frame: str, angle_min: float, angle_increment: float, range_min: float, range_max: float,
+                ranges: Sequence[float], stamp: int, now: float) -> None:
+        """A sensor_msgs/LaserScan of the base laser. inf or a range outside [range_min, range_max] is no return
+        (REP 117); NaN is an invalid message."""
+        inp = self.inputs.get("scan")
+        if inp is None:
+            return
+        inp.rx, inp.stamp, inp.error = now, stamp, ""
+        expected = self.robot.scanner.frame
+        r = np.asarray(ranges, dtype=float)
+        if frame != expected:
+            inp.error = f"scan: frame '{frame}', expected '{expected}'"
+        elif np.isnan(r).any() or not _finite((angle_min, angle_increment, range_min)) or math.isnan(range_max):
+            inp.error = "scan: NaN in the message"
+        else:
+            if self._scan.ranges.shape != r.shape:
+                self._scan = _ScanView(np.zeros(r.shape), np.zeros(r.shape))
+            s = self._scan
+            np.multiply(np.arange(r.shape[0]), angle_increment, out=s.angles)
+            s.angles += angle_min
+            s.ranges[:] = np.where((r >= range_min) & (r <= range_max), r, np.nan)
+
+    def on_goal(self, frame: str, position: Sequence[float], now: float) -> None:
+        """A geometry_msgs/PoseStamped goal of the tool (its orientation is not used: the primitives are
+        positions). Replaces the running reference; a bad goal stops the robot."""
+        self._command_in(frame, "goal", lambda: ("goal", np.array(position, dtype=float)), _finite(position))
+
+    def on_path(self, frame: str, points: np.ndarray, times: np.ndarray | None, now: float) -> None:
+        """A nav_msgs/Path of tool positions (N, 3) in odom; ``times`` (N,) [s] from the poses' stamps or None."""
+        pts = np.asarray(points, dtype=float)
+        ok = pts.ndim == 2 and pts.shape[0] >= 1 and pts.shape[1] == 3 and _finite(pts)
+        self._command_in(frame, "path", lambda: ("path", (pts, times)), ok)
+
+    def _command_in(self, frame: str, what: str, make, finite: bool) -> None:
+        odom = self.params.frames["odom"]
+        if frame != odom:
+            self._abort(f"{what} in frame '{frame}', expected '{odom}': ignored")
+        elif not finite:
+            self._abort(f"{what} has non-finite or no positions: ignored")
+        elif what == "goal" and self.library is None:
+            self._abort("goal ignored: no --library to roll a primitive out with (send a nav_msgs/Path instead)")
+        else:
+            self.pending = make()
+            self.note = ""
+
+    def _abort(self, why: str) -> None:
+        if self.run is not None:
+            self._end_run(f"stopped: {why}")
+        self.pending, self.note = None, why
+
+    # ---------------------------------------------------------------- ticks
+    def ready(self) -> bool:
+        """``sync: stamp``: joint state, odometry and scan (and the ground truth once seen) carry one new stamp."""
+        js = self.inputs["joint_states"].stamp
+        if js <= self.last_stamp and self.pending is None:
+            return False
+        stamps = [i.stamp for i in self.inputs.values()]
+        if self.record is not None and self.truth_input.stamp >= 0:
+            stamps.append(self.truth_input.stamp)
+        return all(s == js for s in stamps)
+
+    def problem(self, now: float) -> tuple[str, str]:
+        """("stale" | "invalid", why) for the first input that is too old or invalid, else ("", "")."""
+        for inp in self.inputs.values():
+            if inp.rx == -math.inf:
+                return "stale", f"no {inp.name} received"
+            age = now - inp.rx
+            if age > self.timeout:
+                return "stale", f"{inp.name} is {age:.3f} s old (timeout {self.timeout:.3f} s)"
+        for inp in self.inputs.values():
+            if inp.error:
+                return "invalid", inp.error
+        return "", ""
+
+    def watchdog(self, now: float) -> Tick | None:
+        """Every control period: a zero command with the status ``stale`` when an input is too old, else None."""
+        state, why = self.problem(now)
+        return self._stop(state, why) if state == "stale" else None
+
+    def tick(self, now: float, stamp: int) -> Tick:
+        """One tick on the joint state stamped ``stamp`` [ns]; never raises."""
+        try:
+            return self._tick(now, stamp)
+        except Exception as exc:  # noqa: BLE001 - the node never dies: a zero command and the cause
+            self.run = None
+            return self._stop("error", f"internal error: {type(exc).__name__}: {exc}")
+
+    def _stop(self, state: str, why: str) -> Tick:
+        z = self._zero
+        z.state, z.reason, z.run_tick = state, why, False
+        return z
+
+    def _tick(self, now: float, stamp: int) -> Tick:
+        state, why = self.problem(now)
+        if state:
+            return self._stop(state, why)
+        self.last_stamp = stamp
+        q = self.q
+        q[:3], q[3:] = self._base, self._arm
+        if self.pending is not None:
+            self._start(stamp)
+        run = self.run
+        if run is None:
+            return self._stop("idle", self.note)
+        robot, inp, twist = self.robot, self.inp, self.twist
+        if self.scanner is not None:
+            inp.scan_angles, inp.scan_ranges = self._scan.angles, self._scan.ranges
+            inp.obstacle_points = _believed_hits(self._scan, self.scanner.pose(q))
+        t = (stamp - run.stamp0) * 1e-9
+        M = robot.frame_placement(q, robot.tool_frame)
+        cmd, why = _safe_command(run.executor, t, M, twist)
+        if cmd.valid:
+            inp.t, inp.q[:], inp.x_ref, inp.R_ref = t, q, cmd.x_ref, cmd.R_ref
+            out, us = safe_solve(self.resolver, inp)
+        else:
+            out, us = ResolverOutput(np.zeros(robot.nq), Status.STOPPED, why), 0.0
+        self._record(run, t, M, cmd, out, us)
+        outcome = ""
+        if cmd.done:
+            outcome = "reached"
+        elif self.params.end_on_stop and out.status == Status.STOPPED:
+            outcome = f"stopped: {out.reason}"
+        elif t + 0.5 * self.dt >= self.params.max_time:
+            outcome = "timeout"
+        run.k += 1
+        if outcome and outcome != "timeout":
+            self._end_run(outcome)
+            return self._stop("reached" if outcome == "reached" else "stopped", outcome)
+        res = self._out
+        res.qd[:] = out.qd
+        res.v_base[:] = base_twist_in_base_axes(q, out.qd)
+        res.arm[:] = out.qd[3:]
+        res.state, res.reason, res.run_tick, res.stamp = out.status.name.lower(), out.reason, True, stamp
+        inp.qd_prev[:] = out.qd
+        if outcome:
+            self._end_run(outcome)
+        return res
+
+    def _start(self, stamp: int) -> None:
+        """Plan the pending goal or path from the believed configuration and start following it."""
+        kind, data = self.pending
+        self.pending = None
+        if self.run is not None:
+            self._end_run("stopped: replaced by a new reference")
+        robot, q = self.robot, self.q
+        try:
+            if kind == "goal":
+                pl = self._goal_plan(data)
+            else:
+                pl = self._path_plan(*data)
+            executor = executor_from_node(self.params.executor, pl, robot, q[:3].copy())
+        except WbqpError as exc:
+            self.note = f"{kind} rejected: {exc}"
+            return
+        self.resolver.reset(q.copy())
+        M0 = robot.frame_placement(q, robot.tool_frame)
+        executor.reset(M0.translation.copy(), M0.rotation.copy())
+        self.twist[:] = 0.0
+        self.inp.qd_prev[:] = 0.0
+        run = _Run(pl, executor, kind, stamp0=stamp)
+        if self.record is not None:
+            T = math.floor(RECORD_MAX_TIME / self.dt + 1e-9) + 1
+            beams = self.robot.scanner.beams if self.scanner is not None else 0
+            run.rec = _Recorder(T, robot.nq, beams, T // SCAN_EVERY + 1)
+        self.run = run
+
+    def _goal_plan(self, goal: np.ndarray) -> Plan:
+        """The library primitive rolled out from the tool's position to ``goal`` in base_link of the current base
+        pose (as ``wbqp run`` does at its start pose), mapped to odom."""
+        robot, q, p = self.robot, self.q, self.params
+        base = q[:3].copy()
+        p0_base, _ = robot.frame_pose_in_base(q)
+        c, s = math.cos(base[2]), math.sin(base[2])
+        d = goal - np.array([base[0], base[1], robot.base_height])
+        g_base = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
+        dmp = self.library
+        roll = dmp.rollout(y0=p0_base, goal=g_base, tau=p.tau, duration=p.duration)
+        t, path, vel = rolled_path(p0_base, roll)
+        params = {"n_bfs": dmp.n_bfs, "tau": p.tau, "dt": dmp.dt, "formulation": dmp.formulation,
+                  "integrator": dmp.integrator, "alpha_y": dmp.alpha_y, "duration": p.duration}
+        return world_plan(robot, base, np.zeros((0, 3)), t, path, vel, g_base, dmp, params)
+
+    def _path_plan(self, points: np.ndarray, times: np.ndarray | None) -> Plan:
+        if times is None or points.shape[0] < 2:
+            t = np.arange(points.shape[0]) * self.dt
+            vel = np.zeros_like(points)
+        else:
+            t = times - times[0]
+            vel = np.gradient(points, t, axis=0)
+        if times is None and self.params.executor.raw("type", "path_follower") == "time_tracker":
+            raise WbqpError("the time_tracker executor needs path poses with increasing stamps")
+        return Plan(np.zeros((0, 3)), t, points, vel, points[-1].copy(), None, {})
+
+    # ---------------------------------------------------------------- record
+    def _record(self, run: _Run, t: float, M, cmd, out: ResolverOutput, us: float) -> None:
+        p = M.translation
+        if run.k % SCAN_EVERY == 0 or not run.executed:
+            run.executed.append(p.copy())
+        rec = run.rec
+        if rec is None or run.k >= rec.T:
+            return
+        a, k, q = rec.a, run.k, self.q
+        qt = self._q_true
+        qt[:] = q
+        if np.all(np.isfinite(self._truth)):
+            qt[:3] = self._truth
+        a["t"][k], a["q_true"][k], a["q_odom"][k], a["qd_cmd"][k] = t, qt, q, out.qd
+        pose7(M, a["ee_believed"][k])
+        pose7(self.robot.frame_placement(qt, self.robot.tool_frame), a["ee_true"][k])
+        a["ee_ref"][k, :3], a["ee_ref"][k, 3:] = cmd.x_ref, _quat(cmd.R_ref)
+        a["status"][k], a["tick_us"][k], a["twist_cmd"][k], a["ref_valid"][k] = (int(out.status), us, self.twist,
+                                                                                 cmd.valid)
+        a["waypoint"][k] = getattr(run.executor, "i", -1)
+        rec.info(k, out.info)
+        rec.reason(k, out.reason)
+        if self._clearance is not None:
+            a["clearance_base"][k], a["clearance_arm"][k] = self._clearance(qt)
+        if self.scanner is not None and k % SCAN_EVERY == 0 and run.n_scans < a["scan_t"].shape[0]:
+            a["scan_t"][run.n_scans] = t
+            pts = a["scan_points"][run.n_scans]
+            pts[:] = np.nan
+            if self._scan.ranges.shape[0] == pts.shape[0]:
+                x, y, yaw = self.scanner.pose(q)
+                ang = self._scan.angles + yaw
+                pts[:, 0] = x + self._scan.ranges * np.cos(ang)
+                pts[:, 1] = y + self._scan.ranges * np.sin(ang)
+            run.n_scans += 1
+
+    def latency(self, us: float) -> None:
+        """The node's time from the joint state in to the command out [us] of the last run tick (recorded)."""
+        run = self.run
+        if run is not None and run.rec is not None and 0 < run.k <= run.rec.T:
+            run.rec.info(run.k - 1, {"latency_us": us})
+
+    def _end_run(self, outcome: str) -> None:
+        run, self.run = self.run, None
+        self.outcomes.append(outcome)
+        self.note = f"{run.source} {outcome}" if run is not None else self.note
+        if run is None or run.rec is None:
+            return
+        n = min(run.k, run.rec.T)
+        arrays = dict(run.rec.arrays(n, run.n_scans))
+        pl, robot, p = run.plan, self.robot, self.params
+        arrays.update(path_planned=pl.path, planned_t=pl.t, path_demo=pl.demo, goal=pl.goal, q_min=robot.q_lower,
+                      q_max=robot.q_upper, v_max=robot.v_max, goal_tolerance=np.array(p.goal_tolerance),
+                      safety_distance=np.array(p.safety_distance), completed=np.array(outcome == "reached"))
+        meta = {"robot": robot.name, "experiment": "ros", "experiment_file": None,
+                "controller": getattr(self.resolver, "name", ""), "controller_file": self.controller_file,
+                "config": self.config, "seed": None, "trial": None, "wbqp_version": __version__,
+                "primitive": run.source, "primitive_index": None, "goal_index": len(self.outcomes) - 1,
+                "scene": str(p.scene) if p.scene is not None else None, "outcome": outcome,
+                "executor": p.executor.data, "simulation": None, "dmp": pl.dmp_params or None,
+                "base_fixed": bool(getattr(robot, "base_locked", False)),
+                "status_legend": {"0": "ok", "1": "degraded", "2": "stopped"},
+                "source": "wbqp ros controller", "ground_truth": bool(np.all(np.isfinite(self._truth)))}
+        path = self.record
+        if self.runs_written:
+            path = path.with_name(f"{path.stem}-{len(self.runs_written) + 1}{path.suffix}")
+        from wbqp.control.runfile import save_run
+
+        save_run(path, arrays, meta)
+        self.runs_written.append(path)
+
+    def shutdown(self) -> None:
+        """End a running reference (its run file is written) before the node exits."""
+        if self.run is not None:
+            self._end_run("stopped: node shut down")
+
+    def executed_path(self) -> np.ndarray:
+        """The believed tool positions of the current run (every 10th tick), (n, 3)."""
+        return np.array(self.run.executed) if self.run is not None and self.run.executed else np.zeros((0, 3))
+
+
+@dataclass
+class _ScanView:
+    """The last valid scan as ``loop._believed_hits`` reads it: angles [rad] and ranges [m], NaN = no return."""
+
+    angles: np.ndarray
+    ranges: np.ndarray
+
+
+def _quat(R: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    return pin.Quaternion(R).coeffs()
+
+
+def now_s() -> float:
+    """The steady clock the input timeouts use [s]."""
+    return time.monotonic()
