@@ -12,7 +12,7 @@ from wbqp.control.experiment import load_experiment, plan
 from wbqp.control.interface import base_twist_in_world_axes
 from wbqp.control.registry import controller_path, load_controller
 from wbqp.ros.core import ControllerCore
-from wbqp.ros.params import ControllerParams
+from wbqp.ros.params import ControllerParams, experiment_defaults
 
 EXP = Path(__file__).resolve().parents[2] / "experiments"
 
@@ -23,15 +23,7 @@ def quat(yaw: float) -> tuple[float, float, float, float]:
 
 def experiment_params(exp, primitive: int = 0, sync: str = "stamp", **extra) -> dict:
     """The controller parameters that make a goal of ``exp`` the same run as ``wbqp run`` (as a YAML mapping)."""
-    prim = exp.primitive(primitive)
-    data = {"tool_frame": exp.robot.tool_frame, "sync": sync, "executor": dict(exp.executor.data),
-            "rollout": {"tau": prim.dmp["tau"], "duration": prim.dmp["duration"]},
-            "run": {"max_time": exp.run["max_time"], "goal_tolerance": exp.run["goal_tolerance"],
-                    "safety_distance": exp.run["safety_distance"], "end_on_stop": exp.run["end_on_stop"]}}
-    if exp.scene is not None and exp.scene.file is not None:
-        data["scene"] = str(exp.scene.file)
-    data.update(extra)
-    return data
+    return {**experiment_defaults(exp, primitive), "sync": sync, **extra}
 
 
 def experiment_core(name: str, controller: str, goal: int = 0, record=None, **extra):
@@ -71,6 +63,7 @@ def drive(core: ControllerCore, robot, sim, scanner, max_ticks: int) -> int:
         stamp = k * 10_000_000
         feed(core, robot, sim, scanner, scan, stamp, 0.0)
         res = core.tick(0.0, stamp)
+        core.flush()
         if not res.run_tick:
             return k + 1
         qd[:3] = base_twist_in_world_axes(sim.q_odom, res.v_base)

@@ -21,7 +21,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                           "arm velocities out",
                        description="Run a resolver (the same objects as wbqp run) as a ROS 2 node. Prints a JSON "
                                    "summary line (ticks, latency from joint state in to command out) on exit.")
-    c.add_argument("--robot", required=True, help="youbot, hsr, tiago or a robot YAML")
+    c.add_argument("--robot", help="youbot, hsr, tiago or a robot YAML (or --experiment)")
+    c.add_argument("--experiment", help="take robot, tool frame, executor, rollout, run section, scene and the "
+                                        "primitive (learned from its demo) from this experiment YAML")
+    c.add_argument("--primitive", type=int, default=0, help="with --experiment: the primitive (default 0)")
+    c.add_argument("--goal", type=int, help="with --experiment: follow this goal of the primitive once the inputs "
+                                            "arrive (odom = the experiment's world at the start), then exit")
     c.add_argument("--controller", default="qp", help="baseline | qp | a controller YAML (as wbqp run; default qp)")
     c.add_argument("--library", help="primitive library folder or primitive YAML that goal poses are rolled out with")
     c.add_argument("--rate", type=float, default=100.0, help="control rate [Hz]: watchdog period and the "
@@ -94,12 +99,30 @@ def build_core(args: argparse.Namespace):
     from wbqp.errors import InputError
     from wbqp.robots import load_robot
     from wbqp.ros.core import ControllerCore
-    from wbqp.ros.params import ControllerParams
+    from wbqp.ros.params import ControllerParams, experiment_defaults
 
     if not np.isfinite(args.rate) or args.rate <= 0:
         raise InputError(f"--rate: expected a positive number of Hz, got {args.rate}")
-    params = ControllerParams.load(args.params)
-    robot = load_robot(args.robot)
+    exp, goal = None, None
+    if args.experiment:
+        from wbqp.control.experiment import load_experiment, plan
+
+        exp = load_experiment(args.experiment)
+        if args.robot and args.robot != exp.robot.name:
+            raise InputError(f"--robot {args.robot}: the experiment {args.experiment} is for {exp.robot.name}")
+        if args.library:
+            raise InputError("--library: the primitive comes from --experiment; give one of them")
+        pl = plan(exp, args.primitive, args.goal if args.goal is not None else 0)
+        goal = pl.goal if args.goal is not None else None
+        params = ControllerParams.load(args.params, experiment_defaults(exp, args.primitive))
+        robot = exp.robot
+    elif args.robot:
+        if args.goal is not None:
+            raise InputError("--goal: needs --experiment (send goals on the goal topic otherwise)")
+        params = ControllerParams.load(args.params)
+        robot = load_robot(args.robot)
+    else:
+        raise InputError("wbqp ros controller: give --robot or --experiment")
     if params.tool_frame is not None:
         if not robot.pin_model.existFrame(params.tool_frame):
             raise InputError(f"{params.file}: key 'tool_frame': a frame of robot {robot.name}, got "
@@ -114,7 +137,16 @@ def build_core(args: argparse.Namespace):
         scene = Scene.from_yaml(params.scene)
         if hasattr(resolver, "set_scene"):
             resolver.set_scene(scene)
-    library = _library(args.library, params.primitive) if args.library else None
+    if exp is not None:
+        if pl.dmp is None:
+            raise InputError(f"--experiment {args.experiment}: primitive {args.primitive} is not learned "
+                             "(learn: false); send its path on the path topic")
+        if exp.primitive(args.primitive).then is not None:
+            raise InputError(f"--experiment {args.experiment}: primitive {args.primitive} is a sequence of two "
+                             "primitives; send its planned path on the path topic")
+        library = pl.dmp
+    else:
+        library = _library(args.library, params.primitive) if args.library else None
     # the executor section is checked now, on a two-point path, not at the first goal
     dummy = np.zeros((2, 3))
     executor_from_node(params.executor, Plan(dummy, np.array([0.0, 1.0]), dummy, dummy, dummy[1], library,
@@ -123,13 +155,16 @@ def build_core(args: argparse.Namespace):
         Path(args.record).parent.mkdir(parents=True, exist_ok=True)
     core = ControllerCore(robot, resolver, params, args.rate, library=library, scene=scene, record=args.record,
                           controller_file=str(cpath), config=cnode.data)
+    if goal is not None:
+        core.on_goal(params.frames["odom"], goal, 0.0)
     return core, params
 
 
 def _controller(args: argparse.Namespace) -> int:
     core, params = build_core(args)
     nodes = _nodes()
-    print(nodes.summary_line(nodes.run_controller(core, params, args.ros_args)), flush=True)
+    summary = nodes.run_controller(core, params, args.ros_args, once=args.goal is not None)
+    print(nodes.summary_line(summary), flush=True)
     return 0
 
 

@@ -96,6 +96,7 @@ class _Run:
     rec: _Recorder | None = None
     n_scans: int = 0
     executed: list[np.ndarray] = field(default_factory=list)
+    outcome: str = ""
 
 
 def _finite(values: Any) -> bool:
@@ -142,6 +143,7 @@ class ControllerCore:
         self._index: np.ndarray | None = None
         self._index_error = ""
         self.pending: tuple[str, Any] | None = None
+        self._post: tuple | None = None
         self.run: _Run | None = None
         self.note = "waiting for a goal"
         self.last_stamp = -1
@@ -286,7 +288,7 @@ class ControllerCore:
         try:
             return self._tick(now, stamp)
         except Exception as exc:  # noqa: BLE001 - the node never dies: a zero command and the cause
-            self.run = None
+            self.run, self._post = None, None
             return self._stop("error", f"internal error: {type(exc).__name__}: {exc}")
 
     def _stop(self, state: str, why: str) -> Tick:
@@ -295,6 +297,7 @@ class ControllerCore:
         return z
 
     def _tick(self, now: float, stamp: int) -> Tick:
+        self.flush()
         state, why = self.problem(now)
         if state:
             return self._stop(state, why)
@@ -318,7 +321,10 @@ class ControllerCore:
             out, us = safe_solve(self.resolver, inp)
         else:
             out, us = ResolverOutput(np.zeros(robot.nq), Status.STOPPED, why), 0.0
-        self._record(run, t, M, cmd, out, us)
+        self._q_true[:] = q
+        if np.all(np.isfinite(self._truth)):
+            self._q_true[:3] = self._truth
+        self._post = (run, t, cmd, out, us)
         outcome = ""
         if cmd.done:
             outcome = "reached"
@@ -326,7 +332,6 @@ class ControllerCore:
             outcome = f"stopped: {out.reason}"
         elif t + 0.5 * self.dt >= self.params.max_time:
             outcome = "timeout"
-        run.k += 1
         if outcome and outcome != "timeout":
             self._end_run(outcome)
             return self._stop("reached" if outcome == "reached" else "stopped", outcome)
@@ -396,18 +401,27 @@ class ControllerCore:
         return Plan(np.zeros((0, 3)), t, points, vel, points[-1].copy(), None, {})
 
     # ---------------------------------------------------------------- record
-    def _record(self, run: _Run, t: float, M, cmd, out: ResolverOutput, us: float) -> None:
-        p = M.translation
+    def flush(self, latency_us: float = math.nan) -> None:
+        """Record the last tick (after its command went out: the record is not in the latency) with the node's
+        time from the joint state in to the command out [us]; save the run file of a run that ended."""
+        post, self._post = self._post, None
+        if post is None:
+            return
+        run = post[0]
+        self._record(*post, latency_us)
+        run.k += 1
+        if run.outcome:
+            self._save(run)
+
+    def _record(self, run: _Run, t: float, cmd, out: ResolverOutput, us: float, latency_us: float) -> None:
+        q = self.q
+        M = self.robot.frame_placement(q, self.robot.tool_frame)
         if run.k % SCAN_EVERY == 0 or not run.executed:
-            run.executed.append(p.copy())
+            run.executed.append(M.translation.copy())
         rec = run.rec
         if rec is None or run.k >= rec.T:
             return
-        a, k, q = rec.a, run.k, self.q
-        qt = self._q_true
-        qt[:] = q
-        if np.all(np.isfinite(self._truth)):
-            qt[:3] = self._truth
+        a, k, qt = rec.a, run.k, self._q_true
         a["t"][k], a["q_true"][k], a["q_odom"][k], a["qd_cmd"][k] = t, qt, q, out.qd
         pose7(M, a["ee_believed"][k])
         pose7(self.robot.frame_placement(qt, self.robot.tool_frame), a["ee_true"][k])
@@ -416,6 +430,7 @@ class ControllerCore:
                                                                                  cmd.valid)
         a["waypoint"][k] = getattr(run.executor, "i", -1)
         rec.info(k, out.info)
+        rec.info(k, {"latency_us": latency_us})
         rec.reason(k, out.reason)
         if self._clearance is not None:
             a["clearance_base"][k], a["clearance_arm"][k] = self._clearance(qt)
@@ -430,18 +445,21 @@ class ControllerCore:
                 pts[:, 1] = y + self._scan.ranges * np.sin(ang)
             run.n_scans += 1
 
-    def latency(self, us: float) -> None:
-        """The node's time from the joint state in to the command out [us] of the last run tick (recorded)."""
-        run = self.run
-        if run is not None and run.rec is not None and 0 < run.k <= run.rec.T:
-            run.rec.info(run.k - 1, {"latency_us": us})
-
     def _end_run(self, outcome: str) -> None:
+        """The running reference ends with ``outcome``; its run file is saved once its last tick is recorded."""
         run, self.run = self.run, None
-        self.outcomes.append(outcome)
-        self.note = f"{run.source} {outcome}" if run is not None else self.note
-        if run is None or run.rec is None:
+        if run is None:
             return
+        self.outcomes.append(outcome)
+        self.note = f"{run.source} {outcome}"
+        run.outcome = outcome
+        if self._post is None or self._post[0] is not run:
+            self._save(run)
+
+    def _save(self, run: _Run) -> None:
+        if run.rec is None:
+            return
+        outcome = run.outcome
         n = min(run.k, run.rec.T)
         arrays = dict(run.rec.arrays(n, run.n_scans))
         pl, robot, p = run.plan, self.robot, self.params
@@ -467,6 +485,7 @@ class ControllerCore:
 
     def shutdown(self) -> None:
         """End a running reference (its run file is written) before the node exits."""
+        self.flush()
         if self.run is not None:
             self._end_run("stopped: node shut down")
 

@@ -77,11 +77,11 @@ def _init(ros_args: list[str]) -> None:
                signal_handler_options=SignalHandlerOptions.NO)
 
 
-def _spin(node: Node, stop: _Stop) -> None:
+def _spin(node: Node, stop: _Stop, done=lambda: False) -> None:
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     try:
-        while not stop.requested and rclpy.ok():
+        while not stop.requested and not done() and rclpy.ok():
             ex.spin_once(timeout_sec=0.05)
     finally:
         ex.remove_node(node)
@@ -118,6 +118,7 @@ class ControllerNode(Node):
         self.n_latency = 0
         self.ticks = 0
         self._planned_run = None
+        self._ticked = False
         self._robot_name = core.robot.name
 
     # callbacks: every one catches everything (the node never dies) and ends in a safe publish
@@ -166,18 +167,21 @@ class ControllerNode(Node):
             res = self.core.watchdog(now_s())
             if res is not None:
                 self._publish(res, t)
+            elif not self._ticked:  # no tick this period (an idle lockstep simulator): the status as a heartbeat
+                self.pub_status.publish(self._status_msg(self.core._stop("idle", self.core.note)))
+            self._ticked = False
         except Exception as exc:  # noqa: BLE001
             self._publish(self.core._stop("error", f"internal error: {type(exc).__name__}: {exc}"), t)
 
     def _tick(self, t_in: float, stamp: int) -> None:
         res = self.core.tick(now_s(), stamp)
         self._publish(res, t_in)
-        if res.run_tick:
-            us = (time.perf_counter() - t_in) * 1e6
-            self.core.latency(us)
-            if self.n_latency < MAX_SAMPLES:
-                self.latency_us[self.n_latency] = us
-                self.n_latency += 1
+        us = (time.perf_counter() - t_in) * 1e6
+        self.core.flush(us)
+        self._ticked = True
+        if res.run_tick and self.n_latency < MAX_SAMPLES:
+            self.latency_us[self.n_latency] = us
+            self.n_latency += 1
         self.ticks += 1
         run = self.core.run
         if run is not None and run is not self._planned_run:
@@ -197,13 +201,16 @@ class ControllerNode(Node):
             _set_stamp(self.joint.header.stamp, res.stamp)
             self.joint.velocity = [*v.tolist(), *res.arm.tolist()]
             self.pub_joint.publish(self.joint)
+        self.pub_status.publish(self._status_msg(res))
+
+    def _status_msg(self, res: Tick) -> DiagnosticStatus:
         st = DiagnosticStatus()
         st.level = bytes([int(res.level)])
         st.name, st.hardware_id = "wbqp_controller", self._robot_name
         st.message = f"{res.state}: {res.reason}" if res.reason else res.state
         st.values = [KeyValue(key="state", value=res.state), KeyValue(key="reason", value=res.reason),
                      KeyValue(key="stamp", value=str(res.stamp if res.run_tick else -1))]
-        self.pub_status.publish(st)
+        return st
 
     def _path_msg(self, points: np.ndarray) -> Path:
         msg = Path()
@@ -228,14 +235,15 @@ class ControllerNode(Node):
                 "outcomes": self.core.outcomes, "runs": [str(p) for p in self.core.runs_written]}
 
 
-def run_controller(core: ControllerCore, params: ControllerParams, ros_args: list[str]) -> dict[str, Any]:
-    """Spin the controller until SIGINT/SIGTERM; then one zero command, the run file of a running reference, and
-    the summary (returned)."""
+def run_controller(core: ControllerCore, params: ControllerParams, ros_args: list[str], *, once: bool = False
+                   ) -> dict[str, Any]:
+    """Spin the controller until SIGINT/SIGTERM (``once``: or until the first reference ended); then one zero
+    command, the run file of a running reference, and the summary (returned)."""
     stop = _Stop()
     _init(ros_args)
     node = ControllerNode(core, params)
     try:
-        _spin(node, stop)
+        _spin(node, stop, (lambda: bool(core.outcomes)) if once else (lambda: False))
         node.publish_zero("node shut down")
         time.sleep(0.2)  # let the reliable writers deliver the zero command before the node goes away
         core.shutdown()
@@ -277,6 +285,7 @@ class SimNode(Node):
         self.published_at = 0.0
         self.stepped = False
         self.started = False
+        self.republished = False
         self.rtt_us = np.zeros(MAX_SAMPLES)
         self.n_rtt = 0
         self.rejected = 0
@@ -318,7 +327,7 @@ class SimNode(Node):
     def _on_joint_command(self, msg: JointState) -> None:
         if stamp_ns(msg.header.stamp) != self.stamp or self.published_at == 0.0:
             return
-        if self.n_rtt < MAX_SAMPLES:
+        if self.n_rtt < MAX_SAMPLES and not self.republished:
             self.rtt_us[self.n_rtt] = (time.perf_counter() - self.published_at) * 1e6
             self.n_rtt += 1
         if not self.lockstep:
@@ -383,7 +392,9 @@ class SimNode(Node):
         self.pub_odom.publish(m["odom"])
         if self.pub_scan is not None:
             self.pub_scan.publish(m["scan"])
-        self.published_at = time.perf_counter()
+        if not again:
+            self.published_at = time.perf_counter()
+        self.republished = again
         self.pub_js.publish(m["js"])
 
     def summary(self) -> dict[str, Any]:

@@ -111,9 +111,26 @@ class ControllerParams:
                    file=node.file)
 
     @classmethod
-    def load(cls, path: str | Path | None) -> ControllerParams:
-        """The parameters of ``path`` (None: every default)."""
-        return cls.from_node(load_yaml(path) if path is not None else Node({}, None, ""))
+    def load(cls, path: str | Path | None, defaults: dict | None = None) -> ControllerParams:
+        """The parameters of ``path`` (None: every default) over ``defaults`` (top-level keys of ``path`` win)."""
+        node = load_yaml(path) if path is not None else Node({}, None, "")
+        if defaults:
+            node = Node({**defaults, **node.data}, node.file, "")
+        return cls.from_node(node)
+
+
+def experiment_defaults(exp, primitive: int = 0) -> dict:
+    """The controller parameters that make a goal of experiment ``exp`` (a loaded
+    :class:`~wbqp.control.experiment.Experiment`) the run of ``wbqp run``: its tool frame, executor, the
+    primitive's rollout, the run section and its scene file."""
+    prim = exp.primitive(primitive)
+    data = {"tool_frame": exp.robot.tool_frame, "executor": dict(exp.executor.data),
+            "rollout": {"tau": prim.dmp["tau"], "duration": prim.dmp["duration"]},
+            "run": {"max_time": exp.run["max_time"], "goal_tolerance": exp.run["goal_tolerance"],
+                    "safety_distance": exp.run["safety_distance"], "end_on_stop": exp.run["end_on_stop"]}}
+    if exp.scene is not None and exp.scene.file is not None:
+        data["scene"] = str(exp.scene.file)
+    return data
 
 
 @dataclass

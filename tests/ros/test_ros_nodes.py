@@ -1,0 +1,187 @@
+"""``wbqp ros sim`` and ``wbqp ros controller`` as two separate processes on a private ROS graph (a random
+ROS_DOMAIN_ID, discovery restricted to localhost), with a probe node in the test process.
+
+Skipped when rclpy is absent, unless WBQP_REQUIRE_ROS=1 (CI) turns the skip into a failure. Each test runs one goal.
+No assertion on time: the stale case checks what was published, and prints the measured delay.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+import yaml
+from ros_helpers import EXP, experiment_params
+
+from wbqp.cli import main
+from wbqp.control.experiment import load_experiment, plan, run_experiment
+from wbqp.control.runfile import load_run
+from wbqp.dmp.library import Library
+
+if importlib.util.find_spec("rclpy") is None:
+    if os.environ.get("WBQP_REQUIRE_ROS") == "1":
+        pytest.fail("WBQP_REQUIRE_ROS=1 but rclpy is not installed (pip install '.[ros]')", pytrace=False)
+    pytest.skip("the ROS 2 extra is not installed (pip install '.[ros]')", allow_module_level=True)
+
+from wbqp.ros.probe import Probe, isolated_env, start, stop
+
+#: generous bounds on how long a process may take to come up or a run to finish on a loaded 2-core machine [s];
+#: they only end a hung test, nothing is asserted on time
+UP, RUN = 300.0, 900.0
+
+
+@pytest.fixture
+def graph(tmp_path):
+    """(env, log file, started processes); every process left is killed at the end."""
+    env = isolated_env()
+    log = open(tmp_path / "nodes.log", "w")  # noqa: SIM115 - closed below
+    procs = []
+    yield env, log, procs
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+    log.close()
+
+
+def _library(tmp_path, exp, name: str):
+    pl = plan(exp, 0, 0)
+    pl.dmp.name = name
+    Library(tmp_path / "lib").add(pl.dmp)
+    return pl
+
+
+def _params(tmp_path, exp, **extra) -> str:
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump(experiment_params(exp, **extra)))
+    return str(path)
+
+
+def _lockstep(tmp_path, graph, experiment: str, controller: str, send) -> tuple:
+    """sim --lockstep + controller (sync: stamp); ``send(probe)`` sends the reference; returns
+    (controller summary, sim summary, run file)."""
+    import json
+
+    env, log, procs = graph
+    exp = load_experiment(EXP / experiment)
+    pl = _library(tmp_path, exp, "primitive")
+    # the simulator waits for the controller in lockstep: a tick's inputs age only while the simulator steps, which
+    # a loaded machine can stretch past 3 periods; 1 s keeps the comparison about control, not about load
+    params = _params(tmp_path, exp, input_timeout=1.0)
+    procs.append(start(["ros", "sim", "--experiment", str(EXP / experiment), "--seed", "0", "--lockstep"], env, log))
+    procs.append(start(["ros", "controller", "--robot", exp.robot.name, "--controller", controller, "--library",
+                        str(tmp_path / "lib"), "--params", params, "--record", str(tmp_path / "ros.npz")], env, log))
+    probe = Probe(env)
+    try:
+        assert probe.wait_for_controller(UP), "the controller did not come up"
+        send(probe, pl)
+        assert probe.spin_until(lambda: {"reached", "stopped"} & set(probe.states()), RUN), probe.states()[-5:]
+    finally:
+        probe.close()
+    rc_c, out_c = stop(procs[1])
+    rc_s, out_s = stop(procs[0])
+    assert rc_c == 0 and rc_s == 0
+    return json.loads(out_c.splitlines()[-1]), json.loads(out_s.splitlines()[-1]), load_run(tmp_path / "ros.npz")
+
+
+def test_youbot_goal_over_ros_is_the_run_of_wbqp_run(tmp_path, graph):
+    """A goal of youbot_whole_body (parabola, goal 0) sent as a PoseStamped: the robot reaches it, and the final
+    true tool position is within 10 mm of the in-process ``wbqp run`` of the same goal and seed (the QP)."""
+    t0 = time.monotonic()
+    ctl, sim, run = _lockstep(tmp_path, graph, "youbot_whole_body.yaml", "qp",
+                              lambda probe, pl: probe.send_goal(pl.goal))
+    result, arrays, _ = run_experiment(load_experiment(EXP / "youbot_whole_body.yaml"), "qp", goal=0, seed=0)
+    err = float(np.linalg.norm(run["ee_true"][-1, :3] - arrays["ee_true"][-1, :3]))
+    print(f"\nyoubot over ROS: {run['t'].shape[0]} ticks (wbqp run {result.ticks}), final true tool position "
+          f"{1e3 * err:.6f} mm from wbqp run; controller latency {ctl['latency_us']}; "
+          f"test {time.monotonic() - t0:.0f} s")
+    assert ctl["outcomes"] == ["reached"] == [result.outcome]
+    assert err < 0.010
+    assert bool(run["completed"]) and run["meta"]["source"] == "wbqp ros controller"
+    assert sim["rejected_commands"] == 0
+    # wbqp play shows the ROS run
+    assert main(["play", str(tmp_path / "ros.npz"), "--html", str(tmp_path / "ros.html")]) == 0
+    assert (tmp_path / "ros.html").stat().st_size > 10_000
+
+
+def test_hsr_pick_place_path_over_ros_with_the_qp(tmp_path, graph):
+    """The HSR pick-and-place plan sent as a nav_msgs/Path, the QP with the table scene: reached, no collision, the
+    base stays out of d_s (ground truth), and the final true tool position within 10 mm of ``wbqp run``."""
+    t0 = time.monotonic()
+    ctl, _, run = _lockstep(tmp_path, graph, "hsr_pick_place.yaml", "qp",
+                            lambda probe, pl: probe.send_path(pl.path, pl.t))
+    d_s = yaml.safe_load((EXP.parent / "wbqp/control/data/qp_hsr.yaml").read_text())["constraints"][
+        "base_obstacles"]["d_s"]
+    base, arm = float(np.nanmin(run["clearance_base"])), float(np.nanmin(run["clearance_arm"]))
+    result, arrays, _ = run_experiment(load_experiment(EXP / "hsr_pick_place.yaml"), "qp", goal=0, seed=0)
+    err = float(np.linalg.norm(run["ee_true"][-1, :3] - arrays["ee_true"][-1, :3]))
+    print(f"\nHSR over ROS: {run['t'].shape[0]} ticks (wbqp run {result.ticks}), clearance base {base:.4f} m "
+          f"(d_s {d_s}), arm {arm:.4f} m, final true tool position {1e3 * err:.6f} mm from wbqp run; "
+          f"test {time.monotonic() - t0:.0f} s")
+    assert ctl["outcomes"] == ["reached"]
+    assert arm > 0.0 and base > 0.0
+    assert base >= d_s - 0.001  # the damper's d_s, to 1 mm (wbqp run: 0.0510 m)
+    assert err < 0.010
+
+
+def test_killing_the_sim_makes_the_controller_publish_zero_and_report_stale(tmp_path, graph):
+    """Real-time simulator, default timeout (3 control periods): SIGKILL the simulator mid-run; the controller
+    publishes zero and reports STALE, nothing but zero after; SIGTERM then publishes one zero command, exit 0."""
+    env, log, procs = graph
+    exp = load_experiment(EXP / "youbot_whole_body.yaml")
+    _library(tmp_path, exp, "primitive")
+    params = _params(tmp_path, exp, sync="latest")
+    procs.append(start(["ros", "sim", "--experiment", str(EXP / "youbot_whole_body.yaml")], env, log))
+    procs.append(start(["ros", "controller", "--robot", "youbot", "--controller", "baseline", "--library",
+                        str(tmp_path / "lib"), "--params", params], env, log))
+    probe = Probe(env)
+    try:
+        assert probe.wait_for_controller(UP)
+        probe.send_goal(plan(exp, 0, 0).goal)
+        assert probe.spin_until(lambda: probe.states().count("ok") >= 50, RUN)  # moving
+        moving = [t for t, v in probe.heard.twist if any(v)]
+        assert moving, "the base never moved"
+        procs[0].kill()
+        t_kill = time.monotonic()
+        procs[0].communicate()
+        assert probe.spin_until(lambda: any(t > t_kill and s == "stale" for t, s, _, _ in probe.heard.status), 60)
+        t_stale, _, reason, level = next((t, s, r, lv) for t, s, r, lv in probe.heard.status
+                                         if t > t_kill and s == "stale")
+        assert level == 3 and "joint_states" in reason and "timeout 0.030 s" in reason
+        probe.spin_until(lambda: False, 0.3)  # a few more watchdog periods
+        after = [v for t, v in probe.heard.twist if t >= t_stale]
+        arm_after = [v for t, v in probe.heard.arm if t >= t_stale]
+        assert after and all(v == (0.0, 0.0, 0.0) for v in after)
+        assert arm_after and all(not any(v) for v in arm_after)
+        first_zero = next(t for t, v in probe.heard.twist if t > t_kill and not any(v))
+        print(f"\nsim killed: first zero twist {1e3 * (first_zero - t_kill):.1f} ms and STALE "
+              f"{1e3 * (t_stale - t_kill):.1f} ms after the kill ({reason})")
+        n_before = len(probe.heard.twist)
+        rc, _ = stop(procs[1], signal.SIGTERM)
+        assert rc == 0
+    finally:
+        probe.close()
+    assert len(probe.heard.twist) >= n_before
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_or_sigterm_publishes_one_zero_command_and_exits_0(tmp_path, graph, sig):
+    env, log, procs = graph
+    procs.append(start(["ros", "controller", "--robot", "hsr", "--controller", "baseline"], env, log))
+    probe = Probe(env)
+    try:
+        assert probe.wait_for_controller(UP)
+        assert probe.states()[-1] == "stale"  # no inputs at all: zero commands, STALE
+        n = len(probe.heard.status)
+        rc, out = stop(procs[0], sig)
+        probe.spin_until(lambda: any(s == "stopped" for _, s, _, _ in probe.heard.status[n:]), 10)
+    finally:
+        probe.close()
+    assert rc == 0 and '"node": "controller"' in out
+    last = [(s, r) for _, s, r, _ in probe.heard.status[n:]]
+    assert ("stopped", "node shut down") in last
+    assert probe.heard.twist[-1][1] == (0.0, 0.0, 0.0) and not any(probe.heard.arm[-1][1])

@@ -1,0 +1,138 @@
+"""Two nodes in two processes, and a probe node in this one: what the ROS tests and benchmarks/ros_latency.py use.
+
+:func:`isolated_env` gives child processes a private ROS graph (a random ``ROS_DOMAIN_ID``, discovery restricted to
+localhost); :class:`Probe` publishes goals and paths and keeps every status and command the controller sent, with
+the steady-clock time it arrived. Needs the extra ``wbqp[ros]``.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Path
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from std_msgs.msg import Float64MultiArray
+
+
+def isolated_env(domain_id: int | None = None) -> dict[str, str]:
+    """This process's environment with a random ROS domain (1..100) and localhost-only discovery."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain_id if domain_id is not None else random.SystemRandom().randint(1, 100))
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_STATIC_PEERS", None)
+    return env
+
+
+def start(args: list[str], env: dict[str, str], log) -> subprocess.Popen:
+    """``wbqp ARGS...`` as a child process (stdout: its JSON summary; stderr into ``log``)."""
+    return subprocess.Popen([sys.executable, "-m", "wbqp.cli", *args], env=env, stdout=subprocess.PIPE,
+                            stderr=log, text=True)
+
+
+def stop(proc: subprocess.Popen, sig: int = signal.SIGTERM, timeout: float = 60.0) -> tuple[int, str]:
+    """Send ``sig`` and wait; returns (exit code, stdout)."""
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    return proc.returncode, out
+
+
+@dataclass
+class Heard:
+    """Everything the probe received: (steady time [s], value) per topic."""
+
+    status: list[tuple[float, str, str, int]] = field(default_factory=list)
+    twist: list[tuple[float, tuple[float, float, float]]] = field(default_factory=list)
+    arm: list[tuple[float, tuple[float, ...]]] = field(default_factory=list)
+
+
+class Probe:
+    """A node in this process on the children's domain: ``send_goal``/``send_path``, ``spin_until``."""
+
+    def __init__(self, env: dict[str, str], topics: dict[str, str] | None = None):
+        t = {"goal": "goal_pose", "path": "reference_path", "status": "status", "cmd_vel": "cmd_vel",
+             "arm_command": "arm_controller/commands", **(topics or {})}
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
+        self.node = Node("wbqp_probe", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.heard = Heard()
+        q = QoSProfile(depth=100)
+        self.pub_goal = self.node.create_publisher(PoseStamped, t["goal"], QoSProfile(depth=1))
+        self.pub_path = self.node.create_publisher(Path, t["path"], QoSProfile(depth=1))
+        self.node.create_subscription(DiagnosticStatus, t["status"], self._status, q)
+        self.node.create_subscription(Twist, t["cmd_vel"], self._twist, q)
+        self.node.create_subscription(Float64MultiArray, t["arm_command"], self._arm, q)
+
+    def _status(self, msg: DiagnosticStatus) -> None:
+        values = {kv.key: kv.value for kv in msg.values}
+        self.heard.status.append((time.monotonic(), values.get("state", ""), values.get("reason", ""),
+                                  int(msg.level[0]) if isinstance(msg.level, bytes) else int(msg.level)))
+
+    def _twist(self, msg: Twist) -> None:
+        self.heard.twist.append((time.monotonic(), (msg.linear.x, msg.linear.y, msg.angular.z)))
+
+    def _arm(self, msg: Float64MultiArray) -> None:
+        self.heard.arm.append((time.monotonic(), tuple(msg.data)))
+
+    def spin_until(self, predicate, timeout: float) -> bool:
+        """Spin until ``predicate()`` is true or ``timeout`` [s] passed; returns whether it became true."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.05)
+        return predicate()
+
+    def wait_for_controller(self, timeout: float) -> bool:
+        """Until the controller subscribes to the goal and path topics and publishes a status."""
+        return self.spin_until(lambda: self.pub_goal.get_subscription_count() > 0
+                               and self.pub_path.get_subscription_count() > 0 and bool(self.heard.status), timeout)
+
+    def send_goal(self, position, frame: str = "odom") -> None:
+        msg = PoseStamped()
+        msg.header.frame_id = frame
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in position)
+        msg.pose.orientation.w = 1.0
+        self.pub_goal.publish(msg)
+
+    def send_path(self, points: np.ndarray, times: np.ndarray | None = None, frame: str = "odom") -> None:
+        msg = Path()
+        msg.header.frame_id = frame
+        poses = []
+        for i, p in enumerate(points):
+            ps = PoseStamped()
+            ps.header.frame_id = frame
+            if times is not None:
+                ps.header.stamp.sec, ps.header.stamp.nanosec = divmod(round(float(times[i]) * 1e9), 1_000_000_000)
+            ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = (float(v) for v in p)
+            ps.pose.orientation.w = 1.0
+            poses.append(ps)
+        msg.poses = poses
+        self.pub_path.publish(msg)
+
+    def states(self) -> list[str]:
+        return [s for _, s, _, _ in self.heard.status]
+
+    def close(self) -> None:
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
