@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 from ros_helpers import EXP, drive, experiment_core, feed, quat
 
-from wbqp.cli import main
-from wbqp.control.experiment import run_experiment, seeded_simulation
+from wbqp.cli import build_parser, main
+from wbqp.control.experiment import load_experiment, plan, run_experiment, seeded_simulation
 from wbqp.control.interface import ResolverOutput, Status
 from wbqp.control.runfile import load_run
+from wbqp.ros.cli import build_core
 
 
 @pytest.fixture(scope="module")
@@ -28,12 +29,19 @@ def fresh(core, exp, now: float = 0.0, stamp: int = 0) -> None:
 
 
 def test_core_in_lockstep_is_the_run_of_wbqp_run(tmp_path):
-    """The core driven by the simulator in lockstep (the messages of wbqp ros sim, float32 scan) gives the run of
-    ``wbqp run`` for the same goal and seed: the same tick count and final true tool position within 0.1 mm."""
-    exp, pl, core = experiment_core("youbot_whole_body.yaml", "baseline", record=tmp_path / "ros.npz")
+    """The core of ``wbqp ros controller --experiment E --goal 0`` driven by the simulator in lockstep (the
+    messages of wbqp ros sim, float32 scan) gives the run of ``wbqp run`` for the same goal and seed: the same tick
+    count and final true tool position within 0.1 mm."""
+    params = tmp_path / "params.yaml"
+    params.write_text("sync: stamp\n")
+    args = build_parser().parse_args(["ros", "controller", "--experiment", str(EXP / "youbot_whole_body.yaml"),
+                                      "--controller", "baseline", "--goal", "0", "--params", str(params),
+                                      "--record", str(tmp_path / "ros.npz")])
+    core, _ = build_core(args)
+    exp = load_experiment(EXP / "youbot_whole_body.yaml")
+    pl = plan(exp, 0, 0)
     result, arrays, _ = run_experiment(exp, "baseline", goal=0, seed=0)
     sim, scanner = seeded_simulation(exp.robot, exp.sim_node, exp.q_start, exp.scene, 0)
-    core.on_goal("odom", pl.goal, 0.0)
     ticks = drive(core, exp.robot, sim, scanner, 5000)
     assert core.outcomes == [result.outcome] == ["reached"]
     assert ticks == result.ticks
@@ -57,6 +65,17 @@ def test_stale_input_stops_with_zero_and_says_which(youbot):
     assert "joint_states" in res.reason and "timeout 0.030 s" in res.reason
     res = core.tick(10.05, 2)
     assert res.state == "stale" and np.all(res.qd == 0.0)
+
+
+def test_a_message_stamped_long_ago_is_stale_on_arrival(youbot):
+    """A joint state that waited in a queue: fresh on the steady clock, but its stamp is older than the timeout."""
+    exp, pl, core = youbot
+    fresh(core, exp, now=15.0, stamp=2)
+    core.on_goal("odom", pl.goal, 15.0)
+    assert core.tick(15.0, 2).state == "ok"
+    core.on_joint_state(list(exp.robot.arm_joints), exp.q_start[3:].tolist(), 3, 15.0, lag=0.05)
+    res = core.tick(15.0, 3)
+    assert res.state == "stale" and "joint_states is 0.050 s old" in res.reason and np.all(res.qd == 0.0)
 
 
 def test_nothing_received_is_stale():
@@ -202,6 +221,11 @@ def test_timeout_ends_the_run(tmp_path):
     (["controller", "--robot", "youbot", "--controller", "nope"], "controller 'nope'"),
     (["controller", "--robot", "youbot", "--library", "/nonexistent.yaml"], "/nonexistent.yaml"),
     (["sim"], "give --robot or --experiment"),
+    (["controller"], "give --robot or --experiment"),
+    (["controller", "--robot", "youbot", "--goal", "0"], "--goal: needs --experiment"),
+    (["controller", "--experiment", str(EXP / "youbot_whole_body.yaml"), "--library", "x"], "give one of them"),
+    (["controller", "--experiment", str(EXP / "youbot_whole_body.yaml"), "--goal", "9"], "goals 0..4"),
+    (["controller", "--experiment", str(EXP / "hsr_pick_place.yaml")], "a sequence of two primitives"),
 ])
 def test_cli_bad_input_is_one_line_exit_2(capsys, args, message):
     assert main(["ros", *args]) == 2

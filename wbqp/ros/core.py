@@ -76,12 +76,17 @@ class Tick:
 
 @dataclass
 class Input:
-    """One input topic: steady-clock time of its last message [s], its stamp [ns], its error ("" = valid)."""
+    """One input topic: steady-clock time of its last message [s], its stamp [ns], how old the stamp already was
+    when it arrived [s] (``lag``), its error ("" = valid)."""
 
     name: str
     rx: float = -math.inf
     stamp: int = -1
     error: str = ""
+    lag: float = 0.0
+
+    def received(self, now: float, stamp: int, lag: float) -> None:
+        self.rx, self.stamp, self.error, self.lag = now, stamp, "", max(lag, 0.0)
 
 
 @dataclass
@@ -156,10 +161,13 @@ class ControllerCore:
             self._clearance = _clearance(robot, scene)
 
     # ---------------------------------------------------------------- inputs
-    def on_joint_state(self, names: Sequence[str], positions: Sequence[float], stamp: int, now: float) -> None:
-        """A sensor_msgs/JointState: the arm joints by name (any order, other joints ignored)."""
+    def on_joint_state(self, names: Sequence[str], positions: Sequence[float], stamp: int, now: float,
+                       lag: float = 0.0) -> None:
+        """A sensor_msgs/JointState: the arm joints by name (any order, other joints ignored). Every ``on_*``
+        input takes its stamp [ns], the steady-clock time ``now`` [s] and ``lag`` [s], the age of its stamp on
+        arrival (node clock minus stamp; 0 when not checked)."""
         inp = self.inputs["joint_states"]
-        inp.rx, inp.stamp, inp.error = now, stamp, ""
+        inp.received(now, stamp, lag)
         key = tuple(names)
         if key != self._names:
             self._names, self._index, self._index_error = key, *self._joint_index(key)
@@ -187,10 +195,11 @@ class ControllerCore:
             return None, f"joint_states: no {', '.join(missing)}{extra}"
         return np.array([where[n] for n in self.robot.arm_joints]), ""
 
-    def on_odom(self, frame: str, x: float, y: float, quat: Sequence[float], stamp: int, now: float) -> None:
+    def on_odom(self, frame: str, x: float, y: float, quat: Sequence[float], stamp: int, now: float,
+                lag: float = 0.0) -> None:
         """A nav_msgs/Odometry: the base pose (x, y, yaw of the quaternion) in the odom frame."""
         inp = self.inputs["odom"]
-        inp.rx, inp.stamp, inp.error = now, stamp, ""
+        inp.received(now, stamp, lag)
         if frame != self.params.frames["odom"]:
             inp.error = f"odom: frame '{frame}', expected '{self.params.frames['odom']}'"
         elif not (_finite((x, y)) and _finite(quat)):
@@ -205,13 +214,13 @@ class ControllerCore:
         self._truth[:] = (x, y, yaw_of(*quat)) if _finite((x, y)) and _finite(quat) else np.nan
 
     def on_scan(self, frame: str, angle_min: float, angle_increment: float, range_min: float, range_max: float,
-                ranges: Sequence[float], stamp: int, now: float) -> None:
+                ranges: Sequence[float], stamp: int, now: float, lag: float = 0.0) -> None:
         """A sensor_msgs/LaserScan of the base laser. inf or a range outside [range_min, range_max] is no return
         (REP 117); NaN is an invalid message."""
         inp = self.inputs.get("scan")
         if inp is None:
             return
-        inp.rx, inp.stamp, inp.error = now, stamp, ""
+        inp.received(now, stamp, lag)
         expected = self.robot.scanner.frame
         r = np.asarray(ranges, dtype=float)
         if frame != expected:
@@ -270,7 +279,7 @@ class ControllerCore:
         for inp in self.inputs.values():
             if inp.rx == -math.inf:
                 return "stale", f"no {inp.name} received"
-            age = now - inp.rx
+            age = now - inp.rx + inp.lag
             if age > self.timeout:
                 return "stale", f"{inp.name} is {age:.3f} s old (timeout {self.timeout:.3f} s)"
         for inp in self.inputs.values():

@@ -131,14 +131,19 @@ class ControllerNode(Node):
         except Exception as exc:  # noqa: BLE001 - a bad message is a zero command and a status, never a crash
             self._publish(self.core._stop("error", f"internal error: {type(exc).__name__}: {exc}"), t_in)
 
+    def _lag(self, stamp: int) -> float:
+        """How old ``stamp`` [ns] is on the node's clock [s] (0 with ``check_stamps: false``)."""
+        return (self.get_clock().now().nanoseconds - stamp) * 1e-9 if self.params.check_stamps else 0.0
+
     def _on_joint_state(self, msg: JointState) -> None:
-        t = time.perf_counter()
-        self._guard(t, self.core.on_joint_state, msg.name, msg.position, stamp_ns(msg.header.stamp), now_s())
+        t, stamp = time.perf_counter(), stamp_ns(msg.header.stamp)
+        self._guard(t, self.core.on_joint_state, msg.name, msg.position, stamp, now_s(), self._lag(stamp))
 
     def _on_odom(self, msg: Odometry) -> None:
         t, p, o = time.perf_counter(), msg.pose.pose.position, msg.pose.pose.orientation
-        self._guard(t, self.core.on_odom, msg.header.frame_id, p.x, p.y, (o.x, o.y, o.z, o.w),
-                    stamp_ns(msg.header.stamp), now_s())
+        stamp = stamp_ns(msg.header.stamp)
+        self._guard(t, self.core.on_odom, msg.header.frame_id, p.x, p.y, (o.x, o.y, o.z, o.w), stamp, now_s(),
+                    self._lag(stamp))
 
     def _on_truth(self, msg: Odometry) -> None:
         p, o = msg.pose.pose.position, msg.pose.pose.orientation
@@ -146,9 +151,9 @@ class ControllerNode(Node):
                     stamp_ns(msg.header.stamp), now_s())
 
     def _on_scan(self, msg: LaserScan) -> None:
+        stamp = stamp_ns(msg.header.stamp)
         self._guard(time.perf_counter(), self.core.on_scan, msg.header.frame_id, msg.angle_min,
-                    msg.angle_increment, msg.range_min, msg.range_max, msg.ranges, stamp_ns(msg.header.stamp),
-                    now_s())
+                    msg.angle_increment, msg.range_min, msg.range_max, msg.ranges, stamp, now_s(), self._lag(stamp))
 
     def _on_goal(self, msg: PoseStamped) -> None:
         p = msg.pose.position

@@ -17,6 +17,8 @@ Controller (``wbqp ros controller``)::
       status: status                   # out diagnostic_msgs/DiagnosticStatus
     frames: {odom: odom, base: base_link}
     input_timeout: null                # [s] an input older than this stops the robot; null = 3 control periods
+    check_stamps: true                 # an input's age counts from its header stamp on the node's clock (run
+                                       # with use_sim_time:=true on a simulated clock); false: from its arrival
     sync: latest                       # latest: tick on each joint state with the latest odometry and scan;
                                        # stamp: tick when joint state, odometry and scan carry the same stamp
     primitive: null                    # library primitive for goals (null: the library's only one)
@@ -71,6 +73,7 @@ class ControllerParams:
     topics: dict[str, str] = field(default_factory=lambda: dict(CONTROLLER_TOPICS))
     frames: dict[str, str] = field(default_factory=lambda: {"odom": "odom", "base": "base_link"})
     input_timeout: float | None = None
+    check_stamps: bool = True
     sync: str = "latest"
     primitive: str | None = None
     tau: float = 1.0
@@ -86,7 +89,7 @@ class ControllerParams:
 
     @classmethod
     def from_node(cls, node: Node) -> ControllerParams:
-        node.check_keys(["topics", "frames", "input_timeout", "sync", "primitive", "rollout", "executor", "run",
+        node.check_keys(["topics", "frames", "input_timeout", "check_stamps", "sync", "primitive", "rollout", "executor", "run",
                          "scene", "tool_frame"])
         timeout = None
         if node.raw("input_timeout", None) is not None:
@@ -97,6 +100,7 @@ class ControllerParams:
         rn.check_keys(["max_time", "goal_tolerance", "safety_distance", "end_on_stop"])
         return cls(topics=_topics(node, CONTROLLER_TOPICS),
                    frames=_frames(node, {"odom": "odom", "base": "base_link"}), input_timeout=timeout,
+                   check_stamps=node.boolean("check_stamps", True),
                    sync=node.string("sync", "latest", choices=SYNC_MODES),
                    primitive=node.string("primitive") if node.raw("primitive", None) is not None else None,
                    tau=ro.number("tau", 1.0, min=0.0, strict_min=True),
