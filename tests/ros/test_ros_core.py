@@ -157,10 +157,14 @@ def test_bad_goal_stops_the_robot(youbot, frame, goal, why):
     assert core.outcomes[-1].startswith("stopped: " + why)
 
 
-def test_path_in_another_frame_and_goal_without_library_are_refused(youbot):
+def test_path_in_another_frame_or_with_nan_and_goal_without_library_are_refused(youbot):
     _, pl, core = youbot
     core.on_path("base_link", pl.path, None, 0.0)
     assert core.pending is None and "path in frame 'base_link'" in core.note
+    bad = pl.path.copy()
+    bad[3, 1] = math.nan
+    core.on_path("odom", bad, None, 0.0)
+    assert core.pending is None and "path has non-finite" in core.note
     lib, core.library = core.library, None
     try:
         core.on_goal("odom", pl.goal, 0.0)
