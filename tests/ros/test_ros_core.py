@@ -29,13 +29,13 @@ def fresh(core, exp, now: float = 0.0, stamp: int = 0) -> None:
 
 
 def test_core_in_lockstep_is_the_run_of_wbqp_run(tmp_path):
-    """The core of ``wbqp ros controller --experiment E --goal 0`` driven by the simulator in lockstep (the
+    """The core of ``wbqp ros controller --experiment E --goal 1`` driven by the simulator in lockstep (the
     messages of wbqp ros sim, float32 scan) gives the run of ``wbqp run`` for the same goal and seed: the same tick
     count and final true tool position within 0.1 mm."""
     params = tmp_path / "params.yaml"
     params.write_text("sync: stamp\n")
     args = build_parser().parse_args(["ros", "controller", "--experiment", str(EXP / "youbot_whole_body.yaml"),
-                                      "--controller", "baseline", "--goal", "0", "--params", str(params),
+                                      "--controller", "baseline", "--goal", "1", "--params", str(params),
                                       "--record", str(tmp_path / "ros.npz")])
     core, _ = build_core(args)
     exp = load_experiment(EXP / "youbot_whole_body.yaml")
@@ -226,9 +226,9 @@ def test_timeout_ends_the_run(tmp_path):
     (["controller", "--robot", "youbot", "--library", "/nonexistent.yaml"], "/nonexistent.yaml"),
     (["sim"], "give --robot or --experiment"),
     (["controller"], "give --robot or --experiment"),
-    (["controller", "--robot", "youbot", "--goal", "0"], "--goal: needs --experiment"),
+    (["controller", "--robot", "youbot", "--goal", "1"], "--goal: needs --experiment"),
     (["controller", "--experiment", str(EXP / "youbot_whole_body.yaml"), "--library", "x"], "give one of them"),
-    (["controller", "--experiment", str(EXP / "youbot_whole_body.yaml"), "--goal", "9"], "goals 0..4"),
+    (["controller", "--experiment", str(EXP / "youbot_whole_body.yaml"), "--goal", "9"], "numbered from 1 to 5"),
     (["controller", "--experiment", str(EXP / "hsr_pick_place.yaml")], "a sequence of two primitives"),
 ])
 def test_cli_bad_input_is_one_line_exit_2(capsys, args, message):

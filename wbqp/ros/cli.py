@@ -24,8 +24,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     c.add_argument("--robot", help="youbot, hsr, tiago or a robot YAML (or --experiment)")
     c.add_argument("--experiment", help="take robot, tool frame, executor, rollout, run section, scene and the "
                                         "primitive (learned from its demo) from this experiment YAML")
-    c.add_argument("--primitive", type=int, default=0, help="with --experiment: the primitive (default 0)")
-    c.add_argument("--goal", type=int, help="with --experiment: follow this goal of the primitive once the inputs "
+    c.add_argument("--primitive", default="1", help="with --experiment: the primitive's name or number from 1 "
+                                                    "(default 1, as wbqp run)")
+    c.add_argument("--goal", type=int, help="with --experiment: follow this goal (its number from 1, as wbqp run) "
+                                            "of the primitive once the inputs "
                                             "arrive (odom = the experiment's world at the start), then exit")
     c.add_argument("--controller", default="qp", help="baseline | qp | a controller YAML (as wbqp run; default qp)")
     c.add_argument("--library", help="primitive library folder or primitive YAML that goal poses are rolled out with")
@@ -42,8 +44,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     s.add_argument("--robot", help="youbot, hsr, tiago or a robot YAML (default: the experiment's)")
     s.add_argument("--scene", help="scene YAML (default: the experiment's, else none)")
     s.add_argument("--experiment", help="take robot, scene, simulation and start from this experiment YAML")
-    s.add_argument("--primitive", type=int, default=0, help="with --experiment: start at this primitive's start "
-                                                           "(default 0)")
+    s.add_argument("--primitive", default="1", help="with --experiment: start at this primitive's start (its name "
+                                                    "or number from 1, default 1, as wbqp run)")
     s.add_argument("--seed", type=seed_arg, default=0, help="seed of the slip and scanner noise, as wbqp run")
     s.add_argument("--params", help="parameter YAML (topics, frames, simulation, start; wbqp.ros.params)")
     s.add_argument("--lockstep", action="store_true", help="step once per stamped joint_command (simulated time, "
@@ -112,9 +114,10 @@ def build_core(args: argparse.Namespace):
             raise InputError(f"--robot {args.robot}: the experiment {args.experiment} is for {exp.robot.name}")
         if args.library:
             raise InputError("--library: the primitive comes from --experiment; give one of them")
-        pl = plan(exp, args.primitive, args.goal if args.goal is not None else 0)
+        prim = exp.select_primitive(args.primitive)
+        pl = plan(exp, prim, exp.select_goal(prim, args.goal) if args.goal is not None else 0)
         goal = pl.goal if args.goal is not None else None
-        params = ControllerParams.load(args.params, experiment_defaults(exp, args.primitive))
+        params = ControllerParams.load(args.params, experiment_defaults(exp, prim))
         robot = exp.robot
     elif args.robot:
         if args.goal is not None:
@@ -141,7 +144,7 @@ def build_core(args: argparse.Namespace):
         if pl.dmp is None:
             raise InputError(f"--experiment {args.experiment}: primitive {args.primitive} is not learned "
                              "(learn: false); send its path on the path topic")
-        if exp.primitive(args.primitive).then is not None:
+        if exp.primitive(prim).then is not None:
             raise InputError(f"--experiment {args.experiment}: primitive {args.primitive} is a sequence of two "
                              "primitives; send its planned path on the path topic")
         library = pl.dmp
@@ -183,11 +186,11 @@ def build_sim(args: argparse.Namespace):
         exp = load_experiment(args.experiment)
         if args.robot and args.robot != exp.robot.name:
             raise InputError(f"--robot {args.robot}: the experiment {args.experiment} is for {exp.robot.name}")
-        exp.primitive(args.primitive)
+        prim = exp.select_primitive(args.primitive)
         if params.simulation.data or params.start.data:
             raise InputError(f"{args.params}: 'simulation' and 'start' come from --experiment {args.experiment}; "
                              "give them in one place")
-        robot, scene, sim_node, q0 = exp.robot, exp.scene, exp.sim_node, exp.start_of(args.primitive)
+        robot, scene, sim_node, q0 = exp.robot, exp.scene, exp.sim_node, exp.start_of(prim)
     else:
         if not args.robot:
             raise InputError("wbqp ros sim: give --robot or --experiment")
