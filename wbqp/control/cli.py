@@ -20,6 +20,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--goal", type=int, default=0, help="goal index K of the primitive (default 0)")
     p.add_argument("--primitive", type=int, default=0, help="primitive index (default 0)")
     p.add_argument("--seed", type=int, default=0, help="seed of the slip and scanner noise (default 0)")
+    p.add_argument("--sim", choices=("kinematic", "mujoco"), default=None,
+                   help="simulator backend (default: the YAML's simulation.backend, else kinematic; mujoco needs "
+                        "wbqp[mujoco])")
     add_json_flag(p)
     p.set_defaults(func=_run)
 
@@ -37,7 +40,7 @@ def _run(args: argparse.Namespace) -> int:
         raise InputError(f"--seed: expected an integer >= 0, got {args.seed}")
     exp = load_experiment(args.experiment)
     result, arrays, meta = run_experiment(exp, args.controller, goal=args.goal, seed=args.seed,
-                                          primitive=args.primitive)
+                                          primitive=args.primitive, backend=args.sim)
     save_run(args.output, arrays, meta)
     ee_true, ee_bel = arrays["ee_true"][:, :3], arrays["ee_believed"][:, :3]
     pe = path_errors(ee_true, arrays["path_planned"])

@@ -8,7 +8,8 @@ robot at its start pose, as in the thesis, and converted to world with the start
     robot: youbot                      # built-in name or robot YAML path
     tool_frame: gripper_tcp            # optional: the controlled frame (default: the robot's tool frame)
     scene: null                        # scene YAML path or an inline {obstacles: [...]} mapping (wbqp.sim.scene)
-    simulation: {dt: 0.01, slip: {...}}   # wbqp.sim.simulator.SimConfig; the run seed replaces slip.seed
+    simulation: {dt: 0.01, slip: {...}}   # wbqp.sim.simulator.SimConfig; the run seed replaces slip.seed;
+                                       # backend: kinematic | mujoco (wbqp.sim.physics)
     start:
       base: [0, 0, 0]                  # x, y, yaw in world
       base_fixed: true                 # lock the base (arm-only experiments)
@@ -353,11 +354,15 @@ class _WorldDMP:
         return y @ self._R.T + self._o, yd @ self._R.T, ydd @ self._R.T
 
 
-def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 0, primitive: int = 0):
+def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 0, primitive: int = 0,
+                   backend: str | None = None):
     """One run: (LoopResult, run-file arrays incl. the extras, meta dict). ``controller``: a registered type name
-    (the robot's default config) or a controller YAML path. ``seed`` drives the slip and the scanner noise."""
+    (the robot's default config) or a controller YAML path. ``seed`` drives the slip and the scanner noise.
+    ``backend`` (``kinematic`` | ``mujoco``) overrides ``simulation.backend`` (the CLI's ``--sim``)."""
+    import dataclasses
+
     from wbqp.sim.scanner import RobotScanner
-    from wbqp.sim.simulator import SimConfig, Simulator
+    from wbqp.sim.simulator import BACKENDS, SimConfig, Simulator
 
     robot = exp.robot
     cpath = controller_path(controller, robot.name)
@@ -368,22 +373,41 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
     executor = build_executor(exp, pl)
     sim_cfg = SimConfig.from_node(exp.sim_node)
     seeds = np.random.SeedSequence(seed).generate_state(2)
-    sim_cfg = SimConfig(sim_cfg.dt, sim_cfg.lag_base, sim_cfg.lag_arm, sim_cfg.pseudo_velocity,
-                        type(sim_cfg.slip)(sim_cfg.slip.multiplicative, sim_cfg.slip.additive, int(seeds[0])),
-                        sim_cfg.odometry)
-    sim = Simulator.for_robot(robot, sim_cfg, exp.start_of(primitive))
+    if backend is not None and backend not in BACKENDS:
+        raise InputError(f"--sim: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+    sim_cfg = dataclasses.replace(sim_cfg, slip=dataclasses.replace(sim_cfg.slip, seed=int(seeds[0])),
+                                  backend=backend or sim_cfg.backend)
+    truth = None
+    if sim_cfg.backend == "mujoco":
+        from wbqp.sim.physics import PhysicsSimulator
+
+        sim = PhysicsSimulator(robot, exp.scene, sim_cfg, exp.start_of(primitive))
+    else:
+        sim = Simulator.for_robot(robot, sim_cfg, exp.start_of(primitive))
     scanner, clearance = None, None
     if robot.scanner is not None:
         from wbqp.sim.scene import Scene
 
         scene = exp.scene if exp.scene is not None else Scene()
         scanner = RobotScanner(robot, scene, seed=int(seeds[1]))
-        if exp.scene is not None and exp.scene.primitives():
+        if sim_cfg.backend == "mujoco":
+            from wbqp.sim.physics import PhysicsScanner
+
+            inner = scanner.scanner
+            scanner.scanner = PhysicsScanner(sim.engine, inner.spec, inner.height, rng=inner.rng)
+        if exp.scene is not None and exp.scene.primitives() and sim_cfg.backend == "kinematic":
             clearance = _clearance(robot, exp.scene)
+    if sim_cfg.backend == "mujoco" and exp.scene is not None and exp.scene.primitives():
+        from wbqp.control.loop import tick_count
+        from wbqp.sim.physics import PhysicsTruth
+
+        clearance = truth = PhysicsTruth(sim.engine, tick_count(exp.run["max_time"], sim_cfg.dt))
     result = run_loop(robot, resolver, executor, sim, scanner, max_time=exp.run["max_time"],
                       scan_every=exp.run["scan_every"], end_on_stop=exp.run["end_on_stop"], clearance=clearance,
                       stall_time=exp.run["stall_time"])
     arrays = dict(result.arrays)
+    if truth is not None:
+        arrays.update(truth.arrays())
     arrays.update(path_planned=pl.path, planned_t=pl.t, path_demo=pl.demo, goal=pl.goal, q_min=robot.q_lower,
                   q_max=robot.q_upper, v_max=robot.v_max, goal_tolerance=np.array(exp.run["goal_tolerance"]),
                   safety_distance=np.array(exp.run["safety_distance"]),
@@ -393,6 +417,7 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
             "config": cnode.data, "seed": seed, "wbqp_version": __version__, "primitive": exp.primitive(primitive).name,
             "primitive_index": primitive, "goal_index": goal, "trial": seed, "scene": _scene_name(exp),
             "outcome": result.outcome, "executor": exp.executor.data, "simulation": exp.sim_node.data,
+            "sim_backend": sim_cfg.backend,
             "dmp": pl.dmp_params if pl.dmp is not None else None, "base_fixed": exp.base_fixed,
             "status_legend": {"0": "ok", "1": "degraded", "2": "stopped"}}
     return result, arrays, meta

@@ -82,6 +82,11 @@ def pose7(M: pin.SE3, out: np.ndarray) -> None:
     out[3:] = pin.Quaternion(M.rotation).coeffs()
 
 
+def tick_count(max_time: float, dt: float) -> int:
+    """The most ticks a run of ``max_time`` [s] at ``dt`` [s] records (t = 0 included)."""
+    return math.floor(max_time / dt + 1e-9) + 1
+
+
 def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, scan_every: int = 10,
              end_on_stop: bool = True,
              clearance: Callable[[np.ndarray], tuple[float, float]] | None = None,
@@ -94,7 +99,7 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
     ``stall_distance`` [m] of where it was ``stall_time`` ago (a stuck controller; saves the rest of ``max_time``).
     """
     dt = sim.config.dt
-    T = math.floor(max_time / dt + 1e-9) + 1
+    T = tick_count(max_time, dt)
     beams = scanner.scanner.spec.beams if scanner is not None else 0
     rec = _Recorder(T, robot.nq, beams, T // scan_every + 1)
     a = rec.a

@@ -60,6 +60,9 @@ OPTIONAL_KEYS: dict[str, tuple[int, str]] = {
     "scan_points": (3, "scanner hit points in world (S, B, 2) float32 [m], NaN = no return"),
     "clearance_base": (1, "ground-truth distance footprint-obstacles (T,) [m], NaN without obstacles"),
     "clearance_arm": (1, "ground-truth distance arm links-obstacles (T,) [m], NaN without obstacles"),
+    "contact_count": (1, "robot-scene contacts in the engine (T,) int32, MuJoCo runs only (wbqp.sim.physics)"),
+    "contact_depth": (1, "deepest robot-scene penetration (T,) [m], 0 without contact, MuJoCo runs only"),
+    "contact_force": (1, "largest robot-scene normal contact force (T,) [N], MuJoCo runs only"),
     "info_names": (1, "names of any further resolver diagnostics recorded in `info` (K,) str"),
     "info": (2, "further resolver diagnostics (T, K), NaN when a tick did not report one"),
 }

@@ -24,6 +24,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--primitives", default=None, help="comma-separated primitive names (default: all)")
     p.add_argument("--goals", default=None, help="comma-separated goal numbers, from 1 (default: all)")
     p.add_argument("--no-slip", action="store_true", help="switch the base slip off")
+    p.add_argument("--sim", choices=("kinematic", "mujoco"), default=None,
+                   help="simulator backend (default: the YAML's simulation.backend, else kinematic; mujoco needs "
+                        "wbqp[mujoco])")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--html", action="store_true", help="also write one meshcat HTML per primitive and goal")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -57,7 +60,7 @@ def _compare(args: argparse.Namespace) -> int:
 
     opts = CompareOptions(trials=args.trials, seed=args.seed, controllers=_csv(args.controllers),
                           primitives=_csv(args.primitives), goals=_goals(args.goals), workers=args.workers,
-                          no_slip=args.no_slip, html=args.html, figures=not args.no_figures,
+                          no_slip=args.no_slip, sim=args.sim, html=args.html, figures=not args.no_figures,
                           progress=not args.quiet)
     result = compare(args.experiment, args.out, opts)
     s = result.stats

@@ -55,6 +55,8 @@ class CompareOptions:
     goals: tuple[int, ...] | None = None
     workers: int = 1
     no_slip: bool = False
+    #: ``--sim``: the simulator backend (kinematic | mujoco) instead of the YAML's ``simulation.backend``
+    sim: str | None = None
     html: bool = False
     figures: bool = True
     progress: bool = True
@@ -82,7 +84,7 @@ def _compare_section(exp: Any) -> Any:
 
 
 def config_token(experiment_path: Path, no_slip: bool, controller_files: Sequence[Path],
-                 scene_file: Path | None = None) -> str:
+                 scene_file: Path | None = None, sim: str | None = None) -> str:
     """sha256 over the experiment YAML, its scene YAML, the controller YAMLs and the options that change runs: a run
     file or a failure record made under another token is not reused on resume."""
     h = hashlib.sha256()
@@ -92,21 +94,25 @@ def config_token(experiment_path: Path, no_slip: bool, controller_files: Sequenc
     for p in controller_files:
         h.update(Path(p).read_bytes())
     h.update(b"no_slip" if no_slip else b"slip")
+    if sim is not None:
+        h.update(f"sim={sim}".encode())
     return h.hexdigest()[:16]
 
 
 class SweepExperiment:
     """What a worker process holds: the loaded experiment; :meth:`run_job` runs one job and writes its run file."""
 
-    def __init__(self, path: str, no_slip: bool, token: str, controller_files: dict[str, str]):
+    def __init__(self, path: str, no_slip: bool, token: str, controller_files: dict[str, str],
+                 sim: str | None = None):
         from wbqp.config import Node
         from wbqp.control.experiment import load_experiment
 
         self.exp = load_experiment(path)
+        self.sim = sim
         if no_slip:
-            sim = dict(self.exp.sim_node.data)
-            sim["slip"] = {"multiplicative": 0.0, "additive": 0.0}
-            self.exp.sim_node = Node(sim, self.exp.sim_node.file, self.exp.sim_node.path)
+            section = dict(self.exp.sim_node.data)
+            section["slip"] = {"multiplicative": 0.0, "additive": 0.0}
+            self.exp.sim_node = Node(section, self.exp.sim_node.file, self.exp.sim_node.path)
         self.token = token
         self.controller_files = controller_files
 
@@ -115,7 +121,7 @@ class SweepExperiment:
         from wbqp.control.runfile import save_run
 
         _, arrays, meta = run_experiment(self.exp, self.controller_files[job.controller], goal=job.goal,
-                                         seed=job.seed, primitive=job.primitive_index)
+                                         seed=job.seed, primitive=job.primitive_index, backend=self.sim)
         arrays["s_min_arm"] = arm_s_min(self.exp.robot, arrays["q_true"])
         meta.update(controller=job.controller, trial=job.trial, job=job.name, token=self.token, seed=job.seed)
         save_run(path, arrays, meta)
@@ -127,8 +133,9 @@ def arm_s_min(robot: Any, q: np.ndarray) -> np.ndarray:
     return np.array([robot.singular_values(qk)[-1] for qk in np.asarray(q, dtype=float)])
 
 
-def _build(path: str, no_slip: bool, token: str, controller_files: dict[str, str]) -> SweepExperiment:
-    return SweepExperiment(path, no_slip, token, controller_files)
+def _build(path: str, no_slip: bool, token: str, controller_files: dict[str, str],
+           sim: str | None = None) -> SweepExperiment:
+    return SweepExperiment(path, no_slip, token, controller_files, sim)
 
 
 def resolve_controller(name: str, robot_name: str, folder: Path) -> Path:
@@ -241,10 +248,10 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
             if opt.primitives is None or j.primitive in opt.primitives]
     scene_file = getattr(exp.scene, "file", None) if exp.scene is not None else None
     token = config_token(path, opt.no_slip, [Path(f) for f in files.values()],
-                         Path(scene_file) if scene_file is not None else None)
+                         Path(scene_file) if scene_file is not None else None, opt.sim)
     out_dir = Path(out)
     runs_dir = out_dir / "runs"
-    stats = run_sweep(jobs, runs_dir, _build, (str(path), opt.no_slip, token, files), workers=opt.workers,
+    stats = run_sweep(jobs, runs_dir, _build, (str(path), opt.no_slip, token, files, opt.sim), workers=opt.workers,
                       validate=_valid_run(token), token=token, progress=opt.progress)
     tol, d_safe = exp.run["goal_tolerance"], exp.run["safety_distance"]
     records, slim = collect(jobs, runs_dir, exp.name, exp.robot.name, token, tol, d_safe)
@@ -261,7 +268,8 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     info = ReportInfo(exp.name, str(exp.node.raw("description", "")), exp.robot.name, labels, trials, seed, tol,
                       d_safe, notes, {p.name: str(p.dmp.get("formulation", "")) for p in exp.primitives}, variants)
     sweep = (f"Sweep: {stats.planned} runs planned, {stats.skipped} reused from an earlier sweep, {stats.ran} run now"
-             f"{'' if opt.no_slip is False else ', base slip switched off (--no-slip)'}.")
+             f"{'' if opt.no_slip is False else ', base slip switched off (--no-slip)'}"
+             f"{'' if opt.sim is None else f', simulator backend {opt.sim} (--sim)'}.")
     write_text_atomic(out_dir / "report.md", report_markdown(info, summary, timing, records, figures, sweep))
     written += ["report.md", *figures]
     if opt.html:
@@ -270,7 +278,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         "experiment": str(path), "trials": trials, "seed": seed, "controllers": labels, "token": token,
         "planned": stats.planned, "skipped": stats.skipped, "ran": stats.ran, "failed_now": stats.failed,
         "seconds": round(stats.seconds, 3), "runs_per_second": _finite_or_none(stats.runs_per_second),
-        "workers": opt.workers, "no_slip": opt.no_slip})
+        "workers": opt.workers, "no_slip": opt.no_slip, **({"sim": opt.sim} if opt.sim is not None else {})})
     tmap = {(t["experiment"], t["robot"], t["controller"], t["primitive"], t["goal"]): t for t in timing}
     return CompareResult(out_dir, summary, timing, records, stats, written, TABLE_HEADER,
                          table_rows(summary, tmap))

@@ -20,6 +20,8 @@ key                       shape       meaning
                                       computes it for every controller; ``s_min``, the resolver's own, otherwise)
 ``goal_tolerance``        ()          success radius around the goal [m]
 ``safety_distance``       ()          clearance below which time is counted [m]
+``contact_count``         (T,)        robot-scene contacts in the engine (MuJoCo runs): when present, the
+                                      collision ticks are the ticks with a contact instead of clearance <= 0
 ========================  ==========  ===================================================================
 
 A key that is absent gives NaN for the metrics that need it (never a made-up number).
@@ -247,6 +249,9 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
         m["min_clearance_m"], m["time_below_safety_s"], _ = clearance_summary(both, d_safe, dt)
     else:
         m["min_clearance_m"] = m["time_below_safety_s"] = np.nan
+    contacts = _get(run, "contact_count")
+    if contacts is not None:  # a MuJoCo run: a collision is an engine contact between a robot and a scene geom
+        collision_ticks = int(np.count_nonzero(np.asarray(contacts) > 0))
     m["collision_ticks"] = float(collision_ticks)
 
     q_min, q_max, v_max = _get(run, "q_min"), _get(run, "q_max"), _get(run, "v_max")

@@ -19,6 +19,12 @@ Format (paths relative to the YAML file)::
     frames:                             # optional fixed frames to add
       - {name: laser, parent: base_link, xyz: [0.2, 0, 0.1], rpy: [0, 0, 0]}
     configurations: {home: [...arm joint values...]}        # optional named arm configurations
+    mujoco:                             # optional: velocity actuators of the MuJoCo backend (PhysicsSpec)
+      timestep: 0.002                   # engine step [s]
+      gravity_compensation: true
+      base: {kv: [2.0e4, 2.0e4, 2.0e3], force: [2.0e3, 2.0e3, 500]}   # x, y [N s/m, N], yaw [N m s/rad, N m]
+      arm: {kv: 2000, force: [...], armature: 0.05}   # force per arm joint [N or N m] (default: the URDF's
+                                        # effort limits); armature: reflected rotor inertia [kg or kg m^2]
 """
 
 from __future__ import annotations
@@ -31,13 +37,13 @@ import numpy as np
 from wbqp.config import Node, load_yaml
 from wbqp.errors import ConfigError
 from wbqp.robots.model import ExtraFrame, RobotDescription, RobotModel
-from wbqp.robots.spec import Footprint, ScannerSpec
+from wbqp.robots.spec import Footprint, PhysicsSpec, ScannerSpec
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 BUILTIN = {"youbot": DATA_DIR / "youbot.yaml", "hsr": DATA_DIR / "hsr.yaml", "tiago": DATA_DIR / "tiago.yaml"}
 
 _ROBOT_KEYS = ("name", "urdf", "package_dirs", "base", "tool_frame", "tcp_frame", "arm_joints", "footprint",
-               "scanner", "frames", "configurations")
+               "scanner", "frames", "configurations", "mujoco")
 
 
 def robot_yaml_path(name_or_path: str | Path) -> Path:
@@ -148,10 +154,39 @@ def read_description(path: str | Path) -> RobotDescription:
     for cname in cfg:
         configs[str(cname)] = cfg.vector(cname, len(arm))
 
+    physics = _physics(node, len(arm))
     desc = RobotDescription(
         name=node.string("name", Path(path).stem), urdf=urdf, package_dirs=pkg, base_type=base_type,
         base_joints=base_joints, base_height=height, base_velocity_limits=vlim, tool_frame=node.string("tool_frame"),
         tcp_frame=node.string("tcp_frame", None) if "tcp_frame" in node else None, arm_joints=arm,
-        footprint=footprint, scanner=scanner, configurations=configs, extra_frames=extra, source=node.file)
+        footprint=footprint, scanner=scanner, configurations=configs, extra_frames=extra, source=node.file,
+        physics=physics)
     return desc
 
+
+
+def _physics(node: Node, n_arm: int) -> PhysicsSpec:
+    """The ``mujoco:`` section (:class:`~wbqp.robots.spec.PhysicsSpec`; every key optional, defaults there)."""
+    d = PhysicsSpec()
+    mj = node.child("mujoco", {})
+    mj.check_keys(["timestep", "gravity_compensation", "base", "arm"])
+    base, arm = mj.child("base", {}), mj.child("arm", {})
+    base.check_keys(["kv", "force"])
+    arm.check_keys(["kv", "force", "armature"])
+    vectors = {}
+    for sec, key, default in ((base, "kv", d.base_kv), (base, "force", d.base_force)):
+        vec = sec.vector(key, 3, list(default))
+        if np.any(vec <= 0):
+            raise sec.error(key, f"expected 3 positive numbers, got {vec.tolist()}")
+        vectors[key] = tuple(float(v) for v in vec)
+    arm_force = None
+    if "force" in arm:
+        vec = arm.vector("force", n_arm)
+        if np.any(vec <= 0):
+            raise arm.error("force", f"expected {n_arm} positive numbers (one per arm joint), got {vec.tolist()}")
+        arm_force = tuple(float(v) for v in vec)
+    return PhysicsSpec(base_kv=vectors["kv"], base_force=vectors["force"],
+                       arm_kv=arm.number("kv", d.arm_kv, min=0.0, strict_min=True), arm_force=arm_force,
+                       arm_armature=arm.number("armature", d.arm_armature, min=0.0),
+                       timestep=mj.number("timestep", d.timestep, min=0.0, strict_min=True),
+                       gravity_compensation=mj.boolean("gravity_compensation", d.gravity_compensation))

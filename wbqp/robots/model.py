@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbqp.errors import InputError, ModelError
-from wbqp.robots.spec import Footprint, ScannerSpec
+from wbqp.robots.spec import Footprint, PhysicsSpec, ScannerSpec
 
 BASE_NAMES = ("base_x", "base_y", "base_yaw")
 
@@ -56,6 +56,7 @@ class RobotDescription:
     configurations: dict[str, np.ndarray] = field(default_factory=dict)
     extra_frames: list[ExtraFrame] = field(default_factory=list)
     source: Path | None = None
+    physics: PhysicsSpec = field(default_factory=PhysicsSpec)
 
 
 def _composite_planar_root() -> pin.JointModelComposite:
@@ -79,6 +80,7 @@ class RobotModel:
         self.footprint = desc.footprint
         self.scanner = desc.scanner
         self.base_height = desc.base_height
+        self.physics = desc.physics
         self.base_locked = desc.base_type == "fixed"
         self._build(desc)
 

@@ -225,16 +225,7 @@ class Scanner:
         np.multiply(self._sin_a, cy, out=self._dy)
         np.multiply(self._cos_a, sy, out=self._noise)
         self._dy += self._noise
-        ranges.fill(np.inf)  # stays inf (no return) in an empty cross-section
-        if self._rect_t.shape[0]:
-            _ray_rectangles(x, y, self._dx, self._dy, self.section.rect_center, self.section.rect_half,
-                            self._rect_cos, self._rect_sin, self._rect_buf, self._rect_t)
-            np.min(self._rect_t, axis=0, out=ranges)
-        if self._circ_t.shape[0]:
-            _ray_circles(x, y, self._dx, self._dy, self.section.circ_center, self._circ_radius,
-                         self._circ_buf, self._circ_t)
-            np.min(self._circ_t, axis=0, out=self._noise)
-            np.minimum(ranges, self._noise, out=ranges)
+        self._cast(x, y, ranges)
         spec = self.spec
         gen = rng if rng is not None else self.rng
         if spec.noise > 0.0:
@@ -257,6 +248,21 @@ class Scanner:
         pts[:, 2] = self.height
         np.copyto(pts[:, 2], np.nan, where=self._bad)
         return scan
+
+
+    def _cast(self, x: float, y: float, ranges: np.ndarray) -> None:
+        """Exact ranges [m] (inf = no hit) of the beams ``self._dx``, ``self._dy`` from (x, y) into ``ranges``,
+        against the cross-section (:func:`ray_rectangles`, :func:`ray_circles`); ``self._noise`` is scratch."""
+        ranges.fill(np.inf)  # stays inf (no return) in an empty cross-section
+        if self._rect_t.shape[0]:
+            _ray_rectangles(x, y, self._dx, self._dy, self.section.rect_center, self.section.rect_half,
+                            self._rect_cos, self._rect_sin, self._rect_buf, self._rect_t)
+            np.min(self._rect_t, axis=0, out=ranges)
+        if self._circ_t.shape[0]:
+            _ray_circles(x, y, self._dx, self._dy, self.section.circ_center, self._circ_radius,
+                         self._circ_buf, self._circ_t)
+            np.min(self._circ_t, axis=0, out=self._noise)
+            np.minimum(ranges, self._noise, out=ranges)
 
 
 def pose_from_transform(p: np.ndarray, R: np.ndarray, tol: float = 1e-6) -> tuple[float, float, float, float]:

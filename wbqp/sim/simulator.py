@@ -34,6 +34,7 @@ YAML (the ``simulation:`` section of an experiment; every key optional, defaults
       pseudo_velocity: {latency_ticks: 0, quantum: 0.0}   # omit the key to switch it off
       slip: {multiplicative: 0.0, additive: 0.0, seed: 0}  # std devs; a number or [vx, vy, wz]
       odometry: measured              # measured | commanded
+      backend: kinematic              # kinematic | mujoco (wbqp.sim.physics: the same items 1-6, then MuJoCo)
 """
 
 from __future__ import annotations
@@ -48,6 +49,8 @@ from wbqp.config import Node
 from wbqp.errors import InputError
 
 ODOMETRY_SOURCES = ("measured", "commanded")
+#: ``simulation.backend``: wbqp's kinematic integration (this module) or the MuJoCo engine (wbqp.sim.physics)
+BACKENDS = ("kinematic", "mujoco")
 
 
 @dataclass(frozen=True)
@@ -83,6 +86,7 @@ class SimConfig:
     pseudo_velocity: PseudoVelocity | None = None
     slip: Slip = field(default_factory=Slip)
     odometry: str = "measured"
+    backend: str = "kinematic"
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None, file: Any = None, path: str = "simulation") -> SimConfig:
@@ -91,7 +95,7 @@ class SimConfig:
 
     @classmethod
     def from_node(cls, node: Node) -> SimConfig:
-        node.check_keys(["dt", "actuator_lag", "pseudo_velocity", "slip", "odometry"])
+        node.check_keys(["dt", "actuator_lag", "pseudo_velocity", "slip", "odometry", "backend"])
         dt = node.number("dt", 0.01, min=0.0, strict_min=True)
         lag_base = lag_arm = 0.0
         if "actuator_lag" in node and not isinstance(node.raw("actuator_lag"), dict):
@@ -108,7 +112,8 @@ class SimConfig:
         sl = node.child("slip", {})
         sl.check_keys(["multiplicative", "additive", "seed"])
         slip = Slip(_three(sl, "multiplicative"), _three(sl, "additive"), sl.integer("seed", 0, min=0))
-        return cls(dt, lag_base, lag_arm, pseudo, slip, node.string("odometry", "measured", choices=ODOMETRY_SOURCES))
+        return cls(dt, lag_base, lag_arm, pseudo, slip, node.string("odometry", "measured", choices=ODOMETRY_SOURCES),
+                   node.string("backend", "kinematic", choices=BACKENDS))
 
 
 def _three(node: Node, key: str) -> tuple[float, float, float]:
@@ -243,7 +248,15 @@ class Simulator:
 
     def step(self, qd_cmd: np.ndarray) -> None:
         """Advance one tick under the commanded velocity ``qd_cmd`` (nq,), base part in world/odom axes."""
-        cfg, dt, u, v, q = self.config, self.config.dt, self._u, self._v, self._q
+        vx, vy, wz, ox, oy, ow = self._realised_velocity(qd_cmd)
+        self._integrate(vx, vy, wz, ox, oy, ow)
+        self._q_odom[3:] = self._q[3:]
+        self.tick += 1
+
+    def _realised_velocity(self, qd_cmd: np.ndarray) -> tuple[float, float, float, float, float, float]:
+        """Items 1 to 6 of the module doc: the arm's realised velocity into ``self._arm_qd`` (position limits
+        applied) and the base's slipped (vx, vy, wz) and odometry (ox, oy, ow) velocities in base axes."""
+        cfg, u, v = self.config, self._u, self._v
         c, s = math.cos(self._q_odom[2]), math.sin(self._q_odom[2])
         u[0], u[1], u[2] = c * qd_cmd[0] + s * qd_cmd[1], c * qd_cmd[1] - s * qd_cmd[0], qd_cmd[2]
         u[3:] = qd_cmd[3:]
@@ -253,7 +266,7 @@ class Simulator:
         arm[:] = v[3:]
         if cfg.pseudo_velocity is not None:
             self._pseudo_velocity(arm, cfg.pseudo_velocity)
-        position_limited_velocity(arm, self._arm_q, self._arm_lo, self._arm_hi, dt, self._tmp)
+        position_limited_velocity(arm, self._arm_q, self._arm_lo, self._arm_hi, cfg.dt, self._tmp)
         vx, vy, wz = float(v[0]), float(v[1]), float(v[2])
         if cfg.odometry == "measured":
             ox, oy, ow = vx, vy, wz
@@ -262,15 +275,19 @@ class Simulator:
         if cfg.slip.enabled:
             self.rng.standard_normal(out=self._noise)
             vx, vy, wz = slip_velocity(vx, vy, wz, self._noise, cfg.slip.multiplicative, cfg.slip.additive)
+        return vx, vy, wz, ox, oy, ow
+
+    def _integrate(self, vx: float, vy: float, wz: float, ox: float, oy: float, ow: float) -> None:
+        """Item 7 of the module doc: truth with the slipped base velocity and the arm's realised velocity,
+        odometry with (ox, oy, ow); positions clipped into the arm's limits."""
+        dt, q = self.config.dt, self._q
         self._qd[0], self._qd[1] = integrate_base(q, vx, vy, wz, dt)
         self._qd[2] = wz
         integrate_base(self._q_odom, ox, oy, ow, dt)
-        np.multiply(arm, dt, out=self._tmp)
+        np.multiply(self._arm_qd, dt, out=self._tmp)
         self._arm_q += self._tmp
         np.minimum(self._arm_q, self._arm_hi, out=self._arm_q)
         np.maximum(self._arm_q, self._arm_lo, out=self._arm_q)
-        self._q_odom[3:] = q[3:]
-        self.tick += 1
 
     def _pseudo_velocity(self, arm: np.ndarray, pv: PseudoVelocity) -> None:
         """Velocity emulated on a delayed, quantised position loop (see the module doc, item 4); ``arm`` holds the
