@@ -102,6 +102,7 @@ class Engine:
             self.robot_geoms.append(g)
             arm.append(_moved_by(m, int(m.geom_bodyid[g]), arm_bodies))
         self.arm_geom = np.array(arm, dtype=bool)
+        mj.mj_forward(m, self.data)  # world placements of every geom (the scene's are then fixed)
 
     def set_q(self, q: np.ndarray) -> None:
         """Place the robot at the public configuration ``q`` at rest and recompute the derived quantities."""
