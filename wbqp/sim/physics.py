@@ -20,7 +20,9 @@ u_world = R(yaw) s_b, the arm's to the realised arm velocity; the engine runs ``
 Odometry (``measured``) is the engine's realised base motion over the tick in base axes at its start, minus the
 slip (the wheels do not see it): o_b = R(yaw_0)^T (p_1 - p_0) / dt - (s_b - v_b), integrated like the kinematic
 odometry, so with slip off it follows the truth to round-off whatever the engine did (contacts included);
-``commanded`` odometry is unchanged. Arm encoders are exact.
+``commanded`` odometry is unchanged. Arm encoders are exact. An arm joint the servo carried past a position limit
+is put back on it with its velocity into the limit zeroed (a mechanical stop; MuJoCo's own limits are soft), as
+the kinematic simulator clips it.
 
 :class:`PhysicsScanner` casts the same beams as :class:`~wbqp.sim.scanner.Scanner` with ``mj_multiRay`` against
 the scene's geoms (the robot's own geoms are not seen, as in the kinematic scanner), then applies the same noise,
@@ -204,6 +206,7 @@ class PhysicsSimulator(Simulator):
         config = config if config is not None else SimConfig(backend="mujoco")
         self.engine = Engine(robot, scene, config.dt)
         self._ctrl = np.zeros(robot.nq)
+        self._above, self._below, self._moving = (np.zeros(robot.n_arm, dtype=bool) for _ in range(3))
         super().__init__(robot.q_lower, robot.q_upper, robot.v_max, config,
                          q0 if q0 is not None else robot.neutral())
 
@@ -220,18 +223,41 @@ class PhysicsSimulator(Simulator):
         ctrl = self._ctrl
         ctrl[0], ctrl[1], ctrl[2] = c * vx - s * vy, s * vx + c * vy, wz
         ctrl[3:] = self._arm_qd
-        d.ctrl[eng.actuator_idx] = ctrl
+        np.put(d.ctrl, eng.actuator_idx, ctrl)
         for _ in range(eng.substeps):
             mj.mj_step(m, d)
-        mj.mj_forward(m, d)  # contacts, distances and sensors at the state the next tick reads
-        q[:] = d.qpos[eng.qpos_idx]
-        self._qd[:] = d.qvel[eng.dof_idx]
+        np.take(d.qpos, eng.qpos_idx, out=q)
+        np.take(d.qvel, eng.dof_idx, out=self._qd)
+        if self._hard_stops(q):
+            np.put(d.qpos, eng.qpos_idx, q)
+            np.put(d.qvel, eng.dof_idx, self._qd)
+        mj.mj_forward(m, d)  # contacts and distances at the state the next tick reads
         if self.config.odometry == "measured":
             dx, dy = q[0] - x0, q[1] - y0
             ox = (c * dx + s * dy) / dt - (vx - ox)
             oy = (c * dy - s * dx) / dt - (vy - oy)
             ow = (q[2] - yaw0) / dt - (wz - ow)
         integrate_base(self._q_odom, ox, oy, ow, dt)
+
+
+    def _hard_stops(self, q: np.ndarray) -> bool:
+        """Mechanical stops: an arm joint past a position limit is put back on it, its velocity into the limit
+        zeroed (MuJoCo's joint limits are soft: the servo overshoots them by up to ~1e-4 rad, which the
+        controllers' limit rows would then see as infeasible). Returns whether any joint was stopped."""
+        arm, qd = self._arm_q, self._arm_qd
+        np.greater(arm, self._arm_hi, out=self._above)
+        np.less(arm, self._arm_lo, out=self._below)
+        if not (self._above.any() or self._below.any()):
+            return False
+        np.copyto(arm, self._arm_hi, where=self._above)
+        np.copyto(arm, self._arm_lo, where=self._below)
+        np.greater(qd, 0.0, out=self._moving)
+        self._moving &= self._above
+        np.copyto(qd, 0.0, where=self._moving)
+        np.less(qd, 0.0, out=self._moving)
+        self._moving &= self._below
+        np.copyto(qd, 0.0, where=self._moving)
+        return True
 
 
 class PhysicsScanner(Scanner):
