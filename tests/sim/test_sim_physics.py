@@ -249,3 +249,22 @@ def test_bad_backend_and_robot_mujoco_section_name_the_key(tmp_path, capsys):
     bad.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match=r"mujoco.base.kv"):
         load_robot(bad)
+
+
+def test_wbqp_compare_sim_mujoco_runs_and_its_runs_are_not_reused_for_kinematic(tmp_path, capsys):
+    """``compare --sim mujoco`` runs every job on the engine (meta and sweep.json say so); the same folder with the
+    kinematic backend is another configuration, so nothing is reused across backends."""
+    exp = _tiny_experiment(tmp_path)
+    out = tmp_path / "cmp"
+    args = ["compare", str(exp), "--out", str(out), "--trials", "1", "--goals", "1", "--controllers", "qp",
+            "--no-figures", "--quiet"]
+    assert main([*args, "--sim", "mujoco"]) == 0
+    sweep = json.loads((out / "sweep.json").read_text())
+    assert sweep["sim"] == "mujoco" and sweep["ran"] == 1
+    (run_file,) = sorted((out / "runs").glob("*.npz"))
+    assert load_run(run_file)["meta"]["sim_backend"] == "mujoco"
+    assert "collisions" in (out / "summary.csv").read_text().splitlines()[0]
+    assert main(args) == 0
+    again = json.loads((out / "sweep.json").read_text())
+    assert again["ran"] == 1 and again["skipped"] == 0 and "sim" not in again
+    capsys.readouterr()
