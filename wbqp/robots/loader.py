@@ -23,8 +23,9 @@ Format (paths relative to the YAML file)::
       timestep: 0.002                   # engine step [s]
       gravity_compensation: true
       base: {kv: [2.0e4, 2.0e4, 2.0e3], force: [2.0e3, 2.0e3, 500]}   # x, y [N s/m, N], yaw [N m s/rad, N m]
-      arm: {kv: 2000, force: [...], armature: 0.05}   # force per arm joint [N or N m] (default: the URDF's
-                                        # effort limits); armature: reflected rotor inertia [kg or kg m^2]
+      arm: {kv: 50, force: [...], armature: 0.05}   # kv: one gain or one per arm joint; force per arm joint
+                                        # [N or N m] (default: the URDF's effort limits); armature: reflected
+                                        # rotor inertia [kg or kg m^2]
 """
 
 from __future__ import annotations
@@ -179,6 +180,14 @@ def _physics(node: Node, n_arm: int) -> PhysicsSpec:
         if np.any(vec <= 0):
             raise sec.error(key, f"expected 3 positive numbers, got {vec.tolist()}")
         vectors[key] = tuple(float(v) for v in vec)
+    arm_kv: float | tuple[float, ...] = d.arm_kv
+    if isinstance(arm.raw("kv", None), list):
+        kv = arm.vector("kv", n_arm)
+        if np.any(kv <= 0):
+            raise arm.error("kv", f"expected {n_arm} positive gains (one per arm joint), got {kv.tolist()}")
+        arm_kv = tuple(float(v) for v in kv)
+    elif "kv" in arm:
+        arm_kv = arm.number("kv", min=0.0, strict_min=True)
     arm_force = None
     if "force" in arm:
         vec = arm.vector("force", n_arm)
@@ -186,7 +195,7 @@ def _physics(node: Node, n_arm: int) -> PhysicsSpec:
             raise arm.error("force", f"expected {n_arm} positive numbers (one per arm joint), got {vec.tolist()}")
         arm_force = tuple(float(v) for v in vec)
     return PhysicsSpec(base_kv=vectors["kv"], base_force=vectors["force"],
-                       arm_kv=arm.number("kv", d.arm_kv, min=0.0, strict_min=True), arm_force=arm_force,
+                       arm_kv=arm_kv, arm_force=arm_force,
                        arm_armature=arm.number("armature", d.arm_armature, min=0.0),
                        timestep=mj.number("timestep", d.timestep, min=0.0, strict_min=True),
                        gravity_compensation=mj.boolean("gravity_compensation", d.gravity_compensation))

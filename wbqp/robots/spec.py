@@ -54,8 +54,8 @@ class PhysicsSpec:
     """Velocity actuators of the MuJoCo backend (``wbqp.sim.physics``), from the robot YAML's ``mujoco:`` section.
 
     Each joint's actuator applies f = kv (v_cmd - v), clipped to +-force. ``base_kv`` / ``base_force``: the planar
-    base's x, y [N s/m, N] and yaw [N m s/rad, N m] actuators; ``arm_kv`` [N s/m or N m s/rad] every arm joint's
-    gain, ``arm_force`` [N or N m] per arm joint (None: the URDF's effort limits), ``arm_armature`` [kg or kg m^2]
+    base's x, y [N s/m, N] and yaw [N m s/rad, N m] actuators; ``arm_kv`` [N s/m or N m s/rad] the arm joints'
+    gain (one for all, or one per joint: a lift carrying the whole arm needs more than a wrist), ``arm_force`` [N or N m] per arm joint (None: the URDF's effort limits), ``arm_armature`` [kg or kg m^2]
     the reflected rotor inertia added to every arm joint (a geared motor's; without it the light links' inertia
     makes the velocity servo stiff beyond what the engine step resolves). ``timestep`` [s]: the engine's
     step (a control tick is split into ``dt / timestep`` engine steps). ``gravity_compensation``: the joint
@@ -64,7 +64,7 @@ class PhysicsSpec:
 
     base_kv: tuple[float, float, float] = (2.0e4, 2.0e4, 2.0e3)
     base_force: tuple[float, float, float] = (2.0e3, 2.0e3, 5.0e2)
-    arm_kv: float = 50.0
+    arm_kv: float | tuple[float, ...] = 50.0
     arm_force: tuple[float, ...] | None = None
     arm_armature: float = 0.05
     timestep: float = 0.002

@@ -156,7 +156,8 @@ def build_spec(robot: Any, scene: Scene | None) -> Any:
         joint = spec.joint(URDF_PREFIX + name)
         joint.armature = phys.arm_armature
         joint.actfrclimited = mj.mjtLimited.mjLIMITED_FALSE  # the actuator's force range below is the limit
-    gains = [*phys.base_kv, *([phys.arm_kv] * robot.n_arm)]
+    arm_kv = phys.arm_kv if isinstance(phys.arm_kv, tuple) else (phys.arm_kv,) * robot.n_arm
+    gains = [*phys.base_kv, *arm_kv]
     forces = [*phys.base_force, *arm_force]
     for name, kv, force in zip([*BASE_JOINTS, *(URDF_PREFIX + n for n in robot.arm_joints)], gains, forces):
         act = spec.add_actuator(name=f"v/{name}", target=name, trntype=mj.mjtTrn.mjTRN_JOINT)

@@ -22,3 +22,8 @@ configurations:
   home: [0.0, 0.0, -1.57, -1.57, 0.0]      # the HSR "go" pose: arm folded down, hand forward
   neutral: [0.0, 0.0, 0.0, 0.0, 0.0]        # arm straight up
   reach: [0.2, -1.5707963267948966, 0.0, 0.0, 0.0]
+mujoco:                   # MuJoCo backend (docs/sim.md; wbqp's choice, no source gives the servo gains)
+  arm:
+    # the lift carries the whole arm (3.8 kg with the armature): 2000 N s/m gives the 2 ms time constant that
+    # 50 N m s/rad gives the revolute joints (0.05-0.2 kg m^2)
+    kv: [2000.0, 50.0, 50.0, 50.0, 50.0]
