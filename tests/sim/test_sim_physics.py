@@ -245,6 +245,10 @@ def test_bad_backend_and_robot_mujoco_section_name_the_key(tmp_path, capsys):
     bad.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match=r"mujoco.arm.force"):
         load_robot(bad)
+    data["mujoco"] = {"arm": {"kv": [1.0, 2.0, 3.0]}}
+    bad.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"mujoco.arm.kv"):
+        load_robot(bad)
     data["mujoco"] = {"base": {"kv": [1.0, -1.0, 1.0]}}
     bad.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match=r"mujoco.base.kv"):
