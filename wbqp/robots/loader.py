@@ -22,8 +22,8 @@ Format (paths relative to the YAML file)::
     mujoco:                             # optional: velocity actuators of the MuJoCo backend (PhysicsSpec)
       timestep: 0.002                   # engine step [s]
       gravity_compensation: true
-      base: {kv: [2.0e4, 2.0e4, 2.0e3], force: [2.0e3, 2.0e3, 500]}   # x, y [N s/m, N], yaw [N m s/rad, N m]
-      arm: {kv: 50, force: [...], armature: 0.05}   # kv: one gain or one per arm joint; force per arm joint
+      base: {kv: [5000, 5000, 150], force: [2000, 2000, 500]}   # x, y [N s/m, N], yaw [N m s/rad, N m]
+      arm: {kv: 20, force: [...], armature: 0.05}   # kv: one gain or one per arm joint; force per arm joint
                                         # [N or N m] (default: the URDF's effort limits); armature: reflected
                                         # rotor inertia [kg or kg m^2]
 """

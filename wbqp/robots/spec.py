@@ -58,13 +58,15 @@ class PhysicsSpec:
     gain (one for all, or one per joint: a lift carrying the whole arm needs more than a wrist), ``arm_force`` [N or N m] per arm joint (None: the URDF's effort limits), ``arm_armature`` [kg or kg m^2]
     the reflected rotor inertia added to every arm joint (a geared motor's; without it the light links' inertia
     makes the velocity servo stiff beyond what the engine step resolves). ``timestep`` [s]: the engine's
-    step (a control tick is split into ``dt / timestep`` engine steps). ``gravity_compensation``: the joint
+    step (a control tick is split into ``dt / timestep`` engine steps). A gain above M / timestep (M the joint's
+    inertia) makes a servo at its force limit overshoot within one engine step and chatter between the limits
+    (MuJoCo integrates a clamped force explicitly): the defaults stay below it for the youBot and the HSR. ``gravity_compensation``: the joint
     drivers cancel gravity on the robot's links (MuJoCo body ``gravcomp`` 1), as real arm controllers do.
     """
 
-    base_kv: tuple[float, float, float] = (2.0e4, 2.0e4, 2.0e3)
+    base_kv: tuple[float, float, float] = (5.0e3, 5.0e3, 150.0)
     base_force: tuple[float, float, float] = (2.0e3, 2.0e3, 5.0e2)
-    arm_kv: float | tuple[float, ...] = 50.0
+    arm_kv: float | tuple[float, ...] = 20.0
     arm_force: tuple[float, ...] | None = None
     arm_armature: float = 0.05
     timestep: float = 0.002

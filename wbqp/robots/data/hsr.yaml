@@ -24,6 +24,6 @@ configurations:
   reach: [0.2, -1.5707963267948966, 0.0, 0.0, 0.0]
 mujoco:                   # MuJoCo backend (docs/sim.md; wbqp's choice, no source gives the servo gains)
   arm:
-    # the lift carries the whole arm (3.8 kg with the armature): 2000 N s/m gives the 2 ms time constant that
-    # 50 N m s/rad gives the revolute joints (0.05-0.2 kg m^2)
-    kv: [2000.0, 50.0, 50.0, 50.0, 50.0]
+    # gains for a ~3 ms time constant on each joint's inertia at home incl. the armature (lift 3.8 kg, flex
+    # 0.21 kg m^2, the others 0.05), each below M / timestep (no chatter at the force limit)
+    kv: [1000.0, 80.0, 20.0, 20.0, 20.0]

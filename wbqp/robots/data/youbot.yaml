@@ -23,3 +23,8 @@ configurations:
   home: [2.949606435870417, 1.1344640137963142, -2.548180707911721, 1.7889624832941877, 2.923426497090502]  # = candle
   candle: [2.949606435870417, 1.1344640137963142, -2.548180707911721, 1.7889624832941877, 2.923426497090502]  # arm straight up
   folded: [0.0, 0.0, 0.0, 0.0, 0.0]                          # URDF zero, at the mechanical stops
+mujoco:                   # MuJoCo backend (docs/sim.md; wbqp's choice, no source gives the servo gains)
+  arm:
+    # gains for a ~3 ms time constant on each joint's inertia at home incl. the armature (0.05-0.15 kg m^2),
+    # each below M / timestep (no chatter at the force limit; the URDF's effort limits are 1-9.5 N m)
+    kv: [20.0, 60.0, 30.0, 20.0, 20.0]
