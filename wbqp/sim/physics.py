@@ -243,8 +243,8 @@ class PhysicsSimulator(Simulator):
 
     def _hard_stops(self, q: np.ndarray) -> bool:
         """Mechanical stops: an arm joint past a position limit is put back on it, its velocity into the limit
-        zeroed (MuJoCo's joint limits are soft: the servo overshoots them by up to ~1e-4 rad, which the
-        controllers' limit rows would then see as infeasible). Returns whether any joint was stopped."""
+        zeroed (MuJoCo's joint limits are soft: the servo overshot them by up to 2e-4 rad, a limit violation
+        for the metrics and a start outside the controllers' limit rows). Returns whether any joint was stopped."""
         arm, qd = self._arm_q, self._arm_qd
         np.greater(arm, self._arm_hi, out=self._above)
         np.less(arm, self._arm_lo, out=self._below)
