@@ -20,6 +20,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--goal", type=int, default=1, help="goal number of the primitive, from 1 (default 1)")
     p.add_argument("--primitive", default="1", help="primitive name or number, from 1 (default 1, the first)")
     p.add_argument("--seed", type=int, default=0, help="seed of the slip and scanner noise (default 0)")
+    p.add_argument("--sim", choices=("kinematic", "mujoco"), default=None,
+                   help="simulator backend (default: the YAML's simulation.backend, else kinematic; mujoco needs "
+                        "wbqp[mujoco])")
     add_json_flag(p)
     p.set_defaults(func=_run)
 
@@ -38,7 +41,8 @@ def _run(args: argparse.Namespace) -> int:
     exp = load_experiment(args.experiment)
     primitive = exp.select_primitive(args.primitive)
     goal = exp.select_goal(primitive, args.goal)
-    result, arrays, meta = run_experiment(exp, args.controller, goal=goal, seed=args.seed, primitive=primitive)
+    result, arrays, meta = run_experiment(exp, args.controller, goal=goal, seed=args.seed, primitive=primitive,
+                                          backend=args.sim)
     save_run(args.output, arrays, meta)
     ee_true, ee_bel = arrays["ee_true"][:, :3], arrays["ee_believed"][:, :3]
     pe = path_errors(ee_true, arrays["path_planned"])

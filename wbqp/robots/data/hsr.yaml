@@ -22,3 +22,8 @@ configurations:
   home: [0.0, 0.0, -1.57, -1.57, 0.0]      # the HSR "go" pose: arm folded down, hand forward
   neutral: [0.0, 0.0, 0.0, 0.0, 0.0]        # arm straight up
   reach: [0.2, -1.5707963267948966, 0.0, 0.0, 0.0]
+mujoco:                   # MuJoCo backend (docs/sim.md; wbqp's choice, no source gives the servo gains)
+  arm:
+    # gains for a ~3 ms time constant on each joint's inertia at home incl. the armature (lift 3.8 kg, flex
+    # 0.21 kg m^2, the others 0.05), each below M / timestep (no chatter at the force limit)
+    kv: [1000.0, 80.0, 20.0, 20.0, 20.0]
