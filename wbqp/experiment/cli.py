@@ -17,7 +17,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("experiment", help="experiment YAML (see experiments/)")
     p.add_argument("--out", required=True, help="output folder (re-running resumes: finished runs are kept)")
     p.add_argument("--trials", type=int, default=None, help="trials per goal (default: the YAML's compare.trials)")
-    p.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="parallel worker processes (default 1; --engine ray: the local instance's CPUs, default all)")
     p.add_argument("--seed", type=int, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
     p.add_argument("--controllers", default=None,
                    help="comma-separated controller names or YAML paths (default: the YAML's controllers)")
@@ -27,8 +28,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--html", action="store_true", help="also write one meshcat HTML per primitive and goal")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_engine_flags(p)
     add_json_flag(p)
     p.set_defaults(func=_compare)
+
+
+def add_engine_flags(p: argparse.ArgumentParser) -> None:
+    """``--engine local|ray`` and ``--address`` (compare and sweep)."""
+    p.add_argument("--engine", choices=("local", "ray"), default="local",
+                   help="local: a process pool (default); ray: Ray tasks (pip install 'wbqp[ray]')")
+    p.add_argument("--address", default=None,
+                   help="with --engine ray: join this cluster ('auto' or HOST:PORT of `ray start --head`); "
+                        "default: start a local Ray instance")
+
+
+def workers_of(args: argparse.Namespace) -> int:
+    """--workers, defaulting to 1 process locally and to every CPU of a local Ray instance."""
+    import os
+
+    if args.workers is not None:
+        return args.workers
+    return 1 if args.engine == "local" else os.cpu_count() or 1
 
 
 def _csv(text: str | None) -> tuple[str, ...] | None:
@@ -56,9 +76,9 @@ def _compare(args: argparse.Namespace) -> int:
     from wbqp.experiment.report import text_table
 
     opts = CompareOptions(trials=args.trials, seed=args.seed, controllers=_csv(args.controllers),
-                          primitives=_csv(args.primitives), goals=_goals(args.goals), workers=args.workers,
+                          primitives=_csv(args.primitives), goals=_goals(args.goals), workers=workers_of(args),
                           no_slip=args.no_slip, html=args.html, figures=not args.no_figures,
-                          progress=not args.quiet)
+                          progress=not args.quiet, engine=args.engine, address=args.address)
     result = compare(args.experiment, args.out, opts)
     s = result.stats
     text = "\n".join([

@@ -26,6 +26,7 @@ import numpy as np
 
 from wbqp.errors import InputError
 from wbqp.experiment.runner import Job, SweepStats, failure_path, plan_jobs, read_failure, run_path, run_sweep
+from wbqp.experiment.sources import Sources
 from wbqp.experiment.summary import (
     RUN_COLUMNS,
     SUMMARY_COLUMNS,
@@ -42,6 +43,8 @@ from wbqp.io import write_json_atomic, write_text_atomic
 FIGURE_KEYS = ("t", "ee_true", "planned_path", "path_planned", "path_demo", "s_min_arm", "clearance_base",
                "clearance_arm")
 FIGURE_DECIMATION = 5
+#: where the runs execute: a local process pool, or Ray tasks (wbqp.experiment.ray_engine)
+ENGINES = ("local", "ray")
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,10 @@ class CompareOptions:
     html: bool = False
     figures: bool = True
     progress: bool = True
+    #: ``local`` (a process pool of ``workers``) or ``ray`` (wbqp.experiment.ray_engine)
+    engine: str = "local"
+    #: Ray cluster to join (``auto``, ``HOST:PORT``); None starts a local instance of ``workers`` CPUs
+    address: str | None = None
 
 
 @dataclass
@@ -98,7 +105,8 @@ def config_token(experiment_path: Path, no_slip: bool, controller_files: Sequenc
 class SweepExperiment:
     """What a worker process holds: the loaded experiment; :meth:`run_job` runs one job and writes its run file."""
 
-    def __init__(self, path: str, no_slip: bool, token: str, controller_files: dict[str, str]):
+    def __init__(self, path: str, no_slip: bool, token: str, controller_files: dict[str, str],
+                 origin: dict[str, str] | None = None):
         from wbqp.config import Node
         from wbqp.control.experiment import load_experiment
 
@@ -109,6 +117,8 @@ class SweepExperiment:
             self.exp.sim_node = Node(sim, self.exp.sim_node.file, self.exp.sim_node.path)
         self.token = token
         self.controller_files = controller_files
+        #: this process's copies of the files -> the driver's paths (a Ray worker's materialized Sources)
+        self.origin = origin or {}
 
     def run_job(self, job: Job, path: Path) -> None:
         from wbqp.control.experiment import run_experiment
@@ -118,6 +128,9 @@ class SweepExperiment:
                                          seed=job.seed, primitive=job.primitive_index)
         arrays["s_min_arm"] = arm_s_min(self.exp.robot, arrays["q_true"])
         meta.update(controller=job.controller, trial=job.trial, job=job.name, token=self.token, seed=job.seed)
+        for key in ("experiment_file", "controller_file", "scene"):  # the driver's files, for `wbqp play`
+            if isinstance(meta.get(key), str):
+                meta[key] = self.origin.get(meta[key], meta[key])
         save_run(path, arrays, meta)
 
 
@@ -129,6 +142,16 @@ def arm_s_min(robot: Any, q: np.ndarray) -> np.ndarray:
 
 def _build(path: str, no_slip: bool, token: str, controller_files: dict[str, str]) -> SweepExperiment:
     return SweepExperiment(path, no_slip, token, controller_files)
+
+
+def _build_shipped(folder: Path, sources: Sources, no_slip: bool, token: str) -> SweepExperiment:
+    """A Ray worker's experiment: the shipped files written into ``folder`` (wbqp.experiment.sources)."""
+    m = sources.materialize(folder)
+    origin = {str(m.experiment): sources.experiment_file,
+              **{str(m.controllers[c]): sources.controller_files[c] for c in m.controllers}}
+    if sources.scene_file is not None:
+        origin[str(m.experiment.parent / "scene" / Path(sources.scene_file).name)] = sources.scene_file
+    return SweepExperiment(str(m.experiment), no_slip, token, {c: str(p) for c, p in m.controllers.items()}, origin)
 
 
 def resolve_controller(name: str, robot_name: str, folder: Path) -> Path:
@@ -219,6 +242,14 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         raise InputError(f"--trials must be >= 1, got {trials}")
     if opt.workers < 1:
         raise InputError(f"--workers must be >= 1, got {opt.workers}")
+    if opt.engine not in ENGINES:
+        raise InputError(f"--engine: expected one of {list(ENGINES)}, got {opt.engine!r}")
+    if opt.address is not None and opt.engine != "ray":
+        raise InputError("--address joins a Ray cluster: it needs --engine ray")
+    if opt.engine == "ray":
+        from wbqp.experiment.ray_engine import require_ray
+
+        require_ray()
     names = list(opt.controllers) if opt.controllers else list(exp.controllers)
     if len(set(names)) != len(names):
         raise InputError(f"controllers listed twice: {names}")
@@ -244,8 +275,10 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
                          Path(scene_file) if scene_file is not None else None)
     out_dir = Path(out)
     runs_dir = out_dir / "runs"
-    stats = run_sweep(jobs, runs_dir, _build, (str(path), opt.no_slip, token, files), workers=opt.workers,
-                      validate=_valid_run(token), token=token, progress=opt.progress)
+    build, args = ((_build_shipped, (Sources.read(path, files), opt.no_slip, token)) if opt.engine == "ray"
+                   else (_build, (str(path), opt.no_slip, token, files)))
+    stats = run_sweep(jobs, runs_dir, build, args, workers=opt.workers, validate=_valid_run(token), token=token,
+                      progress=opt.progress, engine=opt.engine, address=opt.address)
     tol, d_safe = exp.run["goal_tolerance"], exp.run["safety_distance"]
     records, slim = collect(jobs, runs_dir, exp.name, exp.robot.name, token, tol, d_safe)
     summary = summarize(records, order=labels)
@@ -270,7 +303,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         "experiment": str(path), "trials": trials, "seed": seed, "controllers": labels, "token": token,
         "planned": stats.planned, "skipped": stats.skipped, "ran": stats.ran, "failed_now": stats.failed,
         "seconds": round(stats.seconds, 3), "runs_per_second": _finite_or_none(stats.runs_per_second),
-        "workers": opt.workers, "no_slip": opt.no_slip})
+        "workers": opt.workers, "no_slip": opt.no_slip, "engine": opt.engine})
     tmap = {(t["experiment"], t["robot"], t["controller"], t["primitive"], t["goal"]): t for t in timing}
     return CompareResult(out_dir, summary, timing, records, stats, written, TABLE_HEADER,
                          table_rows(summary, tmap))

@@ -10,6 +10,8 @@
   sweep; a run with non-finite states is kept as a run file and counted as a failed trial by the metrics.
 - **Parallelism**: ``multiprocessing`` with the ``fork`` start method where it exists (the workers inherit the
   loaded modules), else ``spawn``; each worker builds the experiment once (initializer) and then runs jobs.
+- **Engines**: ``local`` (the pool above) or ``ray`` (Ray tasks, :mod:`wbqp.experiment.ray_engine`): the same jobs,
+  the same files.
 - **Progress**: a bar on stderr (``[#####.....] 37/120 runs  3.2 runs/s  eta 26 s``).
 """
 
@@ -182,17 +184,32 @@ class SweepStats:
 
 def run_sweep(jobs: Sequence[Job], runs_dir: Path, build: Callable[..., Any], build_args: tuple,
               workers: int = 1, validate: Callable[[Path], bool] | None = None, token: str = "",
-              progress: bool = True, stream: TextIO | None = None) -> SweepStats:
+              progress: bool = True, stream: TextIO | None = None, engine: str = "local",
+              address: str | None = None) -> SweepStats:
     """Run every unfinished job; ``build(*build_args)`` makes the experiment object in each process (it must be
     importable at module level for spawn); ``validate(path)`` says whether a run file is complete and belongs to
-    this configuration; ``token`` identifies the configuration in failure records."""
+    this configuration; ``token`` identifies the configuration in failure records.
+
+    ``engine="ray"`` runs the jobs as Ray tasks instead (:mod:`wbqp.experiment.ray_engine`: ``build(folder,
+    *build_args)`` in each Ray worker, ``address`` the cluster or None for a local instance of ``workers`` CPUs).
+    """
     runs_dir.mkdir(parents=True, exist_ok=True)
     check = validate if validate is not None else (lambda p: p.is_file())
     todo = [j for j in jobs if not is_finished(runs_dir, j, check, token)]
     bar = Progress(len(todo), stream) if progress and todo else None
     t0 = time.perf_counter()
     failed = 0
-    if workers <= 1 or len(todo) <= 1:
+    if engine == "ray" and todo:
+        from wbqp.experiment.ray_engine import run_jobs
+
+        def done(out: JobOutcome) -> None:
+            nonlocal failed
+            failed += not out.ok
+            if bar:
+                bar.update(out.ok)
+
+        run_jobs(todo, runs_dir, build, build_args, token, address, workers, done)
+    elif workers <= 1 or len(todo) <= 1:
         exp = build(*build_args) if todo else None
         for job in todo:
             out = execute_job(exp, job, runs_dir, token)

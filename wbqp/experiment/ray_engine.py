@@ -1,0 +1,127 @@
+"""The Ray engine of the sweep (``wbqp compare --engine ray``, ``wbqp sweep --engine ray``): the same jobs as the
+local pool's, as Ray tasks; needs the extra ``wbqp[ray]``.
+
+- **Cluster**: ``address=None`` starts a local Ray instance (``ray.init(num_cpus=workers)``) for the sweep and
+  stops it afterwards; ``address="auto"`` or ``"HOST:PORT"`` joins a running cluster (``ray start --head`` on one
+  machine, ``ray start --address HOST:PORT`` on the others). An already connected driver (a test's shared
+  instance, the sweep's one instance for all its grid points) is reused and left running.
+- **What a worker gets**: ``build(folder, *build_args)`` with picklable arguments; the comparison passes its
+  :class:`~wbqp.experiment.sources.Sources` (experiment, scene, robot, controller YAMLs as data), put into Ray's
+  object store once. Each worker process materializes it into a temporary folder of its own and builds the
+  experiment once per configuration token (a small per-process cache), as the pool's initializer does. Workers
+  need wbqp installed (the same version), nothing of the driver's working directory or file system.
+- **Results stream back**: a task returns its run file (or failure record) as bytes; the driver writes it into
+  ``runs/`` atomically as each task finishes, so progress, resume and the output files are those of the local
+  engine. Workers write nothing the driver reads.
+- **Worker death**: a task whose worker process dies is retried by Ray (``max_retries``); since only the driver
+  writes, a retried task leaves neither a lost nor a duplicated run. An exception inside a run is data (a failure
+  record), as in the local engine; Ray does not retry it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+import tempfile
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from wbqp.errors import InputError, WbqpError
+from wbqp.experiment.runner import Job, JobOutcome, execute_job, failure_path, run_path
+from wbqp.io import atomic_path, write_json_atomic
+
+#: retries of a task whose worker process died (Ray's default for tasks is 3)
+MAX_RETRIES = 3
+#: configurations a worker process keeps built at once (a sweep moves from one grid point to the next)
+CACHE_SIZE = 2
+#: results collected per wait (ray.wait over the pending list is linear in its length)
+WAIT_BATCH = 64
+
+# Worker-process state: token -> (built experiment, its folder), oldest first.
+_CACHE: dict[str, tuple[Any, Path]] = {}
+
+
+def require_ray() -> Any:
+    """Import ray, or raise a one-line error saying how to install it."""
+    try:
+        import ray
+    except ImportError:
+        raise InputError("--engine ray needs Ray: pip install 'wbqp[ray]'") from None
+    return ray
+
+
+@contextlib.contextmanager
+def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iterator[Any]:
+    """A connected Ray driver for the block: reuse a connection, else start a local instance (``address`` None)
+    or join ``address``; what this call started is shut down at the end."""
+    ray = require_ray()
+    if ray.is_initialized():
+        yield ray
+        return
+    try:
+        if address is None:
+            ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    except (ConnectionError, ValueError, RuntimeError) as exc:
+        where = f"the Ray cluster at {address!r}" if address else "a local Ray instance"
+        raise InputError(f"--engine ray: cannot connect to {where} ({exc})") from None
+    try:
+        yield ray
+    finally:
+        ray.shutdown()
+
+
+def run_remote(shipped: tuple[Callable[..., Any], tuple], token: str, job: Job) -> tuple[JobOutcome, str, bytes]:
+    """Body of one Ray task: build (or reuse) the experiment ``build(folder, *build_args)`` of ``shipped`` in this
+    worker process, run ``job`` into the worker's folder and return (outcome, file name, file bytes) of its run
+    file or failure record."""
+    if token not in _CACHE:
+        build, build_args = shipped
+        while len(_CACHE) >= CACHE_SIZE:
+            _, old = _CACHE.pop(next(iter(_CACHE)))
+            shutil.rmtree(old, ignore_errors=True)
+        folder = Path(tempfile.mkdtemp(prefix="wbqp-ray-"))
+        _CACHE[token] = (build(folder, *build_args), folder)
+    exp, folder = _CACHE[token]
+    runs = folder / "runs"
+    runs.mkdir(exist_ok=True)
+    out = execute_job(exp, job, runs, token)
+    origin: dict[str, str] = getattr(exp, "origin", {})
+    if not out.ok and origin:  # name the driver's files, not this worker's copies
+        for local, original in origin.items():
+            out.reason = out.reason.replace(local, original)
+        write_json_atomic(failure_path(runs, job),
+                          {"job": job.name, "reason": out.reason, "seed": job.seed, "token": token})
+    produced = run_path(runs, job) if out.ok else failure_path(runs, job)
+    data = produced.read_bytes()
+    produced.unlink()
+    return out, produced.name, data
+
+
+def run_jobs(todo: Sequence[Job], runs_dir: Path, build: Callable[..., Any], build_args: tuple, token: str,
+             address: str | None, workers: int | None, on_done: Callable[[JobOutcome], None]) -> None:
+    """Run ``todo`` as Ray tasks (module doc) and write each result into ``runs_dir`` as it arrives;
+    ``on_done(outcome)`` after each."""
+    with ray_session(address, workers) as ray:
+        task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)(run_remote)
+        shipped = ray.put((build, build_args))
+        pending = {task.remote(shipped, token, job): job for job in todo}
+        try:
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=min(WAIT_BATCH, len(pending)), timeout=1.0)
+                for ref in done:
+                    job = pending.pop(ref)
+                    try:
+                        out, name, data = ray.get(ref)
+                    except ray.exceptions.RayError as exc:
+                        raise WbqpError(f"--engine ray: job {job.name} could not run on the cluster "
+                                        f"({type(exc).__name__}: {str(exc).splitlines()[0]})") from None
+                    with atomic_path(runs_dir / name) as tmp:
+                        tmp.write_bytes(data)
+                    on_done(out)
+        finally:  # an error or Ctrl-C: leave no task of this sweep running on a shared cluster
+            for ref in pending:
+                ray.cancel(ref, force=True)
+
