@@ -18,7 +18,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, help="output folder (re-running resumes: finished runs are kept)")
     p.add_argument("--trials", type=int, default=None, help="trials per goal (default: the YAML's compare.trials)")
     p.add_argument("--workers", type=int, default=None,
-                   help="parallel worker processes (default 1; --engine ray: the local instance's CPUs, default all)")
+                   help="parallel worker processes (default 1; --engine ray: CPUs of the local instance, default "
+                        "all)")
     p.add_argument("--seed", type=int, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
     p.add_argument("--controllers", default=None,
                    help="comma-separated controller names or YAML paths (default: the YAML's controllers)")
@@ -31,6 +32,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_engine_flags(p)
     add_json_flag(p)
     p.set_defaults(func=_compare)
+
+    s = subparsers.add_parser(
+        "sweep", help="a grid over YAML values of an experiment or its controllers, a comparison at each point",
+        description="Run a full comparison at every point of the grid given by --set (repeatable), write "
+                    "DIR/sweep.csv (one row per grid point and controller), sweep_<key>.png (each metric against "
+                    "each swept value), sweep.md and each point's comparison in DIR/points/<id>/ (docs/experiment.md).")
+    s.add_argument("experiment", help="experiment YAML (see experiments/)")
+    s.add_argument("--set", dest="sets", action="append", required=True, metavar="KEY=V1,V2,...",
+                   help="a swept key and its values, e.g. controllers.qp.tasks[frame].weight=0.5,1,2 or "
+                        "simulation.slip.multiplicative=0,0.05 (values are YAML; commas inside [] belong to a value)")
+    s.add_argument("--out", required=True, help="output folder (re-running resumes every point)")
+    s.add_argument("--trials", type=int, default=None, help="trials per goal (default: the YAML's compare.trials)")
+    s.add_argument("--workers", type=int, default=None,
+                   help="parallel worker processes (default 1; --engine ray: CPUs of the local instance, default "
+                        "all)")
+    s.add_argument("--seed", type=int, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
+    s.add_argument("--controllers", default=None,
+                   help="comma-separated controller names or YAML paths (default: the YAML's controllers)")
+    s.add_argument("--primitives", default=None, help="comma-separated primitive names (default: all)")
+    s.add_argument("--goals", default=None, help="comma-separated goal numbers, from 1 (default: all)")
+    s.add_argument("--no-slip", action="store_true", help="switch the base slip off")
+    s.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_engine_flags(s)
+    add_json_flag(s)
+    s.set_defaults(func=_sweep)
 
 
 def add_engine_flags(p: argparse.ArgumentParser) -> None:
@@ -87,4 +114,26 @@ def _compare(args: argparse.Namespace) -> int:
         f"{sum(r.failed for r in result.records)} failed with an error; outputs in {result.out}/ "
         f"(summary.csv, timing.csv, report.md, {len(result.files) - 4} figure/HTML files)")])
     emit(args, summary_json(result), text)
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from wbqp.cli import emit
+    from wbqp.experiment.compare import CompareOptions
+    from wbqp.experiment.report import text_table
+    from wbqp.experiment.sweep import parse_set, sweep, sweep_json
+
+    axes = [parse_set(text) for text in args.sets]
+    opts = CompareOptions(trials=args.trials, seed=args.seed, controllers=_csv(args.controllers),
+                          primitives=_csv(args.primitives), goals=_goals(args.goals), workers=workers_of(args),
+                          no_slip=args.no_slip, figures=not args.no_figures, progress=not args.quiet,
+                          engine=args.engine, address=args.address)
+    result = sweep(args.experiment, axes, args.out, opts)
+    rate = result.ran / result.seconds if result.seconds > 0 else float("nan")
+    text = "\n".join([
+        text_table(result.header, result.table), "",
+        (f"{len(result.rows)} rows ({len(result.rows) // max(1, len({r['controller'] for r in result.rows}))} grid "
+         f"points); {result.ran} runs in {result.seconds:.1f} s ({rate:.2f} runs/s), {result.skipped} reused; "
+         f"outputs in {result.out}/ ({', '.join(result.files)}; points/<id>/ per grid point)")])
+    emit(args, sweep_json(result), text)
     return 0

@@ -5,6 +5,7 @@
   demonstration in grey; trial 0 bold, the other trials thin.
 - ``errors.png``: path error E(executed, planned) per goal and trial, one panel per primitive, one marker per
   controller.
+- ``sweep_<key>.png`` (``wbqp sweep``): every metric against the values of one swept key.
 - ``timeseries_<primitive>.png``: s_min (of the arm's position Jacobian, ``s_min_arm``) and the true clearance
   (base and arm, the smaller) over time, trial 0 of every goal, one colour per goal, one line style per controller.
 """
@@ -142,3 +143,35 @@ def timeseries_figure(path: Path, primitive: str, controllers: Sequence[str],
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
+
+
+def sweep_figure(path: Path, key: str, values: Sequence[str], others: Sequence[str],
+                 rows: Sequence[Mapping[str, object]], metrics: Sequence[str]) -> None:
+    """``sweep_<key>.png``: one panel per metric (those finite somewhere), the metric against the swept ``key``'s
+    ``values`` (in sweep order, evenly spaced: values may be lists), one line per controller and combination of
+    the ``others`` keys' values; ``rows`` are sweep.csv's (cells of the swept keys as text)."""
+    plt = _plt()
+    shown = [m for m in metrics if any(np.isfinite(float(r[m])) for r in rows)]
+    lines: dict[tuple[str, ...], dict[str, Mapping[str, object]]] = {}
+    for r in rows:
+        lines.setdefault((str(r["controller"]), *(f"{k}={r[k]}" for k in others)), {})[str(r[key])] = r
+    ncols = min(4, max(len(shown), 1))
+    nrows = max(1, -(-len(shown) // ncols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.6 * ncols, 2.6 * nrows), squeeze=False)
+    x = np.arange(len(values))
+    cmap = plt.get_cmap("tab10")
+    for ax, metric in zip(axes.flat, shown, strict=False):
+        for i, (label, by_value) in enumerate(lines.items()):
+            y = [float(by_value[v][metric]) if v in by_value else np.nan for v in values]
+            ax.plot(x, y, marker=MARKERS[i % len(MARKERS)], color=cmap(i % 10), label=", ".join(label))
+        ax.set_title(metric, fontsize=9)
+        ax.set_xticks(x, values, fontsize=7)
+        ax.tick_params(axis="y", labelsize=7)
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[len(shown):]:
+        ax.set_visible(False)
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=min(len(labels), 4), fontsize=8, frameon=False)
+    fig.supxlabel(key, fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.5 / (2.6 * nrows)))
+    _save(fig, path)
