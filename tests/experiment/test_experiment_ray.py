@@ -152,7 +152,7 @@ def test_compare_joins_a_separate_head_node(local_reference: CompareResult, tmp_
                "--controllers", "baseline", "--primitives", "parabola", "--goals", "1", "--no-figures", "--quiet",
                "--engine", "ray", "--address", f"127.0.0.1:{port}"]
         for _ in range(60):  # the head needs a few seconds before it accepts drivers
-            proc = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=900)
+            proc = subprocess.run(cmd, check=False, capture_output=True, text=True, cwd=tmp_path, timeout=900)
             if proc.returncode == 0 or "cannot connect" not in proc.stderr or head.poll() is not None:
                 break
             time.sleep(2)
