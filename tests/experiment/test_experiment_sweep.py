@@ -109,3 +109,10 @@ def test_3x3_sweep_over_two_qp_weights_moves_the_base_share(tmp_path: Path) -> N
                                  progress=False, figures=False))
     assert (again.ran, again.skipped) == (0, 9)  # every point resumed
     assert (tmp_path / "sweep.csv").read_bytes() == first
+
+
+def test_address_without_the_ray_engine_is_an_error(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    for command in (["compare", str(WHOLE_BODY)], ["sweep", str(WHOLE_BODY), "--set", "run.goal_tolerance=0.01"]):
+        assert main([*command, "--out", str(tmp_path / "never"), "--address", "auto"]) == 2
+        assert "--address joins a Ray cluster: it needs --engine ray" in capsys.readouterr().err
+    assert not (tmp_path / "never").exists()

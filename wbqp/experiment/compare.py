@@ -242,14 +242,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         raise InputError(f"--trials must be >= 1, got {trials}")
     if opt.workers < 1:
         raise InputError(f"--workers must be >= 1, got {opt.workers}")
-    if opt.engine not in ENGINES:
-        raise InputError(f"--engine: expected one of {list(ENGINES)}, got {opt.engine!r}")
-    if opt.address is not None and opt.engine != "ray":
-        raise InputError("--address joins a Ray cluster: it needs --engine ray")
-    if opt.engine == "ray":
-        from wbqp.experiment.ray_engine import require_ray
-
-        require_ray()
+    check_engine(opt)
     names = list(opt.controllers) if opt.controllers else list(exp.controllers)
     if len(set(names)) != len(names):
         raise InputError(f"controllers listed twice: {names}")
@@ -307,6 +300,18 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     tmap = {(t["experiment"], t["robot"], t["controller"], t["primitive"], t["goal"]): t for t in timing}
     return CompareResult(out_dir, summary, timing, records, stats, written, TABLE_HEADER,
                          table_rows(summary, tmap))
+
+
+def check_engine(opt: CompareOptions) -> None:
+    """``--engine``/``--address``: a known engine, an address only for Ray, Ray installed when asked for."""
+    if opt.engine not in ENGINES:
+        raise InputError(f"--engine: expected one of {list(ENGINES)}, got {opt.engine!r}")
+    if opt.address is not None and opt.engine != "ray":
+        raise InputError("--address joins a Ray cluster: it needs --engine ray")
+    if opt.engine == "ray":
+        from wbqp.experiment.ray_engine import require_ray
+
+        require_ray()
 
 
 def _study(node: Any, out: Path) -> CompareResult:

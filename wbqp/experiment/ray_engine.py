@@ -20,6 +20,7 @@ local pool's, as Ray tasks; needs the extra ``wbqp[ray]``.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import shutil
 import tempfile
@@ -83,6 +84,7 @@ def run_remote(shipped: tuple[Callable[..., Any], tuple], token: str, job: Job) 
             _, old = _CACHE.pop(next(iter(_CACHE)))
             shutil.rmtree(old, ignore_errors=True)
         folder = Path(tempfile.mkdtemp(prefix="wbqp-ray-"))
+        atexit.register(shutil.rmtree, folder, True)
         _CACHE[token] = (build(folder, *build_args), folder)
     exp, folder = _CACHE[token]
     runs = folder / "runs"

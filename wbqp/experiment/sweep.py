@@ -37,7 +37,13 @@ from typing import Any
 import yaml
 
 from wbqp.errors import ConfigError, InputError
-from wbqp.experiment.compare import CompareOptions, compare, controller_label, resolve_controller
+from wbqp.experiment.compare import (
+    CompareOptions,
+    check_engine,
+    compare,
+    controller_label,
+    resolve_controller,
+)
 from wbqp.experiment.sources import Sources
 from wbqp.experiment.summary import MEAN_METRICS, RunRecord, csv_text, fmt, summarize
 from wbqp.io import write_text_atomic
@@ -223,6 +229,7 @@ def sweep(experiment_path: str | Path, axes: Sequence[Axis], out: str | Path,
     from wbqp.control.experiment import load_experiment
 
     opt = options if options is not None else CompareOptions()
+    check_engine(opt)
     if not axes:
         raise InputError("sweep: give at least one --set KEY=V1,V2,...")
     keys = [a.key for a in axes]
