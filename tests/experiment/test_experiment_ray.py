@@ -22,9 +22,12 @@ from pathlib import Path
 
 import pytest
 
+from wbqp.cli import main
 from wbqp.control.runfile import load_run
 from wbqp.experiment.compare import CompareOptions, CompareResult, compare
+from wbqp.experiment.ray_engine import ray_session
 
+os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # Ray on 127.0.0.1, not the machine's address
 try:
     import ray
 except ImportError:
@@ -53,10 +56,12 @@ def local_reference(tmp_path_factory: pytest.TempPathFactory) -> CompareResult:
 
 @pytest.fixture(scope="module")
 def ray_instance() -> Iterator[None]:
+    """wbqp's local Ray instance of 2 CPUs, shared by the module's in-process tests (compare reuses it)."""
     _require_ray()
-    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
-    yield
-    ray.shutdown()
+    with ray_session(None, 2):
+        assert {n["NodeManagerAddress"] for n in ray.nodes()} == {"127.0.0.1"}
+        yield
+    assert not ray.is_initialized()
 
 
 def _same_outputs(a: Path, b: Path) -> None:
@@ -142,18 +147,19 @@ def test_compare_joins_a_separate_head_node(local_reference: CompareResult, tmp_
     _require_ray()
     port = _free_port()
     temp = tempfile.mkdtemp(prefix="wbqp-ray-head-")  # short: Ray's socket paths live below it
+    env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}  # every Ray process on 127.0.0.1
     head = subprocess.Popen(
         [str(BIN / "ray"), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}", "--num-cpus=2",
          "--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp}", "--block"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True, env=env)
     try:
         out = tmp_path / "joined"
         cmd = [str(BIN / "wbqp"), "compare", str(WHOLE_BODY), "--out", str(out), "--trials", "2",
                "--controllers", "baseline", "--primitives", "parabola", "--goals", "1", "--no-figures", "--quiet",
                "--engine", "ray", "--address", f"127.0.0.1:{port}"]
         for _ in range(60):  # the head needs a few seconds before it accepts drivers
-            proc = subprocess.run(cmd, check=False, capture_output=True, text=True, cwd=tmp_path, timeout=900)
-            if proc.returncode == 0 or "cannot connect" not in proc.stderr or head.poll() is not None:
+            proc = subprocess.run(cmd, check=False, capture_output=True, text=True, cwd=tmp_path, timeout=900, env=env)
+            if proc.returncode == 0 or "no Ray cluster answers" not in proc.stderr or head.poll() is not None:
                 break
             time.sleep(2)
         assert proc.returncode == 0, proc.stderr
@@ -169,3 +175,15 @@ def test_compare_joins_a_separate_head_node(local_reference: CompareResult, tmp_
             os.killpg(head.pid, signal.SIGKILL)
             head.wait()
         shutil.rmtree(temp, ignore_errors=True)
+
+
+def test_an_address_where_no_cluster_answers_fails_before_anything_runs(tmp_path: Path,
+                                                                        capsys: pytest.CaptureFixture) -> None:
+    _require_ray()
+    port = _free_port()
+    out = tmp_path / "never"
+    assert main(["compare", str(WHOLE_BODY), "--out", str(out), "--engine", "ray", "--address",
+                 f"127.0.0.1:{port}"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--address 127.0.0.1:{port}: no Ray cluster answers there" in err
+    assert not out.exists()

@@ -303,7 +303,8 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
 
 
 def check_engine(opt: CompareOptions) -> None:
-    """``--engine``/``--address``: a known engine, an address only for Ray, Ray installed when asked for."""
+    """``--engine``/``--address``: a known engine, an address only for Ray, Ray installed and the address
+    answering when asked for."""
     if opt.engine not in ENGINES:
         raise InputError(f"--engine: expected one of {list(ENGINES)}, got {opt.engine!r}")
     if opt.address is not None and opt.engine != "ray":
@@ -311,7 +312,7 @@ def check_engine(opt: CompareOptions) -> None:
     if opt.engine == "ray":
         from wbqp.experiment.ray_engine import require_ray
 
-        require_ray()
+        require_ray(opt.address)
 
 
 def _study(node: Any, out: Path) -> CompareResult:

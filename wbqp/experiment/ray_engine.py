@@ -1,8 +1,8 @@
 """The Ray engine of the sweep (``wbqp compare --engine ray``, ``wbqp sweep --engine ray``): the same jobs as the
 local pool's, as Ray tasks; needs the extra ``wbqp[ray]``.
 
-- **Cluster**: ``address=None`` starts a local Ray instance (``ray.init(num_cpus=workers)``) for the sweep and
-  stops it afterwards; ``address="auto"`` or ``"HOST:PORT"`` joins a running cluster (``ray start --head`` on one
+- **Cluster**: ``address=None`` starts a local Ray instance (``ray.init(num_cpus=workers)``, on 127.0.0.1) for the
+  sweep and stops it afterwards; ``address="auto"`` or ``"HOST:PORT"`` joins a running cluster (``ray start --head`` on one
   machine, ``ray start --address HOST:PORT`` on the others). An already connected driver (a test's shared
   instance, the sweep's one instance for all its grid points) is reused and left running.
 - **What a worker gets**: ``build(folder, *build_args)`` with picklable arguments; the comparison passes its
@@ -20,9 +20,12 @@ local pool's, as Ray tasks; needs the extra ``wbqp[ray]``.
 
 from __future__ import annotations
 
-import atexit
 import contextlib
+import importlib.util
+import os
 import shutil
+import socket
+import sys
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -32,6 +35,10 @@ from wbqp.errors import InputError, WbqpError
 from wbqp.experiment.runner import Job, JobOutcome, execute_job, failure_path, run_path
 from wbqp.io import atomic_path, write_json_atomic
 
+#: Ray's switch between the machine's network address (unset, on Linux) and 127.0.0.1 ("0") for its processes
+LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+#: seconds to wait for a cluster's address to accept a connection
+PROBE_TIMEOUT = 10.0
 #: retries of a task whose worker process died (Ray's default for tasks is 3)
 MAX_RETRIES = 3
 #: configurations a worker process keeps built at once (a sweep moves from one grid point to the next)
@@ -43,20 +50,34 @@ WAIT_BATCH = 64
 _CACHE: dict[str, tuple[Any, Path]] = {}
 
 
-def require_ray() -> Any:
-    """Import ray, or raise a one-line error saying how to install it."""
+def require_ray(address: str | None = None) -> None:
+    """Fail with a one-line error, before anything runs, when Ray is not installed or ``address`` (HOST:PORT)
+    does not answer (ray.init would retry for minutes)."""
+    if importlib.util.find_spec("ray") is None:
+        raise InputError("--engine ray needs Ray: pip install 'wbqp[ray]'")
+    if address is None or address == "auto":
+        return
+    host, _, port = address.rpartition(":")
+    if not host or not port.isdigit():
+        raise InputError(f"--address: expected 'auto' or HOST:PORT, got {address!r}")
     try:
-        import ray
-    except ImportError:
-        raise InputError("--engine ray needs Ray: pip install 'wbqp[ray]'") from None
-    return ray
+        socket.create_connection((host, int(port)), timeout=PROBE_TIMEOUT).close()
+    except OSError as exc:
+        raise InputError(f"--address {address}: no Ray cluster answers there ({exc.strerror or exc})") from None
 
 
 @contextlib.contextmanager
 def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iterator[Any]:
     """A connected Ray driver for the block: reuse a connection, else start a local instance (``address`` None)
-    or join ``address``; what this call started is shut down at the end."""
-    ray = require_ray()
+    or join ``address``; what this call started is shut down at the end.
+
+    A local instance listens on 127.0.0.1 only: Ray's ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` (which makes Ray use
+    the loopback address instead of the machine's network address) is set when this process has not imported
+    Ray yet; it does not stop a driver from joining a cluster."""
+    if address is None and "ray" not in sys.modules:
+        os.environ.setdefault(LOOPBACK_ENV, "0")
+    import ray
+
     if ray.is_initialized():
         yield ray
         return
@@ -83,8 +104,8 @@ def run_remote(shipped: tuple[Callable[..., Any], tuple], token: str, job: Job) 
         while len(_CACHE) >= CACHE_SIZE:
             _, old = _CACHE.pop(next(iter(_CACHE)))
             shutil.rmtree(old, ignore_errors=True)
-        folder = Path(tempfile.mkdtemp(prefix="wbqp-ray-"))
-        atexit.register(shutil.rmtree, folder, True)
+        _remove_orphans()
+        folder = Path(tempfile.mkdtemp(prefix=f"wbqp-ray-{os.getpid()}-"))
         _CACHE[token] = (build(folder, *build_args), folder)
     exp, folder = _CACHE[token]
     runs = folder / "runs"
@@ -100,6 +121,21 @@ def run_remote(shipped: tuple[Callable[..., Any], tuple], token: str, job: Job) 
     data = produced.read_bytes()
     produced.unlink()
     return out, produced.name, data
+
+
+def _remove_orphans() -> None:
+    """Remove the folders of worker processes that are gone (Ray ends its workers without running their exit
+    handlers, so a worker cannot clean up after itself)."""
+    for folder in Path(tempfile.gettempdir()).glob("wbqp-ray-*-*"):
+        pid = folder.name.split("-")[2]
+        if not pid.isdigit():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(folder, ignore_errors=True)
+        except PermissionError:
+            continue
 
 
 def run_jobs(todo: Sequence[Job], runs_dir: Path, build: Callable[..., Any], build_args: tuple, token: str,

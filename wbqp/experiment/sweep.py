@@ -36,7 +36,7 @@ from typing import Any
 
 import yaml
 
-from wbqp.errors import ConfigError, InputError
+from wbqp.errors import ConfigError, InputError, WbqpError
 from wbqp.experiment.compare import (
     CompareOptions,
     check_engine,
@@ -216,7 +216,7 @@ def _check_point(sources: Sources, label: str) -> None:
             exp = load_experiment(m.experiment)
             for path in m.controllers.values():
                 load_controller(path, exp.robot)
-        except ConfigError as exc:
+        except WbqpError as exc:
             raise InputError(f"sweep point {label}: {exc}".replace(tmp, "<point>")) from None
 
 
@@ -235,6 +235,10 @@ def sweep(experiment_path: str | Path, axes: Sequence[Axis], out: str | Path,
     keys = [a.key for a in axes]
     if len(set(keys)) != len(keys):
         raise InputError(f"sweep: a key is set twice: {keys}")
+    for a in axes:
+        texts = [value_text(v) for v in a.values]
+        if len(set(texts)) != len(texts):
+            raise InputError(f"--set {a.key}: a value is listed twice: {', '.join(texts)}")
     path = Path(experiment_path).resolve()
     exp = load_experiment(path)
     names = list(opt.controllers) if opt.controllers else list(exp.controllers)
@@ -248,14 +252,13 @@ def sweep(experiment_path: str | Path, axes: Sequence[Axis], out: str | Path,
         label = _point_id(i, len(combos))
         setting = ", ".join(f"{a.key}={value_text(v)}" for a, v in zip(axes, values, strict=True))
         _check_point(src, f"{label} ({setting})")
-        points.append((label, values, src))
+        points.append((label, values, setting, src))
     out_dir = Path(out)
     t0 = time.perf_counter()
     results = []
     with _engine(opt):
-        for label, values, src in points:
+        for label, values, setting, src in points:
             if opt.progress:
-                setting = ", ".join(f"{a.key}={value_text(v)}" for a, v in zip(axes, values, strict=True))
                 print(f"sweep point {label} of {len(points)}: {setting}", file=sys.stderr, flush=True)
             results.append((label, values, _run_point(src, out_dir / "points" / label, opt)))
     rows = []
