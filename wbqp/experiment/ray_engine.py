@@ -39,6 +39,8 @@ from wbqp.io import atomic_path, write_json_atomic
 LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 #: seconds to wait for a cluster's address to accept a connection
 PROBE_TIMEOUT = 10.0
+#: tries to start a local instance (Ray gives its raylet 30 s to register, which a loaded machine can miss)
+START_ATTEMPTS = 2
 #: retries of a task whose worker process died (Ray's default for tasks is 3)
 MAX_RETRIES = 3
 #: configurations a worker process keeps built at once (a sweep moves from one grid point to the next)
@@ -81,14 +83,18 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
     if ray.is_initialized():
         yield ray
         return
-    try:
-        if address is None:
-            ray.init(address="local", num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
-        else:
-            ray.init(address=address, log_to_driver=False)
-    except (ConnectionError, ValueError, RuntimeError) as exc:
-        where = f"the Ray cluster at {address!r}" if address else "a local Ray instance"
-        raise InputError(f"--engine ray: cannot connect to {where} ({exc})") from None
+    for attempt in range(START_ATTEMPTS):
+        try:
+            if address is None:
+                ray.init(address="local", num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
+            else:
+                ray.init(address=address, log_to_driver=False)
+            break
+        except Exception as exc:  # noqa: BLE001 - ray.init raises bare Exception when its raylet starts late
+            ray.shutdown()
+            if attempt + 1 == START_ATTEMPTS or address is not None:
+                where = f"connect to the Ray cluster at {address!r}" if address else "start a local Ray instance"
+                raise WbqpError(f"--engine ray: cannot {where} ({str(exc).splitlines()[0]})") from None
     try:
         yield ray
     finally:
