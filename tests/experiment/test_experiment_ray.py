@@ -147,7 +147,9 @@ def test_compare_joins_a_separate_head_node(local_reference: CompareResult, tmp_
     _require_ray()
     port = _free_port()
     temp = tempfile.mkdtemp(prefix="wbqp-ray-head-")  # short: Ray's socket paths live below it
-    env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}  # every Ray process on 127.0.0.1
+    # every Ray process on 127.0.0.1; no token auth between these two processes: Ray keeps one token file per
+    # user, which the module's other instance (another xdist worker) may rewrite meanwhile
+    env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_AUTH_MODE": "disabled"}
     head = subprocess.Popen(
         [str(BIN / "ray"), "start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}", "--num-cpus=2",
          "--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp}", "--block"],
