@@ -5,8 +5,8 @@ run:
   * FK + Jacobian through RobotModel (``update`` + cached placement and Jacobian) vs raw pinocchio calls;
   * the vectorised scan (in place) vs the same ray casting written as a Python loop over beams (numpy per beam);
   * a simulator step (lag + pseudo velocity + slip on, and all off) vs a bare Euler update ``q += qd dt``;
-  * ground-truth distances against the same 20 obstacles (2D footprint clearance, 3D coal distances per group)
-    vs the FK + Jacobian of the same robot.
+  * ground-truth distances against the same 20 obstacles (2D footprint clearance, 3D coal distances: every pair,
+    and the per-group minima culled by bounding boxes) vs the FK + Jacobian of the same robot.
 
 Run: ``python benchmarks/bench_sim.py [--repeat N]``.
 """
@@ -141,7 +141,7 @@ def bench_step(repeat: int) -> None:
 def bench_distances(repeat: int) -> None:
     scene = bench_scene()
     print(f"Ground-truth distances, {len(scene.obstacles)} obstacles")
-    for name in ("youbot", "hsr"):
+    for name in ("youbot", "hsr", "tiago"):
         robot = load_robot(name)
         q = robot.neutral()
         peer = timed(lambda robot=robot, q=q: (robot.update(q), robot.frame_jacobian_cached(robot.tool_frame)),
@@ -151,8 +151,11 @@ def bench_distances(repeat: int) -> None:
         row(f"{name}: footprint clearance ({robot.footprint.kind})", timed(lambda c=clearance: c(0.1, 0.2, 0.3),
                                                                           repeat), peer)
         coal_d = CollisionDistances(robot, scene)
-        row(f"{name}: 3D distances, {len(coal_d.links)} shapes x {len(coal_d.obstacles)} obstacles (coal)",
-            timed(lambda d=coal_d, q=q: d(q), max(repeat // 4, 50)), peer)
+        pairs = f"{len(coal_d.links)} shapes x {len(coal_d.obstacles)} obstacles"
+        row(f"{name}: 3D distances, every pair by coal, {pairs}",
+            timed(lambda d=coal_d, q=q: d.pair_distances(q), max(repeat // 20, 20)), peer)
+        culled = timed(lambda d=coal_d, q=q: d.group_minima(q), max(repeat // 4, 50))
+        row(f"{name}: 3D minima per group, box-culled ({coal_d.queries} coal queries)", culled, peer)
 
 
 def main() -> None:

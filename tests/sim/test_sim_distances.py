@@ -15,6 +15,7 @@ from wbqp.sim.distances import (
     BASE_BAND,
     CollisionDistances,
     FootprintClearance,
+    ground_truth_clearance,
     point_rectangle_sdf,
     rectangle_rectangle_sdf,
 )
@@ -117,3 +118,44 @@ def test_collision_distances_hsr_arm_reaches_a_shelf():
     assert cd(q_reach)["arm"].distance < cd(q_far)["arm"].distance
     # round base: cylinder r 0.23 up to z 0.219; the shelf's nearest edge is at x 0.7, z 0.45
     assert cd(q_reach)["base"].distance == pytest.approx(math.hypot(0.7 - 0.23, 0.45 - 0.219), abs=1e-6)
+
+
+def test_ground_truth_counts_a_slab_through_the_hsr_body_at_any_height():
+    """Issue 19 item 4: a slab at 0.4 m, above the old [0, 0.25] m footprint band, through the HSR's torso column.
+    The old metric measured inf; the ground truth is coal's penetration of the base group."""
+    robot = load_robot("hsr")
+    scene = Scene.from_dict({"obstacles": [{"type": "box", "center": [0.0, 0.0, 0.4], "size": [0.4, 2.0, 0.05],
+                                            "name": "slab"}]})
+    q = robot.named_configuration("neutral")
+    assert FootprintClearance(robot.footprint, scene)(0.0, 0.0, 0.0).min_distance == math.inf
+    base, arm = ground_truth_clearance(robot, scene)(q)
+    full = CollisionDistances(robot, scene).pair_distances(q)
+    rows = [g == "base" for g in CollisionDistances(robot, scene).groups]
+    assert base < -0.05
+    assert base == pytest.approx(float(full[rows].min()), abs=1e-6)
+    assert arm == pytest.approx(float(full[~np.array(rows)].min()), abs=1e-6)
+
+
+@pytest.mark.parametrize("name", ["youbot", "hsr", "tiago"])
+def test_culled_minimum_equals_every_pair(name):
+    """The bounding-box culling returns coal's minimum over every pair (1e-6 m: GJK's tolerance between the two
+    query paths), inside obstacles too, with fewer coal queries than pairs."""
+    robot = load_robot(name)
+    rng = np.random.default_rng(3)
+    obstacles = [{"type": "box", "center": [float(rng.uniform(-1, 1)), float(rng.uniform(-1, 1)),
+                                            float(rng.uniform(0.1, 1.2))],
+                  "size": [0.3, 0.3, 0.4], "yaw": float(rng.uniform(-1, 1)), "name": f"b{k}"} for k in range(8)]
+    obstacles.append({"type": "cylinder", "center": [0.3, 0.3, 0.5], "radius": 0.1, "height": 1.0, "name": "c"})
+    cd = CollisionDistances(robot, Scene.from_dict({"obstacles": obstacles}))
+    rows = np.array([g == "base" for g in cd.groups])
+    queries, negative = [], 0
+    for _ in range(12 if name == "tiago" else 40):
+        q = robot.random_configuration(rng, base_box=1.0)
+        full = cd.pair_distances(q)
+        base, arm = cd.group_minima(q)
+        queries.append(cd.queries)
+        assert base == pytest.approx(float(full[rows].min()), abs=1e-6)
+        assert arm == pytest.approx(float(full[~rows].min()), abs=1e-6)
+        negative += min(base, arm) < 0
+    assert negative > 0
+    assert max(queries) < full.size

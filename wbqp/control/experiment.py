@@ -405,15 +405,8 @@ def _scene_name(exp: Experiment) -> str | None:
 
 
 def _clearance(robot, scene):
-    """Ground truth per tick: (footprint clearance [m], arm-links clearance [m]) from wbqp.sim.distances."""
-    from wbqp.sim.distances import CollisionDistances, FootprintClearance
+    """Ground truth per tick: (base clearance [m], arm-links clearance [m]), wbqp.sim.distances.ground_truth_clearance
+    (every link at any height)."""
+    from wbqp.sim.distances import ground_truth_clearance
 
-    foot = FootprintClearance(robot.footprint, scene)
-    coll = CollisionDistances(robot, scene)
-    arm_rows = np.array([g == "arm" for g in coll.groups])
-
-    def clearance(q: np.ndarray) -> tuple[float, float]:
-        d = coll.pair_distances(q)
-        return foot(q[0], q[1], q[2]).min_distance, float(d[arm_rows].min()) if d.size else float("inf")
-
-    return clearance
+    return ground_truth_clearance(robot, scene)

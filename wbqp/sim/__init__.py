@@ -14,6 +14,7 @@ _EXPORTS = {
     "CollisionDistances": "distances",
     "FootprintClearance": "distances",
     "GroupDistance": "distances",
+    "ground_truth_clearance": "distances",
     "RobotScanner": "scanner",
     "Scan": "scanner",
     "Scanner": "scanner",
@@ -32,6 +33,6 @@ _EXPORTS = {
 
 __all__ = ["BASE_BAND", "TABLE_TOP_THICKNESS", "Box", "Clearance", "CollisionDistances", "CrossSection", "Cylinder",
            "FootprintClearance", "GroupDistance", "PseudoVelocity", "RobotScanner", "Scan", "Scanner", "Scene",
-           "SimConfig", "Simulator", "Slip", "Table", "pose_from_transform"]
+           "SimConfig", "Simulator", "Slip", "Table", "ground_truth_clearance", "pose_from_transform"]
 
 __getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

@@ -10,9 +10,15 @@ Two measures, both signed (negative = penetration depth) and in metres:
   :func:`rectangle_rectangle_sdf`.
 * **Collision-geometry distances** (3D, :class:`CollisionDistances`): every collision shape of the robot
   (pinocchio GeometryModel) against every scene primitive as a coal shape (Box, Cylinder), computed by coal through
-  ``pinocchio.computeDistances``; the minimum is reported per link group: ``base`` (shapes whose parent joint is not
+  ``pinocchio.computeDistance``; the minimum is reported per link group: ``base`` (shapes whose parent joint is not
   moved by any arm joint, e.g. the youBot's ``arm_link_0`` mount) and ``arm`` (the others), with the link and the
-  obstacle names and the two nearest points in the world.
+  obstacle names and the two nearest points in the world. Every shape counts at any height. The minimum is exact
+  but culled by bounding volumes: the gap between two world-axis-aligned bounding boxes is a lower bound of the
+  shapes' distance, so the pairs are visited in the order of that bound and coal is asked only while the bound is
+  below the best distance found (a mesh query costs milliseconds, a box gap a few microseconds).
+
+The experiments' ground truth (:func:`ground_truth_clearance`) is coal's, per group; the footprint stands in for the
+base only for a robot without base collision shapes.
 """
 
 from __future__ import annotations
@@ -25,7 +31,8 @@ import numpy as np
 from wbqp.robots.spec import Footprint
 from wbqp.sim.scene import Cylinder, Scene
 
-#: Height band [m] above the floor that the base footprint occupies for :class:`FootprintClearance`.
+#: Default height band [m] above the floor that the base footprint occupies for :class:`FootprintClearance` (a
+#: robot's own band is :func:`base_band`).
 BASE_BAND = (0.0, 0.25)
 
 
@@ -170,11 +177,23 @@ def add_scene_geometry(geom_model: Any, scene: Scene | None) -> list[str]:
     return [p.name for p in prims]
 
 
+def _world_aabb(center: np.ndarray, half: np.ndarray, T: np.ndarray, out_lo: np.ndarray, out_hi: np.ndarray
+                ) -> None:
+    """World axis-aligned boxes of local boxes (centres (n, 3), half sizes (n, 3)) placed at the homogeneous
+    transforms T (n, 4, 4): centre R c + t, half sizes |R| h."""
+    R = T[:, :3, :3]
+    c = np.einsum("nij,nj->ni", R, center) + T[:, :3, 3]
+    h = np.einsum("nij,nj->ni", np.abs(R), half)
+    np.subtract(c, h, out=out_lo)
+    np.add(c, h, out=out_hi)
+
+
 class CollisionDistances:
     """3D distances between a :class:`~wbqp.robots.RobotModel`'s collision shapes and a scene, with coal.
 
-    Build once per (robot, scene); :meth:`__call__` evaluates a configuration. Holds its own pinocchio data, so the
-    robot's ``pin_data`` is left untouched.
+    Build once per (robot, scene); :meth:`__call__` and :meth:`group_minima` evaluate a configuration with the
+    bounding-box culling of the module doc; :meth:`pair_distances` asks coal for every pair (the reference). Holds
+    its own pinocchio data, so the robot's ``pin_data`` is left untouched.
     """
 
     def __init__(self, robot: Any, scene: Scene):
@@ -193,34 +212,117 @@ class CollisionDistances:
             self.groups.append("arm" if moved_by_arm else "base")
             self.links.append(model.frames[obj.parentFrame].name)
         self.obstacles = add_scene_geometry(self.geom_model, scene)
+        n_obs = len(self.obstacles)
         for i in range(n_robot):  # pair index i * n_obstacles + k
-            for k in range(len(self.obstacles)):
+            for k in range(n_obs):
                 self.geom_model.addCollisionPair(pin.CollisionPair(i, n_robot + k))
         self.geom_data = self.geom_model.createData()
         self._data = model.createData()
+        centers, halves = [], []
+        for obj in self.geom_model.geometryObjects:
+            obj.geometry.computeLocalAABB()
+            box = obj.geometry.aabb_local
+            lo, hi = np.array(box.min_), np.array(box.max_)
+            centers.append((lo + hi) / 2)
+            halves.append((hi - lo) / 2)
+        self._center, self._half = np.array(centers).reshape(-1, 3), np.array(halves).reshape(-1, 3)
+        self._lo, self._hi = np.empty((n_robot, 3)), np.empty((n_robot, 3))
+        self._obs_lo, self._obs_hi = np.empty((n_obs, 3)), np.empty((n_obs, 3))
+        placements = [self.geom_model.geometryObjects[n_robot + k].placement.homogeneous for k in range(n_obs)]
+        _world_aabb(self._center[n_robot:], self._half[n_robot:], np.array(placements).reshape(-1, 4, 4),
+                    self._obs_lo, self._obs_hi)
+        self._T = np.empty((n_robot, 4, 4))
+        self._rows = {g: np.array([i for i, gi in enumerate(self.groups) if gi == g], dtype=int)
+                      for g in ("base", "arm")}
+        self._gap = np.empty((n_robot, n_obs, 3))
+        #: coal queries of the last evaluation (for the benchmark)
+        self.queries = 0
+
+    def _place(self, q: np.ndarray) -> None:
+        pin = self._pin
+        pin.forwardKinematics(self.robot.pin_model, self._data, self.robot.to_pin(np.asarray(q, dtype=float)))
+        pin.updateGeometryPlacements(self.robot.pin_model, self._data, self.geom_model, self.geom_data)
 
     def pair_distances(self, q: np.ndarray) -> np.ndarray:
-        """Signed distances (n_robot_shapes, n_obstacles) [m] at the public configuration ``q``."""
+        """Signed distances (n_robot_shapes, n_obstacles) [m] at the public configuration ``q``, every pair by
+        coal."""
         pin = self._pin
         pin.computeDistances(self.robot.pin_model, self._data, self.geom_model, self.geom_data,
                              self.robot.to_pin(np.asarray(q, dtype=float)))
         results = self.geom_data.distanceResults
         return np.array([r.min_distance for r in results]).reshape(len(self.groups), len(self.obstacles))
 
+    def _bounds(self) -> np.ndarray:
+        """Lower bounds (n_robot_shapes, n_obstacles) [m] of the pair distances at the placed configuration: the
+        gap between the world-axis-aligned boxes (0 where they overlap)."""
+        n_robot = len(self.groups)
+        for i, M in enumerate(self.geom_data.oMg[:n_robot]):
+            self._T[i] = M.homogeneous
+        _world_aabb(self._center[:n_robot], self._half[:n_robot], self._T, self._lo, self._hi)
+        gap = self._gap
+        np.subtract(self._obs_lo[None, :, :], self._hi[:, None, :], out=gap)
+        np.maximum(gap, self._lo[:, None, :] - self._obs_hi[None, :, :], out=gap)
+        np.maximum(gap, 0.0, out=gap)
+        return np.sqrt(np.einsum("ijk,ijk->ij", gap, gap))
+
+    def _group_min(self, bounds: np.ndarray, group: str) -> tuple[float, int]:
+        """(smallest signed distance [m], its pair index) of one link group, exact, visiting pairs by bound."""
+        rows = self._rows[group]
+        n_obs = len(self.obstacles)
+        if rows.size == 0 or n_obs == 0:
+            return float("inf"), -1
+        sub = bounds[rows].ravel()
+        best, best_pair = float("inf"), -1
+        for flat in np.argsort(sub, kind="stable"):
+            if sub[flat] > 0.0 and sub[flat] >= best:  # overlapping boxes bound no penetration depth: always asked
+                break
+            pair = int(rows[flat // n_obs]) * n_obs + int(flat % n_obs)
+            d = self._pin.computeDistance(self.geom_model, self.geom_data, pair).min_distance
+            self.queries += 1
+            if d < best:
+                best, best_pair = float(d), pair
+        return best, best_pair
+
+    def has_group(self, group: str) -> bool:
+        """Whether the robot has collision shapes in ``group`` (``base`` or ``arm``)."""
+        return bool(self._rows[group].size)
+
+    def group_minima(self, q: np.ndarray) -> tuple[float, float]:
+        """(base, arm) smallest signed distances [m] at ``q`` (``inf`` for an empty group or scene)."""
+        self._place(q)
+        bounds = self._bounds()
+        self.queries = 0
+        return self._group_min(bounds, "base")[0], self._group_min(bounds, "arm")[0]
+
     def __call__(self, q: np.ndarray) -> dict[str, GroupDistance]:
         """The closest pair of each link group present (``base``, ``arm``) at ``q``; empty for an empty scene."""
-        d = self.pair_distances(q)
         result: dict[str, GroupDistance] = {}
         if not self.obstacles:
             return result
+        self._place(q)
+        bounds = self._bounds()
+        self.queries = 0
+        n_obs = len(self.obstacles)
         for group in ("base", "arm"):
-            rows = [i for i, g in enumerate(self.groups) if g == group]
-            if not rows:
+            d, pair = self._group_min(bounds, group)
+            if pair < 0:
                 continue
-            sub = d[rows]
-            r, k = np.unravel_index(int(np.argmin(sub)), sub.shape)
-            i = rows[r]
-            res = self.geom_data.distanceResults[i * len(self.obstacles) + int(k)]
-            result[group] = GroupDistance(group, float(sub[r, k]), self.links[i], self.obstacles[k],
+            res = self.geom_data.distanceResults[pair]
+            i, k = divmod(pair, n_obs)
+            result[group] = GroupDistance(group, d, self.links[i], self.obstacles[k],
                                           np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()))
         return result
+
+
+def ground_truth_clearance(robot: Any, scene: Scene) -> Any:
+    """Per-tick ground truth for the experiments: ``clearance(q) -> (base, arm)`` [m], signed: coal's ``base`` and
+    ``arm`` groups, every collision shape of the robot against every primitive of the scene at any height. A robot
+    without base collision shapes has its footprint measured instead, over :data:`BASE_BAND`."""
+    coll = CollisionDistances(robot, scene)
+    foot = None if coll.has_group("base") else FootprintClearance(robot.footprint, scene)
+
+    def clearance(q: np.ndarray) -> tuple[float, float]:
+        base, arm = coll.group_minima(q)
+        return (base if foot is None else foot(q[0], q[1], q[2]).min_distance), arm
+
+    return clearance
