@@ -20,7 +20,10 @@ robot at its start pose, as in the thesis, and converted to world with the start
         dmp: {n_bfs: 50, tau: 1.0, dt: 0.01, formulation: classic}   # or `learn: false`: the shape itself
         goals: [[0.537, 0.161, 0.044], ...]
     executor: {type: path_follower, k_ff: 60, k_fb: 10, speed_cap: 0.05, waypoint_tolerance: 0.005,
-               goal_tolerance: 0.001}      # or time_tracker {K, speed_cap} or online_dmp {K, error_gain}
+               goal_tolerance: 0.001}      # or path_progress {k_fb, speed_cap, lookahead, window},
+                                           # time_tracker {K, speed_cap} or online_dmp {K, error_gain}
+               # optional by_controller: {qp: {type: path_progress, ...}}: another executor section for the
+               # controllers of that type (baseline | qp), e.g. the thesis follower for the baseline only
     run: {max_time: 60, goal_tolerance: 0.005, safety_distance: 0.05, scan_every: 10, end_on_stop: true,
           stall_time: 0}                 # stall_time > 0 [s]: end a run whose tool stopped moving (wbqp.control.loop)
     controllers: [baseline, qp]        # names or controller YAML paths (the comparison's list)
@@ -48,13 +51,13 @@ import numpy as np
 
 from wbqp import __version__
 from wbqp.config import Node, load_yaml
-from wbqp.control.executor import OnlineDMP, PathFollower, TimeTracker
+from wbqp.control.executor import OnlineDMP, PathFollower, PathProgress, TimeTracker
 from wbqp.control.ik import base_to_world, tool_position_ik
 from wbqp.control.loop import run_loop
-from wbqp.control.registry import controller_path, load_controller
+from wbqp.control.registry import RESOLVER_TYPES, controller_path, load_controller
 from wbqp.errors import InputError
 
-EXECUTORS = ("path_follower", "time_tracker", "online_dmp")
+EXECUTORS = ("path_follower", "path_progress", "time_tracker", "online_dmp")
 SHAPE_KEYS = ("shape", "start", "end", "bulge", "axis", "step_width", "amplitude", "periods", "normal", "sharpness",
               "duration", "dt", "shake", "shake_hz", "seed")
 
@@ -157,6 +160,11 @@ def load_experiment(path: str | Path) -> Experiment:
             prim.q_start = _primitive_start(robot, start, base, prim.node)
     ex = node.child("executor", {})
     ex.string("type", "path_follower", choices=EXECUTORS)
+    if "by_controller" in ex:
+        by = ex.child("by_controller")
+        by.check_keys(list(RESOLVER_TYPES))
+        for kind in by:
+            by.child(kind).string("type", "path_follower", choices=EXECUTORS)
     rn = node.child("run", {})
     rn.check_keys(["max_time", "goal_tolerance", "safety_distance", "scan_every", "end_on_stop", "stall_time"])
     run = {"max_time": rn.number("max_time", 60.0, min=0.0, strict_min=True),
@@ -314,22 +322,38 @@ def _yaw_matrix(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def build_executor(exp: Experiment, pl: Plan):
-    """The executor the experiment's ``executor:`` section describes, over the plan ``pl``."""
+def executor_section(exp: Experiment, controller_type: str | None = None) -> Node:
+    """The ``executor:`` section that applies to a controller of type ``controller_type`` (``baseline``, ``qp``):
+    its ``by_controller`` entry if there is one, else the section itself."""
     ex = exp.executor
+    if controller_type is not None and "by_controller" in ex and controller_type in ex.child("by_controller"):
+        return ex.child("by_controller").child(controller_type)
+    return ex
+
+
+def build_executor(exp: Experiment, pl: Plan, controller_type: str | None = None):
+    """The executor the experiment's ``executor:`` section describes for ``controller_type``
+    (:func:`executor_section`), over the plan ``pl``."""
+    ex = executor_section(exp, controller_type)
     kind = ex.string("type", "path_follower", choices=EXECUTORS)
     common = {"goal_tolerance": ex.number("goal_tolerance", 0.001, min=0.0),
               "k_rot": ex.number("k_rot", 1.0, min=0.0)}
+    extra = ["by_controller"] if ex is exp.executor else []
     if kind == "path_follower":
-        ex.check_keys(["type", "k_ff", "k_fb", "speed_cap", "waypoint_tolerance", "goal_tolerance", "k_rot"])
+        ex.check_keys(["type", "k_ff", "k_fb", "speed_cap", "waypoint_tolerance", "goal_tolerance", "k_rot", *extra])
         return PathFollower(pl.path, ex.number("k_ff", 60.0, min=0.0), ex.number("k_fb", 10.0, min=0.0),
                             ex.number("speed_cap", 0.05, min=0.0), ex.number("waypoint_tolerance", 0.005, min=0.0),
                             **common)
+    if kind == "path_progress":
+        ex.check_keys(["type", "k_fb", "speed_cap", "lookahead", "window", "goal_tolerance", "k_rot", *extra])
+        return PathProgress(pl.path, ex.number("k_fb", 10.0, min=0.0), ex.number("speed_cap", 0.05, min=0.0),
+                            ex.number("lookahead", 0.01, min=0.0, strict_min=True),
+                            ex.number("window", 0.1, min=0.0, strict_min=True), **common)
     if kind == "time_tracker":
-        ex.check_keys(["type", "K", "speed_cap", "goal_tolerance", "k_rot"])
+        ex.check_keys(["type", "K", "speed_cap", "goal_tolerance", "k_rot", *extra])
         return TimeTracker(pl.t, pl.path, pl.velocity, ex.number("K", 10.0, min=0.0),
                            ex.number("speed_cap", 0.0, min=0.0), **common)
-    ex.check_keys(["type", "K", "error_gain", "speed_cap", "goal_tolerance", "k_rot"])
+    ex.check_keys(["type", "K", "error_gain", "speed_cap", "goal_tolerance", "k_rot", *extra])
     if pl.dmp is None:
         raise ex.error("type", "online_dmp needs a learned primitive (learn: true)")
     return OnlineDMP(_WorldDMP(pl.dmp, exp), pl.path[0], pl.goal, pl.dmp_params["tau"], 1.0,
@@ -365,7 +389,7 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
     if exp.scene is not None and hasattr(resolver, "set_scene"):  # the map, for constraints that use one
         resolver.set_scene(exp.scene)
     pl = plan(exp, primitive, goal)
-    executor = build_executor(exp, pl)
+    executor = build_executor(exp, pl, cnode.string("type"))
     sim_cfg = SimConfig.from_node(exp.sim_node)
     seeds = np.random.SeedSequence(seed).generate_state(2)
     sim_cfg = SimConfig(sim_cfg.dt, sim_cfg.lag_base, sim_cfg.lag_arm, sim_cfg.pseudo_velocity,
