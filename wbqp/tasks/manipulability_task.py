@@ -44,16 +44,24 @@ def manipulability_and_gradient(Jv: np.ndarray, Jw: np.ndarray, eps: float = 1e-
 
 
 class ManipulabilityTask:
-    """cost = weight^2 (grad_m^T qd_arm - gain max(0, m_min - m))^2 while m < m_min, else no cost.
+    """cost = (weight / u)^2 (grad_m^T qd_arm - gain max(0, m_min - m))^2 while m < m_min, else no cost.
 
     Below the threshold ``m_min`` the task asks the manipulability to grow at rate gain (m_min - m) [1/s] along its
     gradient (:func:`manipulability_and_gradient`, arm joints, position rows of ``frame``); above it the row is zero.
+
+    ``scale`` sets the unit u of the row: ``absolute`` u = 1 (the row in m^3/s: a youBot's m is at most ~0.015 m^3,
+    its gradient ~1e-3 m^3/rad, so at weight 1 the cost is ~1e-4 of a posture task's and changes nothing);
+    ``relative`` u = m_min (the row is the relative rate d(m / m_min)/dt [1/s], dimensionless per joint rate
+    like the other tasks' rows, so ``weight`` compares with theirs on any robot).
     """
 
     def __init__(self, robot, cols: slice, *, frame: str | None = None, weight: float = 1.0, gain: float = 1.0,
-                 m_min: float = 0.01, priority: int = 1, name: str = "manipulability"):
+                 m_min: float = 0.01, scale: str = "absolute", priority: int = 1, name: str = "manipulability"):
+        if scale not in ("absolute", "relative"):
+            raise ValueError(f"manipulability scale: expected 'absolute' or 'relative', got {scale!r}")
         self.name, self.priority = name, int(priority)
-        self.weight, self.gain, self.m_min = float(weight), float(gain), float(m_min)
+        self.gain, self.m_min, self.scale = float(gain), float(m_min), scale
+        self.weight = float(weight) / (self.m_min if scale == "relative" and self.m_min > 0.0 else 1.0)
         self.fid = robot.frame_id(frame or robot.tool_frame)
         self.cols = cols
         n = len(range(*cols.indices(robot.nv)))

@@ -65,10 +65,12 @@ def _task(node: Node, robot, cols: slice) -> Any:
         return BaseRegularizationTask(robot, cols, weight=node.number("weight", 1.0, min=0), base_weights=bw,
                                       name=name, **common)
     if kind == "manipulability":
-        node.check_keys(("type", "name", "priority", "frame", "weight", "gain", "m_min"))
+        node.check_keys(("type", "name", "priority", "frame", "weight", "gain", "m_min", "scale"))
         return ManipulabilityTask(robot, cols, frame=node.string("frame", robot.tool_frame),
                                   weight=node.number("weight", 1.0, min=0), gain=node.number("gain", 1.0, min=0),
-                                  m_min=node.number("m_min", 0.01, min=0), name=name, **common)
+                                  m_min=node.number("m_min", 0.01, min=0),
+                                  scale=node.string("scale", "absolute", choices=("absolute", "relative")),
+                                  name=name, **common)
     node.check_keys(("type", "name", "priority", "weight", "gain", "mode", "yaw", "offset"))
     return BaseOrientationTask(robot, cols, weight=node.number("weight", 1.0, min=0),
                                gain=node.number("gain", 1.0, min=0),
