@@ -23,7 +23,8 @@ def test_robot_info_json(capsys):
     assert d["tool_frame"] == "hand_palm_link"
     assert [j["name"] for j in d["joints"]][3:] == ["arm_lift_joint", "arm_flex_joint", "arm_roll_joint",
                                                     "wrist_flex_joint", "wrist_roll_joint"]
-    assert d["footprint"] == {"type": "circle", "radius": 0.23}
+    assert d["footprint"] == {"type": "circle", "radius": 0.23, "center": [0.0, 0.0]}
+    assert d["base"]["mount"] == [0.0, 0.0, 0.0]
     assert d["scanner"]["frame"] == "base_range_sensor_link"
 
 
@@ -54,3 +55,20 @@ def test_robot_cli_errors_are_one_line(capsys, argv, needle):
     assert rc == 2
     assert needle in err
     assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_robot_info_shows_the_mount_and_the_footprint_centre(capsys, tmp_path):
+    from wbqp.robots.loader import DATA_DIR
+
+    text = (DATA_DIR / "youbot.yaml").read_text().replace("urdf: youbot.urdf", f"urdf: {DATA_DIR / 'youbot.urdf'}")
+    text = text.replace("footprint: {type: rectangle, size: [0.570, 0.360]}",
+                        "footprint: {type: rectangle, size: [0.570, 0.360], center: [0.05, 0.0]}")
+    text = text.replace("base:\n", "base:\n  mount: [0.1, -0.05, 0.5]\n")
+    path = tmp_path / "mounted.yaml"
+    path.write_text(text)
+    rc, out, _ = run(capsys, "robot", "info", str(path), "--json")
+    assert rc == 0
+    d = json.loads(out)
+    assert d["footprint"]["center"] == [0.05, 0.0] and d["base"]["mount"] == [0.1, -0.05, 0.5]
+    rc, out, _ = run(capsys, "robot", "info", str(path))
+    assert "mount (x, y, yaw) [0.1, -0.05, 0.5]" in out and "'center': [0.05, 0.0]" in out

@@ -207,3 +207,43 @@ def test_fixed_base_keeps_the_public_layout_and_cannot_move(tmp_path):
     np.testing.assert_array_equal(fixed.v_max[3:], planar.v_max[3:])
     q = planar.random_configuration(np.random.default_rng(4))
     np.testing.assert_allclose(fixed.frame_pose(q)[0], planar.frame_pose(q)[0], rtol=0, atol=1e-12)
+
+
+def test_random_configuration_margin_wider_than_a_joint_range():
+    """TIAGo's torso lift spans 0.35 m: margin 0.2 shrinks it by a quarter of its range, not past its middle."""
+    tiago = load_robot("tiago")
+    k = 3 + tiago.arm_joints.index("torso_lift_joint")
+    rng = np.random.default_rng(0)
+    qs = np.array([tiago.random_configuration(rng, margin=0.2) for _ in range(200)])
+    span = tiago.q_upper[k] - tiago.q_lower[k]
+    assert np.all(qs[:, k] >= tiago.q_lower[k] + span / 4) and np.all(qs[:, k] <= tiago.q_upper[k] - span / 4)
+    wide = [j for j in range(3, tiago.nq) if tiago.q_upper[j] - tiago.q_lower[j] > 0.4]
+    assert np.all(qs[:, wide] >= tiago.q_lower[wide] + 0.2) and np.all(qs[:, wide] <= tiago.q_upper[wide] - 0.2)
+    with pytest.raises(InputError, match="margin"):
+        tiago.random_configuration(rng, margin=-1.0)
+
+
+def test_base_mount_places_the_urdf_at_an_x_y_yaw_offset(tmp_path):
+    """``base.mount: [x, y, yaw]``: every frame of the URDF moves rigidly by the mount in base_link (a Panda-like arm
+    mounted off the base's centre); the base's own pose and the public layout are unchanged."""
+    text = (DATA_DIR / "youbot.yaml").read_text().replace("urdf: youbot.urdf", f"urdf: {DATA_DIR / 'youbot.urdf'}")
+    plain = load_robot("youbot")
+    mx, my, myaw = 0.1, -0.05, 0.5
+    path = tmp_path / "mounted.yaml"
+    path.write_text(text.replace("base:\n", f"base:\n  mount: [{mx}, {my}, {myaw}]\n"))
+    mounted = load_robot(path)
+    R = np.array([[math.cos(myaw), -math.sin(myaw), 0.0], [math.sin(myaw), math.cos(myaw), 0.0], [0.0, 0.0, 1.0]])
+    q = plain.random_configuration(np.random.default_rng(4), margin=0.1)
+    for frame in ("gripper_palm_link", "arm_link_3", "base_laser_front_link"):
+        p0, R0 = plain.frame_pose_in_base(q, frame)
+        p1, R1 = mounted.frame_pose_in_base(q, frame)
+        np.testing.assert_allclose(p1, R @ p0 + [mx, my, 0.0], atol=1e-12)
+        np.testing.assert_allclose(R1, R @ R0, atol=1e-12)
+    for a, b in zip(plain.collision_model.geometryObjects, mounted.collision_model.geometryObjects):
+        if a.parentJoint == plain.pin_model.getJointId("root_joint"):  # the shapes the base carries move too
+            np.testing.assert_allclose(b.placement.translation, R @ a.placement.translation + [mx, my, 0.0],
+                                       atol=1e-12)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("base:\n", "base:\n  mount: [0.1, 0.2]\n"))
+    with pytest.raises(ConfigError, match="base.mount"):
+        load_robot(bad)

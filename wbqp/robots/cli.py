@@ -28,7 +28,8 @@ def _info(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     d = robot.info()
     lines = [f"robot {d['name']}  ({d['urdf']})", (f"  base: {d['base']['type']}, height {d['base']['height']} m, "
-             f"velocity limits {d['base']['velocity_limits']}"), "  joints (public q order):"]
+             f"mount (x, y, yaw) {d['base']['mount']}, velocity limits {d['base']['velocity_limits']}"),
+             "  joints (public q order):"]
     for j in d["joints"]:
         lines.append(f"    {j['name']:<24} [{_fmt(j['lower'])}, {_fmt(j['upper'])}]  v_max {j['velocity']:.4g}")
     lines.append(f"  tool frame: {d['tool_frame']}" + (f", tcp frame: {d['tcp_frame']}" if d["tcp_frame"] else ""))

@@ -9,6 +9,8 @@ Format (paths relative to the YAML file)::
       type: planar                      # planar: wbqp adds x, y, yaw | joints: the URDF has them | fixed
       joints: [x_joint, y_joint, yaw_joint]   # only for type: joints (prismatic x, prismatic y, revolute z)
       height: 0.0815                    # base_link above the floor [m] (planar and fixed)
+      mount: [0.0, 0.0, 0.0]            # optional (planar and fixed): x, y [m], yaw [rad] of the URDF's root link
+                                        # on the base, e.g. an arm URDF mounted off the base's centre
       velocity_limits: [0.475, 0.475, 1.23]   # |vx|, |vy| [m/s] in base_link axes, |yawdot| [rad/s]
     tool_frame: gripper_palm_link
     tcp_frame: gripper_tcp              # optional second tool frame
@@ -93,7 +95,7 @@ def read_description(path: str | Path) -> RobotDescription:
     pkg += [node.file.parent / p for p in node.strings("package_dirs", [])]
 
     base = node.child("base", {})
-    base.check_keys(["type", "joints", "height", "velocity_limits"])
+    base.check_keys(["type", "joints", "height", "velocity_limits", "mount"])
     base_type = base.string("type", "planar", choices=("planar", "joints", "fixed"))
     base_joints = None
     if base_type == "joints":
@@ -102,6 +104,9 @@ def read_description(path: str | Path) -> RobotDescription:
             raise base.error("joints", f"expected 3 joint names (x, y, yaw), got {len(names)}")
         base_joints = (names[0], names[1], names[2])
     height = base.number("height", 0.0)
+    mount = base.vector("mount", 3, [0.0, 0.0, 0.0])
+    if base_type == "joints" and "mount" in base:
+        raise base.error("mount", "no mount with type: joints (the URDF's own base joints place the robot)")
     vlim = base.vector("velocity_limits", 3, [0.5, 0.5, 1.0])
     if np.any(vlim < 0):
         raise base.error("velocity_limits", "expected non-negative limits")
@@ -152,6 +157,7 @@ def read_description(path: str | Path) -> RobotDescription:
         name=node.string("name", Path(path).stem), urdf=urdf, package_dirs=pkg, base_type=base_type,
         base_joints=base_joints, base_height=height, base_velocity_limits=vlim, tool_frame=node.string("tool_frame"),
         tcp_frame=node.string("tcp_frame", None) if "tcp_frame" in node else None, arm_joints=arm,
-        footprint=footprint, scanner=scanner, configurations=configs, extra_frames=extra, source=node.file)
+        footprint=footprint, scanner=scanner, configurations=configs, extra_frames=extra, source=node.file,
+        base_mount=(float(mount[0]), float(mount[1]), float(mount[2])))
     return desc
 

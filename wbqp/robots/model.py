@@ -56,6 +56,8 @@ class RobotDescription:
     configurations: dict[str, np.ndarray] = field(default_factory=dict)
     extra_frames: list[ExtraFrame] = field(default_factory=list)
     source: Path | None = None
+    #: (x [m], y [m], yaw [rad]) of the URDF's root link on the planar base, in base_link axes (``base.mount``)
+    base_mount: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 def _composite_planar_root() -> pin.JointModelComposite:
@@ -64,6 +66,27 @@ def _composite_planar_root() -> pin.JointModelComposite:
     root.addJoint(pin.JointModelPY())
     root.addJoint(pin.JointModelRZ())
     return root
+
+
+def _mount_on_root(model: pin.Model, geoms: tuple[pin.GeometryModel, ...], root_id: int,
+                   mount: tuple[float, float, float]) -> None:
+    """Move everything the root joint carries (child joints, frames other than the joint's own, body inertia,
+    collision and visual shapes) by the mount (x [m], y [m], yaw [rad]) in the root joint's frame: the URDF then
+    sits at that offset on the planar base, whose pose stays q[:3]."""
+    T = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, mount[2]), np.array([mount[0], mount[1], 0.0]))
+    for j in range(1, model.njoints):
+        if model.parents[j] == root_id:
+            model.jointPlacements[j] = T * model.jointPlacements[j]
+    for i in range(model.nframes):
+        frame = model.frames[i]
+        if frame.parentJoint == root_id and frame.type != pin.FrameType.JOINT:
+            frame.placement = T * frame.placement
+            model.frames[i] = frame
+    model.inertias[root_id] = model.inertias[root_id].se3Action(T)
+    for gm in geoms:
+        for obj in gm.geometryObjects:
+            if obj.parentJoint == root_id:
+                obj.placement = T * obj.placement
 
 
 class RobotModel:
@@ -105,6 +128,8 @@ class RobotModel:
             base_names = ["root_joint"]
             root_id = full.getJointId("root_joint")
             full.jointPlacements[root_id] = pin.SE3(np.eye(3), np.array([0.0, 0.0, desc.base_height]))
+            if any(desc.base_mount):
+                _mount_on_root(full, (geom, vis), root_id, desc.base_mount)
         for jn in list(base_names) + self.arm_joints:
             if not full.existJointName(jn):
                 raise ModelError(f"{src}: joint '{jn}' is not in the URDF {desc.urdf.name} "
@@ -211,14 +236,19 @@ class RobotModel:
 
     def random_configuration(self, rng: np.random.Generator, base_box: float = 1.0, margin: float = 0.0
                              ) -> np.ndarray:
-        """A uniform random configuration within the joint limits (shrunk by ``margin`` rad or m), the base
-        uniform in [-base_box, base_box]^2 x [-pi, pi)."""
+        """A uniform random configuration within the joint limits (shrunk by ``margin`` rad or m at both ends; a
+        joint whose range is not wider than 2 ``margin`` by a quarter of its range instead, e.g. TIAGo's 0.35 m
+        torso at margin 0.2), the base uniform in [-base_box, base_box]^2 x [-pi, pi)."""
+        if not margin >= 0.0:
+            raise InputError(f"random_configuration: margin: expected a number >= 0, got {margin}")
         q = np.empty(self.nq)
         q[:2] = rng.uniform(-base_box, base_box, 2)
         q[2] = rng.uniform(-np.pi, np.pi)
-        lo = np.where(np.isfinite(self.q_lower[3:]), self.q_lower[3:] + margin, -np.pi)
-        hi = np.where(np.isfinite(self.q_upper[3:]), self.q_upper[3:] - margin, np.pi)
-        q[3:] = rng.uniform(lo, hi)
+        has_lo, has_hi = np.isfinite(self.q_lower[3:]), np.isfinite(self.q_upper[3:])
+        lo = np.where(has_lo, self.q_lower[3:], -np.pi)
+        hi = np.where(has_hi, self.q_upper[3:], np.pi)
+        shrink = np.where(has_lo & has_hi & (hi - lo <= 2 * margin), (hi - lo) / 4, margin)
+        q[3:] = rng.uniform(lo + np.where(has_lo, shrink, 0.0), hi - np.where(has_hi, shrink, 0.0))
         return q
 
     def check_q(self, q: np.ndarray, what: str = "q") -> np.ndarray:
@@ -344,6 +374,7 @@ class RobotModel:
             "urdf": str(self.desc.urdf),
             "nq": self.nq,
             "base": {"type": self.desc.base_type, "height": self.base_height,
+                     "mount": [float(v) for v in self.desc.base_mount],
                      "velocity_limits": self.v_max[:3].tolist()},
             "joints": [{"name": n, "lower": _num(self.q_lower[k]), "upper": _num(self.q_upper[k]),
                         "velocity": float(self.v_max[k])} for k, n in enumerate(self.joint_names)],
@@ -351,7 +382,7 @@ class RobotModel:
             "tcp_frame": self.tcp_frame,
             "frames": [f.name for f in self.pin_model.frames][1:],
             "footprint": ({"type": "rectangle", "size": list(fp.size)} if fp.kind == "rectangle"
-                          else {"type": "circle", "radius": fp.radius}),
+                          else {"type": "circle", "radius": fp.radius}) | {"center": [float(c) for c in fp.center]},
             "scanner": None if sc is None else {
                 "frame": sc.frame, "angle_min": sc.angle_min, "angle_max": sc.angle_max, "beams": sc.beams,
                 "range_min": sc.range_min, "range_max": sc.range_max, "noise": sc.noise, "dropout": sc.dropout},
