@@ -64,15 +64,22 @@ CHECKS: dict[str, tuple[str, bool]] = {
 MAY_BE_UNMEASURED = ("worst_clearance_m",)
 
 
-def check_tracking(rows: Sequence[Mapping[str, Any]], thresholds: Thresholds) -> list[str]:
+def check_tracking(rows: Sequence[Mapping[str, Any]], thresholds: Thresholds, records: Sequence[Any] = ()
+                   ) -> list[str]:
     """One readable line per violated (row, metric); empty when every row meets every threshold.
 
     A metric that is NaN where it should have been measured (e.g. a path error of a run that failed with an
-    error) is a violation.
+    error) is a violation; with the comparison's per-run ``records`` (``wbqp.experiment.summary.RunRecord``) the line
+    quotes the first failed trial's error.
     """
+    errors: dict[tuple, str] = {}
+    for rec in records:
+        if rec.failed:
+            errors.setdefault((rec.controller, rec.primitive, int(rec.goal)), f"trial {rec.trial}: {rec.reason}")
     problems = []
     for row in rows:
         where = f"{row['controller']}, {row['primitive']} goal {row['goal']}"
+        error = errors.get((row["controller"], row["primitive"], int(row["goal"])))
         for f in fields(thresholds):
             limit = getattr(thresholds, f.name)
             if limit is None:
@@ -82,7 +89,8 @@ def check_tracking(rows: Sequence[Mapping[str, Any]], thresholds: Thresholds) ->
             if math.isnan(value):
                 if column not in MAY_BE_UNMEASURED:
                     problems.append(f"{where}: {column} is not available (NaN; {row.get('failures', 0)} of "
-                                    f"{row.get('trials', '?')} trials failed with an error)")
+                                    f"{row.get('trials', '?')} trials failed with an error"
+                                    + (f"; {error})" if error else ")"))
                 continue
             if upper and value > limit:
                 problems.append(f"{where}: {column} = {value:.4g} > {limit:g} (exceeds by {value - limit:.4g})")
@@ -107,7 +115,7 @@ def assert_tracking(experiment: str | Path, out: str | Path, *, controllers: Seq
                           goals=tuple(goals) if goals else None, workers=workers, no_slip=no_slip,
                           figures=False, progress=False)
     result = compare(experiment, out, opts)
-    problems = check_tracking(result.summary, th)
+    problems = check_tracking(result.summary, th, result.records)
     if problems:
         experiment_name = result.summary[0]["experiment"] if result.summary else Path(experiment).stem
         raise AssertionError(

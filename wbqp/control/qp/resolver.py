@@ -182,7 +182,7 @@ class QPResolver:
             if not ok:
                 return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED, "qp infeasible, slack fallback failed", info)
             info["slack"] = float(s.max(initial=0.0))
-            reasons = f"constraints relaxed by slack {info['slack']:.3g}"
+            reasons = "constraints relaxed by slack"  # the value is info['slack']: one reason string, not one per value
             hard = QPData(qp.H, qp.f, qp.lb, qp.ub, qp.C, qp.cl, qp.cu.copy())
             hard.cu[:k] += s + 1e-9
         if len(self.levels) > 1:
