@@ -19,4 +19,5 @@ def test_check_tracking_quotes_the_failed_trials_error() -> None:
     assert line.endswith("1 of 1 trials failed with an error; trial 0: InputError: tool_position: a position the arm "
                          "reaches from arm_seed)")
     assert not any("elsewhere" in p for p in problems)
-    assert check_tracking([row], Thresholds(path_err_mm=5.0))[0].endswith("trials failed with an error)")
+    bare = check_tracking([row], Thresholds(path_err_mm=5.0))
+    assert any(p.endswith("path_err_mean_mm is not available (NaN; 1 of 1 trials failed with an error)") for p in bare)
