@@ -52,7 +52,8 @@ def test_joint_outside_its_limits(robots):
     res = load_qp(default_config_path("youbot"), robot)
     q = robot.neutral()
     q[3] = robot.q_lower[3] - 0.2
-    out, _ = safe_solve(res, _inp(robot, q, [0.05, 0, 0, 0, 0, 0], []))
+    # one far scan point: an input without any scan is a scan fault (tests/control/test_fault_injection.py)
+    out, _ = safe_solve(res, _inp(robot, q, [0.05, 0, 0, 0, 0, 0], [[3.0, 3.0]]))
     assert out.status == Status.DEGRADED and "limits conflict" in out.reason
     assert np.isclose(out.qd[3], robot.v_max[3])
     assert _within_velocity_limits(robot, q, out.qd)

@@ -12,6 +12,12 @@ With the base locked (``robot.base_locked`` or ``base: fixed``) the whole twist 
 Optionally (``scale_to_velocity_limits``) the command is scaled uniformly so that no joint exceeds its velocity limit
 (the base's in base axes, as the robot YAML gives them; direction kept; status DEGRADED). Aborted split -> zero command, STOPPED.
 
+With the obstacle-aware split, the scan's health is checked first (:class:`~wbqp.control.interface.ScanMonitor`,
+``split.max_scan_age`` [s] and ``split.max_invalid``): a missing, stale or invalid scan is unknown space, not free
+space, so b_cap = 0 for the tick (the base stops, the arm takes the twist while m_cap allows it) -> DEGRADED with
+the fault as the reason; a fault before the first usable scan -> STOPPED. A desired twist beyond what the robot
+can produce (:func:`~wbqp.control.interface.twist_caps`) is scaled down to it -> DEGRADED.
+
 Controller YAML (``type: baseline``; see ``data/baseline_youbot.yaml`` for a documented example)::
 
     type: baseline
@@ -21,7 +27,7 @@ Controller YAML (``type: baseline``; see ``data/baseline_youbot.yaml`` for a doc
     wdls: {Wx: [1, 1, 1, 0, 0, 0], Wq: [1, 1, 1, 1, 1], lambda: 0.01,   # diagonals or full matrices
            damping: all, eps: 1.0e-12}   # all (SPEC 4.1) | kdl (KDL's CartToJnt: damp only s < eps, eps 1e-5)
     split: {s_low: 0.01, s_high: 0.085, obstacles: false, d_low: 0.05, d_high: 0.15, abort_threshold: 0.05,
-            front_half_angle: 1.5708, corridor_half_width: 0.0}
+            front_half_angle: 1.5708, corridor_half_width: 0.0, max_scan_age: 0.2, max_invalid: 0.9}
     scale_to_velocity_limits: true
 """
 
@@ -30,7 +36,16 @@ from __future__ import annotations
 import numpy as np
 
 from wbqp.config import Node
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
+from wbqp.control.interface import (
+    TWIST_CLAMPED,
+    ResolverInput,
+    ResolverOutput,
+    ScanMonitor,
+    Status,
+    base_twist_in_base_axes,
+    clamp_twist,
+    twist_caps,
+)
 from wbqp.control.split import SplitParams, front_distance, split_velocity
 from wbqp.control.wdls import DAMPING_MODES, WDLSSolver
 
@@ -39,7 +54,8 @@ class BaselineResolver:
     """Split + WDLS (see the module doc). ``robot``: a :class:`~wbqp.robots.RobotModel`."""
 
     def __init__(self, robot, wdls: WDLSSolver, split: SplitParams, base_fixed: bool = False,
-                 scale_to_velocity_limits: bool = True, name: str = "baseline"):
+                 scale_to_velocity_limits: bool = True, name: str = "baseline", max_scan_age: float = 0.2,
+                 max_invalid: float = 0.9):
         self.robot = robot
         self.name = name
         self.wdls = wdls
@@ -51,9 +67,16 @@ class BaselineResolver:
         self._twist_arm = np.zeros(6)
         self._v_cap = np.where(robot.v_max > 0, robot.v_max, np.inf)
         self._axes = np.zeros(robot.nv)
+        self._caps = twist_caps(robot)
+        self._twist = np.zeros(6)
+        self.monitor = None
+        if split.obstacles and robot.scanner is not None and not self.base_fixed:
+            self.monitor = ScanMonitor(robot.scanner, max_scan_age, max_invalid)
 
     def reset(self, q0: np.ndarray) -> None:
-        """Stateless between ticks: nothing to clear."""
+        """A new run: no usable scan seen yet (the split itself is stateless)."""
+        if self.monitor is not None:
+            self.monitor.reset()
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
         """One tick (module doc)."""
@@ -62,23 +85,34 @@ class BaselineResolver:
         J = robot.frame_jacobian_cached(self._fid)
         J_arm = J[:, 3:]
         twist = inp.twist
+        clamped = clamp_twist(twist, self._caps, self._twist)
+        if clamped:
+            twist = self._twist
         s = self.wdls.decompose(J_arm)
         s_min = self.wdls.s_min(s)
         info = {"s_min": s_min, "m_cap": 1.0, "b_cap": float("nan"), "d_obs": float("nan")}
         qd = np.zeros(robot.nv)
         qb = self._qd_base
         qb[:] = 0.0
+        fault = ""
         if not self.base_fixed:
             d = float("inf")
-            if self.split.obstacles:
+            if self.monitor is not None:
+                fault = self.monitor.check(inp)
+                if fault and not self.monitor.started:
+                    return ResolverOutput(qd, Status.STOPPED,
+                                          f"{fault} since the start: the scanner is blocked or inside an obstacle", info)
+            if fault:
+                d = float("nan")  # unknown: b_cap = 0
+            elif self.split.obstacles:
                 d = front_distance(inp.scan_angles, inp.scan_ranges, self.split.front_half_angle,
                                    self.split.corridor_half_width)
                 info["d_obs"] = d
             sp = split_velocity(s_min, self.split, d)
             info["m_cap"], info["b_cap"] = sp.m_cap, sp.b_cap
             if sp.aborted:
-                return ResolverOutput(qd, Status.STOPPED,
-                                      f"m_cap + b_cap < {self.split.abort_threshold:g}: motion impossible", info)
+                why = f"m_cap + b_cap < {self.split.abort_threshold:g}: motion impossible"
+                return ResolverOutput(qd, Status.STOPPED, f"{fault}: {why}" if fault else why, info)
             qb[0] = sp.base_share * twist[0]
             qb[1] = sp.base_share * twist[1]
         ta = self._twist_arm
@@ -94,6 +128,9 @@ class BaselineResolver:
             if ratio > 1.0:
                 qd /= ratio
                 status, reason = Status.DEGRADED, f"scaled by 1/{ratio:.3g} to the velocity limits"
+        for why in (f"{fault}: base stopped" if fault else "", TWIST_CLAMPED if clamped else ""):
+            if why:
+                status, reason = Status.DEGRADED, f"{reason}; {why}" if reason else why
         return ResolverOutput(qd, status, reason, info)
 
 
@@ -115,7 +152,7 @@ def baseline_from_node(node: Node, robot) -> BaselineResolver:
                         damping, w.number("eps", 1e-5 if damping == "kdl" else 1e-12, min=0.0, strict_min=True))
     sp = node.child("split")
     sp.check_keys(["s_low", "s_high", "obstacles", "d_low", "d_high", "abort_threshold", "front_half_angle",
-                   "corridor_half_width"])
+                   "corridor_half_width", "max_scan_age", "max_invalid"])
     s_low = sp.number("s_low", min=0.0)
     s_high = sp.number("s_high", min=0.0)
     if s_high <= s_low:
@@ -131,4 +168,6 @@ def baseline_from_node(node: Node, robot) -> BaselineResolver:
     base = node.string("base", "mobile", choices=("mobile", "fixed"))
     return BaselineResolver(robot, solver, params, base_fixed=base == "fixed",
                             scale_to_velocity_limits=node.boolean("scale_to_velocity_limits", True),
-                            name=node.string("name", "baseline"))
+                            name=node.string("name", "baseline"),
+                            max_scan_age=sp.number("max_scan_age", 0.2, min=0.0, strict_min=True),
+                            max_invalid=sp.number("max_invalid", 0.9, min=0.0, max=1.0))

@@ -11,6 +11,7 @@ driver wants it in ``base_link`` axes: :func:`base_twist_in_base_axes`.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from enum import IntEnum
@@ -29,6 +30,9 @@ class Status(IntEnum):
 
 STATUS_LEGEND = {int(s): s.name.lower() for s in Status}
 
+#: the status reason of a desired twist scaled down to what the robot can produce (:func:`clamp_twist`)
+TWIST_CLAMPED = "twist clamped to what the robot can do"
+
 
 @dataclass
 class ResolverInput:
@@ -46,6 +50,7 @@ class ResolverInput:
             them (hits in the scanner frame mapped through the believed base pose). Empty (0, 2) without a scan.
         scan_angles: (B,) beam angles in the scanner frame [rad] (empty without a scanner).
         scan_ranges: (B,) ranges [m], NaN = no return.
+        scan_time: time [s] the scan was taken (the loop stamps it); NaN = not stamped, its age is not checked.
     """
 
     t: float
@@ -58,6 +63,7 @@ class ResolverInput:
     obstacle_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     scan_angles: np.ndarray = field(default_factory=lambda: np.zeros(0))
     scan_ranges: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    scan_time: float = math.nan
 
 
 @dataclass
@@ -115,3 +121,99 @@ def base_twist_in_world_axes(q: np.ndarray, v_base: np.ndarray) -> np.ndarray:
     """Inverse of :func:`base_twist_in_base_axes`: [xdot, ydot, yawdot] = [R(yaw) (vx_b, vy_b), wz]."""
     c, s = np.cos(q[2]), np.sin(q[2])
     return np.array([c * v_base[0] - s * v_base[1], s * v_base[0] + c * v_base[1], v_base[2]])
+
+
+class ScanMonitor:
+    """Health of the base laser's scan at each tick (issue 18): a controller must treat a missing or implausible
+    scan as unknown, not as free space.
+
+    :meth:`check` returns "" for a usable scan, else the fault: ``"scan missing"`` (no ranges and no points, the
+    robot having a scanner), ``"scan stale"`` (``inp.t - inp.scan_time`` > ``max_age`` [s]) or ``"scan invalid"``
+    (more than ``max_invalid`` of the beams are no return: NaN, infinite, below ``range_min`` or at / beyond
+    ``range_max``; a real scan of a room returns most beams). ``started`` is False until the first usable scan since
+    :meth:`reset`: a fault then means the robot has never seen where it is (its scanner blocked, or inside an
+    obstacle: a scanner inside a box returns nothing), and the resolvers stop.
+    """
+
+    def __init__(self, spec, max_age: float = 0.2, max_invalid: float = 0.9):
+        self.range_min, self.range_max = float(spec.range_min), float(spec.range_max)
+        self.max_age, self.max_invalid = float(max_age), float(max_invalid)
+        self._ok = np.zeros(int(spec.beams), bool)
+        self._tmp = np.zeros(int(spec.beams), bool)
+        self.started = False
+
+    def reset(self) -> None:
+        """A new run: no usable scan seen yet."""
+        self.started = False
+
+    def check(self, inp: ResolverInput) -> str:
+        """"" when the scan of ``inp`` is usable, else the fault (class docstring)."""
+        r = inp.scan_ranges
+        n = r.shape[0]
+        if n == 0 and inp.obstacle_points.shape[0] == 0:
+            return "scan missing"
+        if inp.t - inp.scan_time > self.max_age:  # False for an unstamped scan (NaN)
+            return "scan stale"
+        if n:
+            if n == self._ok.shape[0]:
+                ok, tmp = self._ok, self._tmp
+                np.greater_equal(r, self.range_min, out=ok)
+                np.less(r, self.range_max, out=tmp)
+                ok &= tmp
+                valid = int(np.count_nonzero(ok))
+            else:
+                valid = int(np.count_nonzero((r >= self.range_min) & (r < self.range_max)))
+            if n - valid > self.max_invalid * n:
+                return "scan invalid"
+        self.started = True
+        return ""
+
+
+def twist_caps(robot) -> tuple[float, float]:
+    """Upper bounds (linear [m/s], angular [rad/s]) of the tool twist the robot can produce within its velocity
+    limits, from the kinematic chain alone: |w| <= sum of the revolute joints' limits, |v| <= the base's
+    hypot(vx_max, vy_max) + the prismatic joints' limits + each revolute joint's limit times an upper bound of its
+    distance to the tool (the sum of the joint-origin offsets and the tool offset after it along the chain). A
+    joint without a limit (0) makes the bound infinite. Loose, but what lies beyond it is impossible."""
+    model = robot.pin_model
+    fid = robot.frame_id(robot.tool_frame)
+    frame = model.frames[fid]
+    chain = [j for j in model.supports[frame.parentJoint] if j > 0]
+    dist_after = [0.0] * len(chain)
+    acc = float(np.linalg.norm(frame.placement.translation))
+    for i in range(len(chain) - 1, -1, -1):
+        dist_after[i] = acc
+        acc += float(np.linalg.norm(model.jointPlacements[chain[i]].translation))
+    v_max = np.asarray(robot.v_max, dtype=float)
+    v_max = np.where(v_max > 0.0, v_max, np.inf)
+    lin = ang = 0.0
+    for i, j in enumerate(chain):
+        jm = model.joints[j]
+        vm = v_max[jm.idx_v:jm.idx_v + jm.nv]
+        if jm.nv == 3:  # the planar base: PX, PY, RZ
+            lin += math.hypot(vm[0], vm[1]) + vm[2] * dist_after[i]
+            ang += vm[2]
+        elif jm.nv == 1 and jm.shortname().startswith("JointModelP"):  # prismatic
+            lin += vm[0]
+        elif jm.nv == 1:
+            lin += vm[0] * dist_after[i]
+            ang += vm[0]
+        else:
+            return math.inf, math.inf
+    return lin, ang
+
+
+def clamp_twist(twist: np.ndarray, caps: tuple[float, float], out: np.ndarray) -> bool:
+    """``twist`` (6,) = [v; w] with |v| and |w| scaled down to ``caps`` (:func:`twist_caps`) into ``out``;
+    True when it had to be clamped (``out`` is then the command to use), False when it is within the caps
+    (``out`` untouched) or not finite (left to the resolver's own checks)."""
+    v = math.hypot(twist[0], twist[1], twist[2])
+    w = math.hypot(twist[3], twist[4], twist[5])
+    if not (v > caps[0] or w > caps[1]) or not (math.isfinite(v) and math.isfinite(w)):
+        return False
+    out[:] = twist
+    if v > caps[0]:
+        out[:3] *= caps[0] / v
+    if w > caps[1]:
+        out[3:] *= caps[1] / w
+    return True

@@ -2,7 +2,8 @@
 
 One tick at time t = k dt (:func:`run_loop`)::
 
-    scan     = scanner.scan(q_true)                           hits mapped to odom through scanner.pose(q_odom)
+    scan     = scanner.scan(q_true)                           hits mapped to odom through scanner.pose(q_odom),
+                                                              stamped t (inp.scan_time: the resolvers check its age)
     p, R     = tool pose from q_odom                          (what the controller believes)
     cmd      = executor.command(t, p, R, twist)               desired twist, reference pose, done?
     out, us  = safe_solve(resolver, input)                    never raises; a NaN reference -> STOPPED
@@ -116,7 +117,9 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
         t = k * dt
         q_true, q_odom = sim.q_true, sim.q_odom
         if scanner is not None:
+            scan.stamp = t
             scanner.scan(q_true, out=scan)
+            inp.scan_time = scan.stamp
             inp.obstacle_points = _believed_hits(scan, scanner.pose(q_odom))
             if k % scan_every == 0:
                 a["scan_t"][n_scans] = t

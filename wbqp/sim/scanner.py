@@ -35,11 +35,14 @@ from wbqp.sim.scene import CrossSection, Scene
 @dataclass
 class Scan:
     """One scan. ``angles`` (n,) [rad] in the scanner frame; ``ranges`` (n,) [m], NaN = no return;
-    ``points_world`` (n, 3) hit points in the world frame (z = the scan plane height), NaN rows for no return."""
+    ``points_world`` (n, 3) hit points in the world frame (z = the scan plane height), NaN rows for no return;
+    ``stamp`` the time [s] of the measurement (the closed loop sets it before each scan; a scanner that knows
+    when it measured overwrites it), NaN = unknown."""
 
     angles: np.ndarray
     ranges: np.ndarray
     points_world: np.ndarray
+    stamp: float = math.nan
 
     @property
     def valid(self) -> np.ndarray:

@@ -13,8 +13,9 @@ layout with the base part (indices 0..2) in world/odom axes, as the resolvers pr
    position loop: target p <- clip(p + v dt, q_min, q_max), the sent position is p quantised to multiples of
    ``quantum``, the joint reaches the position sent ``latency_ticks`` ticks earlier: v_arm = (p_sent[k - L] - q) / dt,
    then saturated to v_max again.
-5. **Position limits** (arm joints) :func:`position_limited_velocity`: v <- clip(v, (q_min - q) / dt,
-   (q_max - q) / dt). Base positions are unbounded.
+5. **Position limits** (arm joints) :func:`position_limited_velocity`: v <- clip(v, min((q_min - q) / dt, v_max),
+   max((q_max - q) / dt, -v_max)): a joint never leaves its limits, and a joint outside them (a start beyond a
+   limit) returns at its velocity limit, never faster. Base positions are unbounded.
 6. **Base slip** :func:`slip_velocity` (seeded, base axes): s_b = v_b * (1 + sigma_m * n_1) + sigma_a * n_2,
    n_1, n_2 ~ N(0, I_3) from the slip seed.
 7. **Integration** (explicit Euler with the yaw at the start of the tick, :func:`integrate_base`):
@@ -143,13 +144,19 @@ def actuator_lag(v: np.ndarray, u: np.ndarray, decay: np.ndarray, passthrough: n
 
 
 def position_limited_velocity(v: np.ndarray, q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, dt: float,
-                              tmp: np.ndarray) -> np.ndarray:
-    """Position limits as velocity bounds: v <- clip(v, (q_min - q) / dt, (q_max - q) / dt), in place."""
+                              tmp: np.ndarray, v_max: np.ndarray | None = None) -> np.ndarray:
+    """Position limits as velocity bounds: v <- clip(v, (q_min - q) / dt, (q_max - q) / dt), in place. With
+    ``v_max`` the bounds are capped by it, min((q_min - q) / dt, v_max) and max((q_max - q) / dt, -v_max): a joint
+    outside its limits is brought back at its velocity limit instead of in one tick."""
     np.subtract(q_max, q, out=tmp)
     np.divide(tmp, dt, out=tmp)
+    if v_max is not None:
+        np.maximum(tmp, -v_max, out=tmp)
     np.minimum(v, tmp, out=v)
     np.subtract(q_min, q, out=tmp)
     np.divide(tmp, dt, out=tmp)
+    if v_max is not None:
+        np.minimum(tmp, v_max, out=tmp)
     np.maximum(v, tmp, out=v)
     return v
 
@@ -201,6 +208,7 @@ class Simulator:
         self._u = np.zeros(self.nq)  # saturated command, base in base axes
         self._v = np.zeros(self.nq)  # actuator state, base in base axes
         self._tmp = np.zeros(self.nq - 3)
+        self._lo_now, self._hi_now = np.zeros(self.nq - 3), np.zeros(self.nq - 3)
         # arm views and limits, sliced once (no per-tick view objects)
         self._arm_q, self._arm_qd = self._q[3:], self._qd[3:]
         self._arm_lo, self._arm_hi = self.q_lower[3:], self.q_upper[3:]
@@ -253,7 +261,7 @@ class Simulator:
         arm[:] = v[3:]
         if cfg.pseudo_velocity is not None:
             self._pseudo_velocity(arm, cfg.pseudo_velocity)
-        position_limited_velocity(arm, self._arm_q, self._arm_lo, self._arm_hi, dt, self._tmp)
+        position_limited_velocity(arm, self._arm_q, self._arm_lo, self._arm_hi, dt, self._tmp, self._arm_vmax)
         vx, vy, wz = float(v[0]), float(v[1]), float(v[2])
         if cfg.odometry == "measured":
             ox, oy, ow = vx, vy, wz
@@ -266,9 +274,12 @@ class Simulator:
         self._qd[2] = wz
         integrate_base(self._q_odom, ox, oy, ow, dt)
         np.multiply(arm, dt, out=self._tmp)
+        # the round-off clip: into the limits, widened to where a joint outside them is (it returns at v_max)
+        np.maximum(self._arm_hi, self._arm_q, out=self._hi_now)
+        np.minimum(self._arm_lo, self._arm_q, out=self._lo_now)
         self._arm_q += self._tmp
-        np.minimum(self._arm_q, self._arm_hi, out=self._arm_q)
-        np.maximum(self._arm_q, self._arm_lo, out=self._arm_q)
+        np.minimum(self._arm_q, self._hi_now, out=self._arm_q)
+        np.maximum(self._arm_q, self._lo_now, out=self._arm_q)
         self._q_odom[3:] = q[3:]
         self.tick += 1
 

@@ -23,6 +23,16 @@ The rows are ``relaxable``: the resolver's slack fallback relaxes them when they
 inside d_s), like the base dampers. Without a scene (``set_scene`` never called, or an empty scene) there are no
 rows. The distances use the believed configuration: odometry drift moves the map relative to the true robot, so
 d_s must cover it (docs/qp.md).
+
+What the base laser sees (``source`` "scan" or "both"; for robots without a map): a planar laser measures where
+an obstacle crosses its plane, not how tall it is, so each scan point (the base dampers' points of the tick:
+current, extrapolated and remembered; :attr:`BaseObstacleDamper.points`) stands for a vertical prism from the
+floor to ``scan_height`` [m] (a wall, a box, a table leg), modelled as a vertical segment (a capsule of radius
+``SCAN_RADIUS``) from z = 0 to z = ``scan_height``: a link is kept d_s away from every such segment near it by the
+same rows (witness and support points). Per shape, the ``SCAN_PER_SHAPE`` segments nearest by a bounding-sphere
+test within d_i are measured with coal, and the closest of them gives the shape's rows (the support points cover
+the rest of a flat obstacle's face). An obstacle lower than ``scan_height`` then also blocks the arm above it
+(sound, not tight); one taller than it is not guarded above ``scan_height``.
 """
 
 from __future__ import annotations
@@ -31,6 +41,14 @@ import math
 
 import numpy as np
 import pinocchio as pin
+
+#: the sources of the arm rows: the known scene (map), the laser's points as vertical prisms, or both
+SOURCES = ("scene", "scan", "both")
+#: radius [m] of the capsule that stands for one scan point's prism
+SCAN_RADIUS = 0.005
+#: scan prisms measured per robot shape and tick (the nearest by a bounding-sphere test); the closest one gives
+#: the shape's rows (its witness and support points)
+SCAN_PER_SHAPE = 3
 
 from wbqp.errors import InputError
 from wbqp.tasks.base import Inequality, TickContext
@@ -49,19 +67,26 @@ class ArmObstacleDamper:
 
     Parameters: ``d_s`` safety distance [m], ``d_i`` influence distance [m] (> d_s), ``xi`` damper gain [m/s]
     (approach speed allowed at d_i), ``max_rows`` rows at most (the closest pairs), ``links`` the links whose shapes
-    count (default: every shape an arm joint moves). ``d_min`` holds the smallest distance of the tick (inf without
-    candidate pairs); ``closest`` its (link, obstacle) names.
+    count (default: every shape an arm joint moves), ``source`` and ``scan_height`` [m] (module docstring),
+    ``scan_source`` an object whose ``points`` are the scan points of the tick (the base damper; None: the
+    resolver input's ``obstacle_points``). ``d_min`` holds the smallest distance of the tick (inf without candidate
+    pairs); ``closest`` its (link, obstacle) names.
     """
 
     relaxable = True
     info_key = "d_arm"  #: the resolver reports d_min as info["d_arm"]
 
     def __init__(self, robot, cols: slice, *, d_s: float = 0.02, d_i: float = 0.15, xi: float = 0.1,
-                 max_rows: int = 12, links: list[str] | None = None, name: str = "arm_obstacles"):
+                 max_rows: int = 12, links: list[str] | None = None, source: str = "scene",
+                 scan_height: float = 1.0, scan_source=None, name: str = "arm_obstacles"):
         if not 0.0 <= d_s < d_i:
             raise InputError(f"constraint {name}: need 0 <= d_s < d_i, got d_s={d_s}, d_i={d_i}")
         if xi <= 0 or max_rows < 1:
             raise InputError(f"constraint {name}: need xi > 0 and max_rows >= 1, got xi={xi}, max_rows={max_rows}")
+        if source not in SOURCES or not scan_height > 0.0:
+            raise InputError(f"constraint {name}: need source in {SOURCES} and scan_height > 0, got {source!r}, "
+                             f"{scan_height}")
+        self.source, self.scan_height, self.scan_source = source, float(scan_height), scan_source
         self.name, self.robot, self.cols = name, robot, cols
         self.d_s, self.d_i, self.xi, self.max_rows = float(d_s), float(d_i), float(xi), int(max_rows)
         self._kind: list[str] = []
@@ -88,10 +113,22 @@ class ArmObstacleDamper:
         #: the rows of the last tick: (d_k, shape index, support point (world), normal) each
         self.support: list[tuple[float, int, np.ndarray, np.ndarray]] = []
         self.scene = None
+        self._gm = None
+        if source != "scene":
+            import coal
+
+            self._prism = coal.Capsule(SCAN_RADIUS, self.scan_height)
+            self._prism_req = coal.DistanceRequest()
+            self._build(None)
 
     # ------------------------------------------------------------------------------------------- the map
     def set_scene(self, scene) -> None:
-        """Build the geometry for ``scene`` (:class:`~wbqp.sim.Scene`, odom frame; None or empty: no rows)."""
+        """Build the geometry for ``scene`` (:class:`~wbqp.sim.Scene`, odom frame; None or empty: no rows from a
+        map). With ``source`` "scan" the map is not used."""
+        self._build(scene if self.source != "scan" else None)
+
+    def _build(self, scene) -> None:
+        """The robot shapes and the scene's primitives as a pinocchio geometry model, with their pairs."""
         import coal
 
         from wbqp.sim.distances import add_scene_geometry
@@ -164,21 +201,72 @@ class ArmObstacleDamper:
             return local @ R.T + t
         return np.zeros((0, 3))
 
+    def scan_distances(self, points: np.ndarray) -> list[tuple[float, int, np.ndarray, np.ndarray, np.ndarray]]:
+        """(d, shape index, robot witness, obstacle witness, unit normal robot -> obstacle) of the robot shapes
+        against the scan prisms at the world points (k, 2) (module docstring), within d_i, at the geometry
+        placements of the last update."""
+        import coal
+
+        if points.shape[0] == 0:
+            return []
+        gd, gm = self._gd, self._gm
+        ns = len(self._shapes)
+        c = np.array([gd.oMg[i].translation for i in range(ns)])
+        centre = c[:, :2].mean(axis=0)  # one circle about every shape first: most scan points are far from the arm
+        reach = float((np.hypot(*(c[:, :2] - centre).T) + self._r_shape).max()) + self.d_i + SCAN_RADIUS
+        rel = points - centre
+        points = points[np.einsum("ij,ij->i", rel, rel) < reach * reach]
+        if points.shape[0] == 0:
+            return []
+        dh = np.hypot(c[:, None, 0] - points[None, :, 0], c[:, None, 1] - points[None, :, 1])
+        dz = np.maximum(0.0, np.maximum(c[:, 2] - self.scan_height, -c[:, 2]))
+        bound = np.hypot(dh, dz[:, None]) - self._r_shape[:, None] - SCAN_RADIUS
+        out = []
+        half = self.scan_height / 2.0
+        for i in range(ns):
+            near = np.flatnonzero(bound[i] < self.d_i)
+            if near.shape[0] == 0:
+                continue
+            near = near[np.argsort(bound[i, near])[:SCAN_PER_SHAPE]]
+            M = gd.oMg[i]
+            tf = coal.Transform3s(M.rotation, M.translation)
+            geom = gm.geometryObjects[i].geometry
+            best, best_res = self.d_i, None
+            for j in near:
+                res = coal.DistanceResult()
+                tp = coal.Transform3s(np.eye(3), np.array([points[j, 0], points[j, 1], half]))
+                d = float(coal.distance(geom, tf, self._prism, tp, self._prism_req, res))
+                if d < best:
+                    best, best_res = d, res
+            if best_res is not None:
+                out.append((best, i, np.array(best_res.getNearestPoint1()), np.array(best_res.getNearestPoint2()),
+                            np.array(best_res.normal)))
+        return out
+
     def inequality(self, ctx: TickContext) -> Inequality:
         self.d_min, self.closest, self.support = math.inf, None, []
-        if not self._pairs:
+        scan = self.source != "scene"
+        if not self._pairs and not scan:
             return Inequality(self._G[:0], self._h[:0])
         robot = self.robot
         data = robot.pin_data
-        pairs = self.pair_distances()
         no = len(self._obstacles)
+        # (d, shape, p_r, p_o, n, obstacle name) of every close pair: map primitives, then scan prisms
+        pairs = [(d, pair // no, p_r, p_o, n, self._obstacles[pair % no])
+                 for d, pair, p_r, p_o, n in (self.pair_distances() if self._pairs else [])]
+        if scan:
+            if not self._pairs:
+                pin.updateGeometryPlacements(robot.pin_model, data, self._gm, self._gd)
+            src = self.scan_source
+            pts = src.points if src is not None else ctx.inp.obstacle_points
+            pairs += [(d, i, p_r, p_o, n, "scan") for d, i, p_r, p_o, n in self.scan_distances(pts)]
+            pairs.sort(key=lambda t: t[0])
         if pairs:
-            d, pair, _, _, _ = pairs[0]
+            d, i, _, _, _, obstacle = pairs[0]
             self.d_min = d
-            self.closest = (self._links[pair // no], self._obstacles[pair % no])
+            self.closest = (self._links[i], obstacle)
         cand = []  # (d_k, shape, point, normal) over the support points of every close pair
-        for d, pair, p_r, p_o, n in pairs:
-            i = pair // no
+        for d, i, p_r, p_o, n, _ in pairs:
             cand.append((d, i, p_r, n))
             pts = self.support_points(i, n)
             if pts.shape[0]:

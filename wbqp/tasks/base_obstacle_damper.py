@@ -135,14 +135,18 @@ def densify(points: np.ndarray, max_gap: float, pieces: int) -> np.ndarray:
     return np.concatenate([points, extra.reshape(-1, 2)])
 
 
-def extrapolate_edges(points: np.ndarray, length: float, step: float, max_gap: float) -> np.ndarray:
+def extrapolate_edges(points: np.ndarray, length: float, step: float, max_gap: float,
+                      keep=None) -> np.ndarray:
     """Virtual points continuing the surface seen at both ends of a scan (``points`` (k, 2) in beam order).
 
     A scanner with a limited field of view (the youBot's front laser: +-90 deg) sees a wall beside the base only
     up to the edge of its view; the base's rear can still turn or slide into the part it does not see. When the
     last two hits at an end of the scan are closer than ``max_gap`` (a surface, not a gap), the surface is assumed to
-    go on: points every ``step`` [m] up to ``length`` [m] along the line through them, beyond the end hit. Returns
-    the virtual points (m, 2) (empty when neither end qualifies)."""
+    go on: points every ``step`` [m] up to ``length`` [m] along the line through them, beyond the end hit.
+    ``keep(points) -> mask`` (optional) tells which virtual points are possible: each line ends before its first
+    impossible point (a surface does not go on through space the laser saw free, nor through the robot: two hits
+    on either side of a door jamb's corner point diagonally across the doorway). Returns the virtual points (m, 2)
+    (empty when neither end qualifies)."""
     if points.shape[0] < 2 or length <= 0.0:
         return points[:0]
     out = []
@@ -151,8 +155,34 @@ def extrapolate_edges(points: np.ndarray, length: float, step: float, max_gap: f
         u = end - prev
         g = math.hypot(u[0], u[1])
         if 1e-9 < g < max_gap:
-            out.append(end + t[:, None] * (u / g))
+            line = end + t[:, None] * (u / g)
+            if keep is not None:
+                bad = np.flatnonzero(~keep(line))
+                line = line[:bad[0]] if bad.shape[0] else line
+            out.append(line)
     return np.concatenate(out) if out else points[:0]
+
+
+def seen_free(points_w: np.ndarray, pose: tuple[float, float, float], angles: np.ndarray, ranges: np.ndarray,
+              margin: float = 0.02) -> np.ndarray:
+    """Mask (k,) of the world points (k, 2) that the scan saw to be empty: the beam nearest to the point's bearing
+    from the scanner (pose (x, y, yaw) in the same frame; ``angles`` evenly spaced in the scanner frame) returned
+    a hit farther than the point by more than ``margin`` [m], so its ray passed through the point. A no-return beam
+    (NaN) proves nothing (a dropout), and points outside the field of view are never free."""
+    b = angles.shape[0]
+    if b < 2 or points_w.shape[0] == 0:
+        return np.zeros(points_w.shape[0], bool)
+    x, y, yaw = pose
+    rel = points_w - (x, y)
+    rho = np.hypot(rel[:, 0], rel[:, 1])
+    a = np.arctan2(rel[:, 1], rel[:, 0]) - yaw - angles[0]
+    a = np.mod(a + math.pi, 2.0 * math.pi) - math.pi  # bearing from the first beam, wrapped into [-pi, pi)
+    a[a < -1e-12] += 2.0 * math.pi
+    idx = np.rint(a * ((b - 1) / (angles[-1] - angles[0])))
+    inside = idx <= b - 1
+    r = ranges[np.minimum(idx, b - 1).astype(np.intp)]
+    with np.errstate(invalid="ignore"):
+        return inside & (r > rho + margin)
 
 
 def _scan_in_base(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_i: float, max_gap: float, pieces: int):
@@ -313,18 +343,26 @@ class PointMemory:
         self._buf[:] = np.nan
         self._tick = 0
 
-    def points(self, current: np.ndarray) -> np.ndarray:
-        """``current`` (k, 2) together with the remembered points; stores ``current`` every ``stride`` ticks."""
+    def points(self, current: np.ndarray, store: bool = True, seen_free=None) -> np.ndarray:
+        """``current`` (k, 2) together with the remembered points; stores ``current`` every ``stride`` ticks (when
+        ``store``). ``seen_free(points) -> mask``: the remembered points that the current scan saw to be empty are
+        forgotten (an obstacle that moved, a point placed by odometry drift or by the edge extrapolation)."""
         if self.size == 0:
             return current
-        if self._tick % self.stride == 0:
+        if store and self._tick % self.stride == 0:
             slot = self._buf[(self._tick // self.stride) % self.size]
             k = min(current.shape[0], self.width)
             slot[:k] = current[:k]
             slot[k:] = np.nan
         self._tick += 1
         flat = self._buf.reshape(-1, 2)
-        return np.concatenate([current, flat[~np.isnan(flat[:, 0])]])
+        kept = np.flatnonzero(~np.isnan(flat[:, 0]))
+        if seen_free is not None and kept.shape[0]:
+            free = seen_free(flat[kept])
+            if np.any(free):
+                flat[kept[free]] = np.nan
+                kept = kept[~free]
+        return np.concatenate([current, flat[kept]])
 
 
 class BaseObstacleDamper:
@@ -337,14 +375,24 @@ class BaseObstacleDamper:
     the obstacle points must then be in beam order), ``reduce`` False when the obstacle points arrive already
     reduced to one per sector (:func:`sector_points` upstream: one row per point). ``d_min`` holds the smallest
     distance of the tick. Its rows are ``relaxable``: when they cannot all be met (the base starts inside d_s, rows
-    pushing from both sides) the resolver's fallback relaxes them by the smallest slack; limit rows never are.
+    pushing from both sides) the resolver's fallback relaxes them by the smallest slack (never past d = 0 in one
+    tick while x = 0 meets the bounds); limit rows never are.
+
+    With the scan in the resolver input (ranges and angles), remembered and extrapolated points that the current
+    scan saw to be empty (:func:`seen_free`) are dropped, and an extrapolated line also ends where it would enter
+    the footprint. Scan health (:class:`~wbqp.control.interface.ScanMonitor`, run by the resolver): a scan older
+    than ``max_scan_age`` [s] or with more than ``max_invalid`` of its beams without a return is a fault; the
+    resolver then sets ``scan_ok`` False for the tick and the rows are none (``on_scan_fault`` "stop": the
+    resolver holds the base) or those of the remembered points alone ("memory", the scan not stored). ``points``:
+    the points of the last tick's rows (current, extrapolated and remembered), for the arm's scan rows.
     """
 
     relaxable = True
 
     def __init__(self, robot, cols: slice, *, d_s: float = 0.05, d_i: float = 0.3, xi: float = 0.2,
                  sectors: int = 8, memory: int = 0, memory_stride: int = 5, max_gap: float = 0.1, pieces: int = 4,
-                 extrapolate: float = 0.0, reduce: bool = True, name: str = "base_obstacles"):
+                 extrapolate: float = 0.0, reduce: bool = True, max_scan_age: float = 0.2,
+                 max_invalid: float = 0.9, on_scan_fault: str = "stop", name: str = "base_obstacles"):
         if (cols.start or 0) != 0:
             raise InputError(f"constraint {name}: the base is locked, base-obstacle rows have no variable")
         if not 0.0 <= d_s < d_i:
@@ -361,16 +409,67 @@ class BaseObstacleDamper:
         self.memory = PointMemory(memory, memory_stride, width)
         self.max_gap, self.pieces, self.extrapolate = float(max_gap), int(pieces), float(extrapolate)
         self.reduce = bool(reduce)
+        if on_scan_fault not in SCAN_FAULT_MODES:
+            raise InputError(f"constraint {name}: on_scan_fault must be one of {SCAN_FAULT_MODES}, got {on_scan_fault!r}")
+        self.max_scan_age, self.max_invalid, self.on_scan_fault = float(max_scan_age), float(max_invalid), on_scan_fault
+        self.scan_ok = True
+        self.offset = _scanner_offset(robot)
+        self.points = np.zeros((0, 2))
 
     def reset(self) -> None:
         """Forget remembered points."""
         self.memory.reset()
+        self.points = np.zeros((0, 2))
 
     def inequality(self, ctx: TickContext) -> Inequality:
-        pts = ctx.inp.obstacle_points
-        if self.extrapolate > 0.0:
-            pts = np.concatenate([pts, extrapolate_edges(pts, self.extrapolate, 0.02, self.max_gap)])
-        ineq, self.d_min = damper_rows(ctx.q, self.memory.points(pts), self.footprint, self.d_s, self.d_i, self.xi,
+        inp, q = ctx.inp, ctx.q
+        if not self.scan_ok:
+            self.d_min = math.inf
+            pts = self.memory.points(inp.obstacle_points[:0], store=False)
+            if self.on_scan_fault == "stop":  # the base is held; the remembered points stay for the arm's rows
+                self.points = pts
+                return Inequality(self._G[:0], self._h[:0])
+        else:
+            free = None
+            if self.offset is not None and inp.scan_ranges.shape[0] == inp.scan_angles.shape[0] > 1:
+                dx, dy, dyaw = self.offset
+                c, s = math.cos(q[2]), math.sin(q[2])
+                pose = (q[0] + c * dx - s * dy, q[1] + s * dx + c * dy, q[2] + dyaw)
+                free = functools.partial(seen_free, pose=pose, angles=inp.scan_angles, ranges=inp.scan_ranges)
+            pts = inp.obstacle_points
+            if self.extrapolate > 0.0:
+                keep = None if free is None else functools.partial(self._possible, q, free)
+                pts = np.concatenate([pts, extrapolate_edges(pts, self.extrapolate, 0.02, self.max_gap, keep)])
+            pts = self.memory.points(pts, seen_free=free)
+        self.points = pts
+        ineq, self.d_min = damper_rows(q, pts, self.footprint, self.d_s, self.d_i, self.xi,
                                        self.max_rows, self._G, self._h, max_gap=self.max_gap, pieces=self.pieces,
                                        reduce=self.reduce)
         return ineq
+
+    def _possible(self, q: np.ndarray, free, points_w: np.ndarray) -> np.ndarray:
+        """Mask of the virtual points that can be an obstacle: not seen empty (``free``) and not in the footprint."""
+        c, s = math.cos(q[2]), math.sin(q[2])
+        pb = (points_w - q[:2]) @ np.array([[c, -s], [s, c]])
+        d, _ = closest_footprint_points(pb, self.footprint)
+        return (d >= 0.0) & ~free(points_w)
+
+
+#: what the base-obstacle rows do while the scan is unusable (:class:`BaseObstacleDamper`)
+SCAN_FAULT_MODES = ("stop", "memory")
+
+
+def _scanner_offset(robot) -> tuple[float, float, float] | None:
+    """(dx, dy, dyaw) of the robot's base scanner in ``base_link``, or None without a (horizontal) scanner."""
+    if robot.scanner is None:
+        return None
+    from wbqp.sim.scanner import pose_from_transform
+
+    q0 = robot.neutral()
+    q0[:3] = 0.0
+    p, R = robot.frame_pose(q0, robot.scanner.frame)
+    try:
+        dx, dy, _, dyaw = pose_from_transform(p, R)
+    except ValueError:
+        return None
+    return dx, dy, dyaw

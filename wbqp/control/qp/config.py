@@ -27,7 +27,9 @@ from wbqp.tasks import (
     ManipulabilityTask,
     PostureTask,
 )
+from wbqp.tasks.arm_obstacle_damper import SOURCES as ARM_SOURCES
 from wbqp.tasks.base import variable_columns
+from wbqp.tasks.base_obstacle_damper import SCAN_FAULT_MODES
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 
@@ -109,7 +111,7 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
             raise cons.error("base_obstacles", "no base-obstacle constraint with the base locked")
         ob = cons.child("base_obstacles")
         ob.check_keys(("d_s", "d_i", "xi", "sectors", "memory", "memory_stride", "max_gap", "pieces", "extrapolate",
-                       "reduce"))
+                       "reduce", "max_scan_age", "max_invalid", "on_scan_fault"))
         d_s = ob.number("d_s", 0.05, min=0)
         d_i = ob.number("d_i", 0.3, min=0)
         if d_i <= d_s:
@@ -119,18 +121,25 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
                                        memory_stride=ob.integer("memory_stride", 5, min=1),
                                        max_gap=ob.number("max_gap", 0.1, min=0), pieces=ob.integer("pieces", 4, min=1),
                                        extrapolate=ob.number("extrapolate", 0.0, min=0),
-                                       reduce=ob.boolean("reduce", True)))
+                                       reduce=ob.boolean("reduce", True),
+                                       max_scan_age=ob.number("max_scan_age", 0.2, min=0, strict_min=True),
+                                       max_invalid=ob.number("max_invalid", 0.9, min=0, max=1),
+                                       on_scan_fault=ob.string("on_scan_fault", "stop", choices=SCAN_FAULT_MODES)))
     if "arm_obstacles" in cons:
         am = cons.child("arm_obstacles")
-        am.check_keys(("d_s", "d_i", "xi", "max_rows", "links"))
+        am.check_keys(("d_s", "d_i", "xi", "max_rows", "links", "source", "scan_height"))
         d_s = am.number("d_s", 0.02, min=0)
         d_i = am.number("d_i", 0.15, min=0)
         if d_i <= d_s:
             raise am.error("d_i", f"a distance > d_s = {d_s}")
         links = am.strings("links") if "links" in am else None
         try:
+            base_damper = next((r for r in rows if isinstance(r, BaseObstacleDamper)), None)
             rows.append(ArmObstacleDamper(robot, cols, d_s=d_s, d_i=d_i, xi=am.number("xi", 0.1, min=0, strict_min=True),
-                                          max_rows=am.integer("max_rows", 12, min=1), links=links))
+                                          max_rows=am.integer("max_rows", 12, min=1), links=links,
+                                          source=am.string("source", "scene", choices=ARM_SOURCES),
+                                          scan_height=am.number("scan_height", 1.0, min=0, strict_min=True),
+                                          scan_source=base_damper))
         except InputError as exc:
             raise am.error("links" if "links" in str(exc) else "arm_obstacles", str(exc)) from None
     Wq = weight_matrix(node, "joint_weights", n) if "joint_weights" in node else np.eye(n)

@@ -11,8 +11,20 @@ Fallbacks, so that nothing escapes (docs/qp.md):
    acceleration limit against a position limit) collapse onto the earlier constraint's nearer end -> DEGRADED;
 2. an infeasible level 1 (start inside the safety distance, dampers pushing from both sides): the rows are relaxed
    by the smallest slack s >= 0 that makes them feasible (a first QP over (x, s)), then level 1 is solved with the
-   rows G x <= h + s; the relaxed rows are kept for the lower levels -> DEGRADED, info ``slack`` = max s;
-3. if that fails too (numerical failure), or anything raises, the command is zero -> STOPPED.
+   rows G x <= h + s; the relaxed rows are kept for the lower levels -> DEGRADED, info ``slack`` = max s. A row
+   of an obstacle (a damper row, whose distance d is h's) is not relaxed past d = 0 in one tick:
+   s <= max(max(d, 0) / dt - h, 0) (x = 0 always meets these caps when it meets the bounds); only when the capped
+   rows cannot be met together (bounds that exclude x = 0) do they give without the caps. A solver that fails
+   on either QP is retried with the second backend (quadprog, when installed); when the relaxed level 1 still
+   fails, the first QP's x is the command (feasible for the relaxed rows by construction), and when that failed
+   too, x = 0 clipped into the bounds if it meets the rows that are not relaxable;
+3. only when none of these is a feasible point, or anything raises, the command is zero -> STOPPED.
+
+A scan fault (:class:`~wbqp.control.interface.ScanMonitor`: missing, stale or invalid scan) takes the general
+path with the base held still (``on_scan_fault: stop``, the default) or the base-obstacle rows on the remembered
+points only (``memory``); the arm goes on with its own rows -> DEGRADED with the fault as the reason; a fault
+before the first usable scan since the reset -> STOPPED. A desired twist beyond what the robot can produce
+(:func:`~wbqp.control.interface.twist_caps`) is scaled down to it -> DEGRADED.
 """
 
 from __future__ import annotations
@@ -21,8 +33,16 @@ import math
 
 import numpy as np
 
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status
-from wbqp.control.qp.backends import DaqpDirect
+from wbqp.control.interface import (
+    TWIST_CLAMPED,
+    ResolverInput,
+    ResolverOutput,
+    ScanMonitor,
+    Status,
+    clamp_twist,
+    twist_caps,
+)
+from wbqp.control.qp.backends import DaqpDirect, QpsolversBackend, installed_qpsolvers
 from wbqp.control.qp.hierarchy import solve_lower_levels
 from wbqp.control.qp.kernel import make_kernel
 from wbqp.control.qp.problem import QPData, VelocityPositionBounds, accumulate_cost, intersect_bounds
@@ -46,6 +66,7 @@ class QPResolver:
             WDLS's joint weight Wq. Default identity.
         base_locked: the base is not a variable (its command is 0).
         backend: a backend object (``solve(QPData) -> (x, ok)``), default :class:`DaqpDirect`.
+        second_backend: the backend of the fallbacks' retries; default quadprog when installed ("none": no retry).
         slack_eps: the small regularisation of x in the relaxation QP of fallback 2.
         active_tol: a bound or row within this of its limit counts as active (status DEGRADED).
     """
@@ -54,7 +75,7 @@ class QPResolver:
 
     def __init__(self, robot, tasks: list, bounds: list, rows: list, *, damping: float = 1e-3,
                  Wr: np.ndarray | None = None, base_locked: bool = False, backend=None,
-                 slack_eps: float = 1e-6, active_tol: float = 1e-7, name: str = "qp"):
+                 slack_eps: float = 1e-6, active_tol: float = 1e-7, name: str = "qp", second_backend=None):
         self.robot, self.name = robot, name
         self.base_locked = base_locked or robot.base_locked
         self.cols = variable_columns(robot.nv, self.base_locked)
@@ -72,6 +93,7 @@ class QPResolver:
         self.levels = [[t for t in tasks if t.priority == p] for p in prios]
         self.tasks, self.bounds, self.rows = list(tasks), list(bounds), list(rows)
         self.backend = backend if backend is not None else DaqpDirect()
+        self._second = second_backend  # built on first use (importing qpsolvers takes seconds)
         self.slack_eps = float(slack_eps)
         self.active_tol = float(active_tol)
         m = self.m = sum(int(r.max_rows) for r in self.rows)
@@ -92,6 +114,15 @@ class QPResolver:
         self._C = self._M[2 * n:]
         self._slacks = np.zeros(2 * n + m)
         self._soft = np.zeros(m, bool)  # rows the infeasibility fallback may relax (obstacle dampers only)
+        # per row, d = d_s + h * scale (the damper's distance from its h; NaN: a row without a distance)
+        self._row_ds = np.full(m, np.nan)
+        self._row_scale = np.full(m, np.nan)
+        self._base_damper = next((r for r in self.rows if isinstance(r, BaseObstacleDamper)), None)
+        self._monitor = None
+        if self._base_damper is not None and robot.scanner is not None:
+            self._monitor = ScanMonitor(robot.scanner, self._base_damper.max_scan_age, self._base_damper.max_invalid)
+        self._caps = twist_caps(robot)
+        self._twist = np.zeros(6)
         self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu, stacked=(lower, upper))
         self._k_prev = m
         self._ctx = TickContext(robot, np.zeros(robot.nq), 0.01, None)  # type: ignore[arg-type]
@@ -118,6 +149,8 @@ class QPResolver:
         for c in self.rows:
             if hasattr(c, "reset"):
                 c.reset()
+        if self._monitor is not None:
+            self._monitor.reset()
         self.last_x = np.zeros(self.n)
 
     # ----------------------------------------------------------------------------------------------- tick
@@ -158,11 +191,51 @@ class QPResolver:
             C[k:k + r] = G
             cu[k:k + r] = h
             self._soft[k:k + r] = getattr(rc, "relaxable", False)
+            self._distance_rows(rc, k, r)
             k += r
         self._end_rows(k)
         return self._qp, objs, conflict, k
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
+        """One tick: the scan's health and the twist's sanity first (module docstring), then the QP."""
+        fault = self._monitor.check(inp) if self._monitor is not None else ""
+        if not clamp_twist(inp.twist, self._caps, self._twist):
+            return self._solve_scan_fault(inp, fault) if fault else self._solve_qp(inp)
+        desired, inp.twist = inp.twist, self._twist
+        try:
+            out = self._solve_scan_fault(inp, fault) if fault else self._solve_qp(inp)
+        finally:
+            inp.twist = desired
+        if out.status == Status.OK:
+            out.status = Status.DEGRADED
+        out.reason = _join(out.reason, TWIST_CLAMPED)
+        return out
+
+    def _solve_scan_fault(self, inp: ResolverInput, fault: str) -> ResolverOutput:
+        """A tick with an unusable scan (module docstring): the general path, the base held or on the memory."""
+        if not self._monitor.started:
+            return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED,
+                                  f"{fault} since the start: the scanner is blocked or inside an obstacle")
+        damper = self._base_damper
+        damper.scan_ok = False
+        try:
+            qp, objs, conflict, k = self.build(inp)
+        finally:
+            damper.scan_ok = True
+        hold = damper.on_scan_fault == "stop"
+        if hold:
+            qp.lb[:3] = 0.0  # the base damper exists only with the base among the variables (columns 0..2)
+            qp.ub[:3] = 0.0
+        x, ok = self.backend.solve(qp)
+        out = self._finish(qp, objs, conflict, k, x, ok)
+        if out.status != Status.STOPPED:
+            out.status = Status.DEGRADED
+            out.reason = _join(f"{fault}: " + ("base stopped" if hold else "base on the remembered obstacles"),
+                               out.reason)
+        return out
+
+    def _solve_qp(self, inp: ResolverInput) -> ResolverOutput:
+        """The QP of a tick with a usable scan: the direct paths when they apply, else build + solve + finish."""
         if self._direct is not None and type(self.backend) is DaqpDirect:
             if self._kernel is not None:
                 return self._solve_kernel(inp)
@@ -178,11 +251,11 @@ class QPResolver:
         hard = qp
         reasons = ""
         if not ok:
-            x, s, ok = self._solve_with_slack(qp, k)
-            if not ok:
+            x, s, how = self._solve_with_slack(qp, k)
+            if how is None:
                 return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED, "qp infeasible, slack fallback failed", info)
             info["slack"] = float(s.max(initial=0.0))
-            reasons = f"constraints relaxed by slack {info['slack']:.3g}"
+            reasons = f"constraints relaxed by slack {info['slack']:.3g}" + how
             hard = QPData(qp.H, qp.f, qp.lb, qp.ub, qp.C, qp.cl, qp.cu.copy())
             hard.cu[:k] += s + 1e-9
         if len(self.levels) > 1:
@@ -308,6 +381,7 @@ class QPResolver:
         qp = self._qp
         x, ok = self.backend.solve(qp)
         if not ok or not math.isfinite(sum(x.tolist())):  # (builtins: a numpy reduction costs ~1 us here)
+            self._direct_distance_rows(k)
             return self._finish(qp, [], conflict, k, x, ok)
         self.last_qp = qp
         np.maximum(x, lb, out=x)
@@ -363,6 +437,7 @@ class QPResolver:
         if code < 0:
             ctx = self._ctx
             ctx.q, ctx.dt, ctx.inp = q, inp.dt, inp
+            self._direct_distance_rows(k)
             return self._finish(qp, [], conflict, k, x, ok)
         self.last_qp = qp
         return self._direct_output(x, k, d_min, bool(conflict), bool(code & 1), bool(code & 2))
@@ -384,6 +459,23 @@ class QPResolver:
         return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
 
     # ------------------------------------------------------------------------------------------- helpers
+    def _distance_rows(self, rc, k: int, r: int) -> None:
+        """Rows k..k + r are ``rc``'s: their distance parameters (d = d_s + h (d_i - d_s) / xi) for a damper."""
+        if r and hasattr(rc, "xi") and hasattr(rc, "d_s") and hasattr(rc, "d_i"):
+            self._row_ds[k:k + r] = rc.d_s
+            self._row_scale[k:k + r] = (rc.d_i - rc.d_s) / rc.xi
+        elif r:
+            self._row_ds[k:k + r] = np.nan
+
+    def _direct_distance_rows(self, k: int) -> None:
+        """The rows' distance parameters of the direct paths (base velocity rows, then the damper's), before a
+        fallback."""
+        r0 = self._direct["r0"]
+        self._row_ds[:r0] = np.nan
+        damper = self._direct["damper"]
+        if damper is not None:
+            self._distance_rows(damper, r0, k - r0)
+
     def _end_rows(self, k: int) -> None:
         """k real rows this tick: the rows beyond them read 0 x <= inf (cleared only where last tick wrote)."""
         if k < self._k_prev:
@@ -400,29 +492,68 @@ class QPResolver:
             return "bound and row"
         return "bound" if bound else ("row" if row else "")
 
-    def _solve_with_slack(self, qp: QPData, k: int) -> tuple[np.ndarray, np.ndarray, bool]:
-        """Fallback 2 in two well-conditioned steps: the smallest relaxation s >= 0 of the relaxable rows (the
-        obstacle dampers; velocity-limit rows stay hard, s = 0 there),
-        min 1/2 (||s||^2 + eps ||x||^2) s.t. bounds and C x - s <= cu (feasible: x = 0 meets the bounds and the
-        velocity rows),
+    def _solve_with_slack(self, qp: QPData, k: int) -> tuple[np.ndarray, np.ndarray, str | None]:
+        """Fallback 2 (module docstring) in two well-conditioned steps: the smallest relaxation s >= 0 of the
+        relaxable rows (the obstacle dampers; velocity-limit rows stay hard, s = 0 there), each obstacle row's s
+        capped so that its distance stays >= 0 in one tick,
+        min 1/2 (||s||^2 + eps ||x||^2) s.t. bounds and C x - s <= cu,
         then level 1 itself with the rows relaxed to cu + s (+ 1e-9). A single QP with the penalty rho ||s||^2
-        would mix curvatures 1e6 and lambda^2 = 1e-6 and make the active-set solvers cycle."""
+        would mix curvatures 1e6 and lambda^2 = 1e-6 and make the active-set solvers cycle.
+        Returns (x, s, how): how None when no feasible point was found, else the note for the status reason
+        ("" when the relaxed level 1 was solved)."""
         n = qp.n
         H = np.zeros((n + k, n + k))
         H[:n, :n] = self.slack_eps * np.eye(n)
         H[n:, n:] = np.eye(k)
         lb = np.concatenate([qp.lb, np.zeros(k)])
-        ub = np.concatenate([qp.ub, np.where(self._soft[:k], np.inf, 0.0)])
+        soft = self._soft[:k]
+        cap = np.where(soft, np.inf, 0.0)
+        ds, scale = self._row_ds[:k], self._row_scale[:k]
+        dist = soft & np.isfinite(ds)
+        d = ds[dist] + qp.cu[:k][dist] * scale[dist]
+        cap[dist] = np.maximum(np.maximum(d, 0.0) / self._ctx.dt - qp.cu[:k][dist], 0.0)
         C = np.hstack([qp.C[:k], -np.eye(k)])
-        phase1 = QPData(H, np.zeros(n + k), lb, ub, C, np.full(k, -np.inf), qp.cu[:k].copy())
-        y, ok = self.backend.solve(phase1)
-        if not ok:
-            return np.zeros(n), np.zeros(k), False
+        y = None
+        for ub_s, note in ((cap, ""), (np.where(soft, np.inf, 0.0), ", rows contradictory: past d = 0")):
+            phase1 = QPData(H, np.zeros(n + k), lb, np.concatenate([qp.ub, ub_s]), C, np.full(k, -np.inf),
+                            qp.cu[:k].copy())
+            y = self._solve_twice(phase1)
+            if y is not None:
+                break
+            if not np.any(dist):
+                break
+        if y is None:  # no solver found the first QP's point: x = 0 in the bounds, when the hard rows allow it
+            x = np.minimum(np.maximum(np.zeros(n), qp.lb), qp.ub)
+            viol = qp.C[:k] @ x - qp.cu[:k]
+            if np.any(viol[~soft] > 1e-9) or not np.all(qp.lb <= qp.ub):
+                return np.zeros(n), np.zeros(k), None
+            return x, np.maximum(viol, 0.0), ", first QP unsolved: x = 0 in the bounds"
         s = np.maximum(y[n:], 0.0)
         relaxed = QPData(qp.H, qp.f, qp.lb, qp.ub, qp.C, qp.cl, qp.cu.copy())
         relaxed.cu[:k] += s + 1e-9
-        x, ok = self.backend.solve(relaxed)
-        return x, s, ok
+        x = self._solve_twice(relaxed)
+        if x is not None:
+            return x, s, note
+        return np.minimum(np.maximum(y[:n], qp.lb), qp.ub), s, note + ", relaxed QP unsolved: the first QP's point"
+
+    @property
+    def second_backend(self):
+        """The backend of the fallbacks' retries: the one given, else quadprog when installed; None: no retry."""
+        if self._second is None:
+            self._second = QpsolversBackend("quadprog") if "quadprog" in installed_qpsolvers() else "none"
+        return None if isinstance(self._second, str) else self._second
+
+    def _solve_twice(self, qp: QPData) -> np.ndarray | None:
+        """x of ``qp`` from the backend, else from the second backend; None when neither solves it."""
+        x, ok = self.backend.solve(qp)
+        if ok and np.all(np.isfinite(x)):
+            return x
+        second = self.second_backend
+        if second is not None:
+            x, ok = second.solve(qp)
+            if ok and np.all(np.isfinite(x)):
+                return x
+        return None
 
 
 def _join(reasons: str, more: str) -> str:

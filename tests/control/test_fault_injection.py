@@ -1,0 +1,236 @@
+"""Fault injection on the closed loop (issue 18): a youBot before a wall at x = 0.8 m with the goal behind it, each
+fault with both controllers (the shipped QP and the baseline with the obstacle-aware split, the one that reads the
+scan). Asserted per case: no exception, no true collision of the base or the arm with the wall the scanner sees, a
+status other than OK while the fault lasts, no joint faster than its velocity limit (relative 1e-6), and, for the
+blind-scanner cases, no base motion from 3 ticks after the fault was detected.
+
+``python tests/control/test_fault_injection.py`` prints the table of the report (case, controller, status, minimum
+true clearance of base and arm, maximum velocity ratio, outcome).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from wbqp.config import Node
+from wbqp.control.baseline import baseline_from_node
+from wbqp.control.executor import Command
+from wbqp.control.interface import Status, base_twist_in_base_axes
+from wbqp.control.loop import run_loop
+from wbqp.control.qp import default_config_path, load_qp
+from wbqp.control.registry import default_controller_path
+from wbqp.robots import load_robot
+from wbqp.sim import RobotScanner, Scene, SimConfig, Simulator
+from wbqp.sim.distances import CollisionDistances, FootprintClearance
+
+WALL = {"type": "box", "name": "wall", "center": [0.85, 0.0, 0.5], "size": [0.1, 4.0, 1.0]}
+GOAL = np.array([1.2, 0.1, 0.25])  # world, behind the wall, at the height of a table top
+FAULT_TICK = 150  # the base is moving towards the wall, ~0.3 m from it
+MAX_TIME = 6.0
+BLIND = ("nan", "inf", "max_range", "empty", "stale")
+
+
+class Straight:
+    """A tool twist towards ``goal`` at ``speed`` [m/s] (times ``scale``: the absurd-twist case), done within 5 mm."""
+
+    def __init__(self, goal: np.ndarray, speed: float = 0.1, scale: float = 1.0):
+        self.goal, self.speed, self.scale = goal, speed, scale
+        self.R0 = np.eye(3)
+
+    def reset(self, p0: np.ndarray, R0: np.ndarray) -> None:
+        self.R0 = R0.copy()
+
+    def command(self, t: float, p: np.ndarray, R: np.ndarray, twist: np.ndarray) -> Command:
+        e = self.goal - p
+        n = float(np.linalg.norm(e))
+        twist[:3] = e * (min(1.0, self.speed / max(n, 1e-9)) * self.scale)
+        twist[3:] = 0.0
+        return Command(self.goal, self.R0, n < 0.005)
+
+
+class ScanFault:
+    """A resolver wrapper that corrupts the scan in the resolver input from ``tick`` on, as a faulty driver would
+    deliver it: every beam NaN, inf or at range_max (the hits mapped as the loop maps them), an empty message, or
+    the same message again (stale: its stamp stays)."""
+
+    def __init__(self, inner, kind: str, tick: int, range_max: float):
+        self.inner, self.kind, self.tick, self.range_max = inner, kind, tick, range_max
+        self.name = inner.name
+        self.k = 0
+        self.frozen = None
+
+    def reset(self, q0: np.ndarray) -> None:
+        self.inner.reset(q0)
+        self.k, self.frozen = 0, None
+
+    def solve(self, inp):
+        self.k += 1
+        if self.k <= self.tick:
+            return self.inner.solve(inp)
+        if self.kind == "stale":
+            if self.frozen is None:
+                self.frozen = (inp.obstacle_points.copy(), inp.scan_ranges.copy(), inp.scan_time)
+            pts, ranges, stamp = self.frozen
+            return self.inner.solve(dataclasses.replace(inp, obstacle_points=pts, scan_ranges=ranges,
+                                                        scan_time=stamp))
+        if self.kind == "empty":
+            return self.inner.solve(dataclasses.replace(inp, obstacle_points=np.zeros((0, 2)),
+                                                        scan_angles=np.zeros(0), scan_ranges=np.zeros(0)))
+        value = {"nan": math.nan, "inf": math.inf, "max_range": self.range_max}[self.kind]
+        ranges = np.full_like(inp.scan_ranges, value)
+        valid = ~np.isnan(ranges)
+        with np.errstate(invalid="ignore"):
+            pts = np.column_stack((inp.q[0] + ranges[valid] * np.cos(inp.scan_angles[valid] + inp.q[2]),
+                                   inp.q[1] + ranges[valid] * np.sin(inp.scan_angles[valid] + inp.q[2])))
+        return self.inner.solve(dataclasses.replace(inp, obstacle_points=pts, scan_ranges=ranges))
+
+
+def _resolver(robot, controller: str):
+    if controller == "qp":
+        return load_qp(default_config_path("youbot"), robot)
+    data = yaml.safe_load(default_controller_path("baseline", "youbot").read_text())
+    data["split"]["obstacles"] = True  # the thesis's obstacle-aware split: the baseline that reads the scan
+    return baseline_from_node(Node(data, None), robot)
+
+
+def _front(robot) -> float:
+    fp = robot.footprint
+    return float(fp.center[0] + fp.size[0] / 2.0)
+
+
+def run_case(robot, case: str, controller: str) -> dict:
+    """One closed loop of ``case`` (module docstring) with ``controller``; its figures."""
+    obstacles = [WALL]
+    q0 = robot.neutral()  # the home pose
+    sim_cfg = {"dt": 0.01}
+    speed, scale, scanner_on = 0.1, 1.0, True
+    wall_face = WALL["center"][0] - WALL["size"][0] / 2.0
+    if case == "start_inside_ds":
+        q0[0] = wall_face - _front(robot) - 0.02
+    elif case == "start_in_contact":
+        q0[0] = wall_face - _front(robot) - 0.001
+    elif case == "scanner_in_box":
+        p, _ = robot.frame_pose(q0, robot.scanner.frame)
+        obstacles = [WALL, {"type": "box", "name": "box", "center": [p[0], p[1], 0.1], "size": [0.12, 0.12, 0.2]}]
+    elif case == "huge_slip":
+        q0[0] = wall_face - _front(robot) - 0.1
+        sim_cfg["slip"] = {"multiplicative": 0.5, "additive": [0.02, 0.02, 0.05], "seed": 3}
+    elif case == "twist_1e6":
+        scale = 1e6 / speed
+    elif case == "joint_beyond_limit":
+        q0[3] = robot.q_lower[3] - 0.3
+    elif case == "missing":
+        scanner_on = False
+    scene = Scene.from_dict({"obstacles": obstacles})
+    resolver = _resolver(robot, controller)
+    if case in BLIND:
+        resolver = ScanFault(resolver, case, FAULT_TICK, robot.scanner.range_max)
+    sim = Simulator.for_robot(robot, SimConfig.from_dict(sim_cfg), q0=q0)
+    scanner = RobotScanner(robot, scene) if scanner_on else None
+    foot = FootprintClearance(robot.footprint, Scene.from_dict({"obstacles": [WALL]}))
+    coll = CollisionDistances(robot, Scene.from_dict({"obstacles": [WALL]}))
+    arm_rows = np.array([g == "arm" for g in coll.groups])
+
+    def clearance(q: np.ndarray) -> tuple[float, float]:
+        return foot(q[0], q[1], q[2]).min_distance, float(coll.pair_distances(q)[arm_rows].min())
+
+    res = run_loop(robot, resolver, Straight(GOAL, speed, scale), sim, scanner, max_time=MAX_TIME,
+                   clearance=clearance, end_on_stop=False)
+    a = res.arrays
+    q, qd = a["q_true"], a["qd_cmd"]
+    arm_rate = np.abs(np.diff(q[:, 3:], axis=0)) / 0.01 if q.shape[0] > 1 else np.zeros((0, robot.nv - 3))
+    base_cmd = np.array([base_twist_in_base_axes(q[k], qd[k]) for k in range(q.shape[0])])
+    ratio = max(float((arm_rate / robot.v_max[3:]).max(initial=0.0)),
+                float((np.abs(base_cmd) / robot.v_max[:3]).max(initial=0.0)))
+    status = a["status"]
+    reasons = [str(a["reasons"][c]) for c in a["reason_code"]]
+    fault_from = FAULT_TICK if case in BLIND else 0
+    detected = next((k for k in range(fault_from, len(status)) if "scan" in reasons[k]), None)
+    base_moved_after = math.nan
+    if detected is not None and detected + 4 < q.shape[0]:
+        base_moved_after = float(np.abs(q[detected + 4:, :3] - q[detected + 3, :3]).max(initial=0.0))
+    return {"case": case, "controller": controller, "outcome": res.outcome, "ticks": res.ticks,
+            "status_counts": {s.name: int(np.count_nonzero(status == int(s))) for s in Status},
+            "fault_status_ok": int(np.count_nonzero(status[fault_from:] == int(Status.OK))) if case in BLIND else 0,
+            "first_status": Status(int(status[0])).name, "first_reason": reasons[0],
+            "reasons": sorted(set(reasons)), "base_min": float(np.nanmin(a["clearance_base"])),
+            "arm_min": float(np.nanmin(a["clearance_arm"])), "base_start": float(a["clearance_base"][0]),
+            "base_after_50": float(a["clearance_base"][min(50, len(status) - 1)]), "ratio": ratio,
+            "detected": detected, "base_moved_after": base_moved_after}
+
+
+CASES = (*BLIND, "missing", "scanner_in_box", "start_inside_ds", "start_in_contact", "huge_slip", "twist_1e6",
+         "joint_beyond_limit")
+CONTROLLERS = ("qp", "baseline")
+
+
+@pytest.fixture(scope="module")
+def results():
+    robot = load_robot("youbot")
+    return {(c, r): run_case(robot, c, r) for c in CASES for r in CONTROLLERS}
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.mark.parametrize("case", CASES)
+def test_no_collision_no_overspeed(results, case, controller):
+    r = results[case, controller]
+    assert r["ratio"] <= 1.0 + 1e-6, r
+    if case == "scanner_in_box":  # in collision from the start (the box around the scanner): it must not move
+        assert r["status_counts"]["STOPPED"] == r["ticks"] and r["base_moved_after"] == 0.0, r
+        return
+    assert r["base_min"] >= 0.0, r
+    if controller == "qp":  # the baseline has no arm-obstacle constraint (the thesis's controller)
+        assert r["arm_min"] >= 0.0, r
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.mark.parametrize("case", BLIND)
+def test_blind_scanner_stops_the_base(results, case, controller):
+    r = results[case, controller]
+    assert r["fault_status_ok"] == 0, r
+    age = 0.2 / 0.01 if case == "stale" else 0  # a stale scan is a fault once older than max_scan_age
+    assert r["detected"] is not None and r["detected"] <= FAULT_TICK + age + 1, r
+    assert r["base_moved_after"] <= 1e-12, r
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.mark.parametrize("case", ("missing", "scanner_in_box"))
+def test_never_a_usable_scan_stops(results, case, controller):
+    r = results[case, controller]
+    assert r["first_status"] == "STOPPED" and "since the start" in r["first_reason"], r
+
+
+@pytest.mark.parametrize("case", ("start_inside_ds", "start_in_contact"))
+def test_start_inside_the_safety_distance_moves_out_and_says_so(results, case):
+    r = results[case, "qp"]
+    assert r["first_status"] != "OK", r
+    assert r["base_after_50"] > r["base_start"] + 0.01, r  # the dampers push the base out first
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_absurd_twist_is_clamped(results, controller):
+    r = results["twist_1e6", controller]
+    assert any("twist clamped" in s for s in r["reasons"]), r
+    assert r["status_counts"]["OK"] == 0, r
+
+
+def main() -> None:
+    robot = load_robot("youbot")
+    print("| case | controller | status ticks (ok/degraded/stopped) | min base clearance [m] | min arm clearance [m] "
+          "| max velocity ratio | outcome |")
+    print("|---|---|---|---|---|---|---|")
+    for case in CASES:
+        for controller in CONTROLLERS:
+            r = run_case(robot, case, controller)
+            sc = r["status_counts"]
+            print(f"| {case} | {controller} | {sc['OK']}/{sc['DEGRADED']}/{sc['STOPPED']} | {r['base_min']:.3f} "
+                  f"| {r['arm_min']:.3f} | {r['ratio']:.6f} | {r['outcome']} |")
+
+
+if __name__ == "__main__":
+    main()
