@@ -166,23 +166,24 @@ def extrapolate_edges(points: np.ndarray, length: float, step: float, max_gap: f
 def seen_free(points_w: np.ndarray, pose: tuple[float, float, float], angles: np.ndarray, ranges: np.ndarray,
               margin: float = 0.02) -> np.ndarray:
     """Mask (k,) of the world points (k, 2) that the scan saw to be empty: the beam nearest to the point's bearing
-    from the scanner (pose (x, y, yaw) in the same frame; ``angles`` evenly spaced in the scanner frame) returned
-    a hit farther than the point by more than ``margin`` [m], so its ray passed through the point. A no-return beam
-    (NaN) proves nothing (a dropout), and points outside the field of view are never free."""
+    from the scanner (within half a beam spacing; pose (x, y, yaw) in the same frame, ``angles`` evenly spaced in
+    the scanner frame) returned a hit farther along it than the point's projection on it by more than ``margin``
+    [m], so its ray passed through the point. A no-return beam (NaN) proves nothing (a dropout), and points beyond
+    the field of view are never free."""
     b = angles.shape[0]
     if b < 2 or points_w.shape[0] == 0:
         return np.zeros(points_w.shape[0], bool)
     x, y, yaw = pose
     rel = points_w - (x, y)
-    rho = np.hypot(rel[:, 0], rel[:, 1])
-    a = np.arctan2(rel[:, 1], rel[:, 0]) - yaw - angles[0]
-    a = np.mod(a + math.pi, 2.0 * math.pi) - math.pi  # bearing from the first beam, wrapped into [-pi, pi)
-    a[a < -1e-12] += 2.0 * math.pi
-    idx = np.rint(a * ((b - 1) / (angles[-1] - angles[0])))
+    inc = (angles[-1] - angles[0]) / (b - 1)
+    a = np.arctan2(rel[:, 1], rel[:, 0]) - (yaw + angles[0])
+    a = np.mod(a + 0.5 * inc, 2.0 * math.pi) - 0.5 * inc  # bearing from the first beam, in [-inc/2, 2 pi - inc/2)
+    idx = np.rint(a / inc)
     inside = idx <= b - 1
+    along = np.hypot(rel[:, 0], rel[:, 1]) * np.cos(a - idx * inc)
     r = ranges[np.minimum(idx, b - 1).astype(np.intp)]
     with np.errstate(invalid="ignore"):
-        return inside & (r > rho + margin)
+        return inside & (r > along + margin)
 
 
 def _scan_in_base(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_i: float, max_gap: float, pieces: int):
