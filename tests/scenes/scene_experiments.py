@@ -1,0 +1,61 @@
+"""Scene-test experiments (issue 19): one experiment per (scene, robot) over the shipped scenes
+``experiments/scenes/{doorway,corridor,corner,clutter,low_wall}.yaml``, both controllers, the thesis's follower for
+the baseline and ``path_progress`` for the QP (``executor.by_controller``), mild slip."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+SCENES_DIR = Path(__file__).resolve().parents[2] / "experiments" / "scenes"
+SCENES = ("doorway", "corridor", "corner", "clutter", "low_wall")
+ROBOTS = ("youbot", "hsr", "tiago")
+
+#: the start of each robot: experiment ``start`` section (positions in base_link at the start [m])
+START = {
+    "youbot": {"base": [0.0, 0.0, 0.0], "tool_position": [0.42, 0.0, 0.15], "arm_seed": [2.95, 2.2, -1.5, 2.2, 2.923]},
+    "hsr": {"base": [0.0, 0.0, 0.0], "tool_position": [0.45, 0.078, 0.60], "arm_seed": "reach"},
+    "tiago": {"base": [0.0, 0.0, 0.0], "arm_seed": "home"},
+}
+#: the goal of each (scene, robot), base_link at the start [m]: beyond the door, down the corridor, in the corner,
+#: through the boxes, behind and above the low wall (its top is 0.25 m above the floor)
+GOAL = {
+    "doorway": {"youbot": [1.8, 0.0, 0.15], "hsr": [1.8, 0.078, 0.60], "tiago": [1.8, 0.158, 0.62]},
+    "corridor": {"youbot": [1.9, 0.0, 0.15], "hsr": [1.9, 0.0, 0.60], "tiago": [1.9, 0.0, 0.62]},
+    "corner": {"youbot": [1.05, -0.40, 0.15], "hsr": [1.05, -0.35, 0.60], "tiago": [1.0, -0.30, 0.62]},
+    "clutter": {"youbot": [1.45, 0.0, 0.15], "hsr": [1.45, 0.0, 0.60], "tiago": [1.45, 0.0, 0.62]},
+    "low_wall": {"youbot": [1.0, 0.0, 0.30], "hsr": [1.05, 0.0, 0.50], "tiago": [1.05, 0.0, 0.60]},
+}
+
+
+def scene_experiment(scene: str, robot: str, trials: int = 3) -> dict:
+    """The experiment mapping of one (scene, robot)."""
+    goal = GOAL[scene][robot]
+    exp = {
+        "name": f"{scene}_{robot}",
+        "robot": robot,
+        "scene": str(SCENES_DIR / f"{scene}.yaml"),
+        "simulation": {"dt": 0.01, "slip": {"multiplicative": 0.02, "additive": [0.002, 0.002, 0.005]},
+                       "odometry": "measured"},
+        "start": START[robot],
+        "primitives": [{"name": scene, "learn": False,
+                        "demo": {"shape": "straight", "end": goal, "duration": 6.0, "dt": 0.01},
+                        "goals": [goal]}],
+        "executor": {"type": "path_follower", "k_ff": 60, "k_fb": 10, "speed_cap": 0.1, "waypoint_tolerance": 0.005,
+                     "goal_tolerance": 0.002,
+                     "by_controller": {"qp": {"type": "path_progress", "k_fb": 10, "speed_cap": 0.1,
+                                              "lookahead": 0.01, "goal_tolerance": 0.002}}},
+        "run": {"max_time": 40.0, "goal_tolerance": 0.02, "safety_distance": 0.05, "stall_time": 3.0},
+        "controllers": ["baseline", "qp"],
+        "compare": {"trials": trials, "seed": 0},
+    }
+    if robot == "youbot":
+        exp["tool_frame"] = "gripper_tcp"
+    return exp
+
+
+def write_scene_experiment(scene: str, robot: str, folder: Path, trials: int = 3) -> Path:
+    path = folder / f"{scene}_{robot}.yaml"
+    path.write_text(yaml.safe_dump(scene_experiment(scene, robot, trials), sort_keys=False))
+    return path
