@@ -1,4 +1,4 @@
-"""Fault injection on the closed loop (issue 18): a youBot before a wall at x = 0.8 m with the goal behind it, each
+"""Fault injection on the closed loop (issue 18): a youBot 0.15 m before a wall at x = 0.8 m with the goal behind it, each
 fault with both controllers (the shipped QP and the baseline with the obstacle-aware split, the one that reads the
 scan). Asserted per case: no exception, no true collision of the base or the arm with the wall the scanner sees, a
 status other than OK while the fault lasts, no joint faster than its velocity limit (relative 1e-6), and, for the
@@ -30,8 +30,8 @@ from wbqp.sim.distances import CollisionDistances, FootprintClearance
 
 WALL = {"type": "box", "name": "wall", "center": [0.85, 0.0, 0.5], "size": [0.1, 4.0, 1.0]}
 GOAL = np.array([1.2, 0.1, 0.25])  # world, behind the wall, at the height of a table top
-FAULT_TICK = 150  # the base is moving towards the wall, ~0.3 m from it
-MAX_TIME = 6.0
+FAULT_TICK = 60  # [ticks] the base is moving towards the wall
+MAX_TIME = 2.5  # [s] (at 0.1 m/s: a blind base would reach the wall in 1.5 s)
 BLIND = ("nan", "inf", "max_range", "empty", "stale")
 
 
@@ -110,6 +110,7 @@ def run_case(robot, case: str, controller: str) -> dict:
     sim_cfg = {"dt": 0.01}
     speed, scale, scanner_on = 0.1, 1.0, True
     wall_face = WALL["center"][0] - WALL["size"][0] / 2.0
+    q0[0] = wall_face - _front(robot) - 0.15  # blind, the base would reach the wall within MAX_TIME
     if case == "start_inside_ds":
         q0[0] = wall_face - _front(robot) - 0.02
     elif case == "start_in_contact":

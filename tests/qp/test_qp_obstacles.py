@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 
 from wbqp.control.interface import ResolverInput, base_twist_in_base_axes
-from wbqp.control.qp import default_config_path, load_qp, qp_from_mapping
+from wbqp.control.qp import default_config_path, qp_from_mapping
 from wbqp.sim import FootprintClearance, RobotScanner, Scene, SimConfig, Simulator
 
 DT = 0.03
@@ -79,8 +80,13 @@ def run_trials(robot, resolver, scene_name: str, n: int, seed: int, ticks: int =
 
 @pytest.fixture(scope="module")
 def qp_results(robots):
+    """The shipped youBot QP with its base rows alone: with the arm rows against the scan (a wall is a prism to
+    them) the arm stops before the wall first and the base rows are seldom what stops the base (those rows are
+    tested in tests/control/test_fault_injection.py)."""
     robot = robots["youbot"]
-    res = load_qp(default_config_path("youbot"), robot)
+    data = yaml.safe_load(default_config_path("youbot").read_text())
+    del data["constraints"]["arm_obstacles"]
+    res = qp_from_mapping(data, robot)
     return {scene: run_trials(robot, res, scene, 100, seed) for seed, scene in enumerate(SCENES)}
 
 

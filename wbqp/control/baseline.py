@@ -27,7 +27,7 @@ Controller YAML (``type: baseline``; see ``data/baseline_youbot.yaml`` for a doc
     wdls: {Wx: [1, 1, 1, 0, 0, 0], Wq: [1, 1, 1, 1, 1], lambda: 0.01,   # diagonals or full matrices
            damping: all, eps: 1.0e-12}   # all (SPEC 4.1) | kdl (KDL's CartToJnt: damp only s < eps, eps 1e-5)
     split: {s_low: 0.01, s_high: 0.085, obstacles: false, d_low: 0.05, d_high: 0.15, abort_threshold: 0.05,
-            front_half_angle: 1.5708, corridor_half_width: 0.0, max_scan_age: 0.2, max_invalid: 0.9}
+            front_half_angle: 1.5708, corridor_half_width: 0.0, max_scan_age: 0.2, max_invalid: 0.95}
     scale_to_velocity_limits: true
 """
 
@@ -55,7 +55,7 @@ class BaselineResolver:
 
     def __init__(self, robot, wdls: WDLSSolver, split: SplitParams, base_fixed: bool = False,
                  scale_to_velocity_limits: bool = True, name: str = "baseline", max_scan_age: float = 0.2,
-                 max_invalid: float = 0.9):
+                 max_invalid: float = 0.95):
         self.robot = robot
         self.name = name
         self.wdls = wdls
@@ -170,4 +170,4 @@ def baseline_from_node(node: Node, robot) -> BaselineResolver:
                             scale_to_velocity_limits=node.boolean("scale_to_velocity_limits", True),
                             name=node.string("name", "baseline"),
                             max_scan_age=sp.number("max_scan_age", 0.2, min=0.0, strict_min=True),
-                            max_invalid=sp.number("max_invalid", 0.9, min=0.0, max=1.0))
+                            max_invalid=sp.number("max_invalid", 0.95, min=0.0, max=1.0))

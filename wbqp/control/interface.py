@@ -135,7 +135,7 @@ class ScanMonitor:
     obstacle: a scanner inside a box returns nothing), and the resolvers stop.
     """
 
-    def __init__(self, spec, max_age: float = 0.2, max_invalid: float = 0.9):
+    def __init__(self, spec, max_age: float = 0.2, max_invalid: float = 0.95):
         self.range_min, self.range_max = float(spec.range_min), float(spec.range_max)
         self.max_age, self.max_invalid = float(max_age), float(max_invalid)
         self._ok = np.zeros(int(spec.beams), bool)

@@ -393,7 +393,7 @@ class BaseObstacleDamper:
     def __init__(self, robot, cols: slice, *, d_s: float = 0.05, d_i: float = 0.3, xi: float = 0.2,
                  sectors: int = 8, memory: int = 0, memory_stride: int = 5, max_gap: float = 0.1, pieces: int = 4,
                  extrapolate: float = 0.0, reduce: bool = True, max_scan_age: float = 0.2,
-                 max_invalid: float = 0.9, on_scan_fault: str = "stop", name: str = "base_obstacles"):
+                 max_invalid: float = 0.95, on_scan_fault: str = "stop", name: str = "base_obstacles"):
         if (cols.start or 0) != 0:
             raise InputError(f"constraint {name}: the base is locked, base-obstacle rows have no variable")
         if not 0.0 <= d_s < d_i:

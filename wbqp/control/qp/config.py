@@ -123,7 +123,7 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
                                        extrapolate=ob.number("extrapolate", 0.0, min=0),
                                        reduce=ob.boolean("reduce", True),
                                        max_scan_age=ob.number("max_scan_age", 0.2, min=0, strict_min=True),
-                                       max_invalid=ob.number("max_invalid", 0.9, min=0, max=1),
+                                       max_invalid=ob.number("max_invalid", 0.95, min=0, max=1),
                                        on_scan_fault=ob.string("on_scan_fault", "stop", choices=SCAN_FAULT_MODES)))
     if "arm_obstacles" in cons:
         am = cons.child("arm_obstacles")
