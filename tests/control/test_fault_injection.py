@@ -11,6 +11,7 @@ true clearance of base and arm, maximum velocity ratio, outcome).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -170,10 +171,19 @@ CASES = (*BLIND, "missing", "scanner_in_box", "start_inside_ds", "start_in_conta
 CONTROLLERS = ("qp", "baseline")
 
 
+@functools.cache
+def _result(case: str, controller: str) -> dict:
+    """One case's figures, once per test process (an xdist worker runs only the cases of its tests)."""
+    return run_case(load_robot("youbot"), case, controller)
+
+
 @pytest.fixture(scope="module")
 def results():
-    robot = load_robot("youbot")
-    return {(c, r): run_case(robot, c, r) for c in CASES for r in CONTROLLERS}
+    class Lazy(dict):
+        def __missing__(self, key):
+            return _result(*key)
+
+    return Lazy()
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
