@@ -4,7 +4,7 @@ scan). Asserted per case: no exception, no true collision of the base or the arm
 status other than OK while the fault lasts, no joint faster than its velocity limit (relative 1e-6), and, for the
 blind-scanner cases, no base motion from 3 ticks after the fault was detected.
 
-``python tests/control/test_fault_injection.py`` prints the table of the report (case, controller, status, minimum
+``python tests/control/test_fault_injection.py [CASE,...]`` prints the table of the report (case, controller, status, minimum
 true clearance of base and arm, maximum velocity ratio, outcome).
 """
 
@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -114,7 +115,9 @@ def run_case(robot, case: str, controller: str) -> dict:
     q0[0] = wall_face - _front(robot) - 0.15  # blind, the base would reach the wall within MAX_TIME
     if case == "start_inside_ds":
         q0[0] = wall_face - _front(robot) - 0.02
-    elif case == "start_in_contact":
+    elif case == "start_in_contact":  # the base's side 1 mm from the wall, facing along it (the laser sees it)
+        q0[:3] = [wall_face - robot.footprint.size[1] / 2.0 - 0.001, 0.0, math.pi / 2]
+    elif case == "front_contact":  # the laser 1 mm behind the front edge: 96 % of its beams are too short
         q0[0] = wall_face - _front(robot) - 0.001
     elif case == "scanner_in_box":
         p, _ = robot.frame_pose(q0, robot.scanner.frame)
@@ -146,12 +149,15 @@ def run_case(robot, case: str, controller: str) -> dict:
     a = res.arrays
     q, qd = a["q_true"], a["qd_cmd"]
     arm_rate = np.abs(np.diff(q[:, 3:], axis=0)) / 0.01 if q.shape[0] > 1 else np.zeros((0, robot.nv - 3))
-    base_cmd = np.array([base_twist_in_base_axes(q[k], qd[k]) for k in range(q.shape[0])])
+    q_bel = a["q_odom"]  # the base driver turns the command into base axes with the yaw the controller believes
+    base_cmd = np.array([base_twist_in_base_axes(q_bel[k], qd[k]) for k in range(q.shape[0])])
     ratio = max(float((arm_rate / robot.v_max[3:]).max(initial=0.0)),
                 float((np.abs(base_cmd) / robot.v_max[:3]).max(initial=0.0)))
     status = a["status"]
     reasons = [str(a["reasons"][c]) for c in a["reason_code"]]
     fault_from = FAULT_TICK if case in BLIND else 0
+    if case == "stale":  # a repeated message is a fault once older than max_scan_age (0.2 s)
+        fault_from += 21
     detected = next((k for k in range(fault_from, len(status)) if "scan" in reasons[k]), None)
     base_moved_after = math.nan
     if detected is not None and detected + 4 < q.shape[0]:
@@ -166,8 +172,8 @@ def run_case(robot, case: str, controller: str) -> dict:
             "detected": detected, "base_moved_after": base_moved_after}
 
 
-CASES = (*BLIND, "missing", "scanner_in_box", "start_inside_ds", "start_in_contact", "huge_slip", "twist_1e6",
-         "joint_beyond_limit")
+CASES = (*BLIND, "missing", "scanner_in_box", "front_contact", "start_inside_ds", "start_in_contact", "huge_slip",
+         "twist_1e6", "joint_beyond_limit")
 CONTROLLERS = ("qp", "baseline")
 
 
@@ -204,13 +210,12 @@ def test_no_collision_no_overspeed(results, case, controller):
 def test_blind_scanner_stops_the_base(results, case, controller):
     r = results[case, controller]
     assert r["fault_status_ok"] == 0, r
-    age = 0.2 / 0.01 if case == "stale" else 0  # a stale scan is a fault once older than max_scan_age
-    assert r["detected"] is not None and r["detected"] <= FAULT_TICK + age + 1, r
+    assert r["detected"] is not None and r["detected"] <= FAULT_TICK + (21 if case == "stale" else 0), r
     assert r["base_moved_after"] <= 1e-12, r
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
-@pytest.mark.parametrize("case", ("missing", "scanner_in_box"))
+@pytest.mark.parametrize("case", ("missing", "scanner_in_box", "front_contact"))
 def test_never_a_usable_scan_stops(results, case, controller):
     r = results[case, controller]
     assert r["first_status"] == "STOPPED" and "since the start" in r["first_reason"], r
@@ -235,7 +240,7 @@ def main() -> None:
     print("| case | controller | status ticks (ok/degraded/stopped) | min base clearance [m] | min arm clearance [m] "
           "| max velocity ratio | outcome |")
     print("|---|---|---|---|---|---|---|")
-    for case in CASES:
+    for case in sys.argv[1].split(",") if len(sys.argv) > 1 else CASES:
         for controller in CONTROLLERS:
             r = run_case(robot, case, controller)
             sc = r["status_counts"]
