@@ -93,7 +93,12 @@ def test_hsr_table_obstacle_split_slows_the_base(tmp_path):
     near = (a["b_cap"] < 0.5) & (a["status"] == 0)
     assert np.all(np.diff(vb[near]) < 0.0)  # the base keeps slowing as the legs come closer
     assert vb[near][-1] < 0.5 * vb[free].max()
-    exp.scene = Scene()  # the same without the table: no abort
+    # the same without the table, in a 6 m room (an empty world, where no beam returns, is a scan fault): no abort
+    exp.scene = Scene.from_dict({"obstacles": [
+        {"type": "box", "center": [3.0, 0.0, 0.5], "size": [0.1, 6.0, 1.0]},
+        {"type": "box", "center": [-3.0, 0.0, 0.5], "size": [0.1, 6.0, 1.0]},
+        {"type": "box", "center": [0.0, 3.0, 0.5], "size": [6.0, 0.1, 1.0]},
+        {"type": "box", "center": [0.0, -3.0, 0.5], "size": [6.0, 0.1, 1.0]}]})
     exp.run["max_time"] = 3.0
     res, a, _ = run_experiment(exp, str(path))
     assert res.outcome == "timeout" and np.all(a["status"] == 0)
