@@ -219,8 +219,8 @@ def test_random_configuration_margin_wider_than_a_joint_range():
     assert np.all(qs[:, k] >= tiago.q_lower[k] + span / 4) and np.all(qs[:, k] <= tiago.q_upper[k] - span / 4)
     wide = [j for j in range(3, tiago.nq) if tiago.q_upper[j] - tiago.q_lower[j] > 0.4]
     assert np.all(qs[:, wide] >= tiago.q_lower[wide] + 0.2) and np.all(qs[:, wide] <= tiago.q_upper[wide] - 0.2)
-    with pytest.raises(InputError, match="margin"):
-        tiago.random_configuration(rng, margin=-1.0)
+    outside = np.array([tiago.random_configuration(rng, margin=-0.05) for _ in range(200)])  # beyond the limits
+    assert np.any(outside[:, k] < tiago.q_lower[k]) and np.all(outside[:, k] >= tiago.q_lower[k] - 0.05)
 
 
 def test_base_mount_places_the_urdf_at_an_x_y_yaw_offset(tmp_path):

@@ -238,9 +238,7 @@ class RobotModel:
                              ) -> np.ndarray:
         """A uniform random configuration within the joint limits (shrunk by ``margin`` rad or m at both ends; a
         joint whose range is not wider than 2 ``margin`` by a quarter of its range instead, e.g. TIAGo's 0.35 m
-        torso at margin 0.2), the base uniform in [-base_box, base_box]^2 x [-pi, pi)."""
-        if not margin >= 0.0:
-            raise InputError(f"random_configuration: margin: expected a number >= 0, got {margin}")
+        torso at margin 0.2; a negative margin widens the limits), the base uniform in [-base_box, base_box]^2 x [-pi, pi)."""
         q = np.empty(self.nq)
         q[:2] = rng.uniform(-base_box, base_box, 2)
         q[2] = rng.uniform(-np.pi, np.pi)
