@@ -21,7 +21,10 @@ robot at its start pose, as in the thesis, and converted to world with the start
         dmp: {n_bfs: 50, tau: 1.0, dt: 0.01, formulation: classic}   # or `learn: false`: the shape itself
         goals: [[0.537, 0.161, 0.044], ...]
     executor: {type: path_follower, k_ff: 60, k_fb: 10, speed_cap: 0.05, waypoint_tolerance: 0.005,
-               goal_tolerance: 0.001}      # or time_tracker {K, speed_cap} or online_dmp {K, error_gain}
+               goal_tolerance: 0.001}      # or path_progress {k_fb, speed_cap, lookahead, window},
+                                           # time_tracker {K, speed_cap} or online_dmp {K, error_gain}
+               # optional by_controller: {qp: {type: path_progress, ...}}: another executor section for the
+               # controllers of that type (baseline | qp), e.g. the thesis follower for the baseline only
     run: {max_time: 60, goal_tolerance: 0.005, safety_distance: 0.05, scan_every: 10, end_on_stop: true,
           stall_time: 0}                 # stall_time > 0 [s]: end a run whose tool stopped moving (wbqp.control.loop)
     controllers: [baseline, qp]        # names or controller YAML paths (the comparison's list)
@@ -49,7 +52,7 @@ import numpy as np
 
 from wbqp import __version__
 from wbqp.config import Node, load_yaml, sample_count
-from wbqp.control.executor import OnlineDMP, PathFollower, TimeTracker
+from wbqp.control.executor import OnlineDMP, PathFollower, PathProgress, TimeTracker
 from wbqp.control.ik import base_to_world, tool_position_ik
 from wbqp.control.loop import run_loop
 from wbqp.control.registry import RESOLVER_TYPES, controller_path, load_controller
@@ -62,10 +65,12 @@ START_KEYS = ("base", "base_fixed", "tool_position", "arm_seed", "arm")
 RUN_KEYS = ("max_time", "goal_tolerance", "safety_distance", "scan_every", "end_on_stop", "stall_time")
 PRIMITIVE_KEYS = ("name", "demo", "dmp", "learn", "goals", "description", "start", "via", "then")
 DMP_KEYS = ("n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y", "duration")
-EXECUTORS = ("path_follower", "time_tracker", "online_dmp")
-#: executor type -> its keys (each with its default: :func:`executor_params`)
+EXECUTORS = ("path_follower", "path_progress", "time_tracker", "online_dmp")
+#: executor type -> its keys (each with its default: :func:`executor_params`); the experiment's own section may
+#: also hold ``by_controller`` (a section per controller type, :func:`executor_section`)
 EXECUTOR_KEYS = {"path_follower": ("type", "k_ff", "k_fb", "speed_cap", "waypoint_tolerance", "goal_tolerance",
                                    "k_rot"),
+                 "path_progress": ("type", "k_fb", "speed_cap", "lookahead", "window", "goal_tolerance", "k_rot"),
                  "time_tracker": ("type", "K", "speed_cap", "goal_tolerance", "k_rot"),
                  "online_dmp": ("type", "K", "error_gain", "speed_cap", "goal_tolerance", "k_rot")}
 SHAPE_KEYS = ("shape", "start", "end", "bulge", "axis", "step_width", "amplitude", "periods", "normal", "sharpness",
@@ -192,8 +197,13 @@ def load_experiment(path: str | Path) -> Experiment:
         if "start" in prim.node:
             prim.q_start = _primitive_start(robot, start, base, prim.node)
     ex = node.child("executor", {})
-    if executor_params(ex)[0] == "online_dmp" and not all(p.learn for p in prims):
-        raise ex.error("type", "online_dmp needs learned primitives (learn: true in every primitive)")
+    sections = [ex] + ([ex.child("by_controller").child(k) for k in ex.child("by_controller")]
+                       if "by_controller" in ex else [])
+    if "by_controller" in ex:
+        ex.child("by_controller").check_keys(list(RESOLVER_TYPES))
+    for i, section in enumerate(sections):
+        if executor_params(section, top=i == 0)[0] == "online_dmp" and not all(p.learn for p in prims):
+            raise section.error("type", "online_dmp needs learned primitives (learn: true in every primitive)")
     rn = node.child("run", {})
     rn.check_keys(RUN_KEYS)
     run = {"max_time": rn.number("max_time", 60.0, min=0.0, strict_min=True),
@@ -414,15 +424,21 @@ def _yaw_matrix(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def executor_params(ex: Node) -> tuple[str, dict[str, float]]:
-    """The ``executor:`` section -> (type, keyword arguments of that executor); every key checked."""
+def executor_params(ex: Node, top: bool = False) -> tuple[str, dict[str, float]]:
+    """An ``executor:`` section -> (type, keyword arguments of that executor); every key checked (``top``: the
+    experiment's own section, which may also hold ``by_controller``)."""
     kind = ex.string("type", "path_follower", choices=EXECUTORS)
-    ex.check_keys(EXECUTOR_KEYS[kind])
+    ex.check_keys([*EXECUTOR_KEYS[kind], *(["by_controller"] if top else [])])
     params = {"goal_tolerance": ex.number("goal_tolerance", 0.001, min=0.0), "k_rot": ex.number("k_rot", 1.0, min=0.0),
-              "speed_cap": ex.number("speed_cap", 0.05 if kind == "path_follower" else 0.0, min=0.0)}
+              "speed_cap": ex.number("speed_cap", 0.05 if kind in ("path_follower", "path_progress") else 0.0,
+                                     min=0.0)}
     if kind == "path_follower":
         params.update(k_ff=ex.number("k_ff", 60.0, min=0.0), k_fb=ex.number("k_fb", 10.0, min=0.0),
                       waypoint_tolerance=ex.number("waypoint_tolerance", 0.005, min=0.0))
+    elif kind == "path_progress":
+        params.update(k_fb=ex.number("k_fb", 10.0, min=0.0),
+                      lookahead=ex.number("lookahead", 0.01, min=0.0, strict_min=True),
+                      window=ex.number("window", 0.1, min=0.0, strict_min=True))
     else:
         params["K"] = ex.number("K", 10.0, min=0.0)
         if kind == "online_dmp":
@@ -430,17 +446,31 @@ def executor_params(ex: Node) -> tuple[str, dict[str, float]]:
     return kind, params
 
 
-def build_executor(exp: Experiment, pl: Plan):
-    """The executor the experiment's ``executor:`` section describes, over the plan ``pl``."""
-    return executor_from_node(exp.executor, pl, exp.robot, exp.base)
+def executor_section(exp: Experiment, controller_type: str | None = None) -> Node:
+    """The ``executor:`` section that applies to a controller of type ``controller_type`` (``baseline``, ``qp``):
+    its ``by_controller`` entry if there is one, else the section itself."""
+    ex = exp.executor
+    if controller_type is not None and "by_controller" in ex and controller_type in ex.child("by_controller"):
+        return ex.child("by_controller").child(controller_type)
+    return ex
 
 
-def executor_from_node(ex: Node, pl: Plan, robot, base: np.ndarray):
+def build_executor(exp: Experiment, pl: Plan, controller_type: str | None = None):
+    """The executor the experiment's ``executor:`` section describes for ``controller_type``
+    (:func:`executor_section`), over the plan ``pl``."""
+    ex = executor_section(exp, controller_type)
+    return executor_from_node(ex, pl, exp.robot, exp.base, top=ex is exp.executor)
+
+
+def executor_from_node(ex: Node, pl: Plan, robot, base: np.ndarray, top: bool = False):
     """The executor an ``executor:`` section describes, over the plan ``pl`` (world frame); ``base`` (x, y, yaw) is
-    the base pose whose ``base_link`` the plan's DMP works in (used by ``online_dmp``)."""
-    kind, params = executor_params(ex)
+    the base pose whose ``base_link`` the plan's DMP works in (used by ``online_dmp``); ``top``: the experiment's
+    own section (:func:`executor_params`)."""
+    kind, params = executor_params(ex, top)
     if kind == "path_follower":
         return PathFollower(pl.path, **params)
+    if kind == "path_progress":
+        return PathProgress(pl.path, **params)
     if kind == "time_tracker":
         return TimeTracker(pl.t, pl.path, pl.velocity, **params)
     if pl.dmp is None:
@@ -506,7 +536,7 @@ def run_experiment(exp: Experiment, controller: str, goal: int = 0, seed: int = 
     if exp.scene is not None and hasattr(resolver, "set_scene"):  # the map, for constraints that use one
         resolver.set_scene(exp.scene)
     pl = plan(exp, primitive, goal)
-    executor = build_executor(exp, pl)
+    executor = build_executor(exp, pl, cnode.string("type"))
     sim, scanner = seeded_simulation(robot, exp.sim_node, exp.start_of(primitive), exp.scene, seed, backend)
     clearance = truth = None
     if exp.scene is not None and exp.scene.primitives():
@@ -579,15 +609,8 @@ def _scene_name(exp: Experiment) -> str | None:
 
 
 def _clearance(robot, scene):
-    """Ground truth per tick: (footprint clearance [m], arm-links clearance [m]) from wbqp.sim.distances."""
-    from wbqp.sim.distances import CollisionDistances, FootprintClearance
+    """Ground truth per tick: (base clearance [m], arm-links clearance [m]), wbqp.sim.distances.ground_truth_clearance
+    (every link at any height)."""
+    from wbqp.sim.distances import ground_truth_clearance
 
-    foot = FootprintClearance(robot.footprint, scene)
-    coll = CollisionDistances(robot, scene)
-    arm_rows = np.array([g == "arm" for g in coll.groups])
-
-    def clearance(q: np.ndarray) -> tuple[float, float]:
-        d = coll.pair_distances(q)
-        return foot(q[0], q[1], q[2]).min_distance, float(d[arm_rows].min()) if d.size else float("inf")
-
-    return clearance
+    return ground_truth_clearance(robot, scene)

@@ -36,6 +36,7 @@ def _info(args: argparse.Namespace) -> int:
     lines = [f"robot {d['name']}  ({d['urdf']})",
              (f"  base: {b['type']}, base_link {b['height']} m above the floor, velocity limits |vx| {vx:.4g} m/s, "
               f"|vy| {vy:.4g} m/s, |yaw rate| {wz:.4g} rad/s (base_link axes; 0 = locked)"),
+             f"  arm mount on the base (x [m], y [m], yaw [rad]): {b['mount']}",
              "  joints (public q order): position limits, velocity limit"]
     for k, (j, unit) in enumerate(zip(d["joints"], units, strict=True)):
         rate = f"{unit}/s"
