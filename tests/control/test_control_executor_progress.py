@@ -71,9 +71,8 @@ def test_by_controller_selects_the_executor_per_controller_type(tmp_path):
     data["executor"]["by_controller"]["qp"]["lookahaed"] = 0.01
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(data))
-    exp_bad = load_experiment(bad)
-    with pytest.raises(WbqpError, match="lookahaed"):
-        build_executor(exp_bad, plan(exp_bad, 0, 0), "qp")
+    with pytest.raises(WbqpError, match="lookahaed"):  # every executor section is checked at load
+        load_experiment(bad)
     data["executor"]["by_controller"] = {"mpc": {"type": "path_progress"}}
     bad.write_text(yaml.safe_dump(data))
     with pytest.raises(WbqpError, match="mpc"):

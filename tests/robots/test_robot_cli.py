@@ -71,4 +71,4 @@ def test_robot_info_shows_the_mount_and_the_footprint_centre(capsys, tmp_path):
     d = json.loads(out)
     assert d["footprint"]["center"] == [0.05, 0.0] and d["base"]["mount"] == [0.1, -0.05, 0.5]
     rc, out, _ = run(capsys, "robot", "info", str(path))
-    assert "mount (x, y, yaw) [0.1, -0.05, 0.5]" in out and "'center': [0.05, 0.0]" in out
+    assert "mount (x, y, yaw) [0.1, -0.05, 0.5]" in out and "centre (x, y) [0.05, 0.0] m" in out

@@ -36,7 +36,7 @@ def _info(args: argparse.Namespace) -> int:
     lines = [f"robot {d['name']}  ({d['urdf']})",
              (f"  base: {b['type']}, base_link {b['height']} m above the floor, velocity limits |vx| {vx:.4g} m/s, "
               f"|vy| {vy:.4g} m/s, |yaw rate| {wz:.4g} rad/s (base_link axes; 0 = locked)"),
-             f"  arm mount on the base (x [m], y [m], yaw [rad]): {b['mount']}",
+             f"  arm mount on the base: mount (x, y, yaw) {b['mount']} [m, m, rad]",
              "  joints (public q order): position limits, velocity limit"]
     for k, (j, unit) in enumerate(zip(d["joints"], units, strict=True)):
         rate = f"{unit}/s"
@@ -48,7 +48,8 @@ def _info(args: argparse.Namespace) -> int:
     lines.append(f"  tool frame: {d['tool_frame']}" + (f", tcp frame: {d['tcp_frame']}" if d["tcp_frame"] else ""))
     fp = d["footprint"]
     lines.append("  footprint: " + (f"rectangle {fp['size'][0]:.4g} x {fp['size'][1]:.4g} m" if fp["type"] == "rectangle"
-                                    else f"circle of radius {fp['radius']:.4g} m"))
+                                    else f"circle of radius {fp['radius']:.4g} m")
+                 + f", centre (x, y) {fp.get('center', [0.0, 0.0])} m in base_link")
     sc = d["scanner"]
     lines.append("  scanner: none" if sc is None else
                  (f"  scanner: {sc['frame']}, angles {sc['angle_min']:.4g} .. {sc['angle_max']:.4g} rad, "
