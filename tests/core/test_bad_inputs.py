@@ -20,7 +20,7 @@ import wbqp
 from wbqp.cli import main
 
 ROOT = Path(wbqp.__file__).resolve().parent
-EXPERIMENTS = ROOT.parent / "experiments"
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"  # the checkout's (not installed)
 ROBOTS = ROOT / "robots" / "data"
 CONTROLLERS = ROOT / "control" / "data"
 RECORD_DATA = ROOT / "record" / "data"

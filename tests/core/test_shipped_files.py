@@ -9,9 +9,11 @@ import pytest
 
 import wbqp
 
-ROOT = Path(wbqp.__file__).resolve().parent
-EXPERIMENTS = ROOT.parent / "experiments"
+ROOT = Path(wbqp.__file__).resolve().parent  # the installed package (its data YAMLs)
+REPO = Path(__file__).resolve().parents[2]  # the checkout: experiments/ is not installed
+EXPERIMENTS = REPO / "experiments"
 SHIPPED = sorted([*EXPERIMENTS.rglob("*.yaml"), *ROOT.glob("*/data/*.yaml")])
+assert any(p.is_relative_to(EXPERIMENTS) for p in SHIPPED), f"no experiment YAML found under {EXPERIMENTS}"
 
 
 def _load(path: Path) -> object:
@@ -54,7 +56,7 @@ def _load(path: Path) -> object:
     raise AssertionError(f"no reader known for {path}: add it to this test")
 
 
-@pytest.mark.parametrize("path", SHIPPED, ids=[str(p.relative_to(ROOT.parent)) for p in SHIPPED])
+@pytest.mark.parametrize("path", SHIPPED, ids=[str(p.relative_to(REPO) if p.is_relative_to(REPO) else Path("wbqp") / p.relative_to(ROOT)) for p in SHIPPED])
 def test_every_shipped_yaml_loads(path):
     assert _load(path) is not None
 
