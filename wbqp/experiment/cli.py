@@ -7,7 +7,7 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_json_flag, seed_arg
+    from wbqp.cli import add_json_flag
 
     p = subparsers.add_parser(
         "compare", help="compare controllers on an experiment (summary.csv, report.md, figures, run files)",
@@ -16,17 +16,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "report.md, *.png and runs/*.npz, and print the table.")
     p.add_argument("experiment", help="experiment YAML (see experiments/)")
     p.add_argument("--out", required=True, help="output folder (re-running resumes: finished runs are kept)")
-    p.add_argument("--trials", type=int, default=None, help="trials per goal (default: the YAML's compare.trials)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="parallel worker processes (default 1; --engine ray: CPUs of the local instance, default "
-                        "all)")
-    p.add_argument("--seed", type=seed_arg, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
-    p.add_argument("--controllers", default=None,
-                   help="comma-separated controller names or YAML paths (default: the YAML's controllers)")
-    p.add_argument("--primitives", default=None,
-                   help="comma-separated primitive names or numbers, from 1 (default: all)")
-    p.add_argument("--goals", default=None, help="comma-separated goal numbers, from 1 (default: all)")
-    p.add_argument("--no-slip", action="store_true", help="switch the base slip off")
+    add_selection_flags(p)
     p.add_argument("--sim", choices=("kinematic", "mujoco"), default=None,
                    help="simulator backend (default: the YAML's simulation.backend, else kinematic; mujoco needs "
                         "wbqp[mujoco])")
@@ -47,22 +37,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="a swept key and its values, e.g. controllers.qp.tasks[frame].weight=0.5,1,2 or "
                         "simulation.slip.multiplicative=0,0.05 (values are YAML; commas inside [] belong to a value)")
     s.add_argument("--out", required=True, help="output folder (re-running resumes every point)")
-    s.add_argument("--trials", type=int, default=None, help="trials per goal (default: the YAML's compare.trials)")
-    s.add_argument("--workers", type=int, default=None,
-                   help="parallel worker processes (default 1; --engine ray: CPUs of the local instance, default "
-                        "all)")
-    s.add_argument("--seed", type=seed_arg, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
-    s.add_argument("--controllers", default=None,
-                   help="comma-separated controller names or YAML paths (default: the YAML's controllers)")
-    s.add_argument("--primitives", default=None,
-                   help="comma-separated primitive names or numbers, from 1 (default: all)")
-    s.add_argument("--goals", default=None, help="comma-separated goal numbers, from 1 (default: all)")
-    s.add_argument("--no-slip", action="store_true", help="switch the base slip off")
+    add_selection_flags(s)
     s.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     add_engine_flags(s)
     add_json_flag(s)
     s.set_defaults(func=_sweep)
+
+
+def add_selection_flags(p: argparse.ArgumentParser) -> None:
+    """The runs of a comparison (compare and sweep): trials, workers, seed, controllers, primitives, goals, slip."""
+    from wbqp.cli import seed_arg
+
+    p.add_argument("--trials", type=int, default=None, help="trials per goal (default: the YAML's compare.trials)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="parallel worker processes (default 1; --engine ray: CPUs of the local instance, default "
+                        "all)")
+    p.add_argument("--seed", type=seed_arg, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
+    p.add_argument("--controllers", default=None,
+                   help="comma-separated controller names or YAML paths (default: the YAML's controllers)")
+    p.add_argument("--primitives", default=None,
+                   help="comma-separated primitive names or numbers, from 1 (default: all)")
+    p.add_argument("--goals", default=None, help="comma-separated goal numbers, from 1 (default: all)")
+    p.add_argument("--no-slip", action="store_true", help="switch the base slip off")
 
 
 def add_engine_flags(p: argparse.ArgumentParser) -> None:
