@@ -16,11 +16,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from bench_sim import (
+    timed,  # the same timing loop as the kinematic peers (run as a script: its folder is on sys.path)
+)
 
 from wbqp.robots import load_robot
 from wbqp.sim.distances import CollisionDistances, FootprintClearance
@@ -31,19 +32,6 @@ from wbqp.sim.simulator import PseudoVelocity, SimConfig, Simulator, Slip
 
 SCENES = Path(__file__).resolve().parents[1] / "experiments" / "scenes"
 CASES = (("youbot", "youbot_whole_body.yaml"), ("hsr", "hsr_pick_place.yaml"))
-
-
-def timed(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
-    """(median, p95) of ``repeat`` single calls [us], after a short warm-up."""
-    for _ in range(min(50, repeat)):
-        fn()
-    t = np.empty(repeat)
-    clock = time.perf_counter_ns
-    for i in range(repeat):
-        t0 = clock()
-        fn()
-        t[i] = clock() - t0
-    return float(np.median(t)) / 1e3, float(np.percentile(t, 95)) / 1e3
 
 
 def row(label: str, figures: tuple[float, float], peer: tuple[float, float] | None = None) -> None:

@@ -101,13 +101,10 @@ def _goals(text: str | None) -> tuple[int, ...] | None:
 
 def _compare(args: argparse.Namespace) -> int:
     from wbqp.cli import emit
-    from wbqp.experiment.compare import CompareOptions, compare, summary_json
+    from wbqp.experiment.compare import compare, summary_json
     from wbqp.experiment.report import text_table
 
-    opts = CompareOptions(trials=args.trials, seed=args.seed, controllers=_csv(args.controllers),
-                          primitives=_csv(args.primitives), goals=_goals(args.goals), workers=workers_of(args),
-                          no_slip=args.no_slip, sim=args.sim, html=args.html, figures=not args.no_figures,
-                          progress=not args.quiet, engine=args.engine, address=args.address)
+    opts = _options(args, sim=args.sim, html=args.html)
     result = compare(args.experiment, args.out, opts)
     s = result.stats
     text = "\n".join([
@@ -119,17 +116,23 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _options(args: argparse.Namespace, **extra):
+    """The CompareOptions of the flags compare and sweep share (add_selection_flags, add_engine_flags), plus ``extra``."""
+    from wbqp.experiment.compare import CompareOptions
+
+    return CompareOptions(trials=args.trials, seed=args.seed, controllers=_csv(args.controllers),
+                          primitives=_csv(args.primitives), goals=_goals(args.goals), workers=workers_of(args),
+                          no_slip=args.no_slip, figures=not args.no_figures, progress=not args.quiet,
+                          engine=args.engine, address=args.address, **extra)
+
+
 def _sweep(args: argparse.Namespace) -> int:
     from wbqp.cli import emit
-    from wbqp.experiment.compare import CompareOptions
     from wbqp.experiment.report import text_table
     from wbqp.experiment.sweep import parse_set, sweep, sweep_json
 
     axes = [parse_set(text) for text in args.sets]
-    opts = CompareOptions(trials=args.trials, seed=args.seed, controllers=_csv(args.controllers),
-                          primitives=_csv(args.primitives), goals=_goals(args.goals), workers=workers_of(args),
-                          no_slip=args.no_slip, figures=not args.no_figures, progress=not args.quiet,
-                          engine=args.engine, address=args.address)
+    opts = _options(args)
     result = sweep(args.experiment, axes, args.out, opts)
     rate = result.ran / result.seconds if result.seconds > 0 else float("nan")
     text = "\n".join([
