@@ -94,14 +94,14 @@ def test_no_extrapolated_or_remembered_point_on_a_ray_seen_free(robots, doorway_
     checked = 0
     for q_end in doorway_poses:
         damper = _damper(robot)
-        ctx = TickContext(robot, q_end, 0.01, None)
+        ctx = TickContext(robot, q_end, 0.01)
         for k in range(12):  # approach q_end from 0.3 m back, the belief drifting by up to 4 cm
             q_true = q_end.copy()
             q_true[0] -= 0.3 * (1.0 - k / 11)
             q_bel = q_true.copy()
             q_bel[1] += 0.04 * k / 11
             inp = _scan_input(robot, scanner, q_true, q_bel, t=0.01 * k)
-            ctx.q, ctx.inp = q_bel, inp
+            ctx.read(inp)
             damper.inequality(ctx)
         pts = damper.points
         cur = inp.obstacle_points.shape[0]
@@ -122,7 +122,7 @@ def test_the_rear_stays_covered_in_a_corridor(robots):
     q = robot.neutral()
     damper = _damper(robot, memory=0)
     inp = _scan_input(robot, scanner, q, q)
-    damper.inequality(TickContext(robot, q, 0.01, inp))
+    damper.inequality(TickContext(robot, q, 0.01).read(inp))
     virtual = damper.points[inp.obstacle_points.shape[0]:]
     behind = virtual[virtual[:, 0] < -0.1]
     assert behind.shape[0] >= 20

@@ -17,7 +17,8 @@ from wbqp.robots import load_robot
 from wbqp.sim import Scene
 from wbqp.sim.distances import CollisionDistances
 from wbqp.tasks import ArmObstacleDamper
-from wbqp.tasks.base import variable_columns
+from wbqp.tasks.arm_obstacle_damper import explained
+from wbqp.tasks.base import TickContext, variable_columns
 
 TABLE = {"obstacles": [{"type": "box", "name": "table", "center": [0.55, 0.0, 0.35], "size": [0.5, 0.8, 0.1]}]}
 
@@ -50,7 +51,7 @@ def test_rows_are_the_plane_distance_rates_of_their_support_points(hsr):
     for _ in range(40):
         q = robot.random_configuration(rng, base_box=0.3)
         robot.update(q)
-        G, h = damper.inequality(None)
+        G, h = damper.inequality(TickContext(robot, q, 0.01))
         for d, pair, p_r, p_o, n in damper.pair_distances():
             assert float(n @ (p_o - p_r)) == pytest.approx(d, abs=1e-9)
             overlapping += d < 0
@@ -77,10 +78,10 @@ def test_no_scene_no_rows_and_closest_pair_reported(hsr):
     cols = variable_columns(hsr.nv, False)
     damper = ArmObstacleDamper(hsr, cols)
     hsr.update(hsr.neutral())
-    G, _h = damper.inequality(None)
+    G, _h = damper.inequality(TickContext(hsr, hsr.neutral(), 0.01))
     assert G.shape[0] == 0 and damper.d_min == math.inf
     damper.set_scene(Scene())
-    assert damper.inequality(None).G.shape[0] == 0
+    assert damper.inequality(TickContext(hsr, hsr.neutral(), 0.01)).G.shape[0] == 0
 
 
 def _pushed_down(robot, resolver, scene, q, x, ticks=400, speed=0.1):
@@ -179,3 +180,62 @@ def test_placo_backend_takes_the_same_arm_rows(hsr):
         active += "row" in a.reason
         q += a.qd * 0.01
     assert active > 50
+
+
+# ------------------------------------------------------------------ scan points a map explains (issue 19)
+def _youbot_over_low_wall(robot):
+    """The youBot's arm leaning forward (palm 0.61 m high at x = 0.40 m), a 0.1 m high wall at x = 0.5 m that the
+    laser (z = 0.05 m) sees, and the wall's scan points on its near face (x = 0.49 m). True arm clearance 0.28 m
+    (beyond d_i), but 0.044 m to a 1 m prism on the scan points."""
+    q = robot.neutral()
+    q[4] += 0.5
+    wall = {"type": "box", "name": "low_wall", "center": [0.5, 0.0, 0.05], "size": [0.02, 1.0, 0.1]}
+    points = np.column_stack([np.full(41, 0.49), np.linspace(-0.4, 0.4, 41)])
+    return q, wall, points
+
+
+def _scan_rows(robot, source, scene, q, points):
+    damper = ArmObstacleDamper(robot, variable_columns(robot.nv, False), source=source)
+    if scene is not None:
+        damper.set_scene(scene)
+    robot.update(q)
+    x, R = robot.frame_pose(q)
+    inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R, obstacle_points=points)
+    _, h = damper.inequality(TickContext(robot, q, 0.01).read(inp))
+    return h.shape[0], damper.d_min
+
+
+def test_scan_points_the_map_explains_need_no_prism():
+    robot = load_robot("youbot")
+    q, wall, points = _youbot_over_low_wall(robot)
+    assert CollisionDistances(robot, Scene.from_dict({"obstacles": [wall]}))(q)["arm"].distance > 0.15
+    rows, d = _scan_rows(robot, "scan", None, q, points)  # the laser alone: a 1 m prism per point
+    assert rows > 0 and d < 0.06
+    rows, d = _scan_rows(robot, "both", Scene.from_dict({"obstacles": [wall]}), q, points)
+    assert rows == 0 and d == math.inf  # the map gives the wall's height: nothing within d_i
+    other = {"type": "box", "name": "elsewhere", "center": [-1.0, 0.0, 0.5], "size": [0.1, 1.0, 1.0]}
+    rows, d = _scan_rows(robot, "both", Scene.from_dict({"obstacles": [other]}), q, points)
+    assert rows > 0 and d < 0.06  # points no primitive explains keep their prism
+    table = {"type": "table", "name": "table", "center": [0.5, 0.0], "size": [0.02, 1.0], "height": 0.1,
+             "leg_radius": 0.005, "thickness": 0.02}  # its top is above the laser: only the legs are seen
+    rows, _ = _scan_rows(robot, "both", Scene.from_dict({"obstacles": [table]}), q, points)
+    assert rows > 0
+
+
+def test_explained_is_the_distance_to_the_section_at_the_laser_height():
+    scene = Scene.from_dict({"obstacles": [
+        {"type": "box", "name": "b", "center": [1.0, 0.0, 0.5], "size": [0.2, 0.4, 1.0], "yaw": math.pi / 4},
+        {"type": "cylinder", "name": "c", "center": [-1.0, 0.0, 0.5], "radius": 0.1, "height": 1.0},
+        {"type": "box", "name": "high", "center": [0.0, 2.0, 0.8], "size": [0.4, 0.4, 0.1]}]})
+    section = scene.cross_section(0.05)
+    u = np.array([math.cos(math.pi / 4), math.sin(math.pi / 4)])  # the box's x axis
+    pts = np.array([[1.0, 0.0], [*(np.array([1.0, 0.0]) + (0.1 + 0.02) * u)], [*(np.array([1.0, 0.0]) + 0.15 * u)],
+                    [-1.0, 0.125], [-1.0, 0.135], [0.0, 2.0], [np.nan, 0.0]])
+    assert explained(pts, section, 0.03).tolist() == [True, True, False, True, False, False, False]
+    assert explained(pts, section, 0.0).tolist() == [True, False, False, False, False, False, False]
+
+
+def test_map_tolerance_is_checked(hsr):
+    cfg = _config(source="both", map_tolerance=-0.1)
+    with pytest.raises(ConfigError, match="map_tolerance"):
+        qp_from_mapping(cfg, hsr)

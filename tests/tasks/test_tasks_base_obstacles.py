@@ -160,3 +160,27 @@ def test_few_reduced_points_give_the_rows_of_the_equations(fp):
         np.testing.assert_allclose(Gk[:, base_col + 2], n[:, 0] * cn[:, 1] - n[:, 1] * cn[:, 0], atol=1e-12)
         np.testing.assert_allclose(hk, xi * (d[near] - d_s) / (d_i - d_s), atol=1e-12)
         assert not np.any(Gk[:, :base_col])
+
+
+@pytest.mark.parametrize("fp", [RECT, CIRC], ids=["rectangle", "circle"])
+@pytest.mark.parametrize("xi", [0.2, 50.0, 1e6])
+def test_no_damper_gain_lets_one_tick_cross_the_safety_distance(fp, xi):
+    """The damper's gain is capped at 1 / dt: the fastest approach its row allows, held for one tick, ends at or
+    outside d_s whatever xi (issue 12: a large xi overshot depending on dt)."""
+    d_s, d_i = 0.05, 0.3
+    rng = np.random.default_rng(3)
+    for dt in (0.002, 0.01, 0.05):
+        for _ in range(50):
+            q = np.array([*rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi)])
+            ang = rng.uniform(-np.pi, np.pi)
+            p = q[:2] + (0.45 + rng.uniform(0.0, 0.2)) * np.array([np.cos(ang), np.sin(ang)])
+            G, h = np.zeros((8, 3)), np.zeros(8)
+            (Gk, hk), d0 = damper_rows(q, p[None], fp, d_s, d_i, xi, 8, G, h, dt=dt)
+            if hk.shape[0] == 0:
+                continue
+            v = -Gk[0] / np.dot(Gk[0], Gk[0]) * (-hk[0])  # on the row's boundary, towards the point
+            q1 = q + v * dt
+            c, s = np.cos(q1[2]), np.sin(q1[2])
+            d1 = footprint_distance(((p - q1[:2]) @ np.array([[c, -s], [s, c]]))[None], fp)[0][0]
+            assert d1 >= d_s - 0.02  # exact to first order; the base rotation adds a few mm at most
+            assert hk[0] <= (d0 - d_s) / dt + 1e-12

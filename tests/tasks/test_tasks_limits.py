@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wbqp.control.interface import ResolverInput, base_twist_in_base_axes
-from wbqp.control.qp.problem import VelocityPositionBounds, intersect_bounds
+from wbqp.control.qp.problem import intersect_bounds
 from wbqp.robots import load_robot
 from wbqp.tasks import (
     AccelerationLimit,
@@ -26,7 +26,7 @@ def youbot():
 def _ctx(robot, q, qd_prev=None, dt=0.01):
     inp = ResolverInput(0.0, dt, q, np.zeros(robot.nv) if qd_prev is None else qd_prev, np.zeros(6), np.zeros(3),
                         np.eye(3))
-    return TickContext(robot, q, dt, inp)
+    return TickContext(robot, q, dt).read(inp)
 
 
 def test_position_limit_bounds(youbot):
@@ -73,27 +73,3 @@ def test_bounds_intersection_by_precedence():
     np.testing.assert_allclose(lo, [-0.5, 1.0, -1.0])
     np.testing.assert_allclose(hi, [0.5, 1.0, -1.0])
     assert not intersect_bounds(lo, hi, np.full(3, -np.inf), np.full(3, np.inf))
-
-
-@pytest.mark.parametrize("locked", [False, True])
-def test_fused_velocity_position_bounds_equal_the_precedence_intersection(youbot, locked):
-    """VelocityPositionBounds gives the bounds and the conflict flag of copying the velocity bounds then
-    intersect_bounds with the position bounds, to the bit, also for joints outside their limits (conflicts)."""
-    cols = slice(3, youbot.nv) if locked else slice(0, youbot.nv)
-    vel, pos = JointVelocityLimit(youbot, cols), JointPositionLimit(youbot, cols, gain=0.5)
-    rng = np.random.default_rng(2)
-    n = len(range(*cols.indices(youbot.nv)))
-    for trial in range(200):
-        q = youbot.random_configuration(rng)
-        if trial % 4 == 0:
-            q[3 + trial % youbot.n_arm] = youbot.q_upper[3 + trial % youbot.n_arm] + 0.2
-        ctx = _ctx(youbot, q)
-        fused = VelocityPositionBounds.of([vel, pos], ctx)
-        lb, ub, lo, hi = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-        conflict = fused(ctx, lb, ub)
-        np.copyto(lo, vel.bounds(ctx).lower)
-        np.copyto(hi, vel.bounds(ctx).upper)
-        expect = intersect_bounds(lo, hi, *pos.bounds(ctx))
-        assert conflict == expect
-        assert np.array_equal(lb, lo) and np.array_equal(ub, hi)
-    assert VelocityPositionBounds.of([pos, vel], ctx) is None

@@ -31,7 +31,7 @@ def _ctx(robot, q, twist=None, x_ref=None, R_ref=None):
     robot.update(q)
     inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6) if twist is None else twist,
                         np.zeros(3) if x_ref is None else x_ref, np.eye(3) if R_ref is None else R_ref)
-    return TickContext(robot, q, 0.01, inp)
+    return TickContext(robot, q, 0.01).read(inp)
 
 
 @pytest.mark.parametrize("locked", [False, True])
@@ -118,3 +118,34 @@ def test_manipulability_task_active_only_below_threshold(robots):
     task.m_min = 0.0
     A, b = task.objective(_ctx(robot, q))
     assert np.all(A == 0) and b[0] == 0
+
+
+def test_a_weight_changed_between_ticks_changes_the_next_command(robots):
+    """``task.weight = w`` on a live resolver's task takes effect at the next tick (the rows rebuilt by the
+    setter): a heavier posture task pulls the arm towards its target faster for the same twist (its share of the
+    frame task's null space), setting it back gives the first command again, and a bad weight is refused."""
+    from wbqp.control.qp import default_config_path, load_qp
+
+    robot = robots["youbot"]
+    res = load_qp(default_config_path("youbot"), robot)
+    posture = next(t for t in res.tasks if t.kind == "posture")
+    q = robot.neutral()
+    q[3:] = [2.95, 1.0, -1.6, 2.2, 2.95]
+    inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.array([0.05, 0.02, 0.0, 0.0, 0.0, 0.0]), np.zeros(3),
+                        np.eye(3))
+    spec = robot.scanner  # a scan of free space 2 m around (a scan is needed: no scan is a fault)
+    inp.scan_angles = np.linspace(spec.angle_min, spec.angle_max, spec.beams)
+    inp.scan_ranges = np.full(spec.beams, 2.0)
+    res.reset(q)
+
+    def approach() -> float:  # d/dt of ||q_arm - target||^2 / 2 under the command
+        return float((q[3:] - posture.q_target) @ res.solve(inp).qd[3:])
+
+    light = approach()
+    posture.weight = 3.0
+    heavy = approach()
+    assert heavy < light - 1e-3
+    posture.weight = 0.1
+    assert approach() == pytest.approx(light, rel=1e-9, abs=1e-12)
+    with pytest.raises(ValueError, match="weight"):
+        posture.weight = -1.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from wbqp.errors import InputError
-from wbqp.tasks.base import Bounds, TickContext
+from wbqp.tasks.base import BoundConstraint, Bounds, TickContext
 
 
 def acceleration_bounds(qd_prev: np.ndarray, a_max: np.ndarray, dt: float, lower: np.ndarray,
@@ -17,10 +17,22 @@ def acceleration_bounds(qd_prev: np.ndarray, a_max: np.ndarray, dt: float, lower
     return Bounds(lower, upper)
 
 
-class AccelerationLimit:
+class AccelerationLimit(BoundConstraint):
     """|qd - qd_prev| <= a_max dt per variable (:func:`acceleration_bounds`). Lowest precedence among the bounds:
     where it cannot be met together with the velocity and position limits the resolver keeps those
-    (``docs/qp.md``)."""
+    (``docs/qp.md``). YAML section ``acceleration``: ``max`` (nv values > 0) [m/s^2, rad/s^2]."""
+
+    kind = "acceleration"
+    keys = ("max",)
+    precedence = 30
+
+    @classmethod
+    def from_node(cls, node, robot, cols: slice, built: list) -> AccelerationLimit:
+        node.check_keys(cls.keys)
+        a_max = node.vector("max", robot.nv)
+        if np.any(a_max <= 0):
+            raise node.error("max", f"expected acceleration limits > 0 [m/s^2, rad/s^2], got {a_max.tolist()}")
+        return cls(robot, cols, a_max)
 
     def __init__(self, robot, cols: slice, a_max: np.ndarray, *, name: str = "acceleration"):
         self.name, self.cols = name, cols
@@ -32,4 +44,4 @@ class AccelerationLimit:
         self._hi = np.zeros_like(self.a_max)
 
     def bounds(self, ctx: TickContext) -> Bounds:
-        return acceleration_bounds(ctx.inp.qd_prev[self.cols], self.a_max, ctx.dt, self._lo, self._hi)
+        return acceleration_bounds(ctx.qd_prev[self.cols], self.a_max, ctx.dt, self._lo, self._hi)

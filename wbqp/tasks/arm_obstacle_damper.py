@@ -33,6 +33,13 @@ same rows (witness and support points). Per shape, the ``SCAN_PER_SHAPE`` segmen
 test within d_i are measured with coal, and the closest of them gives the shape's rows (the support points cover
 the rest of a flat obstacle's face). An obstacle lower than ``scan_height`` then also blocks the arm above it
 (sound, not tight); one taller than it is not guarded above ``scan_height``.
+
+With ``source`` "both" and a known map, a scan point that a map primitive explains needs no prism: the point lies
+within ``map_tolerance`` [m] of the primitive's cross-section at the laser's height (a rotated rectangle for a box, a
+circle for a cylinder; :meth:`Scene.cross_section`), so the laser saw that primitive, and the map gives its true
+height (its own rows keep the arm away from it: a 0.25 m wall no longer blocks the arm reaching over it). A point no
+primitive explains (an obstacle missing from the map, a person) keeps the conservative prism. The tolerance covers
+the scan's noise and the odometry drift between the believed hits and the map (both in the believed odom frame).
 """
 
 from __future__ import annotations
@@ -49,9 +56,13 @@ SCAN_RADIUS = 0.005
 #: scan prisms measured per robot shape and tick (the nearest by a bounding-sphere test); the closest one gives
 #: the shape's rows (its witness and support points)
 SCAN_PER_SHAPE = 3
+#: default distance [m] within which a map primitive's cross-section at the laser's height explains a scan point
+MAP_TOLERANCE = 0.03
 
 from wbqp.errors import InputError
-from wbqp.tasks.base import Inequality, TickContext
+from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, TickContext, n_columns
+from wbqp.tasks.base_obstacle_damper import damper_gain
+from wbqp.tasks.manipulability_task import cross_columns
 
 
 def _radius(shape) -> float:
@@ -62,7 +73,7 @@ def _radius(shape) -> float:
     return float(np.linalg.norm(corner))
 
 
-class ArmObstacleDamper:
+class ArmObstacleDamper(DamperInfo, RowConstraint):
     """The arm-obstacle constraint over a known scene (module docstring).
 
     Parameters: ``d_s`` safety distance [m], ``d_i`` influence distance [m] (> d_s), ``xi`` damper gain [m/s]
@@ -71,14 +82,43 @@ class ArmObstacleDamper:
     ``scan_source`` an object whose ``points`` are the scan points of the tick (the base damper; None: the
     resolver input's ``obstacle_points``). ``d_min`` holds the smallest distance of the tick (inf without candidate
     pairs); ``closest`` its (link, obstacle) names.
+
+    YAML section ``arm_obstacles``: the parameters above and ``relaxable`` (default true); the scan source is the
+    ``base_obstacles`` constraint when the file has one.
     """
 
+    kind = "arm_obstacles"
+    keys = ("d_s", "d_i", "xi", "max_rows", "links", "source", "scan_height", "map_tolerance", "relaxable")
+    precedence = 50
     relaxable = True
     info_key = "d_arm"  #: the resolver reports d_min as info["d_arm"]
 
+    @classmethod
+    def from_node(cls, node, robot, cols: slice, built: list) -> ArmObstacleDamper:
+        from wbqp.errors import InputError as _InputError
+        from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper
+
+        node.check_keys(cls.keys)
+        d_s = node.number("d_s", 0.02, min=0)
+        d_i = node.number("d_i", 0.15, min=0)
+        if d_i <= d_s:
+            raise node.error("d_i", f"a distance > d_s = {d_s}")
+        links = node.strings("links") if "links" in node else None
+        try:
+            return cls(robot, cols, d_s=d_s, d_i=d_i, xi=node.number("xi", 0.1, min=0, strict_min=True),
+                       max_rows=node.integer("max_rows", 12, min=1), links=links,
+                       source=node.string("source", "scene", choices=SOURCES),
+                       scan_height=node.number("scan_height", 1.0, min=0, strict_min=True),
+                       scan_source=next((r for r in built if isinstance(r, BaseObstacleDamper)), None),
+                       map_tolerance=node.number("map_tolerance", MAP_TOLERANCE, min=0),
+                       relaxable=node.boolean("relaxable", True))
+        except _InputError as exc:
+            raise node.error("links" if "links" in str(exc) else None, str(exc)) from None
+
     def __init__(self, robot, cols: slice, *, d_s: float = 0.02, d_i: float = 0.15, xi: float = 0.1,
                  max_rows: int = 12, links: list[str] | None = None, source: str = "scene",
-                 scan_height: float = 1.0, scan_source=None, name: str = "arm_obstacles"):
+                 scan_height: float = 1.0, scan_source=None, map_tolerance: float = MAP_TOLERANCE,
+                 relaxable: bool = True, name: str = "arm_obstacles"):
         if not 0.0 <= d_s < d_i:
             raise InputError(f"constraint {name}: need 0 <= d_s < d_i, got d_s={d_s}, d_i={d_i}")
         if xi <= 0 or max_rows < 1:
@@ -86,9 +126,15 @@ class ArmObstacleDamper:
         if source not in SOURCES or not scan_height > 0.0:
             raise InputError(f"constraint {name}: need source in {SOURCES} and scan_height > 0, got {source!r}, "
                              f"{scan_height}")
+        if not map_tolerance >= 0.0:
+            raise InputError(f"constraint {name}: need map_tolerance >= 0, got {map_tolerance}")
         self.source, self.scan_height, self.scan_source = source, float(scan_height), scan_source
+        self.relaxable = bool(relaxable)
+        self.map_tolerance = float(map_tolerance)
+        self._section = None  # the map's cross-section at the laser's height (source "both" with a map)
         self.name, self.robot, self.cols = name, robot, cols
         self.d_s, self.d_i, self.xi, self.max_rows = float(d_s), float(d_i), float(xi), int(max_rows)
+        self._gain = damper_gain(self.xi, self.d_s, self.d_i)
         self._kind: list[str] = []
         model = robot.pin_model
         arm_ids = {model.getJointId(j) for j in robot.arm_joints}
@@ -103,10 +149,9 @@ class ArmObstacleDamper:
                         and (links is None or model.frames[o.parentFrame].name in links)]
         if not self._shapes:
             raise InputError(f"constraint {name}: the robot has no collision shape moved by an arm joint")
-        n = len(range(*cols.indices(robot.nv)))
+        n = n_columns(robot, cols)
         self._G = np.zeros((self.max_rows, n))
         self._h = np.zeros(self.max_rows)
-        self._Jp = np.zeros((3, robot.nv))
         self.d_min = math.inf
         self.closest: tuple[str, str] | None = None
         self._pairs: list[int] = []
@@ -120,6 +165,31 @@ class ArmObstacleDamper:
             self._prism = coal.Capsule(SCAN_RADIUS, self.scan_height)
             self._prism_req = coal.DistanceRequest()
             self._build(None)
+            if scan_source is not None:  # the scan memory must keep the points these rows can reach
+                scan_source.reach = max(scan_source.reach, self.horizon() + self.d_i + SCAN_RADIUS)
+
+    def horizon(self) -> float:
+        """An upper bound [m] of the distance from the base origin of any point of the damper's shapes, over every
+        arm configuration: per shape, the lengths of the joint offsets along its chain (plus a prismatic joint's
+        largest travel), its placement on its joint and its bounding radius."""
+        robot = self.robot
+        model = robot.pin_model
+        gm = robot.collision_model.geometryObjects
+        q_abs = np.maximum(np.abs(np.nan_to_num(robot.q_lower, posinf=0.0, neginf=0.0)),
+                           np.abs(np.nan_to_num(robot.q_upper, posinf=0.0, neginf=0.0)))
+        arm = {model.getJointId(j): 3 + k for k, j in enumerate(robot.arm_joints)}
+        best = 0.0
+        for i in self._shapes:
+            o = gm[i]
+            total = float(np.linalg.norm(o.placement.translation)) + _radius(o.geometry)
+            for j in model.supports[o.parentJoint]:
+                if j == 0 or model.joints[j].idx_v < 3:  # the universe and the planar base (the origin itself)
+                    continue
+                total += float(np.linalg.norm(model.jointPlacements[j].translation))
+                if j in arm and model.joints[j].shortname().startswith("JointModelP"):
+                    total += float(q_abs[arm[j]])
+            best = max(best, total)
+        return best
 
     # ------------------------------------------------------------------------------------------- the map
     def set_scene(self, scene) -> None:
@@ -135,6 +205,7 @@ class ArmObstacleDamper:
 
         robot = self.robot
         self.scene = scene
+        self._section = _laser_section(robot, scene) if self.source == "both" else None
         prims = list(scene.primitives()) if scene is not None else []
         gm = pin.GeometryModel()
         src = robot.collision_model.geometryObjects
@@ -258,7 +329,9 @@ class ArmObstacleDamper:
             if not self._pairs:
                 pin.updateGeometryPlacements(robot.pin_model, data, self._gm, self._gd)
             src = self.scan_source
-            pts = src.points if src is not None else ctx.inp.obstacle_points
+            pts = src.points if src is not None else ctx.obstacle_points
+            if self._section is not None and pts.shape[0]:
+                pts = pts[~explained(pts, self._section, self.map_tolerance)]
             pairs += [(d, i, p_r, p_o, n, "scan") for d, i, p_r, p_o, n in self.scan_distances(pts)]
             pairs.sort(key=lambda t: t[0])
         if pairs:
@@ -276,18 +349,45 @@ class ArmObstacleDamper:
                         cand.append((float(dk[j]), i, pts[j], n))
         cand.sort(key=lambda t: t[0])
         cand = self.support = cand[:self.max_rows]
-        scale = self.xi / (self.d_i - self.d_s)
-        Jp = self._Jp
-        for r, (dk, i, s, n) in enumerate(cand):
-            jid = self._joint[i]
-            J = robot.joint_jacobian_cached(jid)
-            off = s - data.oMi[jid].translation
-            # J_s = J_v - [off]x J_w  (v_s = v_o + w x off)
-            Jp[:] = J[:3]
-            Jp[0] -= off[1] * J[5] - off[2] * J[4]
-            Jp[1] -= off[2] * J[3] - off[0] * J[5]
-            Jp[2] -= off[0] * J[4] - off[1] * J[3]
-            np.matmul(n, Jp[:, self.cols], out=self._G[r])
-            self._h[r] = (dk - self.d_s) * scale
         k = len(cand)
+        if k:  # G_r = n^T J_s = [n; off x n]^T [J_v; J_w], J_s = J_v - [off]x J_w (v_s = v_o + w x off)
+            jids = [self._joint[c[1]] for c in cand]
+            J = np.stack([robot.joint_jacobian_cached(j) for j in jids])  # (k, 6, nv)
+            nrm = np.array([c[3] for c in cand])
+            off = np.array([c[2] for c in cand]) - np.array([data.oMi[j].translation for j in jids])
+            w = np.concatenate([nrm, cross_columns(off.T, nrm.T).T], axis=1)
+            self._G[:k] = np.einsum("kc,kcn->kn", w, J)[:, self.cols]
+            np.subtract([c[0] for c in cand], self.d_s, out=self._h[:k])
+            self._gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
+            self._h[:k] *= self._gain
         return Inequality(self._G[:k], self._h[:k])
+
+
+def _laser_section(robot, scene):
+    """The map's cross-section (:class:`~wbqp.sim.scene.CrossSection`) at the height of the robot's base laser, or
+    None without a scanner, a map, or a primitive at that height."""
+    if scene is None or robot.scanner is None:
+        return None
+    q0 = robot.neutral()
+    q0[:3] = 0.0
+    z = float(robot.frame_pose(q0, robot.scanner.frame)[0][2])
+    section = scene.cross_section(z)
+    return section if len(section) else None
+
+
+def explained(points: np.ndarray, section, tol: float) -> np.ndarray:
+    """Mask (k,) of the world points (k, 2) within ``tol`` [m] of a shape of the cross-section ``section`` (rotated
+    rectangles, circles; inside counts): the points a map primitive explains (module docstring)."""
+    from wbqp.sim.distances import point_rectangle_sdf
+
+    px, py = points[:, :1], points[:, 1:]
+    out = np.zeros(points.shape[0], bool)
+    if section.rect_center.shape[0]:
+        c, h = section.rect_center, section.rect_half
+        d = point_rectangle_sdf(px, py, c[:, 0], c[:, 1], h[:, 0], h[:, 1], section.rect_yaw)
+        out |= (d <= tol).any(axis=1)
+    if section.circ_center.shape[0]:
+        c = section.circ_center
+        d = np.hypot(px - c[:, 0], py - c[:, 1]) - section.circ_radius
+        out |= (d <= tol).any(axis=1)
+    return out

@@ -1,4 +1,4 @@
-"""Protocols of the task-priority QP (SPEC 5) and their named results.
+"""The contract of the task-priority QP's terms (SPEC 5): tasks, bound constraints and row constraints.
 
 A **task** says, for the current tick, its weighted residual rows::
 
@@ -10,17 +10,33 @@ inequality rows ``G qd <= h`` (:class:`Inequality`). ``qd`` is the QP variable: 
 or the arm joints alone when the base is locked). Units: qd in m/s and rad/s; a task's rows are in its own
 velocity units times its weight.
 
-Results are views into buffers owned by the task (reused every tick): copy them to keep them past the tick.
+Everything the resolver, the YAML loader and the placo backend need is declared here, on the base classes
+:class:`Task`, :class:`BoundConstraint` and :class:`RowConstraint`; each concrete type is one file of this
+package that sets ``kind`` (its YAML name) and is registered by subclassing (:data:`TASK_TYPES`,
+:data:`CONSTRAINT_TYPES`), so a new type is one new file (imported in ``wbqp/tasks/__init__.py``) and its test:
+
+- ``from_node(node, robot, cols, built)``: the YAML parser of the type (``node`` a :class:`wbqp.config.Node`,
+  ``built`` the terms made so far); its errors name the file and the key;
+- ``objective(ctx)`` / ``bounds(ctx)`` / ``inequality(ctx)``: the rows of the tick;
+- ``reset()`` (a new run), ``set_scene(scene)`` (the known map, for the terms that use one), ``info()`` (scalar
+  diagnostics of the tick for the run file, e.g. ``{"d_obs": 0.21}``);
+- a row constraint's ``max_rows``, ``relaxable`` (the resolver's infeasibility fallback may relax its rows; every
+  row constraint section takes ``relaxable: true|false`` in YAML, as placo's ``configure(name, "soft"|"hard")``)
+  and ``row_distance()`` ((d_s, s) with the row's distance d = d_s + s h, for the fallback's one-tick cap);
+- a task's ``joint_rows`` (True: each row acts on one variable with a constant weight, what placo expresses as a
+  joints task).
+
+Results are views into buffers owned by the term (reused every tick): copy them to keep them past the tick. The
+terms depend on the robot model and on :class:`TickContext` only, never on the resolvers (``wbqp.control``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import NamedTuple, Protocol, runtime_checkable
+import abc
+import math
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
-
-from wbqp.control.interface import ResolverInput
 
 
 class Objective(NamedTuple):
@@ -44,55 +60,185 @@ class Inequality(NamedTuple):
     h: np.ndarray
 
 
-@dataclass
+_EMPTY2 = np.zeros((0, 2))
+_EMPTY = np.zeros(0)
+
+
 class TickContext:
     """What tasks and constraints read at one tick. ``robot.update(q)`` has been called for ``q``.
 
-    Attributes:
+    Attributes (the caller's arrays, not copies; see :meth:`read`):
         robot: the :class:`~wbqp.robots.RobotModel`.
         q: believed configuration (nq,), public layout.
         dt: control period [s].
-        inp: the resolver input of this tick (twist, reference pose, obstacle points, previous command).
+        twist: desired tool twist (6,) [m/s; rad/s], world-aligned, at the tool frame origin.
+        x_ref, R_ref: reference tool position (3,) [m] and orientation (3, 3), world (odom) frame.
+        qd_prev: previous command (nv,).
+        obstacle_points: (k, 2) scanner hits in the world (odom) frame [m].
+        scan_angles, scan_ranges: (B,) the scan's beam angles [rad] and ranges [m] (NaN: no return).
+        scan_ok: False while the scan is unusable (the resolver's scan monitor): the terms reading the scan then
+            use what they remember only.
     """
 
-    robot: object
-    q: np.ndarray
-    dt: float
-    inp: ResolverInput
+    __slots__ = (
+        "R_ref",
+        "dt",
+        "obstacle_points",
+        "q",
+        "qd_prev",
+        "robot",
+        "scan_angles",
+        "scan_ok",
+        "scan_ranges",
+        "twist",
+        "x_ref",
+    )
+
+    def __init__(self, robot, q: np.ndarray, dt: float, *, twist: np.ndarray | None = None,
+                 x_ref: np.ndarray | None = None, R_ref: np.ndarray | None = None,
+                 qd_prev: np.ndarray | None = None, obstacle_points: np.ndarray = _EMPTY2,
+                 scan_angles: np.ndarray = _EMPTY, scan_ranges: np.ndarray = _EMPTY, scan_ok: bool = True):
+        self.robot, self.q, self.dt = robot, q, float(dt)
+        self.twist = np.zeros(6) if twist is None else twist
+        self.x_ref = np.zeros(3) if x_ref is None else x_ref
+        self.R_ref = np.eye(3) if R_ref is None else R_ref
+        self.qd_prev = np.zeros(q.shape[0]) if qd_prev is None else qd_prev
+        self.obstacle_points, self.scan_angles, self.scan_ranges = obstacle_points, scan_angles, scan_ranges
+        self.scan_ok = scan_ok
+
+    def read(self, inp: Any) -> TickContext:
+        """Take the tick's data from a resolver input (any object with the attributes of the class docstring and
+        ``q``, ``dt``), by reference; returns self."""
+        self.q, self.dt, self.twist, self.x_ref, self.R_ref = inp.q, inp.dt, inp.twist, inp.x_ref, inp.R_ref
+        self.qd_prev, self.obstacle_points = inp.qd_prev, inp.obstacle_points
+        self.scan_angles, self.scan_ranges = inp.scan_angles, inp.scan_ranges
+        return self
 
 
-@runtime_checkable
-class Task(Protocol):
-    """A weighted least-squares task at a priority level (0 = highest)."""
+#: YAML ``type`` of a task -> its class; YAML section name of a constraint -> its class (filled by subclassing)
+TASK_TYPES: dict[str, type] = {}
+CONSTRAINT_TYPES: dict[str, type] = {}
 
-    name: str
-    priority: int
 
+class Term(abc.ABC):
+    """What every task and constraint declares (module docstring). ``kind``: the YAML name (None: not loadable
+    from YAML)."""
+
+    kind: ClassVar[str | None] = None
+    #: the keys its YAML mapping may hold (checked by :meth:`from_node` implementations through ``check_keys``)
+    keys: ClassVar[tuple[str, ...]] = ()
+    name: str = ""
+
+    def reset(self) -> None:
+        """A new run: forget what the term remembers (scan memory...)."""
+
+    def set_scene(self, scene) -> None:
+        """The known map (a :class:`~wbqp.sim.Scene` in the odom frame the controller believes), for the terms
+        that use one; the others ignore it."""
+
+    def info(self) -> dict[str, float]:
+        """Scalar diagnostics of the last tick for the run file (merged by the resolver: the smallest value per
+        key)."""
+        return {}
+
+    @classmethod
+    def from_node(cls, node, robot, cols: slice, built: list) -> Term | list[Term]:
+        """The term(s) a YAML mapping describes (``built``: the terms made before, e.g. a scan source)."""
+        raise TypeError(f"{cls.__name__} is not loadable from YAML (it declares no kind)")
+
+
+class Task(Term):
+    """A weighted least-squares task at a priority level (0 = highest): ``objective(ctx) -> Objective``.
+
+    ``weight`` (>= 0) scales the task's rows (cost weight^2 ||...||^2) and may be changed between ticks
+    (``task.weight = 2.0``): the setter rebuilds what depends on it (``_weighted``)."""
+
+    priority: int = 0
+    _weight: float = 1.0
+
+    @property
+    def weight(self) -> float:
+        return self._weight
+
+    @weight.setter
+    def weight(self, value: float) -> None:
+        value = float(value)
+        if not (math.isfinite(value) and value >= 0.0):
+            raise ValueError(f"task {self.name}: weight must be a finite number >= 0, got {value}")
+        self._weight = value
+        self._weighted()
+
+    def _weighted(self) -> None:
+        """Rebuild the cached rows that depend on ``weight`` (the task's constant parts)."""
+    #: each row is w_i (qd_c - v_i) on one variable c with a constant weight w_i (placo: a joints task)
+    joint_rows: ClassVar[bool] = False
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if cls.__dict__.get("kind"):
+            TASK_TYPES[cls.kind] = cls
+
+    @abc.abstractmethod
     def objective(self, ctx: TickContext) -> Objective:
         """The task's weighted rows (A, b) at this tick."""
 
 
-@runtime_checkable
-class BoundConstraint(Protocol):
-    """A hard constraint given as simple bounds on qd."""
+class Constraint(Term):
+    """A hard constraint; ``precedence`` orders the constraints of a YAML file (bounds: the earlier wins where
+    two do not meet; rows: their order in the QP)."""
 
-    name: str
+    precedence: ClassVar[int] = 100
 
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if cls.__dict__.get("kind"):
+            CONSTRAINT_TYPES[cls.kind] = cls
+
+
+class BoundConstraint(Constraint):
+    """A hard constraint given as simple bounds on qd: ``bounds(ctx) -> Bounds``."""
+
+    @abc.abstractmethod
     def bounds(self, ctx: TickContext) -> Bounds:
         """(lower, upper) at this tick."""
 
 
-@runtime_checkable
-class RowConstraint(Protocol):
-    """A hard constraint given as inequality rows G qd <= h."""
+class RowConstraint(Constraint):
+    """A hard constraint given as inequality rows G qd <= h, at most ``max_rows`` of them."""
 
-    name: str
-    max_rows: int
+    max_rows: int = 0
+    #: the resolver's infeasibility fallback may relax these rows by a slack (YAML ``relaxable``)
+    relaxable: bool = False
 
+    @abc.abstractmethod
     def inequality(self, ctx: TickContext) -> Inequality:
         """(G, h) at this tick, at most ``max_rows`` rows."""
+
+    def row_distance(self) -> tuple[float, float] | None:
+        """(d_s, s) when each row's h is a distance's: d = d_s + s h (a velocity damper, s = (d_i - d_s) / xi);
+        None for rows without a distance."""
+        return None
+
+
+class DamperInfo:
+    """The smallest distance of a damper's tick as its diagnostic ``info_key`` (mixin of the obstacle dampers)."""
+
+    info_key: ClassVar[str] = "d_obs"
+    d_min: float = math.inf
+
+    def info(self) -> dict[str, float]:
+        return {self.info_key: self.d_min} if math.isfinite(self.d_min) else {}
+
+    def row_distance(self) -> tuple[float, float]:
+        """(d_s, 1 / gain): d = d_s + h / gain, the gain of the last tick's rows (``_gain``, set by the damper)."""
+        return self.d_s, 1.0 / self._gain
 
 
 def variable_columns(nv: int, base_locked: bool) -> slice:
     """The columns of the public qd that are QP variables: all ``nv``, or the arm (3..nv) with the base locked."""
     return slice(3, nv) if base_locked else slice(0, nv)
+
+
+def n_columns(robot, cols: slice) -> int:
+    """The number of QP variables of ``cols``."""
+    return len(range(*cols.indices(robot.nv)))

@@ -22,7 +22,19 @@ import numpy as np
 
 from wbqp.errors import InputError
 from wbqp.robots.spec import Footprint
-from wbqp.tasks.base import Inequality, TickContext
+from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, TickContext, n_columns
+
+_RECTANGLES: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _rectangle_constants(fp: Footprint) -> tuple[np.ndarray, np.ndarray]:
+    """(-h, h) of a rectangle footprint, h its half sizes (computed once per size: hashing the size tuple costs
+    a tenth of hashing the dataclass)."""
+    got = _RECTANGLES.get(fp.size)
+    if got is None:
+        h = np.array([fp.size[0] / 2.0, fp.size[1] / 2.0])
+        got = _RECTANGLES[tuple(fp.size)] = (-h, h)
+    return got
 
 
 def footprint_distance(points_b: np.ndarray, fp: Footprint) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -32,16 +44,25 @@ def footprint_distance(points_b: np.ndarray, fp: Footprint) -> tuple[np.ndarray,
     Rectangle (half sizes h): c = clip(p - centre, -h, h) outside; inside, the projection onto the nearest edge;
     n = (c - p)/|c - p| outside, (p - c)/|p - c| inside (both equal minus the outward normal of the nearest
     edge). Circle (radius r): d = |p - centre| - r, c = centre + r u, n = -u, u = (p - centre)/|p - centre|.
+    The one footprint distance of wbqp: the base dampers' rows, their reduction and the edge extrapolation's test.
     """
     rel = points_b - np.asarray(fp.center)
     if fp.kind == "circle":
         rho = np.maximum(np.hypot(rel[:, 0], rel[:, 1]), 1e-12)
         u = rel / rho[:, None]
         return rho - fp.radius, fp.radius * u + np.asarray(fp.center), -u
-    h = np.array([fp.size[0] / 2.0, fp.size[1] / 2.0])
+    lo, h = _rectangle_constants(fp)
+    c = np.maximum(rel, lo)
+    np.minimum(c, h, out=c)
+    diff = c - rel
+    dist = np.hypot(diff[:, 0], diff[:, 1])
+    if dist.shape[0] and dist.min() >= 1e-12:  # every point outside (the usual case): n = (c - p) / d
+        diff /= dist[:, None]
+        if fp.center != (0.0, 0.0):
+            c += np.asarray(fp.center)
+        return dist, c, diff
     qxy = np.abs(rel) - h
     inside = (qxy[:, 0] < 0.0) & (qxy[:, 1] < 0.0)
-    c = np.clip(rel, -h, h)
     # inside: push the nearer axis onto its edge
     xnear = inside & (qxy[:, 0] >= qxy[:, 1])
     ynear = inside & ~xnear
@@ -68,46 +89,20 @@ def sector_reduce(points_b: np.ndarray, d: np.ndarray, center: np.ndarray, secto
     middle of a side): a wall along the side of a rectangle then keeps one row at the front corner and one at the
     rear corner, and turning the base cannot swing the unconstrained corner into it.
 
-    Vectorised over the points: the distances are scattered into a (sectors, k) table (inf elsewhere) and each
-    sector's row is reduced with argmin (the first of equal distances)."""
-    k = d.shape[0]
-    ang = np.arctan2(points_b[:, 1] - center[1], points_b[:, 0] - center[0])
+    Vectorised over the points within ``limit``: sorted by (sector, distance, index), the first of each sector (the
+    first of equal distances)."""
+    near = np.flatnonzero(d < limit)  # only these can be a sector's row
+    if near.shape[0] == 0:
+        return near
+    ang = np.arctan2(points_b[near, 1] - center[1], points_b[near, 0] - center[0])
     ang += math.pi
     ang *= sectors / (2.0 * math.pi)
     sec = ang.astype(np.intp)
     np.minimum(sec, sectors - 1, out=sec)
-    table = np.full((sectors, k), math.inf)
-    table[sec, np.arange(k)] = d
-    best = table.argmin(axis=1)
-    return best[table[np.arange(sectors), best] < limit]
-
-
-@functools.lru_cache(maxsize=32)
-def _rectangle_constants(fp: Footprint) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """(-h, h, centre, centre != 0) of a rectangle footprint, h its half sizes (computed once per footprint)."""
-    h = np.array([fp.size[0] / 2.0, fp.size[1] / 2.0])
-    return -h, h, np.asarray(fp.center, dtype=float), bool(fp.center != (0.0, 0.0))
-
-
-def closest_footprint_points(points_b: np.ndarray, fp: Footprint) -> tuple[np.ndarray, np.ndarray]:
-    """The signed distances and closest footprint points of :func:`footprint_distance` without the normals, in
-    fewer array operations (the per-tick pass over every scan point); points inside or on a rectangle take the full
-    function."""
-    if fp.kind == "circle":
-        d, c, _ = footprint_distance(points_b, fp)
-        return d, c
-    lo, hi, center, centred = _rectangle_constants(fp)
-    rel = points_b - center if centred else points_b
-    c = np.maximum(rel, lo)
-    np.minimum(c, hi, out=c)
-    diff = rel - c
-    d = np.hypot(diff[:, 0], diff[:, 1])
-    if not d.all():
-        d, c, _ = footprint_distance(points_b, fp)
-        return d, c
-    if centred:
-        c += center
-    return d, c
+    order = np.lexsort((d[near], sec))  # by sector, then distance, then index (stable): a sector's first is its row
+    sec = sec[order]
+    first = np.flatnonzero(np.diff(sec, prepend=-1))
+    return near[order[first]]
 
 
 def footprint_radius(fp: Footprint) -> float:
@@ -149,18 +144,24 @@ def extrapolate_edges(points: np.ndarray, length: float, step: float, max_gap: f
     (empty when neither end qualifies)."""
     if points.shape[0] < 2 or length <= 0.0:
         return points[:0]
-    out = []
     t = np.arange(1, int(length / step) + 1) * step
+    lines = []
     for end, prev in ((points[-1], points[-2]), (points[0], points[1])):
         u = end - prev
         g = math.hypot(u[0], u[1])
         if 1e-9 < g < max_gap:
-            line = end + t[:, None] * (u / g)
-            if keep is not None:
-                bad = np.flatnonzero(~keep(line))
-                line = line[:bad[0]] if bad.shape[0] else line
-            out.append(line)
-    return np.concatenate(out) if out else points[:0]
+            lines.append(end + t[:, None] * (u / g))
+    if not lines:
+        return points[:0]
+    both = np.concatenate(lines)
+    if keep is None:
+        return both
+    ok = keep(both)  # one test for both lines; each ends before its first impossible point
+    out = []
+    for i, line in enumerate(lines):
+        bad = np.flatnonzero(~ok[i * t.shape[0]:(i + 1) * t.shape[0]])
+        out.append(line[:bad[0]] if bad.shape[0] else line)
+    return np.concatenate(out)
 
 
 def seen_free(points_w: np.ndarray, pose: tuple[float, float, float], angles: np.ndarray, ranges: np.ndarray,
@@ -187,28 +188,28 @@ def seen_free(points_w: np.ndarray, pose: tuple[float, float, float], angles: np
 
 
 def _scan_in_base(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_i: float, max_gap: float, pieces: int):
-    """The points of a scan that matter, in ``base_link``: (pb (k, 2), d (k,), cb (k, 2), rot, d_min) with the
-    signed distances d and closest footprint points cb of :func:`closest_footprint_points`, rot = R(yaw) and d_min
+    """The points of a scan that matter, in ``base_link``: (pb (k, 2), (d (k,), cb (k, 2), nb (k, 2)), rot, d_min)
+    with the signed distances, closest footprint points and normals of :func:`footprint_distance`, rot = R(yaw), d_min
     the smallest distance seen (inf without points). A radius test drops far points of a full scan; points within
     d_i + max_gap are :func:`densify`-ed (in their order). pb is None when nothing is within reach."""
     c, s = math.cos(q[2]), math.sin(q[2])
     rot = np.array([[c, -s], [s, c]])  # R(yaw)
     if points_w.shape[0] == 0:
-        return None, None, None, rot, math.inf
+        return None, None, rot, math.inf
     rel = points_w - q[:2]
     if points_w.shape[0] > 64:  # a cheap radius test first on a full scan
         reach = footprint_radius(fp) + d_i + max_gap
         rel = rel[np.einsum("ij,ij->i", rel, rel) < reach * reach]
         if rel.shape[0] == 0:
-            return None, None, None, rot, math.inf
+            return None, None, rot, math.inf
     pb = rel @ rot  # world offsets -> base_link: R(yaw)^T (p - b), row-wise
-    d, cb = closest_footprint_points(pb, fp)
+    dist = footprint_distance(pb, fp)
     if max_gap > 0.0 and pieces > 1:
-        pb = densify(pb[d < d_i + max_gap], max_gap, pieces)
+        pb = densify(pb[dist[0] < d_i + max_gap], max_gap, pieces)
         if pb.shape[0] == 0:
-            return None, None, None, rot, float(d.min())
-        d, cb = closest_footprint_points(pb, fp)
-    return pb, d, cb, rot, float(d.min())
+            return None, None, rot, float(dist[0].min())
+        dist = footprint_distance(pb, fp)
+    return pb, dist, rot, float(dist[0].min())
 
 
 def sector_points(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_i: float, sectors: int,
@@ -216,31 +217,28 @@ def sector_points(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_i: float
     """The reduction of a scan alone: the world points (k <= ``sectors``, 2) that :func:`damper_rows` keeps (the
     closest point of each footprint sector within d_i), in sector order. :func:`damper_rows` with
     ``reduce=False`` on them gives the same rows as :func:`damper_rows` on the whole scan."""
-    pb, d, cb, rot, d_min = _scan_in_base(q, points_w, fp, d_i, max_gap, pieces)
+    pb, dist, rot, d_min = _scan_in_base(q, points_w, fp, d_i, max_gap, pieces)
     if pb is None or d_min >= d_i:
         return points_w[:0]
+    d, cb, _ = dist
     return q[:2] + pb[sector_reduce(cb, d, fp.center, sectors, d_i)] @ rot.T
 
 
 def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, d_i: float, xi: float,
                 sectors: int, G: np.ndarray, h: np.ndarray, base_col: int = 0, max_gap: float = 0.0,
-                pieces: int = 1, reduce: bool = True) -> tuple[Inequality, float]:
+                pieces: int = 1, reduce: bool = True, dt: float | None = None) -> tuple[Inequality, float]:
     """Velocity-damper rows (module docstring) for the world points ``points_w`` (k, 2) at the base pose q[:3].
 
     Points within d_i + max_gap are first :func:`densify`-ed (in their order). Writes up to ``sectors`` rows into
     ``G`` (columns base_col..base_col + 2 are xdot, ydot, yawdot; the other columns are never written and must be
     zero) and ``h``; returns (the rows as views, the smallest signed distance seen [m], inf without points).
     With ``reduce`` False the points are taken as already reduced (:func:`sector_points`): one row per point within
-    d_i, the first ``sectors`` of them; at most ``sectors`` such points (without :func:`densify`) take
-    :func:`_few_point_rows`, the same rows with fewer array operations.
+    d_i, the first ``sectors`` of them.
     """
-    if not reduce and points_w.shape[0] <= sectors and (max_gap <= 0.0 or pieces < 2):
-        few = _few_point_rows(q, points_w, fp, d_s, d_i, xi, G, h, base_col)
-        if few is not None:
-            return few
-    pb, d, cb, rot, d_min = _scan_in_base(q, points_w, fp, d_i, max_gap, pieces)
+    pb, dist, rot, d_min = _scan_in_base(q, points_w, fp, d_i, max_gap, pieces)
     if pb is None or d_min >= d_i:
         return Inequality(G[:0], h[:0]), d_min
+    d, cb, nb = dist
     if reduce:
         keep = sector_reduce(cb, d, fp.center, sectors, d_i)
     elif d.shape[0] <= sectors and d.max() < d_i:  # already reduced, every point in range: all of them
@@ -248,125 +246,95 @@ def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, 
     else:
         keep = np.flatnonzero(d < d_i)[:sectors]
     if keep is not None:
-        d, cb, pb = d[keep], cb[keep], pb[keep]
+        d, cb, nb = d[keep], cb[keep], nb[keep]
     k = d.shape[0]
-    if fp.kind == "rectangle" and d_min > 1e-9:  # all outside: n = (c - p) / d
-        nb = cb - pb
-        nb /= d[:, None]
-    else:
-        d, cb, nb = footprint_distance(pb, fp)
     # G = -n_w^T J_c = [-n_w, -(r_w x n_w)]: n_w = R n_b, and the 2-D cross product is the same in base_link axes
     Gk = G[:k]
     np.matmul(nb, -rot.T, out=Gk[:, base_col:base_col + 2])
     Gk[:, base_col + 2] = nb[:, 0] * cb[:, 1] - nb[:, 1] * cb[:, 0]
     hk = h[:k]
     np.subtract(d, d_s, out=hk)
-    hk *= xi / (d_i - d_s)
+    hk *= damper_gain(xi, d_s, d_i, dt)
     return Inequality(Gk, hk), d_min
 
 
-def _few_point_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, d_i: float, xi: float,
-                    G: np.ndarray, h: np.ndarray, base_col: int) -> tuple[Inequality, float] | None:
-    """The rows of :func:`damper_rows` with ``reduce`` False for a few points (the <= ``sectors`` points of
-    :func:`sector_points`), every one a row when within d_i, in floats: a loop over a few points costs less than the
-    two dozen array operations of the general code on them (the same equations, equal to round-off). Per point,
-    p_b = R(yaw)^T (p - b); rectangle (every point outside): c = clip(p_b - centre, -h, h) + centre, d = |c - p_b|,
-    n = (c - p_b) / d; circle: u = (p_b - centre) / rho, rho = max(|p_b - centre|, 1e-12), d = rho - r,
-    c = r u + centre, n = -u (:func:`footprint_distance`); G = [-n_w, -(r_w x n_w)] = [-(R n)^T, n_x c_y - n_y c_x]
-    and h = xi (d - d_s) / (d_i - d_s). None (the caller takes the general code) when a rectangle's point is within
-    1e-9 of the outline or inside it, or a distance is not a number."""
-    x0, y0, yaw = q[:3].tolist()
-    c, s = math.cos(yaw), math.sin(yaw)
-    cx, cy = float(fp.center[0]), float(fp.center[1])
-    tx, ty = -(x0 * c + y0 * s) - cx, x0 * s - y0 * c - cy  # p_b - centre = R^T p + (tx, ty)
-    scale = xi / (d_i - d_s)
-    ds: list[float] = []
-    rows: list[float] = []
-    hk: list[float] = []
-    hypot = math.hypot
-    if fp.kind == "circle":
-        r = fp.radius
-        for px, py in points_w.tolist():
-            bx = px * c + py * s + tx  # p_b - centre
-            by = py * c - px * s + ty
-            rho = hypot(bx, by)
-            if not rho > 1e-12:
-                if math.isnan(rho):
-                    return None
-                rho = 1e-12
-            d = rho - r
-            ds.append(d)
-            if d < d_i:
-                nx = -bx / rho
-                ny = -by / rho
-                ex = r * -nx + cx
-                ey = r * -ny + cy
-                rows += (ny * s - nx * c, -(nx * s) - ny * c, nx * ey - ny * ex)
-                hk.append((d - d_s) * scale)
-    else:
-        hx, hy = fp.size[0] / 2.0, fp.size[1] / 2.0
-        for px, py in points_w.tolist():
-            bx = px * c + py * s + tx  # p_b - centre
-            by = py * c - px * s + ty
-            ex = bx if -hx <= bx <= hx else (hx if bx > hx else -hx)  # clip (NaN gives NaN in d below)
-            ey = by if -hy <= by <= hy else (hy if by > hy else -hy)
-            nx = ex - bx
-            ny = ey - by
-            d = hypot(nx, ny)
-            if not d > 1e-9:  # on or inside the outline, or NaN: footprint_distance's cases
-                return None
-            ds.append(d)
-            if d < d_i:
-                nx /= d
-                ny /= d
-                ex += cx
-                ey += cy
-                rows += (ny * s - nx * c, -(nx * s) - ny * c, nx * ey - ny * ex)
-                hk.append((d - d_s) * scale)
-    k = len(hk)
-    if k:
-        G[:k, base_col:base_col + 3] = np.array(rows).reshape(k, 3)
-        h[:k] = hk
-    return Inequality(G[:k], h[:k]), min(ds, default=math.inf)
+def damper_gain(xi: float, d_s: float, d_i: float, dt: float | None = None) -> float:
+    """The velocity damper's gain [1/s]: h = gain (d - d_s) with gain = xi / (d_i - d_s), at most 1 / dt (with the
+    control period ``dt``), so that no xi lets one tick's approach cross d_s: d' dt >= -gain dt (d - d_s) >= -(d - d_s)
+    (xi above (d_i - d_s) / dt, 25 m/s for the shipped distances at 100 Hz, would otherwise overshoot)."""
+    gain = xi / (d_i - d_s)
+    return gain if dt is None or dt <= 0.0 else min(gain, 1.0 / dt)
 
 
 class PointMemory:
     """The last ``size`` scans (one kept every ``stride`` ticks) of obstacle points in the odom frame, so that the
     dampers also hold for obstacles the scanner no longer sees (a front laser is blind behind and beside the rear
-    of the base). ``size`` 0 keeps nothing. At most ``width`` points per stored scan."""
+    of the base). ``size`` 0 keeps nothing. At most ``width`` points per stored scan.
+
+    A stored scan keeps only its points within ``radius`` [m] of the base (``centre`` at the time of storing): the
+    caller sets it so that no farther point can come within reach of a row before it is forgotten (the reach of
+    the rows plus the distance the base can travel in the memory's lifetime), so pruning changes no row, and the
+    per-tick work (the free-space test of every remembered point) scales with the points near the robot, not
+    with the room."""
 
     def __init__(self, size: int, stride: int, width: int):
         self.size, self.stride, self.width = int(size), max(int(stride), 1), int(width)
         self._buf = np.full((self.size, self.width, 2), np.nan)
+        self._count = np.zeros(self.size, dtype=np.intp)
         self._tick = 0
 
     def reset(self) -> None:
         self._buf[:] = np.nan
+        self._count[:] = 0
         self._tick = 0
 
-    def points(self, current: np.ndarray, store: bool = True, seen_free=None) -> np.ndarray:
+    @property
+    def lifetime(self) -> int:
+        """Ticks a stored point is remembered at most."""
+        return self.size * self.stride
+
+    def points(self, current: np.ndarray, store: bool = True, seen_free=None, centre=None,
+               radius: float = math.inf) -> np.ndarray:
         """``current`` (k, 2) together with the remembered points; stores ``current`` every ``stride`` ticks (when
-        ``store``). ``seen_free(points) -> mask``: the remembered points that the current scan saw to be empty are
-        forgotten (an obstacle that moved, a point placed by odometry drift or by the edge extrapolation)."""
+        ``store``; only its first ``width`` points, and of those the ones within ``radius`` of ``centre`` (x, y)).
+        ``seen_free(points) -> mask``: the remembered points that the current scan saw to be empty are forgotten
+        (an obstacle that moved, a point placed by odometry drift or by the edge extrapolation)."""
         if self.size == 0:
             return current
         if store and self._tick % self.stride == 0:
-            slot = self._buf[(self._tick // self.stride) % self.size]
-            k = min(current.shape[0], self.width)
-            slot[:k] = current[:k]
-            slot[k:] = np.nan
+            i = (self._tick // self.stride) % self.size
+            kept = current[:self.width]
+            if centre is not None and math.isfinite(radius) and kept.shape[0]:
+                rel = kept - centre
+                kept = kept[np.einsum("ij,ij->i", rel, rel) < radius * radius]
+            k = kept.shape[0]
+            self._buf[i, :k] = kept
+            self._buf[i, k:self._count[i]] = np.nan
+            self._count[i] = k
         self._tick += 1
-        flat = self._buf.reshape(-1, 2)
-        kept = np.flatnonzero(~np.isnan(flat[:, 0]))
-        if seen_free is not None and kept.shape[0]:
-            free = seen_free(flat[kept])
-            if np.any(free):
-                flat[kept[free]] = np.nan
-                kept = kept[~free]
-        return np.concatenate([current, flat[kept]])
+        parts = [self._buf[i, :c] for i, c in enumerate(self._count.tolist()) if c]
+        if not parts:
+            return current
+        old = np.concatenate(parts)
+        keep = ~np.isnan(old[:, 0])
+        if seen_free is not None:
+            idx = np.flatnonzero(keep)
+            keep[idx[seen_free(old[idx])]] = False
+        if not keep.all():  # forgotten for good: NaN in their slots
+            self._forget(~keep)
+            old = old[keep]
+        return np.concatenate([current, old])
+
+    def _forget(self, mask: np.ndarray) -> None:
+        """NaN over the remembered points flagged in ``mask`` (in the order of :meth:`points`)."""
+        start = 0
+        for i, c in enumerate(self._count.tolist()):
+            if c:
+                self._buf[i, :c][mask[start:start + c]] = np.nan
+                start += c
 
 
-class BaseObstacleDamper:
+class BaseObstacleDamper(DamperInfo, RowConstraint):
     """The base-obstacle constraint of SPEC 5 over the scanner points of the tick (:func:`damper_rows`).
 
     Parameters: ``d_s`` safety distance [m], ``d_i`` influence distance [m] (> d_s), ``xi`` damper gain [m/s]
@@ -383,17 +351,44 @@ class BaseObstacleDamper:
     scan saw to be empty (:func:`seen_free`) are dropped, and an extrapolated line also ends where it would enter
     the footprint. Scan health (:class:`~wbqp.control.interface.ScanMonitor`, run by the resolver): a scan older
     than ``max_scan_age`` [s] or with more than ``max_invalid`` of its beams without a return is a fault; the
-    resolver then sets ``scan_ok`` False for the tick and the rows are none (``on_scan_fault`` "stop": the
-    resolver holds the base) or those of the remembered points alone ("memory", the scan not stored). ``points``:
-    the points of the last tick's rows (current, extrapolated and remembered), for the arm's scan rows.
+    resolver then sets the context's ``scan_ok`` False for the tick and the rows are none (``on_scan_fault``
+    "stop": the resolver holds the base) or those of the remembered points alone ("memory", the scan not stored).
+    ``points``: the points of the last tick's rows (current, extrapolated and remembered), for the arm's scan rows.
+
+    YAML section ``base_obstacles``: the parameters above and ``relaxable`` (default true).
     """
 
+    kind = "base_obstacles"
+    keys = ("d_s", "d_i", "xi", "sectors", "memory", "memory_stride", "max_gap", "pieces", "extrapolate", "reduce",
+            "max_scan_age", "max_invalid", "on_scan_fault", "relaxable")
+    precedence = 40
     relaxable = True
+    info_key = "d_obs"
+
+    @classmethod
+    def from_node(cls, node, robot, cols: slice, built: list) -> BaseObstacleDamper:
+        node.check_keys(cls.keys)
+        if (cols.start or 0) != 0:
+            raise node.error(None, "no base-obstacle constraint with the base locked")
+        d_s = node.number("d_s", 0.05, min=0)
+        d_i = node.number("d_i", 0.3, min=0)
+        if d_i <= d_s:
+            raise node.error("d_i", f"a distance > d_s = {d_s}")
+        return cls(robot, cols, d_s=d_s, d_i=d_i, xi=node.number("xi", 0.2, min=0, strict_min=True),
+                   sectors=node.integer("sectors", 8, min=1), memory=node.integer("memory", 0, min=0),
+                   memory_stride=node.integer("memory_stride", 5, min=1),
+                   max_gap=node.number("max_gap", 0.1, min=0), pieces=node.integer("pieces", 4, min=1),
+                   extrapolate=node.number("extrapolate", 0.0, min=0), reduce=node.boolean("reduce", True),
+                   max_scan_age=node.number("max_scan_age", 0.2, min=0, strict_min=True),
+                   max_invalid=node.number("max_invalid", 0.95, min=0, max=1),
+                   on_scan_fault=node.string("on_scan_fault", "stop", choices=SCAN_FAULT_MODES),
+                   relaxable=node.boolean("relaxable", True))
 
     def __init__(self, robot, cols: slice, *, d_s: float = 0.05, d_i: float = 0.3, xi: float = 0.2,
                  sectors: int = 8, memory: int = 0, memory_stride: int = 5, max_gap: float = 0.1, pieces: int = 4,
                  extrapolate: float = 0.0, reduce: bool = True, max_scan_age: float = 0.2,
-                 max_invalid: float = 0.95, on_scan_fault: str = "stop", name: str = "base_obstacles"):
+                 max_invalid: float = 0.95, on_scan_fault: str = "stop", relaxable: bool = True,
+                 name: str = "base_obstacles"):
         if (cols.start or 0) != 0:
             raise InputError(f"constraint {name}: the base is locked, base-obstacle rows have no variable")
         if not 0.0 <= d_s < d_i:
@@ -402,7 +397,9 @@ class BaseObstacleDamper:
             raise InputError(f"constraint {name}: need xi > 0 and sectors >= 1, got xi={xi}, sectors={sectors}")
         self.name, self.footprint = name, robot.footprint
         self.d_s, self.d_i, self.xi, self.max_rows = float(d_s), float(d_i), float(xi), int(sectors)
-        n = len(range(*cols.indices(robot.nv)))
+        self.relaxable = bool(relaxable)
+        self._gain = damper_gain(self.xi, self.d_s, self.d_i)
+        n = n_columns(robot, cols)
         self._G = np.zeros((self.max_rows, n))
         self._h = np.zeros(self.max_rows)
         self.d_min = math.inf
@@ -413,9 +410,11 @@ class BaseObstacleDamper:
         if on_scan_fault not in SCAN_FAULT_MODES:
             raise InputError(f"constraint {name}: on_scan_fault must be one of {SCAN_FAULT_MODES}, got {on_scan_fault!r}")
         self.max_scan_age, self.max_invalid, self.on_scan_fault = float(max_scan_age), float(max_invalid), on_scan_fault
-        self.scan_ok = True
         self.offset = _scanner_offset(robot)
         self.points = np.zeros((0, 2))
+        #: [m] from the base origin: the farthest a user of :attr:`points` reaches (see :meth:`_keep_radius`)
+        self.reach = 0.0
+        self._v_base = math.hypot(float(robot.v_max[0]), float(robot.v_max[1]))
 
     def reset(self) -> None:
         """Forget remembered points."""
@@ -423,8 +422,8 @@ class BaseObstacleDamper:
         self.points = np.zeros((0, 2))
 
     def inequality(self, ctx: TickContext) -> Inequality:
-        inp, q = ctx.inp, ctx.q
-        if not self.scan_ok:
+        inp, q = ctx, ctx.q
+        if not ctx.scan_ok:
             self.d_min = math.inf
             pts = self.memory.points(inp.obstacle_points[:0], store=False)
             if self.on_scan_fault == "stop":  # the base is held; the remembered points stay for the arm's rows
@@ -441,18 +440,27 @@ class BaseObstacleDamper:
             if self.extrapolate > 0.0:
                 keep = None if free is None else functools.partial(self._possible, q, free)
                 pts = np.concatenate([pts, extrapolate_edges(pts, self.extrapolate, 0.02, self.max_gap, keep)])
-            pts = self.memory.points(pts, seen_free=free)
+            pts = self.memory.points(pts, seen_free=free, centre=q[:2], radius=self._keep_radius(ctx.dt))
         self.points = pts
+        self._gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
         ineq, self.d_min = damper_rows(q, pts, self.footprint, self.d_s, self.d_i, self.xi,
                                        self.max_rows, self._G, self._h, max_gap=self.max_gap, pieces=self.pieces,
-                                       reduce=self.reduce)
+                                       reduce=self.reduce, dt=ctx.dt)
         return ineq
+
+    def _keep_radius(self, dt: float) -> float:
+        """How far from the base [m] a stored point can matter before the memory forgets it (:class:`PointMemory`):
+        the reach of the base rows (or ``reach``, when a user of :attr:`points` such as the arm's scan rows reaches
+        farther) plus the distance the base can travel at its velocity limit in the memory's lifetime, with a
+        quarter more for odometry noise."""
+        travel = self._v_base * self.memory.lifetime * dt
+        return max(footprint_radius(self.footprint) + self.d_i + self.max_gap, self.reach) + 1.25 * travel
 
     def _possible(self, q: np.ndarray, free, points_w: np.ndarray) -> np.ndarray:
         """Mask of the virtual points that can be an obstacle: not seen empty (``free``) and not in the footprint."""
         c, s = math.cos(q[2]), math.sin(q[2])
         pb = (points_w - q[:2]) @ np.array([[c, -s], [s, c]])
-        d, _ = closest_footprint_points(pb, self.footprint)
+        d, _, _ = footprint_distance(pb, self.footprint)
         return (d >= 0.0) & ~free(points_w)
 
 

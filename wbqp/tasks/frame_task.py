@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbqp.errors import InputError
-from wbqp.tasks.base import Objective, TickContext
+from wbqp.tasks.base import Objective, Task, TickContext, n_columns
 
 
 def frame_task_velocity(twist: np.ndarray, gain: float, p: np.ndarray, R: np.ndarray, p_ref: np.ndarray,
@@ -23,12 +23,24 @@ def frame_task_velocity(twist: np.ndarray, gain: float, p: np.ndarray, R: np.nda
     return out
 
 
-class FrameTask:
+class FrameTask(Task):
     """cost = weight^2 || Wx (J qd - v) ||^2, J the world-aligned 6 x n Jacobian of ``frame`` [v; w].
 
     ``Wx`` is the same 6 x 6 task-space weight as the WDLS's (full or diagonal; a zero row drops that component,
-    e.g. orientation rows 0 on a 5-DOF arm); ``v`` from :func:`frame_task_velocity`.
+    e.g. orientation rows 0 on a 5-DOF arm); ``v`` from :func:`frame_task_velocity`. YAML ``type: frame``
+    (priority 0 by default): ``frame`` (default the robot's tool frame), ``Wx`` (6 values or 6 x 6), ``weight``,
+    ``gain`` [1/s].
     """
+
+    kind = "frame"
+    keys = ("type", "name", "priority", "frame", "Wx", "weight", "gain")
+
+    @classmethod
+    def from_node(cls, node, robot, cols: slice, built: list) -> FrameTask:
+        node.check_keys(cls.keys)
+        return cls(robot, cols, node.weight("Wx", 6, definite=False), frame=node.string("frame", robot.tool_frame),
+                   weight=node.number("weight", 1.0, min=0), gain=node.number("gain", 0.0, min=0),
+                   name=node.string("name", cls.kind), priority=node.integer("priority", 0, min=0))
 
     def __init__(self, robot, cols: slice, Wx: np.ndarray, *, frame: str | None = None, weight: float = 1.0,
                  gain: float = 0.0, priority: int = 0, name: str = "ee"):
@@ -40,20 +52,21 @@ class FrameTask:
         self.fid = robot.frame_id(self.frame)
         self.cols = cols
         self.Wx = Wx
-        self.weight = float(weight)
-        self.W = self.weight * Wx
-        n = len(range(*cols.indices(robot.nv)))
-        self._A = np.zeros((6, n))
+        self.weight = weight  # sets W = weight Wx (_weighted)
+        self._A = np.zeros((6, n_columns(robot, cols)))
         self._b = np.zeros(6)
         self._v = np.zeros(6)
 
+    def _weighted(self) -> None:
+        self.W = self._weight * self.Wx
+
     def objective(self, ctx: TickContext) -> Objective:
-        robot, inp = ctx.robot, ctx.inp
+        robot = ctx.robot
         J = robot.frame_jacobian_cached(self.fid)
-        v = inp.twist  # v = twist exactly without pose feedback
+        v = ctx.twist  # v = twist exactly without pose feedback
         if self.gain != 0.0:
             M = robot.frame_placement_cached(self.fid)
-            v = frame_task_velocity(inp.twist, self.gain, M.translation, M.rotation, inp.x_ref, inp.R_ref, self._v)
+            v = frame_task_velocity(ctx.twist, self.gain, M.translation, M.rotation, ctx.x_ref, ctx.R_ref, self._v)
         np.matmul(self.W, J[:, self.cols], out=self._A)
         np.matmul(self.W, v, out=self._b)
         return Objective(self._A, self._b)

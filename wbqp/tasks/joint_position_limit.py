@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbqp.tasks.base import Bounds, TickContext
+from wbqp.tasks.base import BoundConstraint, Bounds, TickContext
 
 
 def position_limit_bounds(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, dt: float, gain: float,
@@ -19,10 +19,20 @@ def position_limit_bounds(q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, d
     return Bounds(lower, upper)
 
 
-class JointPositionLimit:
+class JointPositionLimit(BoundConstraint):
     """Position limits of the arm joints (base positions are unbounded) as velocity bounds
     (:func:`position_limit_bounds`). A joint found outside its limits (sensor noise) gets a bound that pushes it
-    back inside; the resolver intersects it with the velocity limit (see ``docs/qp.md``, fallbacks)."""
+    back inside; the resolver intersects it with the velocity limit (see ``docs/qp.md``, fallbacks).
+    YAML section ``joint_position`` (present by default; ``false`` switches it off): ``gain`` in [0, 1]."""
+
+    kind = "joint_position"
+    keys = ("gain",)
+    precedence = 20
+
+    @classmethod
+    def from_node(cls, node, robot, cols: slice, built: list) -> JointPositionLimit:
+        node.check_keys(cls.keys)
+        return cls(robot, cols, gain=node.number("gain", 0.5, min=0, max=1))
 
     def __init__(self, robot, cols: slice, *, gain: float = 0.5, name: str = "joint_position"):
         self.name, self.gain = name, float(gain)

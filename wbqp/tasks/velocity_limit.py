@@ -6,13 +6,31 @@ import math
 
 import numpy as np
 
-from wbqp.tasks.base import Bounds, Inequality, TickContext
+from wbqp.tasks.base import BoundConstraint, Bounds, Inequality, RowConstraint, TickContext, n_columns
 
 
-class JointVelocityLimit:
+class JointVelocityLimit(BoundConstraint):
     """|qd_j| <= scale v_max_j for every variable whose limit is not expressed elsewhere: the arm joints and the base
     yaw rate (bounds). With ``base_axes`` the base translation limits are rows in base axes
-    (:class:`BaseVelocityLimit`) and only yaw is bounded here; otherwise |xdot|, |ydot| are bounded in world axes."""
+    (:class:`BaseVelocityLimit`) and only yaw is bounded here; otherwise |xdot|, |ydot| are bounded in world axes.
+
+    YAML section ``velocity`` (always present; ``velocity: {}`` = the defaults): ``scale`` (<= 1: more would
+    switch the robot's limit off), ``base_axes``, ``relaxable`` (of the base rows; default false)."""
+
+    kind = "velocity"
+    keys = ("scale", "base_axes", "relaxable")
+    precedence = 10
+
+    @classmethod
+    def from_node(cls, node, robot, cols: slice, built: list) -> list:
+        node.check_keys(cls.keys)
+        base_axes = node.boolean("base_axes", True)
+        scale = node.number("scale", 1.0, min=0, max=1.0)
+        out: list = [cls(robot, cols, scale=scale, base_axes=base_axes)]
+        if (cols.start or 0) == 0 and base_axes:
+            out.append(BaseVelocityLimit(robot, cols, scale=scale,
+                                         relaxable=node.boolean("relaxable", BaseVelocityLimit.relaxable)))
+        return out
 
     def __init__(self, robot, cols: slice, *, scale: float = 1.0, base_axes: bool = True,
                  name: str = "joint_velocity"):
@@ -40,14 +58,17 @@ def base_velocity_rows(yaw: float, vx_max: float, vy_max: float, G: np.ndarray, 
     return Inequality(G, h)
 
 
-class BaseVelocityLimit:
-    """Base translation limits in base axes (:func:`base_velocity_rows`), scaled by ``scale``."""
+class BaseVelocityLimit(RowConstraint):
+    """Base translation limits in base axes (:func:`base_velocity_rows`), scaled by ``scale`` (made by the
+    ``velocity`` section, :class:`JointVelocityLimit`)."""
 
     max_rows = 4
+    precedence = 10
 
-    def __init__(self, robot, cols: slice, *, scale: float = 1.0, name: str = "base_velocity"):
-        self.name = name
-        n = len(range(*cols.indices(robot.nv)))
+    def __init__(self, robot, cols: slice, *, scale: float = 1.0, relaxable: bool = False,
+                 name: str = "base_velocity"):
+        self.name, self.relaxable = name, bool(relaxable)
+        n = n_columns(robot, cols)
         self.vx_max, self.vy_max = scale * robot.v_max[0], scale * robot.v_max[1]
         self._G = np.zeros((4, n))
         self._h = np.zeros(4)

@@ -53,7 +53,8 @@ def solve_lower_levels(x0: np.ndarray, first_rows: np.ndarray, levels: list[tupl
     x = x0.copy()
     N = null_space(first_rows, rank_tol)
     failed = 0
-    for A, b in levels:
+    last = len(levels) - 1
+    for i, (A, b) in enumerate(levels):
         if N.shape[1] == 0:
             break
         H = A.T @ A + reg
@@ -64,6 +65,6 @@ def solve_lower_levels(x0: np.ndarray, first_rows: np.ndarray, levels: list[tupl
             failed += 1
             continue
         x = x + N @ z
-        Nk = null_space(A @ N, rank_tol)
-        N = N @ Nk
+        if i < last:  # the null space of this level too, for the next one
+            N = N @ null_space(A @ N, rank_tol)
     return x, failed

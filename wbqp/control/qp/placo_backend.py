@@ -9,7 +9,8 @@ public q with the base velocity in world axes. Joints that the RobotModel locks 
 Same problem: placo solves for dq = qd dt with the cost sum w ||A dq - b||^2 (weights not squared), so every
 wbqp row W (J qd - v) becomes a placo task of weight W^2 with target "current + v dt": the frame task as a position
 task (weight (weight Wx_p)^2, Wx = diag(Wx_p I3, Wx_o I3) required) and an orientation task
-(target exp(w dt) R); posture, base regularisation and base orientation as one joints task per joint; the damping
+(target exp(w dt) R); a task of ``joint_rows`` (posture, base regularisation, base orientation: each row
+w (qd_c - v) on one variable c) as one joints task per row, of weight w^2 and target q_c + v dt; the damping
 lambda^2 ||Wr qd||^2 as placo's regularisation task with per-joint weights lambda^2 Wr_ii^2 minus placo's own
 regularisation (:data:`PLACO_INTERNAL_REGULARIZATION`; Wr diagonal required). Every hard constraint (bounds and rows, G qd <= h) goes in as one
 ``add_joint_space_half_spaces_constraint`` A (q + dq) <= b with A = G, b = h dt + G q; placo's own joint and
@@ -27,10 +28,9 @@ import numpy as np
 import pinocchio as pin
 
 from wbqp.control.interface import ResolverInput, ResolverOutput, Status
-from wbqp.control.qp.problem import VelocityPositionBounds, intersect_bounds
+from wbqp.control.qp.problem import intersect_bounds
 from wbqp.errors import InputError
-from wbqp.tasks import BaseOrientationTask, BaseRegularizationTask, FrameTask, PostureTask, TickContext
-from wbqp.tasks.base_orientation_task import heading_to, wrap_angle
+from wbqp.tasks import FrameTask, TickContext
 
 BASE_JOINTS = ("wbqp_base_x", "wbqp_base_y", "wbqp_base_yaw")
 
@@ -81,7 +81,6 @@ class PlacoResolver:
         import placo
 
         self.robot, self.name, self.parts = robot, name, parts
-        self._map_rows = any(hasattr(r, "set_scene") for r in parts["rows"])
         tasks = parts["tasks"]
         if len({t.priority for t in tasks}) > 1:
             raise InputError("placo backend: placo has one soft level; the configuration has several priorities")
@@ -109,14 +108,14 @@ class PlacoResolver:
         for k, n in enumerate(self.names):
             reg.set_joint_weight(n, max(lam2 * Wr[k, k] ** 2 - PLACO_INTERNAL_REGULARIZATION, 0.0))
         self._frame, self._joint_tasks = [], []
+        self._ctx = TickContext(robot, robot.neutral(), dt)
+        robot.update(self._ctx.q)
         for t in tasks:
             self._add_task(t)
         nrows = 2 * robot.nv + sum(r.max_rows for r in parts["rows"])
         self._A = np.zeros((nrows, self._hs_width))
         self._b = np.zeros(nrows)
         self._hs = None
-        self._ctx = TickContext(robot, np.zeros(robot.nq), dt, None)  # type: ignore[arg-type]
-        self._fused = VelocityPositionBounds.of(parts["bounds"], self._ctx)
         self._lo = np.zeros(robot.nv)
         self._hi = np.zeros(robot.nv)
 
@@ -149,24 +148,32 @@ class PlacoResolver:
                 ori = s.add_orientation_task(t.frame, np.eye(3))
                 ori.configure(f"{t.name}_orientation", "soft", wo ** 2)
             self._frame.append((t, pos, ori))
-        elif isinstance(t, (PostureTask, BaseRegularizationTask, BaseOrientationTask)):
-            A = t._A
+        elif t.joint_rows:  # each row w (qd_c - v): its column and weight from the task's rows (constant)
+            A = t.objective(self._ctx).A
             for row in range(A.shape[0]):
-                col = int(np.flatnonzero(A[row])[0])
+                nz = np.flatnonzero(A[row])
+                if nz.shape[0] != 1:
+                    raise InputError(f"placo backend: task '{t.name}' row {row} is not on one joint")
+                col = int(nz[0])
                 jt = s.add_joints_task()
                 jt.configure(f"{t.name}_{self.names[col]}", "soft", float(A[row, col]) ** 2)
-                self._joint_tasks.append((t, row, col, jt))
+                self._joint_tasks.append((t, row, col, float(A[row, col]), jt))
         else:
             raise InputError(f"placo backend: task '{t.name}' ({type(t).__name__}) has no placo equivalent")
 
     def set_scene(self, scene) -> None:
         """The known map for the constraints that use one (:meth:`QPResolver.set_scene`)."""
-        for c in self.parts["rows"]:
-            if hasattr(c, "set_scene"):
-                c.set_scene(scene)
+        for c in self._terms():
+            c.set_scene(scene)
+
+    def _terms(self) -> list:
+        p = self.parts
+        return [*p["tasks"], *p["bounds"], *p["rows"]]
 
     def reset(self, q0: np.ndarray) -> None:
-        """No warm start to clear."""
+        """No warm start to clear; the terms forget what they remember."""
+        for c in self._terms():
+            c.reset()
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
         robot, rw, dt, q = self.robot, self.rw, inp.dt, inp.q
@@ -174,25 +181,22 @@ class PlacoResolver:
         for n, v in zip(self.names, q):
             rw.set_joint(n, float(v))
         rw.update_kinematics()
-        ctx = self._ctx
-        ctx.q, ctx.dt, ctx.inp = q, dt, inp
+        robot.update(q)  # wbqp's kinematics, for the terms' rows
+        ctx = self._ctx.read(inp)
         for t, pos, ori in self._frame:
             T = rw.get_T_world_frame(t.frame)
             v = inp.twist
-            if t.gain:  # the task's own v (twist plus pose feedback) from wbqp's kinematics
-                robot.update(q)
+            if t.gain:  # the task's own v (twist plus pose feedback)
                 v = np.linalg.lstsq(t.W, t.objective(ctx).b, rcond=None)[0]
             pos.target_world = T[:3, 3] + v[:3] * dt
             if ori is not None:
                 ori.R_world_frame = pin.exp3(v[3:] * dt) @ T[:3, :3]
-        for t, row, col, jt in self._joint_tasks:
-            target = float(q[col])
-            if isinstance(t, PostureTask):
-                target += dt * t.gain * (t.q_target[col - 3] - q[col])
-            elif isinstance(t, BaseOrientationTask):
-                yaw_des = heading_to(q, inp.x_ref, t.offset) if t.mode == "reference" else t.yaw
-                target += dt * t.gain * wrap_angle(yaw_des - q[2])
-            jt.set_joint(self.names[col], target)
+        rows = {}
+        for t, row, col, w, jt in self._joint_tasks:  # row w (qd_c - v) -> target q_c + v dt
+            b = rows.get(id(t))
+            if b is None:
+                b = rows[id(t)] = t.objective(ctx).b
+            jt.set_joint(self.names[col], float(q[col]) + dt * float(b[row]) / w)
         self._set_half_spaces(ctx, q, dt)
         try:
             dq = self.solver.solve(False)
@@ -203,20 +207,14 @@ class PlacoResolver:
 
     def _set_half_spaces(self, ctx: TickContext, q: np.ndarray, dt: float) -> None:
         lo, hi = self._lo, self._hi
-        if self._fused is not None:  # velocity then position limits (the resolver's direct path does the same)
-            self._fused(ctx, lo, hi)
-        else:
-            lo[:] = -np.inf
-            hi[:] = np.inf
-            for bc in self.parts["bounds"]:
-                lb, ub = bc.bounds(ctx)
-                intersect_bounds(lo, hi, lb, ub)
+        lo[:] = -np.inf
+        hi[:] = np.inf
+        for bc in self.parts["bounds"]:  # by precedence, as the QP resolver
+            intersect_bounds(lo, hi, *bc.bounds(ctx))
         A, b = self._A, self._b
         A[:] = 0.0
         cols = self._hs_cols
         m = 0
-        if self._map_rows:  # rows over a known map read wbqp's kinematics (the arm-obstacle dampers)
-            self.robot.update(q)
         for sign, lim in ((1.0, hi), (-1.0, lo)):  # bounds as rows: sign qd_k <= sign lim_k
             k = np.flatnonzero(np.isfinite(lim))
             A[m + np.arange(k.size), cols[k]] = sign

@@ -70,43 +70,6 @@ def intersect_bounds(lo: np.ndarray, hi: np.ndarray, lower: np.ndarray, upper: n
     return conflict
 
 
-class VelocityPositionBounds:
-    """The joint velocity limits (constant) then the joint position limits, intersected by precedence with fewer
-    array operations: lb = max(lower, v_lo), ub = min(upper, v_hi) with (lower, upper) of
-    :func:`~wbqp.tasks.joint_position_limit.position_limit_bounds`, which is :func:`intersect_bounds` while the two
-    meet; where they do not, :func:`intersect_bounds` itself. ``of(bounds, ctx)`` gives None for other bound lists."""
-
-    def __init__(self, velocity, position, ctx):
-        self.lo, self.hi = velocity.bounds(ctx)  # constant
-        self.position = position
-        self.cols = position.cols
-        self._limits = np.stack([position.q_min, position.q_max])
-        self._both = np.zeros_like(self._limits)
-        self._gap = np.zeros(self._limits.shape[1], bool)
-
-    @classmethod
-    def of(cls, bounds: list, ctx) -> VelocityPositionBounds | None:
-        from wbqp.tasks.joint_position_limit import JointPositionLimit
-        from wbqp.tasks.velocity_limit import JointVelocityLimit
-
-        if [type(b) for b in bounds] != [JointVelocityLimit, JointPositionLimit]:
-            return None
-        return cls(bounds[0], bounds[1], ctx)
-
-    def __call__(self, ctx, lb: np.ndarray, ub: np.ndarray) -> bool:
-        """lb, ub for ``ctx`` (q, dt); True when the limits did not meet somewhere."""
-        both = self._both
-        np.subtract(self._limits, ctx.q[self.cols], out=both)
-        both *= self.position.gain / ctx.dt  # [lower; upper] of position_limit_bounds
-        np.maximum(both[0], self.lo, out=lb)
-        np.minimum(both[1], self.hi, out=ub)
-        if True in np.greater(lb, ub, out=self._gap).tolist():  # (a numpy reduction costs ~1 us here)
-            np.copyto(lb, self.lo)
-            np.copyto(ub, self.hi)
-            return intersect_bounds(lb, ub, *self.position.bounds(ctx))
-        return False
-
-
 def whitened(qp: QPData) -> tuple[QPData, np.ndarray] | None:
     """The same QP in whitened coordinates y = L^T x, H = L L^T (Cholesky): x = M y with M = L^-T, so
 

@@ -44,13 +44,10 @@ from wbqp.control.interface import (
 )
 from wbqp.control.qp.backends import DaqpDirect, QpsolversBackend, installed_qpsolvers
 from wbqp.control.qp.hierarchy import solve_lower_levels
-from wbqp.control.qp.kernel import make_kernel
-from wbqp.control.qp.problem import QPData, VelocityPositionBounds, accumulate_cost, intersect_bounds
+from wbqp.control.qp.problem import QPData, accumulate_cost, intersect_bounds
 from wbqp.errors import InputError
 from wbqp.tasks.base import TickContext, variable_columns
-from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper, damper_rows
-from wbqp.tasks.frame_task import FrameTask, frame_task_velocity
-from wbqp.tasks.velocity_limit import BaseVelocityLimit, base_velocity_rows
+from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper
 
 
 class QPResolver:
@@ -100,23 +97,18 @@ class QPResolver:
         self._H = np.zeros((n, n))
         self._f = np.zeros(n)
         self._tmp = np.zeros((n, n))
-        # [bounds; rows] as DAQP takes them: lower = [lb; cl], upper = [ub; cu]; upper is the tail of
-        # limits = [-lb; ub; cu] and C the tail of M = [-I; I; C], so that limits - M x holds every slack at once
-        # (x - lb, ub - x, cu - C x: the active-constraint test of the direct path)
+        # [bounds; rows] as DAQP takes them: lower = [lb; cl], upper = [ub; cu]
         lower = np.full(n + m, -np.inf)
-        self._limits = np.full(2 * n + m, np.inf)
-        upper = self._limits[n:]
+        upper = np.full(n + m, np.inf)
         self._lb, self._cl = lower[:n], lower[n:]
         self._ub, self._cu = upper[:n], upper[n:]
-        self._M = np.zeros((2 * n + m, n))
-        self._M[:n] = -np.eye(n)
-        self._M[n:2 * n] = np.eye(n)
-        self._C = self._M[2 * n:]
-        self._slacks = np.zeros(2 * n + m)
+        self._C = np.zeros((m, n))
         self._soft = np.zeros(m, bool)  # rows the infeasibility fallback may relax (obstacle dampers only)
         # per row, d = d_s + h * scale (the damper's distance from its h; NaN: a row without a distance)
         self._row_ds = np.full(m, np.nan)
         self._row_scale = np.full(m, np.nan)
+        self._spans = [(0, 0)] * len(self.rows)
+        self._all = (*self.tasks, *self.bounds, *self.rows)
         self._base_damper = next((r for r in self.rows if isinstance(r, BaseObstacleDamper)), None)
         self._monitor = None
         if self._base_damper is not None and robot.scanner is not None:
@@ -125,30 +117,24 @@ class QPResolver:
         self._twist = np.zeros(6)
         self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu, stacked=(lower, upper))
         self._k_prev = m
-        self._ctx = TickContext(robot, np.zeros(robot.nq), 0.01, None)  # type: ignore[arg-type]
+        self._ctx = TickContext(robot, np.zeros(robot.nq), 0.01)
         self._full = n == robot.nv
         self.last_qp: QPData | None = None
         self.last_x = np.zeros(n)  #: the last tick's solution over the variables (the solver's array, not a copy)
-        self._direct = self._direct_parts()
-        self._kernel = make_kernel(self, self._direct) if self._direct is not None else None
-        if self._direct is not None:
-            self._task, self._damper = self._direct["task"], self._direct["damper"]
 
     def set_scene(self, scene) -> None:
-        """Give the constraints that use a known map (``set_scene``: the arm-obstacle dampers) the scene, in the
+        """Give every task and constraint the known map (``set_scene``; the arm-obstacle dampers use it), in the
         odom frame the controller believes. The base dampers read the scan, not this."""
-        for c in self.rows:
-            if hasattr(c, "set_scene"):
-                c.set_scene(scene)
+        for c in self._all:
+            c.set_scene(scene)
 
     def reset(self, q0: np.ndarray) -> None:
         """Forget the backend's warm start."""
         reset = getattr(self.backend, "reset", None)
         if reset is not None:
             reset()
-        for c in self.rows:
-            if hasattr(c, "reset"):
-                c.reset()
+        for c in self._all:
+            c.reset()
         if self._monitor is not None:
             self._monitor.reset()
         self.last_x = np.zeros(self.n)
@@ -158,7 +144,7 @@ class QPResolver:
         """Assemble level 1: returns (qp, level-1 objectives, bounds conflict, number of real rows)."""
         robot, ctx = self.robot, self._ctx
         robot.update(inp.q)
-        ctx.q, ctx.dt, ctx.inp = inp.q, inp.dt, inp
+        ctx.read(inp)
         H, f = self._H, self._f
         objs = [t.objective(ctx) for t in self.levels[0]]
         if len(objs) == 1:  # H = A^T A + reg, f = -A^T b, written in place
@@ -185,13 +171,13 @@ class QPResolver:
             ub.fill(np.inf)
         k = 0
         C, cu = self._C, self._cu
-        for rc in self.rows:
+        spans = self._spans
+        for i, rc in enumerate(self.rows):
             G, h = rc.inequality(ctx)
             r = h.shape[0]
             C[k:k + r] = G
             cu[k:k + r] = h
-            self._soft[k:k + r] = getattr(rc, "relaxable", False)
-            self._distance_rows(rc, k, r)
+            spans[i] = k, r  # which rows are whose (for the fallback: relaxable, distances)
             k += r
         self._end_rows(k)
         return self._qp, objs, conflict, k
@@ -217,11 +203,11 @@ class QPResolver:
             return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED,
                                   f"{fault} since the start: the scanner is blocked or inside an obstacle")
         damper = self._base_damper
-        damper.scan_ok = False
+        self._ctx.scan_ok = False
         try:
             qp, objs, conflict, k = self.build(inp)
         finally:
-            damper.scan_ok = True
+            self._ctx.scan_ok = True
         hold = damper.on_scan_fault == "stop"
         if hold:
             qp.lb[:3] = 0.0  # the base damper exists only with the base among the variables (columns 0..2)
@@ -235,11 +221,7 @@ class QPResolver:
         return out
 
     def _solve_qp(self, inp: ResolverInput) -> ResolverOutput:
-        """The QP of a tick with a usable scan: the direct paths when they apply, else build + solve + finish."""
-        if self._direct is not None and type(self.backend) is DaqpDirect:
-            if self._kernel is not None:
-                return self._solve_kernel(inp)
-            return self._solve_direct(inp)
+        """The QP of a tick with a usable scan: build + solve + finish."""
         qp, objs, conflict, k = self.build(inp)
         x, ok = self.backend.solve(qp)
         return self._finish(qp, objs, conflict, k, x, ok)
@@ -265,7 +247,8 @@ class QPResolver:
             for level in self.levels[1:]:
                 lobjs = [t.objective(ctx) for t in level]
                 lower.append((np.vstack([A for A, _ in lobjs]), np.concatenate([b for _, b in lobjs])))
-            x, failed = solve_lower_levels(x, first, lower, self.reg, hard, self.backend)
+            real = QPData(hard.H, hard.f, hard.lb, hard.ub, hard.C[:k], hard.cl[:k], hard.cu[:k])  # not the padding
+            x, failed = solve_lower_levels(x, first, lower, self.reg, real, self.backend)
             if failed:
                 reasons = _join(reasons, f"{failed} lower level(s) failed, higher solution kept")
         if not math.isfinite(float(x.sum())):
@@ -283,198 +266,20 @@ class QPResolver:
             qd = np.zeros(self.robot.nv)
             qd[self.cols] = x
         self.last_x = x
-        for r in self.rows:  # the smallest obstacle distance per kind: d_obs (base, scanner), d_arm (arm, map)
-            d_min = getattr(r, "d_min", math.inf)
-            if math.isfinite(d_min):
-                key = getattr(r, "info_key", "d_obs")
-                info[key] = min(d_min, info.get(key, math.inf))
-        return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
-
-    # ---------------------------------------------------------------------------------------- direct path
-    def _direct_parts(self) -> dict | None:
-        """What :meth:`_solve_direct` needs, or None when the configuration is not its case: one priority level
-        holding one frame task, the rows (if any) the base velocity limits then the base-obstacle dampers."""
-        if len(self.tasks) != 1 or type(self.tasks[0]) is not FrameTask:
-            return None
-        rows = list(self.rows)
-        base = rows.pop(0) if rows and type(rows[0]) is BaseVelocityLimit else None
-        damper = rows.pop(0) if rows and type(rows[0]) is BaseObstacleDamper else None
-        if rows:
-            return None
-        task = self.tasks[0]
-        W = task.W
-        diag = bool(np.all(W == np.diag(np.diagonal(W))))
-        A = np.zeros((W.shape[0], self.n))
-        r0 = 4 if base is not None else 0
-        self._soft[:r0] = False
-        self._soft[r0:] = True
-        return {"task": task, "diag": diag, "w": np.diagonal(W)[:, None].copy(), "w_neg": -np.diagonal(W),
-                "W_neg": -W, "A": A, "AT": A.T, "b_neg": np.zeros(W.shape[0]), "base": base, "damper": damper,
-                "r0": r0, "C_base": memoryview(self._C[:r0]), "cu_base": memoryview(self._cu[:r0]),
-                "C_obs": self._C[r0:], "cu_obs": self._cu[r0:],
-                "bounds": VelocityPositionBounds.of(self.bounds, self._ctx)}
-
-    def _solve_direct(self, inp: ResolverInput) -> ResolverOutput:
-        """:meth:`build` + solve + :meth:`_finish` for the configurations of :meth:`_direct_parts` in fewer array
-        operations and Python calls, with the same results (the same QP in the same buffers; the general code
-        takes over for a failed solve):
-
-        - the frame task's rows and cost in one pass: A = W J (W diagonal: w_i J_i), H = A^T A + lambda^2 Wr^T Wr,
-          f = A^T (-W v) (= -A^T b exactly);
-        - the base velocity rows and the damper rows written straight into the row buffer (a damper without scan
-          memory or extrapolation: :func:`~wbqp.tasks.base_obstacle_damper.damper_rows` on the tick's points);
-        - the active-constraint status first from DAQP's working set (a constraint with a nonzero multiplier sits on
-          its limit), the tolerance test of :meth:`_active` only for the kind (bound, row) not found there."""
-        p = self._direct
-        robot, ctx, q = self.robot, self._ctx, inp.q
-        robot.update(q)
-        ctx.q, ctx.dt, ctx.inp = q, inp.dt, inp
-        task = p["task"]
-        J = robot.frame_jacobian_cached(task.fid)
-        if not self._full:
-            J = J[:, self.cols]
-        v = inp.twist
-        if task.gain != 0.0:
-            M = robot.frame_placement_cached(task.fid)
-            v = frame_task_velocity(inp.twist, task.gain, M.translation, M.rotation, inp.x_ref, inp.R_ref, task._v)
-        A, AT, b_neg, H, f = p["A"], p["AT"], p["b_neg"], self._H, self._f
-        if p["diag"]:
-            np.multiply(p["w"], J, out=A)
-            np.multiply(p["w_neg"], v, out=b_neg)
-        else:
-            np.matmul(task.W, J, out=A)
-            np.matmul(p["W_neg"], v, out=b_neg)
-        np.matmul(AT, A, out=H)
-        H += self.reg
-        np.matmul(AT, b_neg, out=f)
-        lb, ub = self._lb, self._ub
-        conflict = False
-        fused = p["bounds"]
-        if fused is not None:  # velocity then position limits
-            conflict = fused(ctx, lb, ub)
-        elif self.bounds:
-            lo, hi = self.bounds[0].bounds(ctx)
-            np.copyto(lb, lo)
-            np.copyto(ub, hi)
-            for bc in self.bounds[1:]:
-                conflict |= intersect_bounds(lb, ub, *bc.bounds(ctx))
-        else:
-            lb.fill(-np.inf)
-            ub.fill(np.inf)
-        base, damper, k = p["base"], p["damper"], p["r0"]
-        if base is not None:
-            base_velocity_rows(float(q[2]), base.vx_max, base.vy_max, p["C_base"], p["cu_base"])
-        d_min = math.inf
-        if damper is not None:
-            if damper.memory.size == 0 and damper.extrapolate <= 0.0:
-                (_, h), d_min = damper_rows(q, inp.obstacle_points, damper.footprint, damper.d_s, damper.d_i,
-                                            damper.xi, damper.max_rows, p["C_obs"], p["cu_obs"],
-                                            max_gap=damper.max_gap, pieces=damper.pieces, reduce=damper.reduce)
-            else:
-                G, h = damper.inequality(ctx)
-                d_min = damper.d_min
-                p["C_obs"][:h.shape[0]] = G
-                p["cu_obs"][:h.shape[0]] = h
-            damper.d_min = d_min
-            k += h.shape[0]
-        self._end_rows(k)
-        qp = self._qp
-        x, ok = self.backend.solve(qp)
-        if not ok or not math.isfinite(sum(x.tolist())):  # (builtins: a numpy reduction costs ~1 us here)
-            self._direct_distance_rows(k)
-            return self._finish(qp, [], conflict, k, x, ok)
-        self.last_qp = qp
-        np.maximum(x, lb, out=x)
-        np.minimum(x, ub, out=x)
-        lam = self.backend.multipliers.tolist()
-        n = self.n
-        bound = any(lam[:n])
-        row = any(lam[n:n + k])
-        if not (bound and row):  # the tolerance test of _active, every slack in two operations
-            tol, sl = self.active_tol, self._slacks
-            np.negative(lb, out=self._limits[:n])
-            slacks = np.subtract(self._limits, np.matmul(self._M, x, out=sl), out=sl).tolist()
-            bound = bound or min(slacks[:2 * n]) <= tol
-            row = row or (k > 0 and min(slacks[2 * n:2 * n + k]) <= tol)
-        return self._direct_output(x, k, d_min, conflict, bound, row)
-
-    def _solve_kernel(self, inp: ResolverInput) -> ResolverOutput:
-        """:meth:`_solve_direct` with the work around the DAQP call in the compiled kernel
-        (:mod:`wbqp.control.qp.kernel`): the same QP in the same buffers, the same status. Whatever the kernel
-        declines takes the Python code: a non-finite input the general path, a damper case (a point on or inside
-        the footprint, more points than rows) :func:`~wbqp.tasks.base_obstacle_damper.damper_rows`."""
-        robot, q, task, damper = self.robot, inp.q, self._task, self._damper
-        robot.update(q)
-        v = inp.twist
-        if task.gain != 0.0:
-            M = robot.frame_placement_cached(task.fid)
-            v = frame_task_velocity(inp.twist, task.gain, M.translation, M.rotation, inp.x_ref, inp.R_ref, task._v)
-        try:
-            k, conflict, d_min, status = self._kernel.assemble(
-                q, robot.frame_jacobian_cached(task.fid), v, inp.dt,
-                inp.obstacle_points if damper is not None else None, self._k_prev)
-        except (TypeError, ValueError):  # not float64 arrays of the expected shapes: the Python code converts them
-            return self._solve_direct(inp)
-        if status:
-            p = self._direct
-            ctx = self._ctx
-            ctx.q, ctx.dt, ctx.inp = q, inp.dt, inp
-            if status < 0:  # a non-finite input: the general code and its fallbacks
-                qp, objs, conflict, k = self.build(inp)
-                x, ok = self.backend.solve(qp)
-                return self._finish(qp, objs, conflict, k, x, ok)
-            (_, h), d_min = damper_rows(q, inp.obstacle_points, damper.footprint, damper.d_s, damper.d_i,
-                                        damper.xi, damper.max_rows, p["C_obs"], p["cu_obs"], reduce=False)
-            k += h.shape[0]
-            self._end_rows(k)
-        else:
-            self._k_prev = k  # the kernel cleared the rows beyond k
-        if damper is not None:
-            damper.d_min = d_min
-        qp = self._qp
-        x, ok = self.backend.solve(qp)
-        code = self._kernel.finish(x, self.backend.multipliers, k, self.active_tol) if ok else -1
-        if code < 0:
-            ctx = self._ctx
-            ctx.q, ctx.dt, ctx.inp = q, inp.dt, inp
-            self._direct_distance_rows(k)
-            return self._finish(qp, [], conflict, k, x, ok)
-        self.last_qp = qp
-        return self._direct_output(x, k, d_min, bool(conflict), bool(code & 1), bool(code & 2))
-
-    def _direct_output(self, x: np.ndarray, k: int, d_min: float, conflict: bool, bound: bool,
-                       row: bool) -> ResolverOutput:
-        """The output of the direct paths: x (clipped) over the variables, k rows, the damper's d_min, the
-        status from (bounds conflict, a bound active, a row active)."""
-        reasons = _REASONS[conflict, bound, row]
-        if self._full:
-            qd = x
-        else:
-            qd = np.zeros(self.robot.nv)
-            qd[self.cols] = x
-        self.last_x = x
-        info = {"rows": float(k)}
-        if d_min < math.inf:
-            info["d_obs"] = d_min
+        for c in self._all:  # the terms' diagnostics, the smallest per key (d_obs: base, d_arm: arm)
+            for key, value in c.info().items():
+                info[key] = min(value, info.get(key, math.inf))
         return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
 
     # ------------------------------------------------------------------------------------------- helpers
     def _distance_rows(self, rc, k: int, r: int) -> None:
-        """Rows k..k + r are ``rc``'s: their distance parameters (d = d_s + h (d_i - d_s) / xi) for a damper."""
-        if r and hasattr(rc, "xi") and hasattr(rc, "d_s") and hasattr(rc, "d_i"):
-            self._row_ds[k:k + r] = rc.d_s
-            self._row_scale[k:k + r] = (rc.d_i - rc.d_s) / rc.xi
-        elif r:
-            self._row_ds[k:k + r] = np.nan
-
-    def _direct_distance_rows(self, k: int) -> None:
-        """The rows' distance parameters of the direct paths (base velocity rows, then the damper's), before a
-        fallback."""
-        r0 = self._direct["r0"]
-        self._row_ds[:r0] = np.nan
-        damper = self._direct["damper"]
-        if damper is not None:
-            self._distance_rows(damper, r0, k - r0)
+        """Rows k..k + r are ``rc``'s: their distance parameters (d = d_s + s h, ``row_distance``), NaN without."""
+        if r:
+            dist = rc.row_distance()
+            if dist is None:
+                self._row_ds[k:k + r] = np.nan
+            else:
+                self._row_ds[k:k + r], self._row_scale[k:k + r] = dist
 
     def _end_rows(self, k: int) -> None:
         """k real rows this tick: the rows beyond them read 0 x <= inf (cleared only where last tick wrote)."""
@@ -501,6 +306,9 @@ class QPResolver:
         would mix curvatures 1e6 and lambda^2 = 1e-6 and make the active-set solvers cycle.
         Returns (x, s, how): how None when no feasible point was found, else the note for the status reason
         ("" when the relaxed level 1 was solved)."""
+        for rc, (k0, r) in zip(self.rows, self._spans):  # the rows' owners of this tick
+            self._soft[k0:k0 + r] = rc.relaxable
+            self._distance_rows(rc, k0, r)
         n = qp.n
         H = np.zeros((n + k, n + k))
         H[:n, :n] = self.slack_eps * np.eye(n)
@@ -561,8 +369,4 @@ def _join(reasons: str, more: str) -> str:
     return f"{reasons}; {more}" if reasons else more
 
 
-_ACTIVE = {(True, True): "bound and row", (True, False): "bound", (False, True): "row"}
 _CONFLICT = "limits conflict (joint outside its limits or acceleration limit)"
-#: the reasons of :meth:`QPResolver._finish` without slack and lower levels, by (conflict, bound active, row active)
-_REASONS = {(c, b, r): _join(_CONFLICT if c else "", f"{_ACTIVE[b, r]} active" if b or r else "")
-            for c in (False, True) for b in (False, True) for r in (False, True)}
