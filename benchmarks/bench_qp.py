@@ -2,15 +2,14 @@
 
     /work/venv/bin/python benchmarks/bench_qp.py [robot] [steps]
 
-Same as ``wbqp bench --breakdown``: the table and the ratios measured in this run, then the per-phase times of
-wbqp's default path (docs/qp.md).
+Same as ``wbqp bench``: the table and the ratios measured in this run (docs/qp.md).
 """
 
 from __future__ import annotations
 
 import sys
 
-from wbqp.bench.runner import format_breakdown, format_results, run_bench, run_breakdown
+from wbqp.bench.runner import format_results, run_bench
 
 if __name__ == "__main__":
     if any(a in ("-h", "--help") for a in sys.argv[1:]):
@@ -19,4 +18,3 @@ if __name__ == "__main__":
     robot = sys.argv[1] if len(sys.argv) > 1 else "youbot"
     steps = int(sys.argv[2]) if len(sys.argv) > 2 else 3000
     print(format_results(run_bench(robot, steps)))
-    print(format_breakdown(run_breakdown(robot, steps)))

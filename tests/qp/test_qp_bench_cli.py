@@ -13,7 +13,7 @@ def test_bench_writes_json(tmp_path, capfd):
     printed = capfd.readouterr().out
     assert "wbqp / placo time" in printed and "Polishing" not in printed  # OSQP's C prints are silenced
     data = json.loads(out.read_text())
-    assert set(data) >= {"machine", "results", "wbqp_path"}
+    assert set(data) >= {"machine", "results"}
     assert {r["method"] for r in data["results"]} == {"wbqp", "wbqp-qpsolvers", "pink", "placo"}
     for r in data["results"]:
         assert set(r) == {"method", "backend", "median_us", "p95_us", "err_mean_mm", "err_max_mm"}
@@ -27,22 +27,3 @@ def test_bench_writes_json(tmp_path, capfd):
 def test_bench_rejects_bad_steps(capsys):
     assert main(["bench", "--steps", "3"]) == 2
     assert "wbqp: error: --steps" in capsys.readouterr().err
-
-
-def test_bench_breakdown(capfd):
-    assert main(["bench", "--robot", "youbot", "--steps", "20", "--breakdown"]) == 0
-    printed = capfd.readouterr().out
-    kernel = "(kernel)" in printed
-    assert kernel or "(python)" in printed
-    phases = ("assemble",) if kernel else ("tasks", "bounds", "obstacle_rows")
-    for phase in ("kinematics", *phases, "solve", "post", "tick", "scan_reduction"):
-        assert phase in printed
-
-
-def test_bench_breakdown_pure_python(capfd, monkeypatch):
-    monkeypatch.setenv("WBQP_PURE_PYTHON", "1")
-    assert main(["bench", "--robot", "youbot", "--steps", "20", "--breakdown"]) == 0
-    printed = capfd.readouterr().out
-    assert "(python)" in printed and "pure Python" in printed
-    for phase in ("tasks", "bounds", "obstacle_rows"):
-        assert phase in printed

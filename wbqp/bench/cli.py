@@ -17,6 +17,19 @@ by tick in one process. docs/qp.md describes the problem and the figures.
   wbqp bench --breakdown                              add the time of each phase of
                                                       wbqp's default path
 
+The full resolver tick of a configuration on the states of a seeded experiment run
+(wbqp.bench.replay; docs/qp.md "The benchmark of the real work"): the run is recorded
+(every resolver input, the scene, q0, the commands and statuses), then replayed in order
+through fresh resolvers, interleaved tick by tick: the configuration (checked against
+the recorded commands), the same with a per-phase breakdown, the experiment's baseline,
+placo and wbqp on the configuration collapsed to one soft level, pink and wbqp on the
+frame task + limits:
+
+  wbqp bench --config qp_hsr --experiment experiments/hsr_pick_place.yaml
+  wbqp bench --config qp_youbot --experiment experiments/youbot_whole_body.yaml --goal 2
+  wbqp bench --config qp_hsr --experiment EXP --ticks 500 --save-states hsr.npz
+  wbqp bench --config qp_hsr --experiment EXP --states hsr.npz    replay a saved recording
+
 A progress bar goes to stderr (--quiet: none). Timings depend on the machine's load."""
 
 
@@ -31,6 +44,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     p.add_argument("--breakdown", action="store_true",
                    help="also time each phase of wbqp's default path (kinematics, tasks, bounds, rows, solve)")
+    g = p.add_argument_group("the real work (wbqp bench --config ... --experiment ...)")
+    g.add_argument("--config", default=None, metavar="CONFIG",
+                   help="QP config: qp_youbot | qp_hsr | qp (the robot's default) | a controller YAML path")
+    g.add_argument("--experiment", default=None, metavar="EXP", help="experiment YAML whose run gives the states")
+    g.add_argument("--states", default=None, metavar="FILE",
+                   help="replay these recorded states (.npz from --save-states) instead of recording a run")
+    g.add_argument("--save-states", default=None, metavar="FILE", help="write the states used to FILE (.npz)")
+    g.add_argument("--primitive", default="1", help="primitive name or number from 1 of the recorded run (default 1)")
+    g.add_argument("--goal", type=int, default=1, help="goal number from 1 of the recorded run (default 1)")
+    g.add_argument("--ticks", type=int, default=None,
+                   help="at most this many ticks (default: the whole run; with --states: every recorded tick)")
     p.set_defaults(func=_bench)
 
 
@@ -42,6 +66,11 @@ def _bench(args: argparse.Namespace) -> int:
     from wbqp.errors import InputError
     from wbqp.io import write_json_atomic
 
+    if args.config is not None or args.experiment is not None:
+        return _bench_config(args)
+    for flag in ("states", "save_states", "ticks"):
+        if getattr(args, flag) is not None:
+            raise InputError(f"--{flag.replace('_', '-')}: needs --config CONFIG --experiment EXP")
     if args.steps < 10:
         raise InputError(f"--steps: expected an integer >= 10, got {args.steps}")
     progress = None if args.quiet else sys.stderr
@@ -50,6 +79,31 @@ def _bench(args: argparse.Namespace) -> int:
     if args.breakdown:
         data["breakdown"] = run_breakdown(args.robot, args.steps, seed=args.seed, progress=progress)
         text += "\n" + format_breakdown(data["breakdown"])
+    if isinstance(args.json, str):
+        write_json_atomic(args.json, data)
+        args.json = False
+    emit(args, data, text)
+    return 0
+
+
+def _bench_config(args: argparse.Namespace) -> int:
+    import sys
+
+    from wbqp.bench.replay import format_config_bench, run_config_bench
+    from wbqp.cli import emit
+    from wbqp.errors import InputError
+    from wbqp.io import write_json_atomic
+
+    if args.experiment is None:
+        raise InputError("--config: needs --experiment EXP.yaml (the states are a run of that experiment)")
+    if args.ticks is not None and args.ticks < 1:
+        raise InputError(f"--ticks: expected an integer >= 1, got {args.ticks}")
+    if args.seed < 0:
+        raise InputError(f"--seed: expected an integer >= 0, got {args.seed}")
+    data = run_config_bench(args.experiment, args.config or "qp", states_file=args.states, primitive=args.primitive,
+                            goal=args.goal, seed=args.seed, ticks=args.ticks, save_states=args.save_states,
+                            progress=None if args.quiet else sys.stderr)
+    text = format_config_bench(data)
     if isinstance(args.json, str):
         write_json_atomic(args.json, data)
         args.json = False

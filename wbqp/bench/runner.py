@@ -69,49 +69,49 @@ class _Method:
         self.inp = ResolverInput(0.0, DT, self.q, np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3))
 
 
-def _pink_step(robot, parts):
-    """pink's pipeline on the same problem (module docstring)."""
+def _pink_step(robot, parts, position_cost: float = 1.0, orientation_cost: float = 0.01, frame: str | None = None):
+    """pink's pipeline on the same problem (module docstring): ``parts`` (:func:`wbqp.control.qp.config.qp_parts`)
+    gives the damping, the bounds and the rows; pink's FrameTask on ``frame`` (default the tool frame) with the
+    costs of wbqp's W = weight Wx (pink weighs its rows by the cost itself). The step of the input's ``dt``."""
     import pink
     import qpsolvers
     from pink.tasks import FrameTask
 
     model = robot.pin_model
     config = pink.Configuration(model, model.createData(), robot.to_pin(robot.neutral()).copy())
-    task = FrameTask(robot.tool_frame, position_cost=1.0, orientation_cost=0.01)
+    frame = frame or robot.tool_frame
+    task = FrameTask(frame, position_cost=position_cost, orientation_cost=orientation_cost)
     lam2 = parts["damping"] ** 2
-    from wbqp.control.qp.problem import VelocityPositionBounds, intersect_bounds
+    from wbqp.control.qp.problem import intersect_bounds
     from wbqp.tasks import TickContext
 
-    ctx = TickContext(robot, np.zeros(robot.nq), DT, None)  # type: ignore[arg-type]
+    ctx = TickContext(robot, np.zeros(robot.nq), DT)
     lo, hi = np.zeros(robot.nv), np.zeros(robot.nv)
     lbp, ubp = np.zeros(model.nv), np.zeros(model.nv)
     vidx = np.array([robot.to_pin_v(e).argmax() for e in np.eye(robot.nv)])
-    fused = VelocityPositionBounds.of(parts["bounds"], ctx)
 
     def step(inp: ResolverInput) -> np.ndarray:
-        q = inp.q
+        q, dt = inp.q, inp.dt
         config.update(robot.to_pin(q))
-        T = config.get_transform_frame_to_world(robot.tool_frame)
+        T = config.get_transform_frame_to_world(frame)
         v = inp.twist
-        task.set_target(pin.SE3(pin.exp3(v[3:] * DT) @ T.rotation, T.translation + v[:3] * DT))
-        problem = pink.build_ik(config, [task], DT, damping=lam2, limits=[])
-        ctx.q, ctx.inp = q, inp
-        if fused is not None:  # the same bound code as wbqp's direct path
-            fused(ctx, lo, hi)
-        else:
-            lo[:] = -np.inf
-            hi[:] = np.inf
-            for bc in parts["bounds"]:
-                intersect_bounds(lo, hi, *bc.bounds(ctx))
-        lbp[vidx] = lo * DT
-        ubp[vidx] = hi * DT
+        task.set_target(pin.SE3(pin.exp3(v[3:] * dt) @ T.rotation, T.translation + v[:3] * dt))
+        problem = pink.build_ik(config, [task], dt, damping=lam2, limits=[])
+        ctx.read(inp)
+        lo[:] = -np.inf
+        hi[:] = np.inf
+        for bc in parts["bounds"]:  # the same bound code as wbqp's resolver
+            intersect_bounds(lo, hi, *bc.bounds(ctx))
+        lbp[vidx] = lo * dt
+        ubp[vidx] = hi * dt
         rows = [rc.inequality(ctx) for rc in parts["rows"]]
-        G = np.zeros((sum(h.shape[0] for _, h in rows), model.nv))
-        G[:, vidx] = np.vstack([G for G, _ in rows])
-        problem.G, problem.h = G, np.concatenate([h for _, h in rows]) * DT
+        if rows:
+            G = np.zeros((sum(h.shape[0] for _, h in rows), model.nv))
+            G[:, vidx] = np.vstack([G for G, _ in rows])
+            problem.G, problem.h = G, np.concatenate([h for _, h in rows]) * dt
         problem.lb, problem.ub = lbp, ubp
         sol = qpsolvers.solve_problem(problem, solver="daqp")
-        return robot.from_pin_v(sol.x) / DT
+        return robot.from_pin_v(sol.x) / dt
 
     return step
 
@@ -143,13 +143,12 @@ def run_bench(robot_name: str, steps: int, seed: int = 0, progress: TextIO | Non
     methods = []
     default = qp_from_mapping(CONFIG, robot)
     methods.append(_Method("wbqp", "daqp-direct", robot, q0, lambda inp, r=default: r.solve(inp).qd))
-    path = "python" if default._kernel is None else "kernel"
     for s in installed_qpsolvers():
         res = qp_from_mapping(CONFIG, robot)
         res.backend = QpsolversBackend(s)
         methods.append(_Method("wbqp-qpsolvers", s, robot, q0, lambda inp, r=res: r.solve(inp).qd))
     pink_parts = qp_parts(Node(CONFIG, None), robot)
-    methods.append(_Method("pink", "daqp", robot, q0, _pink_step(robot, pink_parts)))
+    methods.append(_Method("pink", "daqp", robot, q0, _pink_step(robot, pink_parts, 1.0, 0.01)))
     placo = PlacoResolver(robot, qp_parts(Node(CONFIG, None), robot), dt=DT)
     methods.append(_Method("placo", "placo", robot, q0, lambda inp, r=placo: r.solve(inp).qd))
 
@@ -191,7 +190,7 @@ def run_bench(robot_name: str, steps: int, seed: int = 0, progress: TextIO | Non
         results.append({"method": m.method, "backend": m.backend, "median_us": float(np.median(us)),
                         "p95_us": float(np.percentile(us, 95)), "err_mean_mm": float(err.mean()),
                         "err_max_mm": float(err.max())})
-    return {"machine": _machine(), "robot": robot.name, "steps": steps, "dt": DT, "wbqp_path": path,
+    return {"machine": _machine(), "robot": robot.name, "steps": steps, "dt": DT,
             "obstacle_rows": damper.max_rows,
             "scan_points": int(pw.shape[0]), "scan_reduction_median_us": float(np.median(shared) * 1e6), "qpsolvers": qpsolvers.__version__,
             "results": results}
@@ -223,8 +222,6 @@ def format_results(data: dict) -> str:
         lines.append(f"wbqp / placo time: {w / by['placo']['median_us']:.2f} (target <= 2)")
     if "pink" in by:
         lines.append(f"pink / wbqp time: {by['pink']['median_us'] / w:.2f} (target >= 4)")
-    if "wbqp_path" in data:
-        lines.append(f"wbqp's direct path: {'compiled kernel' if data['wbqp_path'] == 'kernel' else 'pure Python'}")
     lines.append(f"scan ({data['scan_points']} points) -> one point per footprint sector, shared and not timed: "
                  f"{data['scan_reduction_median_us']:.1f} us median")
     return "\n".join(lines)
@@ -237,147 +234,73 @@ def _progress(steps: int, stream: TextIO | None, label: str):
 
 
 def run_breakdown(robot_name: str, steps: int, seed: int = 0, progress: TextIO | None = None) -> dict:
-    """Per-phase time of wbqp's default path on the benchmark problem (median microseconds).
-
-    The benchmark's loop for the ``wbqp`` method alone (the same target, scan and shared reduction each tick). On
-    even ticks ``tick`` times ``resolver.solve`` + the integration, as the benchmark does; on odd ticks the same work
-    is done phase by phase as the resolver's direct path does it (``QPResolver._solve_direct``), each once, timed with
-    ``time.perf_counter_ns``: ``kinematics`` (``robot.update``: FK + joint Jacobians), ``tasks`` (the frame task's
-    rows, H = A^T A + reg, f = -A^T b), ``bounds`` (velocity and position limits, fused), ``base_rows`` (base velocity
-    in base axes), ``obstacle_rows`` (the damper's rows from the reduced points, into the row buffer), ``solve``
-    (DaqpDirect), ``post`` (clip, active-constraint status from the working set and the slacks, output,
-    integration).
-    Outside the tick: ``scan_reduction`` (the scan to one point per sector, shared by every method in the benchmark)
-    and ``damper_full_scan`` (the rows straight from the whole scan: what a resolver fed the raw scan pays).
-
-    With the compiled kernel (``QPResolver._solve_kernel``, ``"path": "kernel"``) the odd ticks replay its phases
-    instead: ``kinematics`` (``robot.update`` and the frame Jacobian), ``assemble`` (the kernel's one call: task, H,
-    f, bounds, base and damper rows), ``solve`` (DaqpDirect), ``post`` (the kernel's clip and status, the output,
-    the integration); ``WBQP_PURE_PYTHON=1`` gives the Python phases above (``"path": "python"``)."""
-    from wbqp.control.interface import ResolverOutput, Status
+    """Per-phase time of wbqp's resolver on the benchmark problem (median microseconds per tick): the benchmark's
+    loop for the ``wbqp`` method alone (the same target, scan and shared reduction each tick), each tick's ``solve``
+    timed whole and per phase by the timing wrappers of :class:`wbqp.bench.phases.PhaseTimer` (``robot.update``,
+    each task, bound and row constraint, the backend; "other" = the solve minus the phases), ``tick`` with the
+    integration, ``scan_reduction`` outside the tick (the scan to one point per footprint sector, shared)."""
     from wbqp.control.qp.config import qp_from_mapping
     from wbqp.robots import load_robot
     from wbqp.sim import RobotScanner, Scene
-    from wbqp.tasks.base_obstacle_damper import damper_rows, sector_points
-    from wbqp.tasks.velocity_limit import base_velocity_rows
 
     robot = load_robot(robot_name)
     q = robot.neutral()
     if robot.name == "youbot":
         q[3:] = [2.95, 1.0, -1.6, 2.2, 2.95]
     phase = float(np.random.default_rng(seed).uniform(0, 2 * math.pi))
-    x0, R0 = robot.frame_pose(q)
     scanner = RobotScanner(robot, Scene.from_dict(ROOM), spec=dataclasses.replace(
         robot.scanner, angle_min=-math.pi, angle_max=math.pi * (1 - 2 / 360), beams=360))
+    return _generic_breakdown(robot, qp_from_mapping(CONFIG, robot), q, scanner, steps, phase, progress)
+
+
+def _generic_breakdown(robot, res, q: np.ndarray, scanner, steps: int, phase: float,
+                       progress: TextIO | None) -> dict:
+    """The loop of :func:`run_breakdown` for ``res``."""
+    from wbqp.bench.phases import PhaseTimer
+    from wbqp.tasks.base_obstacle_damper import sector_points
+
+    damper = res.rows[-1]
+    x0, R0 = robot.frame_pose(q)
     scan = scanner.scan(q)
-    res = qp_from_mapping(CONFIG, robot)
-    base_rows, damper = res.rows
     inp = ResolverInput(0.0, DT, q, np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3))
-    kern = res._kernel
-    if kern is None:
-        names = ("kinematics", "tasks", "bounds", "base_rows", "obstacle_rows", "solve", "post", "tick",
-                 "scan_reduction", "damper_full_scan")
-    else:
-        names = ("kinematics", "assemble", "solve", "post", "tick", "scan_reduction", "damper_full_scan")
-    i_tick = names.index("tick")
-    ns = np.full((steps, len(names)), np.nan)
-    G, h = np.zeros((damper.max_rows, robot.nv)), np.zeros(damper.max_rows)
-    H, f, lb, ub, C, cu = res._H, res._f, res._lb, res._ub, res._C, res._cu
-    ctx = res._ctx
-    p = res._direct
-    A, b_neg = p["A"], p["b_neg"]
+    timer = PhaseTimer(res)
     clock = time.perf_counter_ns
+    tick, solve, reduction = np.zeros(steps), np.zeros(steps, np.int64), np.zeros(steps)
     bar = _progress(steps, progress, "ticks")
-    for k in range(steps):
-        if bar:
-            bar.update()
-        x_ref, xd_ref = target(k * DT, x0, phase)
-        x, R = robot.frame_pose(q)
-        inp.twist[:3] = xd_ref + GAIN * (x_ref - x)
-        inp.twist[3:] = GAIN * pin.log3(R0 @ R.T)
-        inp.x_ref[:] = x_ref
-        scanner.scan(q, out=scan)
-        pb = scanner.points_in_base(scan)
-        pb = pb[~np.isnan(pb[:, 0])]
-        c, s = math.cos(q[2]), math.sin(q[2])
-        pw = q[:2] + pb @ np.array([[c, s], [-s, c]])
-        row = ns[k]
-        t0 = clock()
-        inp.obstacle_points = sector_points(q, pw, robot.footprint, damper.d_i, damper.max_rows)
-        t1 = clock()
-        damper_rows(q, pw, robot.footprint, damper.d_s, damper.d_i, damper.xi, damper.max_rows, G, h)
-        row[i_tick + 1], row[i_tick + 2] = t1 - t0, clock() - t1
-        if k % 2 == 0:
+    res.reset(q)
+    with timer:
+        for k in range(steps):
+            if bar:
+                bar.update()
+            x_ref, xd_ref = target(k * DT, x0, phase)
+            x, R = robot.frame_pose(q)
+            inp.twist[:3] = xd_ref + GAIN * (x_ref - x)
+            inp.twist[3:] = GAIN * pin.log3(R0 @ R.T)
+            inp.x_ref[:] = x_ref
+            scanner.scan(q, out=scan)
+            pb = scanner.points_in_base(scan)
+            pb = pb[~np.isnan(pb[:, 0])]
+            c, s = math.cos(q[2]), math.sin(q[2])
+            pw = q[:2] + pb @ np.array([[c, s], [-s, c]])
             t0 = clock()
-            qd = res.solve(inp).qd
-            q += qd * DT
-            row[i_tick] = clock() - t0
-            inp.qd_prev[:] = qd
-            continue
-        if kern is not None:
-            t0 = clock()
-            robot.update(q)
-            J = robot.frame_jacobian_cached(res._task.fid)
+            inp.obstacle_points = sector_points(q, pw, robot.footprint, damper.d_i, damper.max_rows)
             t1 = clock()
-            r, conflict, d_min, status = kern.assemble(q, J, inp.twist, DT, inp.obstacle_points, res._k_prev)
-            if status:  # declined (a point on the footprint): the resolver's own fallback, not a phase sample
-                qd = res.solve(inp).qd
-                q += qd * DT
-                inp.qd_prev[:] = qd
-                continue
-            res._k_prev = r
+            qd = res.solve(inp).qd
             t2 = clock()
-            x, _ = res.backend.solve(res._qp)
-            t3 = clock()
-            code = kern.finish(x, res.backend.multipliers, r, res.active_tol)
-            qd = ResolverOutput(x, Status.DEGRADED if code or conflict else Status.OK, "",
-                                {"rows": float(r), "d_obs": d_min}).qd
             q += qd * DT
-            t4 = clock()
-            row[:4] = t1 - t0, t2 - t1, t3 - t2, t4 - t3
+            t3 = clock()
+            reduction[k], solve[k], tick[k] = t1 - t0, t2 - t1, t3 - t1
+            timer.end_tick()
             inp.qd_prev[:] = qd
-            continue
-        t0 = clock()
-        robot.update(q)
-        ctx.q, ctx.dt, ctx.inp = q, DT, inp
-        t1 = clock()
-        np.multiply(p["w"], robot.frame_jacobian_cached(p["task"].fid), out=A)
-        np.multiply(p["w_neg"], inp.twist, out=b_neg)
-        np.matmul(A.T, A, out=H)
-        H += res.reg
-        np.matmul(A.T, b_neg, out=f)
-        t2 = clock()
-        conflict = p["bounds"](ctx, lb, ub)
-        t3 = clock()
-        base_velocity_rows(float(q[2]), base_rows.vx_max, base_rows.vy_max, p["C_base"], p["cu_base"])
-        t4 = clock()
-        (_, hd), d_min = damper_rows(q, inp.obstacle_points, damper.footprint, damper.d_s, damper.d_i, damper.xi,
-                                     damper.max_rows, p["C_obs"], p["cu_obs"], reduce=False)
-        r = 4 + hd.shape[0]
-        C[r:] = 0.0
-        cu[r:] = np.inf
-        t5 = clock()
-        x, _ = res.backend.solve(res._qp)
-        t6 = clock()
-        np.maximum(x, lb, out=x)
-        np.minimum(x, ub, out=x)
-        lam = res.backend.multipliers.tolist()
-        np.negative(lb, out=res._limits[:robot.nv])
-        slacks = np.subtract(res._limits, np.matmul(res._M, x, out=res._slacks), out=res._slacks).tolist()
-        active = any(lam) or min(slacks[:r + robot.nv]) <= res.active_tol or conflict
-        qd = ResolverOutput(x, Status.DEGRADED if active else Status.OK, "", {"rows": float(r), "d_obs": d_min}).qd
-        q += qd * DT
-        t7 = clock()
-        row[:7] = t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5, t7 - t6
-        inp.qd_prev[:] = qd
-    med = np.nanmedian(ns, axis=0) / 1e3
-    return {"robot": robot.name, "steps": steps, "path": "python" if kern is None else "kernel",
-            "median_us": dict(zip(names, med.tolist()))}
+    med = {p["phase"]: p["median_us"] for p in timer.summary(solve) if p["phase"] != "total"}
+    med.update(tick=float(np.median(tick) / 1e3), scan_reduction=float(np.median(reduction) / 1e3))
+    return {"robot": robot.name, "steps": steps, "path": "generic", "median_us": med}
 
 
 def format_breakdown(data: dict) -> str:
     """The per-phase table of :func:`run_breakdown`."""
-    lines = [(f"wbqp default path ({data.get('path', 'python')}), per phase ({data['robot']}, {data['steps']} "
-              "ticks, median us; phases on odd ticks, the whole tick on even ticks):")]
-    lines += [f"  {k:18s} {v:8.1f}" for k, v in data["median_us"].items()]
+    lines = [(f"wbqp resolver, per phase ({data['robot']}, {data['steps']} ticks, median us per tick; "
+              "timing wrappers on the resolver's parts, wbqp.bench.phases):")]
+    w = max([18, *map(len, data["median_us"])])
+    lines += [f"  {k:{w}s} {v:8.1f}" for k, v in data["median_us"].items()]
     return "\n".join(lines)
