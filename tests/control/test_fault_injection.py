@@ -1,11 +1,16 @@
 """Fault injection on the closed loop (issue 18): a youBot 0.15 m before a wall at x = 0.8 m with the goal behind it, each
-fault with both controllers (the shipped QP and the baseline with the obstacle-aware split, the one that reads the
-scan). Asserted per case: no exception, no true collision of the base or the arm with the wall the scanner sees, a
-status other than OK while the fault lasts, no joint faster than its velocity limit (relative 1e-6), and, for the
-blind-scanner cases, no base motion from 3 ticks after the fault was detected.
+fault with both controllers: the shipped QP (``qp_youbot.yaml``) and the baseline a robot can run,
+``baseline_youbot_safe.yaml`` (the thesis's split + WDLS with the obstacle-aware split, inside the safety filter of
+:mod:`wbqp.control.safety`). Asserted per case and controller: no exception, no true collision of the base or the arm
+with the wall the scanner sees, a status other than OK while the fault lasts, no joint faster than its velocity limit
+(relative 1e-6), and, for the blind-scanner cases, no base motion from 3 ticks after the fault was detected.
+
+The unfiltered thesis baseline (``thesis``: ``baseline_youbot.yaml`` with the obstacle-aware split, no filter) has no
+arm constraint, and its arm goes into the wall: a documented finding, recorded and printed by
+:func:`test_the_thesis_baseline_arm_goes_into_the_wall` (and the reason the filter exists).
 
 ``python tests/control/test_fault_injection.py [CASE,...]`` prints the table of the report (case, controller, status, minimum
-true clearance of base and arm, maximum velocity ratio, outcome).
+true clearance of base and arm, maximum velocity ratio, outcome) for the three controllers.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ from wbqp.control.executor import Command
 from wbqp.control.interface import Status, base_twist_in_base_axes
 from wbqp.control.loop import run_loop
 from wbqp.control.qp import default_config_path, load_qp
-from wbqp.control.registry import default_controller_path
+from wbqp.control.registry import controller_path, default_controller_path, load_controller
 from wbqp.robots import load_robot
 from wbqp.sim import RobotScanner, Scene, SimConfig, Simulator
 from wbqp.sim.distances import CollisionDistances, FootprintClearance
@@ -42,17 +47,17 @@ class Straight:
 
     def __init__(self, goal: np.ndarray, speed: float = 0.1, scale: float = 1.0):
         self.goal, self.speed, self.scale = goal, speed, scale
-        self.R0 = np.eye(3)
+        self.cmd = Command(goal, np.eye(3), False)
 
     def reset(self, p0: np.ndarray, R0: np.ndarray) -> None:
-        self.R0 = R0.copy()
+        self.cmd = Command(self.goal, R0.copy(), False)
 
-    def command(self, t: float, p: np.ndarray, R: np.ndarray, twist: np.ndarray) -> Command:
+    def command(self, t: float, p: np.ndarray, R: np.ndarray) -> Command:
         e = self.goal - p
         n = float(np.linalg.norm(e))
-        twist[:3] = e * (min(1.0, self.speed / max(n, 1e-9)) * self.scale)
-        twist[3:] = 0.0
-        return Command(self.goal, self.R0, n < 0.005)
+        self.cmd.twist[:3] = e * (min(1.0, self.speed / max(n, 1e-9)) * self.scale)
+        self.cmd.done = n < 0.005
+        return self.cmd
 
 
 class ScanFault:
@@ -95,6 +100,8 @@ class ScanFault:
 def _resolver(robot, controller: str):
     if controller == "qp":
         return load_qp(default_config_path("youbot"), robot)
+    if controller == "baseline":  # the thesis's controller with the obstacle-aware split inside the safety filter
+        return load_controller(controller_path("baseline_youbot_safe", "youbot"), robot)[0]
     data = yaml.safe_load(default_controller_path("baseline", "youbot").read_text())
     data["split"]["obstacles"] = True  # the thesis's obstacle-aware split: the baseline that reads the scan
     return baseline_from_node(Node(data, None), robot)
@@ -174,7 +181,7 @@ def run_case(robot, case: str, controller: str) -> dict:
 
 CASES = (*BLIND, "missing", "scanner_in_box", "front_contact", "start_inside_ds", "start_in_contact", "huge_slip",
          "twist_1e6", "joint_beyond_limit")
-CONTROLLERS = ("qp", "baseline")
+CONTROLLERS = ("qp", "baseline")  # the QP and the filtered baseline ("thesis": the baseline unfiltered)
 
 
 @functools.cache
@@ -201,8 +208,22 @@ def test_no_collision_no_overspeed(results, case, controller):
         assert r["status_counts"]["STOPPED"] == r["ticks"] and r["base_moved_after"] == 0.0, r
         return
     assert r["base_min"] >= 0.0, r
-    if controller == "qp":  # the baseline has no arm-obstacle constraint (the thesis's controller)
+    assert r["arm_min"] >= 0.0, r
+
+
+def test_the_thesis_baseline_arm_goes_into_the_wall(record_property):
+    """A finding, not a requirement: the thesis's controller has no arm constraint, so without the filter its arm
+    reaches through the wall towards the goal behind it (depths recorded as the ``thesis_arm_min`` property and
+    printed). Where it does, the filtered baseline's arm stays out and its status says the filter acted."""
+    depths = {case: _result(case, "thesis")["arm_min"] for case in CASES}
+    record_property("thesis_arm_min", depths)
+    print("thesis baseline, min true arm clearance [m]: " + ", ".join(f"{c} {d:.3f}" for c, d in depths.items()))
+    into = [case for case, d in depths.items() if d < 0.0]
+    assert into, depths  # if this fails, the thesis baseline no longer hits the wall: update the finding
+    for case in into:
+        r = _result(case, "baseline")
         assert r["arm_min"] >= 0.0, r
+        assert any("safety filter" in reason for reason in r["reasons"]), r
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
@@ -241,7 +262,7 @@ def main() -> None:
           "| max velocity ratio | outcome |")
     print("|---|---|---|---|---|---|---|")
     for case in sys.argv[1].split(",") if len(sys.argv) > 1 else CASES:
-        for controller in CONTROLLERS:
+        for controller in (*CONTROLLERS, "thesis"):
             r = run_case(robot, case, controller)
             sc = r["status_counts"]
             print(f"| {case} | {controller} | {sc['OK']}/{sc['DEGRADED']}/{sc['STOPPED']} | {r['base_min']:.3f} "

@@ -8,6 +8,9 @@ Factories are registered as ``"module:function"`` strings so that a resolver's m
                       "qp": "wbqp.control.qp:qp_from_node"}
     register_resolver("my_type", my_factory)      # a callable or a "module:function" string
 
+Any controller YAML may hold a ``safety_filter:`` section (:mod:`wbqp.control.safety`): the resolver is then
+wrapped by the filter, which projects its command onto the hard safety rows.
+
 Controller names on the command line (``wbqp run ... --controller NAME``): ``baseline`` / ``qp`` (any registered type)
 = the robot's default config of that type, ``wbqp/control/data/<type>_<robot>.yaml``; else a YAML path, else the
 name of a shipped config (``baseline_youbot_production`` = ``wbqp/control/data/baseline_youbot_production.yaml``).
@@ -71,10 +74,22 @@ def controller_path(name: str, robot_name: str) -> Path:
                      f"name of a shipped config ({', '.join(sorted(p.stem for p in DATA_DIR.glob('*.yaml')))})")
 
 
-def load_controller(path: str | Path, robot) -> tuple[Any, Node]:
-    """Build the resolver a controller YAML describes, for ``robot``. Returns (resolver, the YAML's root node)."""
-    node = load_yaml(path)
+def build_resolver(node: Node, robot) -> Any:
+    """The resolver a controller mapping describes (its ``type:`` picks the factory), for ``robot``; with a
+    ``safety_filter`` section, wrapped by the filter (:mod:`wbqp.control.safety`; the section is not the
+    factory's)."""
+    from wbqp.control.safety import SECTION, wrap_from_node
+
     type_name = node.string("type")
     if "robot" in node and node.string("robot") != robot.name:
         raise ConfigError(node.file, "robot", f"a config for robot {robot.name!r}, got {node.string('robot')!r}")
-    return _factory(type_name, node)(node, robot), node
+    inner = node
+    if SECTION in node:
+        inner = Node({k: v for k, v in node.data.items() if k != SECTION}, node.file, node.path)
+    return wrap_from_node(_factory(type_name, inner)(inner, robot), node, robot)
+
+
+def load_controller(path: str | Path, robot) -> tuple[Any, Node]:
+    """Build the resolver a controller YAML describes, for ``robot``. Returns (resolver, the YAML's root node)."""
+    node = load_yaml(path)
+    return build_resolver(node, robot), node

@@ -1,0 +1,57 @@
+# Task-priority QP resolver for the KUKA youBot with a known map (issue 19): qp_youbot.yaml, but the arm rows take
+# both the map and the scan (arm_obstacles.source: both). A scan point that a map primitive explains needs no
+# prism (the map gives its true height: the arm may reach over a 0.25 m wall); the others keep the 1 m prism.
+# For experiments with a scene (the map in odom); the low-wall scene test uses it. Units: m, rad, s.
+type: qp
+name: qp_map
+damping: 1.0e-3          # lambda: cost + lambda^2 ||Wq^-1 qd||^2 (same lambda as the baseline's WDLS)
+# Wq of the WDLS, one value per variable [x, y, yaw, arm_joint_1..5] (diagonal; a 8 x 8 list of lists is a full
+# matrix). Larger = that joint is cheaper to move; the QP regularises with Wr = Wq^-1.
+joint_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+base: free               # free | locked (locked: the base is not a variable; the command's base part is 0)
+backend: daqp-direct     # daqp-direct | qpsolvers:<daqp|proxqp|osqp|quadprog> | placo
+tasks:
+  - type: frame          # priority 0: the end-effector twist from the executor
+    priority: 0
+    # Wx: the WDLS's 6x6 task weight (diagonal here): position rows 1, orientation rows 0 as in the thesis on
+    # the 5-DOF arm (position only). A list of 6 lists gives a full matrix.
+    Wx: [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]
+    weight: 1.0          # scales Wx (cost weight^2)
+    gain: 0.0            # extra pose feedback [1/s] on top of the executor's twist (0: the executor closes the loop)
+  - type: base_regularization   # priority 1: among the solutions of level 0, prefer the arm
+    priority: 1
+    weight: 0.3          # cost 0.09 ||qd_base||^2 [1/(m/s)^2]
+    base_weights: [1.0, 1.0, 0.5]   # x, y [per m/s], yaw [per rad/s]: turning is cheaper than translating
+  - type: posture        # priority 1: joint-centering towards the middle of the limits
+    priority: 1
+    target: center
+    weight: 0.1
+    gain: 0.5            # [1/s]: 50 % of the posture error per second
+  - type: manipulability # priority 1: push away from singular arm configurations
+    priority: 1
+    weight: 1.0
+    gain: 2.0            # [1/s] on (m_min - m)
+    m_min: 0.005         # [m^3]: threshold of the position manipulability sqrt(det(Jv Jv^T))
+constraints:
+  velocity: {scale: 1.0, base_axes: true}   # |qd| <= scale v_max (robot YAML); base x, y limits in base axes
+  joint_position: {gain: 0.5}               # (q_min - q)/dt*gain <= qd <= (q_max - q)/dt*gain
+  base_obstacles:
+    d_s: 0.05            # safety distance [m] footprint -> scanner point
+    d_i: 0.30            # influence distance [m]: rows only for points closer than this
+    xi: 0.20             # damper gain [m/s]: approach speed allowed at d_i, 0 at d_s
+    sectors: 8           # at most one row per 45 degree sector around the base
+    memory: 10           # scans remembered (odom frame): the front laser is blind behind the base
+    memory_stride: 10    # one kept every 10 ticks (10 x 10 ticks = 1 s at 100 Hz)
+    max_gap: 0.10        # [m] hits closer than this are joined: the surface between them is sampled too
+    pieces: 4            # points per joined segment (a hit is then within max_gap / 8 of the sampled surface)
+    extrapolate: 0.8     # [m] a surface seen at the edge of the view is assumed to go on this far (blind rear)
+    max_scan_age: 0.2    # [s] an older scan is a fault: the base stops (on_scan_fault: stop), the arm goes on
+    max_invalid: 0.95    # share of beams without a return above which the scan is a fault (hsr_table_abort: 0.91)
+  arm_obstacles:         # the arm's collision shapes against the map and against what the base laser sees
+    source: both         # the map's primitives, and each scan point no primitive explains as a vertical prism
+    scan_height: 1.0     # [m] from the floor to this height: the laser cannot tell how tall an unmapped thing is
+    map_tolerance: 0.03  # [m] a scan point this close to a primitive's section at the laser's height is that primitive
+    d_s: 0.02            # [m]
+    d_i: 0.15            # [m]
+    xi: 0.10             # [m/s] approach speed allowed at d_i
+    max_rows: 12
