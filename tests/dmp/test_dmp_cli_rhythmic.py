@@ -64,6 +64,26 @@ def test_study_writes_csv_and_figures(tmp_path, monkeypatch):
         assert (tmp_path / "st" / name).read_bytes()[:4] == b"\x89PNG"
 
 
+def test_study_failing_midway_keeps_the_previous_study(tmp_path, monkeypatch):
+    """The study's files are staged: a failure while writing the figures leaves the earlier study.csv and
+    figures as they were and no temporary file behind (issue 12)."""
+    from wbqp.dmp import study
+
+    monkeypatch.setattr(study, "SETTINGS", (("n_bfs", (10, 50), {"tau": 1.0, "dt": 0.01}),))
+    out = tmp_path / "st"
+    assert main(["dmp", "study", "-o", str(out), "--repeats", "1"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    import matplotlib.figure
+
+    def broken(self, *a, **k):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", broken)
+    monkeypatch.setattr(study, "SETTINGS", (("n_bfs", (20, 40), {"tau": 1.0, "dt": 0.01}),))
+    assert main(["dmp", "study", "-o", str(out), "--repeats", "1"]) != 0
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
 def test_rhythmic_matches_pydmps_and_repeats():
     pydmps = pytest.importorskip("pydmps")
     t = np.linspace(0, 2 * np.pi, 100)

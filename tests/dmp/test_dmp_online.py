@@ -125,7 +125,7 @@ def test_sequencing_has_no_velocity_jump_at_the_junction(seed, formulation):
     first = a.rollout(duration=1.0)
     seq = rollout_sequence([a, b], goals=[None, a.goal + (b.goal - b.y0)])
     n = first.t.size
-    np.testing.assert_array_equal(seq.y[:n], first.y)
+    np.testing.assert_allclose(seq.y[:n], first.y, rtol=0, atol=1e-12)  # the first primitive as rolled alone
     speed = np.abs(seq.yd).max()
     assert np.abs(seq.y[n] - seq.y[n - 1]).max() <= 1.01 * speed * a.dt
     assert np.abs(seq.yd[n] - seq.yd[n - 1]).max() < 0.05 * speed

@@ -52,7 +52,7 @@ rect = st.tuples(st.floats(-2, 2), st.floats(-2, 2), st.floats(0.05, 0.8), st.fl
                  st.floats(-math.pi, math.pi))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)  # seeded: the same examples every run
 @given(a=rect, b=rect)
 def test_rectangle_distance_matches_coal_when_apart(a, b):
     d = rectangle_rectangle_sdf(np.array(a[:2]), np.array(a[2:4]), a[4], np.array([b[:2]]), np.array([b[2:4]]),

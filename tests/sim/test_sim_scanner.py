@@ -96,7 +96,7 @@ def test_empty_scene_returns_nothing():
     assert np.all(np.isnan(s.ranges)) and s.hit_points().shape == (0, 3)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30, deadline=None, derandomize=True)  # seeded: the same examples every run
 @given(x=st.floats(-5, 5), y=st.floats(-5, 5), yaw=st.floats(-4, 4))
 def test_rigid_motion_invariance(x, y, yaw):
     """Moving the scanner and the scene by the same planar motion leaves the ranges unchanged."""

@@ -17,7 +17,7 @@ import numpy as np
 
 from wbqp.dmp.discrete import DiscreteDMP
 from wbqp.dmp.metrics import path_errors
-from wbqp.io import atomic_path, write_text_atomic
+from wbqp.io import StagedOutputs
 
 #: (parameter, values, fixed settings) of SPEC section 7.
 SETTINGS = (
@@ -89,16 +89,24 @@ def study_csv(rows: list[StudyRow]) -> str:
 
 def write_study(out_dir: str | Path, rows: list[StudyRow]) -> list[Path]:
     """Write ``study.csv``, one figure of the rolled paths per parameter and ``errors.png`` (error vs each
-    parameter, both directions and the max). All files are written atomically. Returns the paths."""
+    parameter, both directions and the max). The files are staged (:class:`~wbqp.io.StagedOutputs`): they replace
+    an earlier study's only when every one is complete. Returns the paths."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out = Path(out_dir)
+    with StagedOutputs(out) as staged:
+        written = _write_study(staged, out, rows, plt)
+        staged.commit()
+    return written
+
+
+def _write_study(staged: StagedOutputs, out: Path, rows: list[StudyRow], plt) -> list[Path]:
     demo = step_demo()
     written = [out / "study.csv"]
-    write_text_atomic(written[0], study_csv(rows))
+    staged.write_text("study.csv", study_csv(rows))
     parameters = [p for p, _, _ in SETTINGS]
     for parameter in parameters:
         fig, ax = plt.subplots(figsize=(5, 4))
@@ -110,12 +118,12 @@ def write_study(out_dir: str | Path, rows: list[StudyRow]) -> list[Path]:
         ax.set_title(f"DMP paths vs {parameter}")
         ax.legend(fontsize=7, loc="lower right")  # the step leaves the lower right empty
         fig.tight_layout()
-        path = out / f"paths_{parameter}.png"
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png", dpi=110)
+        fig.savefig(staged.path(f"paths_{parameter}.png"), format="png", dpi=110)
         plt.close(fig)
-        written.append(path)
-    fig, axes = plt.subplots(1, len(parameters), figsize=(4 * len(parameters), 3.8), layout="constrained")
+        written.append(out / f"paths_{parameter}.png")
+    fig, axes = plt.subplots(1, len(parameters), figsize=(4 * len(parameters), 3.8), layout="constrained",
+                             squeeze=False)
+    axes = axes[0]  # one row (also for a single parameter)
     for ax, parameter in zip(axes, parameters, strict=True):
         sel = [r for r in rows if r.parameter == parameter]
         v = [r.value for r in sel]
@@ -127,9 +135,7 @@ def write_study(out_dir: str | Path, rows: list[StudyRow]) -> list[Path]:
         ax.set_xlabel(f"{parameter}{PARAMETER_UNITS.get(parameter, '')}")
         ax.set_ylabel("path error [demo units]")
     fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=7, frameon=False)
-    path = out / "errors.png"
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
+    fig.savefig(staged.path("errors.png"), format="png", dpi=110)
     plt.close(fig)
-    written.append(path)
+    written.append(out / "errors.png")
     return written
