@@ -18,10 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from wbqp.control.experiment import load_experiment, run_experiment
 from wbqp.control.interface import ResolverInput
 from wbqp.control.registry import controller_path, load_controller
 from wbqp.control.wdls import wdls
+from wbqp.experiment.run import run_experiment
+from wbqp.experiment.spec import load_experiment
 
 EXP = Path(__file__).resolve().parents[1] / "experiments" / "youbot_whole_body_noslip.yaml"
 
@@ -57,7 +58,7 @@ def main() -> None:
     v = np.ones(6)
     rows.append(("wdls 6x5", *_timeit(lambda: wdls(J, v, Wx, Wq, 0.01), args.repeat)))
     rows.append(("numpy pinv 6x5 (peer)", *_timeit(lambda: np.linalg.pinv(Wx @ J @ Wq) @ v, args.repeat)))
-    exp.run["max_time"] = 5.0
+    exp = exp.with_run(max_time=5.0)
     run_experiment(exp, "baseline_youbot_production", goal=4)  # warm-up: imports, planning caches
     t0 = time.perf_counter()
     res, arrays, _ = run_experiment(exp, "baseline_youbot_production", goal=4)

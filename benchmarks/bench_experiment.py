@@ -15,8 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from wbqp.control.experiment import load_experiment
 from wbqp.experiment.compare import CompareOptions, compare
+from wbqp.experiment.spec import load_experiment
 
 EXPERIMENT = Path(__file__).resolve().parents[1] / "experiments" / "youbot_whole_body.yaml"
 
@@ -39,7 +39,7 @@ def main() -> None:
                   f"(sweep only: {res.stats.runs_per_second:.2f} runs/s)")
     exp = load_experiment(EXPERIMENT)
     full = sum(p.goals.shape[0] for p in exp.primitives) * len(exp.controllers) * \
-        exp.node.child("compare", {}).integer("trials", 1)
+        exp.compare.trials
     print(f"speed-up 2 vs 1 workers: {rates[2] / rates[1]:.2f}x; summaries identical: {texts[1] == texts[2]}")
     print(f"main command ({full} runs, default trials) at the 2-worker rate: {full / rates[2]:.0f} s")
 

@@ -18,8 +18,9 @@ from pathlib import Path
 
 import yaml
 
-from wbqp.control.experiment import load_experiment, plan
 from wbqp.dmp.library import Library
+from wbqp.experiment.plan import plan
+from wbqp.experiment.spec import load_experiment
 from wbqp.ros.probe import Probe, isolated_env, start, stop
 
 EXP = Path(__file__).resolve().parents[1] / "experiments" / "youbot_whole_body.yaml"
@@ -32,7 +33,7 @@ def measure(controller: str, tmp: Path) -> dict:
     Library(tmp / "lib").add(pl.dmp)
     prim = exp.primitive(0)
     params = {"tool_frame": exp.robot.tool_frame, "executor": dict(exp.executor.data), "scene": str(exp.scene.file),
-              "rollout": {"tau": prim.dmp["tau"], "duration": prim.dmp["duration"]}}
+              "rollout": {"tau": prim.dmp.tau, "duration": prim.dmp.duration}}
     (tmp / "params.yaml").write_text(yaml.safe_dump(params))
     env = isolated_env()
     with open(tmp / f"{controller}.log", "w") as log:

@@ -24,8 +24,7 @@ COMMAND_MODULES = (
     "wbqp.sim.cli",  # scan
     "wbqp.dmp.cli",  # dmp learn, dmp roll, dmp study
     "wbqp.record.cli",  # record, synth-demo
-    "wbqp.control.cli",  # run
-    "wbqp.experiment.cli",  # compare
+    "wbqp.experiment.cli",  # run, compare, sweep
     "wbqp.viz.cli",  # play
     "wbqp.bench.cli",  # bench
     "wbqp.ros.cli",  # ros controller, ros sim (the nodes need the extra wbqp[ros])

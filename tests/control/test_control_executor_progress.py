@@ -10,22 +10,24 @@ import pytest
 import yaml
 
 from wbqp.control.executor import PathFollower, PathProgress
-from wbqp.control.experiment import build_executor, load_experiment, plan, run_experiment
 from wbqp.errors import WbqpError
+from wbqp.experiment.plan import plan
+from wbqp.experiment.run import run_experiment
+from wbqp.experiment.spec import load_experiment
 
 EXP = Path(__file__).resolve().parents[2] / "experiments"
 
 
 def _drive(executor, p0: np.ndarray, ticks: int = 2000, dt: float = 0.01) -> tuple[np.ndarray, bool, float]:
     """A tool that moves exactly as commanded (p += v dt): (final position, done, distance travelled [m])."""
-    p, twist, travelled = p0.copy(), np.zeros(6), 0.0
+    p, travelled = p0.copy(), 0.0
     executor.reset(p0, np.eye(3))
     for k in range(ticks):
-        cmd = executor.command(k * dt, p, np.eye(3), twist)
+        cmd = executor.command(k * dt, p, np.eye(3))
         if cmd.done:
             return p, True, travelled
-        p += twist[:3] * dt
-        travelled += float(np.linalg.norm(twist[:3])) * dt
+        p += cmd.twist[:3] * dt
+        travelled += float(np.linalg.norm(cmd.twist[:3])) * dt
     return p, False, travelled
 
 
@@ -35,9 +37,8 @@ def test_overshoot_holds_the_thesis_follower_still_but_not_path_progress():
     p0 = path[101] + np.array([0.006, 0.0, 0.0])
     follower = PathFollower(path, k_ff=60, k_fb=10, speed_cap=0.05, waypoint_tolerance=0.005)
     follower.i = 100
-    twist = np.zeros(6)
-    follower.command(0.0, p0, np.eye(3), twist)
-    assert np.linalg.norm(twist[:3]) < 1e-12
+    cmd = follower.command(0.0, p0, np.eye(3))
+    assert np.linalg.norm(cmd.twist[:3]) < 1e-12 and cmd.waypoint == 100
     progress = PathProgress(path, k_fb=10, speed_cap=0.05, lookahead=0.01, window=0.1)
     p, done, _ = _drive(progress, p0)
     assert done and np.linalg.norm(p - path[-1]) < 0.001
@@ -64,8 +65,8 @@ def test_by_controller_selects_the_executor_per_controller_type(tmp_path):
     good.write_text(yaml.safe_dump(data))
     exp = load_experiment(good)
     pl = plan(exp, 0, 0)
-    assert isinstance(build_executor(exp, pl, "baseline"), PathFollower)
-    assert isinstance(build_executor(exp, pl, "qp"), PathProgress)
+    assert isinstance(exp.executor_for("baseline").build(pl, exp.robot, exp.base), PathFollower)
+    assert isinstance(exp.executor_for("qp").build(pl, exp.robot, exp.base), PathProgress)
     res, a, _ = run_experiment(exp, "qp", goal=0)
     assert res.outcome == "reached" and np.linalg.norm(a["ee_true"][-1, :3] - a["goal"]) <= 0.005
     data["executor"]["by_controller"]["qp"]["lookahaed"] = 0.01

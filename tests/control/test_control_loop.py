@@ -6,15 +6,16 @@ import numpy as np
 import pytest
 
 from wbqp.control.baseline import BaselineResolver
-from wbqp.control.executor import PathFollower, TimeTracker, orientation_error
-from wbqp.control.ik import base_to_world, tool_position_ik
+from wbqp.control.executor import Executor, PathFollower, TimeTracker, orientation_error
 from wbqp.control.interface import ResolverOutput, Status
 from wbqp.control.loop import run_loop
-from wbqp.control.runfile import REQUIRED_KEYS, load_run, save_run
 from wbqp.control.split import SplitParams
 from wbqp.control.wdls import WDLSSolver
 from wbqp.errors import ConfigError, InputError
+from wbqp.experiment.runfile import REQUIRED_KEYS, load_run, save_run
 from wbqp.robots import load_robot
+from wbqp.robots.frames import base_to_world
+from wbqp.robots.ik import tool_position_ik
 from wbqp.sim.simulator import SimConfig, Simulator
 
 SEED = [0.0, 0.0, 0.0, 2.95, 2.2, -1.5, 2.2, 2.923]
@@ -56,16 +57,16 @@ def test_path_follower_gains_cap_and_waypoint_advance():
     path = np.array([[0.0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]])
     pf = PathFollower(path, k_ff=60, k_fb=10, speed_cap=0.05, waypoint_tolerance=0.005)
     pf.reset(path[0], np.eye(3))
-    tw = np.zeros(6)
-    pf.command(0.0, np.array([0.0, 0.001, 0]), np.eye(3), tw)
+    cmd = pf.command(0.0, np.array([0.0, 0.001, 0]), np.eye(3))
     raw = 60 * (path[1] - path[0]) + 10 * (path[1] - [0.0, 0.001, 0])
-    np.testing.assert_allclose(tw[:3], raw / np.linalg.norm(raw) * 0.05)
-    pf.command(0.0, np.array([0.0101, 0.0, 0]), np.eye(3), tw)
-    assert pf.i == 1  # p[1] reached
-    cmd = pf.command(0.0, np.array([0.018, 0.0, 0]), np.eye(3), tw)
+    np.testing.assert_allclose(cmd.twist[:3], raw / np.linalg.norm(raw) * 0.05)
+    assert cmd.waypoint == 0
+    cmd = pf.command(0.0, np.array([0.0101, 0.0, 0]), np.eye(3))
+    assert pf.i == 1 and cmd.waypoint == 1  # p[1] reached
+    cmd = pf.command(0.0, np.array([0.018, 0.0, 0]), np.eye(3))
     assert pf.i == 2 and not cmd.done  # at the last waypoint: pure feedback
-    np.testing.assert_allclose(tw[:3], 10 * (path[2] - [0.018, 0, 0]))
-    assert pf.command(0.0, np.array([0.0199, 0, 0]), np.eye(3), tw).done
+    np.testing.assert_allclose(cmd.twist[:3], 10 * (path[2] - [0.018, 0, 0]))
+    assert pf.command(0.0, np.array([0.0199, 0, 0]), np.eye(3)).done
 
 
 def test_time_tracker_feedforward_and_feedback():
@@ -74,10 +75,10 @@ def test_time_tracker_feedforward_and_feedback():
     V = np.array([[0.1, 0, 0]] * 3)
     tt = TimeTracker(t, X, V, K=5.0)
     tt.reset(X[0], np.eye(3))
-    tw = np.zeros(6)
-    cmd = tt.command(0.5, np.array([0.0, 0.01, 0]), np.eye(3), tw)
+    cmd = tt.command(0.5, np.array([0.0, 0.01, 0]), np.eye(3))
     np.testing.assert_allclose(cmd.x_ref, [0.05, 0, 0])
-    np.testing.assert_allclose(tw[:3], [0.1 + 5 * 0.05, -0.05, 0])
+    np.testing.assert_allclose(cmd.twist[:3], [0.1 + 5 * 0.05, -0.05, 0])
+    assert cmd.waypoint == -1 and isinstance(tt, Executor)
 
 
 class _Boom:
@@ -93,10 +94,10 @@ class _Boom:
 class _NaNExecutor(PathFollower):
     """A path follower whose path turns NaN after 0.05 s."""
 
-    def command(self, t, p, R, twist):
+    def command(self, t, p, R):
         if t >= 0.05:
             self.path[:] = np.nan
-        return super().command(t, p, R, twist)
+        return super().command(t, p, R)
 
 
 def test_loop_never_raises_resolver_error_becomes_status(youbot):
@@ -120,7 +121,7 @@ def test_loop_nan_reference_stops(youbot):
 
 
 class _BrokenExecutor(PathFollower):
-    def command(self, t, p, R, twist):
+    def command(self, t, p, R):
         raise ValueError("no reference")
 
 

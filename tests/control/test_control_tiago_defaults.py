@@ -8,23 +8,25 @@ import numpy as np
 import yaml
 
 from wbqp.control.executor import PathFollower, PathProgress
-from wbqp.control.experiment import build_executor, load_experiment, plan, run_experiment
 from wbqp.control.registry import controller_path, load_controller
+from wbqp.experiment.plan import plan
+from wbqp.experiment.run import run_experiment
+from wbqp.experiment.spec import load_experiment
 
 EXP = Path(__file__).resolve().parents[2] / "experiments"
 
 
 def test_tiago_has_default_baseline_and_qp_configs():
     exp = load_experiment(EXP / "tiago_doorway.yaml")
-    assert exp.robot.name == "tiago" and exp.controllers == ["baseline", "qp"]
+    assert exp.robot.name == "tiago" and exp.controllers == ("baseline", "qp")
     for name in exp.controllers:
         path = controller_path(name, "tiago")
         assert path.name == f"{name}_tiago.yaml"
         resolver, node = load_controller(path, exp.robot)
         assert node.string("type") == name and resolver is not None
     pl = plan(exp, 0, 0)
-    assert isinstance(build_executor(exp, pl, "baseline"), PathFollower)
-    assert isinstance(build_executor(exp, pl, "qp"), PathProgress)
+    assert isinstance(exp.executor_for("baseline").build(pl, exp.robot, exp.base), PathFollower)
+    assert isinstance(exp.executor_for("qp").build(pl, exp.robot, exp.base), PathProgress)
 
 
 def test_tiago_experiment_runs_both_controllers(tmp_path):

@@ -179,11 +179,13 @@ def test_compare_keeps_the_old_outputs_when_a_figure_fails_and_a_resume_removes_
 
 
 def _start_sweep(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
-    """``wbqp compare --workers 2`` on 12 short runs, in its own session; returns once the first run file exists."""
+    """``wbqp compare --workers 2`` on 120 short runs, in its own session; returns once the first run file exists.
+    (120: on a quiet machine 12 runs finished within the test's 1 s between its signals, and the sweep ended
+    before it was interrupted; the tests interrupt it long before its end.)"""
     exp = short_experiment(tmp_path)
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen([*WBQP, "compare", str(exp), "--out", str(out), "--workers", "2", "--trials", "4",
+    proc = subprocess.Popen([*WBQP, "compare", str(exp), "--out", str(out), "--workers", "2", "--trials", "40",
                              "--controllers", "baseline", "--goals", "1,2,3", "--no-figures"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                             start_new_session=True)

@@ -25,10 +25,9 @@ def _load(path: Path) -> object:
             from wbqp.experiment.study import study_formulations
 
             return study_formulations(load_yaml(path))
-        from wbqp.control.experiment import load_experiment
-        from wbqp.experiment.compare import _compare_section
+        from wbqp.experiment.spec import load_experiment
 
-        return _compare_section(load_experiment(path))
+        return load_experiment(path)  # every section checked at load, the comparison's too
     if path.parent.name == "scenes":
         from wbqp.sim.scene import Scene
 
@@ -40,7 +39,7 @@ def _load(path: Path) -> object:
         robot_name = load_yaml(path).raw("robot", None) or path.stem.split("_")[1]
         robot = load_robot(robot_name)
         if load_yaml(path).raw("base", None) == "locked":
-            from wbqp.control.experiment import lock_base
+            from wbqp.experiment.spec import lock_base
 
             lock_base(robot)
         return load_controller(path, robot)
@@ -79,12 +78,13 @@ def test_every_shipped_experiment_runs_with_every_listed_controller(path, contro
     its first goal, 1.5 s of the loop. The run must start and move the tool."""
     import numpy as np
 
-    from wbqp.control.experiment import load_experiment, run_experiment
     from wbqp.control.interface import Status
+    from wbqp.experiment.run import run_experiment
+    from wbqp.experiment.spec import load_experiment
 
     exp = load_experiment(path)
-    index = next((i for i, p in enumerate(exp.primitives) if not p.demo.get("recorded")), 0)
-    exp.run["max_time"] = 1.5
+    index = next((i for i, p in enumerate(exp.primitives) if not p.demo.recorded), 0)
+    exp = exp.with_run(max_time=1.5)
     result, arrays, _ = run_experiment(exp, controller, goal=0, primitive=index)
     assert result.ticks > 10
     assert int(arrays["status"][0]) != int(Status.STOPPED)
@@ -94,7 +94,8 @@ def test_every_shipped_experiment_runs_with_every_listed_controller(path, contro
 
 def test_the_shorthand_names_pick_the_config_that_fits_the_experiment():
     """``--controller qp`` on an arm-only experiment is the base-locked QP it lists; elsewhere the robot's default."""
-    from wbqp.control.experiment import controller_file, load_experiment
+    from wbqp.experiment.run import controller_file
+    from wbqp.experiment.spec import load_experiment
 
     arm_only = load_experiment(EXPERIMENTS / "youbot_arm_only.yaml")
     assert controller_file(arm_only, "qp") == (EXPERIMENTS / "controllers" / "youbot_arm" / "qp.yaml").resolve()

@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 
 from wbqp.cli import main
-from wbqp.control.experiment import load_experiment
 from wbqp.errors import ConfigError, InputError
 from wbqp.experiment.compare import CompareOptions
 from wbqp.experiment.sources import Sources
+from wbqp.experiment.spec import load_experiment
 from wbqp.experiment.sweep import Axis, apply, parse_set, split_key, sweep
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -52,7 +52,7 @@ def test_materialized_sources_load_as_the_original(tmp_path: Path) -> None:
     a, b = load_experiment(WHOLE_BODY), load_experiment(m.experiment)
     assert a.name == b.name and a.scene.primitives() == b.scene.primitives()
     assert [p.demo for p in a.primitives] == [p.demo for p in b.primitives]
-    assert b.controllers == ["controllers/qp.yaml"] and m.controllers["qp"].is_file()
+    assert b.controllers == ("controllers/qp.yaml",) and m.controllers["qp"].is_file()
 
 
 @pytest.mark.parametrize(("key", "message"), [

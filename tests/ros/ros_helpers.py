@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from wbqp.config import Node
-from wbqp.control.experiment import load_experiment, plan
 from wbqp.control.interface import base_twist_in_world_axes
 from wbqp.control.registry import controller_path, load_controller
+from wbqp.experiment.plan import plan
+from wbqp.experiment.spec import load_experiment
 from wbqp.ros.core import ControllerCore
 from wbqp.ros.params import ControllerParams, experiment_defaults
 

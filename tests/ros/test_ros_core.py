@@ -11,9 +11,11 @@ import pytest
 from ros_helpers import EXP, drive, experiment_core, feed, quat
 
 from wbqp.cli import build_parser, main
-from wbqp.control.experiment import load_experiment, plan, run_experiment, seeded_simulation
 from wbqp.control.interface import ResolverOutput, Status
-from wbqp.control.runfile import load_run
+from wbqp.experiment.plan import plan
+from wbqp.experiment.run import run_experiment, seeded_simulation
+from wbqp.experiment.runfile import load_run
+from wbqp.experiment.spec import load_experiment
 from wbqp.ros.cli import build_core
 
 
@@ -24,7 +26,7 @@ def youbot():
 
 def fresh(core, exp, now: float = 0.0, stamp: int = 0) -> None:
     """Valid inputs at the start configuration of ``exp`` received at ``now``."""
-    sim, scanner = seeded_simulation(exp.robot, exp.sim_node, exp.q_start, exp.scene, 0)
+    sim, scanner = seeded_simulation(exp.robot, exp.simulation, exp.q_start, exp.scene, 0)
     feed(core, exp.robot, sim, scanner, scanner.scanner.new_scan() if scanner else None, stamp, now)
 
 
@@ -41,7 +43,7 @@ def test_core_in_lockstep_is_the_run_of_wbqp_run(tmp_path):
     exp = load_experiment(EXP / "youbot_whole_body.yaml")
     pl = plan(exp, 0, 0)
     result, arrays, _ = run_experiment(exp, "baseline", goal=0, seed=0)
-    sim, scanner = seeded_simulation(exp.robot, exp.sim_node, exp.q_start, exp.scene, 0)
+    sim, scanner = seeded_simulation(exp.robot, exp.simulation, exp.q_start, exp.scene, 0)
     ticks = drive(core, exp.robot, sim, scanner, 5000)
     assert core.outcomes == [result.outcome] == ["reached"]
     assert ticks == result.ticks
@@ -213,7 +215,7 @@ def test_an_unexpected_error_in_a_tick_is_a_status(youbot):
 
 def test_timeout_ends_the_run(tmp_path):
     exp, pl, core = experiment_core("youbot_whole_body.yaml", "baseline", run={"max_time": 0.05})
-    sim, scanner = seeded_simulation(exp.robot, exp.sim_node, exp.q_start, exp.scene, 0)
+    sim, scanner = seeded_simulation(exp.robot, exp.simulation, exp.q_start, exp.scene, 0)
     core.on_goal("odom", pl.goal, 0.0)
     assert drive(core, exp.robot, sim, scanner, 100) == 7  # ticks 0..5 run, tick 6 is idle
     assert core.outcomes == ["timeout"]

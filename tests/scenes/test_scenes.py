@@ -13,8 +13,8 @@ from scene_experiments import ROBOTS, SCENES, write_scene_experiment
 
 from wbqp.experiment.compare import CompareOptions, compare
 
-#: every (scene, robot) but the youBot behind the low wall, whose QP stalls (0/3, baseline 3/3): left out of the
-#: suite until that is understood (test_scene_low_wall_youbot.py, not committed)
+#: every (scene, robot) but the youBot behind the low wall: its shipped QP's scan prisms block the arm over the wall
+#: (0/3, stalled); test_scene_low_wall_youbot.py runs it with the map-aware QP config (qp_youbot_map.yaml)
 CASES = [(s, r) for s in SCENES for r in ROBOTS if (s, r) != ("low_wall", "youbot")]
 
 

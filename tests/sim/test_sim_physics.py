@@ -25,13 +25,13 @@ except ImportError:
     pytest.skip("the mujoco extra is not installed", allow_module_level=True)
 
 from wbqp.cli import main
-from wbqp.config import Node
-from wbqp.control.experiment import load_experiment, run_experiment
 from wbqp.control.interface import ResolverInput, Status
 from wbqp.control.qp import default_config_path, qp_from_mapping
-from wbqp.control.runfile import OPTIONAL_KEYS, REQUIRED_KEYS, load_run
 from wbqp.errors import ConfigError
 from wbqp.experiment.metrics import run_metrics
+from wbqp.experiment.run import run_experiment
+from wbqp.experiment.runfile import OPTIONAL_KEYS, REQUIRED_KEYS, load_run
+from wbqp.experiment.spec import load_experiment
 from wbqp.robots import load_robot
 from wbqp.sim.distances import CollisionDistances, FootprintClearance
 from wbqp.sim.physics import Engine, PhysicsScanner, PhysicsSimulator, PhysicsTruth
@@ -77,10 +77,7 @@ def test_model_from_the_urdf_has_the_collision_shapes_and_groups_of_pinocchio(na
 
 
 def _slip_off(exp, max_time):
-    sim = dict(exp.sim_node.data)
-    sim["slip"] = {"multiplicative": 0.0, "additive": 0.0}
-    exp.sim_node = Node(sim, exp.sim_node.file, exp.sim_node.path)
-    exp.run["max_time"] = max_time
+    return exp.without_slip().with_run(max_time=max_time)
 
 
 @pytest.mark.parametrize("experiment,primitive,max_time", [("youbot_whole_body", 0, 6.0), ("hsr_pick_place", 0, 6.0)])
@@ -89,7 +86,7 @@ def test_stiff_actuators_follow_the_kinematic_run_within_2_mm(experiment, primit
     at every tick (the first ``max_time`` seconds; docs/sim.md gives the whole runs), odometry = truth."""
     exp = load_experiment(EXP / f"{experiment}.yaml")
     stiff(exp.robot)
-    _slip_off(exp, max_time)
+    exp = _slip_off(exp, max_time)
     _, kin, meta_k = run_experiment(exp, "qp", goal=0, seed=0, primitive=primitive)
     _, phy, meta_p = run_experiment(exp, "qp", goal=0, seed=0, primitive=primitive, backend="mujoco")
     assert meta_k["sim_backend"] == "kinematic" and meta_p["sim_backend"] == "mujoco"

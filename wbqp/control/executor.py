@@ -1,7 +1,8 @@
 """Executors (SPEC 4.3): a reference -> the desired tool twist [v; w] (world axes), shared by every resolver.
 
-Four ways to follow a reference, one class each, all with ``reset(p0, R0)`` and
-``command(t, p, R, twist_out) -> Command`` (``p``, ``R``: the tool pose as the controller believes it)::
+Four ways to follow a reference, one class each, all implementing :class:`Executor`: ``reset(p0, R0)`` and
+``command(t, p, R) -> Command`` (``p``, ``R``: the tool pose as the controller believes it). The command carries the
+twist; its arrays belong to the executor and are overwritten by the next call (the loop copies what it keeps)::
 
     PathFollower   (the thesis's)  v = k_ff (p[i+1] - p[i]) + k_fb (p[i+1] - p_ee), |v| <= speed cap;
                    i advances while |p[i+1] - p_ee| < waypoint_tolerance (position feedback, not time)
@@ -21,8 +22,8 @@ twist and ``Command.valid = False`` (the loop turns it into a STOPPED status); n
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import pinocchio as pin
@@ -30,12 +31,28 @@ import pinocchio as pin
 
 @dataclass
 class Command:
-    """One executor tick: the reference pose it steered to, whether the goal is reached, whether it is valid."""
+    """One executor tick: the desired twist, the reference pose it steered to, whether the goal is reached, whether
+    it is valid, and the waypoint index (:class:`PathFollower`'s i; -1 for the executors without waypoints)."""
 
     x_ref: np.ndarray  #: (3,) reference position [m]
     R_ref: np.ndarray  #: (3, 3) reference orientation
     done: bool
     valid: bool = True
+    #: (6,) desired tool twist [v; w], world axes [m/s, rad/s]
+    twist: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    waypoint: int = -1
+
+
+@runtime_checkable
+class Executor(Protocol):
+    """A reference follower (SPEC 4.3): the tool pose -> the desired twist, every tick."""
+
+    def reset(self, p0: np.ndarray, R0: np.ndarray) -> None:
+        """Start a run from the tool pose (p0 (3,) [m], R0 (3, 3)), world frame."""
+
+    def command(self, t: float, p: np.ndarray, R: np.ndarray) -> Command:
+        """The command at time t [s] for the believed tool pose (p, R). Never raises for finite inputs; a
+        non-finite reference or pose gives ``valid = False`` and a zero twist. The returned arrays are reused."""
 
 
 def orientation_error(R_ref: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -50,7 +67,8 @@ def cap_speed(v: np.ndarray, cap: float) -> None:
         v *= cap / n
 
 
-def _finish(twist: np.ndarray, cmd: Command, p: np.ndarray, R: np.ndarray) -> Command:
+def _finish(cmd: Command, p: np.ndarray, R: np.ndarray) -> Command:
+    twist = cmd.twist
     if not (np.all(np.isfinite(twist)) and np.all(np.isfinite(cmd.x_ref)) and np.all(np.isfinite(p))
             and np.all(np.isfinite(R))):
         twist[:] = 0.0
@@ -81,8 +99,9 @@ class PathFollower:
         self.R_ref = np.array(R0, dtype=float)
         self._cmd = Command(self.path[0].copy(), self.R_ref, False)
 
-    def command(self, t: float, p: np.ndarray, R: np.ndarray, twist: np.ndarray) -> Command:
-        P, last = self.path, self.path.shape[0] - 1
+    def command(self, t: float, p: np.ndarray, R: np.ndarray) -> Command:
+        P, last, cmd = self.path, self.path.shape[0] - 1, self._cmd
+        twist = cmd.twist
         while self.i < last and np.linalg.norm(P[self.i + 1] - p) < self.waypoint_tolerance:
             self.i += 1
         v = twist[:3]
@@ -97,11 +116,11 @@ class PathFollower:
             v *= self.k_fb
         cap_speed(v, self.speed_cap)
         twist[3:] = self.k_rot * orientation_error(self.R_ref, R)
-        cmd = self._cmd
         cmd.x_ref[:] = target
+        cmd.waypoint = self.i
         cmd.done = bool(self.i == last and np.linalg.norm(P[last] - p) < self.goal_tolerance)
         cmd.valid = True
-        return _finish(twist, cmd, p, R)
+        return _finish(cmd, p, R)
 
 
 class PathProgress:
@@ -168,8 +187,9 @@ class PathProgress:
         np.multiply(self._seg[k], a, out=out)
         out += self._start[k]
 
-    def command(self, t: float, p: np.ndarray, R: np.ndarray, twist: np.ndarray) -> Command:
+    def command(self, t: float, p: np.ndarray, R: np.ndarray) -> Command:
         cmd = self._cmd
+        twist = cmd.twist
         if np.all(np.isfinite(p)):
             self._project(p)
         s_target = self.s + self.lookahead
@@ -179,9 +199,10 @@ class PathProgress:
         v *= self.k_fb
         cap_speed(v, self.speed_cap)
         twist[3:] = self.k_rot * orientation_error(self.R_ref, R)
+        cmd.waypoint = self.i
         cmd.done = bool(s_target >= self.total and np.linalg.norm(self.path[-1] - p) < self.goal_tolerance)
         cmd.valid = True
-        return _finish(twist, cmd, p, R)
+        return _finish(cmd, p, R)
 
 
 class TimeTracker:
@@ -215,8 +236,9 @@ class TimeTracker:
         np.multiply(self.V[k], 1.0 - a, out=xd_out)
         xd_out += a * self.V[k + 1]
 
-    def command(self, t: float, p: np.ndarray, R: np.ndarray, twist: np.ndarray) -> Command:
+    def command(self, t: float, p: np.ndarray, R: np.ndarray) -> Command:
         cmd = self._cmd
+        twist = cmd.twist
         self.sample(t, cmd.x_ref, self._xd)
         v = twist[:3]
         np.subtract(cmd.x_ref, p, out=v)
@@ -226,7 +248,7 @@ class TimeTracker:
         twist[3:] = self.k_rot * orientation_error(self.R_ref, R)
         cmd.done = bool(t >= self.t[-1] and np.linalg.norm(self.X[-1] - p) < self.goal_tolerance)
         cmd.valid = True
-        return _finish(twist, cmd, p, R)
+        return _finish(cmd, p, R)
 
 
 class OnlineDMP:
@@ -264,8 +286,9 @@ class OnlineDMP:
         """Time the primitive has advanced, sum of c dt [s] (slower than wall time when the robot lags)."""
         return self._clock
 
-    def command(self, t: float, p: np.ndarray, R: np.ndarray, twist: np.ndarray) -> Command:
+    def command(self, t: float, p: np.ndarray, R: np.ndarray) -> Command:
         cmd = self._cmd
+        twist = cmd.twist
         v = twist[:3]
         if self._clock < self._span:
             e = self.error_gain * float(np.linalg.norm(cmd.x_ref - p))
@@ -284,4 +307,4 @@ class OnlineDMP:
         twist[3:] = self.k_rot * orientation_error(self.R_ref, R)
         cmd.done = bool(self._clock >= self._span and np.linalg.norm(self.goal - p) < self.goal_tolerance)
         cmd.valid = True
-        return _finish(twist, cmd, p, R)
+        return _finish(cmd, p, R)

@@ -5,15 +5,18 @@ One tick at time t = k dt (:func:`run_loop`)::
     scan     = scanner.scan(q_true)                           hits mapped to odom through scanner.pose(q_odom),
                                                               stamped t (inp.scan_time: the resolvers check its age)
     p, R     = tool pose from q_odom                          (what the controller believes)
-    cmd      = executor.command(t, p, R, twist)               desired twist, reference pose, done?
-    out, us  = safe_solve(resolver, input)                    never raises; a NaN reference -> STOPPED
+    cmd      = executor.command(t, p, R)                      desired twist, reference pose, done? (Executor protocol)
+    out, us  = safe_solve(resolver, input)                    input: cmd's twist and reference copied in;
+                                                              never raises; a NaN reference -> STOPPED
+                                                              (both steps: :func:`control_tick`)
     record   (true and believed poses, command, status, diagnostics, scan every ``scan_every`` ticks)
     stop when cmd.done ("reached") or, with ``end_on_stop``, when the status is STOPPED ("stopped: reason");
              an executor exception or a non-finite reference or pose is a STOPPED tick too
     sim.step(out.qd)
 
-Recording arrays are allocated once for the whole run (``max_time / dt + 1`` rows) and trimmed at the end; the keys
-are those of ``docs/runfile.md`` plus :data:`wbqp.control.runfile.OPTIONAL_KEYS`.
+Recording arrays are allocated once for the whole run (``max_time / dt + 1`` rows) and trimmed at the end
+(:class:`Recorder`); the keys are the required and optional keys of ``docs/runfile.md``. Nothing is allocated per
+tick by the loop itself.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbqp.control.executor import Command
+from wbqp.control.executor import Command, Executor
 from wbqp.control.interface import ResolverInput, ResolverOutput, Status, safe_solve
 
 KNOWN_INFO = ("s_min", "m_cap", "b_cap", "d_obs")
@@ -40,8 +43,8 @@ class LoopResult:
     ticks: int
 
 
-class _Recorder:
-    """Preallocated per-tick arrays (T_max rows)."""
+class Recorder:
+    """Preallocated per-tick arrays (T_max rows) of the run-file keys; :meth:`tick` records one tick."""
 
     def __init__(self, T: int, nq: int, beams: int, scan_rows: int):
         self.a = {"t": np.zeros(T), "q_true": np.zeros((T, nq)), "q_odom": np.zeros((T, nq)),
@@ -56,6 +59,18 @@ class _Recorder:
         self.T = T
         self.extra: dict[str, np.ndarray] = {}
         self.reasons = {"": 0}
+
+    def tick(self, k: int, t: float, q_true: np.ndarray, q_odom: np.ndarray, cmd: Command, out: ResolverOutput,
+             us: float) -> None:
+        """Row ``k``: time, configurations, the command (twist, reference, waypoint) and the resolver's output (the
+        tool poses ``ee_true``, ``ee_believed`` are written by the caller with :func:`pose7`)."""
+        a = self.a
+        a["t"][k], a["q_true"][k], a["q_odom"][k], a["qd_cmd"][k] = t, q_true, q_odom, out.qd
+        a["ee_ref"][k, :3], a["ee_ref"][k, 3:] = cmd.x_ref, pin.Quaternion(cmd.R_ref).coeffs()
+        a["status"][k], a["tick_us"][k], a["twist_cmd"][k], a["ref_valid"][k] = int(out.status), us, cmd.twist, cmd.valid
+        a["waypoint"][k] = cmd.waypoint
+        self.info(k, out.info)
+        self.reason(k, out.reason)
 
     def info(self, k: int, info: dict[str, float]) -> None:
         for key, value in info.items():
@@ -88,7 +103,7 @@ def tick_count(max_time: float, dt: float) -> int:
     return math.floor(max_time / dt + 1e-9) + 1
 
 
-def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, scan_every: int = 10,
+def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time: float, scan_every: int = 10,
              end_on_stop: bool = True,
              clearance: Callable[[np.ndarray], tuple[float, float]] | None = None,
              stall_time: float = 0.0, stall_distance: float = 0.001) -> LoopResult:
@@ -96,28 +111,26 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
 
     ``sim``: a ``wbqp.sim.simulator.Simulator`` (reset by the caller); ``scanner``: a
     ``wbqp.sim.scanner.RobotScanner`` (the base laser on this robot) or None; ``clearance(q_true) -> (base, arm)``: ground-truth clearances [m] for the record, or None.
-    ``stall_time`` > 0 [s]: end the run as ``"stalled"`` when the believed tool position has stayed within
+    ``stall_time`` > 0 [s]: end the run as ``"stalled"`` when the true tool position has stayed within
     ``stall_distance`` [m] of where it was ``stall_time`` ago (a stuck controller; saves the rest of ``max_time``).
     """
     dt = sim.config.dt
     T = tick_count(max_time, dt)
     beams = scanner.scanner.spec.beams if scanner is not None else 0
-    rec = _Recorder(T, robot.nq, beams, T // scan_every + 1)
+    rec = Recorder(T, robot.nq, beams, T // scan_every + 1)
     a = rec.a
     q0 = sim.q_odom.copy()
     resolver.reset(q0)
     M0 = robot.frame_placement(q0, robot.tool_frame)
     executor.reset(M0.translation.copy(), M0.rotation.copy())
-    twist = np.zeros(6)
-    inp = ResolverInput(0.0, dt, q0.copy(), np.zeros(robot.nq), twist, np.zeros(3), np.eye(3))
+    inp = ResolverInput(0.0, dt, q0.copy(), np.zeros(robot.nq), np.zeros(6), np.zeros(3), np.eye(3))
     scan = None
     if scanner is not None:
         scan = scanner.scanner.new_scan()
         inp.scan_angles = scanner.scanner.angles
         inp.scan_ranges = scan.ranges
     outcome, n, n_scans = "timeout", 0, 0
-    stall_ticks = math.ceil(stall_time / dt) if stall_time > 0.0 else 0
-    anchor, anchor_k = M0.translation.copy(), 0
+    stall = StallWatch(M0.translation, stall_time, stall_distance, dt)
     for k in range(T):
         t = k * dt
         q_true, q_odom = sim.q_true, sim.q_odom
@@ -125,26 +138,17 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
             scan.stamp = t
             scanner.scan(q_true, out=scan)
             inp.scan_time = scan.stamp
-            inp.obstacle_points = _believed_hits(scan, scanner.pose(q_odom))
+            inp.obstacle_points = believed_hits(scan, scanner.pose(q_odom))
             if k % scan_every == 0:
                 a["scan_t"][n_scans] = t
                 a["scan_points"][n_scans] = scan.points_world[:, :2]
                 n_scans += 1
         M = robot.frame_placement(q_odom, robot.tool_frame)
         pose7(M, a["ee_believed"][k])
-        cmd, why = _safe_command(executor, t, M, twist)
-        if cmd.valid:
-            inp.t, inp.q[:], inp.x_ref, inp.R_ref = t, q_odom, cmd.x_ref, cmd.R_ref
-            out, us = safe_solve(resolver, inp)
-        else:
-            out, us = ResolverOutput(np.zeros(robot.nq), Status.STOPPED, why), 0.0
-        a["t"][k], a["q_true"][k], a["q_odom"][k], a["qd_cmd"][k] = t, q_true, q_odom, out.qd
-        pose7(robot.frame_placement(q_true, robot.tool_frame), a["ee_true"][k])
-        a["ee_ref"][k, :3], a["ee_ref"][k, 3:] = cmd.x_ref, pin.Quaternion(cmd.R_ref).coeffs()
-        a["status"][k], a["tick_us"][k], a["twist_cmd"][k], a["ref_valid"][k] = int(out.status), us, twist, cmd.valid
-        a["waypoint"][k] = getattr(executor, "i", -1)
-        rec.info(k, out.info)
-        rec.reason(k, out.reason)
+        cmd, out, us = control_tick(executor, resolver, inp, t, q_odom, M)
+        M_true = robot.frame_placement(q_true, robot.tool_frame)  # (pinocchio's buffer: M is overwritten)
+        pose7(M_true, a["ee_true"][k])
+        rec.tick(k, t, q_true, q_odom, cmd, out, us)
         if clearance is not None:
             a["clearance_base"][k], a["clearance_arm"][k] = clearance(q_true)
         n = k + 1
@@ -154,28 +158,61 @@ def run_loop(robot, resolver, executor, sim, scanner=None, *, max_time: float, s
         if end_on_stop and out.status == Status.STOPPED:
             outcome = f"stopped: {out.reason}"
             break
-        if stall_ticks:
-            p = M.translation
-            if math.dist(p, anchor) > stall_distance:
-                anchor[:], anchor_k = p, k
-            elif k - anchor_k >= stall_ticks:
-                outcome = f"stalled: the tool moved less than {stall_distance} m in {stall_time} s"
-                break
+        if stall.stalled(M_true.translation, k):
+            outcome = stall.outcome
+            break
         sim.step(out.qd)
         inp.qd_prev[:] = out.qd
     return LoopResult(rec.arrays(n, n_scans), outcome, n)
 
 
-def _safe_command(executor, t: float, M: pin.SE3, twist: np.ndarray) -> tuple[Command, str]:
-    """The executor's command; an exception becomes an invalid command (zero twist), never an escape."""
+def control_tick(executor: Executor, resolver, inp: ResolverInput, t: float, q: np.ndarray, M: pin.SE3
+                 ) -> tuple[Command, ResolverOutput, float]:
+    """One tick of reference -> executor -> resolver at time t [s] for the believed configuration ``q`` and tool
+    pose ``M``: the command, the resolver's output and its wall time [us]. The command's twist and reference are
+    copied into ``inp`` (the executor's buffers are its own); an invalid command is a STOPPED zero output.
+    Never raises (the ROS controller core runs the same function)."""
+    cmd, why = safe_command(executor, t, M)
+    if not cmd.valid:
+        return cmd, ResolverOutput(np.zeros(q.shape[0]), Status.STOPPED, why), 0.0
+    inp.t, inp.q[:], inp.twist[:], inp.x_ref[:], inp.R_ref[:] = t, q, cmd.twist, cmd.x_ref, cmd.R_ref
+    out, us = safe_solve(resolver, inp)
+    return cmd, out, us
+
+
+class StallWatch:
+    """``stall_time`` > 0 [s]: the run is stalled when the tool position has stayed within ``distance`` [m] of where
+    it was ``stall_time`` ago (checked every tick by :meth:`stalled`); ``stall_time`` = 0: never."""
+
+    def __init__(self, p0: np.ndarray, stall_time: float, distance: float, dt: float):
+        self.ticks = math.ceil(stall_time / dt) if stall_time > 0.0 else 0
+        self.distance = distance
+        self.anchor, self.anchor_k = np.array(p0, dtype=float), 0
+        self.outcome = f"stalled: the tool moved less than {distance} m in {stall_time} s"
+
+    def stalled(self, p: np.ndarray, k: int) -> bool:
+        if not self.ticks:
+            return False
+        if math.dist(p, self.anchor) > self.distance:
+            self.anchor[:], self.anchor_k = p, k
+            return False
+        return k - self.anchor_k >= self.ticks
+
+
+#: the command of a failed executor call (its arrays are never written)
+_INVALID = Command(np.full(3, np.nan), np.eye(3), False, False)
+
+
+def safe_command(executor: Executor, t: float, M: pin.SE3) -> tuple[Command, str]:
+    """The executor's command for the tool pose ``M``; an exception becomes an invalid command (zero twist), never
+    an escape. Returns (command, the reason an invalid command stops the tick)."""
     try:
-        return executor.command(t, M.translation, M.rotation, twist), "non-finite reference or pose"
+        return executor.command(t, M.translation, M.rotation), "non-finite reference or pose"
     except Exception as exc:  # noqa: BLE001 - the loop never raises: reported as a status
-        twist[:] = 0.0
-        return Command(np.full(3, np.nan), np.eye(3), False, False), f"executor error: {type(exc).__name__}: {exc}"
+        return _INVALID, f"executor error: {type(exc).__name__}: {exc}"
 
 
-def _believed_hits(scan, pose: tuple[float, float, float]) -> np.ndarray:
+def believed_hits(scan, pose: tuple[float, float, float]) -> np.ndarray:
     """Valid hits (n, 2) mapped from the scanner frame to odom through the believed scanner pose (x, y, yaw)."""
     x, y, yaw = pose
     valid = ~np.isnan(scan.ranges)

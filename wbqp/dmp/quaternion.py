@@ -11,6 +11,12 @@ with ``K = alpha_y beta_y``, ``f = sum(psi w) / sum(psi)`` per rotation axis. ``
 the angular velocity and the exact exponential map on the quaternion (unit norm kept); ``"exact"``: the
 continuous system ``q' = c omega * q / 2``, ``omega' = c tau ydd`` with the closed-form phase, integrated by
 DOP853 (rtol 1e-10) and sampled at the output times (renormalised), independent of dt.
+
+The quaternion algebra below (:func:`quat_multiply`, :func:`quat_conjugate`, :func:`quat_log`, :func:`quat_exp`) is
+written out because it *is* the equation of SPEC 2.2's orientation DMP (Ude et al.'s log/exp maps, vectorised over
+(..., 4) arrays as the transformation system steps them); it serves the DMP only. Elsewhere one toolkit per job:
+pinocchio for single poses and quaternions (the loop's ``pin.Quaternion``, ``pin.log3``), scipy's ``Rotation`` for
+batches (the recorder, wbqp.record.poses), Rz(yaw) in wbqp.robots.frames.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ from wbqp.errors import InputError
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product ``a * b`` of (..., 4) quaternions (x, y, z, w)."""
+    """Hamilton product ``a * b`` of (..., 4) quaternions (x, y, z, w) (SPEC 2.2: ``g * conj(q)``, ``exp(.) * q``)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
@@ -50,7 +56,8 @@ _ZERO3 = np.zeros(3)
 
 
 def quat_log(q: np.ndarray) -> np.ndarray:
-    """Rotation vector ``2 log(q)`` (rad) of (..., 4) unit quaternions, shortest rotation (angle <= pi)."""
+    """Rotation vector ``2 log(q)`` (rad) of (..., 4) unit quaternions, shortest rotation (angle <= pi): the
+    orientation error map of SPEC 2.2."""
     q = np.asarray(q, dtype=float)
     sign = np.where(q[..., 3] < 0, -1.0, 1.0)
     v, w = q[..., :3] * sign[..., None], q[..., 3] * sign
@@ -61,7 +68,7 @@ def quat_log(q: np.ndarray) -> np.ndarray:
 
 
 def quat_exp(r: np.ndarray) -> np.ndarray:
-    """Unit quaternion ``exp(r / 2)`` of (..., 3) rotation vectors (rad)."""
+    """Unit quaternion ``exp(r / 2)`` of (..., 3) rotation vectors (rad): the integration map of SPEC 2.2."""
     r = np.asarray(r, dtype=float)
     angle = np.sqrt(np.einsum("...i,...i->...", r, r))
     small = angle < 1e-12

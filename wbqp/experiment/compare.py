@@ -1,8 +1,8 @@
 """``wbqp compare``: every controller of an experiment on the same references and noise seeds, then the tables,
 the report, the figures and (optionally) the HTML playbacks. docs/experiment.md describes the outputs.
 
-The experiment YAML is read by :func:`wbqp.control.experiment.load_experiment`; the comparison reads its own
-optional top-level section::
+The experiment YAML is read by :func:`wbqp.experiment.spec.load_experiment`, its comparison section too (checked
+at load, :class:`~wbqp.experiment.spec.CompareSpec`)::
 
     compare:
       trials: 10                    # trials per goal (default 1; --trials overrides)
@@ -86,12 +86,6 @@ class CompareResult:
     table: list[list[str]] = field(default_factory=list)
 
 
-def _compare_section(exp: Any) -> Any:
-    node = exp.node.child("compare", {})
-    node.check_keys(["trials", "seed", "notes", "variants"])
-    return node
-
-
 def config_token(experiment_path: Path, no_slip: bool, controller_files: Sequence[Path],
                  scene_file: Path | None = None, sim: str | None = None) -> str:
     """sha256 over the experiment YAML, its scene YAML, the controller YAMLs and the options that change runs: a run
@@ -113,25 +107,24 @@ class SweepExperiment:
 
     def __init__(self, path: str, no_slip: bool, token: str, controller_files: dict[str, str],
                  sim: str | None = None, origin: dict[str, str] | None = None):
-        from wbqp.config import Node
-        from wbqp.control.experiment import load_experiment
+        from wbqp.experiment.run import ControllerSource
+        from wbqp.experiment.spec import load_experiment
 
         self.exp = load_experiment(path)
         self.sim = sim
         if no_slip:
-            section = dict(self.exp.sim_node.data)
-            section["slip"] = {"multiplicative": 0.0, "additive": 0.0}
-            self.exp.sim_node = Node(section, self.exp.sim_node.file, self.exp.sim_node.path)
+            self.exp = self.exp.without_slip()
         self.token = token
-        self.controller_files = controller_files
+        #: every controller YAML read once per process (each run builds a fresh resolver from it)
+        self.controllers = {label: ControllerSource.read(self.exp, file) for label, file in controller_files.items()}
         #: this process's copies of the files -> the driver's paths (a Ray worker's materialized Sources)
         self.origin = origin or {}
 
     def run_job(self, job: Job, path: Path) -> None:
-        from wbqp.control.experiment import run_experiment
-        from wbqp.control.runfile import save_run
+        from wbqp.experiment.run import run_experiment
+        from wbqp.experiment.runfile import save_run
 
-        _, arrays, meta = run_experiment(self.exp, self.controller_files[job.controller], goal=job.goal,
+        _, arrays, meta = run_experiment(self.exp, self.controllers[job.controller], goal=job.goal,
                                          seed=job.seed, primitive=job.primitive_index, backend=self.sim)
         arrays["s_min_arm"] = arm_s_min(self.exp.robot, arrays["q_true"])
         meta.update(controller=job.controller, trial=job.trial, job=job.name, token=self.token, seed=job.seed)
@@ -181,7 +174,7 @@ def controller_label(name: str) -> str:
 
 
 def _valid_run(token: str):
-    from wbqp.control.runfile import load_run
+    from wbqp.experiment.runfile import load_run
 
     def check(path: Path) -> bool:
         try:
@@ -207,8 +200,8 @@ def collect(jobs: Sequence[Job], runs_dir: Path, experiment: str, robot: str, to
             goal_tolerance: float, safety_distance: float
             ) -> tuple[list[RunRecord], dict[tuple[str, str, int, int], dict[str, np.ndarray]]]:
     """Per-run records (metrics from the run files, failures from their records) and slim arrays for the figures."""
-    from wbqp.control.runfile import load_run
     from wbqp.experiment.metrics import run_metrics
+    from wbqp.experiment.runfile import load_run
 
     records, slim = [], {}
     for job in jobs:
@@ -237,8 +230,9 @@ def _stop_reason(run: dict[str, Any]) -> str:
 def compare(experiment_path: str | Path, out: str | Path, options: CompareOptions | None = None) -> CompareResult:
     """Run the comparison (module doc) and write every output file into ``out``."""
     from wbqp.config import load_yaml
-    from wbqp.control.experiment import controller_file, load_experiment
     from wbqp.experiment.report import TABLE_HEADER, ReportInfo, report_markdown, table_rows
+    from wbqp.experiment.run import controller_file
+    from wbqp.experiment.spec import load_experiment
 
     opt = options if options is not None else CompareOptions()
     path = Path(experiment_path).resolve()
@@ -246,9 +240,8 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     if "study" in head or not {"robot", "primitives"} & set(head.keys()):  # a DMP study (its keys checked there)
         return _study(head, Path(out))
     exp = load_experiment(path)
-    section = _compare_section(exp)
-    trials = opt.trials if opt.trials is not None else section.integer("trials", 1, min=1)
-    seed = opt.seed if opt.seed is not None else section.integer("seed", 0, min=0)
+    trials = opt.trials if opt.trials is not None else exp.compare.trials
+    seed = opt.seed if opt.seed is not None else exp.compare.seed
     if trials < 1:
         raise InputError(f"--trials must be >= 1, got {trials}")
     if opt.workers < 1:
@@ -274,8 +267,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
             raise InputError(f"goals are numbered from 1 to at most {max(n for _, n in prims)}, got {bad}")
         goals = [g - 1 for g in opt.goals]
     jobs = [j for j in plan_jobs(labels, prims, trials, seed, goals) if chosen is None or j.primitive in chosen]
-    notes = _notes(section, prims)
-    variants = _variants(section, [p for p, _ in prims])
+    notes, variants = dict(exp.compare.notes), dict(exp.compare.variants)
     scene_file = getattr(exp.scene, "file", None) if exp.scene is not None else None
     token = config_token(path, opt.no_slip, [Path(f) for f in files.values()],
                          Path(scene_file) if scene_file is not None else None, opt.sim)
@@ -287,7 +279,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
                    else (_build, (str(path), opt.no_slip, token, files, opt.sim)))
     stats = run_sweep(jobs, runs_dir, build, args, workers=opt.workers, validate=_valid_run(token), token=token,
                       progress=opt.progress, engine=opt.engine, address=opt.address)
-    tol, d_safe = exp.run["goal_tolerance"], exp.run["safety_distance"]
+    tol, d_safe = exp.run.goal_tolerance, exp.run.safety_distance
     records, slim = collect(jobs, runs_dir, exp.name, exp.robot.name, token, tol, d_safe)
     summary = summarize(records, order=labels)
     timing = timing_rows(records)
@@ -299,9 +291,8 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         used = [p for p, _ in prims if chosen is None or p in chosen]
         figures = (write_figures(staged, used, labels, records, slim, _figure_context(exp, files))
                    if opt.figures else [])
-        info = ReportInfo(exp.name, str(exp.node.raw("description", "")), exp.robot.name, labels, trials, seed, tol,
-                          d_safe, notes, {p.name: str(p.dmp.get("formulation", "")) for p in exp.primitives},
-                          variants)
+        info = ReportInfo(exp.name, exp.description, exp.robot.name, labels, trials, seed, tol, d_safe, notes,
+                          {p.name: p.dmp.formulation for p in exp.primitives}, variants)
         sweep = (f"Sweep: {stats.planned} runs planned, {stats.skipped} reused from an earlier sweep, {stats.ran} run "
                  f"now{'' if opt.no_slip is False else ', base slip switched off (--no-slip)'}"
                  f"{'' if opt.sim is None else f', simulator backend {opt.sim} (--sim)'}.")
@@ -353,47 +344,6 @@ def _finite_or_none(x: float) -> float | None:
     return round(x, 3) if math.isfinite(x) else None
 
 
-def _notes(section: Any, prims: Sequence[tuple[str, int]]) -> dict[tuple[str, int], str]:
-    """``compare.notes``: primitive -> {goal number from 1: note}; checked before anything runs or is written."""
-    if "notes" not in section:
-        return {}
-    raw = section.raw("notes")
-    n_goals = dict(prims)
-    if not isinstance(raw, dict):
-        raise section.error("notes", "a mapping primitive -> {goal number: note}")
-    out = {}
-    for prim, goals in raw.items():
-        if str(prim) not in n_goals:
-            raise section.error(f"notes.{prim}", f"a primitive of the experiment ({', '.join(n_goals)})")
-        if not isinstance(goals, dict):
-            raise section.error(f"notes.{prim}", "a mapping {goal number: note}")
-        for g, text in goals.items():
-            if isinstance(g, bool) or not isinstance(g, int) or not 1 <= g <= n_goals[str(prim)]:
-                raise section.error(f"notes.{prim}.{g}",
-                                    f"a goal number from 1 to {n_goals[str(prim)]} as the key")
-            if not isinstance(text, str):
-                raise section.error(f"notes.{prim}.{g}", "a note (text)")
-            out[(str(prim), g)] = text
-    return out
-
-
-def _variants(section: Any, names: Sequence[str]) -> dict[str, str]:
-    """``compare.variants``: primitive -> the primitive it re-runs with the other formulation (both in the
-    experiment); checked before anything runs or is written."""
-    if "variants" not in section:
-        return {}
-    raw = section.raw("variants")
-    if not isinstance(raw, dict):
-        raise section.error("variants", "a mapping primitive -> the primitive it re-runs")
-    for variant, base in raw.items():
-        for key, name in ((f"variants.{variant}", variant), (f"variants.{variant}", base)):
-            if not isinstance(name, str) or name not in names:
-                raise section.error(key, f"primitive names of the experiment ({', '.join(names)}), got {name!r}")
-        if variant == base:
-            raise section.error(f"variants.{variant}", "another primitive than itself")
-    return {str(k): str(v) for k, v in raw.items()}
-
-
 def _figure_context(exp: Any, files: dict[str, str]) -> Any:
     """The scene's obstacles, the baselines' split thresholds (s_l, s_h) and the safety distance for the figures."""
     from wbqp.config import load_yaml
@@ -406,7 +356,7 @@ def _figure_context(exp: Any, files: dict[str, str]) -> Any:
         if node.raw("type", None) == "baseline" and isinstance(split, dict) and {"s_low", "s_high"} <= set(split):
             thresholds[label] = (float(split["s_low"]), float(split["s_high"]))
     obstacles = exp.scene.primitives() if exp.scene is not None else ()
-    return FigureContext(obstacles, thresholds, float(exp.run["safety_distance"]))
+    return FigureContext(obstacles, thresholds, float(exp.run.safety_distance))
 
 
 def write_figures(out: StagedOutputs, primitives: Sequence[str], controllers: Sequence[str],
@@ -468,3 +418,51 @@ def _clean(x: Any) -> Any:
     if isinstance(x, (float, np.floating)):
         return float(x) if math.isfinite(float(x)) else None
     return x
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """An in-process comparison (:func:`compare_resolvers`): one record per run and the summary rows (the columns of
+    summary.csv)."""
+
+    records: tuple[RunRecord, ...]
+    summary: list[dict[str, object]]
+
+    def table(self) -> str:
+        """The summary as the text table ``wbqp compare`` prints."""
+        from wbqp.experiment.report import TABLE_HEADER, table_rows, text_table
+
+        timing = {(t["experiment"], t["robot"], t["controller"], t["primitive"], t["goal"]): t
+                  for t in timing_rows(self.records)}
+        return text_table(TABLE_HEADER, table_rows(self.summary, timing))
+
+
+def compare_resolvers(exp: Any, controllers: dict[str, Any], *, trials: int | None = None, seed: int | None = None,
+                      goals: Sequence[int] | None = None, primitives: Sequence[str] | None = None,
+                      backend: str | None = None) -> Comparison:
+    """Every controller of ``controllers`` (label -> resolver object, controller YAML path or name) on the same
+    references and noise seeds as ``wbqp compare`` (:func:`~wbqp.experiment.runner.job_seed`), in this process,
+    without files: for resolvers built or changed in Python. ``goals``: numbers from 1; ``primitives``: names or
+    numbers from 1; ``trials``, ``seed``: default the experiment's ``compare:`` section."""
+    from wbqp.experiment.metrics import run_metrics
+    from wbqp.experiment.run import run_experiment
+
+    trials = exp.compare.trials if trials is None else trials
+    seed = exp.compare.seed if seed is None else seed
+    if trials < 1 or seed < 0:
+        raise InputError(f"compare_resolvers: trials >= 1 and seed >= 0, got {trials} and {seed}")
+    prims = [(p.name, p.goals.shape[0]) for p in exp.primitives]
+    chosen = {prims[exp.select_primitive(str(c), "primitives")][0] for c in primitives} if primitives else None
+    goal_index = [exp.select_goal(0, g, "goals") for g in goals] if goals else None
+    records = []
+    for job in plan_jobs(list(controllers), prims, trials, seed, goal_index):
+        if chosen is not None and job.primitive not in chosen:
+            continue
+        run = run_experiment(exp, controllers[job.controller], goal=job.goal, seed=job.seed,
+                             primitive=job.primitive_index, backend=backend)
+        arrays = {**run.arrays, "s_min_arm": arm_s_min(exp.robot, run.arrays["q_true"])}
+        rec = RunRecord(exp.name, exp.robot.name, job.controller, job.primitive, job.goal + 1, job.trial, job.seed)
+        rec.metrics = run_metrics(arrays, exp.run.goal_tolerance, exp.run.safety_distance)
+        rec.reason = "" if run.outcome == "reached" else run.outcome
+        records.append(rec)
+    return Comparison(tuple(records), summarize(records, order=list(controllers)))

@@ -206,8 +206,8 @@ def _point_id(i: int, n: int) -> str:
 
 def _check_point(sources: Sources, label: str) -> None:
     """Load a point's experiment and controllers with their own parsers (in a scratch folder)."""
-    from wbqp.control.experiment import load_experiment
     from wbqp.control.registry import load_controller
+    from wbqp.experiment.spec import load_experiment
 
     with tempfile.TemporaryDirectory(prefix="wbqp-sweep-") as tmp:
         m = sources.materialize(tmp)
@@ -225,7 +225,8 @@ def sweep(experiment_path: str | Path, axes: Sequence[Axis], out: str | Path,
     comparison (its ``controllers`` select labels or YAMLs, as for ``wbqp compare``)."""
     import time
 
-    from wbqp.control.experiment import controller_file, load_experiment
+    from wbqp.experiment.run import controller_file
+    from wbqp.experiment.spec import load_experiment
 
     opt = options if options is not None else CompareOptions()
     check_engine(opt)

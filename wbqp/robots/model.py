@@ -29,6 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbqp.errors import ConfigError, InputError, ModelError
+from wbqp.robots.frames import yaw_matrix
 from wbqp.robots.spec import Footprint, PhysicsSpec, ScannerSpec
 
 BASE_NAMES = ("base_x", "base_y", "base_yaw")
@@ -406,9 +407,7 @@ class RobotModel:
 
     def base_placement(self, q: np.ndarray) -> pin.SE3:
         """World placement of ``base_link``: (x, y, base height) and yaw."""
-        c, s = np.cos(q[2]), np.sin(q[2])
-        return pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]),
-                       np.array([q[0], q[1], self.base_height]))
+        return pin.SE3(yaw_matrix(q[2]), np.array([q[0], q[1], self.base_height]))
 
     def frame_jacobian(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
         """World-aligned 6 x nv Jacobian [v; w] of ``frame`` (default: tool frame), columns in the public order."""

@@ -96,9 +96,9 @@ def build_core(args: argparse.Namespace):
     ROS set-up: bad input is a one-line error)."""
     import numpy as np
 
-    from wbqp.control.experiment import Plan, executor_from_node
     from wbqp.control.registry import controller_path, load_controller
     from wbqp.errors import InputError
+    from wbqp.experiment.plan import Plan
     from wbqp.robots import load_robot
     from wbqp.ros.core import ControllerCore
     from wbqp.ros.params import ControllerParams, experiment_defaults
@@ -107,7 +107,8 @@ def build_core(args: argparse.Namespace):
         raise InputError(f"--rate: expected a positive number of Hz, got {args.rate}")
     exp, goal = None, None
     if args.experiment:
-        from wbqp.control.experiment import load_experiment, plan
+        from wbqp.experiment.plan import plan
+        from wbqp.experiment.spec import load_experiment
 
         exp = load_experiment(args.experiment)
         if args.robot and args.robot != exp.robot.name:
@@ -152,8 +153,8 @@ def build_core(args: argparse.Namespace):
         library = _library(args.library, params.primitive) if args.library else None
     # the executor section is checked now, on a two-point path, not at the first goal
     dummy = np.zeros((2, 3))
-    executor_from_node(params.executor, Plan(dummy, np.array([0.0, 1.0]), dummy, dummy, dummy[1], library,
-                                             {"tau": params.tau}), robot, np.zeros(3))
+    params.executor.build(Plan(dummy, np.array([0.0, 1.0]), dummy, dummy, dummy[1], library, {"tau": params.tau}),
+                          robot, np.zeros(3))
     if args.record:
         Path(args.record).parent.mkdir(parents=True, exist_ok=True)
     core = ControllerCore(robot, resolver, params, args.rate, library=library, scene=scene, record=args.record,
@@ -175,8 +176,9 @@ def build_sim(args: argparse.Namespace):
     """The simulator's robot, simulator, scanner and parameters from the command line."""
     import numpy as np
 
-    from wbqp.control.experiment import load_experiment, seeded_simulation
     from wbqp.errors import InputError
+    from wbqp.experiment.run import seeded_simulation
+    from wbqp.experiment.spec import load_experiment
     from wbqp.robots import load_robot
     from wbqp.ros.params import SimParams
     from wbqp.sim.scene import Scene
@@ -187,14 +189,14 @@ def build_sim(args: argparse.Namespace):
         if args.robot and args.robot != exp.robot.name:
             raise InputError(f"--robot {args.robot}: the experiment {args.experiment} is for {exp.robot.name}")
         prim = exp.select_primitive(args.primitive)
-        if params.simulation.data or params.start.data:
+        if params.simulation_given or params.start.data:
             raise InputError(f"{args.params}: 'simulation' and 'start' come from --experiment {args.experiment}; "
                              "give them in one place")
-        robot, scene, sim_node, q0 = exp.robot, exp.scene, exp.sim_node, exp.start_of(prim)
+        robot, scene, sim_cfg, q0 = exp.robot, exp.scene, exp.simulation, exp.start_of(prim)
     else:
         if not args.robot:
             raise InputError("wbqp ros sim: give --robot or --experiment")
-        robot, scene, sim_node = load_robot(args.robot), None, params.simulation
+        robot, scene, sim_cfg = load_robot(args.robot), None, params.simulation
         st = params.start
         base = st.vector("base", 3, [0.0, 0.0, 0.0])
         arm_raw = st.raw("arm", "home")
@@ -202,7 +204,7 @@ def build_sim(args: argparse.Namespace):
               else robot.check_q(np.concatenate([base, st.vector("arm", robot.n_arm)]), f"{st.file}: start.arm"))
     if args.scene:
         scene = Scene.from_yaml(args.scene)
-    sim, scanner = seeded_simulation(robot, sim_node, q0, scene, args.seed)
+    sim, scanner = seeded_simulation(robot, sim_cfg, q0, scene, args.seed)
     return robot, sim, scanner, params
 
 

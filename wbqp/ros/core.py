@@ -5,9 +5,9 @@ The node (:mod:`wbqp.ros.nodes`) hands every message to a ``on_*`` method as pla
 order as one iteration of :func:`wbqp.control.loop.run_loop`::
 
     q        = [odom x, y, yaw, arm joints by name]         the believed configuration
-    hits     = scan ranges mapped to odom through the believed scanner pose (loop._believed_hits)
-    cmd      = executor.command(t, tool pose, twist)      t = joint-state stamp - stamp of the run's first tick
-    out, us  = safe_solve(resolver, input)                never raises
+    hits     = scan ranges mapped to odom through the believed scanner pose (loop.believed_hits)
+    cmd      = executor.command(t, tool pose)             t = joint-state stamp - stamp of the run's first tick
+    out, us  = safe_solve(resolver, input)                never raises (both: loop.control_tick)
     publish  out.qd (base in base_link axes); the tick that ends the run (reached, stopped, timeout) publishes zero
 
 Safety (each tick, before anything else): an input older than ``input_timeout`` on the steady clock (default 3
@@ -29,10 +29,11 @@ from typing import Any
 import numpy as np
 
 from wbqp import __version__
-from wbqp.control.experiment import Plan, executor_from_node, rolled_path, world_plan
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status, base_twist_in_base_axes, safe_solve
-from wbqp.control.loop import _believed_hits, _Recorder, _safe_command, pose7
+from wbqp.control.interface import ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
+from wbqp.control.loop import Recorder, believed_hits, control_tick, pose7
 from wbqp.errors import WbqpError
+from wbqp.experiment.plan import Plan, rolled_path, world_plan
+from wbqp.robots.frames import world_to_base
 from wbqp.ros.params import ControllerParams
 
 #: run-file scan rows: one scan every this many ticks, as ``run.scan_every`` of an experiment
@@ -98,7 +99,7 @@ class _Run:
     source: str
     stamp0: int = -1
     k: int = 0
-    rec: _Recorder | None = None
+    rec: Recorder | None = None
     n_scans: int = 0
     executed: list[np.ndarray] = field(default_factory=list)
     outcome: str = ""
@@ -130,8 +131,7 @@ class ControllerCore:
         self._base = np.zeros(3)
         self._truth = np.full(3, np.nan)
         self._q_true = np.zeros(nq)
-        self.twist = np.zeros(6)
-        self.inp = ResolverInput(0.0, self.dt, np.zeros(nq), np.zeros(nq), self.twist, np.zeros(3), np.eye(3))
+        self.inp = ResolverInput(0.0, self.dt, np.zeros(nq), np.zeros(nq), np.zeros(6), np.zeros(3), np.eye(3))
         self._zero = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
         self._out = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
         self.inputs = {"joint_states": Input("joint_states"), "odom": Input("odom")}
@@ -156,9 +156,9 @@ class ControllerCore:
         self.outcomes: list[str] = []
         self._clearance = None
         if scene is not None and scene.primitives() and self.record is not None:
-            from wbqp.control.experiment import _clearance
+            from wbqp.experiment.run import ground_truth
 
-            self._clearance = _clearance(robot, scene)
+            self._clearance = ground_truth(robot, scene)
 
     # ---------------------------------------------------------------- inputs
     def on_joint_state(self, names: Sequence[str], positions: Sequence[float], stamp: int, now: float,
@@ -318,18 +318,13 @@ class ControllerCore:
         run = self.run
         if run is None:
             return self._stop("idle", self.note)
-        robot, inp, twist = self.robot, self.inp, self.twist
+        robot, inp = self.robot, self.inp
         if self.scanner is not None:
             inp.scan_angles, inp.scan_ranges = self._scan.angles, self._scan.ranges
-            inp.obstacle_points = _believed_hits(self._scan, self.scanner.pose(q))
+            inp.obstacle_points = believed_hits(self._scan, self.scanner.pose(q))
         t = (stamp - run.stamp0) * 1e-9
         M = robot.frame_placement(q, robot.tool_frame)
-        cmd, why = _safe_command(run.executor, t, M, twist)
-        if cmd.valid:
-            inp.t, inp.q[:], inp.x_ref, inp.R_ref = t, q, cmd.x_ref, cmd.R_ref
-            out, us = safe_solve(self.resolver, inp)
-        else:
-            out, us = ResolverOutput(np.zeros(robot.nq), Status.STOPPED, why), 0.0
+        cmd, out, us = control_tick(run.executor, self.resolver, inp, t, q, M)
         self._q_true[:] = q
         if np.all(np.isfinite(self._truth)):
             self._q_true[:3] = self._truth
@@ -366,20 +361,19 @@ class ControllerCore:
                 pl = self._goal_plan(data)
             else:
                 pl = self._path_plan(*data)
-            executor = executor_from_node(self.params.executor, pl, robot, q[:3].copy())
+            executor = self.params.executor.build(pl, robot, q[:3].copy())
         except WbqpError as exc:
             self.note = f"{kind} rejected: {exc}"
             return
         self.resolver.reset(q.copy())
         M0 = robot.frame_placement(q, robot.tool_frame)
         executor.reset(M0.translation.copy(), M0.rotation.copy())
-        self.twist[:] = 0.0
         self.inp.qd_prev[:] = 0.0
         run = _Run(pl, executor, kind, stamp0=stamp)
         if self.record is not None:
             T = math.floor(RECORD_MAX_TIME / self.dt + 1e-9) + 1
             beams = self.robot.scanner.beams if self.scanner is not None else 0
-            run.rec = _Recorder(T, robot.nq, beams, T // SCAN_EVERY + 1)
+            run.rec = Recorder(T, robot.nq, beams, T // SCAN_EVERY + 1)
         self.run = run
 
     def _goal_plan(self, goal: np.ndarray) -> Plan:
@@ -388,9 +382,7 @@ class ControllerCore:
         robot, q, p = self.robot, self.q, self.params
         base = q[:3].copy()
         p0_base, _ = robot.frame_pose_in_base(q)
-        c, s = math.cos(base[2]), math.sin(base[2])
-        d = goal - np.array([base[0], base[1], robot.base_height])
-        g_base = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
+        g_base = world_to_base(robot, base, goal)
         dmp = self.library
         roll = dmp.rollout(y0=p0_base, goal=g_base, tau=p.tau, duration=p.duration)
         t, path, vel = rolled_path(p0_base, roll)
@@ -405,7 +397,7 @@ class ControllerCore:
         else:
             t = times - times[0]
             vel = np.gradient(points, t, axis=0)
-        if times is None and self.params.executor.raw("type", "path_follower") == "time_tracker":
+        if times is None and self.params.executor.kind == "time_tracker":
             raise WbqpError("the time_tracker executor needs path poses with increasing stamps")
         return Plan(np.zeros((0, 3)), t, points, vel, points[-1].copy(), None, {})
 
@@ -431,16 +423,10 @@ class ControllerCore:
         if rec is None or run.k >= rec.T:
             return
         a, k, qt = rec.a, run.k, self._q_true
-        a["t"][k], a["q_true"][k], a["q_odom"][k], a["qd_cmd"][k] = t, qt, q, out.qd
         pose7(M, a["ee_believed"][k])
         pose7(self.robot.frame_placement(qt, self.robot.tool_frame), a["ee_true"][k])
-        a["ee_ref"][k, :3], a["ee_ref"][k, 3:] = cmd.x_ref, _quat(cmd.R_ref)
-        a["status"][k], a["tick_us"][k], a["twist_cmd"][k], a["ref_valid"][k] = (int(out.status), us, self.twist,
-                                                                                 cmd.valid)
-        a["waypoint"][k] = getattr(run.executor, "i", -1)
-        rec.info(k, out.info)
+        rec.tick(k, t, qt, q, cmd, out, us)
         rec.info(k, {"latency_us": latency_us})
-        rec.reason(k, out.reason)
         if self._clearance is not None:
             a["clearance_base"][k], a["clearance_arm"][k] = self._clearance(qt)
         if self.scanner is not None and k % SCAN_EVERY == 0 and run.n_scans < a["scan_t"].shape[0]:
@@ -487,7 +473,7 @@ class ControllerCore:
         path = self.record
         if self.runs_written:
             path = path.with_name(f"{path.stem}-{len(self.runs_written) + 1}{path.suffix}")
-        from wbqp.control.runfile import save_run
+        from wbqp.experiment.runfile import save_run
 
         save_run(path, arrays, meta)
         self.runs_written.append(path)
@@ -505,16 +491,10 @@ class ControllerCore:
 
 @dataclass
 class _ScanView:
-    """The last valid scan as ``loop._believed_hits`` reads it: angles [rad] and ranges [m], NaN = no return."""
+    """The last valid scan as ``loop.believed_hits`` reads it: angles [rad] and ranges [m], NaN = no return."""
 
     angles: np.ndarray
     ranges: np.ndarray
-
-
-def _quat(R: np.ndarray) -> np.ndarray:
-    import pinocchio as pin
-
-    return pin.Quaternion(R).coeffs()
 
 
 def now_s() -> float:

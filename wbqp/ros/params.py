@@ -23,7 +23,7 @@ Controller (``wbqp ros controller``)::
                                        # stamp: tick when joint state, odometry and scan carry the same stamp
     primitive: null                    # library primitive for goals (null: the library's only one)
     rollout: {tau: 1.0, duration: 1.0} # DMP rollout of a goal (as an experiment's dmp tau and duration)
-    executor: {type: path_follower}    # an experiment's executor section (wbqp.control.experiment)
+    executor: {type: path_follower}    # an experiment's executor section (wbqp.experiment.spec.ExecutorSpec)
     run: {max_time: 60.0, goal_tolerance: 0.005, safety_distance: 0.05, end_on_stop: true}
     scene: null                        # the map (scene YAML) for resolvers that use one (the QP's arm rows)
     tool_frame: null                   # the controlled frame (default: the robot's tool frame)
@@ -42,8 +42,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from wbqp.config import Node, load_yaml
+
+if TYPE_CHECKING:
+    from wbqp.experiment.spec import ExecutorSpec
+    from wbqp.sim.simulator import SimConfig
 
 CONTROLLER_TOPICS = {"joint_states": "joint_states", "odom": "odom", "scan": "scan", "goal": "goal_pose",
                      "path": "reference_path", "ground_truth": "ground_truth", "cmd_vel": "cmd_vel",
@@ -52,6 +57,18 @@ CONTROLLER_TOPICS = {"joint_states": "joint_states", "odom": "odom", "scan": "sc
 SIM_TOPICS = {k: CONTROLLER_TOPICS[k] for k in ("joint_states", "odom", "scan", "ground_truth", "cmd_vel",
                                                 "arm_command", "joint_command")}
 SYNC_MODES = ("latest", "stamp")
+
+
+def _executor(node: Node) -> ExecutorSpec:
+    from wbqp.experiment.spec import ExecutorSpec
+
+    return ExecutorSpec.from_node(node)
+
+
+def _simulation(node: Node) -> SimConfig:
+    from wbqp.sim.simulator import SimConfig
+
+    return SimConfig.from_node(node)
 
 
 def _topics(node: Node, defaults: dict[str, str]) -> dict[str, str]:
@@ -78,7 +95,7 @@ class ControllerParams:
     primitive: str | None = None
     tau: float = 1.0
     duration: float = 1.0
-    executor: Node = field(default_factory=lambda: Node({"type": "path_follower"}, None, "executor"))
+    executor: ExecutorSpec = field(default_factory=lambda: _executor(Node({"type": "path_follower"}, None, "executor")))
     max_time: float = 60.0
     goal_tolerance: float = 0.005
     safety_distance: float = 0.05
@@ -105,7 +122,7 @@ class ControllerParams:
                    primitive=node.string("primitive") if node.raw("primitive", None) is not None else None,
                    tau=ro.number("tau", 1.0, min=0.0, strict_min=True),
                    duration=ro.number("duration", 1.0, min=0.0, strict_min=True),
-                   executor=node.child("executor", {"type": "path_follower"}),
+                   executor=_executor(node.child("executor", {"type": "path_follower"})),
                    max_time=rn.number("max_time", 60.0, min=0.0, strict_min=True),
                    goal_tolerance=rn.number("goal_tolerance", 0.005, min=0.0),
                    safety_distance=rn.number("safety_distance", 0.05, min=0.0),
@@ -125,13 +142,13 @@ class ControllerParams:
 
 def experiment_defaults(exp, primitive: int = 0) -> dict:
     """The controller parameters that make a goal of experiment ``exp`` (a loaded
-    :class:`~wbqp.control.experiment.Experiment`) the run of ``wbqp run``: its tool frame, executor, the
+    :class:`~wbqp.experiment.spec.Experiment`) the run of ``wbqp run``: its tool frame, executor, the
     primitive's rollout, the run section and its scene file."""
     prim = exp.primitive(primitive)
     data = {"tool_frame": exp.robot.tool_frame, "executor": dict(exp.executor.data),
-            "rollout": {"tau": prim.dmp["tau"], "duration": prim.dmp["duration"]},
-            "run": {"max_time": exp.run["max_time"], "goal_tolerance": exp.run["goal_tolerance"],
-                    "safety_distance": exp.run["safety_distance"], "end_on_stop": exp.run["end_on_stop"]}}
+            "rollout": {"tau": prim.dmp.tau, "duration": prim.dmp.duration},
+            "run": {"max_time": exp.run.max_time, "goal_tolerance": exp.run.goal_tolerance,
+                    "safety_distance": exp.run.safety_distance, "end_on_stop": exp.run.end_on_stop}}
     if exp.scene is not None and exp.scene.file is not None:
         data["scene"] = str(exp.scene.file)
     return data
@@ -139,14 +156,16 @@ def experiment_defaults(exp, primitive: int = 0) -> dict:
 
 @dataclass
 class SimParams:
-    """The simulator node's parameters (module doc). ``simulation`` is the SimConfig section, ``start`` the start
-    section (``base``, ``arm``), both as nodes for :func:`wbqp.control.experiment.seeded_simulation`."""
+    """The simulator node's parameters (module doc). ``simulation`` is the SimConfig of
+    :func:`wbqp.experiment.run.seeded_simulation` (``simulation_given``: the file has the section), ``start`` the
+    start section (``base``, ``arm``)."""
 
     topics: dict[str, str] = field(default_factory=lambda: dict(SIM_TOPICS))
     frames: dict[str, str] = field(default_factory=lambda: {"odom": "odom", "base": "base_link", "world": "world"})
-    simulation: Node = field(default_factory=lambda: Node({}, None, "simulation"))
+    simulation: SimConfig = field(default_factory=lambda: _simulation(Node({}, None, "simulation")))
     start: Node = field(default_factory=lambda: Node({}, None, "start"))
     command_timeout: float = 0.1
+    simulation_given: bool = False
 
     @classmethod
     def load(cls, path: str | Path | None) -> SimParams:
@@ -155,5 +174,5 @@ class SimParams:
         start = node.child("start", {})
         start.check_keys(["base", "arm"])
         return cls(_topics(node, SIM_TOPICS), _frames(node, {"odom": "odom", "base": "base_link", "world": "world"}),
-                   node.child("simulation", {}), start,
-                   node.number("command_timeout", 0.1, min=0.0, strict_min=True))
+                   _simulation(node.child("simulation", {})), start,
+                   node.number("command_timeout", 0.1, min=0.0, strict_min=True), bool(node.raw("simulation", {})))

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from wbqp.robots.frames import yaw_matrix
 from wbqp.viz.geometry import decimate_path, frame_indices, tube_mesh, view_box
 from wbqp.viz.playback import Playback
 
@@ -149,8 +150,9 @@ def _translation(p: np.ndarray) -> np.ndarray:
 
 
 def _pose(x: float, y: float, z: float, yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    T = np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]])
+    T = np.eye(4)
+    T[:3, :3] = yaw_matrix(yaw)
+    T[:3, 3] = x, y, z
     return T
 
 

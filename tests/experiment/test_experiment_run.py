@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from wbqp.cli import main
-from wbqp.config import Node
-from wbqp.control.experiment import build_executor, load_experiment, plan, run_experiment
-from wbqp.control.runfile import OPTIONAL_KEYS, REQUIRED_KEYS, load_run
+from wbqp.experiment.plan import plan
+from wbqp.experiment.run import run_experiment
+from wbqp.experiment.runfile import OPTIONAL_KEYS, REQUIRED_KEYS, load_run
+from wbqp.experiment.spec import ExecutorSpec, load_experiment
 
 EXP = Path(__file__).resolve().parents[2] / "experiments"
 
@@ -51,8 +52,7 @@ def test_wbqp_run_bad_input(tmp_path, capsys, args, message):
 @pytest.mark.parametrize("executor", [{"type": "time_tracker", "K": 10.0, "speed_cap": 0.05},
                                       {"type": "online_dmp", "K": 10.0, "error_gain": 20.0}])
 def test_time_indexed_and_online_dmp_executors_reach_the_goal(executor):
-    exp = load_experiment(EXP / "youbot_arm_only.yaml")
-    exp.executor = Node(executor, exp.path, "executor")
+    exp = load_experiment(EXP / "youbot_arm_only.yaml").replace(executor=ExecutorSpec.from_dict(executor, EXP))
     res, a, _ = run_experiment(exp, "baseline", goal=0)
     assert res.outcome == "reached"
     assert np.linalg.norm(a["ee_true"][-1, :3] - a["goal"]) <= 0.005
@@ -62,19 +62,18 @@ def test_time_indexed_and_online_dmp_executors_reach_the_goal(executor):
 def test_online_dmp_error_coupling_slows_the_phase():
     """The same primitive stepped online: with error coupling the reference waits for the robot (the speed cap makes
     it lag), so the primitive's clock runs slower than the wall clock and the tracking error stays smaller."""
-    exp = load_experiment(EXP / "youbot_arm_only.yaml")
+    loaded = load_experiment(EXP / "youbot_arm_only.yaml").with_run(max_time=0.8)
     errs, clocks = [], []
     for gain in (0.0, 50.0):
-        exp.executor = Node({"type": "online_dmp", "K": 5.0, "error_gain": gain, "speed_cap": 0.05}, exp.path, "e")
+        spec = ExecutorSpec.from_dict({"type": "online_dmp", "K": 5.0, "error_gain": gain, "speed_cap": 0.05})
+        exp = loaded.replace(executor=spec)
         pl = plan(exp, 0, 0)
-        ex = build_executor(exp, pl)
-        exp.run["max_time"] = 0.8
+        ex = spec.build(pl, exp.robot, exp.base)
         _, a, _ = run_experiment(exp, "baseline", goal=0)
         errs.append(np.max(np.linalg.norm(a["ee_believed"][:, :3] - a["ee_ref"][:, :3], axis=1)))
         ex.reset(pl.path[0], np.eye(3))
-        tw = np.zeros(6)
         for k in range(50):
-            ex.command(k * 0.01, pl.path[0], np.eye(3), tw)  # the robot does not move: maximal lag
+            ex.command(k * 0.01, pl.path[0], np.eye(3))  # the robot does not move: maximal lag
         clocks.append(ex.primitive_clock)
     assert clocks[0] == pytest.approx(0.5) and clocks[1] < 0.7 * clocks[0]
     assert errs[1] < 0.5 * errs[0]

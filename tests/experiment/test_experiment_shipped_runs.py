@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 import yaml
 
-from wbqp.control.experiment import load_experiment, run_experiment
 from wbqp.dmp.metrics import path_errors
+from wbqp.experiment.run import run_experiment
+from wbqp.experiment.spec import load_experiment
 from wbqp.sim.scene import Scene
 
 EXP = Path(__file__).resolve().parents[2] / "experiments"
@@ -47,8 +48,7 @@ def test_youbot_whole_body_without_slip_moves_the_base_and_reaches_every_goal():
 def test_youbot_whole_body_thesis_thresholds_stall_at_the_joint_limit():
     """With s_l, s_h = 0.01, 0.085 the arm reaches arm_joint_2's limit before s_min < s_h: the base never takes over
     (documented in docs/control.md)."""
-    exp = load_experiment(EXP / "youbot_whole_body_noslip.yaml")
-    exp.run["max_time"] = 25.0
+    exp = load_experiment(EXP / "youbot_whole_body_noslip.yaml").with_run(max_time=25.0)
     res, a, _ = run_experiment(exp, "baseline", goal=4)
     assert res.outcome == "timeout"
     assert a["q_true"][-1, 4] == pytest.approx(exp.robot.q_upper[4], abs=1e-3)
@@ -94,12 +94,11 @@ def test_hsr_table_obstacle_split_slows_the_base(tmp_path):
     assert np.all(np.diff(vb[near]) < 0.0)  # the base keeps slowing as the legs come closer
     assert vb[near][-1] < 0.5 * vb[free].max()
     # the same without the table, in a 6 m room (an empty world, where no beam returns, is a scan fault): no abort
-    exp.scene = Scene.from_dict({"obstacles": [
+    exp = exp.replace(scene=Scene.from_dict({"obstacles": [
         {"type": "box", "center": [3.0, 0.0, 0.5], "size": [0.1, 6.0, 1.0]},
         {"type": "box", "center": [-3.0, 0.0, 0.5], "size": [0.1, 6.0, 1.0]},
         {"type": "box", "center": [0.0, 3.0, 0.5], "size": [6.0, 0.1, 1.0]},
-        {"type": "box", "center": [0.0, -3.0, 0.5], "size": [6.0, 0.1, 1.0]}]})
-    exp.run["max_time"] = 3.0
+        {"type": "box", "center": [0.0, -3.0, 0.5], "size": [6.0, 0.1, 1.0]}]})).with_run(max_time=3.0)
     res, a, _ = run_experiment(exp, str(path))
     assert res.outcome == "timeout" and np.all(a["status"] == 0)
 
@@ -107,8 +106,8 @@ def test_hsr_table_obstacle_split_slows_the_base(tmp_path):
 def test_hsr_thesis_split_touches_an_obstacle_dead_ahead():
     """d is measured from the scanner (SPEC 4.2), 0.0625 m behind the HSR footprint's front: with a box dead ahead the
     base stops at d = 0.055 m already inside it (documented in docs/control.md)."""
-    exp = load_experiment(EXP / "hsr_table_abort.yaml")
-    exp.scene = Scene.from_dict({"obstacles": [{"type": "box", "center": [0.75, 0.0, 0.2], "size": [0.1, 0.3, 0.4]}]})
+    exp = load_experiment(EXP / "hsr_table_abort.yaml").replace(
+        scene=Scene.from_dict({"obstacles": [{"type": "box", "center": [0.75, 0.0, 0.2], "size": [0.1, 0.3, 0.4]}]}))
     res, a, _ = run_experiment(exp, "baseline")
     assert res.outcome.startswith("stopped: m_cap + b_cap")
     assert a["d_obs"][-1] == pytest.approx(0.055, abs=0.002)

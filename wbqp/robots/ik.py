@@ -7,7 +7,8 @@ Iteration (position only, the arm joints; base pose given)::
     q  <- clip(q + dq, q_min + margin, q_max - margin)
 
 The null-space term keeps the arm near ``q_seed`` (a named pose such as the youBot's candle), so the result is the
-non-singular solution closest to the seed. Used by the experiments to build their start configurations.
+non-singular solution closest to the seed. Used by the experiments (wbqp.experiment.spec) to build their start
+configurations.
 """
 
 from __future__ import annotations
@@ -68,13 +69,3 @@ def tool_position_ik(robot, target: np.ndarray, q_seed: np.ndarray, frame: str |
     s = robot.singular_values(q, frame)
     return IKResult(q, err, float(s[-1]), it)
 
-
-def base_to_world(robot, base: np.ndarray, p_base: np.ndarray) -> np.ndarray:
-    """A point given in ``base_link`` of the robot at base pose ``base`` = (x, y, yaw) -> world [m]
-    (p_w = (x, y, base_height) + Rz(yaw) p_b). Accepts (3,) or (N, 3)."""
-    p = np.asarray(p_base, dtype=float)
-    if p.shape[-1] != 3:
-        raise InputError(f"expected points with 3 coordinates, got shape {p.shape}")
-    c, s = np.cos(base[2]), np.sin(base[2])
-    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return p @ R.T + np.array([base[0], base[1], robot.base_height])

@@ -1,0 +1,226 @@
+"""One run of an experiment: the controller, the plan, the executor, the seeded simulator and scanner, the loop.
+
+:func:`run_experiment` takes the controller as a name (``baseline``, ``qp``: the robot's default config of that type;
+or a controller YAML path; or a shipped config name) or as a resolver object built in Python (anything with
+``reset(q0)`` and ``solve(ResolverInput) -> ResolverOutput``, :class:`wbqp.control.interface.Resolver`); it returns
+an :class:`ExperimentRun` (the loop's result, the run-file arrays and the meta data), which reads its metrics,
+saves its run file and writes its HTML playback.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from wbqp import __version__
+from wbqp.config import Node, load_yaml
+from wbqp.control.loop import LoopResult, run_loop, tick_count
+from wbqp.control.registry import RESOLVER_TYPES, build_resolver, controller_path
+from wbqp.errors import InputError
+from wbqp.experiment.plan import plan
+from wbqp.experiment.spec import Experiment
+
+
+class ExperimentRun(NamedTuple):
+    """What :func:`run_experiment` returns (unpacks as ``result, arrays, meta``)."""
+
+    result: LoopResult
+    #: the run-file arrays (docs/runfile.md), extras included
+    arrays: dict[str, np.ndarray]
+    #: the run file's ``meta`` (robot, experiment, controller, seed, outcome, ...)
+    meta: dict[str, Any]
+
+    @property
+    def outcome(self) -> str:
+        """"reached", "timeout", "stopped: <reason>" or "stalled: ..."."""
+        return self.result.outcome
+
+    def metrics(self) -> dict[str, float]:
+        """The run's metrics (:func:`wbqp.experiment.metrics.run_metrics`: path and goal errors [mm], success,
+        clearance, limit violations, base travel share, timing, ...)."""
+        from wbqp.experiment.metrics import run_metrics
+
+        return run_metrics(self.arrays)
+
+    def save(self, path: str | Path) -> Path:
+        """Write the run file (``.npz``, docs/runfile.md) atomically; returns its path."""
+        from wbqp.experiment.runfile import save_run
+
+        return save_run(path, self.arrays, self.meta)
+
+    def write_html(self, path: str | Path, **options: Any) -> dict[str, Any]:
+        """The offline meshcat playback of this run (:func:`wbqp.viz.write_html`; ``options`` are its keywords)."""
+        from wbqp.viz.html import write_html
+        from wbqp.viz.playback import load_playback
+
+        return write_html([load_playback({**self.arrays, "meta": self.meta}, name=self.meta["experiment"])], path,
+                          **options)
+
+
+@dataclass(frozen=True)
+class ControllerSource:
+    """A controller YAML read once (its path and its mapping); :meth:`build` makes a fresh resolver for each run."""
+
+    path: Path
+    data: dict[str, Any]
+
+    @classmethod
+    def read(cls, exp: Experiment, name: str) -> ControllerSource:
+        """The controller ``name`` of experiment ``exp`` (:func:`controller_file`), read and checked."""
+        path = controller_file(exp, name)
+        source = cls(path, load_yaml(path).data)
+        source.build(exp.robot)
+        return source
+
+    @property
+    def type(self) -> str:
+        return str(self.data["type"])
+
+    def build(self, robot) -> Any:
+        return build_resolver(Node(copy.deepcopy(self.data), self.path), robot)
+
+
+def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 0, primitive: int = 0,
+                   backend: str | None = None, controller_type: str | None = None) -> ExperimentRun:
+    """One run of goal ``goal`` (0-based) of primitive ``primitive`` (0-based). ``controller``: a registered type
+    name (the robot's default config), a controller YAML path, a shipped config name, a :class:`ControllerSource`
+    or a resolver object.
+    ``seed`` drives the slip and the scanner noise. ``backend`` (``kinematic`` | ``mujoco``) overrides
+    ``simulation.backend`` (the CLI's ``--sim``). ``controller_type`` (``baseline`` | ``qp``) picks the executor of
+    ``executor.by_controller``; by default the config's ``type:``, or for an object the resolver class's type."""
+    robot = exp.robot
+    if isinstance(controller, (str, Path)):
+        controller = ControllerSource.read(exp, str(controller))
+    if isinstance(controller, ControllerSource):
+        resolver, kind, config, cfile = controller.build(robot), controller.type, controller.data, str(controller.path)
+    else:
+        resolver, kind, config, cfile = controller, resolver_type(controller), None, None
+    if exp.scene is not None and hasattr(resolver, "set_scene"):  # the map, for constraints that use one
+        resolver.set_scene(exp.scene)
+    pl = plan(exp, primitive, goal)
+    executor = exp.executor_for(controller_type or kind).build(pl, robot, exp.base)
+    sim, scanner = seeded_simulation(robot, exp.simulation, exp.start_of(primitive), exp.scene, seed, backend)
+    run = exp.run
+    clearance = truth = None
+    if exp.scene is not None and exp.scene.primitives():
+        if sim.config.backend == "mujoco":
+            from wbqp.sim.physics import PhysicsTruth
+
+            clearance = truth = PhysicsTruth(sim.engine, tick_count(run.max_time, sim.config.dt))
+        elif scanner is not None:
+            clearance = ground_truth(robot, exp.scene)
+    result = run_loop(robot, resolver, executor, sim, scanner, max_time=run.max_time, scan_every=run.scan_every,
+                      end_on_stop=run.end_on_stop, clearance=clearance, stall_time=run.stall_time)
+    arrays = dict(result.arrays)
+    if truth is not None:
+        arrays.update(truth.arrays())
+    arrays.update(path_planned=pl.path, planned_t=pl.t, path_demo=pl.demo, goal=pl.goal, q_min=robot.q_lower,
+                  q_max=robot.q_upper, v_max=robot.v_max, goal_tolerance=np.array(run.goal_tolerance),
+                  safety_distance=np.array(run.safety_distance), completed=np.array(result.outcome == "reached"))
+    meta = {"robot": robot.name, "experiment": exp.name, "experiment_file": str(exp.path),
+            "controller": getattr(resolver, "name", str(controller)), "controller_file": cfile,
+            "config": config, "seed": seed, "wbqp_version": __version__, "primitive": exp.primitive(primitive).name,
+            "primitive_index": primitive, "goal_index": goal, "trial": seed, "scene": _scene_name(exp),
+            "outcome": result.outcome, "executor": exp.executor.data, "simulation": exp.simulation_data,
+            "sim_backend": sim.config.backend,
+            "dmp": pl.dmp_params if pl.dmp is not None else None, "base_fixed": exp.base_fixed,
+            "status_legend": {"0": "ok", "1": "degraded", "2": "stopped"}}
+    return ExperimentRun(result, arrays, meta)
+
+
+#: (module, class) of the shipped resolvers -> their registered type (an object's executor in ``by_controller``)
+_RESOLVER_CLASSES = (("wbqp.control.baseline", "BaselineResolver", "baseline"),
+                     ("wbqp.control.qp.resolver", "QPResolver", "qp"),
+                     ("wbqp.control.qp.placo_backend", "PlacoResolver", "qp"))
+
+
+def resolver_type(resolver: Any) -> str | None:
+    """The registered controller type of a resolver object (``baseline``, ``qp``), None for another class. Only
+    modules already imported are looked at: an object of a class whose module is not loaded cannot exist."""
+    for module, name, kind in _RESOLVER_CLASSES:
+        mod = sys.modules.get(module)
+        if mod is not None and isinstance(resolver, getattr(mod, name)):
+            return kind
+    return None
+
+
+def controller_file(exp: Experiment, name: str) -> Path:
+    """A controller name -> its YAML, for this experiment. A registered type name (``qp``) that the experiment's
+    ``controllers:`` list does not hold itself is the experiment's own config of that type when the list names
+    exactly one (e.g. the base-locked QP of an arm-only experiment), else the robot's default config of that type.
+    Other names are YAML paths (tried from the current folder, then from the experiment's) or shipped config names
+    (:func:`wbqp.control.registry.controller_path`)."""
+    if name in RESOLVER_TYPES and name not in exp.controllers:
+        own = [p for p in (_listed_file(exp, c) for c in exp.controllers) if p is not None and _yaml_type(p) == name]
+        if len(own) == 1:
+            return own[0]
+    listed = _listed_file(exp, name)
+    return listed if listed is not None else controller_path(name, exp.robot.name).resolve()
+
+
+def _listed_file(exp: Experiment, name: str) -> Path | None:
+    """The YAML file a controller name of the experiment names (current folder first), or None for a type name,
+    a shipped config name or a missing file."""
+    if name in RESOLVER_TYPES:
+        return None
+    for p in (Path(name), exp.path.parent / name):
+        if p.is_file():
+            return p.resolve()
+    return None
+
+
+def _yaml_type(path: Path) -> str | None:
+    """The ``type:`` of a controller YAML, None when it has none (the registry reports that when it is loaded)."""
+    node = load_yaml(path)
+    return node.string("type") if "type" in node else None
+
+
+def seeded_simulation(robot, sim_cfg, q0: np.ndarray, scene, seed: int, backend: str | None = None):
+    """The simulator of a :class:`~wbqp.sim.simulator.SimConfig` starting at ``q0`` and the robot's scanner over
+    ``scene`` (None: an empty one), both seeded from ``seed`` as every run does (slip and scanner noise from one
+    SeedSequence). ``backend`` (``kinematic`` | ``mujoco``) overrides the config's ``backend``.
+    Returns (Simulator or PhysicsSimulator, RobotScanner or None when the robot has no scanner)."""
+    from wbqp.sim.scanner import RobotScanner
+    from wbqp.sim.scene import Scene
+    from wbqp.sim.simulator import BACKENDS, Simulator
+
+    if backend is not None and backend not in BACKENDS:
+        raise InputError(f"--sim: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+    seeds = np.random.SeedSequence(seed).generate_state(2)
+    sim_cfg = dataclasses.replace(sim_cfg, slip=dataclasses.replace(sim_cfg.slip, seed=int(seeds[0])),
+                                  backend=backend or sim_cfg.backend)
+    if sim_cfg.backend == "mujoco":
+        from wbqp.sim.physics import PhysicsSimulator
+
+        sim = PhysicsSimulator(robot, scene, sim_cfg, q0)
+    else:
+        sim = Simulator.for_robot(robot, sim_cfg, q0)
+    scanner = None
+    if robot.scanner is not None:
+        scanner = RobotScanner(robot, scene if scene is not None else Scene(), seed=int(seeds[1]))
+        if sim_cfg.backend == "mujoco":
+            from wbqp.sim.physics import PhysicsScanner
+
+            inner = scanner.scanner
+            scanner.scanner = PhysicsScanner(sim.engine, inner.spec, inner.height, rng=inner.rng)
+    return sim, scanner
+
+
+def _scene_name(exp: Experiment) -> str | None:
+    if exp.scene is None:
+        return None
+    return str(exp.scene.file) if exp.scene.file is not None else "inline"
+
+
+def ground_truth(robot, scene):
+    """Ground truth per tick: (base clearance [m], arm-links clearance [m]),
+    :func:`wbqp.sim.distances.ground_truth_clearance` (every link at any height)."""
+    from wbqp.sim.distances import ground_truth_clearance
+
+    return ground_truth_clearance(robot, scene)

@@ -1,0 +1,544 @@
+"""Experiments: one YAML names the robot, the scene, the simulation, the primitive(s) with their synthesised
+demonstration, the start, the goals, the executor and the controllers. :func:`load_experiment` parses it once,
+into frozen typed objects (:class:`Experiment`, :class:`Primitive`, :class:`ExecutorSpec`, :class:`RunSpec`,
+:class:`DmpSpec`, :class:`CompareSpec`); :func:`wbqp.experiment.run.run_experiment` runs one goal of it.
+
+Format (docs/control.md has a full example; positions of ``start``/``demo``/``goals`` are in ``base_link`` of the
+robot at its start pose, as in the thesis, and converted to world with the start base pose and ``base_height``)::
+
+    name: youbot_arm_only
+    robot: youbot                      # built-in name or robot YAML path
+    tool_frame: gripper_tcp            # optional: the controlled frame (default: the robot's tool frame)
+    scene: null                        # scene YAML path or an inline {obstacles: [...]} mapping (wbqp.sim.scene)
+    simulation: {dt: 0.01, slip: {...}}   # wbqp.sim.simulator.SimConfig; the run seed replaces slip.seed;
+                                       # backend: kinematic | mujoco (wbqp.sim.physics)
+    start:
+      base: [0, 0, 0]                  # x, y, yaw in world
+      base_fixed: true                 # lock the base (arm-only experiments)
+      tool_position: [0.522, -0.058, 0.042]   # IK (wbqp.robots.ik) from arm_seed puts the tool there
+      arm_seed: [2.95, 2.2, -1.5, 2.2, 2.923] # or a configuration name ("candle"); or give `arm:` to skip the IK
+    primitives:
+      - name: parabola1
+        demo: {shape: parabola, end: [0.537, 0.161, 0.044], bulge: [0.04, 0, 0], duration: 4.0, dt: 0.01}
+        dmp: {n_bfs: 50, tau: 1.0, dt: 0.01, formulation: classic}   # or `learn: false`: the shape itself
+        goals: [[0.537, 0.161, 0.044], ...]
+    executor: {type: path_follower, k_ff: 60, k_fb: 10, speed_cap: 0.05, waypoint_tolerance: 0.005,
+               goal_tolerance: 0.001}      # or path_progress {k_fb, speed_cap, lookahead, window},
+                                           # time_tracker {K, speed_cap} or online_dmp {K, error_gain}
+               # optional by_controller: {qp: {type: path_progress, ...}}: another executor section for the
+               # controllers of that type (baseline | qp), e.g. the thesis follower for the baseline only
+    run: {max_time: 60, goal_tolerance: 0.005, safety_distance: 0.05, scan_every: 10, end_on_stop: true,
+          stall_time: 0}                 # stall_time > 0 [s]: end a run whose tool stopped moving (wbqp.control.loop)
+    controllers: [baseline, qp]        # names or controller YAML paths (the comparison's list)
+
+Per primitive (added for the comparisons, docs/experiment.md): ``start: [x, y, z]`` gives the primitive its own start
+tool position (IK from ``start.arm_seed``); ``via: [x, y, z]`` with ``then: {demo: {...}, dmp: {...}}`` makes it a
+sequence of two learned parts (part 1 from the start to ``via``, part 2 from there to each goal, with continuous
+position and velocity; ``then.dmp`` defaults to the primitive's ``dmp``, ``then.demo.start`` to ``via``).
+
+``demo.recorded: true`` renders the synthesised demo as a synthetic ArUco video and records it back with
+wbqp.record (:func:`wbqp.experiment.plan.recorded_demo`), so the primitive learns from what the recorder measured.
+
+The demo starts at ``start.tool_position`` unless ``demo.start`` is given; its other keys are those of
+``wbqp.experiment.shapes.ShapeSpec``. An unknown key at any level is an error naming the closest valid one; the
+top-level keys are :data:`TOP_KEYS` (``compare:`` is the comparison's section, :class:`CompareSpec`, used by
+wbqp.experiment.compare). Every section is checked here, at load; nothing is parsed again per run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wbqp.config import Node, load_yaml, sample_count
+from wbqp.control.executor import OnlineDMP, PathFollower, PathProgress, TimeTracker
+from wbqp.control.registry import RESOLVER_TYPES
+from wbqp.dmp.core import MAX_BFS
+from wbqp.errors import ConfigError, InputError
+from wbqp.experiment.plan import Plan, WorldDMP
+from wbqp.experiment.shapes import SHAPES, ShapeSpec
+from wbqp.robots.frames import base_to_world
+from wbqp.robots.ik import tool_position_ik
+from wbqp.sim.simulator import SimConfig
+
+TOP_KEYS = ("name", "description", "robot", "tool_frame", "scene", "simulation", "start", "primitives", "executor",
+            "run", "controllers", "compare")
+START_KEYS = ("base", "base_fixed", "tool_position", "arm_seed", "arm")
+RUN_KEYS = ("max_time", "goal_tolerance", "safety_distance", "scan_every", "end_on_stop", "stall_time")
+PRIMITIVE_KEYS = ("name", "demo", "dmp", "learn", "goals", "description", "start", "via", "then")
+DMP_KEYS = ("n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y", "duration")
+COMPARE_KEYS = ("trials", "seed", "notes", "variants")
+EXECUTORS = ("path_follower", "path_progress", "time_tracker", "online_dmp")
+#: executor type -> its keys (each with its default: :meth:`ExecutorSpec.from_node`); the experiment's own section
+#: may also hold ``by_controller`` (a section per controller type, :meth:`Experiment.executor_for`)
+EXECUTOR_KEYS = {"path_follower": ("type", "k_ff", "k_fb", "speed_cap", "waypoint_tolerance", "goal_tolerance",
+                                   "k_rot"),
+                 "path_progress": ("type", "k_fb", "speed_cap", "lookahead", "window", "goal_tolerance", "k_rot"),
+                 "time_tracker": ("type", "K", "speed_cap", "goal_tolerance", "k_rot"),
+                 "online_dmp": ("type", "K", "error_gain", "speed_cap", "goal_tolerance", "k_rot")}
+SHAPE_KEYS = ("shape", "start", "end", "bulge", "axis", "step_width", "amplitude", "periods", "normal", "sharpness",
+              "duration", "dt", "shake", "shake_hz", "seed")
+#: the largest coordinate of an experiment position [m] (base_link at start): a mobile manipulator's room
+MAX_POSITION = 1e3
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """``run:``: how long a run may last [s], the success radius and the clearance counted [m], a scan recorded every
+    ``scan_every`` ticks, whether a STOPPED status ends the run, and the stall time [s] (0: never stalled)."""
+
+    max_time: float = 60.0
+    goal_tolerance: float = 0.005
+    safety_distance: float = 0.05
+    scan_every: int = 10
+    end_on_stop: bool = True
+    stall_time: float = 0.0
+
+    @classmethod
+    def from_node(cls, rn: Node) -> RunSpec:
+        rn.check_keys(RUN_KEYS)
+        return cls(rn.number("max_time", 60.0, min=0.0, strict_min=True), rn.number("goal_tolerance", 0.005, min=0.0),
+                   rn.number("safety_distance", 0.05, min=0.0), rn.integer("scan_every", 10, min=1),
+                   rn.boolean("end_on_stop", True), rn.number("stall_time", 0.0, min=0.0))
+
+
+@dataclass(frozen=True)
+class DmpSpec:
+    """``dmp:`` of a primitive: the DiscreteDMP's parameters and its rollout (``tau``, ``duration`` in the DMP's time:
+    pydmps's run_time, 1 = the phase decays to x = exp(-alpha_x))."""
+
+    n_bfs: int = 50
+    tau: float = 1.0
+    dt: float = 0.01
+    formulation: str = "classic"
+    integrator: str = "euler"
+    alpha_y: float = 25.0
+    duration: float = 1.0
+
+    @classmethod
+    def from_node(cls, dmp: Node, defaults: DmpSpec | None = None) -> DmpSpec:
+        d = defaults or cls()
+        dmp.check_keys(DMP_KEYS)
+        spec = cls(dmp.integer("n_bfs", d.n_bfs, min=1, max=MAX_BFS),
+                   dmp.number("tau", d.tau, min=0.0, strict_min=True), dmp.number("dt", d.dt, min=0.0, strict_min=True),
+                   dmp.string("formulation", d.formulation, choices=("classic", "robust")),
+                   dmp.string("integrator", d.integrator, choices=("euler", "exact")),
+                   dmp.number("alpha_y", d.alpha_y, min=0.0, strict_min=True),
+                   dmp.number("duration", d.duration, min=0.0, strict_min=True))
+        too_long = sample_count(spec.duration / spec.tau, spec.dt, "rollout steps duration / tau / dt")
+        if too_long:
+            raise dmp.error("dt", f"a rollout that fits in memory: {too_long}")
+        return spec
+
+    def as_dict(self) -> dict[str, Any]:
+        """The parameters as a mapping (run-file ``meta.dmp``)."""
+        return dataclasses.asdict(self)
+
+    def fit(self, demo: np.ndarray, timestamps: np.ndarray):
+        """A ``wbqp.dmp.DiscreteDMP`` with these parameters fitted to ``demo`` (K, 3) at ``timestamps`` (K,) [s]."""
+        from wbqp.dmp import DiscreteDMP
+
+        return DiscreteDMP(n_bfs=self.n_bfs, dt=self.dt, formulation=self.formulation, integrator=self.integrator,
+                           alpha_y=self.alpha_y).fit(demo, timestamps=timestamps)
+
+
+@dataclass(frozen=True)
+class DemoSpec:
+    """``demo:``: the synthesised demonstration (its start filled in at load: ``demo.start``, else the tool's start
+    position) and whether it is recorded back through the ArUco pipeline."""
+
+    shape: ShapeSpec
+    recorded: bool = False
+
+
+@dataclass(frozen=True)
+class SequencePart:
+    """``then:`` of a primitive: the demonstration and the DMP of the second part of a sequence."""
+
+    demo: DemoSpec
+    dmp: DmpSpec
+
+
+@dataclass(frozen=True, eq=False)
+class Primitive:
+    """One primitive: its demonstration (``base_link`` at start), how it is learned, its goals (G, 3) (``base_link``),
+    its own start configuration (None: the experiment's) and, for a sequence, the first part's goal ``via``
+    (``base_link``) with the second part ``then``."""
+
+    name: str
+    demo: DemoSpec
+    learn: bool
+    dmp: DmpSpec
+    goals: np.ndarray
+    q_start: np.ndarray | None = None
+    via: np.ndarray | None = None
+    then: SequencePart | None = None
+    #: file and key path of the primitive's section (for errors found when it is planned)
+    file: Path | None = field(default=None, repr=False)
+    key: str = field(default="", repr=False)
+
+    def error(self, key: str, expected: str) -> ConfigError:
+        return ConfigError(self.file, f"{self.key}.{key}", expected)
+
+
+@dataclass(frozen=True)
+class ExecutorSpec:
+    """An ``executor:`` section: the executor type and its keyword arguments, checked at load; :meth:`build` makes
+    the executor over a plan. ``data`` is the section as written (run-file ``meta.executor``)."""
+
+    kind: str = "path_follower"
+    params: tuple[tuple[str, float], ...] = ()
+    data: dict[str, Any] = field(default_factory=lambda: {"type": "path_follower"}, compare=False, repr=False)
+    file: Path | None = field(default=None, compare=False, repr=False)
+    key: str = field(default="executor", compare=False, repr=False)
+
+    @classmethod
+    def from_node(cls, ex: Node, top: bool = False) -> ExecutorSpec:
+        """Check an ``executor:`` section (``top``: the experiment's own, which may also hold ``by_controller``)."""
+        kind = ex.string("type", "path_follower", choices=EXECUTORS)
+        ex.check_keys([*EXECUTOR_KEYS[kind], *(["by_controller"] if top else [])])
+        params = {"goal_tolerance": ex.number("goal_tolerance", 0.001, min=0.0),
+                  "k_rot": ex.number("k_rot", 1.0, min=0.0),
+                  "speed_cap": ex.number("speed_cap", 0.05 if kind in ("path_follower", "path_progress") else 0.0,
+                                         min=0.0)}
+        if kind == "path_follower":
+            params.update(k_ff=ex.number("k_ff", 60.0, min=0.0), k_fb=ex.number("k_fb", 10.0, min=0.0),
+                          waypoint_tolerance=ex.number("waypoint_tolerance", 0.005, min=0.0))
+        elif kind == "path_progress":
+            params.update(k_fb=ex.number("k_fb", 10.0, min=0.0),
+                          lookahead=ex.number("lookahead", 0.01, min=0.0, strict_min=True),
+                          window=ex.number("window", 0.1, min=0.0, strict_min=True))
+        else:
+            params["K"] = ex.number("K", 10.0, min=0.0)
+            if kind == "online_dmp":
+                params["error_gain"] = ex.number("error_gain", 1.0, min=0.0)
+        return cls(kind, tuple(params.items()), ex.data, ex.file, ex.path or "executor")
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], file: str | Path | None = None, key: str = "executor") -> ExecutorSpec:
+        """:meth:`from_node` for a plain mapping (``{"type": "time_tracker", "K": 5.0}``)."""
+        return cls.from_node(Node(dict(data), file, key))
+
+    def kwargs(self) -> dict[str, float]:
+        """The executor's keyword arguments."""
+        return dict(self.params)
+
+    def build(self, pl: Plan, robot, base: np.ndarray):
+        """The executor over the plan ``pl`` (world frame); ``base`` (x, y, yaw) is the base pose whose ``base_link``
+        the plan's DMP works in (used by ``online_dmp``)."""
+        params = self.kwargs()
+        if self.kind == "path_follower":
+            return PathFollower(pl.path, **params)
+        if self.kind == "path_progress":
+            return PathProgress(pl.path, **params)
+        if self.kind == "time_tracker":
+            return TimeTracker(pl.t, pl.path, pl.velocity, **params)
+        if pl.dmp is None:
+            raise ConfigError(self.file, f"{self.key}.type", "online_dmp needs a learned primitive (learn: true)")
+        return OnlineDMP(WorldDMP(pl.dmp, robot, base), pl.path[0], pl.goal, pl.dmp_params["tau"], 1.0, **params)
+
+
+@dataclass(frozen=True)
+class CompareSpec:
+    """``compare:`` (wbqp.experiment.compare): trials per goal, the sweep seed, the thesis's notes by (primitive, goal
+    number from 1) and the formulation variants (primitive -> the primitive it re-runs)."""
+
+    trials: int = 1
+    seed: int = 0
+    notes: tuple[tuple[tuple[str, int], str], ...] = ()
+    variants: tuple[tuple[str, str], ...] = ()
+
+    @classmethod
+    def from_node(cls, section: Node, prims: list[tuple[str, int]]) -> CompareSpec:
+        section.check_keys(COMPARE_KEYS)
+        return cls(section.integer("trials", 1, min=1), section.integer("seed", 0, min=0),
+                   tuple(_notes(section, prims).items()), tuple(_variants(section, [p for p, _ in prims]).items()))
+
+
+def _notes(section: Node, prims: list[tuple[str, int]]) -> dict[tuple[str, int], str]:
+    """``compare.notes``: primitive -> {goal number from 1: note}."""
+    if "notes" not in section:
+        return {}
+    raw = section.raw("notes")
+    n_goals = dict(prims)
+    if not isinstance(raw, dict):
+        raise section.error("notes", "a mapping primitive -> {goal number: note}")
+    out = {}
+    for prim, goals in raw.items():
+        if str(prim) not in n_goals:
+            raise section.error(f"notes.{prim}", f"a primitive of the experiment ({', '.join(n_goals)})")
+        if not isinstance(goals, dict):
+            raise section.error(f"notes.{prim}", "a mapping {goal number: note}")
+        for g, text in goals.items():
+            if isinstance(g, bool) or not isinstance(g, int) or not 1 <= g <= n_goals[str(prim)]:
+                raise section.error(f"notes.{prim}.{g}", f"a goal number from 1 to {n_goals[str(prim)]} as the key")
+            if not isinstance(text, str):
+                raise section.error(f"notes.{prim}.{g}", "a note (text)")
+            out[(str(prim), g)] = text
+    return out
+
+
+def _variants(section: Node, names: list[str]) -> dict[str, str]:
+    """``compare.variants``: primitive -> the primitive it re-runs with the other formulation (both in the
+    experiment)."""
+    if "variants" not in section:
+        return {}
+    raw = section.raw("variants")
+    if not isinstance(raw, dict):
+        raise section.error("variants", "a mapping primitive -> the primitive it re-runs")
+    for variant, base in raw.items():
+        for key, name in ((f"variants.{variant}", variant), (f"variants.{variant}", base)):
+            if not isinstance(name, str) or name not in names:
+                raise section.error(key, f"primitive names of the experiment ({', '.join(names)}), got {name!r}")
+        if variant == base:
+            raise section.error(f"variants.{variant}", "another primitive than itself")
+    return {str(k): str(v) for k, v in raw.items()}
+
+
+@dataclass(frozen=True, eq=False)
+class Experiment:
+    """A loaded experiment (module doc), every section typed. ``simulation_data`` is the ``simulation:`` section as
+    written (run-file ``meta.simulation``). Change a copy with :meth:`replace` (``exp.replace(run=...)``) or
+    :meth:`with_run`."""
+
+    name: str
+    path: Path
+    robot: Any
+    scene: Any
+    simulation: SimConfig
+    base: np.ndarray
+    base_fixed: bool
+    q_start: np.ndarray
+    primitives: tuple[Primitive, ...]
+    executor: ExecutorSpec
+    run: RunSpec
+    controllers: tuple[str, ...]
+    description: str = ""
+    compare: CompareSpec = field(default_factory=CompareSpec)
+    #: controller type (``baseline``, ``qp``) -> its own executor section (``executor.by_controller``)
+    executor_by_controller: tuple[tuple[str, ExecutorSpec], ...] = ()
+    simulation_data: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def replace(self, **changes: Any) -> Experiment:
+        """A copy with ``changes`` (dataclasses.replace)."""
+        return dataclasses.replace(self, **changes)
+
+    def with_run(self, **changes: Any) -> Experiment:
+        """A copy whose ``run:`` section has ``changes`` (``exp.with_run(max_time=5.0)``)."""
+        return dataclasses.replace(self, run=dataclasses.replace(self.run, **changes))
+
+    def without_slip(self) -> Experiment:
+        """A copy with the base slip switched off (``--no-slip``)."""
+        data = {**self.simulation_data, "slip": {"multiplicative": 0.0, "additive": 0.0}}
+        return dataclasses.replace(self, simulation=SimConfig.from_dict(data, self.path), simulation_data=data)
+
+    def executor_for(self, controller_type: str | None = None) -> ExecutorSpec:
+        """The executor section that applies to a controller of type ``controller_type`` (``baseline``, ``qp``): its
+        ``by_controller`` entry if there is one, else the experiment's own."""
+        return dict(self.executor_by_controller).get(controller_type, self.executor)
+
+    def primitive(self, index: int) -> Primitive:
+        if not 0 <= index < len(self.primitives):
+            raise InputError(f"{self.path}: primitive {index} does not exist (0..{len(self.primitives) - 1})")
+        return self.primitives[index]
+
+    def select_primitive(self, choice: str, flag: str = "--primitive") -> int:
+        """A primitive chosen on the command line (``wbqp run --primitive``, ``wbqp compare --primitives``): its
+        name or its number from 1 -> its 0-based index. The one convention of both commands."""
+        names = [p.name for p in self.primitives]
+        if choice in names:
+            return names.index(choice)
+        if choice.strip().isdigit() and 1 <= int(choice) <= len(names):
+            return int(choice) - 1
+        listed = ", ".join(f"{i + 1} {n}" for i, n in enumerate(names))
+        raise InputError(f"{flag}: {self.path.name} has no primitive {choice!r}; expected a name or a number from 1 "
+                         f"({listed})")
+
+    def select_goal(self, primitive: int, number: int, flag: str = "--goal") -> int:
+        """A goal chosen on the command line: its number from 1 (as the thesis's g1..g5 and the tables) -> its
+        0-based index."""
+        n = self.primitive(primitive).goals.shape[0]
+        if not 1 <= number <= n:
+            raise InputError(f"{flag}: primitive {self.primitives[primitive].name} of {self.path.name} has goals "
+                             f"numbered from 1 to {n}, got {number}")
+        return number - 1
+
+    def start_of(self, index: int) -> np.ndarray:
+        """Start configuration of primitive ``index``: its own ``start:`` if it has one, else the experiment's."""
+        q = self.primitive(index).q_start
+        return q if q is not None else self.q_start
+
+
+def lock_base(robot) -> None:
+    """Lock the base of ``robot``: zero base velocity limits (every resolver and the simulator respect them)."""
+    robot.base_locked = True
+    robot.v_max[:3] = 0.0
+
+
+def load_experiment(path: str | Path) -> Experiment:
+    """Read an experiment YAML (module doc), check every section and build the robot, the scene, the start
+    configurations and the demonstrations' shapes."""
+    from wbqp.robots import load_robot
+    from wbqp.sim.scene import Scene
+
+    node = load_yaml(path)
+    node.check_keys(TOP_KEYS)
+    robot_name = node.string("robot")
+    robot = load_robot(str(node.path_value("robot")) if robot_name.endswith((".yaml", ".yml")) else robot_name)
+    if "tool_frame" in node:
+        tool = node.string("tool_frame")
+        if not robot.pin_model.existFrame(tool):
+            raise node.error("tool_frame", f"a frame of robot {robot.name}, got {tool!r}")
+        robot.tool_frame = tool
+    scene = None
+    if node.raw("scene", None) is not None:
+        raw = node.raw("scene")
+        scene = Scene.from_yaml(node.path_value("scene")) if isinstance(raw, str) else Scene.from_node(node.child("scene"))
+    start = node.child("start")
+    start.check_keys(START_KEYS)
+    base = start.vector("base", 3, [0.0, 0.0, 0.0])
+    base_fixed = start.boolean("base_fixed", False)
+    if base_fixed:
+        lock_base(robot)
+    q_start = _start_configuration(robot, start, base)
+    prim_nodes = node.children("primitives")
+    parsed = [_primitive(p) for p in prim_nodes]
+    if not parsed:
+        raise node.error("primitives", "at least one primitive")
+    prims = tuple(_finish_primitive(robot, start, base, q_start, p, i, parts)
+                  for i, (p, parts) in enumerate(zip(prim_nodes, parsed, strict=True)))
+    ex = node.child("executor", {})
+    executor = ExecutorSpec.from_node(ex, top=True)
+    by_controller: tuple[tuple[str, ExecutorSpec], ...] = ()
+    if "by_controller" in ex:
+        bc = ex.child("by_controller")
+        bc.check_keys(list(RESOLVER_TYPES))
+        by_controller = tuple((k, ExecutorSpec.from_node(bc.child(k))) for k in bc)
+    for spec in (executor, *(s for _, s in by_controller)):
+        if spec.kind == "online_dmp" and not all(p.learn for p in prims):
+            raise ConfigError(spec.file, f"{spec.key}.type",
+                              "online_dmp needs learned primitives (learn: true in every primitive)")
+    run = RunSpec.from_node(node.child("run", {}))
+    sim_node = node.child("simulation", {})
+    simulation = SimConfig.from_node(sim_node)
+    too_long = sample_count(run.max_time, simulation.dt, "run ticks max_time / simulation.dt")
+    if too_long:
+        raise node.child("run", {}).error("max_time", f"a run that fits in memory: {too_long}")
+    compare = CompareSpec.from_node(node.child("compare", {}), [(p.name, p.goals.shape[0]) for p in prims])
+    return Experiment(node.string("name", Path(path).stem), Path(path), robot, scene, simulation, base, base_fixed,
+                      q_start, prims, executor, run, tuple(node.strings("controllers", ["baseline"])),
+                      str(node.raw("description", "")), compare, by_controller, sim_node.data)
+
+
+def _start_configuration(robot, start: Node, base: np.ndarray) -> np.ndarray:
+    if "arm" in start:
+        arm = start.vector("arm", robot.n_arm)
+        lo, hi = robot.q_lower[3:], robot.q_upper[3:]
+        out = np.flatnonzero((arm < lo) | (arm > hi))
+        if out.size:
+            j = int(out[0])
+            raise start.error("arm", f"joint values within the limits; {robot.arm_joints[j]} = {arm[j]:g} is outside "
+                                     f"[{lo[j]:g}, {hi[j]:g}] rad")
+        return np.concatenate([base, arm])
+    seed = _arm_seed(robot, start, base)
+    if "tool_position" not in start:
+        return seed
+    target = base_to_world(robot, base, start.vector("tool_position", 3))
+    try:
+        return tool_position_ik(robot, target, seed).q
+    except InputError as exc:
+        raise start.error("tool_position", f"a position the arm reaches from arm_seed ({exc})") from None
+
+
+def _arm_seed(robot, start: Node, base: np.ndarray) -> np.ndarray:
+    seed_raw = start.raw("arm_seed", "home")
+    return (robot.named_configuration(seed_raw, tuple(base)) if isinstance(seed_raw, str)
+            else np.concatenate([base, start.vector("arm_seed", robot.n_arm)]))
+
+
+def _position(node: Node, p: np.ndarray, key: str) -> np.ndarray:
+    """``p`` if every coordinate is within +-MAX_POSITION, else a ConfigError for ``key``."""
+    if np.any(np.abs(p) > MAX_POSITION):
+        raise node.error(key, f"coordinates within +-{MAX_POSITION:g} m, got {p.tolist()}")
+    return p
+
+
+def _demo_values(demo: Node, keys: tuple[str, ...]) -> dict[str, Any]:
+    """Type and range of every key of a ``demo:`` (wbqp.experiment.shapes.ShapeSpec) -> the ShapeSpec fields given
+    (``start`` may be missing: it is filled in once the start configuration is known)."""
+    demo.check_keys(list(keys))
+    d = ShapeSpec("straight", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    values: dict[str, Any] = {"shape": demo.string("shape", choices=SHAPES)}
+    for key in ("start", "end", "bulge", "normal"):
+        if key in demo or key == "end":
+            values[key] = tuple(_position(demo, demo.vector(key, 3), key).tolist())
+    values["axis"] = demo.integer("axis", d.axis, min=0, max=2)
+    for key in ("step_width", "periods", "sharpness", "shake_hz"):
+        values[key] = demo.number(key, getattr(d, key), min=0.0, strict_min=True)
+    values["amplitude"] = demo.number("amplitude", d.amplitude)
+    values["shake"] = demo.number("shake", d.shake, min=0.0)
+    values["seed"] = demo.integer("seed", d.seed, min=0)
+    values["duration"] = demo.number("duration", d.duration, min=0.0, strict_min=True)
+    values["dt"] = demo.number("dt", d.dt, min=0.0, strict_min=True)
+    too_long = sample_count(values["duration"], values["dt"], "demo samples duration / dt")
+    if too_long:
+        raise demo.error("dt", f"a demonstration that fits in memory: {too_long}")
+    return values
+
+
+def _primitive(node: Node) -> dict[str, Any]:
+    """Every key of a primitive checked; its parts (the demo's start may still be missing)."""
+    node.check_keys(PRIMITIVE_KEYS)
+    demo_node = node.child("demo")
+    demo = _demo_values(demo_node, (*SHAPE_KEYS, "recorded"))
+    recorded = demo_node.boolean("recorded", False)
+    learn = node.boolean("learn", True)
+    dmp = DmpSpec.from_node(node.child("dmp", {}))
+    goals = node.matrix("goals", (None, 3))
+    if goals.shape[0] == 0:
+        raise node.error("goals", "at least one goal [x, y, z]")
+    for i, g in enumerate(goals):
+        _position(node, g, f"goals[{i}]")
+    parts: dict[str, Any] = {"demo": demo, "recorded": recorded, "learn": learn, "dmp": dmp, "goals": goals}
+    if ("via" in node) != ("then" in node):
+        raise node.error("then" if "via" in node else "via", "'via' and 'then' together (a sequence of two parts)")
+    if "then" in node:
+        if not learn:
+            raise node.error("learn", "true for a sequence (via/then): the parts are learned DMPs")
+        parts["via"] = node.vector("via", 3)
+        tn = node.child("then")
+        tn.check_keys(["demo", "dmp"])
+        parts["then_demo"] = _demo_values(tn.child("demo"), SHAPE_KEYS)
+        parts["then_dmp"] = DmpSpec.from_node(tn.child("dmp", {}), dmp)
+    return parts
+
+
+def _shape(node: Node, key: str, values: dict[str, Any], start: np.ndarray) -> ShapeSpec:
+    try:
+        return ShapeSpec(**{"start": tuple(start.tolist()), **values})
+    except (TypeError, ValueError) as exc:
+        raise node.error(key, f"a valid shape description ({exc})") from None
+
+
+def _finish_primitive(robot, start: Node, base: np.ndarray, q_start: np.ndarray, node: Node, index: int,
+                      parts: dict[str, Any]) -> Primitive:
+    """The primitive with its start configuration (its own ``start:`` tool position by IK from the experiment's
+    ``start.arm_seed``) and its demonstrations' shapes, which start at the tool unless their ``start`` is given."""
+    q_own = None
+    if "start" in node:
+        try:
+            q_own = tool_position_ik(robot, base_to_world(robot, base, node.vector("start", 3)),
+                                     _arm_seed(robot, start, base)).q
+        except InputError as exc:
+            raise node.error("start", f"a tool position the arm reaches from start.arm_seed ({exc})") from None
+    p0_base, _ = robot.frame_pose_in_base(q_own if q_own is not None else q_start)
+    demo = DemoSpec(_shape(node, "demo", parts["demo"], p0_base), parts["recorded"])
+    then = None
+    if "via" in parts:
+        then = SequencePart(DemoSpec(_shape(node, "then.demo", parts["then_demo"], parts["via"])), parts["then_dmp"])
+    return Primitive(node.string("name", f"primitive{index}"), demo, parts["learn"], parts["dmp"], parts["goals"],
+                     q_own, parts.get("via"), then, node.file, node.path)
