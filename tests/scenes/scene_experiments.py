@@ -59,3 +59,39 @@ def write_scene_experiment(scene: str, robot: str, folder: Path, trials: int = 3
     path = folder / f"{scene}_{robot}.yaml"
     path.write_text(yaml.safe_dump(scene_experiment(scene, robot, trials), sort_keys=False))
     return path
+
+
+def main() -> None:
+    """``python tests/scenes/scene_experiments.py OUT [SCENE,...]``: the scene comparisons (3 trials, 2 workers) into
+    OUT/<scene>_<robot>/ and their table (scene, robot, controller, success, collisions, limit violations, STOPPED
+    runs, worst true clearance), the table of issue 19's note. The youBot behind the low wall runs
+    qp_youbot_map.yaml, as its test does."""
+    import sys
+
+    from wbqp.control.registry import controller_path
+    from wbqp.experiment.compare import CompareOptions, compare
+
+    out = Path(sys.argv[1])
+    scenes = sys.argv[2].split(",") if len(sys.argv) > 2 else SCENES
+    out.mkdir(parents=True, exist_ok=True)
+    print("| scene | robot | controller | success | collisions | limit violations | stopped runs | worst clearance [m] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for scene in scenes:
+        for robot in ROBOTS:
+            exp = scene_experiment(scene, robot)
+            if (scene, robot) == ("low_wall", "youbot"):
+                exp["controllers"] = ["baseline", str(controller_path("qp_youbot_map", "youbot"))]
+            path = out / f"{scene}_{robot}.yaml"
+            path.write_text(yaml.safe_dump(exp, sort_keys=False))
+            result = compare(path, out / f"{scene}_{robot}",
+                             CompareOptions(trials=3, workers=2, figures=False, progress=False))
+            for row in result.summary:
+                c = row["controller"]
+                stopped = sum(1 for r in result.records if r.controller == c and str(r.reason).startswith("stopped"))
+                print(f"| {scene} | {robot} | {c} | {round(float(row['success_rate']) * int(row['trials']))}/"
+                      f"{row['trials']} | {row['collisions']} | {row['limit_violations']} | {stopped} "
+                      f"| {float(row['worst_clearance_m']):.3f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
