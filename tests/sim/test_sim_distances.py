@@ -159,3 +159,41 @@ def test_culled_minimum_equals_every_pair(name):
         negative += min(base, arm) < 0
     assert negative > 0
     assert max(queries) < full.size
+
+
+_ORDER_SCRIPT = """
+import sys
+import numpy as np
+import wbqp.sim.distances as D
+from wbqp.experiment.run import run_experiment
+from wbqp.experiment.spec import load_experiment
+if sys.argv[2] == "unsettled":
+    D._COAL_SETTLED[0] = True  # as before the fix: no settling query
+exp = load_experiment(sys.argv[1])
+if sys.argv[3] == "baseline_first":
+    run_experiment(exp.with_run(max_time=0.05), "baseline", goal=0, seed=7)
+_, a, _ = run_experiment(exp.with_run(max_time=0.3), "qp", goal=0, seed=7)
+sys.stdout.write(np.ascontiguousarray(a["clearance_arm"]).tobytes().hex())
+"""
+
+
+def _clearance_in_a_fresh_process(settled: str, order: str) -> str:
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    exp = Path(__file__).resolve().parents[2] / "experiments" / "hsr_table_abort.yaml"
+    out = subprocess.run([sys.executable, "-c", _ORDER_SCRIPT, str(exp), settled, order], capture_output=True,
+                         text=True, timeout=600, check=False)
+    assert out.returncode == 0, out.stderr
+    return out.stdout
+
+
+def test_a_run_does_not_depend_on_what_ran_before_it_in_the_process():
+    """The same QP run (hsr_table_abort, seed 7, its first 0.3 s) gives the same ground-truth arm clearance in a fresh
+    interpreter and after a baseline run in the same interpreter: coal is settled by one fixed query
+    (``settle_coal``). Without it the first coal query of the process (the baseline's ground truth, or the QP's arm
+    rows) decided the results at coal's tolerance, and this test failed (coal 3.0; ``unsettled`` runs the script
+    that way). Equal bytes are the claim: the same code on the same machine."""
+    alone = _clearance_in_a_fresh_process("settled", "alone")
+    assert alone and alone == _clearance_in_a_fresh_process("settled", "baseline_first")

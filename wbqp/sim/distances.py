@@ -160,12 +160,38 @@ class GroupDistance:
     point_obstacle: np.ndarray
 
 
+_COAL_SETTLED = [False]
+
+
+def settle_coal() -> None:
+    """One fixed GJK distance query (two boxes), once per process, before wbqp's first own coal query.
+
+    Measured with coal 3.0 / pinocchio 3.8: the first GJK-based distance query of a process fixes some state inside
+    coal, and every later query's result depends on it at the solver's tolerance (up to 2e-11 m here, for the same
+    shapes at the same placements). Which query came first then decided the bytes of a run: the HSR's QP run of
+    hsr_table_abort ended 2 mm apart, and its goal error printed 151.753 or 151.754 mm, depending on whether a
+    baseline run (ground truth first) or a QP run (arm rows first) had started the worker process. With this query
+    made first, a run's results no longer depend on what ran before it in the process (tested in a fresh
+    interpreter each way). Called by :func:`add_scene_geometry`, which every coal user of wbqp goes through (the
+    ground truth and the arm rows)."""
+    if _COAL_SETTLED[0]:
+        return
+    import coal
+
+    box = coal.Box(0.2, 0.2, 0.2)
+    coal.distance(box, coal.Transform3s(np.eye(3), np.array([0.5, 0.1, 0.05])), box, coal.Transform3s(),
+                  coal.DistanceRequest(), coal.DistanceResult())
+    _COAL_SETTLED[0] = True
+
+
 def add_scene_geometry(geom_model: Any, scene: Scene | None) -> list[str]:
     """Append every primitive of ``scene`` to the pinocchio GeometryModel as a coal shape fixed to the world (Box,
-    Cylinder; named ``scene/<name>``); returns the primitives' names in that order (none for None)."""
+    Cylinder; named ``scene/<name>``); returns the primitives' names in that order (none for None). Settles coal
+    first (:func:`settle_coal`)."""
     import coal
     import pinocchio as pin
 
+    settle_coal()
     prims = scene.primitives() if scene is not None else ()
     for prim in prims:
         if isinstance(prim, Cylinder):
