@@ -109,6 +109,29 @@ def _start_live(run: Path, *extra: str) -> tuple[subprocess.Popen, dict]:
     return proc, json.loads(line)
 
 
+@pytest.fixture
+def live():
+    """``_start_live`` for a test, and whatever the test's outcome, nothing of it left running afterwards (a failed
+    wait left ``wbqp play`` and its meshcat server serving for hours)."""
+    started: list[tuple[subprocess.Popen, int | None]] = []
+
+    def start(run: Path, *extra: str) -> tuple[subprocess.Popen, dict]:
+        proc, info = _start_live(run, *extra)
+        started.append((proc, info.get("server_pid")))
+        return proc, info
+
+    yield start
+    for proc, server in started:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+        if server and Path(f"/proc/{server}").exists():
+            try:
+                os.kill(server, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
 def _gone(pid: int, timeout: float = 5.0) -> bool:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -118,8 +141,8 @@ def _gone(pid: int, timeout: float = 5.0) -> bool:
     return False
 
 
-def test_live_server_serves_and_stops_after_hold(youbot_run):
-    proc, info = _start_live(youbot_run, "--hold", "1.5")
+def test_live_server_serves_and_stops_after_hold(youbot_run, live):
+    proc, info = live(youbot_run, "--hold", "1.5")
     pid = info["server_pid"]
     assert info["url"].startswith("http://127.0.0.1:")
     assert Path(f"/proc/{pid}").exists()
@@ -130,8 +153,8 @@ def test_live_server_serves_and_stops_after_hold(youbot_run):
 
 
 @pytest.mark.parametrize(("sig", "rc"), [(signal.SIGINT, 130), (signal.SIGTERM, 0)])
-def test_live_server_stops_on_ctrl_c_and_sigterm(youbot_run, sig, rc):
-    proc, info = _start_live(youbot_run)
+def test_live_server_stops_on_ctrl_c_and_sigterm(youbot_run, live, sig, rc):
+    proc, info = live(youbot_run)
     pid = info["server_pid"]
     assert Path(f"/proc/{pid}").exists()
     os.kill(proc.pid, sig)
