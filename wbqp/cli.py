@@ -22,6 +22,7 @@ from wbqp.errors import WbqpError
 COMMAND_MODULES = (
     "wbqp.robots.cli",  # robot info, robot fk
     "wbqp.sim.cli",  # scan
+    "wbqp.sim.map_cli",  # map
     "wbqp.dmp.cli",  # dmp learn, dmp roll, dmp study
     "wbqp.record.cli",  # record, synth-demo
     "wbqp.experiment.cli",  # run, compare, sweep
