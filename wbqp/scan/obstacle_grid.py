@@ -1,0 +1,265 @@
+"""The obstacle memory: a rolling occupancy grid in the odom frame with the semantics of nav2's obstacle layer.
+
+Each scan, in this order (:meth:`ObstacleGrid.update`):
+
+1. **forgetting**: a cell not marked for ``decay`` seconds is emptied, and so is a cell that left the window (the
+   square of side ``size`` centred on the base);
+2. **clearing**: a remembered point p is removed when a beam saw through it: the beam nearest its bearing from the
+   scanner (within half a beam spacing; the beams evenly spaced from a0 by inc) returned farther than p's
+   projection on it plus ``margin`` (r_b > |p - o| cos(theta_p - theta_b) + margin), for points within
+   ``clear_range`` of the scanner. A beam with no return (+inf, REP 117) clears up to range_max only with
+   ``clear_no_return`` (REP 117 leaves open whether +inf means "nothing in range" or "no echo"); NaN, -inf and
+   ranges outside the window clear nothing. A point between two beams that both passed it is cleared by the nearer
+   one; a point no beam passed stays;
+3. **marking**: every return within ``mark_range`` marks its cell with its **exact position** (the nearest to the
+   scanner when several returns of one scan fall in one cell): the grid deduplicates points, it does not quantise
+   them (a cell centre would move a wall by up to res / sqrt 2);
+4. **footprint clearing**: points inside the base's footprint (signed distance < 0,
+   :func:`~wbqp.tasks.base_obstacle_damper.footprint_distance`) are removed.
+
+Storage: every cell of global index (floor(x / res), floor(y / res)) lives in slot (index mod N) of N x N arrays
+(N = ceil(size / res) + 2, so no two cells of the window share a slot), with a packed list of the occupied slots;
+nothing is allocated after construction. Queries: :meth:`ObstacleGrid.points_within` (the occupied points within a
+radius) and :meth:`ObstacleGrid.sector_points` (the base dampers' reduction,
+:func:`~wbqp.tasks.base_obstacle_damper.sector_points`: the closest point of each footprint sector within d_i).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from wbqp.errors import InputError
+from wbqp.jit import kernel
+from wbqp.robots.spec import Footprint
+from wbqp.scan.polar import compose
+from wbqp.tasks.base_obstacle_damper import footprint_distance, footprint_radius, sector_points
+
+
+class ObstacleGrid:
+    """Rolling obstacle memory (module docstring).
+
+    ``footprint``: the base's outline in ``base_link``. ``angles`` (n,) [rad]: the beam angles in the scanner frame
+    (evenly spaced); ``offset`` (dx [m], dy [m], dyaw [rad]): the scanner's pose in ``base_link``; ``range_min``,
+    ``range_max`` [m]: the laser's window. ``resolution`` [m], ``size`` [m] (window side), ``mark_range`` and
+    ``clear_range`` [m] (default range_max), ``clear_no_return``, ``decay`` [s], ``margin`` [m]: module docstring.
+    """
+
+    def __init__(self, footprint: Footprint, angles: np.ndarray, offset: tuple[float, float, float],
+                 range_min: float, range_max: float, *, resolution: float = 0.025, size: float = 5.0,
+                 mark_range: float | None = None, clear_range: float | None = None, clear_no_return: bool = False,
+                 decay: float = 10.0, margin: float = 0.02):
+        a = np.asarray(angles, dtype=float)
+        if a.ndim != 1 or a.shape[0] < 2 or not np.all(np.isfinite(a)):
+            raise InputError(f"obstacle grid: expected at least 2 finite beam angles, got {a.shape}")
+        inc = (a[-1] - a[0]) / (a.shape[0] - 1)
+        if not inc > 0.0 or not np.allclose(np.diff(a), inc, rtol=1e-6, atol=1e-9):
+            raise InputError("obstacle grid: expected evenly spaced, increasing beam angles")
+        values = {"resolution": resolution, "size": size, "decay": decay}
+        for name, v in values.items():
+            if not (math.isfinite(v) and v > 0.0):
+                raise InputError(f"obstacle grid: expected {name} > 0, got {v}")
+        if not (math.isfinite(margin) and margin >= 0.0) or not 0.0 <= range_min < range_max:
+            raise InputError("obstacle grid: expected margin >= 0 and 0 <= range_min < range_max")
+        self.footprint = footprint
+        self.offset = tuple(float(v) for v in offset)
+        self.range_min, self.range_max = float(range_min), float(range_max)
+        self.resolution, self.size, self.decay, self.margin = float(resolution), float(size), float(decay), float(margin)
+        self.mark_range = float(mark_range) if mark_range is not None else self.range_max
+        self.clear_range = float(clear_range) if clear_range is not None else self.range_max
+        self.clear_no_return = bool(clear_no_return)
+        self._a0, self._inc = float(a[0]), float(inc)
+        self._cos, self._sin = np.cos(a), np.sin(a)
+        self._beams = a.shape[0]
+        n = math.ceil(self.size / self.resolution) + 2
+        self.slots = n
+        self._key = np.zeros((n, n, 2), dtype=np.int64)
+        self._xy = np.zeros((n, n, 2))
+        self._seen = np.zeros((n, n))
+        self._pos = np.full((n, n), -1, dtype=np.int64)
+        self._mark = np.full((n, n), -1, dtype=np.int64)
+        self._occ = np.zeros(n * n, dtype=np.int64)
+        self._count = np.zeros(1, dtype=np.int64)
+        self._tick = 0
+        self._out = np.zeros((n * n, 2))
+        self._slot_buf = np.zeros(n * n, dtype=np.int64)
+        self._radius = footprint_radius(footprint)
+
+    def reset(self) -> None:
+        """Forget every point."""
+        self._pos.fill(-1)
+        self._mark.fill(-1)
+        self._count[0] = 0
+        self._tick = 0
+
+    @property
+    def count(self) -> int:
+        """Occupied cells."""
+        return int(self._count[0])
+
+    def update(self, stamp: float, base: tuple[float, float, float] | np.ndarray, ranges: np.ndarray) -> str:
+        """One scan (module docstring) taken at time ``stamp`` [s] with the base at ``base`` (x, y, yaw) in odom.
+        Returns "" or, for input it cannot use (then nothing changes), the reason."""
+        r = np.asarray(ranges, dtype=float)
+        if r.shape != (self._beams,):
+            return f"obstacle grid: expected {self._beams} ranges, got shape {r.shape}"
+        b = np.asarray(base, dtype=float).reshape(-1)
+        if b.shape != (3,) or not np.all(np.isfinite(b)) or not math.isfinite(stamp):
+            return f"obstacle grid: base pose or stamp not finite: {b.tolist()}, {stamp}"
+        sx, sy, syaw = compose(b, self.offset)
+        grid_update(self._key, self._xy, self._seen, self._pos, self._mark, self._occ, self._count, self._tick,
+                    float(stamp), r, self._cos, self._sin, self._a0, self._inc, self.range_min, self.range_max,
+                    self.mark_range, self.clear_range, self.clear_no_return, self.margin, self.decay, sx, sy, syaw,
+                    float(b[0]), float(b[1]), 0.5 * self.size, self.resolution)
+        self._tick += 1
+        m = grid_collect(self._xy, self._occ, self._count[0], float(b[0]), float(b[1]), self._radius,
+                         self._out, self._slot_buf)
+        if m:
+            c, s = math.cos(b[2]), math.sin(b[2])
+            rel = self._out[:m] - b[:2]
+            pb = np.column_stack((c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]))  # R(yaw)^T (p - b)
+            d, _, _ = footprint_distance(pb, self.footprint)
+            inside = np.flatnonzero(d < 0.0)
+            if inside.shape[0]:
+                grid_remove(self._slot_buf[inside], self._pos, self._occ, self._count)
+        return ""
+
+    def points(self) -> np.ndarray:
+        """Every remembered point (k, 2) in odom (a view of a work array, valid until the next query)."""
+        m = grid_collect(self._xy, self._occ, self._count[0], 0.0, 0.0, math.inf, self._out, self._slot_buf)
+        return self._out[:m]
+
+    def points_within(self, centre: tuple[float, float] | np.ndarray, radius: float) -> np.ndarray:
+        """The remembered points (k, 2) within ``radius`` [m] of ``centre`` (x, y) in odom (a view, as
+        :meth:`points`)."""
+        m = grid_collect(self._xy, self._occ, self._count[0], float(centre[0]), float(centre[1]), float(radius),
+                         self._out, self._slot_buf)
+        return self._out[:m]
+
+    def sector_points(self, base: tuple[float, float, float] | np.ndarray, d_i: float, sectors: int) -> np.ndarray:
+        """The base dampers' points: the closest remembered point of each of ``sectors`` footprint sectors within
+        ``d_i`` [m] of the footprint, for the base at ``base`` (x, y, yaw) in odom
+        (:func:`~wbqp.tasks.base_obstacle_damper.sector_points` on :meth:`points_within` the reach)."""
+        q = np.asarray(base, dtype=float)
+        pts = self.points_within(q[:2], self._radius + d_i)
+        return sector_points(q, pts, self.footprint, d_i, sectors)
+
+
+@kernel
+def grid_update(key: np.ndarray, xy: np.ndarray, seen: np.ndarray, pos: np.ndarray, mark: np.ndarray,
+                occ: np.ndarray, count: np.ndarray, tick: int, now: float, ranges: np.ndarray, cos_a: np.ndarray,
+                sin_a: np.ndarray, a0: float, inc: float, range_min: float, range_max: float, mark_range: float,
+                clear_range: float, clear_no_return: bool, margin: float, decay: float, sx: float, sy: float,
+                syaw: float, cx: float, cy: float, half: float, res: float) -> None:
+    """Steps 1-3 of the module docstring for one scan from the scanner pose (sx, sy, syaw), the window centred on
+    (cx, cy) with half side ``half``. A point's offset from the scanner in the scanner frame, l = Rz(syaw)^T (p - o),
+    has the bearing a = atan2(l_y, l_x) - a0 from the first beam (+ 2 pi below -inc/2), its beam b = round(a / inc),
+    and its projection on that beam l . (cos a_b, sin a_b)."""
+    n_slots = key.shape[0]
+    beams = ranges.shape[0]
+    c = math.cos(syaw)
+    s = math.sin(syaw)
+    inv_inc = 1.0 / inc
+    inv_res = 1.0 / res
+    k = count[0] - 1
+    while k >= 0:
+        slot = occ[k]
+        i = slot // n_slots
+        j = slot % n_slots
+        px = xy[i, j, 0]
+        py = xy[i, j, 1]
+        drop = now - seen[i, j] > decay or abs(px - cx) > half or abs(py - cy) > half
+        if not drop:
+            rx = px - sx
+            ry = py - sy
+            lx = c * rx + s * ry
+            ly = c * ry - s * rx
+            dist2 = lx * lx + ly * ly
+            if 0.0 < dist2 <= clear_range * clear_range:
+                a = math.atan2(ly, lx) - a0
+                if a < -0.5 * inc:
+                    a += 2.0 * math.pi
+                b = int(a * inv_inc + 0.5)
+                if b < beams:
+                    r = ranges[b]
+                    along = lx * cos_a[b] + ly * sin_a[b]
+                    if math.isfinite(r):
+                        drop = range_min <= r <= range_max and r > along + margin
+                    elif r > 0.0 and clear_no_return:  # +inf: nothing within range_max
+                        drop = along + margin < range_max
+        if drop:
+            last = occ[count[0] - 1]
+            occ[k] = last
+            pos[last // n_slots, last % n_slots] = k
+            pos[i, j] = -1
+            count[0] -= 1
+        k -= 1
+    for b in range(beams):
+        r = ranges[b]
+        if not (range_min <= r <= range_max) or not r <= mark_range:
+            continue
+        px = sx + r * (cos_a[b] * c - sin_a[b] * s)
+        py = sy + r * (sin_a[b] * c + cos_a[b] * s)
+        if abs(px - cx) > half or abs(py - cy) > half:
+            continue
+        gx = math.floor(px * inv_res)
+        gy = math.floor(py * inv_res)
+        i = gy % n_slots
+        j = gx % n_slots
+        if pos[i, j] >= 0:
+            if mark[i, j] == tick and key[i, j, 0] == gx and key[i, j, 1] == gy:
+                ox = xy[i, j, 0] - sx
+                oy = xy[i, j, 1] - sy
+                if ox * ox + oy * oy <= r * r:  # this scan's nearer return stays
+                    continue
+        else:
+            pos[i, j] = count[0]
+            occ[count[0]] = i * n_slots + j
+            count[0] += 1
+        key[i, j, 0] = gx
+        key[i, j, 1] = gy
+        xy[i, j, 0] = px
+        xy[i, j, 1] = py
+        seen[i, j] = now
+        mark[i, j] = tick
+
+
+@kernel
+def grid_collect(xy: np.ndarray, occ: np.ndarray, count: int, cx: float, cy: float, radius: float,
+                 out: np.ndarray, slots: np.ndarray) -> int:
+    """The occupied points within ``radius`` of (cx, cy) into ``out`` (k, 2) and their slots into ``slots``;
+    returns k."""
+    n_slots = xy.shape[0]
+    r2 = radius * radius
+    m = 0
+    for k in range(count):
+        slot = occ[k]
+        px = xy[slot // n_slots, slot % n_slots, 0]
+        py = xy[slot // n_slots, slot % n_slots, 1]
+        dx = px - cx
+        dy = py - cy
+        if dx * dx + dy * dy <= r2:
+            out[m, 0] = px
+            out[m, 1] = py
+            slots[m] = slot
+            m += 1
+    return m
+
+
+@kernel
+def grid_remove(slots: np.ndarray, pos: np.ndarray, occ: np.ndarray, count: np.ndarray) -> None:
+    """Empty the occupied ``slots`` (swap each with the last of the packed list)."""
+    n_slots = pos.shape[0]
+    for q in range(slots.shape[0]):
+        slot = slots[q]
+        i = slot // n_slots
+        j = slot % n_slots
+        k = pos[i, j]
+        if k < 0:
+            continue
+        last = occ[count[0] - 1]
+        occ[k] = last
+        pos[last // n_slots, last % n_slots] = k
+        pos[i, j] = -1
+        count[0] -= 1
