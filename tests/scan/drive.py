@@ -11,6 +11,7 @@ noise) and the localiser updated.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -113,8 +114,6 @@ def drive(robot_name: str, *, world: Scene | None = None, map_scene: Scene | Non
     times = []
     scan = rs.scanner.new_scan()
     frozen = None
-    import time
-
     for k, (vx, vy, wz) in enumerate(cmds):
         noise6 = rng.standard_normal(6)
         sx, sy, sw = slip_velocity(vx, vy, wz, noise6, slip[0], slip[1])

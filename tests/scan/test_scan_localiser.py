@@ -102,6 +102,8 @@ def test_bad_input_never_raises():
     assert "time went backwards" in loc.update(0.5, (0.0, 0.0, 0.0)).reason
     est = loc.update(1.1, (0.0, 0.0, 0.0), np.ones(3), a)
     assert est.status == LocalisationStatus.FAULT and est.reason.startswith("bad scan")
+    est = loc.update(1.15, (0.0, 0.0, 0.0), ["far"] * a.shape[0], a)
+    assert est.status == LocalisationStatus.FAULT and est.reason.startswith("bad scan: not numbers")
     est = loc.update(1.2, (0.0, 0.0, 0.0), np.full(a.shape, np.inf), a)
     assert est.status == LocalisationStatus.DEGRADED and "too few points" in est.reason
     est = loc.update(1.3, (0.0, 0.0, 0.0), np.full(a.shape, np.nan), a)

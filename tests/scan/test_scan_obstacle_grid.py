@@ -13,7 +13,7 @@ from wbqp.jit import reference
 from wbqp.robots.spec import Footprint
 from wbqp.scan import obstacle_grid as og
 from wbqp.scan.obstacle_grid import ObstacleGrid
-from wbqp.scan.polar import compose
+from wbqp.scan.polar import beams_to_points, compose
 from wbqp.sim.scanner import RobotScanner
 from wbqp.sim.scene import Scene
 from wbqp.tasks.base_obstacle_damper import footprint_distance, sector_points, sector_reduce, seen_free
@@ -195,13 +195,14 @@ def test_jit_and_reference_agree():
         ranges = rs.scan(q).ranges
         for g, update in zip(grids, (og.grid_update, reference(og.grid_update))):
             sx, sy, syaw = compose(q[:3], g.offset)
-            update(g._key, g._xy, g._seen, g._pos, g._mark, g._occ, g._count, g._tick, 0.1 * k, ranges, g._cos,
-                   g._sin, g._a0, g._inc, g.range_min, g.range_max, g.mark_range, g.clear_range, True, g.margin,
-                   g.decay, sx, sy, syaw, q[0], q[1], 0.5 * g.size, g.resolution)
+            n = beams_to_points(ranges, g._cos, g._sin, g.range_min, g.range_max, sx, sy, syaw, g._hits, g._beam)
+            update(g._pos, g._slot, g._key, g._xy, g._seen, g._mark, g._count, g._tick, 0.1 * k, ranges, g._cos,
+                   g._sin, g._a0, g._inc, g.range_min, g.range_max, g.clear_range, True, g.margin, g.decay, sx, sy,
+                   syaw, g._hits[:n], q[0], q[1], 0.5 * g.size, g.resolution)
             g._tick += 1
     a, b = grids
     assert a.count == b.count > 0
-    assert np.array_equal(a._occ[:a.count], b._occ[:b.count]) and np.array_equal(a._pos, b._pos)
+    assert np.array_equal(a._slot[:a.count], b._slot[:b.count]) and np.array_equal(a._pos, b._pos)
     assert np.allclose(a.points(), b.points(), rtol=0, atol=1e-12)
 
 

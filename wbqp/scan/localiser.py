@@ -13,9 +13,8 @@ previous base frame (:func:`~wbqp.scan.polar.between`) and the time step dt::
 simulator's slip model).
 
 **Correct** with each new scan: its match from the prediction (:class:`~wbqp.scan.matcher.ScanMatcher`) gives a
-pose z and an information matrix I (zero along the directions the scan cannot fix). With I = sum_j m_j e_j e_j^T
-(m_j > 0; rows e_j of A), the measured part A z has covariance R = diag(1 / m_j) and the update is the Kalman
-update on it alone: nu = A (z - mu) (yaw wrapped), S = A P A^T + R, K = P A^T S^-1, mu <- mu + K nu,
+pose z and the independent quantities it measures, A z with variances R = diag(``measured_var``) (A =
+``measured``: none along the directions the scan cannot fix), and the update is the Kalman update on them alone: nu = A (z - mu) (yaw wrapped), S = A P A^T + R, K = P A^T S^-1, mu <- mu + K nu,
 P <- (I - K A) P (I - K A)^T + K R K^T. Along a degenerate direction (a corridor's axis) the estimate stays on
 odometry and its variance keeps growing.
 
@@ -170,7 +169,12 @@ class Localiser:
         new = ranges is not None and (math.isnan(scan_stamp) or scan_stamp != self._scan_stamp)
         if new:
             self._scan_stamp = scan_stamp
-            match = self._correct(np.asarray(ranges, dtype=float), np.asarray(angles, dtype=float), stamp)
+            try:
+                r, a = np.asarray(ranges, dtype=float), np.asarray(angles, dtype=float)
+            except (TypeError, ValueError) as exc:
+                self._scan_status = (LocalisationStatus.FAULT, f"bad scan: not numbers ({exc})")
+            else:
+                match = self._correct(r, a, stamp)
         status, reason = self._scan_status
         if status == LocalisationStatus.OK and not (stamp - self._scan_time <= self.max_scan_age):
             status, reason = LocalisationStatus.DEGRADED, \
@@ -212,7 +216,7 @@ class Localiser:
         chi2 = math.inf
         while True:
             if m.ok:
-                A, R = _measured(m.information)
+                A, R = m.measured, np.diag(m.measured_var)
                 self._degenerate = m.degenerate
                 if A.shape[0] == 0:
                     self._scan_status = (LocalisationStatus.DEGRADED, "the scan fixes no direction: odometry only")
@@ -238,7 +242,7 @@ class Localiser:
         gain = (cost_here - m.cost) / (points * self.matcher.settings.sigma ** 2)
         if gain >= self.relocalise_cost:
             d = _difference(m.pose, self._mu)
-            Pi = A.T @ A  # projector onto the measured directions (rows of A orthonormal)
+            Pi = np.linalg.pinv(A) @ A  # projector onto the measured directions
             self._mu += Pi @ d
             self._mu[2] = wrap_angle(self._mu[2])
             keep = np.eye(3) - Pi
@@ -279,14 +283,6 @@ def _difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     d = a - b
     d[2] = wrap_angle(float(d[2]))
     return d
-
-
-def _measured(information: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(A (k, 3), R (k, k)): the orthonormal directions e_j (rows) with information m_j > 0 and R = diag(1 / m_j)
-    (module docstring)."""
-    m, E = np.linalg.eigh(information)
-    keep = m > 1e-12 * float(m.max()) if m.max() > 0.0 else np.zeros(3, dtype=bool)
-    return E[:, keep].T, np.diag(1.0 / m[keep])
 
 
 def _direction(u: np.ndarray) -> str:

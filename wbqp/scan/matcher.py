@@ -99,9 +99,11 @@ class MatcherSettings:
 
 class MatchResult(NamedTuple):
     """One scan's match (module docstring). ``pose`` (3,) the base pose [m, m, rad] (the prediction when no match);
-    ``covariance``, ``information`` (3, 3); ``degenerate`` (k, 3); ``points`` the scan's points, ``inliers`` those
-    within the truncation; ``iterations`` Gauss-Newton steps taken; ``searched`` whether the correlative search
-    ran."""
+    ``covariance``, ``information`` (3, 3); ``degenerate`` (k, 3); ``measured`` (m, 3) and ``measured_var`` (m,):
+    the match measures the m = 3 - k independent quantities y_i = measured[i] . (x, y, yaw) (the well-determined
+    eigen-directions u_i of H, measured[i] = u_i^T S) with variances s^2 / lambda_i; ``points`` the scan's points,
+    ``inliers`` those within the truncation; ``iterations`` Gauss-Newton steps taken; ``searched`` whether the
+    correlative search ran."""
 
     ok: bool
     reason: str
@@ -109,6 +111,8 @@ class MatchResult(NamedTuple):
     covariance: np.ndarray
     information: np.ndarray
     degenerate: np.ndarray
+    measured: np.ndarray
+    measured_var: np.ndarray
     points: int
     inliers: int
     inlier_share: float
@@ -255,17 +259,18 @@ class ScanMatcher:
         cov = s2 * (Sinv[:, None] * (Uw / lam[well]) @ Uw.T * Sinv[None, :])
         info = (self._scale[:, None] * (Uw * lam[well]) @ Uw.T * self._scale[None, :]) / s2
         degenerate = U[:, ~well].T.copy()
+        measured = Uw.T * self._scale[None, :]
         cost = self._cost((pose, inliers, r2, iterations), n)
         reason = ""
         if share < st.min_inlier_share:
             reason = f"scan not explained: {inliers} of {n} points ({100 * share:.0f} %) within " \
                      f"{1000 * st.truncation:.0f} mm of the map"
-        return MatchResult(not reason, reason, pose, cov, info, degenerate, n, inliers, share, residual, cost,
-                           iterations, searched)
+        return MatchResult(not reason, reason, pose, cov, info, degenerate, measured, s2 / lam[well], n, inliers,
+                           share, residual, cost, iterations, searched)
 
     def _failed(self, pose: np.ndarray, points: int, reason: str) -> MatchResult:
-        return MatchResult(False, reason, pose, np.zeros((3, 3)), np.zeros((3, 3)), np.eye(3), points, 0, 0.0,
-                           math.nan, math.nan, 0, False)
+        return MatchResult(False, reason, pose, np.zeros((3, 3)), np.zeros((3, 3)), np.eye(3), np.zeros((0, 3)),
+                           np.zeros(0), points, 0, 0.0, math.nan, math.nan, 0, False)
 
 
 @kernel

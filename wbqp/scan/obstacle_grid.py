@@ -17,9 +17,11 @@ Each scan, in this order (:meth:`ObstacleGrid.update`):
 4. **footprint clearing**: points inside the base's footprint (signed distance < 0,
    :func:`~wbqp.tasks.base_obstacle_damper.footprint_distance`) are removed.
 
-Storage: every cell of global index (floor(x / res), floor(y / res)) lives in slot (index mod N) of N x N arrays
-(N = ceil(size / res) + 2, so no two cells of the window share a slot), with a packed list of the occupied slots;
-nothing is allocated after construction. Queries: :meth:`ObstacleGrid.points_within` (the occupied points within a
+Storage: every cell of global index (floor(x / res), floor(y / res)) has the slot (index mod N) of an N x N map
+(N the power of two at or above ceil(size / res) + 2, so no two cells of the window share a slot and mod N is a
+bit mask) to its entry in packed arrays of the occupied
+cells (slot, cell index, point, time marked, scan marked), which the per-scan passes read in order; nothing is
+allocated after construction. Queries: :meth:`ObstacleGrid.points_within` (the occupied points within a
 radius) and :meth:`ObstacleGrid.sector_points` (the base dampers' reduction,
 :func:`~wbqp.tasks.base_obstacle_damper.sector_points`: the closest point of each footprint sector within d_i).
 """
@@ -33,7 +35,7 @@ import numpy as np
 from wbqp.errors import InputError
 from wbqp.jit import kernel
 from wbqp.robots.spec import Footprint
-from wbqp.scan.polar import compose
+from wbqp.scan.polar import beams_to_points, compose
 from wbqp.tasks.base_obstacle_damper import footprint_distance, footprint_radius, sector_points
 
 
@@ -72,24 +74,25 @@ class ObstacleGrid:
         self._a0, self._inc = float(a[0]), float(inc)
         self._cos, self._sin = np.cos(a), np.sin(a)
         self._beams = a.shape[0]
-        n = math.ceil(self.size / self.resolution) + 2
+        n = 1 << (math.ceil(self.size / self.resolution) + 1).bit_length()
         self.slots = n
-        self._key = np.zeros((n, n, 2), dtype=np.int64)
-        self._xy = np.zeros((n, n, 2))
-        self._seen = np.zeros((n, n))
-        self._pos = np.full((n, n), -1, dtype=np.int64)
-        self._mark = np.full((n, n), -1, dtype=np.int64)
-        self._occ = np.zeros(n * n, dtype=np.int64)
+        self._pos = np.full((n, n), -1, dtype=np.int64)  # slot -> entry, -1 when empty
+        self._slot = np.zeros(n * n, dtype=np.int64)  # entries: slot i * n + j
+        self._key = np.zeros((n * n, 2), dtype=np.int64)  # cell index (floor(x / res), floor(y / res))
+        self._xy = np.zeros((n * n, 2))  # the point [m], odom
+        self._seen = np.zeros(n * n)  # when last marked [s]
+        self._mark = np.zeros(n * n, dtype=np.int64)  # the update that last marked it
         self._count = np.zeros(1, dtype=np.int64)
         self._tick = 0
         self._out = np.zeros((n * n, 2))
         self._slot_buf = np.zeros(n * n, dtype=np.int64)
+        self._hits = np.zeros((a.shape[0], 2))
+        self._beam = np.zeros(a.shape[0], dtype=np.int64)
         self._radius = footprint_radius(footprint)
 
     def reset(self) -> None:
         """Forget every point."""
         self._pos.fill(-1)
-        self._mark.fill(-1)
         self._count[0] = 0
         self._tick = 0
 
@@ -108,12 +111,14 @@ class ObstacleGrid:
         if b.shape != (3,) or not np.all(np.isfinite(b)) or not math.isfinite(stamp):
             return f"obstacle grid: base pose or stamp not finite: {b.tolist()}, {stamp}"
         sx, sy, syaw = compose(b, self.offset)
-        grid_update(self._key, self._xy, self._seen, self._pos, self._mark, self._occ, self._count, self._tick,
+        hits = beams_to_points(r, self._cos, self._sin, self.range_min, min(self.range_max, self.mark_range), sx, sy,
+                               syaw, self._hits, self._beam)
+        grid_update(self._pos, self._slot, self._key, self._xy, self._seen, self._mark, self._count, self._tick,
                     float(stamp), r, self._cos, self._sin, self._a0, self._inc, self.range_min, self.range_max,
-                    self.mark_range, self.clear_range, self.clear_no_return, self.margin, self.decay, sx, sy, syaw,
-                    float(b[0]), float(b[1]), 0.5 * self.size, self.resolution)
+                    self.clear_range, self.clear_no_return, self.margin, self.decay, sx, sy, syaw,
+                    self._hits[:hits], float(b[0]), float(b[1]), 0.5 * self.size, self.resolution)
         self._tick += 1
-        m = grid_collect(self._xy, self._occ, self._count[0], float(b[0]), float(b[1]), self._radius,
+        m = grid_collect(self._xy, self._slot, self._count[0], float(b[0]), float(b[1]), self._radius,
                          self._out, self._slot_buf)
         if m:
             c, s = math.cos(b[2]), math.sin(b[2])
@@ -122,18 +127,21 @@ class ObstacleGrid:
             d, _, _ = footprint_distance(pb, self.footprint)
             inside = np.flatnonzero(d < 0.0)
             if inside.shape[0]:
-                grid_remove(self._slot_buf[inside], self._pos, self._occ, self._count)
+                grid_remove(self._slot_buf[inside], self._pos, self._slot, self._key, self._xy, self._seen,
+                            self._mark, self._count)
         return ""
 
     def points(self) -> np.ndarray:
-        """Every remembered point (k, 2) in odom (a view of a work array, valid until the next query)."""
-        m = grid_collect(self._xy, self._occ, self._count[0], 0.0, 0.0, math.inf, self._out, self._slot_buf)
-        return self._out[:m]
+        """Every remembered point (k, 2) in odom (a read-only view of the grid's entries, valid until the next
+        update)."""
+        view = self._xy[:self._count[0]]
+        view.flags.writeable = False
+        return view
 
     def points_within(self, centre: tuple[float, float] | np.ndarray, radius: float) -> np.ndarray:
-        """The remembered points (k, 2) within ``radius`` [m] of ``centre`` (x, y) in odom (a view, as
-        :meth:`points`)."""
-        m = grid_collect(self._xy, self._occ, self._count[0], float(centre[0]), float(centre[1]), float(radius),
+        """The remembered points (k, 2) within ``radius`` [m] of ``centre`` (x, y) in odom (a view of a work
+        array, valid until the next query)."""
+        m = grid_collect(self._xy, self._slot, self._count[0], float(centre[0]), float(centre[1]), float(radius),
                          self._out, self._slot_buf)
         return self._out[:m]
 
@@ -147,16 +155,17 @@ class ObstacleGrid:
 
 
 @kernel
-def grid_update(key: np.ndarray, xy: np.ndarray, seen: np.ndarray, pos: np.ndarray, mark: np.ndarray,
-                occ: np.ndarray, count: np.ndarray, tick: int, now: float, ranges: np.ndarray, cos_a: np.ndarray,
-                sin_a: np.ndarray, a0: float, inc: float, range_min: float, range_max: float, mark_range: float,
-                clear_range: float, clear_no_return: bool, margin: float, decay: float, sx: float, sy: float,
-                syaw: float, cx: float, cy: float, half: float, res: float) -> None:
-    """Steps 1-3 of the module docstring for one scan from the scanner pose (sx, sy, syaw), the window centred on
-    (cx, cy) with half side ``half``. A point's offset from the scanner in the scanner frame, l = Rz(syaw)^T (p - o),
+def grid_update(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray, seen: np.ndarray,
+                mark: np.ndarray, count: np.ndarray, tick: int, now: float, ranges: np.ndarray, cos_a: np.ndarray,
+                sin_a: np.ndarray, a0: float, inc: float, range_min: float, range_max: float, clear_range: float,
+                clear_no_return: bool, margin: float, decay: float, sx: float, sy: float, syaw: float,
+                hits: np.ndarray, cx: float, cy: float, half: float, res: float) -> None:
+    """Steps 1-3 of the module docstring for one scan ``ranges`` from the scanner pose (sx, sy, syaw), its returns
+    within the marking range ``hits`` (k, 2) in beam order (:func:`~wbqp.scan.polar.beams_to_points`), the window
+    centred on (cx, cy) with half side ``half``. A point's offset from the scanner in the scanner frame, l = Rz(syaw)^T (p - o),
     has the bearing a = atan2(l_y, l_x) - a0 from the first beam (+ 2 pi below -inc/2), its beam b = round(a / inc),
     and its projection on that beam l . (cos a_b, sin a_b)."""
-    n_slots = key.shape[0]
+    mask = pos.shape[0] - 1  # a power of two minus one: i & mask = i mod N, also for i < 0
     beams = ranges.shape[0]
     c = math.cos(syaw)
     s = math.sin(syaw)
@@ -164,12 +173,9 @@ def grid_update(key: np.ndarray, xy: np.ndarray, seen: np.ndarray, pos: np.ndarr
     inv_res = 1.0 / res
     k = count[0] - 1
     while k >= 0:
-        slot = occ[k]
-        i = slot // n_slots
-        j = slot % n_slots
-        px = xy[i, j, 0]
-        py = xy[i, j, 1]
-        drop = now - seen[i, j] > decay or abs(px - cx) > half or abs(py - cy) > half
+        px = xy[k, 0]
+        py = xy[k, 1]
+        drop = now - seen[k] > decay or abs(px - cx) > half or abs(py - cy) > half
         if not drop:
             rx = px - sx
             ry = py - sy
@@ -189,77 +195,80 @@ def grid_update(key: np.ndarray, xy: np.ndarray, seen: np.ndarray, pos: np.ndarr
                     elif r > 0.0 and clear_no_return:  # +inf: nothing within range_max
                         drop = along + margin < range_max
         if drop:
-            last = occ[count[0] - 1]
-            occ[k] = last
-            pos[last // n_slots, last % n_slots] = k
-            pos[i, j] = -1
-            count[0] -= 1
+            drop_entry(k, pos, slot, key, xy, seen, mark, count)
         k -= 1
-    for b in range(beams):
-        r = ranges[b]
-        if not (range_min <= r <= range_max) or not r <= mark_range:
-            continue
-        px = sx + r * (cos_a[b] * c - sin_a[b] * s)
-        py = sy + r * (sin_a[b] * c + cos_a[b] * s)
+    for h in range(hits.shape[0]):
+        px = hits[h, 0]
+        py = hits[h, 1]
         if abs(px - cx) > half or abs(py - cy) > half:
             continue
         gx = math.floor(px * inv_res)
         gy = math.floor(py * inv_res)
-        i = gy % n_slots
-        j = gx % n_slots
-        if pos[i, j] >= 0:
-            if mark[i, j] == tick and key[i, j, 0] == gx and key[i, j, 1] == gy:
-                ox = xy[i, j, 0] - sx
-                oy = xy[i, j, 1] - sy
-                if ox * ox + oy * oy <= r * r:  # this scan's nearer return stays
+        i = gy & mask
+        j = gx & mask
+        e = pos[i, j]
+        if e >= 0:
+            if mark[e] == tick and key[e, 0] == gx and key[e, 1] == gy:
+                ox = xy[e, 0] - sx
+                oy = xy[e, 1] - sy
+                if ox * ox + oy * oy <= (px - sx) ** 2 + (py - sy) ** 2:  # this scan's nearer return stays
                     continue
         else:
-            pos[i, j] = count[0]
-            occ[count[0]] = i * n_slots + j
+            e = count[0]
             count[0] += 1
-        key[i, j, 0] = gx
-        key[i, j, 1] = gy
-        xy[i, j, 0] = px
-        xy[i, j, 1] = py
-        seen[i, j] = now
-        mark[i, j] = tick
+            pos[i, j] = e
+            slot[e] = i * (mask + 1) + j
+        key[e, 0] = gx
+        key[e, 1] = gy
+        xy[e, 0] = px
+        xy[e, 1] = py
+        seen[e] = now
+        mark[e] = tick
 
 
 @kernel
-def grid_collect(xy: np.ndarray, occ: np.ndarray, count: int, cx: float, cy: float, radius: float,
+def drop_entry(e: int, pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray, seen: np.ndarray,
+               mark: np.ndarray, count: np.ndarray) -> None:
+    """Empty entry ``e``: the last entry moves into its place (its slot then maps to ``e``)."""
+    n_slots = pos.shape[0]
+    last = count[0] - 1
+    pos[slot[e] // n_slots, slot[e] % n_slots] = -1
+    if e != last:
+        slot[e] = slot[last]
+        key[e, 0] = key[last, 0]
+        key[e, 1] = key[last, 1]
+        xy[e, 0] = xy[last, 0]
+        xy[e, 1] = xy[last, 1]
+        seen[e] = seen[last]
+        mark[e] = mark[last]
+        pos[slot[e] // n_slots, slot[e] % n_slots] = e
+    count[0] = last
+
+
+@kernel
+def grid_collect(xy: np.ndarray, slot: np.ndarray, count: int, cx: float, cy: float, radius: float,
                  out: np.ndarray, slots: np.ndarray) -> int:
     """The occupied points within ``radius`` of (cx, cy) into ``out`` (k, 2) and their slots into ``slots``;
     returns k."""
-    n_slots = xy.shape[0]
     r2 = radius * radius
     m = 0
     for k in range(count):
-        slot = occ[k]
-        px = xy[slot // n_slots, slot % n_slots, 0]
-        py = xy[slot // n_slots, slot % n_slots, 1]
-        dx = px - cx
-        dy = py - cy
+        dx = xy[k, 0] - cx
+        dy = xy[k, 1] - cy
         if dx * dx + dy * dy <= r2:
-            out[m, 0] = px
-            out[m, 1] = py
-            slots[m] = slot
+            out[m, 0] = xy[k, 0]
+            out[m, 1] = xy[k, 1]
+            slots[m] = slot[k]
             m += 1
     return m
 
 
 @kernel
-def grid_remove(slots: np.ndarray, pos: np.ndarray, occ: np.ndarray, count: np.ndarray) -> None:
-    """Empty the occupied ``slots`` (swap each with the last of the packed list)."""
+def grid_remove(slots: np.ndarray, pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray,
+                seen: np.ndarray, mark: np.ndarray, count: np.ndarray) -> None:
+    """Empty the cells of ``slots`` (those not already empty)."""
     n_slots = pos.shape[0]
     for q in range(slots.shape[0]):
-        slot = slots[q]
-        i = slot // n_slots
-        j = slot % n_slots
-        k = pos[i, j]
-        if k < 0:
-            continue
-        last = occ[count[0] - 1]
-        occ[k] = last
-        pos[last // n_slots, last % n_slots] = k
-        pos[i, j] = -1
-        count[0] -= 1
+        e = pos[slots[q] // n_slots, slots[q] % n_slots]
+        if e >= 0:
+            drop_entry(e, pos, slot, key, xy, seen, mark, count)

@@ -43,13 +43,6 @@ def between(a: tuple[float, float, float] | np.ndarray,
     return float(c * dx + s * dy), float(-s * dx + c * dy), wrap_angle(float(b[2] - a[2]))
 
 
-def point_mask(ranges: np.ndarray, range_min: float, range_max: float) -> np.ndarray:
-    """Mask of the beams that are points (module docstring: REP 117)."""
-    r = np.asarray(ranges, dtype=float)
-    with np.errstate(invalid="ignore"):
-        return np.isfinite(r) & (r >= range_min) & (r <= range_max)
-
-
 @kernel
 def beams_to_points(ranges: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray, range_min: float, range_max: float,
                     x: float, y: float, yaw: float, out: np.ndarray, beam: np.ndarray) -> int:
