@@ -14,7 +14,8 @@ simulator's slip model).
 
 **Correct** with each new scan: its match from the prediction (:class:`~wbqp.scan.matcher.ScanMatcher`) gives a
 pose z and the independent quantities it measures, A z with variances R = diag(``measured_var``) (A =
-``measured``: none along the directions the scan cannot fix), and the update is the Kalman update on them alone: nu = A (z - mu) (yaw wrapped), S = A P A^T + R, K = P A^T S^-1, mu <- mu + K nu,
+``measured``: none along the directions the scan cannot fix), and the update is the Kalman update on them alone:
+nu = A (z - mu) (yaw wrapped), S = A P A^T + R, K = P A^T S^-1, mu <- mu + K nu,
 P <- (I - K A) P (I - K A)^T + K R K^T. Along a degenerate direction (a corridor's axis) the estimate stays on
 odometry and its variance keeps growing.
 

@@ -20,9 +20,9 @@ g . (-(Rb)_y, (Rb)_x) / L) with g = grad D(p_k); weight w_k = rho'(r_k) / r_k (1
 beyond t); H = sum w J^T J, gradient b = sum w J^T r; step dz = -H^+ b, where H^+ inverts H only on its
 **well-determined** eigen-directions u_i (lambda_i >= (sigma / degenerate_std)^2, i.e. a standard deviation below
 ``degenerate_std``): along a degenerate direction (a long featureless corridor's axis) the pose keeps the
-prediction. A first stage with the wide truncation ``coarse_truncation`` pulls in from a few centimetres off until a step is
-below ``coarse_tolerance``; the second uses t until a step is below ``tolerance`` (both [m] in z). A translation
-step is clipped to ``max_step``.
+prediction. A first stage with the wide truncation ``coarse_truncation`` pulls in from up to a few decimetres off
+until a step is below ``coarse_tolerance``; the second uses t until a step is below ``tolerance`` (both [m] in z).
+A translation step is clipped to ``max_step``. The iteration runs in one kernel (:func:`refine_pose`).
 
 **Correlative search** (when the refined pose explains too few points, or on request): every pose of a grid of
 ``search_step`` [m] within ``search_radius`` and ``search_yaw_step`` [rad] within ``search_yaw`` of the
@@ -226,9 +226,9 @@ class ScanMatcher:
         st = self.settings
         pose = start.astype(float).copy()
         iterations, inliers, r2 = refine_pose(
-            *self.field.arrays, pts, self._offset[0], self._offset[1], pose, st.huber, st.truncation, st.coarse_truncation, st.tolerance,
-            st.coarse_tolerance, st.max_step, st.length, self._lam_min, st.max_iterations, self._H, self._g,
-            self._w, self._V)
+            *self.field.arrays, pts, self._offset[0], self._offset[1], pose, st.huber, st.truncation,
+            st.coarse_truncation, st.tolerance, st.coarse_tolerance, st.max_step, st.length, self._lam_min,
+            st.max_iterations, self._H, self._g, self._w, self._V)
         pose[2] = wrap_angle(pose[2])
         return pose, inliers, r2, iterations
 
@@ -319,9 +319,9 @@ def gauss_newton_terms(values: np.ndarray, ox: float, oy: float, c: float, s: fl
 
 @kernel
 def refine_pose(values: np.ndarray, ox: float, oy: float, c: float, s: float, inv_res: float, pts: np.ndarray,
-                sx: float, sy: float, pose: np.ndarray, huber: float, trunc: float, coarse_trunc: float, tol: float, coarse_tol: float,
-                max_step: float, length: float, lam_min: float, max_iterations: int, H: np.ndarray, g: np.ndarray,
-                w: np.ndarray, V: np.ndarray) -> tuple[int, int, float]:
+                sx: float, sy: float, pose: np.ndarray, huber: float, trunc: float, coarse_trunc: float, tol: float,
+                coarse_tol: float, max_step: float, length: float, lam_min: float, max_iterations: int,
+                H: np.ndarray, g: np.ndarray, w: np.ndarray, V: np.ndarray) -> tuple[int, int, float]:
     """The Gauss-Newton iteration of the module docstring from ``pose`` (3,) (updated in place): steps
     dz = -sum over eigenvalues w_i >= ``lam_min`` of V_i (V_i . g) / w_i, the translation clipped to ``max_step``
     (and L yaw likewise), first with ``coarse_trunc`` until |dz| < ``coarse_tol``, then with ``trunc`` until

@@ -67,7 +67,8 @@ class ObstacleGrid:
         self.footprint = footprint
         self.offset = tuple(float(v) for v in offset)
         self.range_min, self.range_max = float(range_min), float(range_max)
-        self.resolution, self.size, self.decay, self.margin = float(resolution), float(size), float(decay), float(margin)
+        self.resolution, self.size = float(resolution), float(size)
+        self.decay, self.margin = float(decay), float(margin)
         self.mark_range = float(mark_range) if mark_range is not None else self.range_max
         self.clear_range = float(clear_range) if clear_range is not None else self.range_max
         self.clear_no_return = bool(clear_no_return)
@@ -162,9 +163,9 @@ def grid_update(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarr
                 hits: np.ndarray, cx: float, cy: float, half: float, res: float) -> None:
     """Steps 1-3 of the module docstring for one scan ``ranges`` from the scanner pose (sx, sy, syaw), its returns
     within the marking range ``hits`` (k, 2) in beam order (:func:`~wbqp.scan.polar.beams_to_points`), the window
-    centred on (cx, cy) with half side ``half``. A point's offset from the scanner in the scanner frame, l = Rz(syaw)^T (p - o),
-    has the bearing a = atan2(l_y, l_x) - a0 from the first beam (+ 2 pi below -inc/2), its beam b = round(a / inc),
-    and its projection on that beam l . (cos a_b, sin a_b)."""
+    centred on (cx, cy) with half side ``half``. A point's offset from the scanner in the scanner frame,
+    l = Rz(syaw)^T (p - o), has the bearing a = atan2(l_y, l_x) - a0 from the first beam (+ 2 pi below -inc/2),
+    its beam b = round(a / inc) and its projection on that beam l . (cos a_b, sin a_b)."""
     mask = pos.shape[0] - 1  # a power of two minus one: i & mask = i mod N, also for i < 0
     beams = ranges.shape[0]
     c = math.cos(syaw)
