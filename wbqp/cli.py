@@ -60,6 +60,25 @@ def seed_arg(text: str) -> int:
     return value
 
 
+def add_output_arg(parser: argparse.ArgumentParser, *flags: str, kind: str = "file", **kwargs: Any) -> None:
+    """Add an output option (``-o FILE``, ``--out DIR``, ``--save-states FILE``...) that :func:`main` checks with
+    :func:`wbqp.io.check_output` before the command does any work (``kind``: one of :data:`wbqp.io.OUTPUT_KINDS`);
+    a value that is not a path (``True`` of ``bench --json`` without OUT) is not checked."""
+    action = parser.add_argument(*flags, **kwargs)
+    parser.set_defaults(_outputs=(*(parser.get_default("_outputs") or ()), (action.dest, flags[0], kind)))
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Every output declared by :func:`add_output_arg` of the command can be written (InputError otherwise)."""
+    outputs = [(flag, value, kind) for dest, flag, kind in getattr(args, "_outputs", ())
+               if isinstance(value := getattr(args, dest), str)]
+    if outputs:
+        from wbqp.io import check_output
+
+        for flag, value, kind in outputs:
+            check_output(value, flag, kind)
+
+
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
     """Every command takes ``--json`` for machine-readable output."""
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
@@ -119,6 +138,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     as_json = bool(getattr(args, "json", False))
     try:
+        check_outputs(args)
         rc = args.func(args)
     except WbqpError as exc:
         _report_error(str(exc), 2, as_json)

@@ -1,4 +1,5 @@
-"""Safe file output: nothing is half-written, and a failed run never replaces an existing file."""
+"""Safe file output (nothing is half-written, and a failed run never replaces an existing file) and the one reader
+of wbqp's ``.npz`` files (:func:`read_npz`: a damaged, truncated or foreign file is one clear error)."""
 
 from __future__ import annotations
 
@@ -7,13 +8,56 @@ import json
 import os
 import re
 import tempfile
+import zipfile
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
-from wbqp.errors import InputError
+from wbqp.errors import ConfigError, InputError
+
+#: the first bytes of a zip archive (an ``.npz`` file is one)
+_ZIP_MAGIC = b"PK\x03\x04"
+
+
+def read_npz(path: str | Path, what: str) -> dict[str, np.ndarray]:
+    """Every array of the ``.npz`` file ``path`` (no pickles), read at once. ``what`` names the kind of file in the
+    errors ("a run file written by wbqp run"): a :class:`~wbqp.errors.ConfigError` naming the file (and the array)
+    for a missing file, a folder, a file that is not a zip archive, one cut short (a zip without its end record),
+    one whose compressed data or checksum is damaged, or one that holds Python objects (wbqp never writes any)."""
+    p = Path(path)
+    if not p.exists():
+        raise ConfigError(p, None, "file does not exist")
+    if not p.is_file():
+        raise ConfigError(p, None, f"expected {what} (.npz), cannot read it: a directory or special file")
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(4)
+        is_zip = zipfile.is_zipfile(p)
+    except OSError as exc:
+        raise ConfigError(p, None, f"expected {what} (.npz), cannot read it ({exc.strerror or exc})") from None
+    if not is_zip:
+        if head == _ZIP_MAGIC:
+            raise ConfigError(p, None, f"expected {what} (.npz), cannot read it: the file is truncated (a zip "
+                                       f"archive without its end record: cut short while copying or writing?)")
+        why = "the file is empty" if not head else "not an .npz (zip) archive"
+        raise ConfigError(p, None, f"expected {what} (.npz), cannot read it: {why}")
+    key = None
+    try:
+        with np.load(p, allow_pickle=False) as npz:
+            data = {}
+            for key in npz.files:
+                data[key] = npz[key]
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
+        raise ConfigError(p, key, f"expected {what} (.npz), cannot read it: the file is damaged ({exc})") from None
+    except ValueError as exc:
+        why = ("it holds Python objects (pickles), which wbqp never writes" if "pickle" in str(exc)
+               else f"an array cannot be read ({exc})")
+        raise ConfigError(p, key, f"expected {what} (.npz), cannot read it: {why}") from None
+    return data
 
 
 @contextlib.contextmanager
@@ -45,8 +89,7 @@ _TEMP_NAME = re.compile(r"^\..+\.[a-z0-9_]{8}\.tmp(\.[^.]+)*$")
 
 def _temp_beside(target: Path, suffix: str | None) -> Path:
     """An empty temporary file beside ``target`` (named as :data:`_TEMP_NAME`); the parent folder is created."""
-    if target.is_dir():
-        raise InputError(f"{target}: expected an output file, got an existing directory")
+    check_output(target, None, "file")
     sfx = suffix if suffix is not None else "".join(target.suffixes)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -55,6 +98,39 @@ def _temp_beside(target: Path, suffix: str | None) -> Path:
         raise InputError(f"{target}: cannot write the output file here ({exc.strerror or exc})") from exc
     os.close(fd)
     return Path(tmp_name)
+
+
+#: what :func:`check_output` accepts: an output file, an output folder, or a video (a file, or a folder of frames
+#: when the name has no suffix: ``wbqp synth-demo -o``)
+OUTPUT_KINDS = ("file", "folder", "video")
+
+
+def check_output(path: str | Path, flag: str | None, kind: str = "file") -> None:
+    """Check, before any work, that the output ``path`` of ``flag`` (a command-line option, None for an API call)
+    can be written: a file must not be an existing directory and a folder not an existing file, and the nearest
+    existing folder on its way must be a folder in which a file can be created (probed with a temporary file,
+    removed at once; missing folders are created later, by the writer). An :class:`~wbqp.errors.InputError`
+    naming the flag and the path otherwise. Creates nothing."""
+    target = Path(path)
+    where = f"{flag} {target}" if flag else str(target)
+    folder = kind == "folder" or (kind == "video" and target.suffix == "")
+    if folder and target.exists() and not target.is_dir():
+        raise InputError(f"{where}: expected an output folder, got an existing file")
+    if not folder and target.is_dir():
+        raise InputError(f"{where}: expected an output file, got an existing directory")
+    ancestor = target if folder and target.is_dir() else target.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InputError(f"{where}: cannot write the output {'folder' if folder else 'file'} here "
+                         f"({ancestor} is a file, not a folder)")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".write_check.", dir=ancestor)
+    except OSError as exc:
+        raise InputError(f"{where}: cannot write the output {'folder' if folder else 'file'} here "
+                         f"({exc.strerror or exc}: {ancestor})") from None
+    os.close(fd)
+    os.unlink(probe)
 
 
 def _replace(tmp: Path, target: Path) -> None:
@@ -122,18 +198,14 @@ class StagedOutputs:
 
 
 def output_folder(path: str | Path, what: str = "--out") -> Path:
-    """Create the output folder ``path`` (and its parents) and check that files can be written in it; InputError
-    naming ``what`` when it is a file, under a file, or not writable. Returns it as a Path."""
+    """Create the output folder ``path`` (and its parents) after :func:`check_output` (InputError naming ``what``
+    when it is a file, under a file, or not writable). Returns it as a Path."""
     folder = Path(path)
-    if folder.exists() and not folder.is_dir():
-        raise InputError(f"{what} {folder}: expected an output folder, got an existing file")
+    check_output(folder, what, "folder")
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".write_check.", dir=folder)
     except OSError as exc:
         raise InputError(f"{what} {folder}: cannot write the output folder here ({exc.strerror or exc})") from None
-    os.close(fd)
-    os.unlink(probe)
     return folder
 
 

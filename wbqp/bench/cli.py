@@ -34,12 +34,14 @@ A progress bar goes to stderr (--quiet: none). Timings depend on the machine's l
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from wbqp.cli import add_output_arg
+
     p = sub.add_parser("bench", help="time the QP resolver against pink and placo on the same problem",
                        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--robot", default="youbot", help="built-in robot name or robot YAML (default youbot)")
     p.add_argument("--steps", type=int, default=3000, help="control ticks per method (default 3000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the target's phase (default 0)")
-    p.add_argument("--json", nargs="?", const=True, default=False, metavar="OUT",
+    add_output_arg(p, "--json", nargs="?", const=True, default=False, metavar="OUT",
                    help="write the JSON result to OUT; without OUT print it instead of the table")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     p.add_argument("--breakdown", action="store_true",
@@ -50,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--experiment", default=None, metavar="EXP", help="experiment YAML whose run gives the states")
     g.add_argument("--states", default=None, metavar="FILE",
                    help="replay these recorded states (.npz from --save-states) instead of recording a run")
-    g.add_argument("--save-states", default=None, metavar="FILE", help="write the states used to FILE (.npz)")
+    add_output_arg(g, "--save-states", default=None, metavar="FILE", help="write the states used to FILE (.npz)")
     g.add_argument("--primitive", default="1", help="primitive name or number from 1 of the recorded run (default 1)")
     g.add_argument("--goal", type=int, default=1, help="goal number from 1 of the recorded run (default 1)")
     g.add_argument("--ticks", type=int, default=None,

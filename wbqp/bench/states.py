@@ -39,6 +39,7 @@ import numpy as np
 
 from wbqp.control.interface import ResolverInput, ResolverOutput, Status
 from wbqp.errors import ConfigError, InputError
+from wbqp.io import atomic_path, read_npz
 
 FORMAT = 1
 #: per-tick arrays of the file: key -> trailing shape (``nq``/``nv``/``B`` filled in by :func:`load_states`)
@@ -66,21 +67,22 @@ class RecordedStates:
                               dict(self.meta, ticks=min(n, len(self))))
 
     def save(self, path: str | Path) -> None:
-        """Write the states file (module docstring)."""
+        """Write the states file (module docstring) atomically (:func:`wbqp.io.atomic_path`)."""
         ins = self.inputs
         pts = [i.obstacle_points for i in ins]
         offsets = np.zeros(len(ins) + 1, np.int64)
         offsets[1:] = np.cumsum([p.shape[0] for p in pts])
         angles = ins[0].scan_angles if ins else np.zeros(0)
-        np.savez_compressed(
-            path, meta=np.array(json.dumps(dict(self.meta, format=FORMAT))), q0=self.q0,
-            t=np.array([i.t for i in ins], float), dt=np.array([i.dt for i in ins], float),
-            scan_time=np.array([i.scan_time for i in ins], float), q=_stack(ins, "q"),
-            qd_prev=_stack(ins, "qd_prev"), twist=_stack(ins, "twist"), x_ref=_stack(ins, "x_ref"),
-            R_ref=_stack(ins, "R_ref"), scan_angles=np.asarray(angles, float), scan_ranges=_stack(ins, "scan_ranges"),
-            points=np.concatenate(pts) if pts else np.zeros((0, 2)), point_offsets=offsets,
-            qd=np.asarray(self.qd, float), status=np.asarray(self.status, np.int8),
-            reason=np.array(self.reason, dtype=str))
+        with atomic_path(path, suffix=".npz") as tmp, open(tmp, "wb") as fh:
+            np.savez_compressed(
+                fh, meta=np.array(json.dumps(dict(self.meta, format=FORMAT))), q0=self.q0,
+                t=np.array([i.t for i in ins], float), dt=np.array([i.dt for i in ins], float),
+                scan_time=np.array([i.scan_time for i in ins], float), q=_stack(ins, "q"),
+                qd_prev=_stack(ins, "qd_prev"), twist=_stack(ins, "twist"), x_ref=_stack(ins, "x_ref"),
+                R_ref=_stack(ins, "R_ref"), scan_angles=np.asarray(angles, float),
+                scan_ranges=_stack(ins, "scan_ranges"), points=np.concatenate(pts) if pts else np.zeros((0, 2)),
+                point_offsets=offsets, qd=np.asarray(self.qd, float), status=np.asarray(self.status, np.int8),
+                reason=np.array(self.reason, dtype=str))
 
 
 def _stack(inputs: list[ResolverInput], name: str) -> np.ndarray:
@@ -91,21 +93,14 @@ def load_states(path: str | Path, robot) -> RecordedStates:
     """Read and check a states file for ``robot`` (module docstring); a wrong file is a
     :class:`~wbqp.errors.ConfigError` naming the file, the key and what was expected."""
     path = Path(path)
-    try:
-        npz = np.load(path, allow_pickle=False)
-    except FileNotFoundError:
-        raise InputError(f"--states: {path}: no such file") from None
-    except (OSError, ValueError) as exc:
-        raise ConfigError(path, None, f"a states file written by wbqp bench --save-states (.npz): {exc}") from None
-    with npz:
-        data = {}
-        for key in ("meta", "q0", "scan_angles", "points", "point_offsets", "reason", *_TICK_KEYS):
-            if key not in npz.files:
-                raise ConfigError(path, key, "missing (a states file written by wbqp bench --save-states)")
-            try:
-                data[key] = npz[key]
-            except ValueError as exc:
-                raise ConfigError(path, key, f"a numeric array: {exc}") from None
+    if not path.exists():
+        raise InputError(f"--states: {path}: no such file")
+    npz = read_npz(path, "a states file written by wbqp bench --save-states")
+    data = {}
+    for key in ("meta", "q0", "scan_angles", "points", "point_offsets", "reason", *_TICK_KEYS):
+        if key not in npz:
+            raise ConfigError(path, key, "missing (a states file written by wbqp bench --save-states)")
+        data[key] = npz[key]
     try:
         meta = json.loads(str(data["meta"]))
     except ValueError as exc:

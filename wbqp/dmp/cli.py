@@ -7,14 +7,14 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_json_flag
+    from wbqp.cli import add_json_flag, add_output_arg
 
     dmp = subparsers.add_parser("dmp", help="Dynamic Movement Primitives: learn, roll out, parameter study")
     sub = dmp.add_subparsers(dest="dmp_command", metavar="SUBCOMMAND", required=True)
 
     learn = sub.add_parser("learn", help="learn a primitive YAML from a demo YAML")
     learn.add_argument("demo", metavar="DEMO.yaml")
-    learn.add_argument("-o", "--output", required=True, metavar="PRIM.yaml")
+    add_output_arg(learn, "-o", "--output", required=True, metavar="PRIM.yaml")
     learn.add_argument("--n-bfs", type=int, default=50, help="basis functions per dof (default 50)")
     learn.add_argument("--dt", type=float, default=0.01, help="integration step, s (default 0.01)")
     learn.add_argument("--formulation", choices=("classic", "robust"), default="classic")
@@ -26,7 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     roll = sub.add_parser("roll", help="roll a primitive out to a CSV (t, one column per dof)")
     roll.add_argument("primitive", metavar="PRIM.yaml")
-    roll.add_argument("-o", "--output", required=True, metavar="PATH.csv")
+    add_output_arg(roll, "-o", "--output", required=True, metavar="PATH.csv")
     roll.add_argument("--goal", type=float, nargs="+", default=None, metavar="G", help="goal, one value per dof")
     roll.add_argument("--start", type=float, nargs="+", default=None, metavar="Y0", help="start, one per dof")
     roll.add_argument("--q-goal", type=float, nargs=4, default=None, metavar=("QX", "QY", "QZ", "QW"),
@@ -39,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     roll.set_defaults(func=_roll)
 
     study = sub.add_parser("study", help="the parameter study of SPEC section 7: CSV and PNG figures")
-    study.add_argument("-o", "--output", required=True, metavar="DIR")
+    add_output_arg(study, "-o", "--output", kind="folder", required=True, metavar="DIR")
     study.add_argument("--repeats", type=int, default=3, help="timing repeats per setting (default 3)")
     add_json_flag(study)
     study.set_defaults(func=_study)

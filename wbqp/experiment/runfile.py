@@ -8,14 +8,13 @@ Files hold numeric arrays and unicode strings only (no pickles); ``meta`` is a J
 from __future__ import annotations
 
 import json
-import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from wbqp.errors import ConfigError, InputError
-from wbqp.io import atomic_path
+from wbqp.io import atomic_path, read_npz
 
 #: Format version stored in every run file (key ``version``); bump on incompatible changes.
 RUNFILE_VERSION = 1
@@ -88,18 +87,12 @@ def load_run(path: str | Path) -> dict[str, Any]:
     """Read a run file: arrays by key, ``meta`` parsed to a dict. Raises :class:`ConfigError` for a file that is not
     a run file, has another version or lacks a required key."""
     p = Path(path)
-    if p.is_file() and not zipfile.is_zipfile(p):
-        raise ConfigError(p, None, "expected a run file (.npz), cannot read it: not a zip archive")
-    try:
-        with np.load(p, allow_pickle=False) as npz:
-            data = {k: npz[k] for k in npz.files}
-    except FileNotFoundError:
-        raise ConfigError(p, None, "file does not exist") from None
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise ConfigError(p, None, f"expected a run file (.npz), cannot read it ({exc})") from None
-    version = int(data["version"]) if "version" in data else None
-    if version != RUNFILE_VERSION:
-        raise ConfigError(p, "version", f"run-file version {RUNFILE_VERSION}, got {version}")
+    data = read_npz(p, "a run file")
+    raw = data.get("version")
+    if raw is None or raw.shape != () or not np.issubdtype(raw.dtype, np.integer) or int(raw) != RUNFILE_VERSION:
+        got = None if raw is None else (int(raw) if raw.shape == () and np.issubdtype(raw.dtype, np.integer)
+                                        else f"an array of shape {raw.shape} and dtype {raw.dtype}")
+        raise ConfigError(p, "version", f"run-file version {RUNFILE_VERSION}, got {got}")
     _check(data, str(p))
     try:
         data["meta"] = json.loads(str(data["meta"]))

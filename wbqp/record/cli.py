@@ -6,7 +6,7 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_json_flag, seed_arg
+    from wbqp.cli import add_json_flag, add_output_arg, seed_arg
 
     rec = subparsers.add_parser(
         "record", help="record a demonstration: ArUco board poses from a video, image folder or camera",
@@ -18,7 +18,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     rec.add_argument("--board", required=True, metavar="BOARD.yaml", help="grid board: dictionary, markers, ...")
     rec.add_argument("--extrinsic", metavar="EXT.yaml",
                      help="T_base_camera; poses are written in base_link (else in the camera frame)")
-    rec.add_argument("-o", "--output", required=True, metavar="DEMO.yaml", help="demonstration to write")
+    add_output_arg(rec, "-o", "--output", required=True, metavar="DEMO.yaml", help="demonstration to write")
     rec.add_argument("--filter", choices=["none", "savgol", "lowpass"], default="none",
                      help="hand-shake filter (default none)")
     rec.add_argument("--savgol-window", type=float, default=0.3, metavar="S", help="Savitzky-Golay window [s]")
@@ -49,10 +49,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     syn.add_argument("--camera", required=True, metavar="CAM.yaml")
     syn.add_argument("--board", required=True, metavar="BOARD.yaml")
     syn.add_argument("--extrinsic", metavar="EXT.yaml")
-    syn.add_argument("-o", "--output", required=True, metavar="VIDEO")
+    add_output_arg(syn, "-o", "--output", kind="video", required=True, metavar="VIDEO")
     syn.add_argument("--seed", type=seed_arg, default=0, help="seed of the noise, background and jitter (default 0)")
     syn.add_argument("--codec", default=None, metavar="FOURCC", help="default: MJPG for .avi, mp4v for .mp4")
-    syn.add_argument("--truth", default=None, metavar="TRUTH.yaml", help="default: VIDEO.truth.yaml")
+    add_output_arg(syn, "--truth", default=None, metavar="TRUTH.yaml", help="default: VIDEO.truth.yaml")
     syn.add_argument("--noise", nargs="*", default=[], metavar="KEY=VALUE",
                      help="blur, pixel, lighting, background, occlusion, jitter, jitter_rotation, jitter_low, "
                           "jitter_high, supersample (see docs/record.md)")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from wbqp.cli import add_json_flag, emit
+from wbqp.cli import add_json_flag, add_output_arg, emit
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -17,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("run", help="run file (.npz) written by wbqp run / wbqp compare")
     p.add_argument("--compare", metavar="OTHER", help="a second run of the same experiment, drawn translucent "
                                                       "with its paths in a second colour")
-    p.add_argument("--html", metavar="OUT", help="write an offline HTML replay to OUT (no server)")
+    add_output_arg(p, "--html", metavar="OUT", help="write an offline HTML replay to OUT (no server)")
     p.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1)")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--ground-truth", dest="source", action="store_const", const="ground-truth",

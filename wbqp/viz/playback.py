@@ -86,10 +86,7 @@ def load_playback(run: str | Path | Mapping[str, Any], source: str = "ground-tru
         data, where, folder = dict(run), name or "<run>", Path.cwd()
     else:
         path = Path(run)
-        try:
-            data = load_run(path)
-        except EOFError:
-            raise ConfigError(path, None, "expected a run file (.npz), cannot read it (the file is empty)") from None
+        data = load_run(path)
         where, folder = str(path), path.resolve().parent
     meta = data.get("meta")
     if not isinstance(meta, Mapping):
