@@ -3,6 +3,12 @@
 Every loader of wbqp reads its YAML through :func:`load_yaml`, which returns a :class:`Node`. A node knows the
 file it came from and its dotted key path, so ``node.vector("center", 3)`` on a bad value raises
 ``ConfigError("scene.yaml", "obstacles[2].center", "a list of 3 finite numbers, got [1, 2]")``.
+
+Every physical value is read with its ``quantity`` (a key of :data:`wbqp.ranges.RANGES`, the one table of sane
+ranges): ``node.vector("center", 3, quantity="position")`` on ``[1e308, 0, 0.5]`` raises
+``ConfigError("scene.yaml", "obstacles[2].center[0]", "expected a position coordinate [m] from -1000 to 1000
+(wbqp's sane range), got 1e+308")``. A vector of mixed quantities takes one per entry
+(``quantity=("speed", "speed", "angular_speed")``).
 """
 
 from __future__ import annotations
@@ -18,6 +24,10 @@ import numpy as np
 import yaml
 
 from wbqp.errors import ConfigError
+from wbqp.ranges import RANGES
+
+#: a quantity name (:data:`wbqp.ranges.RANGES`), one per entry of a vector, or None (no range check)
+Quantity = str | tuple[str, ...] | None
 
 _MISSING = object()
 
@@ -134,7 +144,9 @@ class Node:
 
     # -- scalars -----------------------------------------------------------------------------------------
     def number(self, key: str, default: Any = _MISSING, *, min: float | None = None, max: float | None = None,
-               strict_min: bool = False) -> float:
+               strict_min: bool = False, quantity: str | None = None) -> float:
+        """A finite number within ``min`` / ``max`` (the key's own bounds, checked first) and within the sane range
+        of ``quantity`` (module doc)."""
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise self.error(key, f"expected a finite number, got {value!r}{_text_number(value)}")
@@ -143,6 +155,8 @@ class Node:
             raise self.error(key, f"expected a number {'>' if strict_min else '>='} {min}, got {value}")
         if max is not None and value > max:
             raise self.error(key, f"expected a number <= {max}, got {value}")
+        if quantity is not None and (why := RANGES[quantity].violation(value)):
+            raise self.error(key, why)
         return value
 
     def integer(self, key: str, default: Any = _MISSING, *, min: int | None = None, max: int | None = None) -> int:
@@ -186,13 +200,21 @@ class Node:
         return p
 
     # -- arrays ------------------------------------------------------------------------------------------
-    def vector(self, key: str, n: int | None = None, default: Any = _MISSING) -> np.ndarray:
+    def vector(self, key: str, n: int | None = None, default: Any = _MISSING, *,
+               quantity: Quantity = None) -> np.ndarray:
+        """A finite float vector of length ``n`` (any if None), each entry within the sane range of its quantity."""
         value = self.raw(key, default)
-        return as_vector(value, n, self.file, _join(self.path, key))
+        return as_vector(value, n, self.file, _join(self.path, key), quantity)
 
-    def matrix(self, key: str, shape: tuple[int | None, int | None], default: Any = _MISSING) -> np.ndarray:
+    def matrix(self, key: str, shape: tuple[int | None, int | None], default: Any = _MISSING, *,
+               quantity: Quantity = None) -> np.ndarray:
+        """A finite float matrix of ``shape``; ``quantity``: of every entry, or one per column."""
         value = self.raw(key, default)
-        return as_matrix(value, shape, self.file, _join(self.path, key))
+        return as_matrix(value, shape, self.file, _join(self.path, key), quantity)
+
+    def check_range(self, key: str, arr: np.ndarray, quantity: Quantity) -> None:
+        """:func:`check_range` of the values ``arr`` read from ``key`` (after checks of the key's own)."""
+        check_range(arr, quantity, self.file, _join(self.path, key))
 
     def weight(self, key: str, n: int, *, definite: bool) -> np.ndarray:
         """An n x n weight: a list of n numbers (the diagonal) or n lists of n numbers (a full matrix). It must be
@@ -200,10 +222,12 @@ class Node:
         value = self.raw(key)
         if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
             W = self.matrix(key, (n, n))
+            check_range(np.abs(W), "weight", self.file, _join(self.path, key))
             if not np.allclose(W, W.T, rtol=1e-9, atol=1e-12):
                 raise self.error(key, "expected a symmetric matrix, got an asymmetric one")
         else:
             W = np.diag(self.vector(key, n))
+            check_range(np.abs(np.diag(W)), "weight", self.file, _join(self.path, key))
         low = float(np.linalg.eigvalsh(W).min())
         if low < 0 or (definite and low <= 0):
             kind = "positive definite (every weight > 0)" if definite else "positive semidefinite (weights >= 0)"
@@ -211,8 +235,25 @@ class Node:
         return W
 
 
-def as_vector(value: Any, n: int | None, file: Path | str | None, key: str) -> np.ndarray:
-    """Convert ``value`` to a finite float vector of length ``n`` (any length if None) or raise ConfigError."""
+def check_range(arr: np.ndarray, quantity: Quantity, file: Path | str | None, key: str) -> None:
+    """ConfigError naming the first entry of ``arr`` (a vector, or a matrix whose rows are named) outside the sane
+    range of its quantity (``quantity``: one for all entries, or one per entry of a vector / column of a matrix)."""
+    if quantity is None:
+        return
+    rows = arr.reshape(1, -1) if arr.ndim == 1 else arr.reshape(arr.shape[0], -1)
+    names = (quantity,) * rows.shape[1] if isinstance(quantity, str) else quantity
+    for i, row in enumerate(rows):
+        for j, (v, q) in enumerate(zip(row, names)):
+            why = RANGES[q].violation(float(v))
+            if why:
+                where = f"{key}[{j}]" if arr.ndim == 1 else f"{key}[{i}]"
+                raise ConfigError(file, where, why if arr.ndim == 1 else f"entry {j}: {why}")
+
+
+def as_vector(value: Any, n: int | None, file: Path | str | None, key: str, quantity: Quantity = None
+              ) -> np.ndarray:
+    """Convert ``value`` to a finite float vector of length ``n`` (any length if None), each entry within the sane
+    range of its ``quantity`` (:func:`check_range`), or raise ConfigError."""
     what = f"a list of {n} finite numbers" if n is not None else "a list of finite numbers"
     if isinstance(value, (int, float)) and not isinstance(value, bool) and n == 1:
         value = [value]
@@ -226,11 +267,14 @@ def as_vector(value: Any, n: int | None, file: Path | str | None, key: str) -> n
         raise ConfigError(file, key, f"expected {what}, got {_short(value)} (length {len(value)})")
     if not np.all(np.isfinite(arr)):
         raise ConfigError(file, key, f"expected {what}, got a NaN or infinite entry in {_short(value)}")
+    check_range(arr, quantity, file, key)
     return arr
 
 
-def as_matrix(value: Any, shape: tuple[int | None, int | None], file: Path | str | None, key: str) -> np.ndarray:
-    """Convert ``value`` to a finite float matrix of ``shape`` (None = any) or raise ConfigError."""
+def as_matrix(value: Any, shape: tuple[int | None, int | None], file: Path | str | None, key: str,
+              quantity: Quantity = None) -> np.ndarray:
+    """Convert ``value`` to a finite float matrix of ``shape`` (None = any), every entry (or each column) within
+    the sane range of ``quantity`` (:func:`check_range`, the row named), or raise ConfigError."""
     r, c = shape
     what = f"a {r if r is not None else 'n'} x {c if c is not None else 'm'} matrix (list of rows) of finite numbers"
     try:
@@ -241,6 +285,7 @@ def as_matrix(value: Any, shape: tuple[int | None, int | None], file: Path | str
         raise ConfigError(file, key, f"expected {what}, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ConfigError(file, key, f"expected {what}, got a NaN or infinite entry")
+    check_range(arr, quantity, file, key)
     return arr
 
 

@@ -47,7 +47,7 @@ from wbqp.control.interface import (
     twist_caps,
 )
 from wbqp.control.split import SplitParams, front_distance, split_velocity
-from wbqp.control.wdls import DAMPING_MODES, MAX_DAMPING, WDLSSolver
+from wbqp.control.wdls import DAMPING_MODES, WDLSSolver
 
 
 class BaselineResolver:
@@ -141,26 +141,27 @@ def baseline_from_node(node: Node, robot) -> BaselineResolver:
     w.check_keys(["Wx", "Wq", "lambda", "damping", "eps"])
     damping = w.string("damping", "all", choices=DAMPING_MODES)
     solver = WDLSSolver(w.weight("Wx", 6, definite=False), w.weight("Wq", robot.n_arm, definite=True),
-                        w.number("lambda", 0.0, min=0.0, max=MAX_DAMPING),
-                        damping, w.number("eps", 1e-5 if damping == "kdl" else 1e-12, min=0.0, strict_min=True))
+                        w.number("lambda", 0.0, quantity="damping"),
+                        damping, w.number("eps", 1e-5 if damping == "kdl" else 1e-12, min=0.0, strict_min=True,
+                                          quantity="singular_value"))
     sp = node.child("split")
     sp.check_keys(["s_low", "s_high", "obstacles", "d_low", "d_high", "abort_threshold", "front_half_angle",
                    "corridor_half_width", "max_scan_age", "max_invalid"])
-    s_low = sp.number("s_low", min=0.0)
-    s_high = sp.number("s_high", min=0.0)
+    s_low = sp.number("s_low", quantity="singular_value")
+    s_high = sp.number("s_high", quantity="singular_value")
     if s_high <= s_low:
         raise sp.error("s_high", f"expected a number > s_low = {s_low}, got {s_high}")
-    d_low = sp.number("d_low", 0.05, min=0.0)
-    d_high = sp.number("d_high", 0.15, min=0.0)
+    d_low = sp.number("d_low", 0.05, quantity="length")
+    d_high = sp.number("d_high", 0.15, quantity="length")
     if d_high <= d_low:
         raise sp.error("d_high", f"expected a number > d_low = {d_low}, got {d_high}")
     params = SplitParams(s_low, s_high, sp.boolean("obstacles", False), d_low, d_high,
-                         sp.number("abort_threshold", 0.05, min=0.0),
-                         sp.number("front_half_angle", float(np.pi / 2), min=0.0),
-                         sp.number("corridor_half_width", 0.0, min=0.0))
+                         sp.number("abort_threshold", 0.05, min=0.0, max=2.0),  # m_cap + b_cap is in [0, 2]
+                         sp.number("front_half_angle", float(np.pi / 2), min=0.0, max=float(np.pi), quantity="angle"),
+                         sp.number("corridor_half_width", 0.0, quantity="length"))
     base = node.string("base", "mobile", choices=("mobile", "fixed"))
     return BaselineResolver(robot, solver, params, base_fixed=base == "fixed",
                             scale_to_velocity_limits=node.boolean("scale_to_velocity_limits", True),
                             name=node.string("name", "baseline"),
-                            max_scan_age=sp.number("max_scan_age", 0.2, min=0.0, strict_min=True),
-                            max_invalid=sp.number("max_invalid", 0.95, min=0.0, max=1.0))
+                            max_scan_age=sp.number("max_scan_age", 0.2, min=0.0, strict_min=True, quantity="duration"),
+                            max_invalid=sp.number("max_invalid", 0.95, quantity="ratio"))

@@ -36,8 +36,6 @@ Controller YAML: an optional section of any controller config (off when absent; 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from wbqp.config import Node
@@ -146,8 +144,6 @@ def wrap_from_node(inner, node: Node, robot) -> SafetyFilter | object:
     sf.check_keys(("tolerance", "constraints"))
     locked = bool(getattr(inner, "base_fixed", False) or getattr(inner, "base_locked", False))
     parts = constraint_parts(sf, robot, "locked" if locked else "free")
-    tolerance = sf.number("tolerance", 1e-6, min=0.0)
-    if not math.isfinite(tolerance):
-        raise sf.error("tolerance", f"a finite number >= 0, got {tolerance}")
+    tolerance = sf.number("tolerance", 1e-6, quantity="joint_speed")
     return SafetyFilter(inner, robot, parts["bounds"], parts["rows"], base_locked=parts["base_locked"],
                         tolerance=tolerance)

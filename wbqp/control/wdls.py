@@ -21,9 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 
 DAMPING_MODES = ("all", "kdl")
-#: the largest damping lambda a config may give: beyond it lambda^2 ||W qd||^2 swamps every task (lambda^2 overflows
-#: a float near 1e154)
-MAX_DAMPING = 1e3
 
 
 def wdls_gains(s: np.ndarray, lam: float, eps: float = 1e-12, damping: str = "all", n_joints: int = 0

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from wbqp.config import load_yaml
+from wbqp.config import check_range, load_yaml
 from wbqp.errors import ConfigError, InputError
 from wbqp.io import write_yaml_atomic
 
@@ -98,9 +98,6 @@ class Demo:
         return float(self.timestamps[-1] - self.timestamps[0])
 
 
-#: the largest magnitude of a demo position (m or rad): beyond it the DMP's forcing terms overflow
-MAX_POSITION = 1e6
-
 
 def load_demo(path: str | Path) -> Demo:
     """Read a demo YAML (format in this module's docstring); ConfigError naming the file and key when wrong."""
@@ -110,10 +107,7 @@ def load_demo(path: str | Path) -> Demo:
     if isinstance(positions_raw, list) and positions_raw and not isinstance(positions_raw[0], list):
         positions_raw = [[v] for v in positions_raw]
     positions = _matrix(node, "positions", positions_raw, None)
-    big = np.flatnonzero(np.abs(positions).max(axis=1) > MAX_POSITION)
-    if big.size:
-        raise ConfigError(node.file, f"positions[{big[0]}]", f"positions within +-{MAX_POSITION:g} (the demo's units, "
-                                                             f"m or rad), got {positions[big[0]].tolist()}")
+    check_range(positions, "demo_position", node.file, "positions")
     n = positions.shape[0]
     if n < 3:
         raise node.error("positions", f"at least 3 samples, got {n}")
@@ -122,10 +116,10 @@ def load_demo(path: str | Path) -> Demo:
         raise node.error("dt", "exactly one of 'dt' (sample period, s) or 'timestamps' (list of n times)")
     dt = None
     if has_dt:
-        dt = node.number("dt", min=0.0, strict_min=True)
+        dt = node.number("dt", min=0.0, strict_min=True, quantity="time_step")
         timestamps = np.arange(n) * dt
     else:
-        timestamps = node.vector("timestamps", n)
+        timestamps = node.vector("timestamps", n, quantity="time")
         if np.any(np.diff(timestamps) <= 0):
             bad = int(np.argmax(np.diff(timestamps) <= 0)) + 1
             raise node.error("timestamps", f"strictly increasing times; entry {bad} is not after entry {bad - 1}")

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from wbqp.config import Node, load_yaml
+from wbqp.dmp.core import MAX_BFS
 from wbqp.dmp.discrete import FORMULATIONS, INTEGRATORS, DiscreteDMP
 from wbqp.dmp.quaternion import PoseDMP
 from wbqp.errors import ConfigError, WbqpError
@@ -115,22 +116,23 @@ def load_primitive(path: str | Path) -> DiscreteDMP | PoseDMP:
     if node.integer("version") != VERSION:
         raise node.error("version", f"version {VERSION}")
     kind = node.string("kind", choices=("discrete", "pose"))
-    n_bfs = node.integer("n_bfs", min=1)
+    n_bfs = node.integer("n_bfs", min=1, max=MAX_BFS)
     dof_names = node.strings("dof_names") if node.raw("dof_names", None) is not None else None
-    y0 = node.vector("y0")
+    y0 = node.vector("y0", quantity="demo_position")
     d = y0.size
-    goal = node.vector("goal", d)
+    goal = node.vector("goal", d, quantity="demo_position")
     weights = _matrix(node, "weights", (d, n_bfs))
     if dof_names is not None and len(dof_names) != d:
         raise node.error("dof_names", f"{d} names (one per dof), got {len(dof_names)}")
     kwargs: dict[str, Any] = {
-        "n_bfs": n_bfs, "dt": node.number("dt", min=0.0, strict_min=True),
+        "n_bfs": n_bfs, "dt": node.number("dt", min=0.0, strict_min=True, quantity="time_step"),
         "formulation": node.string("formulation", choices=FORMULATIONS),
         "integrator": node.string("integrator", choices=INTEGRATORS),
-        "alpha_y": node.number("alpha_y", min=0.0, strict_min=True),
-        "beta_y": node.number("beta_y", min=0.0, strict_min=True),
-        "alpha_x": node.number("alpha_x", min=0.0, strict_min=True),
-        "goal_alpha": node.number("goal_alpha", min=0.0), "dof_names": dof_names, "name": node.string("name"),
+        "alpha_y": node.number("alpha_y", min=0.0, strict_min=True, quantity="dmp_gain"),
+        "beta_y": node.number("beta_y", min=0.0, strict_min=True, quantity="dmp_gain"),
+        "alpha_x": node.number("alpha_x", min=0.0, strict_min=True, quantity="dmp_gain"),
+        "goal_alpha": node.number("goal_alpha", quantity="dmp_gain"), "dof_names": dof_names,
+        "name": node.string("name"),
         "labels": node.strings("labels", []), "source": node.string("source", ""),
     }
     if kind == "pose":

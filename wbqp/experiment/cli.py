@@ -8,7 +8,7 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_json_flag
+    from wbqp.cli import add_json_flag, add_output_arg
 
     p = subparsers.add_parser("run", help="run one experiment goal with one controller in simulation",
                               description="Run one (primitive, goal) of an experiment YAML in the closed loop "
@@ -18,7 +18,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--controller", default="baseline",
                    help="baseline | qp (the robot's default config of that resolver) | a controller YAML path | "
                         "a shipped config name such as baseline_youbot_production (default: baseline)")
-    p.add_argument("-o", "--output", required=True, help="run file to write (.npz)")
+    add_output_arg(p, "-o", "--output", required=True, help="run file to write (.npz)")
     p.add_argument("--goal", type=int, default=1, help="goal number of the primitive, from 1 (default 1)")
     p.add_argument("--primitive", default="1", help="primitive name or number, from 1 (default 1, the first)")
     p.add_argument("--seed", type=int, default=0, help="seed of the slip and scanner noise (default 0)")
@@ -34,7 +34,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "and noise seeds, in parallel, resumable; write DIR/summary.csv, runs.csv, timing.csv, "
                     "report.md, *.png and runs/*.npz, and print the table.")
     p.add_argument("experiment", help="experiment YAML (see experiments/)")
-    p.add_argument("--out", required=True, help="output folder (re-running resumes: finished runs are kept)")
+    add_output_arg(p, "--out", kind="folder", required=True,
+                   help="output folder (re-running resumes: finished runs are kept)")
     add_selection_flags(p)
     p.add_argument("--sim", choices=("kinematic", "mujoco"), default=None,
                    help="simulator backend (default: the YAML's simulation.backend, else kinematic; mujoco needs "
@@ -55,7 +56,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     s.add_argument("--set", dest="sets", action="append", required=True, metavar="KEY=V1,V2,...",
                    help="a swept key and its values, e.g. controllers.qp.tasks[frame].weight=0.5,1,2 or "
                         "simulation.slip.multiplicative=0,0.05 (values are YAML; commas inside [] belong to a value)")
-    s.add_argument("--out", required=True, help="output folder (re-running resumes every point)")
+    add_output_arg(s, "--out", kind="folder", required=True, help="output folder (re-running resumes every point)")
     add_selection_flags(s)
     s.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -164,18 +165,22 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    import sys
+
     import numpy as np
 
     from wbqp.cli import emit
     from wbqp.dmp.metrics import path_errors
     from wbqp.errors import InputError
-    from wbqp.experiment.run import run_experiment
+    from wbqp.experiment.run import backend_warnings, run_experiment
     from wbqp.experiment.runfile import save_run
     from wbqp.experiment.spec import load_experiment
 
     if args.seed < 0:
         raise InputError(f"--seed: expected an integer >= 0, got {args.seed}")
     exp = load_experiment(args.experiment)
+    for warning in backend_warnings(exp, args.sim):
+        print(f"wbqp: warning: {warning}", file=sys.stderr)
     primitive = exp.select_primitive(args.primitive)
     goal = exp.select_goal(primitive, args.goal)
     result, arrays, meta = run_experiment(exp, args.controller, goal=goal, seed=args.seed, primitive=primitive,

@@ -212,6 +212,16 @@ def seeded_simulation(robot, sim_cfg, q0: np.ndarray, scene, seed: int, backend:
     return sim, scanner
 
 
+def backend_warnings(exp: Experiment, backend: str | None = None) -> list[str]:
+    """What a run of ``exp`` on the simulator ``backend`` (None: the YAML's ``simulation.backend``) uses without
+    being told, for the command to print: the MuJoCo backend's generic actuator gains for a robot YAML without a
+    ``mujoco:`` section (:meth:`wbqp.robots.spec.PhysicsSpec.defaults_note`)."""
+    if (backend or exp.simulation.backend) != "mujoco":
+        return []
+    note = exp.robot.physics.defaults_note(exp.robot.desc.source)
+    return [note] if note else []
+
+
 def _scene_name(exp: Experiment) -> str | None:
     if exp.scene is None:
         return None

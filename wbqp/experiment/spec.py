@@ -54,7 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from wbqp.config import Node, load_yaml, sample_count
+from wbqp.config import MAX_SAMPLES, Node, load_yaml, sample_count
 from wbqp.control.executor import OnlineDMP, PathFollower, PathProgress, TimeTracker
 from wbqp.control.registry import RESOLVER_TYPES
 from wbqp.dmp.core import MAX_BFS
@@ -83,7 +83,12 @@ EXECUTOR_KEYS = {"path_follower": ("type", "k_ff", "k_fb", "speed_cap", "waypoin
 SHAPE_KEYS = ("shape", "start", "end", "bulge", "axis", "step_width", "amplitude", "periods", "normal", "sharpness",
               "duration", "dt", "shake", "shake_hz", "seed")
 #: the largest coordinate of an experiment position [m] (base_link at start): a mobile manipulator's room
-MAX_POSITION = 1e3
+#: the quantities of a base pose [x, y, yaw] (:data:`wbqp.ranges.RANGES`)
+BASE_POSE = ("position", "position", "angle")
+#: the most trials per goal of a comparison
+MAX_TRIALS = 100_000
+#: the largest step width, number of periods or sharpness of a synthesised demo shape (dimensionless)
+MAX_SHAPE_PARAMETER = 1e4
 
 
 @dataclass(frozen=True)
@@ -101,9 +106,11 @@ class RunSpec:
     @classmethod
     def from_node(cls, rn: Node) -> RunSpec:
         rn.check_keys(RUN_KEYS)
-        return cls(rn.number("max_time", 60.0, min=0.0, strict_min=True), rn.number("goal_tolerance", 0.005, min=0.0),
-                   rn.number("safety_distance", 0.05, min=0.0), rn.integer("scan_every", 10, min=1),
-                   rn.boolean("end_on_stop", True), rn.number("stall_time", 0.0, min=0.0))
+        return cls(rn.number("max_time", 60.0, min=0.0, strict_min=True, quantity="duration"),
+                   rn.number("goal_tolerance", 0.005, quantity="length"),
+                   rn.number("safety_distance", 0.05, quantity="length"),
+                   rn.integer("scan_every", 10, min=1, max=MAX_SAMPLES), rn.boolean("end_on_stop", True),
+                   rn.number("stall_time", 0.0, quantity="duration"))
 
 
 @dataclass(frozen=True)
@@ -124,11 +131,12 @@ class DmpSpec:
         d = defaults or cls()
         dmp.check_keys(DMP_KEYS)
         spec = cls(dmp.integer("n_bfs", d.n_bfs, min=1, max=MAX_BFS),
-                   dmp.number("tau", d.tau, min=0.0, strict_min=True), dmp.number("dt", d.dt, min=0.0, strict_min=True),
+                   dmp.number("tau", d.tau, min=0.0, strict_min=True, quantity="time_scale"),
+                   dmp.number("dt", d.dt, min=0.0, strict_min=True, quantity="time_step"),
                    dmp.string("formulation", d.formulation, choices=("classic", "robust")),
                    dmp.string("integrator", d.integrator, choices=("euler", "exact")),
-                   dmp.number("alpha_y", d.alpha_y, min=0.0, strict_min=True),
-                   dmp.number("duration", d.duration, min=0.0, strict_min=True))
+                   dmp.number("alpha_y", d.alpha_y, min=0.0, strict_min=True, quantity="dmp_gain"),
+                   dmp.number("duration", d.duration, min=0.0, strict_min=True, quantity="time_scale"))
         too_long = sample_count(spec.duration / spec.tau, spec.dt, "rollout steps duration / tau / dt")
         if too_long:
             raise dmp.error("dt", f"a rollout that fits in memory: {too_long}")
@@ -201,21 +209,21 @@ class ExecutorSpec:
         """Check an ``executor:`` section (``top``: the experiment's own, which may also hold ``by_controller``)."""
         kind = ex.string("type", "path_follower", choices=EXECUTORS)
         ex.check_keys([*EXECUTOR_KEYS[kind], *(["by_controller"] if top else [])])
-        params = {"goal_tolerance": ex.number("goal_tolerance", 0.001, min=0.0),
-                  "k_rot": ex.number("k_rot", 1.0, min=0.0),
+        params = {"goal_tolerance": ex.number("goal_tolerance", 0.001, quantity="length"),
+                  "k_rot": ex.number("k_rot", 1.0, quantity="gain"),
                   "speed_cap": ex.number("speed_cap", 0.05 if kind in ("path_follower", "path_progress") else 0.0,
-                                         min=0.0)}
+                                         quantity="speed")}
         if kind == "path_follower":
-            params.update(k_ff=ex.number("k_ff", 60.0, min=0.0), k_fb=ex.number("k_fb", 10.0, min=0.0),
-                          waypoint_tolerance=ex.number("waypoint_tolerance", 0.005, min=0.0))
+            params.update(k_ff=ex.number("k_ff", 60.0, quantity="gain"), k_fb=ex.number("k_fb", 10.0, quantity="gain"),
+                          waypoint_tolerance=ex.number("waypoint_tolerance", 0.005, quantity="length"))
         elif kind == "path_progress":
-            params.update(k_fb=ex.number("k_fb", 10.0, min=0.0),
-                          lookahead=ex.number("lookahead", 0.01, min=0.0, strict_min=True),
-                          window=ex.number("window", 0.1, min=0.0, strict_min=True))
+            params.update(k_fb=ex.number("k_fb", 10.0, quantity="gain"),
+                          lookahead=ex.number("lookahead", 0.01, min=0.0, strict_min=True, quantity="length"),
+                          window=ex.number("window", 0.1, min=0.0, strict_min=True, quantity="length"))
         else:
-            params["K"] = ex.number("K", 10.0, min=0.0)
+            params["K"] = ex.number("K", 10.0, quantity="gain")
             if kind == "online_dmp":
-                params["error_gain"] = ex.number("error_gain", 1.0, min=0.0)
+                params["error_gain"] = ex.number("error_gain", 1.0, quantity="error_gain")
         return cls(kind, tuple(params.items()), ex.data, ex.file, ex.path or "executor")
 
     @classmethod
@@ -255,7 +263,7 @@ class CompareSpec:
     @classmethod
     def from_node(cls, section: Node, prims: list[tuple[str, int]]) -> CompareSpec:
         section.check_keys(COMPARE_KEYS)
-        return cls(section.integer("trials", 1, min=1), section.integer("seed", 0, min=0),
+        return cls(section.integer("trials", 1, min=1, max=MAX_TRIALS), section.integer("seed", 0, min=0),
                    tuple(_notes(section, prims).items()), tuple(_variants(section, [p for p, _ in prims]).items()))
 
 
@@ -400,7 +408,7 @@ def load_experiment(path: str | Path) -> Experiment:
         scene = Scene.from_yaml(node.path_value("scene")) if isinstance(raw, str) else Scene.from_node(node.child("scene"))
     start = node.child("start")
     start.check_keys(START_KEYS)
-    base = start.vector("base", 3, [0.0, 0.0, 0.0])
+    base = start.vector("base", 3, [0.0, 0.0, 0.0], quantity=BASE_POSE)
     base_fixed = start.boolean("base_fixed", False)
     if base_fixed:
         lock_base(robot)
@@ -436,7 +444,7 @@ def load_experiment(path: str | Path) -> Experiment:
 
 def _start_configuration(robot, start: Node, base: np.ndarray) -> np.ndarray:
     if "arm" in start:
-        arm = start.vector("arm", robot.n_arm)
+        arm = start.vector("arm", robot.n_arm, quantity="joint_position")
         lo, hi = robot.q_lower[3:], robot.q_upper[3:]
         out = np.flatnonzero((arm < lo) | (arm > hi))
         if out.size:
@@ -447,7 +455,7 @@ def _start_configuration(robot, start: Node, base: np.ndarray) -> np.ndarray:
     seed = _arm_seed(robot, start, base)
     if "tool_position" not in start:
         return seed
-    target = base_to_world(robot, base, start.vector("tool_position", 3))
+    target = base_to_world(robot, base, start.vector("tool_position", 3, quantity="position"))
     try:
         return tool_position_ik(robot, target, seed).q
     except InputError as exc:
@@ -457,14 +465,7 @@ def _start_configuration(robot, start: Node, base: np.ndarray) -> np.ndarray:
 def _arm_seed(robot, start: Node, base: np.ndarray) -> np.ndarray:
     seed_raw = start.raw("arm_seed", "home")
     return (robot.named_configuration(seed_raw, tuple(base)) if isinstance(seed_raw, str)
-            else np.concatenate([base, start.vector("arm_seed", robot.n_arm)]))
-
-
-def _position(node: Node, p: np.ndarray, key: str) -> np.ndarray:
-    """``p`` if every coordinate is within +-MAX_POSITION, else a ConfigError for ``key``."""
-    if np.any(np.abs(p) > MAX_POSITION):
-        raise node.error(key, f"coordinates within +-{MAX_POSITION:g} m, got {p.tolist()}")
-    return p
+            else np.concatenate([base, start.vector("arm_seed", robot.n_arm, quantity="joint_position")]))
 
 
 def _demo_values(demo: Node, keys: tuple[str, ...]) -> dict[str, Any]:
@@ -475,15 +476,16 @@ def _demo_values(demo: Node, keys: tuple[str, ...]) -> dict[str, Any]:
     values: dict[str, Any] = {"shape": demo.string("shape", choices=SHAPES)}
     for key in ("start", "end", "bulge", "normal"):
         if key in demo or key == "end":
-            values[key] = tuple(_position(demo, demo.vector(key, 3), key).tolist())
+            values[key] = tuple(demo.vector(key, 3, quantity="position").tolist())
     values["axis"] = demo.integer("axis", d.axis, min=0, max=2)
-    for key in ("step_width", "periods", "sharpness", "shake_hz"):
-        values[key] = demo.number(key, getattr(d, key), min=0.0, strict_min=True)
-    values["amplitude"] = demo.number("amplitude", d.amplitude)
-    values["shake"] = demo.number("shake", d.shake, min=0.0)
+    for key in ("step_width", "periods", "sharpness"):  # a fraction of the path, a count, a shape parameter
+        values[key] = demo.number(key, getattr(d, key), min=0.0, strict_min=True, max=MAX_SHAPE_PARAMETER)
+    values["shake_hz"] = demo.number("shake_hz", d.shake_hz, min=0.0, strict_min=True, quantity="frequency")
+    values["amplitude"] = demo.number("amplitude", d.amplitude, quantity="position")
+    values["shake"] = demo.number("shake", d.shake, quantity="length")
     values["seed"] = demo.integer("seed", d.seed, min=0)
-    values["duration"] = demo.number("duration", d.duration, min=0.0, strict_min=True)
-    values["dt"] = demo.number("dt", d.dt, min=0.0, strict_min=True)
+    values["duration"] = demo.number("duration", d.duration, min=0.0, strict_min=True, quantity="duration")
+    values["dt"] = demo.number("dt", d.dt, min=0.0, strict_min=True, quantity="time_step")
     too_long = sample_count(values["duration"], values["dt"], "demo samples duration / dt")
     if too_long:
         raise demo.error("dt", f"a demonstration that fits in memory: {too_long}")
@@ -498,18 +500,16 @@ def _primitive(node: Node) -> dict[str, Any]:
     recorded = demo_node.boolean("recorded", False)
     learn = node.boolean("learn", True)
     dmp = DmpSpec.from_node(node.child("dmp", {}))
-    goals = node.matrix("goals", (None, 3))
+    goals = node.matrix("goals", (None, 3), quantity="position")
     if goals.shape[0] == 0:
         raise node.error("goals", "at least one goal [x, y, z]")
-    for i, g in enumerate(goals):
-        _position(node, g, f"goals[{i}]")
     parts: dict[str, Any] = {"demo": demo, "recorded": recorded, "learn": learn, "dmp": dmp, "goals": goals}
     if ("via" in node) != ("then" in node):
         raise node.error("then" if "via" in node else "via", "'via' and 'then' together (a sequence of two parts)")
     if "then" in node:
         if not learn:
             raise node.error("learn", "true for a sequence (via/then): the parts are learned DMPs")
-        parts["via"] = node.vector("via", 3)
+        parts["via"] = node.vector("via", 3, quantity="position")
         tn = node.child("then")
         tn.check_keys(["demo", "dmp"])
         parts["then_demo"] = _demo_values(tn.child("demo"), SHAPE_KEYS)
@@ -531,7 +531,7 @@ def _finish_primitive(robot, start: Node, base: np.ndarray, q_start: np.ndarray,
     q_own = None
     if "start" in node:
         try:
-            q_own = tool_position_ik(robot, base_to_world(robot, base, node.vector("start", 3)),
+            q_own = tool_position_ik(robot, base_to_world(robot, base, node.vector("start", 3, quantity="position")),
                                      _arm_seed(robot, start, base)).q
         except InputError as exc:
             raise node.error("start", f"a tool position the arm reaches from start.arm_seed ({exc})") from None

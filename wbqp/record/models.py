@@ -34,6 +34,8 @@ from wbqp.record.poses import Pose
 
 #: Distortion vector lengths OpenCV accepts.
 DIST_LENGTHS = (0, 4, 5, 8, 12, 14)
+#: the widest or tallest image [px] a camera YAML may give
+MAX_IMAGE_SIZE = 100_000
 
 
 @dataclass(frozen=True)
@@ -105,13 +107,14 @@ def dictionary_names() -> list[str]:
 def camera_from_node(node: Node) -> CameraModel:
     """Build a :class:`CameraModel` from a YAML node; errors name the file and the key."""
     node.check_keys(["width", "height", "fps", "K", "dist"])
-    width = node.integer("width", min=1)
-    height = node.integer("height", min=1)
-    fps = node.number("fps", min=0.0, strict_min=True)
+    width = node.integer("width", min=1, max=MAX_IMAGE_SIZE)
+    height = node.integer("height", min=1, max=MAX_IMAGE_SIZE)
+    fps = node.number("fps", min=0.0, strict_min=True, quantity="frequency")
     K = node.matrix("K", (3, 3))
+    node.check_range("K", np.abs(K), "pixels")
     if K[0, 0] <= 0 or K[1, 1] <= 0 or abs(K[2, 2] - 1.0) > 1e-9 or np.any(K[2, :2] != 0) or K[1, 0] != 0:
         raise node.error("K", f"expected [[fx, s, cx], [0, fy, cy], [0, 0, 1]] with fx, fy > 0, got {K.tolist()}")
-    dist = node.vector("dist", None, default=[])
+    dist = node.vector("dist", None, default=[], quantity="distortion")
     if len(dist) not in DIST_LENGTHS:
         raise node.error("dist", f"expected {', '.join(map(str, DIST_LENGTHS))} coefficients "
                                  f"(OpenCV order), got {len(dist)}")
@@ -136,8 +139,8 @@ def board_from_node(node: Node) -> BoardModel:
     if np.any(markers != np.round(markers)) or np.any(markers < 1):
         raise node.error("markers", f"expected [nx, ny], two positive integers, got {markers.tolist()}")
     nx, ny = int(markers[0]), int(markers[1])
-    length = node.number("marker_length", min=0.0, strict_min=True)
-    sep = node.number("marker_separation", min=0.0, strict_min=True)
+    length = node.number("marker_length", min=0.0, strict_min=True, quantity="length")
+    sep = node.number("marker_separation", min=0.0, strict_min=True, quantity="length")
     first_id = node.integer("first_id", default=0, min=0)
     board = BoardModel(name, (nx, ny), length, sep, first_id, str(node.file))
     size = len(board.dictionary_object().bytesList)
@@ -155,7 +158,7 @@ def load_board(path: str | Path) -> BoardModel:
 def pose_from_node(node: Node) -> Pose:
     """``{position: [x, y, z], quaternion: [x, y, z, w]}`` -> :class:`Pose` (quaternion normalised)."""
     node.check_keys(["position", "quaternion"])
-    position = node.vector("position", 3)
+    position = node.vector("position", 3, quantity="position")
     quat = node.vector("quaternion", 4)
     norm = float(np.linalg.norm(quat))
     if norm < 1e-9:

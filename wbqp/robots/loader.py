@@ -32,6 +32,7 @@ Format (paths relative to the YAML file)::
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -44,6 +45,9 @@ from wbqp.robots.spec import Footprint, PhysicsSpec, ScannerSpec
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 BUILTIN = {"youbot": DATA_DIR / "youbot.yaml", "hsr": DATA_DIR / "hsr.yaml", "tiago": DATA_DIR / "tiago.yaml"}
+
+#: the most beams a base laser may have (a 0.1 degree scanner over a full turn has 3600)
+MAX_BEAMS = 100_000
 
 _ROBOT_KEYS = ("name", "urdf", "package_dirs", "base", "tool_frame", "tcp_frame", "arm_joints", "footprint",
                "scanner", "frames", "configurations", "mujoco")
@@ -110,45 +114,48 @@ def read_description(path: str | Path) -> RobotDescription:
         if len(names) != 3:
             raise base.error("joints", f"expected 3 joint names (x, y, yaw), got {len(names)}")
         base_joints = (names[0], names[1], names[2])
-    height = base.number("height", 0.0)
-    mount = base.vector("mount", 3, [0.0, 0.0, 0.0])
+    height = base.number("height", 0.0, quantity="robot_length")
+    mount = base.vector("mount", 3, [0.0, 0.0, 0.0], quantity=("robot_length", "robot_length", "angle"))
     if base_type == "joints" and "mount" in base:
         raise base.error("mount", "no mount with type: joints (the URDF's own base joints place the robot)")
-    vlim = base.vector("velocity_limits", 3, [0.5, 0.5, 1.0])
-    if np.any(vlim < 0):
-        raise base.error("velocity_limits", "expected non-negative limits")
+    vlim = base.vector("velocity_limits", 3, [0.5, 0.5, 1.0], quantity=("speed", "speed", "angular_speed"))
 
     fp = node.child("footprint")
     fp.check_keys(["type", "size", "radius", "center"])
     kind = fp.string("type", choices=("rectangle", "circle"))
-    center = tuple(fp.vector("center", 2, [0.0, 0.0]))
+    center = tuple(fp.vector("center", 2, [0.0, 0.0], quantity="robot_length"))
     if kind == "rectangle":
-        size = fp.vector("size", 2)
+        size = fp.vector("size", 2, quantity="robot_length")
         if np.any(size <= 0):
             raise fp.error("size", f"expected two positive lengths [m], got {size.tolist()}")
         footprint = Footprint("rectangle", size=(float(size[0]), float(size[1])), center=center)
     else:
-        footprint = Footprint("circle", radius=fp.number("radius", min=0.0, strict_min=True), center=center)
+        footprint = Footprint("circle", radius=fp.number("radius", min=0.0, strict_min=True, quantity="robot_length"),
+                              center=center)
 
     scanner = None
     if "scanner" in node:
         sc = node.child("scanner")
         sc.check_keys(["frame", "angle_min", "angle_max", "beams", "range_min", "range_max", "noise", "dropout"])
         scanner = ScannerSpec(
-            frame=sc.string("frame"), angle_min=sc.number("angle_min"), angle_max=sc.number("angle_max"),
-            beams=sc.integer("beams", min=1), range_min=sc.number("range_min", 0.0, min=0.0),
-            range_max=sc.number("range_max", min=0.0, strict_min=True), noise=sc.number("noise", 0.0, min=0.0),
-            dropout=sc.number("dropout", 0.0, min=0.0, max=1.0))
+            frame=sc.string("frame"), angle_min=sc.number("angle_min", quantity="angle"),
+            angle_max=sc.number("angle_max", quantity="angle"), beams=sc.integer("beams", min=1, max=MAX_BEAMS),
+            range_min=sc.number("range_min", 0.0, quantity="length"),
+            range_max=sc.number("range_max", min=0.0, strict_min=True, quantity="length"),
+            noise=sc.number("noise", 0.0, quantity="length"), dropout=sc.number("dropout", 0.0, quantity="ratio"))
         if scanner.angle_max < scanner.angle_min:
             raise sc.error("angle_max", "expected angle_max >= angle_min")
+        if scanner.angle_max - scanner.angle_min > 2 * math.pi + 1e-9:
+            raise sc.error("angle_max", f"expected a field of view angle_max - angle_min <= 2 pi (one turn), got "
+                                        f"{scanner.angle_max - scanner.angle_min:g} rad")
         if scanner.range_max <= scanner.range_min:
             raise sc.error("range_max", "expected range_max > range_min")
 
     extra = []
     for f in node.children("frames", []):
         f.check_keys(["name", "parent", "xyz", "rpy"])
-        extra.append(ExtraFrame(f.string("name"), f.string("parent"), tuple(f.vector("xyz", 3)),
-                                tuple(f.vector("rpy", 3, [0.0, 0.0, 0.0]))))
+        extra.append(ExtraFrame(f.string("name"), f.string("parent"), tuple(f.vector("xyz", 3, quantity="robot_length")),
+                                tuple(f.vector("rpy", 3, [0.0, 0.0, 0.0], quantity="angle"))))
 
     arm = node.strings("arm_joints")
     if not arm:
@@ -158,7 +165,7 @@ def read_description(path: str | Path) -> RobotDescription:
     configs = {}
     cfg = node.child("configurations", {})
     for cname in cfg:
-        configs[str(cname)] = cfg.vector(cname, len(arm))
+        configs[str(cname)] = cfg.vector(cname, len(arm), quantity="joint_position")
 
     physics = _physics(node, len(arm))
     desc = RobotDescription(
@@ -174,6 +181,7 @@ def read_description(path: str | Path) -> RobotDescription:
 def _physics(node: Node, n_arm: int) -> PhysicsSpec:
     """The ``mujoco:`` section (:class:`~wbqp.robots.spec.PhysicsSpec`; every key optional, defaults there)."""
     d = PhysicsSpec()
+    given = node.raw("mujoco", None) is not None
     mj = node.child("mujoco", {})
     mj.check_keys(["timestep", "gravity_compensation", "base", "arm"])
     base, arm = mj.child("base", {}), mj.child("arm", {})
@@ -181,26 +189,26 @@ def _physics(node: Node, n_arm: int) -> PhysicsSpec:
     arm.check_keys(["kv", "force", "armature"])
     vectors = {}
     for sec, key, default in ((base, "kv", d.base_kv), (base, "force", d.base_force)):
-        vec = sec.vector(key, 3, list(default))
+        vec = sec.vector(key, 3, list(default), quantity="servo_gain" if key == "kv" else "force")
         if np.any(vec <= 0):
             raise sec.error(key, f"expected 3 positive numbers, got {vec.tolist()}")
         vectors[key] = tuple(float(v) for v in vec)
     arm_kv: float | tuple[float, ...] = d.arm_kv
     if isinstance(arm.raw("kv", None), list):
-        kv = arm.vector("kv", n_arm)
+        kv = arm.vector("kv", n_arm, quantity="servo_gain")
         if np.any(kv <= 0):
             raise arm.error("kv", f"expected {n_arm} positive gains (one per arm joint), got {kv.tolist()}")
         arm_kv = tuple(float(v) for v in kv)
     elif "kv" in arm:
-        arm_kv = arm.number("kv", min=0.0, strict_min=True)
+        arm_kv = arm.number("kv", min=0.0, strict_min=True, quantity="servo_gain")
     arm_force = None
     if "force" in arm:
-        vec = arm.vector("force", n_arm)
+        vec = arm.vector("force", n_arm, quantity="force")
         if np.any(vec <= 0):
             raise arm.error("force", f"expected {n_arm} positive numbers (one per arm joint), got {vec.tolist()}")
         arm_force = tuple(float(v) for v in vec)
     return PhysicsSpec(base_kv=vectors["kv"], base_force=vectors["force"],
                        arm_kv=arm_kv, arm_force=arm_force,
-                       arm_armature=arm.number("armature", d.arm_armature, min=0.0),
-                       timestep=mj.number("timestep", d.timestep, min=0.0, strict_min=True),
-                       gravity_compensation=mj.boolean("gravity_compensation", d.gravity_compensation))
+                       arm_armature=arm.number("armature", d.arm_armature, quantity="armature"),
+                       timestep=mj.number("timestep", d.timestep, min=0.0, strict_min=True, quantity="time_step"),
+                       gravity_compensation=mj.boolean("gravity_compensation", d.gravity_compensation), given=given)

@@ -29,6 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbqp.errors import ConfigError, InputError, ModelError
+from wbqp.ranges import RANGES
 from wbqp.robots.frames import yaw_matrix
 from wbqp.robots.spec import Footprint, PhysicsSpec, ScannerSpec
 
@@ -99,33 +100,63 @@ def captured_stderr() -> Iterator[list[str]]:
 
 def check_urdf(path: Path) -> None:
     """What pinocchio accepts without a word but wbqp cannot use: ConfigError naming the URDF and the element for
-    a mass < 0 (or not finite) and a joint limit with lower > upper."""
+    a mass < 0 (or not finite), a joint limit with lower > upper, and any number outside the sane range of its
+    quantity (:data:`wbqp.ranges.RANGES`: masses, inertias, joint limits, velocity and effort limits, origins).
+    A zero mass and inertia is accepted here: the kinematic simulator uses no inertia, and the MuJoCo backend says
+    which link it cannot move (:func:`wbqp.sim.physics.build_spec`)."""
     try:
         root = ElementTree.parse(path).getroot()
     except (OSError, ElementTree.ParseError) as exc:
         raise ConfigError(path, None, f"a readable URDF (XML) file ({exc})") from None
     for link in root.iter("link"):
+        where = f"link '{link.get('name')}' inertial"
         for mass in link.findall("inertial/mass"):
             text = mass.get("value", "0")
-            try:
-                value = float(text)
-            except ValueError:
-                value = math.nan
+            value = _urdf_float(text)
             if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(path, f"link '{link.get('name')}' inertial mass",
+                raise ConfigError(path, f"{where} mass",
                                   f"a finite mass >= 0 [kg], got {text} (a negative or invalid mass)")
+            _urdf_range(path, f"{where} mass", value, "mass")
+        for inertia in link.findall("inertial/inertia"):
+            for attr in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+                _urdf_range(path, f"{where} inertia {attr}", _urdf_float(inertia.get(attr, "0")), "inertia")
+    for element in root.iter("origin"):
+        for attr, quantity in (("xyz", "robot_length"), ("rpy", "angle")):
+            for text in (element.get(attr) or "").split():
+                _urdf_range(path, f"origin {attr} '{element.get(attr)}'", _urdf_float(text), quantity)
     for joint in root.iter("joint"):
         limit = joint.find("limit")
-        if limit is None or joint.get("type") not in ("revolute", "prismatic"):
+        if limit is None or joint.get("type") not in ("revolute", "prismatic", "continuous"):
+            continue
+        where = f"joint '{joint.get('name')}' limit"
+        for attr, quantity in (("velocity", "joint_speed"), ("effort", "force")):
+            if attr in limit.attrib:
+                _urdf_range(path, f"{where} {attr}", _urdf_float(limit.get(attr)), quantity)
+        if joint.get("type") == "continuous":
             continue
         try:
             lower, upper = float(limit.get("lower", "0")), float(limit.get("upper", "0"))
         except ValueError:
-            raise ConfigError(path, f"joint '{joint.get('name')}' limit",
-                              f"numbers lower and upper, got {limit.attrib}") from None
+            raise ConfigError(path, where, f"numbers lower and upper, got {limit.attrib}") from None
         if lower > upper:
-            raise ConfigError(path, f"joint '{joint.get('name')}' limit",
-                              f"lower <= upper, got lower {lower:g} > upper {upper:g}")
+            raise ConfigError(path, where, f"lower <= upper, got lower {lower:g} > upper {upper:g}")
+        for attr, value in (("lower", lower), ("upper", upper)):
+            _urdf_range(path, f"{where} {attr}", value, "joint_position")
+
+
+def _urdf_float(text: str | None) -> float:
+    """A URDF attribute as a float; NaN when it is not a number (the range check then names it)."""
+    try:
+        return float(text) if text is not None else math.nan
+    except ValueError:
+        return math.nan
+
+
+def _urdf_range(path: Path, where: str, value: float, quantity: str) -> None:
+    """ConfigError naming the URDF element ``where`` unless ``value`` is within the sane range of ``quantity``."""
+    why = RANGES[quantity].violation(value) if math.isfinite(value) else f"expected a finite number, got {value}"
+    if why:
+        raise ConfigError(path, where, why)
 
 
 def _mount_on_root(model: pin.Model, geoms: tuple[pin.GeometryModel, ...], root_id: int,

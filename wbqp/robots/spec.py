@@ -71,3 +71,17 @@ class PhysicsSpec:
     arm_armature: float = 0.05
     timestep: float = 0.002
     gravity_compensation: bool = True
+    #: whether the robot YAML has a ``mujoco:`` section (False: every value above is wbqp's default)
+    given: bool = False
+
+    def defaults_note(self, source: object) -> str | None:
+        """None when the robot YAML ``source`` has a ``mujoco:`` section, else what the MuJoCo backend uses
+        instead (every default, for the warning of ``wbqp run --sim mujoco``)."""
+        if self.given:
+            return None
+        force = "the URDF's effort limits" if self.arm_force is None else list(self.arm_force)
+        return (f"{source}: no mujoco: section, the MuJoCo backend uses wbqp's generic actuator defaults: base kv "
+                f"{list(self.base_kv)} and force {list(self.base_force)} (x, y [N s/m, N], yaw [N m s/rad, N m]), "
+                f"arm kv {self.arm_kv} and force {force} [N or N m] for every arm joint, armature {self.arm_armature}, "
+                f"timestep {self.timestep} s, gravity compensation {'on' if self.gravity_compensation else 'off'} "
+                f"(set them in the robot YAML's mujoco: section, docs/sim.md)")

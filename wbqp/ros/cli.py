@@ -11,7 +11,7 @@ from pathlib import Path
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import seed_arg
+    from wbqp.cli import add_output_arg, seed_arg
 
     p = subparsers.add_parser("ros", help="ROS 2 nodes: the controller for a real robot, the simulator",
                               description="wbqp's controller and simulator as ROS 2 nodes (docs/ros.md); needs the "
@@ -34,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     c.add_argument("--rate", type=float, default=100.0, help="control rate [Hz]: watchdog period and the "
                                                             "resolver's dt (default 100)")
     c.add_argument("--params", help="parameter YAML (topics, timeouts, executor, rollout; wbqp.ros.params)")
-    c.add_argument("--record", metavar="RUN.npz", help="write each goal's run file here (wbqp play shows it)")
+    add_output_arg(c, "--record", metavar="RUN.npz", help="write each goal's run file here (wbqp play shows it)")
     c.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
                    help="everything after it goes to ROS (remapping -r a:=b, -p name:=value, ...)")
     c.set_defaults(func=_controller)
@@ -198,10 +198,11 @@ def build_sim(args: argparse.Namespace):
             raise InputError("wbqp ros sim: give --robot or --experiment")
         robot, scene, sim_cfg = load_robot(args.robot), None, params.simulation
         st = params.start
-        base = st.vector("base", 3, [0.0, 0.0, 0.0])
+        base = st.vector("base", 3, [0.0, 0.0, 0.0], quantity=("position", "position", "angle"))
         arm_raw = st.raw("arm", "home")
         q0 = (robot.named_configuration(arm_raw, tuple(base)) if isinstance(arm_raw, str)
-              else robot.check_q(np.concatenate([base, st.vector("arm", robot.n_arm)]), f"{st.file}: start.arm"))
+              else robot.check_q(np.concatenate([base, st.vector("arm", robot.n_arm, quantity="joint_position")]),
+                                 f"{st.file}: start.arm"))
     if args.scene:
         scene = Scene.from_yaml(args.scene)
     sim, scanner = seeded_simulation(robot, sim_cfg, q0, scene, args.seed)

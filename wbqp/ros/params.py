@@ -110,7 +110,7 @@ class ControllerParams:
                          "scene", "tool_frame"])
         timeout = None
         if node.raw("input_timeout", None) is not None:
-            timeout = node.number("input_timeout", min=0.0, strict_min=True)
+            timeout = node.number("input_timeout", min=0.0, strict_min=True, quantity="duration")
         ro = node.child("rollout", {})
         ro.check_keys(["tau", "duration"])
         rn = node.child("run", {})
@@ -120,12 +120,12 @@ class ControllerParams:
                    check_stamps=node.boolean("check_stamps", True),
                    sync=node.string("sync", "latest", choices=SYNC_MODES),
                    primitive=node.string("primitive") if node.raw("primitive", None) is not None else None,
-                   tau=ro.number("tau", 1.0, min=0.0, strict_min=True),
-                   duration=ro.number("duration", 1.0, min=0.0, strict_min=True),
+                   tau=ro.number("tau", 1.0, min=0.0, strict_min=True, quantity="time_scale"),
+                   duration=ro.number("duration", 1.0, min=0.0, strict_min=True, quantity="time_scale"),
                    executor=_executor(node.child("executor", {"type": "path_follower"})),
-                   max_time=rn.number("max_time", 60.0, min=0.0, strict_min=True),
-                   goal_tolerance=rn.number("goal_tolerance", 0.005, min=0.0),
-                   safety_distance=rn.number("safety_distance", 0.05, min=0.0),
+                   max_time=rn.number("max_time", 60.0, min=0.0, strict_min=True, quantity="duration"),
+                   goal_tolerance=rn.number("goal_tolerance", 0.005, quantity="length"),
+                   safety_distance=rn.number("safety_distance", 0.05, quantity="length"),
                    end_on_stop=rn.boolean("end_on_stop", True),
                    scene=node.path_value("scene") if node.raw("scene", None) is not None else None,
                    tool_frame=node.string("tool_frame") if node.raw("tool_frame", None) is not None else None,
@@ -175,4 +175,5 @@ class SimParams:
         start.check_keys(["base", "arm"])
         return cls(_topics(node, SIM_TOPICS), _frames(node, {"odom": "odom", "base": "base_link", "world": "world"}),
                    _simulation(node.child("simulation", {})), start,
-                   node.number("command_timeout", 0.1, min=0.0, strict_min=True), bool(node.raw("simulation", {})))
+                   node.number("command_timeout", 0.1, min=0.0, strict_min=True, quantity="duration"),
+                   bool(node.raw("simulation", {})))

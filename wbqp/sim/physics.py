@@ -37,6 +37,7 @@ in penetration).
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -80,7 +81,7 @@ class Engine:
         try:
             self.model = spec.compile()
         except ValueError as exc:
-            raise ModelError(f"robot {robot.name}: MuJoCo cannot compile the model ({exc})") from None
+            raise ModelError(compile_error(robot, str(exc))) from None
         m = self.model
         self.data = mj.MjData(m)
         self.substeps = max(1, round(dt / robot.physics.timestep))
@@ -114,6 +115,20 @@ class Engine:
         d.ctrl[:] = 0.0
         d.qpos[self.qpos_idx] = q
         self.mj.mj_forward(self.model, d)
+
+
+def compile_error(robot: Any, message: str) -> str:
+    """MuJoCo's compile error as one line that names the URDF and its link (MuJoCo names the body
+    ``urdf/<link>``, on a second line): a link whose mass and inertia are zero (with the links welded to it) on a
+    joint that moves cannot be simulated, and the error says what to give it."""
+    text = " ".join(message.split()).removeprefix("Error: ")
+    body = re.search(r"Element name '(?:" + re.escape(URDF_PREFIX) + r")?([^']*)'", text)
+    link = f"link '{body.group(1)}'" if body else "a link"
+    if "mass and inertia of moving bodies" in text:
+        return (f"{robot.desc.urdf}: {link} has zero mass and inertia (with the links fixed to it) and an arm or base "
+                f"joint moves it: MuJoCo cannot simulate it; give it an <inertial> with a mass > 0 and an inertia "
+                f"(the kinematic simulator needs none)")
+    return f"robot {robot.name}: MuJoCo cannot compile the model of {robot.desc.urdf} ({link}: {text})"
 
 
 def _moved_by(m: Any, body: int, movers: set[int]) -> bool:

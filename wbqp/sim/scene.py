@@ -188,33 +188,35 @@ def _positive_vector(node: Node, key: str, n: int) -> tuple[float, ...]:
     vec = node.vector(key, n)
     if np.any(vec <= 0):
         raise node.error(key, f"expected {n} positive lengths [m], got {vec.tolist()}")
+    node.check_range(key, vec, "length")
     return tuple(float(v) for v in vec)
 
 
 def _box(node: Node, name: str) -> Box:
     node.check_keys([*_COMMON, "center", "size", "yaw"])
-    return Box(tuple(node.vector("center", 3).tolist()), _positive_vector(node, "size", 3),
-               node.number("yaw", 0.0), name)
+    return Box(tuple(node.vector("center", 3, quantity="position").tolist()), _positive_vector(node, "size", 3),
+               node.number("yaw", 0.0, quantity="angle"), name)
 
 
 def _cylinder(node: Node, name: str) -> Cylinder:
     node.check_keys([*_COMMON, "center", "radius", "height"])
-    return Cylinder(tuple(node.vector("center", 3).tolist()), node.number("radius", min=0.0, strict_min=True),
-                    node.number("height", min=0.0, strict_min=True), name)
+    return Cylinder(tuple(node.vector("center", 3, quantity="position").tolist()),
+                    node.number("radius", min=0.0, strict_min=True, quantity="length"),
+                    node.number("height", min=0.0, strict_min=True, quantity="length"), name)
 
 
 def _table(node: Node, name: str) -> Table:
     node.check_keys([*_COMMON, "center", "size", "height", "leg_radius", "thickness", "yaw"])
-    center = tuple(node.vector("center", 2).tolist())
+    center = tuple(node.vector("center", 2, quantity="position").tolist())
     size = _positive_vector(node, "size", 2)
-    height = node.number("height", min=0.0, strict_min=True)
-    leg_radius = node.number("leg_radius", min=0.0, strict_min=True)
-    thickness = node.number("thickness", TABLE_TOP_THICKNESS, min=0.0, strict_min=True)
+    height = node.number("height", min=0.0, strict_min=True, quantity="length")
+    leg_radius = node.number("leg_radius", min=0.0, strict_min=True, quantity="length")
+    thickness = node.number("thickness", TABLE_TOP_THICKNESS, min=0.0, strict_min=True, quantity="length")
     if thickness >= height:
         raise node.error("thickness", f"a top thickness below the height {height}, got {thickness}")
     if 2 * leg_radius > min(size):
         raise node.error("leg_radius", f"legs that fit under the top (2 r <= {min(size)}), got r = {leg_radius}")
-    return Table(center, size, height, leg_radius, thickness, node.number("yaw", 0.0), name)
+    return Table(center, size, height, leg_radius, thickness, node.number("yaw", 0.0, quantity="angle"), name)
 
 
 _PARSERS = {"box": _box, "cylinder": _cylinder, "table": _table}

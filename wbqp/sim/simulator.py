@@ -101,30 +101,39 @@ class SimConfig:
     @classmethod
     def from_node(cls, node: Node) -> SimConfig:
         node.check_keys(["dt", "actuator_lag", "pseudo_velocity", "slip", "odometry", "backend"])
-        dt = node.number("dt", 0.01, min=0.0, strict_min=True)
+        dt = node.number("dt", 0.01, min=0.0, strict_min=True, quantity="time_step")
         lag_base = lag_arm = 0.0
         if "actuator_lag" in node and not isinstance(node.raw("actuator_lag"), dict):
-            lag_base = lag_arm = node.number("actuator_lag", min=0.0)
+            lag_base = lag_arm = node.number("actuator_lag", min=0.0, quantity="duration")
         elif "actuator_lag" in node:
             lag = node.child("actuator_lag")
             lag.check_keys(["base", "arm"])
-            lag_base, lag_arm = lag.number("base", 0.0, min=0.0), lag.number("arm", 0.0, min=0.0)
+            lag_base = lag.number("base", 0.0, min=0.0, quantity="duration")
+            lag_arm = lag.number("arm", 0.0, min=0.0, quantity="duration")
         pseudo = None
         if node.raw("pseudo_velocity", None) is not None:
             pv = node.child("pseudo_velocity")
             pv.check_keys(["latency_ticks", "quantum"])
-            pseudo = PseudoVelocity(pv.integer("latency_ticks", 0, min=0, max=MAX_LATENCY_TICKS), pv.number("quantum", 0.0, min=0.0))
+            pseudo = PseudoVelocity(pv.integer("latency_ticks", 0, min=0, max=MAX_LATENCY_TICKS),
+                                    pv.number("quantum", 0.0, min=0.0, quantity="length"))
         sl = node.child("slip", {})
         sl.check_keys(["multiplicative", "additive", "seed"])
-        slip = Slip(_three(sl, "multiplicative"), _three(sl, "additive"), sl.integer("seed", 0, min=0))
+        slip = Slip(_three(sl, "multiplicative", ("ratio",) * 3), _three(sl, "additive", SLIP_ADDITIVE),
+                    sl.integer("seed", 0, min=0))
         return cls(dt, lag_base, lag_arm, pseudo, slip, node.string("odometry", "measured", choices=ODOMETRY_SOURCES),
                    node.string("backend", "kinematic", choices=BACKENDS))
 
 
-def _three(node: Node, key: str) -> tuple[float, float, float]:
-    """A standard deviation given as one number or three (vx, vy, wz), each >= 0."""
+#: the quantities of the additive slip's standard deviations (vx, vy [m/s], wz [rad/s])
+SLIP_ADDITIVE = ("speed", "speed", "angular_speed")
+
+
+def _three(node: Node, key: str, quantity: tuple[str, str, str]) -> tuple[float, float, float]:
+    """A standard deviation given as one number or three (vx, vy, wz), each >= 0 and within its ``quantity``'s
+    sane range (one number: the three are equal)."""
     value = node.raw(key, 0.0)
-    vec = np.full(3, node.number(key, 0.0, min=0.0)) if not isinstance(value, list) else node.vector(key, 3)
+    vec = (node.vector(key, 3, quantity=quantity) if isinstance(value, list)
+           else np.full(3, node.number(key, 0.0, min=0.0, quantity=quantity[0])))
     if np.any(vec < 0):
         raise node.error(key, f"expected standard deviations >= 0, got {vec.tolist()}")
     return float(vec[0]), float(vec[1]), float(vec[2])

@@ -29,7 +29,7 @@ class AccelerationLimit(BoundConstraint):
     @classmethod
     def from_node(cls, node, robot, cols: slice, built: list) -> AccelerationLimit:
         node.check_keys(cls.keys)
-        a_max = node.vector("max", robot.nv)
+        a_max = node.vector("max", robot.nv, quantity="acceleration")
         if np.any(a_max <= 0):
             raise node.error("max", f"expected acceleration limits > 0 [m/s^2, rad/s^2], got {a_max.tolist()}")
         return cls(robot, cols, a_max)

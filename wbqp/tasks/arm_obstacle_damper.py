@@ -58,6 +58,8 @@ SCAN_RADIUS = 0.005
 SCAN_PER_SHAPE = 3
 #: default distance [m] within which a map primitive's cross-section at the laser's height explains a scan point
 MAP_TOLERANCE = 0.03
+#: the most rows ``max_rows`` may ask for (every link against every obstacle of a big scene)
+MAX_ROWS = 10_000
 
 from wbqp.errors import InputError
 from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, TickContext, n_columns
@@ -99,18 +101,18 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
         from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper
 
         node.check_keys(cls.keys)
-        d_s = node.number("d_s", 0.02, min=0)
-        d_i = node.number("d_i", 0.15, min=0)
+        d_s = node.number("d_s", 0.02, quantity="length")
+        d_i = node.number("d_i", 0.15, quantity="length")
         if d_i <= d_s:
             raise node.error("d_i", f"a distance > d_s = {d_s}")
         links = node.strings("links") if "links" in node else None
         try:
-            return cls(robot, cols, d_s=d_s, d_i=d_i, xi=node.number("xi", 0.1, min=0, strict_min=True),
-                       max_rows=node.integer("max_rows", 12, min=1), links=links,
+            return cls(robot, cols, d_s=d_s, d_i=d_i, xi=node.number("xi", 0.1, min=0, strict_min=True, quantity="speed"),
+                       max_rows=node.integer("max_rows", 12, min=1, max=MAX_ROWS), links=links,
                        source=node.string("source", "scene", choices=SOURCES),
-                       scan_height=node.number("scan_height", 1.0, min=0, strict_min=True),
+                       scan_height=node.number("scan_height", 1.0, min=0, strict_min=True, quantity="length"),
                        scan_source=next((r for r in built if isinstance(r, BaseObstacleDamper)), None),
-                       map_tolerance=node.number("map_tolerance", MAP_TOLERANCE, min=0),
+                       map_tolerance=node.number("map_tolerance", MAP_TOLERANCE, quantity="length"),
                        relaxable=node.boolean("relaxable", True))
         except _InputError as exc:
             raise node.error("links" if "links" in str(exc) else None, str(exc)) from None

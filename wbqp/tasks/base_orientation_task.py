@@ -33,9 +33,10 @@ class BaseOrientationTask(Task):
     @classmethod
     def from_node(cls, node, robot, cols: slice, built: list) -> BaseOrientationTask:
         node.check_keys(cls.keys)
-        return cls(robot, cols, weight=node.number("weight", 1.0, min=0), gain=node.number("gain", 1.0, min=0),
+        return cls(robot, cols, weight=node.number("weight", 1.0, quantity="weight"),
+                   gain=node.number("gain", 1.0, quantity="gain"),
                    mode=node.string("mode", "reference", choices=("reference", "fixed")),
-                   yaw=node.number("yaw", 0.0), offset=node.number("offset", 0.0),
+                   yaw=node.number("yaw", 0.0, quantity="angle"), offset=node.number("offset", 0.0, quantity="angle"),
                    name=node.string("name", cls.kind), priority=node.integer("priority", 1, min=0))
 
     def __init__(self, robot, cols: slice, *, weight: float = 1.0, gain: float = 1.0, mode: str = "reference",

@@ -22,8 +22,8 @@ class BaseRegularizationTask(Task):
     @classmethod
     def from_node(cls, node, robot, cols: slice, built: list) -> BaseRegularizationTask:
         node.check_keys(cls.keys)
-        bw = node.vector("base_weights", 3) if "base_weights" in node else None
-        return cls(robot, cols, weight=node.number("weight", 1.0, min=0), base_weights=bw,
+        bw = node.vector("base_weights", 3, quantity="weight") if "base_weights" in node else None
+        return cls(robot, cols, weight=node.number("weight", 1.0, quantity="weight"), base_weights=bw,
                    name=node.string("name", cls.kind), priority=node.integer("priority", 1, min=0))
 
     def __init__(self, robot, cols: slice, *, weight: float = 1.0, base_weights: np.ndarray | None = None,

@@ -39,7 +39,7 @@ class FrameTask(Task):
     def from_node(cls, node, robot, cols: slice, built: list) -> FrameTask:
         node.check_keys(cls.keys)
         return cls(robot, cols, node.weight("Wx", 6, definite=False), frame=node.string("frame", robot.tool_frame),
-                   weight=node.number("weight", 1.0, min=0), gain=node.number("gain", 0.0, min=0),
+                   weight=node.number("weight", 1.0, quantity="weight"), gain=node.number("gain", 0.0, quantity="gain"),
                    name=node.string("name", cls.kind), priority=node.integer("priority", 0, min=0))
 
     def __init__(self, robot, cols: slice, Wx: np.ndarray, *, frame: str | None = None, weight: float = 1.0,

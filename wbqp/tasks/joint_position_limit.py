@@ -32,7 +32,7 @@ class JointPositionLimit(BoundConstraint):
     @classmethod
     def from_node(cls, node, robot, cols: slice, built: list) -> JointPositionLimit:
         node.check_keys(cls.keys)
-        return cls(robot, cols, gain=node.number("gain", 0.5, min=0, max=1))
+        return cls(robot, cols, gain=node.number("gain", 0.5, max=1, quantity="ratio"))
 
     def __init__(self, robot, cols: slice, *, gain: float = 0.5, name: str = "joint_position"):
         self.name, self.gain = name, float(gain)

@@ -89,8 +89,8 @@ class ManipulabilityTask(Task):
     def from_node(cls, node, robot, cols: slice, built: list) -> ManipulabilityTask:
         node.check_keys(cls.keys)
         return cls(robot, cols, frame=node.string("frame", robot.tool_frame),
-                   weight=node.number("weight", 1.0, min=0), gain=node.number("gain", 1.0, min=0),
-                   m_min=node.number("m_min", 0.01, min=0),
+                   weight=node.number("weight", 1.0, quantity="weight"), gain=node.number("gain", 1.0, quantity="gain"),
+                   m_min=node.number("m_min", 0.01, quantity="manipulability"),
                    scale=node.string("scale", "absolute", choices=("absolute", "relative")),
                    name=node.string("name", cls.kind), priority=node.integer("priority", 1, min=0))
 

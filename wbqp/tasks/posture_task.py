@@ -39,10 +39,10 @@ class PostureTask(Task):
     def from_node(cls, node, robot, cols: slice, built: list) -> PostureTask:
         node.check_keys(cls.keys)
         raw = node.raw("target", "center")
-        target = raw if isinstance(raw, str) else node.vector("target", robot.n_arm)
-        jw = node.vector("joint_weights", robot.n_arm) if "joint_weights" in node else None
-        return cls(robot, cols, target=target, weight=node.number("weight", 1.0, min=0),
-                   gain=node.number("gain", 1.0, min=0), joint_weights=jw, name=node.string("name", cls.kind),
+        target = raw if isinstance(raw, str) else node.vector("target", robot.n_arm, quantity="joint_position")
+        jw = node.vector("joint_weights", robot.n_arm, quantity="weight") if "joint_weights" in node else None
+        return cls(robot, cols, target=target, weight=node.number("weight", 1.0, quantity="weight"),
+                   gain=node.number("gain", 1.0, quantity="gain"), joint_weights=jw, name=node.string("name", cls.kind),
                    priority=node.integer("priority", 1, min=0))
 
     def __init__(self, robot, cols: slice, *, target: str | np.ndarray = "center", weight: float = 1.0,

@@ -25,7 +25,7 @@ class JointVelocityLimit(BoundConstraint):
     def from_node(cls, node, robot, cols: slice, built: list) -> list:
         node.check_keys(cls.keys)
         base_axes = node.boolean("base_axes", True)
-        scale = node.number("scale", 1.0, min=0, max=1.0)
+        scale = node.number("scale", 1.0, max=1.0, quantity="ratio")
         out: list = [cls(robot, cols, scale=scale, base_axes=base_axes)]
         if (cols.start or 0) == 0 and base_axes:
             out.append(BaseVelocityLimit(robot, cols, scale=scale,

@@ -14,7 +14,6 @@ import numpy as np
 
 import wbqp.tasks  # noqa: F401  (registers every task and constraint type)
 from wbqp.config import Node, load_yaml
-from wbqp.control.wdls import MAX_DAMPING
 from wbqp.errors import InputError, ModelError
 from wbqp.tasks.base import CONSTRAINT_TYPES, TASK_TYPES, variable_columns
 
@@ -63,7 +62,7 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
     Wq = node.weight("joint_weights", n, definite=True) if "joint_weights" in node else np.eye(n)
     Wr = np.linalg.inv(Wq)
     return {"tasks": tasks, "bounds": bounds, "rows": rows,
-            "damping": node.number("damping", 1e-3, min=0, max=MAX_DAMPING),
+            "damping": node.number("damping", 1e-3, quantity="damping"),
             "Wr": Wr, "Wq": Wq, "base_locked": locked, "backend": node.string("backend", "daqp-direct"),
             "name": node.string("name", "qp")}
 
