@@ -11,12 +11,15 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import os
 import sys
+from collections.abc import Callable
 from typing import Any, NoReturn
 
 from wbqp import __version__
 from wbqp.errors import WbqpError
+from wbqp.ranges import RANGES
 
 #: Modules that register subcommands, in the order they appear in ``wbqp --help``.
 COMMAND_MODULES = (
@@ -58,6 +61,33 @@ def seed_arg(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
     return value
+
+
+def quantity_arg(quantity: str | None = None, *, integer: bool = False, min: float | None = None,
+                 max: float | None = None, strict_min: bool = False) -> Callable[[str], float | int]:
+    """An argparse ``type=`` for a numeric flag: a finite number (an integer with ``integer``) within the flag's own
+    bounds ``min`` / ``max`` and within the sane range of ``quantity`` (:data:`wbqp.ranges.RANGES`, the table the
+    YAML readers use), so that ``wbqp dmp learn --n-bfs 0`` says ``argument --n-bfs: expected an integer >= 1,
+    got 0``."""
+    kind = "an integer" if integer else "a number"
+
+    def parse(text: str) -> float | int:
+        try:
+            value: float | int = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {kind}, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"expected a finite number, got {text}")
+        if min is not None and (value < min or (strict_min and value <= min)):
+            raise argparse.ArgumentTypeError(f"expected {kind} {'>' if strict_min else '>='} {min:g}, got {value:g}")
+        if max is not None and value > max:
+            raise argparse.ArgumentTypeError(f"expected {kind} <= {max:g} (the limit), got {value:g}")
+        if quantity is not None and (why := RANGES[quantity].violation(value)):
+            raise argparse.ArgumentTypeError(why)
+        return value
+
+    parse.__name__ = quantity or kind
+    return parse
 
 
 def add_output_arg(parser: argparse.ArgumentParser, *flags: str, kind: str = "file", **kwargs: Any) -> None:

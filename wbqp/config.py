@@ -24,15 +24,12 @@ import numpy as np
 import yaml
 
 from wbqp.errors import ConfigError
-from wbqp.ranges import RANGES
+from wbqp.ranges import MAX_SAMPLES, RANGES
 
 #: a quantity name (:data:`wbqp.ranges.RANGES`), one per entry of a vector, or None (no range check)
 Quantity = str | tuple[str, ...] | None
 
 _MISSING = object()
-
-#: the most samples one time series may have (run ticks, DMP rollout steps, demo samples): checked before allocating
-MAX_SAMPLES = 500_000
 
 
 def closest(name: object, valid: Sequence[object]) -> str:

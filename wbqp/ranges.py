@@ -68,7 +68,7 @@ RANGES: dict[str, Range] = {
     "time_step": Range("a time step", "s", 1e-6, 1.0),  # control, simulation, engine, DMP and demo periods
     "duration": Range("a duration", "s", 0.0, 86400.0),  # run lengths, time constants, timeouts, ages: a day
     "time": Range("a time stamp", "s", -1e6, 1e6),  # demo timestamps, --start / --end of a recording
-    "time_scale": Range("a DMP time scale tau", "", 1e-3, 1e4),
+    "time_scale": Range("a DMP time scale (tau, or a run time in the DMP's phase time)", "", 1e-3, 1e4),
     "frequency": Range("a frequency", "Hz", 0.0, 1e4),  # camera fps, filter cutoffs, control rates
     # -- DMP
     "dmp_gain": Range("a DMP gain (alpha_y, beta_y, alpha_x, goal_alpha)", "", 0.0, 1e4),
@@ -85,6 +85,14 @@ RANGES: dict[str, Range] = {
     # -- counts and the network
     "port": Range("a TCP port", "", 1, 65535),
 }
+
+
+#: the most samples one time series may have (run ticks, DMP rollout steps, demo samples): checked before allocating
+MAX_SAMPLES = 500_000
+#: the most basis functions of one DMP (the banded fit keeps them cheap; beyond this the centres alone are large)
+MAX_BFS = 100_000
+#: the most trials per goal of a comparison
+MAX_TRIALS = 100_000
 
 
 def violation(quantity: str, value: float) -> str | None:

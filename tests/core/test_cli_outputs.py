@@ -93,7 +93,11 @@ def test_run_bad_input_leaves_the_previous_run_file_untouched(tmp_path, capsys, 
     out = tmp_path / "run.npz"
     out.write_bytes(b"previous run")
     before = digest(tmp_path)
-    assert main(["run", str(ARM_ONLY), "-o", str(out), *extra]) == 2
+    try:
+        rc = main(["run", str(ARM_ONLY), "-o", str(out), *extra])
+    except SystemExit as exc:  # an argparse usage error (--seed -1)
+        rc = exc.code
+    assert rc == 2
     err = capsys.readouterr().err
     assert err.startswith("wbqp: error: ") and err.count("\n") == 1, err
     for w in words:

@@ -43,10 +43,15 @@ def test_cli_errors_exit_2_without_traceback(tmp_path, demo_file, capsys):
     err = capsys.readouterr().err
     assert "--goal: expected 3 values" in err and "missing.yaml" in err and "Traceback" not in err
     assert not (tmp_path / "p.csv").exists()
-    bad = {"--goal: expected 3 values": ["--goal", "1"], "--start: expected finite": ["--start", "0", "nan", "0"],
+    bad = {"--goal: expected 3 values": ["--goal", "1"],
+           "argument --start: expected a finite number, got nan": ["--start", "0", "nan", "0"],
            "prim.yaml), got 4": ["--goal", "1", "2", "3", "4"]}
     for needle, argv in bad.items():
-        assert main(["dmp", "roll", str(prim), "-o", str(tmp_path / "p.csv"), *argv]) == 2
+        try:
+            rc = main(["dmp", "roll", str(prim), "-o", str(tmp_path / "p.csv"), *argv])
+        except SystemExit as exc:  # an argparse usage error (a flag's value)
+            rc = exc.code
+        assert rc == 2
         assert needle in capsys.readouterr().err
     assert not (tmp_path / "p.csv").exists()
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from wbqp.cli import main
 
 
@@ -25,5 +27,7 @@ def test_bench_writes_json(tmp_path, capfd):
 
 
 def test_bench_rejects_bad_steps(capsys):
-    assert main(["bench", "--steps", "3"]) == 2
-    assert "wbqp: error: --steps" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:  # an argparse usage error
+        main(["bench", "--steps", "3"])
+    assert info.value.code == 2
+    assert "wbqp: error: bench: argument --steps: expected an integer >= 10, got 3" in capsys.readouterr().err

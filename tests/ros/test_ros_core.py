@@ -222,7 +222,8 @@ def test_timeout_ends_the_run(tmp_path):
 
 
 @pytest.mark.parametrize("args,message", [
-    (["controller", "--robot", "youbot", "--rate", "0"], "--rate: expected a positive number"),
+    (["controller", "--robot", "youbot", "--rate", "0"], "argument --rate: expected a number > 0, got 0"),
+    (["controller", "--robot", "youbot", "--rate", "1e9"], "argument --rate: expected a frequency [Hz] from 0 to 10000"),
     (["controller", "--robot", "nobot"], "nobot"),
     (["controller", "--robot", "youbot", "--controller", "nope"], "controller 'nope'"),
     (["controller", "--robot", "youbot", "--library", "/nonexistent.yaml"], "/nonexistent.yaml"),
@@ -234,7 +235,11 @@ def test_timeout_ends_the_run(tmp_path):
     (["controller", "--experiment", str(EXP / "hsr_pick_place.yaml")], "a sequence of two primitives"),
 ])
 def test_cli_bad_input_is_one_line_exit_2(capsys, args, message):
-    assert main(["ros", *args]) == 2
+    try:
+        rc = main(["ros", *args])
+    except SystemExit as exc:  # an argparse usage error (a flag's value)
+        rc = exc.code
+    assert rc == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
 

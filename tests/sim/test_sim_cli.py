@@ -46,13 +46,19 @@ def test_scan_human_text_and_seed(scene_file, capsys):
 
 
 @pytest.mark.parametrize(("argv", "message"), [
-    (["--q", "0", "0", "nan", "0", "0", "0", "0", "0"], "NaN"),
-    (["--q", "0", "0", "0"], "expected 8 values"),
+    (["--q", "0", "0", "nan", "0", "0", "0", "0", "0"], "argument --q: expected a finite number, got nan"),
+    (["--q", "0", "0", "0", "0", "1e308", "0", "0", "0"], ("argument --q: expected a joint position [rad or m] from "
+                                                           "-1000 to 1000 (wbqp's sane range), got 1e+308")),
+    (["--q", "0", "0", "0"], "--q: expected 8 values"),
 ])
 def test_scan_bad_q(scene_file, capsys, argv, message):
-    assert main(["scan", str(scene_file), "--robot", "youbot", *argv]) == 2
+    try:
+        rc = main(["scan", str(scene_file), "--robot", "youbot", *argv])
+    except SystemExit as exc:  # an argparse usage error (a value of --q)
+        rc = exc.code
+    assert rc == 2
     err = capsys.readouterr().err
-    assert err.startswith("wbqp: error: --q") and message in err and "Traceback" not in err
+    assert err.startswith("wbqp: error: ") and err.count("\n") == 1 and message in err, err
 
 
 def test_scan_bad_scene(tmp_path, capsys):

@@ -20,7 +20,10 @@ WBQP = [sys.executable, "-c", "import sys; from wbqp.cli import main; sys.exit(m
 
 
 def _play(argv: list[str], capsys) -> tuple[int, str, str]:
-    rc = main(["play", *argv])
+    try:
+        rc = main(["play", *argv])
+    except SystemExit as exc:  # an argparse usage error (a flag's value)
+        rc = exc.code
     cap = capsys.readouterr()
     return rc, cap.out, cap.err
 
@@ -92,10 +95,11 @@ def test_bad_compare_file_and_bad_speed(youbot_run, tmp_path, capsys):
     rc, _, err = _play([str(youbot_run), "--compare", str(tmp_path / "other.npz"), "--html", str(out)], capsys)
     assert rc == 2 and "other.npz" in err
     assert out.read_text(encoding="utf-8") == "previous"
-    for flag, value in (("--speed", "0"), ("--speed", "inf"), ("--speed", "nan"), ("--hold", "nan"),
-                        ("--hold", "-1")):
+    for flag, value, words in (("--speed", "0", "a number >= 0.001, got 0"), ("--speed", "inf", "a finite number, got inf"),
+                               ("--speed", "nan", "a finite number"), ("--hold", "nan", "a finite number"),
+                               ("--hold", "-1", "a duration [s] from 0 to 86400 (wbqp's sane range), got -1")):
         rc, _, err = _play([str(youbot_run), flag, value, "--html", str(out)], capsys)
-        assert rc == 2 and err.startswith(f"wbqp: error: {flag}: expected a finite")
+        assert rc == 2 and err.startswith("wbqp: error: play: ") and f"argument {flag}: expected {words}" in err, err
     assert out.read_text(encoding="utf-8") == "previous"
 
 

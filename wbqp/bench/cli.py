@@ -34,13 +34,15 @@ A progress bar goes to stderr (--quiet: none). Timings depend on the machine's l
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_output_arg
+    from wbqp.cli import add_output_arg, quantity_arg, seed_arg
+    from wbqp.ranges import MAX_SAMPLES
 
     p = sub.add_parser("bench", help="time the QP resolver against pink and placo on the same problem",
                        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--robot", default="youbot", help="built-in robot name or robot YAML (default youbot)")
-    p.add_argument("--steps", type=int, default=3000, help="control ticks per method (default 3000)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the target's phase (default 0)")
+    p.add_argument("--steps", type=quantity_arg(integer=True, min=10, max=MAX_SAMPLES), default=3000,
+                   help="control ticks per method (default 3000)")
+    p.add_argument("--seed", type=seed_arg, default=0, help="seed of the target's phase (default 0)")
     add_output_arg(p, "--json", nargs="?", const=True, default=False, metavar="OUT",
                    help="write the JSON result to OUT; without OUT print it instead of the table")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
@@ -55,7 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_output_arg(g, "--save-states", default=None, metavar="FILE", help="write the states used to FILE (.npz)")
     g.add_argument("--primitive", default="1", help="primitive name or number from 1 of the recorded run (default 1)")
     g.add_argument("--goal", type=int, default=1, help="goal number from 1 of the recorded run (default 1)")
-    g.add_argument("--ticks", type=int, default=None,
+    g.add_argument("--ticks", type=quantity_arg(integer=True, min=1, max=MAX_SAMPLES), default=None,
                    help="at most this many ticks (default: the whole run; with --states: every recorded tick)")
     p.set_defaults(func=_bench)
 
@@ -73,8 +75,6 @@ def _bench(args: argparse.Namespace) -> int:
     for flag in ("states", "save_states", "ticks"):
         if getattr(args, flag) is not None:
             raise InputError(f"--{flag.replace('_', '-')}: needs --config CONFIG --experiment EXP")
-    if args.steps < 10:
-        raise InputError(f"--steps: expected an integer >= 10, got {args.steps}")
     progress = None if args.quiet else sys.stderr
     data = run_bench(args.robot, args.steps, seed=args.seed, progress=progress)
     text = format_results(data)
@@ -98,10 +98,6 @@ def _bench_config(args: argparse.Namespace) -> int:
 
     if args.experiment is None:
         raise InputError("--config: needs --experiment EXP.yaml (the states are a run of that experiment)")
-    if args.ticks is not None and args.ticks < 1:
-        raise InputError(f"--ticks: expected an integer >= 1, got {args.ticks}")
-    if args.seed < 0:
-        raise InputError(f"--seed: expected an integer >= 0, got {args.seed}")
     data = run_config_bench(args.experiment, args.config or "qp", states_file=args.states, primitive=args.primitive,
                             goal=args.goal, seed=args.seed, ticks=args.ticks, save_states=args.save_states,
                             progress=None if args.quiet else sys.stderr)

@@ -7,7 +7,8 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_json_flag, add_output_arg
+    from wbqp.cli import add_json_flag, add_output_arg, quantity_arg
+    from wbqp.ranges import MAX_BFS
 
     dmp = subparsers.add_parser("dmp", help="Dynamic Movement Primitives: learn, roll out, parameter study")
     sub = dmp.add_subparsers(dest="dmp_command", metavar="SUBCOMMAND", required=True)
@@ -15,8 +16,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     learn = sub.add_parser("learn", help="learn a primitive YAML from a demo YAML")
     learn.add_argument("demo", metavar="DEMO.yaml")
     add_output_arg(learn, "-o", "--output", required=True, metavar="PRIM.yaml")
-    learn.add_argument("--n-bfs", type=int, default=50, help="basis functions per dof (default 50)")
-    learn.add_argument("--dt", type=float, default=0.01, help="integration step, s (default 0.01)")
+    learn.add_argument("--n-bfs", type=quantity_arg(integer=True, min=1, max=MAX_BFS), default=50,
+                       help="basis functions per dof (default 50)")
+    learn.add_argument("--dt", type=quantity_arg("time_step", min=0.0, strict_min=True), default=0.01,
+                       help="integration step, s (default 0.01)")
     learn.add_argument("--formulation", choices=("classic", "robust"), default="classic")
     learn.add_argument("--integrator", choices=("euler", "exact"), default="euler")
     learn.add_argument("--name", default=None, help="primitive name (default: the demo file's stem)")
@@ -27,20 +30,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     roll = sub.add_parser("roll", help="roll a primitive out to a CSV (t, one column per dof)")
     roll.add_argument("primitive", metavar="PRIM.yaml")
     add_output_arg(roll, "-o", "--output", required=True, metavar="PATH.csv")
-    roll.add_argument("--goal", type=float, nargs="+", default=None, metavar="G", help="goal, one value per dof")
-    roll.add_argument("--start", type=float, nargs="+", default=None, metavar="Y0", help="start, one per dof")
-    roll.add_argument("--q-goal", type=float, nargs=4, default=None, metavar=("QX", "QY", "QZ", "QW"),
+    roll.add_argument("--goal", type=quantity_arg("demo_position"), nargs="+", default=None, metavar="G",
+                      help="goal, one value per dof")
+    roll.add_argument("--start", type=quantity_arg("demo_position"), nargs="+", default=None, metavar="Y0",
+                      help="start, one per dof")
+    roll.add_argument("--q-goal", type=quantity_arg(min=-1.0, max=1.0), nargs=4, default=None,
+                      metavar=("QX", "QY", "QZ", "QW"),
                       help="orientation goal of a pose primitive (unit quaternion x y z w)")
-    roll.add_argument("--tau", type=float, default=1.0, help="speed factor, > 1 faster (default 1)")
-    roll.add_argument("--dt", type=float, default=None, help="integration step, s (default: the primitive's)")
-    roll.add_argument("--duration", type=float, default=1.0,
+    roll.add_argument("--tau", type=quantity_arg("time_scale", min=0.0, strict_min=True), default=1.0,
+                      help="speed factor, > 1 faster (default 1)")
+    roll.add_argument("--dt", type=quantity_arg("time_step", min=0.0, strict_min=True), default=None,
+                      help="integration step, s (default: the primitive's)")
+    roll.add_argument("--duration", type=quantity_arg("time_scale", min=0.0, strict_min=True), default=1.0,
                       help="run time in phase time (default 1, the demo's; > 1 keeps integrating after it)")
     add_json_flag(roll)
     roll.set_defaults(func=_roll)
 
     study = sub.add_parser("study", help="the parameter study of SPEC section 7: CSV and PNG figures")
     add_output_arg(study, "-o", "--output", kind="folder", required=True, metavar="DIR")
-    study.add_argument("--repeats", type=int, default=3, help="timing repeats per setting (default 3)")
+    study.add_argument("--repeats", type=quantity_arg(integer=True, min=1, max=1000), default=3,
+                       help="timing repeats per setting (default 3)")
     add_json_flag(study)
     study.set_defaults(func=_study)
 
@@ -85,12 +94,9 @@ def _roll(args: argparse.Namespace) -> int:
         if values is not None and len(values) != pos.n_dofs:
             raise InputError(f"{flag}: expected {pos.n_dofs} values (one per dof of {args.primitive}), "
                              f"got {len(values)}")
-        if values is not None and not np.all(np.isfinite(values)):
-            raise InputError(f"{flag}: expected finite values, got {values}")
-    if args.tau > 0 and (args.dt is None or args.dt > 0) and args.duration > 0:
-        too_long = sample_count(args.duration / args.tau, args.dt or pos.dt, "--duration / --tau / --dt")
-        if too_long:
-            raise InputError(f"a rollout that fits in memory: {too_long}")
+    too_long = sample_count(args.duration / args.tau, args.dt or pos.dt, "--duration / --tau / --dt")
+    if too_long:
+        raise InputError(f"a rollout that fits in memory: {too_long}")
     if isinstance(dmp, PoseDMP):
         roll = dmp.rollout(y0=args.start, goal=args.goal, q_goal=args.q_goal, tau=args.tau, dt=args.dt,
                            duration=args.duration)
@@ -120,10 +126,7 @@ def _roll(args: argparse.Namespace) -> int:
 def _study(args: argparse.Namespace) -> int:
     from wbqp.cli import emit
     from wbqp.dmp.study import run_study, study_csv, write_study
-    from wbqp.errors import InputError
 
-    if args.repeats < 1:
-        raise InputError(f"--repeats must be >= 1, got {args.repeats}")
     rows = run_study(repeats=args.repeats)
     written = write_study(args.output, rows)
     data = {"files": [str(p) for p in written], "rows": [

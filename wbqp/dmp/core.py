@@ -258,10 +258,6 @@ def phase_time_width(centres: np.ndarray, widths: np.ndarray, alpha_x: float, ta
     return float(np.min(sigma_x / (alpha_x * centres * tau)))
 
 
-#: the most basis functions of one DMP (the banded fit keeps them cheap; beyond this the centres alone are large)
-MAX_BFS = 100_000
-
-
 def timesteps(duration: float, dt: float, tau: float) -> int:
     """Number of integration steps of a rollout: ``int(int(duration / dt) / tau)`` (pydmps semantics)."""
     too_long = sample_count(duration / tau, dt, "rollout steps duration / tau / dt")

@@ -16,6 +16,7 @@ from scipy.integrate import solve_ivp
 from wbqp.dmp import core
 from wbqp.dmp.coupling import CouplingTerm, total_coupling
 from wbqp.errors import InputError
+from wbqp.ranges import MAX_BFS
 
 FORMULATIONS = ("classic", "robust")
 INTEGRATORS = ("euler", "exact")
@@ -84,8 +85,8 @@ class DiscreteDMP:
                  alpha_y: float = 25.0, beta_y: float | None = None, alpha_x: float | None = None,
                  goal_alpha: float = 12.5, dof_names: Sequence[str] | None = None, name: str = "",
                  labels: Sequence[str] = (), source: str = ""):
-        if isinstance(n_bfs, bool) or int(n_bfs) != n_bfs or not 1 <= n_bfs <= core.MAX_BFS:
-            raise InputError(f"n_bfs must be an integer from 1 to {core.MAX_BFS} (the limit), got {n_bfs!r}")
+        if isinstance(n_bfs, bool) or int(n_bfs) != n_bfs or not 1 <= n_bfs <= MAX_BFS:
+            raise InputError(f"n_bfs must be an integer from 1 to {MAX_BFS} (the limit), got {n_bfs!r}")
         if formulation not in FORMULATIONS:
             raise InputError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
         if integrator not in INTEGRATORS:

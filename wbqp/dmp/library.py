@@ -37,11 +37,11 @@ from typing import Any
 import numpy as np
 
 from wbqp.config import Node, load_yaml
-from wbqp.dmp.core import MAX_BFS
 from wbqp.dmp.discrete import FORMULATIONS, INTEGRATORS, DiscreteDMP
 from wbqp.dmp.quaternion import PoseDMP
 from wbqp.errors import ConfigError, WbqpError
 from wbqp.io import write_yaml_atomic
+from wbqp.ranges import MAX_BFS
 
 FORMAT = "wbqp-dmp-primitive"
 VERSION = 1

@@ -8,7 +8,7 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_json_flag, add_output_arg
+    from wbqp.cli import add_json_flag, add_output_arg, seed_arg
 
     p = subparsers.add_parser("run", help="run one experiment goal with one controller in simulation",
                               description="Run one (primitive, goal) of an experiment YAML in the closed loop "
@@ -21,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_output_arg(p, "-o", "--output", required=True, help="run file to write (.npz)")
     p.add_argument("--goal", type=int, default=1, help="goal number of the primitive, from 1 (default 1)")
     p.add_argument("--primitive", default="1", help="primitive name or number, from 1 (default 1, the first)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the slip and scanner noise (default 0)")
+    p.add_argument("--seed", type=seed_arg, default=0, help="seed of the slip and scanner noise (default 0)")
     p.add_argument("--sim", choices=("kinematic", "mujoco"), default=None,
                    help="simulator backend (default: the YAML's simulation.backend, else kinematic; mujoco needs "
                         "wbqp[mujoco])")
@@ -67,10 +67,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def add_selection_flags(p: argparse.ArgumentParser) -> None:
     """The runs of a comparison (compare and sweep): trials, workers, seed, controllers, primitives, goals, slip."""
-    from wbqp.cli import seed_arg
+    from wbqp.cli import quantity_arg, seed_arg
+    from wbqp.ranges import MAX_TRIALS
 
-    p.add_argument("--trials", type=int, default=None, help="trials per goal (default: the YAML's compare.trials)")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--trials", type=quantity_arg(integer=True, min=1, max=MAX_TRIALS), default=None,
+                   help="trials per goal (default: the YAML's compare.trials)")
+    p.add_argument("--workers", type=quantity_arg(integer=True, min=1, max=MAX_WORKERS), default=None,
                    help="parallel worker processes (default 1; --engine ray: CPUs of the local instance, default "
                         "all)")
     p.add_argument("--seed", type=seed_arg, default=None, help="sweep seed (default: the YAML's compare.seed or 0)")
@@ -80,6 +82,10 @@ def add_selection_flags(p: argparse.ArgumentParser) -> None:
                    help="comma-separated primitive names or numbers, from 1 (default: all)")
     p.add_argument("--goals", default=None, help="comma-separated goal numbers, from 1 (default: all)")
     p.add_argument("--no-slip", action="store_true", help="switch the base slip off")
+
+
+#: the most worker processes of a comparison
+MAX_WORKERS = 1024
 
 
 def add_engine_flags(p: argparse.ArgumentParser) -> None:
@@ -171,13 +177,10 @@ def _run(args: argparse.Namespace) -> int:
 
     from wbqp.cli import emit
     from wbqp.dmp.metrics import path_errors
-    from wbqp.errors import InputError
     from wbqp.experiment.run import backend_warnings, run_experiment
     from wbqp.experiment.runfile import save_run
     from wbqp.experiment.spec import load_experiment
 
-    if args.seed < 0:
-        raise InputError(f"--seed: expected an integer >= 0, got {args.seed}")
     exp = load_experiment(args.experiment)
     for warning in backend_warnings(exp, args.sim):
         print(f"wbqp: warning: {warning}", file=sys.stderr)

@@ -34,6 +34,7 @@ from typing import Any
 from wbqp.errors import InputError, WbqpError
 from wbqp.experiment.runner import Job, JobOutcome, execute_job, failure_path, run_path
 from wbqp.io import atomic_path, write_json_atomic
+from wbqp.ranges import RANGES
 
 #: Ray's switch between the machine's network address (unset, on Linux) and 127.0.0.1 ("0") for its processes
 LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
@@ -62,6 +63,9 @@ def require_ray(address: str | None = None) -> None:
     host, _, port = address.rpartition(":")
     if not host or not port.isdigit():
         raise InputError(f"--address: expected 'auto' or HOST:PORT, got {address!r}")
+    why = RANGES["port"].violation(int(port))
+    if why:
+        raise InputError(f"--address {address}: {why} (the port)")
     try:
         socket.create_connection((host, int(port)), timeout=PROBE_TIMEOUT).close()
     except OSError as exc:

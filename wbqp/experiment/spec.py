@@ -54,13 +54,13 @@ from typing import Any
 
 import numpy as np
 
-from wbqp.config import MAX_SAMPLES, Node, load_yaml, sample_count
+from wbqp.config import Node, load_yaml, sample_count
 from wbqp.control.executor import OnlineDMP, PathFollower, PathProgress, TimeTracker
 from wbqp.control.registry import RESOLVER_TYPES
-from wbqp.dmp.core import MAX_BFS
 from wbqp.errors import ConfigError, InputError
 from wbqp.experiment.plan import Plan, WorldDMP
 from wbqp.experiment.shapes import SHAPES, ShapeSpec
+from wbqp.ranges import MAX_BFS, MAX_SAMPLES, MAX_TRIALS
 from wbqp.robots.frames import base_to_world
 from wbqp.robots.ik import tool_position_ik
 from wbqp.sim.simulator import SimConfig
@@ -85,8 +85,6 @@ SHAPE_KEYS = ("shape", "start", "end", "bulge", "axis", "step_width", "amplitude
 #: the largest coordinate of an experiment position [m] (base_link at start): a mobile manipulator's room
 #: the quantities of a base pose [x, y, yaw] (:data:`wbqp.ranges.RANGES`)
 BASE_POSE = ("position", "position", "angle")
-#: the most trials per goal of a comparison
-MAX_TRIALS = 100_000
 #: the largest step width, number of periods or sharpness of a synthesised demo shape (dimensionless)
 MAX_SHAPE_PARAMETER = 1e4
 

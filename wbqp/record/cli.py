@@ -4,9 +4,15 @@ from __future__ import annotations
 
 import argparse
 
+#: the highest Savitzky-Golay polynomial order and the most markers a board may be required to show
+MAX_SAVGOL_ORDER = 100
+MAX_MARKERS = 10_000
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_json_flag, add_output_arg, seed_arg
+    from wbqp.cli import add_json_flag, add_output_arg, quantity_arg, seed_arg
+
+    positive_duration = quantity_arg("duration", min=0.0, strict_min=True)
 
     rec = subparsers.add_parser(
         "record", help="record a demonstration: ArUco board poses from a video, image folder or camera",
@@ -21,21 +27,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_output_arg(rec, "-o", "--output", required=True, metavar="DEMO.yaml", help="demonstration to write")
     rec.add_argument("--filter", choices=["none", "savgol", "lowpass"], default="none",
                      help="hand-shake filter (default none)")
-    rec.add_argument("--savgol-window", type=float, default=0.3, metavar="S", help="Savitzky-Golay window [s]")
-    rec.add_argument("--savgol-order", type=int, default=2, metavar="N", help="Savitzky-Golay polynomial order")
-    rec.add_argument("--cutoff", type=float, default=3.0, metavar="HZ", help="low-pass cutoff [Hz]")
-    rec.add_argument("--start", type=float, default=0.0, metavar="S", help="first time to read [s]")
-    rec.add_argument("--end", type=float, default=None, metavar="E", help="last time to read [s]")
-    rec.add_argument("--max-gap", type=float, default=0.25, metavar="S",
+    rec.add_argument("--savgol-window", type=positive_duration, default=0.3, metavar="S",
+                     help="Savitzky-Golay window [s]")
+    rec.add_argument("--savgol-order", type=quantity_arg(integer=True, min=0, max=MAX_SAVGOL_ORDER), default=2,
+                     metavar="N", help="Savitzky-Golay polynomial order")
+    rec.add_argument("--cutoff", type=quantity_arg("frequency", min=0.0, strict_min=True), default=3.0, metavar="HZ",
+                     help="low-pass cutoff [Hz]")
+    rec.add_argument("--start", type=quantity_arg("time", min=0.0), default=0.0, metavar="S",
+                     help="first time to read [s]")
+    rec.add_argument("--end", type=quantity_arg("time", min=0.0), default=None, metavar="E",
+                     help="last time to read [s]")
+    rec.add_argument("--max-gap", type=quantity_arg("duration"), default=0.25, metavar="S",
                      help="longest gap interpolated [s]; longer gaps split the demo (default 0.25)")
     rec.add_argument("--long-gaps", choices=["split", "report"], default="split",
                      help="split: one file per segment (DEMO_1.yaml, ...); report: one file, gaps listed")
-    rec.add_argument("--max-reprojection", type=float, default=2.0, metavar="PX",
+    rec.add_argument("--max-reprojection", type=quantity_arg("pixel_error", min=0.0, strict_min=True), default=2.0,
+                     metavar="PX",
                      help="reject poses with a larger RMS reprojection error [px]")
-    rec.add_argument("--max-jump", type=float, default=0.03, metavar="M",
+    rec.add_argument("--max-jump", type=quantity_arg("length", min=0.0, strict_min=True), default=0.03, metavar="M",
                      help="reject poses farther than this from their neighbours' median [m]")
-    rec.add_argument("--min-markers", type=int, default=2, metavar="N", help="fewer markers = no board")
-    rec.add_argument("--progress-every", type=int, default=100, metavar="N",
+    rec.add_argument("--min-markers", type=quantity_arg(integer=True, min=1, max=MAX_MARKERS), default=2, metavar="N",
+                     help="fewer markers = no board")
+    rec.add_argument("--progress-every", type=quantity_arg(integer=True, min=0), default=100, metavar="N",
                      help="print progress to stderr every N frames (0: never)")
     add_json_flag(rec)
     rec.set_defaults(func=_record)

@@ -347,13 +347,19 @@ class RobotModel:
         return q
 
     def check_q(self, q: np.ndarray, what: str = "q") -> np.ndarray:
-        """Validate a public configuration: length nq, finite. Returns it as a float array."""
+        """Validate a public configuration: length nq, finite, every entry within the sane range of a position
+        (:data:`wbqp.ranges.RANGES`: the base's x and y, its yaw and the joints within +-1000 m or rad). Returns it
+        as a float array."""
         arr = np.asarray(q, dtype=float)
         if arr.shape != (self.nq,):
             raise InputError(f"{what}: expected {self.nq} values for robot {self.name} "
                              f"({', '.join(self.joint_names)}), got {arr.size}")
         if not np.all(np.isfinite(arr)):
             raise InputError(f"{what}: expected finite values, got NaN or infinity in {arr.tolist()}")
+        for name, value in zip(self.joint_names, arr):
+            why = RANGES["joint_position"].violation(float(value))
+            if why:
+                raise InputError(f"{what}: {name}: {why}")
         return arr
 
     def to_pin(self, q: np.ndarray) -> np.ndarray:

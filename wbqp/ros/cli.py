@@ -11,7 +11,7 @@ from pathlib import Path
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from wbqp.cli import add_output_arg, seed_arg
+    from wbqp.cli import add_output_arg, quantity_arg, seed_arg
 
     p = subparsers.add_parser("ros", help="ROS 2 nodes: the controller for a real robot, the simulator",
                               description="wbqp's controller and simulator as ROS 2 nodes (docs/ros.md); needs the "
@@ -31,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                             "arrive (odom = the experiment's world at the start), then exit")
     c.add_argument("--controller", default="qp", help="baseline | qp | a controller YAML (as wbqp run; default qp)")
     c.add_argument("--library", help="primitive library folder or primitive YAML that goal poses are rolled out with")
-    c.add_argument("--rate", type=float, default=100.0, help="control rate [Hz]: watchdog period and the "
+    c.add_argument("--rate", type=quantity_arg("frequency", min=0.0, strict_min=True), default=100.0, help="control rate [Hz]: watchdog period and the "
                                                             "resolver's dt (default 100)")
     c.add_argument("--params", help="parameter YAML (topics, timeouts, executor, rollout; wbqp.ros.params)")
     add_output_arg(c, "--record", metavar="RUN.npz", help="write each goal's run file here (wbqp play shows it)")
@@ -103,8 +103,6 @@ def build_core(args: argparse.Namespace):
     from wbqp.ros.core import ControllerCore
     from wbqp.ros.params import ControllerParams, experiment_defaults
 
-    if not np.isfinite(args.rate) or args.rate <= 0:
-        raise InputError(f"--rate: expected a positive number of Hz, got {args.rate}")
     exp, goal = None, None
     if args.experiment:
         from wbqp.experiment.plan import plan

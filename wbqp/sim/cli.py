@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from wbqp.cli import add_json_flag, emit, seed_arg
+from wbqp.cli import add_json_flag, emit, quantity_arg, seed_arg
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("scan", help="simulate the robot's base laser scan of a scene at a configuration q")
     p.add_argument("scene", help="scene YAML (obstacles: boxes, cylinders, tables)")
     p.add_argument("--robot", required=True, help="youbot, hsr, tiago or a robot YAML path")
-    p.add_argument("--q", nargs="+", type=float, required=True, metavar="Q",
+    p.add_argument("--q", nargs="+", type=quantity_arg("joint_position"), required=True, metavar="Q",
                    help="full configuration q = [x, y, yaw, arm joints...]")
     p.add_argument("--seed", type=seed_arg, default=0, help="seed of the scanner's noise and dropout (default 0)")
     add_json_flag(p)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from wbqp.cli import add_json_flag, add_output_arg, emit
+from wbqp.cli import add_json_flag, add_output_arg, emit, quantity_arg
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -18,28 +18,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--compare", metavar="OTHER", help="a second run of the same experiment, drawn translucent "
                                                       "with its paths in a second colour")
     add_output_arg(p, "--html", metavar="OUT", help="write an offline HTML replay to OUT (no server)")
-    p.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1)")
+    p.add_argument("--speed", type=quantity_arg(min=1e-3, max=1e3), default=1.0,
+                   help="playback speed factor (default 1)")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--ground-truth", dest="source", action="store_const", const="ground-truth",
                      help="draw the true configuration q_true and ee_true (default)")
     src.add_argument("--odometry", dest="source", action="store_const", const="odometry",
                      help="draw what the controller believed: q_odom and ee_believed")
-    p.add_argument("--hold", type=float, default=None, metavar="S",
+    p.add_argument("--hold", type=quantity_arg("duration"), default=None, metavar="S",
                    help="live mode: stop after S seconds instead of waiting for Ctrl-C")
     p.set_defaults(source="ground-truth", func=_play)
     add_json_flag(p)
 
 
 def _play(args: argparse.Namespace) -> int:
-    import math
-
-    from wbqp.errors import InputError
     from wbqp.viz.playback import load_playback
 
-    if not 0 < args.speed < math.inf:
-        raise InputError(f"--speed: expected a finite positive factor, got {args.speed}")
-    if args.hold is not None and not 0 <= args.hold < math.inf:
-        raise InputError(f"--hold: expected a finite number of seconds >= 0, got {args.hold}")
     runs = [load_playback(args.run, args.source)]
     warnings: list[str] = []
     if args.compare:
