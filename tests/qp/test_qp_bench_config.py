@@ -202,13 +202,17 @@ def test_bad_states_file_names_file_and_key(tmp_path, capsys, key, value):
     (["--states", "x.npz"], "--states: needs --config"),
     (["--config", "qp_hsr", "--experiment", "HSR", "--states", "no_such.npz"], "no_such.npz: no such file"),
     (["--config", "qp_hsr", "--experiment", "HSR", "--states", "NOT_NPZ"], "states file"),
-    (["--config", "qp_hsr", "--experiment", "HSR", "--ticks", "0"], "--ticks"),
+    (["--config", "qp_hsr", "--experiment", "HSR", "--ticks", "0"], "argument --ticks: expected an integer >= 1"),
 ])
 def test_bad_arguments_exit_2_in_one_line(tmp_path, capsys, args, expected):
     text = tmp_path / "not.npz"
     text.write_text("not a states file")
     args = [str(CASES["hsr"][1]) if a == "HSR" else str(text) if a == "NOT_NPZ" else a for a in args]
-    assert main(["bench", *args, "--quiet"]) == 2
+    try:
+        rc = main(["bench", *args, "--quiet"])
+    except SystemExit as exc:  # an argparse usage error (a flag's value)
+        rc = exc.code
+    assert rc == 2
     err = capsys.readouterr().err.strip()
     assert expected in err and len(err.splitlines()) == 1, err
 

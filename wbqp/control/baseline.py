@@ -8,7 +8,10 @@ Per tick, with the believed configuration q and the desired tool twist [v; w] (w
              of v_b, which a planar base cannot realise, is handed back to the arm)
     arm    : qd_arm  = WDLS(J_arm, [v; w] - J_base qd_base)   (v_ee relative to the moving base, rotation to the arm)
 
-With the base locked (``robot.base_locked`` or ``base: fixed``) the whole twist goes to the arm (no split).
+With the base locked (``robot.base_locked`` or ``base: fixed``, or both translation limits 0) the whole twist goes to
+the arm (no split). A joint whose velocity limit is 0 is locked, as everywhere in wbqp: a locked arm joint's column
+of J_arm is zeroed before the SVD (the WDLS and s_min use the other joints; its command is 0), and a locked base
+axis (a differential drive's vy = 0) is taken out of the base command in base axes before the arm gets the rest.
 Optionally (``scale_to_velocity_limits``) the command is scaled uniformly so that no joint exceeds its velocity limit
 (the base's in base axes, as the robot YAML gives them; direction kept; status DEGRADED). Aborted split -> zero command, STOPPED.
 
@@ -60,7 +63,11 @@ class BaselineResolver:
         self.name = name
         self.wdls = wdls
         self.split = split
-        self.base_fixed = bool(base_fixed or robot.base_locked)
+        vmax = np.asarray(robot.v_max, dtype=float)
+        self.base_fixed = bool(base_fixed or robot.base_locked or (vmax[0] == 0.0 and vmax[1] == 0.0))
+        #: arm joints (indices into the arm's columns) and base translation axes (base axes x, y) that are locked
+        self._arm_locked = np.flatnonzero(vmax[3:] == 0.0)
+        self._base_axis_locked = [k for k in (0, 1) if vmax[k] == 0.0]
         self.scale_to_velocity_limits = scale_to_velocity_limits
         self._fid = robot.frame_id(robot.tool_frame)
         self._qd_base = np.zeros(3)
@@ -84,6 +91,8 @@ class BaselineResolver:
         robot.update(inp.q)
         J = robot.frame_jacobian_cached(self._fid)
         J_arm = J[:, 3:]
+        if self._arm_locked.size:
+            J_arm[:, self._arm_locked] = 0.0  # a locked joint takes no part (the Jacobian is the resolver's copy)
         twist = inp.twist
         clamped = clamp_twist(twist, self._caps, self._twist)
         if clamped:
@@ -115,9 +124,13 @@ class BaselineResolver:
                 return ResolverOutput(qd, Status.STOPPED, f"{fault}: {why}" if fault else why, info)
             qb[0] = sp.base_share * twist[0]
             qb[1] = sp.base_share * twist[1]
+            if self._base_axis_locked:
+                self._drop_locked_base_axes(inp.q[2], qb)
         ta = self._twist_arm
         np.subtract(twist, J[:, :3] @ qb, out=ta)
         qd[3:] = self.wdls.apply(ta)
+        if self._arm_locked.size:
+            qd[3 + self._arm_locked] = 0.0  # exact already for a diagonal Wq; a full Wq could mix it in
         qd[:3] = qb
         status, reason = Status.OK, ""
         if self.scale_to_velocity_limits:
@@ -132,6 +145,17 @@ class BaselineResolver:
             if why:
                 status, reason = Status.DEGRADED, f"{reason}; {why}" if reason else why
         return ResolverOutput(qd, status, reason, info)
+
+    def _drop_locked_base_axes(self, yaw: float, qb: np.ndarray) -> None:
+        """The base command ``qb`` (world axes) without its components along the locked base axes: in base axes
+        v_b = R(yaw)^T (xdot, ydot), v_b[locked] = 0, back to world axes (the arm then takes the rest)."""
+        c, s = np.cos(yaw), np.sin(yaw)
+        vx, vy = c * qb[0] + s * qb[1], -s * qb[0] + c * qb[1]
+        if 0 in self._base_axis_locked:
+            vx = 0.0
+        if 1 in self._base_axis_locked:
+            vy = 0.0
+        qb[0], qb[1] = c * vx - s * vy, s * vx + c * vy
 
 
 def baseline_from_node(node: Node, robot) -> BaselineResolver:

@@ -32,6 +32,9 @@ STATUS_LEGEND = {int(s): s.name.lower() for s in Status}
 
 #: the status reason of a desired twist scaled down to what the robot can produce (:func:`clamp_twist`)
 TWIST_CLAMPED = "twist clamped to what the robot can do"
+#: a joint position farther than this beyond its limit [rad or m] is outside it (:class:`InputCheck`, and the
+#: joint-limit violations of ``wbqp.experiment.metrics``)
+LIMIT_TOL = 1e-6
 
 
 @dataclass
@@ -96,19 +99,89 @@ class Resolver(Protocol):
         """One tick. Must return a safe command and a status; exceptions are a bug (see :func:`safe_solve`)."""
 
 
-def safe_solve(resolver: Resolver, inp: ResolverInput) -> tuple[ResolverOutput, float]:
+def safe_solve(resolver: Resolver, inp: ResolverInput, check: InputCheck | None = None
+               ) -> tuple[ResolverOutput, float]:
     """Call ``resolver.solve`` so that nothing escapes the control loop; returns (output, wall time [us]).
 
-    An exception, a wrong shape or a non-finite command becomes a zero command with ``Status.STOPPED``.
+    With ``check`` (:class:`InputCheck`, the loop's and the ROS controller's), an input that is not finite is a
+    zero command with ``Status.STOPPED`` before the resolver is called, and a joint beyond its limit makes the
+    status at least DEGRADED. An exception, a wrong shape or a non-finite command becomes a zero command with
+    ``Status.STOPPED``.
     """
     t0 = time.perf_counter()
+    why = check.stop_reason(inp) if check is not None else ""
+    if why:
+        return ResolverOutput(np.zeros_like(inp.q), Status.STOPPED, why), (time.perf_counter() - t0) * 1e6
     try:
         out = resolver.solve(inp)
         if out.qd.shape != inp.q.shape or not np.all(np.isfinite(out.qd)):
             out = ResolverOutput(np.zeros_like(inp.q), Status.STOPPED, "resolver returned a non-finite command")
     except Exception as exc:  # noqa: BLE001 - the loop never raises: reported as a status
         out = ResolverOutput(np.zeros_like(inp.q), Status.STOPPED, f"resolver error: {type(exc).__name__}: {exc}")
+    if check is not None and out.status != Status.STOPPED:
+        beyond = check.limit_reason(inp.q)
+        if beyond:
+            out.status = Status.DEGRADED
+            out.reason = f"{out.reason}; {beyond}" if out.reason else beyond
     return out, (time.perf_counter() - t0) * 1e6
+
+
+class InputCheck:
+    """The checks of a resolver input that no resolver may skip, made by :func:`safe_solve` for every resolver
+    (the baseline, the QP, a safety filter, any registered one):
+
+    - the believed configuration ``q``, the desired twist, the reference pose, the previous command, ``t`` and
+      ``dt`` must be finite: else STOPPED, zero command, a reason that names the input and its entry
+      (``"believed configuration q[4] (arm_joint_2) is not finite (nan)"``), and the resolver is not called;
+    - a joint beyond a position limit by more than :data:`LIMIT_TOL` is never OK: the status is at least
+      DEGRADED, the reason names the joint and by how much (``"arm_joint_2 beyond its limit: 3.14 > 2.62 rad
+      (+0.52)"``).
+
+    ``robot``: the :class:`~wbqp.robots.RobotModel` (names and limits). The buffers are allocated once: a tick
+    that passes both checks allocates nothing."""
+
+    def __init__(self, robot):
+        self.names = list(robot.joint_names)
+        self.q_lower = np.array(robot.q_lower, dtype=float)
+        self.q_upper = np.array(robot.q_upper, dtype=float)
+        self._lo = self.q_lower - LIMIT_TOL
+        self._hi = self.q_upper + LIMIT_TOL
+        self._bad = np.zeros(len(self.names), bool)
+        self._tmp = np.zeros(len(self.names), bool)
+
+    def stop_reason(self, inp: ResolverInput) -> str:
+        """"" when every input of ``inp`` the resolvers use is finite, else which is not (class docstring)."""
+        q = inp.q
+        if q.shape != self._bad.shape:
+            return f"believed configuration q has shape {q.shape}, expected ({self._bad.shape[0]},)"
+        np.isfinite(q, out=self._tmp)
+        if not self._tmp.all():
+            k = int(np.argmin(self._tmp))
+            return f"believed configuration q[{k}] ({self.names[k]}) is not finite ({q[k]})"
+        for what, arr in (("desired twist", inp.twist), ("reference position x_ref", inp.x_ref),
+                          ("reference orientation R_ref", inp.R_ref), ("previous command qd_prev", inp.qd_prev)):
+            if not math.isfinite(float(np.abs(arr).max(initial=0.0))):
+                k = int(np.flatnonzero(~np.isfinite(arr.ravel()))[0])
+                return f"{what}[{k}] is not finite ({arr.ravel()[k]})"
+        if not (math.isfinite(inp.t) and math.isfinite(inp.dt)):
+            return f"tick time t = {inp.t} or period dt = {inp.dt} is not finite"
+        return ""
+
+    def limit_reason(self, q: np.ndarray) -> str:
+        """"" when every joint of ``q`` is within its limits (+- :data:`LIMIT_TOL`), else the first one outside."""
+        bad = self._bad
+        np.less(q, self._lo, out=bad)
+        np.greater(q, self._hi, out=self._tmp)
+        bad |= self._tmp
+        if not bad.any():
+            return ""
+        k = int(np.argmax(bad))
+        n = int(np.count_nonzero(bad))
+        more = f" (and {n - 1} more)" if n > 1 else ""
+        if q[k] < self.q_lower[k]:
+            return (f"{self.names[k]} beyond its limit: {q[k]:.4g} < {self.q_lower[k]:.4g} "
+                    f"({q[k] - self.q_lower[k]:+.3g}){more}")
+        return f"{self.names[k]} beyond its limit: {q[k]:.4g} > {self.q_upper[k]:.4g} ({q[k] - self.q_upper[k]:+.3g}){more}"
 
 
 def base_twist_in_base_axes(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -174,7 +247,8 @@ def twist_caps(robot) -> tuple[float, float]:
     limits, from the kinematic chain alone: |w| <= sum of the revolute joints' limits, |v| <= the base's
     hypot(vx_max, vy_max) + the prismatic joints' limits + each revolute joint's limit times an upper bound of its
     distance to the tool (the sum of the joint-origin offsets and the tool offset after it along the chain). A
-    joint without a limit (0) makes the bound infinite. Loose, but what lies beyond it is impossible."""
+    locked joint (limit 0, as everywhere in wbqp) adds nothing; a joint without a limit (inf: a continuous URDF
+    joint without ``<limit>``) makes the bound infinite. Loose, but what lies beyond it is impossible."""
     model = robot.pin_model
     fid = robot.frame_id(robot.tool_frame)
     frame = model.frames[fid]
@@ -185,7 +259,6 @@ def twist_caps(robot) -> tuple[float, float]:
         dist_after[i] = acc
         acc += float(np.linalg.norm(model.jointPlacements[chain[i]].translation))
     v_max = np.asarray(robot.v_max, dtype=float)
-    v_max = np.where(v_max > 0.0, v_max, np.inf)
     lin = ang = 0.0
     for i, j in enumerate(chain):
         jm = model.joints[j]

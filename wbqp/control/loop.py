@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbqp.control.executor import Command, Executor
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status, safe_solve
+from wbqp.control.interface import InputCheck, ResolverInput, ResolverOutput, Status, safe_solve
 
 KNOWN_INFO = ("s_min", "m_cap", "b_cap", "d_obs")
 
@@ -131,6 +131,7 @@ def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time
         inp.scan_ranges = scan.ranges
     outcome, n, n_scans = "timeout", 0, 0
     stall = StallWatch(M0.translation, stall_time, stall_distance, dt)
+    check = InputCheck(robot)
     for k in range(T):
         t = k * dt
         q_true, q_odom = sim.q_true, sim.q_odom
@@ -145,7 +146,7 @@ def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time
                 n_scans += 1
         M = robot.frame_placement(q_odom, robot.tool_frame)
         pose7(M, a["ee_believed"][k])
-        cmd, out, us = control_tick(executor, resolver, inp, t, q_odom, M)
+        cmd, out, us = control_tick(executor, resolver, inp, t, q_odom, M, check)
         M_true = robot.frame_placement(q_true, robot.tool_frame)  # (pinocchio's buffer: M is overwritten)
         pose7(M_true, a["ee_true"][k])
         rec.tick(k, t, q_true, q_odom, cmd, out, us)
@@ -166,17 +167,19 @@ def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time
     return LoopResult(rec.arrays(n, n_scans), outcome, n)
 
 
-def control_tick(executor: Executor, resolver, inp: ResolverInput, t: float, q: np.ndarray, M: pin.SE3
-                 ) -> tuple[Command, ResolverOutput, float]:
+def control_tick(executor: Executor, resolver, inp: ResolverInput, t: float, q: np.ndarray, M: pin.SE3,
+                 check: InputCheck) -> tuple[Command, ResolverOutput, float]:
     """One tick of reference -> executor -> resolver at time t [s] for the believed configuration ``q`` and tool
     pose ``M``: the command, the resolver's output and its wall time [us]. The command's twist and reference are
-    copied into ``inp`` (the executor's buffers are its own); an invalid command is a STOPPED zero output.
+    copied into ``inp`` (the executor's buffers are its own); an invalid command is a STOPPED zero output; the
+    resolver is called through :func:`~wbqp.control.interface.safe_solve` with ``check`` (the robot's
+    :class:`~wbqp.control.interface.InputCheck`: a non-finite input stops, a joint beyond its limit is never OK).
     Never raises (the ROS controller core runs the same function)."""
     cmd, why = safe_command(executor, t, M)
     if not cmd.valid:
         return cmd, ResolverOutput(np.zeros(q.shape[0]), Status.STOPPED, why), 0.0
     inp.t, inp.q[:], inp.twist[:], inp.x_ref[:], inp.R_ref[:] = t, q, cmd.twist, cmd.x_ref, cmd.R_ref
-    out, us = safe_solve(resolver, inp)
+    out, us = safe_solve(resolver, inp, check)
     return cmd, out, us
 
 

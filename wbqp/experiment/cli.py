@@ -177,12 +177,12 @@ def _run(args: argparse.Namespace) -> int:
 
     from wbqp.cli import emit
     from wbqp.dmp.metrics import path_errors
-    from wbqp.experiment.run import backend_warnings, run_experiment
+    from wbqp.experiment.run import run_experiment, run_warnings
     from wbqp.experiment.runfile import save_run
     from wbqp.experiment.spec import load_experiment
 
     exp = load_experiment(args.experiment)
-    for warning in backend_warnings(exp, args.sim):
+    for warning in run_warnings(exp, args.sim):
         print(f"wbqp: warning: {warning}", file=sys.stderr)
     primitive = exp.select_primitive(args.primitive)
     goal = exp.select_goal(primitive, args.goal)

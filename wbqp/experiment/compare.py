@@ -232,7 +232,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     """Run the comparison (module doc) and write every output file into ``out``."""
     from wbqp.config import load_yaml
     from wbqp.experiment.report import TABLE_HEADER, ReportInfo, report_markdown, table_rows
-    from wbqp.experiment.run import backend_warnings, controller_file
+    from wbqp.experiment.run import controller_file, run_warnings
     from wbqp.experiment.spec import load_experiment
 
     opt = options if options is not None else CompareOptions()
@@ -241,7 +241,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     if "study" in head or not {"robot", "primitives"} & set(head.keys()):  # a DMP study (its keys checked there)
         return _study(head, Path(out))
     exp = load_experiment(path)
-    for warning in backend_warnings(exp, opt.sim):
+    for warning in run_warnings(exp, opt.sim):
         print(f"wbqp: warning: {warning}", file=sys.stderr)
     trials = opt.trials if opt.trials is not None else exp.compare.trials
     seed = opt.seed if opt.seed is not None else exp.compare.seed

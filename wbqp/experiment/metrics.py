@@ -34,8 +34,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-#: joint-limit tolerance [rad or m] and relative velocity-limit tolerance (solver round-off is not a violation)
-LIMIT_TOL = 1e-6
+from wbqp.control.interface import LIMIT_TOL
+
+#: the joint-limit tolerance is LIMIT_TOL [rad or m], the controllers' own (wbqp.control.interface.InputCheck);
+#: the relative velocity-limit tolerance (solver round-off is not a violation):
 VELOCITY_REL_TOL = 1e-6
 #: a joint closer than this to a limit counts as "at the limit" [rad or m]
 AT_LIMIT_MARGIN = 1e-3

@@ -212,14 +212,19 @@ def seeded_simulation(robot, sim_cfg, q0: np.ndarray, scene, seed: int, backend:
     return sim, scanner
 
 
-def backend_warnings(exp: Experiment, backend: str | None = None) -> list[str]:
-    """What a run of ``exp`` on the simulator ``backend`` (None: the YAML's ``simulation.backend``) uses without
-    being told, for the command to print: the MuJoCo backend's generic actuator gains for a robot YAML without a
+def run_warnings(exp: Experiment, backend: str | None = None) -> list[str]:
+    """What a run of ``exp`` on the simulator ``backend`` (None: the YAML's ``simulation.backend``) does without
+    being told, for the command to print: arm joints locked by a velocity limit of 0 in the URDF (no controller
+    or simulator moves them), and the MuJoCo backend's generic actuator gains for a robot YAML without a
     ``mujoco:`` section (:meth:`wbqp.robots.spec.PhysicsSpec.defaults_note`)."""
-    if (backend or exp.simulation.backend) != "mujoco":
-        return []
-    note = exp.robot.physics.defaults_note(exp.robot.desc.source)
-    return [note] if note else []
+    robot = exp.robot
+    out = []
+    locked = [n for n, v in zip(robot.arm_joints, robot.v_max[3:]) if v == 0.0]
+    if locked:
+        out.append(f"robot {robot.name}: {', '.join(locked)} locked (velocity limit 0 in {robot.desc.urdf}): no "
+                   f"controller or simulator moves {'them' if len(locked) > 1 else 'it'}")
+    note = robot.physics.defaults_note(robot.desc.source) if (backend or exp.simulation.backend) == "mujoco" else None
+    return [*out, note] if note else out
 
 
 def _scene_name(exp: Experiment) -> str | None:

@@ -39,12 +39,11 @@ def _info(args: argparse.Namespace) -> int:
              f"  arm mount on the base: mount (x, y, yaw) {b['mount']} [m, m, rad]",
              "  joints (public q order): position limits, velocity limit"]
     for k, (j, unit) in enumerate(zip(d["joints"], units, strict=True)):
-        rate = f"{unit}/s"
+        speed = "locked (v_max 0)" if j["velocity"] == 0.0 else f"v_max {j['velocity']:.4g} {unit}/s"
         if k < 3:  # the planar base: x, y, yaw have no position limit; their velocity limit is the base's above
-            lines.append(f"    {j['name']:<24} unbounded ({unit})  v_max {j['velocity']:.4g} {rate}")
+            lines.append(f"    {j['name']:<24} unbounded ({unit})  {speed}")
         else:
-            lines.append(f"    {j['name']:<24} [{_fmt(j['lower'])}, {_fmt(j['upper'])}] {unit}  "
-                         f"v_max {j['velocity']:.4g} {rate}")
+            lines.append(f"    {j['name']:<24} [{_fmt(j['lower'])}, {_fmt(j['upper'])}] {unit}  {speed}")
     lines.append(f"  tool frame: {d['tool_frame']}" + (f", tcp frame: {d['tcp_frame']}" if d["tcp_frame"] else ""))
     fp = d["footprint"]
     lines.append("  footprint: " + (f"rectangle {fp['size'][0]:.4g} x {fp['size'][1]:.4g} m" if fp["type"] == "rectangle"

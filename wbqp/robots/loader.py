@@ -11,7 +11,9 @@ Format (paths relative to the YAML file)::
       height: 0.0815                    # base_link above the floor [m] (planar and fixed)
       mount: [0.0, 0.0, 0.0]            # optional (planar and fixed): x, y [m], yaw [rad] of the URDF's root link
                                         # on the base, e.g. an arm URDF mounted off the base's centre
-      velocity_limits: [0.475, 0.475, 1.23]   # |vx|, |vy| [m/s] in base_link axes, |yawdot| [rad/s]
+      velocity_limits: [0.475, 0.475, 1.23]   # |vx|, |vy| [m/s] in base_link axes, |yawdot| [rad/s]; 0 locks an
+                                        # axis (vy 0: a differential drive), as a URDF joint's velocity="0" locks
+                                        # that joint, for every controller and simulator
     tool_frame: gripper_palm_link
     tcp_frame: gripper_tcp              # optional second tool frame
     arm_joints: [j1, j2, ...]           # every other joint is locked at its neutral value

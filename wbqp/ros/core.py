@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from wbqp import __version__
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
+from wbqp.control.interface import InputCheck, ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
 from wbqp.control.loop import Recorder, believed_hits, control_tick, pose7
 from wbqp.errors import WbqpError
 from wbqp.experiment.plan import Plan, rolled_path, world_plan
@@ -132,6 +132,7 @@ class ControllerCore:
         self._truth = np.full(3, np.nan)
         self._q_true = np.zeros(nq)
         self.inp = ResolverInput(0.0, self.dt, np.zeros(nq), np.zeros(nq), np.zeros(6), np.zeros(3), np.eye(3))
+        self.check = InputCheck(robot)
         self._zero = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
         self._out = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
         self.inputs = {"joint_states": Input("joint_states"), "odom": Input("odom")}
@@ -324,7 +325,7 @@ class ControllerCore:
             inp.obstacle_points = believed_hits(self._scan, self.scanner.pose(q))
         t = (stamp - run.stamp0) * 1e-9
         M = robot.frame_placement(q, robot.tool_frame)
-        cmd, out, us = control_tick(run.executor, self.resolver, inp, t, q, M)
+        cmd, out, us = control_tick(run.executor, self.resolver, inp, t, q, M, self.check)
         self._q_true[:] = q
         if np.all(np.isfinite(self._truth)):
             self._q_true[:3] = self._truth

@@ -119,6 +119,10 @@ class QPResolver:
         self._k_prev = m
         self._ctx = TickContext(robot, np.zeros(robot.nq), 0.01)
         self._full = n == robot.nv
+        # the variables whose velocity limit is not 0: a locked joint sits at its bounds on every tick, which is not
+        # a limit the motion ran into (the activity test of the status skips it)
+        locked = np.asarray(robot.v_max, dtype=float)[self.cols] == 0.0
+        self._moving = np.flatnonzero(~locked) if locked.any() else slice(None)
         self.last_qp: QPData | None = None
         self.last_x = np.zeros(n)  #: the last tick's solution over the variables (the solver's array, not a copy)
 
@@ -290,8 +294,9 @@ class QPResolver:
 
     def _active(self, qp: QPData, x: np.ndarray, k: int) -> str:
         """"bound", "row", "bound and row" or "" (a bound or one of the k real rows within ``active_tol``)."""
-        tol = self.active_tol
-        bound = float(np.subtract(x, qp.lb).min()) <= tol or float(np.subtract(qp.ub, x).min()) <= tol
+        tol, free = self.active_tol, self._moving
+        bound = (float(np.subtract(x[free], qp.lb[free]).min(initial=np.inf)) <= tol
+                 or float(np.subtract(qp.ub[free], x[free]).min(initial=np.inf)) <= tol)
         row = k > 0 and float(np.subtract(qp.cu[:k], qp.C[:k] @ x).min()) <= tol
         if bound and row:
             return "bound and row"
