@@ -218,6 +218,10 @@ def record(source: str | int | Path, camera: CameraModel, board: BoardModel, *, 
     elapsed = time.perf_counter() - t0
     if not indices:
         raise InputError(f"{src.name}: no frame in the requested range (start={start} s, end={end} s)")
+    if src.kind == "video" and src.total is not None and len(indices) < src.total:
+        warnings.append(f"{src.name}: the video ends after frame {indices[-1]} but its header promises "
+                        f"{src.total} frames from frame {first} (the file is cut short or damaged): "
+                        f"{len(indices)} of them read")
     frame_idx = np.asarray(indices)
     valid = np.isfinite(np.asarray(errors))
     if not valid.any():

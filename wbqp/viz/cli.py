@@ -35,10 +35,11 @@ def _play(args: argparse.Namespace) -> int:
     from wbqp.viz.playback import load_playback
 
     runs = [load_playback(args.run, args.source)]
-    warnings: list[str] = []
     if args.compare:
         runs.append(load_playback(args.compare, args.source))
-        warnings = compare_warnings(runs[0], runs[1])
+    warnings = [w for r in runs for w in r.warnings]
+    if args.compare:
+        warnings += compare_warnings(runs[0], runs[1])
     for w in warnings:
         print(f"wbqp: warning: {w}", file=sys.stderr)
     if args.html:

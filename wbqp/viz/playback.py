@@ -17,7 +17,9 @@ planned path's last point), the start marker at the planned path's first point. 
   experiment YAML whose ``scene`` section is used (the loop names the experiment file for an inline scene);
 - ``None``: no obstacles.
 
-Every optional item that is absent (or whose file is gone) is not drawn, and :attr:`Playback.notes` says so.
+Every optional item that is absent (or whose file is gone) is not drawn, and :attr:`Playback.notes` says so; what
+makes the replay unlike a run (a single tick: nothing moves) is in :attr:`Playback.warnings`, which ``wbqp play``
+prints.
 """
 
 from __future__ import annotations
@@ -41,7 +43,8 @@ class Playback:
 
     ``t`` (T,), ``q`` (T, nq) public configurations, ``ee`` (T, 3) executed tool positions, ``planned`` (P, 3)
     planned tool positions, ``goal`` (3,) or None, ``scan_t`` (S,) and ``scan_points`` (S, B, 2) or None, ``scene`` a
-    :class:`wbqp.sim.scene.Scene` or None, ``notes`` what could not be drawn and why.
+    :class:`wbqp.sim.scene.Scene` or None, ``notes`` what could not be drawn and why, ``warnings`` what the user
+    should be told (module doc).
     """
 
     name: str
@@ -57,6 +60,7 @@ class Playback:
     scene: Any = None
     meta: dict[str, Any] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def duration(self) -> float:
@@ -121,14 +125,20 @@ def load_playback(run: str | Path | Mapping[str, Any], source: str = "ground-tru
     if "scan_points" in data and "scan_t" in data:
         scan_t = np.asarray(data["scan_t"], dtype=float)
         scan_points = np.asarray(data["scan_points"], dtype=float)
-        if scan_points.ndim != 3 or scan_points.shape[0] != scan_t.shape[0] or scan_points.shape[2] < 2:
-            raise ConfigError(where, "scan_points", f"shape (S, B, 2) with S = len(scan_t) = {scan_t.shape[0]}, "
-                                                    f"got {scan_points.shape}")
+        if scan_points.ndim != 3 or scan_points.shape[0] != scan_t.shape[0] or scan_points.shape[2] != 2:
+            raise ConfigError(where, "scan_points", f"shape (S, B, 2) (x, y of each beam's hit) with S = len(scan_t) "
+                                                    f"= {scan_t.shape[0]}, got {scan_points.shape}")
     else:
         notes.append("no scan_points/scan_t keys: no scan hits drawn")
     scene = _scene(meta, where, folder, notes)
     label = name or (Path(where).stem if where != "<run>" else "run")
-    return Playback(label, robot, t, q, ee, planned, goal, source, scan_t, scan_points, scene, dict(meta), notes)
+    warnings = []
+    if t.shape[0] == 1:
+        outcome = meta.get("outcome")
+        warnings.append(f"{where}: the run has one tick (t = {t[0]:g} s{f', {outcome}' if outcome else ''}): "
+                        f"the replay shows the robot standing still")
+    return Playback(label, robot, t, q, ee, planned, goal, source, scan_t, scan_points, scene, dict(meta), notes,
+                    warnings)
 
 
 def _check_robot(robot: str, q: np.ndarray, q_key: str, where: str) -> None:
