@@ -27,7 +27,15 @@ import yaml
 from wbqp.config import Node
 from wbqp.control.baseline import baseline_from_node
 from wbqp.control.executor import Command
-from wbqp.control.interface import Status, base_twist_in_base_axes
+from wbqp.control.interface import (
+    LIMIT_TOL,
+    InputCheck,
+    ResolverInput,
+    Status,
+    base_twist_in_base_axes,
+    safe_solve,
+    twist_caps,
+)
 from wbqp.control.loop import run_loop
 from wbqp.control.qp import default_config_path, load_qp
 from wbqp.control.registry import controller_path, default_controller_path, load_controller
@@ -169,7 +177,11 @@ def run_case(robot, case: str, controller: str) -> dict:
     base_moved_after = math.nan
     if detected is not None and detected + 4 < q.shape[0]:
         base_moved_after = float(np.abs(q[detected + 4:, :3] - q[detected + 3, :3]).max(initial=0.0))
+    beyond = np.any((q_bel[:, 3:] < robot.q_lower[3:] - LIMIT_TOL) | (q_bel[:, 3:] > robot.q_upper[3:] + LIMIT_TOL),
+                    axis=1)
     return {"case": case, "controller": controller, "outcome": res.outcome, "ticks": res.ticks,
+            "beyond_ticks": int(beyond.sum()), "beyond_ok": int(np.count_nonzero(beyond & (status == int(Status.OK)))),
+            "beyond_reasons": sorted({reasons[k] for k in np.flatnonzero(beyond)}),
             "status_counts": {s.name: int(np.count_nonzero(status == int(s))) for s in Status},
             "fault_status_ok": int(np.count_nonzero(status[fault_from:] == int(Status.OK))) if case in BLIND else 0,
             "first_status": Status(int(status[0])).name, "first_reason": reasons[0],
@@ -254,6 +266,121 @@ def test_absurd_twist_is_clamped(results, controller):
     r = results["twist_1e6", controller]
     assert any("twist clamped" in s for s in r["reasons"]), r
     assert r["status_counts"]["OK"] == 0, r
+
+
+@pytest.mark.parametrize("controller", (*CONTROLLERS, "thesis"))
+def test_a_joint_beyond_its_limit_is_never_ok(results, controller):
+    """Issue 26 item 10: every tick the believed configuration has a joint beyond its limit is at least DEGRADED,
+    for every controller (the thesis's baseline too), with the joint named."""
+    r = results["joint_beyond_limit", controller]
+    assert r["beyond_ticks"] > 0 and r["beyond_ok"] == 0, r
+    assert all("arm_joint_1 beyond its limit" in reason for reason in r["beyond_reasons"]), r
+
+
+class NanOdometry:
+    """A simulator whose believed arm joint ``index`` reads NaN from tick ``tick`` on (a failed encoder)."""
+
+    def __init__(self, sim, tick: int, index: int):
+        self.sim, self.tick, self.index = sim, tick, index
+        self.config = sim.config
+        self._q_odom = np.zeros_like(sim.q_odom)
+
+    @property
+    def q_true(self) -> np.ndarray:
+        return self.sim.q_true
+
+    @property
+    def q_odom(self) -> np.ndarray:
+        self._q_odom[:] = self.sim.q_odom
+        if self.sim.tick >= self.tick:
+            self._q_odom[self.index] = math.nan
+        return self._q_odom
+
+    def step(self, qd: np.ndarray) -> None:
+        self.sim.step(qd)
+
+
+@pytest.mark.parametrize("controller", (*CONTROLLERS, "thesis"))
+def test_a_non_finite_believed_configuration_stops_naming_it(controller):
+    """Issue 26 item 11: a NaN in the believed configuration (here arm_joint_2's encoder, from tick 30 on) reaches
+    no resolver: STOPPED with a zero command and a reason naming q[4] (arm_joint_2), in the closed loop and in a
+    direct safe_solve call."""
+    robot = load_robot("youbot")
+    q0 = robot.neutral()
+    q0[0] = 0.2
+    sim = NanOdometry(Simulator.for_robot(robot, SimConfig.from_dict({"dt": 0.01}), q0=q0), 30, 4)
+    scanner = RobotScanner(robot, Scene.from_dict({"obstacles": [WALL]}))
+    res = run_loop(robot, _resolver(robot, controller), Straight(GOAL), sim, scanner, max_time=0.5)
+    a = res.arrays
+    reasons = [str(a["reasons"][c]) for c in a["reason_code"]]
+    assert res.ticks == 31 and res.outcome.startswith("stopped: "), res.outcome
+    assert a["status"][-1] == int(Status.STOPPED) and not np.any(a["qd_cmd"][-1]), a["qd_cmd"][-1]
+    assert reasons[-1] == "believed configuration q[4] (arm_joint_2) is not finite (nan)", reasons[-1]
+    assert not any("resolver error" in r for r in reasons), set(reasons)
+    q = q0.copy()
+    q[4] = math.nan
+    inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.array([0.05, 0, 0, 0, 0, 0]), np.zeros(3), np.eye(3))
+    out, _ = safe_solve(_resolver(robot, controller), inp, InputCheck(robot))
+    assert out.status == Status.STOPPED and "q[4] (arm_joint_2) is not finite" in out.reason and not out.qd.any()
+
+
+def _locked_robot(tmp_path):
+    """The youBot with arm_joint_1's URDF velocity limit 0 (issue 26 item 3)."""
+    from wbqp.robots.loader import DATA_DIR
+
+    text = (DATA_DIR / "youbot.urdf").read_text()
+    locked = text.replace('upper="5.899212871740834" velocity="1.5707963267948966"',
+                          'upper="5.899212871740834" velocity="0"')
+    assert locked != text
+    (tmp_path / "youbot.urdf").write_text(locked)
+    data = yaml.safe_load((DATA_DIR / "youbot.yaml").read_text())
+    data["urdf"] = "youbot.urdf"
+    (tmp_path / "robot.yaml").write_text(yaml.safe_dump(data))
+    return load_robot(tmp_path / "robot.yaml")
+
+
+@pytest.mark.parametrize("controller", (*CONTROLLERS, "thesis"))
+def test_a_zero_velocity_limit_locks_the_joint_in_every_controller(tmp_path, controller):
+    """Issue 26 item 3: velocity="0" is a locked joint for the loader, the controllers (never commanded; the other
+    joints still move the tool) and the simulator (never moves), and the twist caps count it as 0."""
+    robot, free = _locked_robot(tmp_path), load_robot("youbot")
+    assert robot.v_max[3] == 0.0 and free.v_max[3] > 0.0
+    assert all(c < f for c, f in zip(twist_caps(robot), twist_caps(free))), (twist_caps(robot), twist_caps(free))
+    q0 = robot.neutral()
+    q0[0] = 0.2
+    sim = Simulator.for_robot(robot, SimConfig.from_dict({"dt": 0.01}), q0=q0)
+    scanner = RobotScanner(robot, Scene.from_dict({"obstacles": [WALL]}))
+    res = run_loop(robot, _resolver(robot, controller), Straight(GOAL), sim, scanner, max_time=1.0)
+    a = res.arrays
+    assert res.ticks == 101 and not np.any(a["qd_cmd"][:, 3]), np.abs(a["qd_cmd"][:, 3]).max()
+    assert np.all(a["q_true"][:, 3] == q0[3])
+    assert np.abs(np.diff(a["q_true"][:, 4:], axis=0)).max() > 1e-4  # the other joints move
+    sim.reset(q0)
+    sim.step(np.r_[np.zeros(3), np.ones(robot.n_arm)])  # commanded anyway: the simulator does not move it
+    assert sim.q_true[3] == q0[3] and sim.q_true[4] > q0[4]
+
+
+def test_a_zero_velocity_limit_locks_the_joint_in_mujoco(tmp_path):
+    """Issue 26 item 3 on the MuJoCo backend: the velocity servo of a locked joint is sent 0 and holds it (its
+    coupling with the moving joints leaves micro-radians); the kinematic layers are the same as above."""
+    pytest.importorskip("mujoco")
+    from wbqp.sim.physics import PhysicsSimulator
+
+    robot = _locked_robot(tmp_path)
+    q0 = robot.neutral()
+    sim = PhysicsSimulator(robot, None, SimConfig.from_dict({"dt": 0.01, "backend": "mujoco"}), q0)
+    for _ in range(50):
+        sim.step(np.r_[np.zeros(3), np.full(robot.n_arm, 0.5)])
+    assert abs(sim.q_true[3] - q0[3]) < 1e-4 and sim.q_true[4] - q0[4] > 0.1, sim.q_true - q0
+
+
+def test_robot_info_says_locked(tmp_path, capsys):
+    from wbqp.cli import main as cli
+
+    _locked_robot(tmp_path)
+    assert cli(["robot", "info", str(tmp_path / "robot.yaml")]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if "arm_joint_1" in x)
+    assert "locked (v_max 0)" in line, line
 
 
 def main() -> None:

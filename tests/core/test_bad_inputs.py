@@ -334,10 +334,263 @@ ROWS: list[tuple[str, Callable[[Path], list[str]], int, tuple[str, ...]]] = [
 ]
 
 
+# -- issue 26 ------------------------------------------------------------------------------------------------------
+def _good_run(tmp: Path) -> Path:
+    """A real run file: 0.2 s of the arm-only experiment (compressed, as wbqp run writes it)."""
+    good = tmp / "good.npz"
+    if not good.exists():
+        assert main(run(tmp, _set("run.max_time", 0.2))[:-2] + ["-o", str(good)]) == 0
+    return good
+
+
+def _damaged_run(tmp: Path, edit: Callable[[bytearray], None]) -> list[str]:
+    """``wbqp play --html`` of a copy of a real run file whose bytes ``edit`` changed."""
+    data = bytearray(_good_run(tmp).read_bytes())
+    edit(data)
+    (tmp / "bad.npz").write_bytes(bytes(data))
+    return ["play", str(tmp / "bad.npz"), "--html", str(tmp / "out.html")]
+
+
+def _flip(marker: bytes, offset: int, n: int) -> Callable[[bytearray], None]:
+    """An edit that inverts the bits of ``n`` bytes, ``offset`` bytes after ``marker`` (a member's name)."""
+    def edit(data: bytearray) -> None:
+        i = data.index(marker) + offset
+        data[i:i + n] = bytes(b ^ 0xFF for b in data[i:i + n])
+    return edit
+
+
+def _npy_as_npz(tmp: Path) -> list[str]:
+    """``wbqp play`` of a plain .npy array renamed .npz (np.load returns an array, not an archive)."""
+    np.save(tmp / "x.npy", np.zeros(3))
+    (tmp / "x.npy").rename(tmp / "bad.npz")
+    return ["play", str(tmp / "bad.npz"), "--html", str(tmp / "out.html")]
+
+
+def _urdf_robot(tmp: Path, edit: Callable[[str], str], *argv: str) -> list[str]:
+    """``wbqp robot info`` (or ``argv``) of the youBot with an edited URDF."""
+    return robot(tmp, _set("urdf", "youbot.urdf"), edit)[:2] + [str(tmp / "robot.yaml"), *argv] if argv else \
+        robot(tmp, _set("urdf", "youbot.urdf"), edit)
+
+
+def _robot_run(tmp: Path, edit_robot: Callable[[dict], None], urdf: Callable[[str], str] | None = None,
+               *extra: str) -> list[str]:
+    """``wbqp run`` of the arm-only experiment on an edited copy of the youBot's YAML (and URDF)."""
+    robot(tmp, lambda d: (_set("urdf", "youbot.urdf")(d), edit_robot(d)), urdf)
+    return run(tmp, _set("robot", "robot.yaml"), *extra)
+
+
+def _zero_mass(urdf: str) -> str:
+    """The youBot URDF with zero mass and inertia on arm_link_5 and every link welded to it."""
+    zero = '<inertial><mass value="0"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial>'
+    for link in ("arm_link_5", "gripper_palm_link", "gripper_finger_link_l", "gripper_finger_link_r"):
+        urdf = urdf.replace(f'<link name="{link}">', f'<link name="{link}">{zero}')
+    return urdf.replace('<link name="gripper_tcp"/>', f'<link name="gripper_tcp">{zero}</link>')
+
+
+def _locked_urdf(urdf: str) -> str:
+    """arm_joint_1 with velocity="0" (issue 26 item 3)."""
+    return urdf.replace('upper="5.899212871740834" velocity="1.5707963267948966"',
+                        'upper="5.899212871740834" velocity="0"')
+
+
+def _bench(tmp: Path, *extra: str) -> list[str]:
+    return ["bench", "--config", "qp_youbot", "--experiment", str(EXPERIMENTS / "youbot_whole_body.yaml"),
+            "--ticks", "5", *extra]
+
+
+def _video(tmp: Path, keep: float = 1.0) -> Path:
+    """A synthetic board video of 30 frames (wbqp synth-demo), its first ``keep`` share of bytes kept."""
+    rows = ["t,x,y,z,qx,qy,qz,qw", *(f"{k / 30},{0.002 * k},0,0.5,0,0,0,1" for k in range(30))]
+    (tmp / "traj.csv").write_text("\n".join(rows) + "\n")
+    full = tmp / "full.avi"
+    assert main(["synth-demo", str(tmp / "traj.csv"), "--camera", str(RECORD_DATA / "camera_640x400.yaml"),
+                 "--board", str(RECORD_DATA / "board_4x5.yaml"), "-o", str(full)]) == 0
+    data = full.read_bytes()
+    (tmp / "v.avi").write_bytes(data[: int(len(data) * keep)])
+    return tmp / "v.avi"
+
+
+def _record(tmp: Path, video: Path, *extra: str) -> list[str]:
+    return ["record", str(video), "--camera", str(RECORD_DATA / "camera_640x400.yaml"), "--board",
+            str(RECORD_DATA / "board_4x5.yaml"), "-o", str(tmp / "out.yaml"), *extra]
+
+
+def _one_tick(data: dict) -> None:
+    """A run file cut to its first tick (every per-tick array, the first scan)."""
+    T = data["t"].shape[0]
+    for k, v in list(data.items()):
+        if k.startswith("scan_") or (k not in ("reasons", "info_names") and v.ndim >= 1 and v.shape[0] == T):
+            data[k] = v[:1]
+
+
+ROWS += [
+    # item 1: a run file whose compressed data or checksum is damaged
+    ("run file with damaged compressed data", lambda t: _damaged_run(t, _flip(b"q_true.npy", 100, 64)), 2,
+     ("bad.npz", "'q_true'", "expected a run file (.npz), cannot read it: the file is damaged", "Error -3")),
+    ("run file with one byte changed", lambda t: _damaged_run(t, _flip(b"q_true.npy", 400, 1)), 2,
+     ("bad.npz", "'q_true'", "cannot read it: the file is damaged")),
+    # item 13: a run file missing its last 40 bytes; random bytes as a states file; a pickle
+    ("run file missing its last 40 bytes", lambda t: _damaged_run(t, lambda d: d.__delitem__(slice(-40, None))), 2,
+     ("bad.npz", "cannot read it: the file is truncated")),
+    ("states file of random bytes", lambda t: (t / "s.npz").write_bytes(np.random.default_rng(0).bytes(200)) and
+     _bench(t, "--states", str(t / "s.npz"), "--quiet"), 2,
+     ("s.npz", "expected a states file written by wbqp bench --save-states (.npz)", "not an .npz (zip) archive")),
+    ("run file holding a pickle", lambda t: np.savez(t / "bad.npz", t=np.array([{"a": 1}], dtype=object)) or
+     ["play", str(t / "bad.npz"), "--html", str(t / "out.html")], 2, ("bad.npz", "'t'", "Python objects (pickles)")),
+    ("a .npy file named .npz", _npy_as_npz, 2, ("bad.npz", "not an .npz (zip) archive")),
+    # item 2, 12: outputs checked before any work (the recording, the run, the video)
+    ("bench --save-states under a file", lambda t: _w(t / "afile", "x") or
+     _bench(t, "--save-states", str(t / "afile" / "states.npz"), "--quiet"), 2,
+     ("--save-states", "afile/states.npz", "cannot write the output file here", "afile is a file, not a folder")),
+    ("bench --json into a directory", lambda t: (t / "adir").mkdir() or _bench(t, "--json", str(t / "adir")), 2,
+     ("--json", "adir", "expected an output file, got an existing directory")),
+    ("run -o under a file", lambda t: _w(t / "afile", "x") or run(t, lambda d: None)[:-2] +
+     ["-o", str(t / "afile" / "r.npz")], 2, ("-o", "afile/r.npz", "afile is a file, not a folder")),
+    ("run -o a directory", lambda t: (t / "adir").mkdir() or run(t, lambda d: None)[:-2] + ["-o", str(t / "adir")],
+     2, ("-o", "adir", "expected an output file, got an existing directory")),
+    ("record -o under a file before the video is read", lambda t: _w(t / "afile", "x") or
+     _record(t, _video(t))[:-2] + ["-o", str(t / "afile" / "demo.yaml")], 2,
+     ("-o", "afile/demo.yaml", "a file, not a folder")),
+    ("synth-demo -o under a file", lambda t: _w(t / "afile", "x") or _synth(t)[:-3] +
+     ["-o", str(t / "afile" / "v.avi")], 2, ("-o", "afile/v.avi", "a file, not a folder")),
+    ("synth-demo -o frames folder that is a file", lambda t: _w(t / "frames", "x") or _synth(t)[:-3] +
+     ["-o", str(t / "frames")], 2, ("-o", "frames", "expected an output folder, got an existing file")),
+    ("synth-demo --truth a directory", lambda t: (t / "adir").mkdir() or _synth(t)[:-1] + ["--truth", str(t / "adir")],
+     2, ("--truth", "adir", "existing directory")),
+    ("dmp learn -o a directory", lambda t: (t / "adir").mkdir() or _demo_yaml(t, [[0.0], [0.5], [1.0]])[:-1] +
+     [str(t / "adir")], 2, ("-o", "adir", "existing directory")),
+    ("dmp roll -o under a file", lambda t: _w(t / "afile", "x") or
+     ["dmp", "roll", str(_primitive(t)), "-o", str(t / "afile" / "p.csv")], 2, ("-o", "a file, not a folder")),
+    ("dmp study -o a file", lambda t: _w(t / "afile", "x") or ["dmp", "study", "-o", str(t / "afile")], 2,
+     ("-o", "afile", "expected an output folder, got an existing file")),
+    ("play --html a directory", lambda t: (t / "adir").mkdir() or ["play", str(_good_run(t)), "--html", str(t / "adir")],
+     2, ("--html", "adir", "existing directory")),
+    ("sweep --out under a file", lambda t: _w(t / "afile", "x") or
+     ["sweep", str(_experiment(t, lambda d: None)), "--set", "run.max_time=0.2", "--out", str(t / "afile" / "s")], 2,
+     ("--out", "a file, not a folder")),
+    ("ros controller --record under a file", lambda t: _w(t / "afile", "x") or
+     ["ros", "controller", "--robot", "youbot", "--record", str(t / "afile" / "r.npz")], 2,
+     ("--record", "a file, not a folder")),
+    # item 13: the flag named, the port range
+    ("dmp learn --n-bfs 0", lambda t: _demo_yaml(t, [[0.0], [0.5], [1.0]]) + ["--n-bfs", "0"], 2,
+     ("dmp learn: argument --n-bfs", "expected an integer >= 1, got 0")),
+    ("compare --address with a port out of range", lambda t: compare(t, lambda d: None, "--engine", "ray",
+                                                                     "--address", "127.0.0.1:99999"), 2,
+     ("--address 127.0.0.1:99999", "a TCP port from 1 to 65535", "got 99999")),
+    # item 4: finite but absurd values, in every YAML kind and flag
+    ("robot base.velocity_limits 1e308", lambda t: robot(t, _set("base.velocity_limits", [1e308, 1e308, 1e308])), 2,
+     ("robot.yaml", "'base.velocity_limits[0]'", "linear speed [m/s] from 0 to 10", "got 1e+308")),
+    ("robot base yaw rate 1e3", lambda t: robot(t, _set("base.velocity_limits", [2.0, 2.0, 1e3])), 2,
+     ("'base.velocity_limits[2]'", "angular speed [rad/s] from 0 to 100")),
+    ("robot footprint 1e308", lambda t: robot(t, _set("footprint.size", [1e308, 0.4])), 2,
+     ("'footprint.size[0]'", "length on the robot [m] from -10 to 10")),
+    ("robot scanner range_max 1e308", lambda t: robot(t, _set("scanner.range_max", 1e308)), 2,
+     ("'scanner.range_max'", "length or distance [m] from 0 to 1000")),
+    ("robot scanner angle in degrees", lambda t: robot(t, _set("scanner.angle_max", 135)), 2,
+     ("'scanner.angle_max'", "an angle [rad]", "angles are in radians")),
+    ("robot scanner beams 1e9", lambda t: robot(t, _set("scanner.beams", 10**9)), 2, ("'scanner.beams'", "100000")),
+    ("robot frame offset 1e308", lambda t: robot(t, _set("frames", [{"name": "f", "parent": "base_link",
+                                                                      "xyz": [1e308, 0, 0]}])), 2,
+     ("'frames[0].xyz[0]'", "length on the robot")),
+    ("robot mujoco arm kv 1e308", lambda t: robot(t, _set("mujoco.arm.kv", 1e308)), 2,
+     ("'mujoco.arm.kv'", "velocity servo gain", "got 1e+308")),
+    ("robot mujoco timestep 1e-9", lambda t: robot(t, _set("mujoco.timestep", 1e-9)), 2,
+     ("'mujoco.timestep'", "time step [s] from 1e-06 to 1")),
+    ("URDF link mass 1e308", lambda t: robot(t, _set("urdf", "youbot.urdf"),
+                                             lambda u: u.replace('<mass value="22.0"/>', '<mass value="1e308"/>')), 2,
+     ("youbot.urdf", "link 'base_link' inertial mass", "link mass [kg] from 0 to 10000")),
+    ("URDF joint velocity 1e9", lambda t: robot(t, _set("urdf", "youbot.urdf"),
+                                                lambda u: u.replace('velocity="1.5707963267948966"', 'velocity="1e9"', 1)),
+     2, ("youbot.urdf", "joint 'arm_joint_1' limit velocity", "joint velocity [rad/s or m/s] from 0 to 100")),
+    ("URDF origin 1e308", lambda t: robot(t, _set("urdf", "youbot.urdf"),
+                                          lambda u: u.replace('<origin xyz="-0.002 0 0.130"', '<origin xyz="1e308 0 0.130"')),
+     2, ("youbot.urdf", "origin xyz", "length on the robot")),
+    ("URDF zero mass and inertia on MuJoCo", lambda t: _robot_run(t, lambda d: None, _zero_mass, "--sim", "mujoco"), 2,
+     ("youbot.urdf", "link 'arm_link_5' has zero mass and inertia", "MuJoCo cannot simulate it", "<inertial>")),
+    ("scene box center 1e308", lambda t: _scene(t, {"type": "box", "center": [1e308, 0, 0.5], "size": [1, 1, 1]}), 2,
+     ("scene.yaml", "'obstacles[0].center[0]'", "position coordinate [m] from -1000 to 1000", "got 1e+308")),
+    ("scene box size 1e308", lambda t: _scene(t, {"type": "box", "center": [1, 0, 0.5], "size": [1e308, 1e308, 1e308]}),
+     2, ("scene.yaml", "'obstacles[0].size[0]'", "length or distance [m] from 0 to 1000")),
+    ("scene yaw in degrees", lambda t: _scene(t, {"type": "box", "center": [1, 0, 0.5], "size": [1, 1, 1], "yaw": 90}),
+     2, ("'obstacles[0].yaw'", "an angle [rad] from -6.28319 to 6.28319", "angles are in radians")),
+    ("scene table height 1e308", lambda t: _scene(t, {"type": "table", "center": [1, 0], "size": [1, 1],
+                                                      "height": 1e308, "leg_radius": 0.02}), 2,
+     ("'obstacles[0].height'", "from 0 to 1000")),
+    ("QP posture gain 1e308", lambda t: controller(t, _set("tasks.2.gain", 1e308)), 2,
+     ("qp_youbot.yaml", "'tasks[2].gain'", "feedback gain [1/s] from 0 to 1000", "got 1e+308")),
+    ("QP task weight 1e308", lambda t: controller(t, _set("tasks.1.weight", 1e308)), 2,
+     ("'tasks[1].weight'", "a weight from 0 to 1e+06")),
+    ("QP Wx entry 1e308", lambda t: controller(t, _set("tasks.0.Wx", [1e308, 1, 1, 0, 0, 0])), 2,
+     ("'tasks[0].Wx[0]'", "a weight from 0 to 1e+06")),
+    ("QP arm damper xi 1e308", lambda t: controller(t, _set("constraints.arm_obstacles.xi", 1e308)), 2,
+     ("'constraints.arm_obstacles.xi'", "linear speed [m/s] from 0 to 10")),
+    ("baseline split d_high 1e308", lambda t: controller(t, _set("split.d_high", 1e308), "baseline_youbot.yaml"), 2,
+     ("'split.d_high'", "from 0 to 1000")),
+    ("experiment speed_cap 1e308", lambda t: run(t, _set("executor.speed_cap", 1e308)), 2,
+     ("'executor.speed_cap'", "linear speed [m/s] from 0 to 10")),
+    ("experiment start base yaw in degrees", lambda t: run(t, _set("start.base", [0.0, 0.0, 180.0])), 2,
+     ("'start.base[2]'", "angles are in radians")),
+    ("experiment slip additive 1e308", lambda t: run(t, _set("simulation.slip", {"additive": [1e308, 0, 0]})), 2,
+     ("'simulation.slip.additive[0]'", "linear speed")),
+    ("experiment actuator lag 1e308", lambda t: run(t, _set("simulation.actuator_lag", 1e308)), 2,
+     ("'simulation.actuator_lag'", "duration [s] from 0 to 86400")),
+    ("experiment dmp alpha_y 1e308", lambda t: run(t, _set("primitives.0.dmp.alpha_y", 1e308)), 2,
+     ("'primitives[0].dmp.alpha_y'", "DMP gain")),
+    ("experiment compare trials 1e9", lambda t: compare(t, _set("compare", {"trials": 10**9})), 2,
+     ("'compare.trials'", "100000")),
+    ("camera fps 1e9", lambda t: _record_yaml(t, "camera", _set("fps", 1e9)), 2,
+     ("camera.yaml", "'fps'", "frequency [Hz] from 0 to 10000")),
+    ("camera focal length 1e308", lambda t: _record_yaml(t, "camera", lambda d: d["K"][0].__setitem__(0, 1e308)), 2,
+     ("camera.yaml", "'K[0]'", "image size or focal length [px]")),
+    ("board marker length 1e308", lambda t: _record_yaml(t, "board", _set("marker_length", 1e308)), 2,
+     ("board.yaml", "'marker_length'", "from 0 to 1000")),
+    ("extrinsic position 1e308", lambda t: _record_yaml(t, "extrinsic", _set("T_base_camera.position", [1e308, 0, 0])),
+     2, ("extrinsic.yaml", "'T_base_camera.position[0]'", "position coordinate")),
+    ("demo timestamps 1e308", lambda t: _w(t / "d.yaml", "timestamps: [0, 1.0e+7, 2.0e+7]\npositions: [[0], [1], [2]]\n")
+     or ["dmp", "learn", str(t / "d.yaml"), "-o", str(t / "out.yaml")], 2, ("d.yaml", "'timestamps[1]'", "time stamp")),
+    ("primitive goal 1e308", lambda t: _edit(_primitive(t), t / "p.yaml",
+                                             lambda d: d.update(goal=[1e308, 0.0], checksum="none")) and
+     ["dmp", "roll", str(t / "p.yaml"), "-o", str(t / "out.csv")], 2,
+     ("p.yaml", "'goal[0]'", "demonstration position", "got 1e+308")),
+    ("robot fk --q 1e308", lambda t: ["robot", "fk", "youbot", "--q", "1e308", "0", "0", "2.95", "1.13", "-2.55",
+                                      "1.79", "2.92"], 2,
+     ("--q: base_x", "joint position [rad or m] from -1000 to 1000", "got 1e+308")),
+    ("record --cutoff 1e9", lambda t: _record_yaml(t, "camera", lambda d: None) + ["--cutoff", "1e9"], 2,
+     ("argument --cutoff", "frequency [Hz] from 0 to 10000")),
+    ("record --max-jump 1e308", lambda t: _record_yaml(t, "camera", lambda d: None) + ["--max-jump", "1e308"], 2,
+     ("argument --max-jump", "from 0 to 1000")),
+    ("dmp roll --tau 0", lambda t: ["dmp", "roll", str(_primitive(t)), "-o", str(t / "out.csv"), "--tau", "0"], 2,
+     ("argument --tau", "expected a number > 0, got 0")),
+    ("dmp learn --dt 10", lambda t: _demo_yaml(t, [[0.0], [0.5], [1.0]]) + ["--dt", "10"], 2,
+     ("argument --dt", "time step [s] from 1e-06 to 1", "got 10")),
+    ("ros controller --rate 1e9", lambda t: ["ros", "controller", "--robot", "youbot", "--rate", "1e9"], 2,
+     ("argument --rate", "frequency [Hz] from 0 to 10000")),
+    # item 6: a scan of the wrong last dimension
+    ("run file scan_points of shape (S, 4, 3)",
+     lambda t: _run_file(t, lambda d: d.update(scan_points=np.zeros((len(d["scan_t"]), 4, 3), np.float32))), 2,
+     ("bad.npz", "'scan_points'", "(S, B, 2)", "got (")),
+]
+
+#: (id, make, words): inputs that are accepted, with a one-line warning naming what the command did on its own;
+#: the command writes its output (exit status 0).
+WARNING_ROWS: list[tuple[str, Callable[[Path], list[str]], tuple[str, ...]]] = [
+    ("item 3: a URDF joint with velocity 0 is locked, and run says so",
+     lambda t: _robot_run(t, lambda d: None, _locked_urdf),
+     ("robot youbot: arm_joint_1 locked (velocity limit 0 in", "youbot.urdf", "no controller or simulator moves it")),
+    ("item 5: a video cut at 38 %", lambda t: _record(t, _video(t, 0.38)),
+     ("v.avi: the video ends after frame", "its header promises 30 frames", "cut short or damaged")),
+    ("item 6: a run file of one tick", lambda t: _run_file(t, _one_tick),
+     ("bad.npz: the run has one tick", "the robot standing still")),
+    ("item 7: --sim mujoco with a robot YAML without mujoco:",
+     lambda t: _robot_run(t, lambda d: d.pop("mujoco"), None, "--sim", "mujoco"),
+     ("robot.yaml: no mujoco: section", "generic actuator defaults", "arm kv 20.0", "the URDF's effort limits")),
+]
+
+
 def _output(argv: list[str]) -> Path | None:
     """The output file of ``argv`` (``--out DIR``: its summary.csv), None for a command that writes none."""
-    for flag in ("-o", "--out", "--html"):
-        if flag in argv:
+    for flag in ("-o", "--out", "--html", "--save-states", "--record", "--truth", "--json"):
+        if flag in argv and argv.index(flag) + 1 < len(argv) and not argv[argv.index(flag) + 1].startswith("-"):
             out = Path(argv[argv.index(flag) + 1])
             return out / "summary.csv" if flag == "--out" else out
     return None
@@ -368,3 +621,17 @@ def test_bad_input_is_one_line_naming_file_and_key(tmp_path, capfd, make, code, 
         assert hashlib.sha256(out.read_bytes()).hexdigest() == before
     if "--out" in argv and out is not None and out.parent.is_dir():
         assert not (out.parent / "runs").exists() or not any((out.parent / "runs").iterdir()), "a run was made"
+
+
+@pytest.mark.parametrize(("make", "words"), [r[1:] for r in WARNING_ROWS], ids=[r[0] for r in WARNING_ROWS])
+def test_accepted_input_warns_in_one_line(tmp_path, capfd, make, words):
+    argv = make(tmp_path)
+    out = _output(argv)
+    out.write_bytes(OLD)
+    capfd.readouterr()
+    assert main(argv) == 0
+    _, err = capfd.readouterr()
+    lines = err.splitlines()
+    assert lines and all(line.startswith("wbqp: warning: ") for line in lines), err
+    assert any(all(w in line for w in words) for line in lines), f"{words} not in one line of {err!r}"
+    assert out.read_bytes() != OLD  # the output was written

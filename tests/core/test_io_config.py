@@ -67,3 +67,24 @@ def test_output_path_that_is_a_directory_or_unwritable_is_a_clear_error(tmp_path
     with pytest.raises(InputError, match="cannot write"):
         write_text_atomic(blocker / "out.txt", "new")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"] and blocker.read_text() == "old"
+
+
+def test_check_output_creates_nothing_and_names_the_flag(tmp_path):
+    """Issue 26 item 12: the check every command makes before its work (wbqp.cli.check_outputs)."""
+    from wbqp.io import check_output
+
+    check_output(tmp_path / "new" / "deeper" / "out.npz", "-o")  # missing folders: created later by the writer
+    check_output(tmp_path / "new" / "dir", "--out", "folder")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "adir").mkdir()
+    cases = [(tmp_path / "adir", "file", "-o", "expected an output file, got an existing directory"),
+             (tmp_path / "afile", "folder", "--out", "expected an output folder, got an existing file"),
+             (tmp_path / "afile" / "x.yaml", "file", "-o", "afile is a file, not a folder"),
+             (tmp_path / "afile" / "frames", "video", "-o", "cannot write the output folder here"),
+             (tmp_path / "afile", "video", "-o", "expected an output folder, got an existing file")]
+    for path, kind, flag, words in cases:
+        with pytest.raises(InputError) as info:
+            check_output(path, flag, kind)
+        assert str(info.value).startswith(f"{flag} {path}: ") and words in str(info.value), str(info.value)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["adir", "afile"]

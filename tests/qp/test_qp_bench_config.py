@@ -237,3 +237,30 @@ def test_micro_breakdown_uses_the_phase_wrappers(monkeypatch):
     assert {"robot.update", "backend.solve", "other", "tick", "scan_reduction"} <= set(data["median_us"])
     assert "timing wrappers" in runner.format_breakdown(data)
     assert "solve" not in vars(made[0].backend) and "update" not in vars(made[0].robot)
+
+
+def test_states_are_written_atomically(tmp_path, monkeypatch):
+    """Issue 26 item 2: a states file that fails half-way leaves the previous file and no temporary file; a new
+    folder is created."""
+    from wbqp.bench import states as states_mod
+    from wbqp.bench.states import RecordedStates, load_states
+    from wbqp.control.interface import ResolverInput
+    from wbqp.robots import load_robot
+
+    robot = load_robot("youbot")
+    inp = ResolverInput(0.0, 0.01, robot.neutral(), np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3))
+    rec = RecordedStates(robot.neutral(), [inp], np.zeros((1, robot.nv)), np.zeros(1, int), [""], {"robot": "youbot"})
+    fresh = tmp_path / "new" / "s.npz"
+    rec.save(fresh)
+    assert len(load_states(fresh, robot)) == 1
+    old = tmp_path / "s.npz"
+    old.write_bytes(b"previous states")
+
+    def broken(fh, **arrays):
+        fh.write(b"PK\x03\x04 half")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(states_mod.np, "savez_compressed", broken)
+    with pytest.raises(OSError, match="disk full"):
+        rec.save(old)
+    assert old.read_bytes() == b"previous states" and sorted(p.name for p in tmp_path.iterdir()) == ["new", "s.npz"]
