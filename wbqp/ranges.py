@@ -51,6 +51,7 @@ RANGES: dict[str, Range] = {
     "robot_length": Range("a length on the robot", "m", -10.0, 10.0),  # footprint, frames, mount, base height
     "angle": Range("an angle", "rad", -2 * math.pi, 2 * math.pi, _DEG),  # yaw, rpy, scanner angles, half angles
     "joint_position": Range("a joint position", "rad or m", -1e3, 1e3),  # configurations (limits checked apart)
+    "quaternion": Range("a quaternion entry (normalised after)", "", -1e3, 1e3),
     "demo_position": Range("a demonstration position", "m, or rad for a joint-space demo", -1e3, 1e3),
     # -- motion
     "speed": Range("a linear speed", "m/s", 0.0, 10.0),  # base limits, speed caps, damper gains, slip
@@ -81,6 +82,9 @@ RANGES: dict[str, Range] = {
     # -- camera
     "pixels": Range("an image size or focal length", "px", 0.0, 1e5),
     "pixel_error": Range("a reprojection error", "px", 0.0, 1e3),
+    "blur": Range("a blur standard deviation", "px", 0.0, 100.0),
+    "gray_level": Range("a gray level", "of 255", 0.0, 255.0),
+    "angle_deg": Range("an angle in degrees", "deg", -360.0, 360.0),
     "distortion": Range("a distortion coefficient", "", -1e3, 1e3),
     # -- counts and the network
     "port": Range("a TCP port", "", 1, 65535),

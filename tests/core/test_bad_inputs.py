@@ -415,6 +415,13 @@ def _record(tmp: Path, video: Path, *extra: str) -> list[str]:
             str(RECORD_DATA / "board_4x5.yaml"), "-o", str(tmp / "out.yaml"), *extra]
 
 
+def _synth_trajectory(tmp: Path, content: bytes) -> list[str]:
+    """``wbqp synth-demo`` of a TRAJ.csv holding ``content``."""
+    argv = _synth(tmp)[:-1]  # without --noise
+    (tmp / "traj.csv").write_bytes(content)
+    return argv
+
+
 def _one_tick(data: dict) -> None:
     """A run file cut to its first tick (every per-tick array, the first scan)."""
     T = data["t"].shape[0]
@@ -565,6 +572,24 @@ ROWS += [
      ("argument --dt", "time step [s] from 1e-06 to 1", "got 10")),
     ("ros controller --rate 1e9", lambda t: ["ros", "controller", "--robot", "youbot", "--rate", "1e9"], 2,
      ("argument --rate", "frequency [Hz] from 0 to 10000")),
+    # found by the search of issue 26 (its report lists every case tried)
+    ("synth-demo --noise blur=1e9 (hung in the Gaussian blur)", lambda t: _synth(t, "blur=1e9"), 2,
+     ("--noise 'blur=1e9'", "blur standard deviation [px] from 0 to 100")),
+    ("synth-demo --noise jitter=1e9", lambda t: _synth(t, "jitter=1e9"), 2, ("--noise 'jitter=1e9'", "length")),
+    ("synth-demo --noise jitter_rotation=1e9", lambda t: _synth(t, "jitter_rotation=1e9"), 2,
+     ("angle in degrees [deg] from -360 to 360",)),
+    ("synth-demo trajectory of random bytes", lambda t: _synth_trajectory(t, b"\xff\xfe" * 50), 2,
+     ("traj.csv", "cannot read the file as UTF-8 text")),
+    ("synth-demo trajectory position 1e308",
+     lambda t: _synth_trajectory(t, b"t,x,y,z,qx,qy,qz,qw\n0,1e308,0,0.5,0,0,0,1\n0.1,0.5,0,0.5,0,0,0,1\n"), 2,
+     ("traj.csv", "'line 2[1]'", "position coordinate")),
+    ("run file status codes 9", lambda t: _run_file(t, lambda d: d.update(status=np.full_like(d["status"], 9))), 2,
+     ("bad.npz", "'status'", "status codes [0, 1, 2]", "got [9]")),
+    ("run file q_true as text", lambda t: _run_file(t, lambda d: d.update(q_true=d["q_true"].astype(str))), 2,
+     ("bad.npz", "'q_true'", "numbers", "dtype <U")),
+    ("extrinsic quaternion 1e308 (overflowed the normalisation)",
+     lambda t: _record_yaml(t, "extrinsic", _set("T_base_camera.quaternion", [1e308, 0, 0, 1])), 2,
+     ("extrinsic.yaml", "'T_base_camera.quaternion[0]'", "quaternion entry")),
     # item 6: a scan of the wrong last dimension
     ("run file scan_points of shape (S, 4, 3)",
      lambda t: _run_file(t, lambda d: d.update(scan_points=np.zeros((len(d["scan_t"]), 4, 3), np.float32))), 2,

@@ -107,6 +107,11 @@ def _check(data: dict[str, Any], where: str) -> None:
             raise ConfigError(where, key, f"missing required key ({what})")
         if data[key].ndim != ndim:
             raise ConfigError(where, key, f"{ndim} dimensions ({what}), got shape {data[key].shape}")
+        if key != "meta" and not np.issubdtype(data[key].dtype, np.number):
+            raise ConfigError(where, key, f"numbers ({what}), got dtype {data[key].dtype}")
+    if not np.all(np.isin(data["status"], list(STATUS_CODES))):
+        raise ConfigError(where, "status", f"status codes {sorted(STATUS_CODES)} ({REQUIRED_KEYS['status'][1]}), "
+                                           f"got {sorted(set(np.unique(data['status']).tolist()) - set(STATUS_CODES))}")
     T = data["t"].shape[0]
     per_tick = [k for k, (nd, what) in {**REQUIRED_KEYS, **OPTIONAL_KEYS}.items()
                 if k in data and nd >= 1 and "(T" in what]

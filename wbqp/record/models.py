@@ -159,7 +159,7 @@ def pose_from_node(node: Node) -> Pose:
     """``{position: [x, y, z], quaternion: [x, y, z, w]}`` -> :class:`Pose` (quaternion normalised)."""
     node.check_keys(["position", "quaternion"])
     position = node.vector("position", 3, quantity="position")
-    quat = node.vector("quaternion", 4)
+    quat = node.vector("quaternion", 4, quantity="quaternion")
     norm = float(np.linalg.norm(quat))
     if norm < 1e-9:
         raise node.error("quaternion", "expected a non-zero quaternion [x, y, z, w]")

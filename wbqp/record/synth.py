@@ -32,8 +32,10 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from wbqp.config import check_range
 from wbqp.errors import ConfigError, InputError
 from wbqp.io import atomic_path, write_yaml_atomic
+from wbqp.ranges import RANGES
 from wbqp.record.models import BoardModel, CameraModel
 from wbqp.record.poses import Pose, compose, continuous_quaternions, interpolate_poses
 
@@ -85,8 +87,15 @@ class SynthResult:
     truth: dict = field(repr=False)
 
 
+#: the quantity (:data:`wbqp.ranges.RANGES`) of each numeric ``--noise`` key
+NOISE_QUANTITIES = {"blur": "blur", "pixel": "gray_level", "lighting": "ratio", "occlusion": "frequency",
+                    "jitter": "length", "jitter_rotation": "angle_deg", "jitter_low": "frequency",
+                    "jitter_high": "frequency"}
+
+
 def parse_noise(items: Sequence[str]) -> SynthNoise:
-    """``["blur=1.0", "jitter=0.002", "background=false"]`` -> :class:`SynthNoise` (unknown keys are errors)."""
+    """``["blur=1.0", "jitter=0.002", "background=false"]`` -> :class:`SynthNoise` (unknown keys are errors; each
+    number finite, >= 0 and within the sane range of its quantity, :data:`NOISE_QUANTITIES`)."""
     fields = {f.name: f for f in dataclasses.fields(SynthNoise)}
     values: dict[str, object] = {}
     for item in items:
@@ -105,11 +114,18 @@ def parse_noise(items: Sequence[str]) -> SynthNoise:
             raise InputError(f"--noise {item!r}: expected a {kind.__name__} value for {key}") from None
         if kind is not bool and not (math.isfinite(values[key]) and values[key] >= 0):  # type: ignore[arg-type]
             raise InputError(f"--noise {item!r}: expected a finite value >= 0")
+        why = RANGES[NOISE_QUANTITIES[key]].violation(values[key]) if key in NOISE_QUANTITIES else None
+        if why:
+            raise InputError(f"--noise {item!r}: {why}")
     noise = SynthNoise(**values)  # type: ignore[arg-type]
     if not 1 <= noise.supersample <= MAX_SUPERSAMPLE:
         raise InputError(f"--noise supersample: expected an integer from 1 to {MAX_SUPERSAMPLE} (the limit: the warp "
                          f"renders supersample^2 times the camera's pixels), got {noise.supersample}")
     return noise
+
+
+#: the quantities of a TRAJ.csv row t, x, y, z, qx, qy, qz, qw
+TRAJECTORY_QUANTITIES = ("time", "position", "position", "position", *("quaternion",) * 4)
 
 
 def load_trajectory_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -120,8 +136,12 @@ def load_trajectory_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.nd
     p = Path(path)
     if not p.is_file():
         raise ConfigError(p, None, "trajectory CSV does not exist")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(p, None, f"cannot read the file as UTF-8 text ({exc})") from None
     rows = []
-    for number, line in enumerate(p.read_text(encoding="utf-8").splitlines(), start=1):
+    for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         try:
@@ -132,6 +152,7 @@ def load_trajectory_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.nd
             raise ConfigError(p, f"line {number}", f"expected 8 numbers t,x,y,z,qx,qy,qz,qw, got {line!r}") from None
         if len(values) != 8 or not np.all(np.isfinite(values)):
             raise ConfigError(p, f"line {number}", f"expected 8 finite numbers t,x,y,z,qx,qy,qz,qw, got {line!r}")
+        check_range(np.array(values), TRAJECTORY_QUANTITIES, p, f"line {number}")
         rows.append(values)
     if len(rows) < 2:
         raise ConfigError(p, None, "expected at least 2 trajectory rows t,x,y,z,qx,qy,qz,qw")
