@@ -73,6 +73,7 @@ RANGES: dict[str, Range] = {
     "frequency": Range("a frequency", "Hz", 0.0, 1e4),  # camera fps, filter cutoffs, control rates
     # -- DMP
     "dmp_gain": Range("a DMP gain (alpha_y, beta_y, alpha_x, goal_alpha)", "", 0.0, 1e4),
+    "dmp_weight": Range("a DMP forcing-term weight", "", -1e9, 1e9),  # learned ones: |w| ~ 1e2 to 1e4
     # -- dynamics (MuJoCo backend, URDF)
     "mass": Range("a link mass", "kg", 0.0, 1e4),
     "inertia": Range("a moment of inertia", "kg m^2", -1e4, 1e4),

@@ -590,6 +590,11 @@ ROWS += [
     ("extrinsic quaternion 1e308 (overflowed the normalisation)",
      lambda t: _record_yaml(t, "extrinsic", _set("T_base_camera.quaternion", [1e308, 0, 0, 1])), 2,
      ("extrinsic.yaml", "'T_base_camera.quaternion[0]'", "quaternion entry")),
+    ("primitive weight 1e308 (rolled out to 1e301 m)",
+     lambda t: _edit(_primitive(t), t / "p.yaml", lambda d: (d["weights"][0].__setitem__(0, 1e308),
+                                                            d.update(checksum="none"))) and
+     ["dmp", "roll", str(t / "p.yaml"), "-o", str(t / "out.csv")], 2,
+     ("p.yaml", "'weights[0]'", "DMP forcing-term weight", "got 1e+308")),
     # item 6: a scan of the wrong last dimension
     ("run file scan_points of shape (S, 4, 3)",
      lambda t: _run_file(t, lambda d: d.update(scan_points=np.zeros((len(d["scan_t"]), 4, 3), np.float32))), 2,

@@ -101,7 +101,9 @@ def _matrix(node: Node, key: str, shape: tuple[int, int]) -> np.ndarray:
         if not np.all(np.isfinite(row)):
             raise ConfigError(node.file, f"{node.path + '.' if node.path else ''}{key}[{i}]",
                               "finite numbers, got a NaN or infinite weight")
-    return np.asarray(value, dtype=float)
+    weights = np.asarray(value, dtype=float)
+    node.check_range(key, weights, "dmp_weight")
+    return weights
 
 
 def load_primitive(path: str | Path) -> DiscreteDMP | PoseDMP:
