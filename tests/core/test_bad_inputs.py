@@ -451,13 +451,17 @@ ROWS += [
      ("--save-states", "afile/states.npz", "cannot write the output file here", "afile is a file, not a folder")),
     ("bench --json into a directory", lambda t: (t / "adir").mkdir() or _bench(t, "--json", str(t / "adir")), 2,
      ("--json", "adir", "expected an output file, got an existing directory")),
-    ("run -o under a file", lambda t: _w(t / "afile", "x") or run(t, lambda d: None)[:-2] +
-     ["-o", str(t / "afile" / "r.npz")], 2, ("-o", "afile/r.npz", "afile is a file, not a folder")),
+    ("run -o under a file, checked before the experiment is read", lambda t: _w(t / "afile", "x") or
+     ["run", str(t / "no_such_experiment.yaml"), "-o", str(t / "afile" / "r.npz")], 2,
+     ("-o", "afile/r.npz", "afile is a file, not a folder")),
     ("run -o a directory", lambda t: (t / "adir").mkdir() or run(t, lambda d: None)[:-2] + ["-o", str(t / "adir")],
      2, ("-o", "adir", "expected an output file, got an existing directory")),
-    ("record -o under a file before the video is read", lambda t: _w(t / "afile", "x") or
-     _record(t, _video(t))[:-2] + ["-o", str(t / "afile" / "demo.yaml")], 2,
+    ("record -o under a file, checked before the video is read", lambda t: _w(t / "afile", "x") or
+     _record(t, t / "no_such_video.avi")[:-2] + ["-o", str(t / "afile" / "demo.yaml")], 2,
      ("-o", "afile/demo.yaml", "a file, not a folder")),
+    ("bench --save-states under a file, checked before the experiment is read", lambda t: _w(t / "afile", "x") or
+     ["bench", "--config", "qp_youbot", "--experiment", str(t / "no_such.yaml"), "--save-states",
+      str(t / "afile" / "s.npz")], 2, ("--save-states", "a file, not a folder")),
     ("synth-demo -o under a file", lambda t: _w(t / "afile", "x") or _synth(t)[:-3] +
      ["-o", str(t / "afile" / "v.avi")], 2, ("-o", "afile/v.avi", "a file, not a folder")),
     ("synth-demo -o frames folder that is a file", lambda t: _w(t / "frames", "x") or _synth(t)[:-3] +

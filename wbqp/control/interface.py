@@ -160,7 +160,8 @@ class InputCheck:
             return f"believed configuration q[{k}] ({self.names[k]}) is not finite ({q[k]})"
         for what, arr in (("desired twist", inp.twist), ("reference position x_ref", inp.x_ref),
                           ("reference orientation R_ref", inp.R_ref), ("previous command qd_prev", inp.qd_prev)):
-            if not math.isfinite(float(np.abs(arr).max(initial=0.0))):
+            # the sum is a scalar (no array per tick); it overflows only for entries near 1e308, checked one by one
+            if not math.isfinite(float(arr.sum())) and not np.all(np.isfinite(arr)):
                 k = int(np.flatnonzero(~np.isfinite(arr.ravel()))[0])
                 return f"{what}[{k}] is not finite ({arr.ravel()[k]})"
         if not (math.isfinite(inp.t) and math.isfinite(inp.dt)):
