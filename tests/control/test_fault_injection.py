@@ -374,6 +374,19 @@ def test_a_zero_velocity_limit_locks_the_joint_in_mujoco(tmp_path):
     assert abs(sim.q_true[3] - q0[3]) < 1e-4 and sim.q_true[4] - q0[4] > 0.1, sim.q_true - q0
 
 
+def test_a_locked_base_axis_is_not_commanded():
+    """Issue 26 item 3 for the base: velocity_limits vy = 0 (a differential drive) is a locked axis; the baseline's
+    base share then moves along base x only (in base axes) and the arm takes the rest."""
+    robot = load_robot("youbot")
+    robot.v_max[1] = 0.0
+    resolver = load_controller(default_controller_path("baseline", "youbot"), robot)[0]  # the thesis's, no scan
+    q = robot.named_configuration("candle", (0.0, 0.0, 0.7))  # stretched: s_min below s_low, the base moves
+    inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.array([0.05, 0.05, 0, 0, 0, 0]), np.zeros(3), np.eye(3))
+    out = resolver.solve(inp)
+    v_base = base_twist_in_base_axes(q, out.qd)
+    assert v_base[0] > 0.01 and v_base[1] == 0.0 and np.abs(out.qd[3:]).max() > 1e-3, (v_base, out.qd)
+
+
 def test_robot_info_says_locked(tmp_path, capsys):
     from wbqp.cli import main as cli
 

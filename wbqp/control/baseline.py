@@ -46,6 +46,7 @@ from wbqp.control.interface import (
     ScanMonitor,
     Status,
     base_twist_in_base_axes,
+    base_twist_in_world_axes,
     clamp_twist,
     twist_caps,
 )
@@ -124,8 +125,10 @@ class BaselineResolver:
                 return ResolverOutput(qd, Status.STOPPED, f"{fault}: {why}" if fault else why, info)
             qb[0] = sp.base_share * twist[0]
             qb[1] = sp.base_share * twist[1]
-            if self._base_axis_locked:
-                self._drop_locked_base_axes(inp.q[2], qb)
+            if self._base_axis_locked:  # out of the command in base axes, back to world axes (the arm takes the rest)
+                v_base = base_twist_in_base_axes(inp.q, qb)
+                v_base[self._base_axis_locked] = 0.0
+                qb[:] = base_twist_in_world_axes(inp.q, v_base)
         ta = self._twist_arm
         np.subtract(twist, J[:, :3] @ qb, out=ta)
         qd[3:] = self.wdls.apply(ta)
@@ -145,17 +148,6 @@ class BaselineResolver:
             if why:
                 status, reason = Status.DEGRADED, f"{reason}; {why}" if reason else why
         return ResolverOutput(qd, status, reason, info)
-
-    def _drop_locked_base_axes(self, yaw: float, qb: np.ndarray) -> None:
-        """The base command ``qb`` (world axes) without its components along the locked base axes: in base axes
-        v_b = R(yaw)^T (xdot, ydot), v_b[locked] = 0, back to world axes (the arm then takes the rest)."""
-        c, s = np.cos(yaw), np.sin(yaw)
-        vx, vy = c * qb[0] + s * qb[1], -s * qb[0] + c * qb[1]
-        if 0 in self._base_axis_locked:
-            vx = 0.0
-        if 1 in self._base_axis_locked:
-            vy = 0.0
-        qb[0], qb[1] = c * vx - s * vy, s * vx + c * vy
 
 
 def baseline_from_node(node: Node, robot) -> BaselineResolver:

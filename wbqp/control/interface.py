@@ -134,8 +134,8 @@ class InputCheck:
       ``dt`` must be finite: else STOPPED, zero command, a reason that names the input and its entry
       (``"believed configuration q[4] (arm_joint_2) is not finite (nan)"``), and the resolver is not called;
     - a joint beyond a position limit by more than :data:`LIMIT_TOL` is never OK: the status is at least
-      DEGRADED, the reason names the joint and by how much (``"arm_joint_2 beyond its limit: 3.14 > 2.62 rad
-      (+0.52)"``).
+      DEGRADED, the reason names the joint, its position, the limit and by how much (``"arm_joint_2 beyond its
+      limit: 3.14 > 2.62 (+0.52)"``, radians or metres).
 
     ``robot``: the :class:`~wbqp.robots.RobotModel` (names and limits). The buffers are allocated once: a tick
     that passes both checks allocates nothing."""
