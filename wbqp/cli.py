@@ -11,12 +11,15 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import os
 import sys
+from collections.abc import Callable
 from typing import Any, NoReturn
 
 from wbqp import __version__
 from wbqp.errors import WbqpError
+from wbqp.ranges import RANGES
 
 #: Modules that register subcommands, in the order they appear in ``wbqp --help``.
 COMMAND_MODULES = (
@@ -59,6 +62,52 @@ def seed_arg(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
     return value
+
+
+def quantity_arg(quantity: str | None = None, *, integer: bool = False, min: float | None = None,
+                 max: float | None = None, strict_min: bool = False) -> Callable[[str], float | int]:
+    """An argparse ``type=`` for a numeric flag: a finite number (an integer with ``integer``) within the flag's own
+    bounds ``min`` / ``max`` and within the sane range of ``quantity`` (:data:`wbqp.ranges.RANGES`, the table the
+    YAML readers use), so that ``wbqp dmp learn --n-bfs 0`` says ``argument --n-bfs: expected an integer >= 1,
+    got 0``."""
+    kind = "an integer" if integer else "a number"
+
+    def parse(text: str) -> float | int:
+        try:
+            value: float | int = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {kind}, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"expected a finite number, got {text}")
+        if min is not None and (value < min or (strict_min and value <= min)):
+            raise argparse.ArgumentTypeError(f"expected {kind} {'>' if strict_min else '>='} {min:g}, got {value:g}")
+        if max is not None and value > max:
+            raise argparse.ArgumentTypeError(f"expected {kind} <= {max:g} (the limit), got {value:g}")
+        if quantity is not None and (why := RANGES[quantity].violation(value)):
+            raise argparse.ArgumentTypeError(why)
+        return value
+
+    parse.__name__ = quantity or kind
+    return parse
+
+
+def add_output_arg(parser: argparse.ArgumentParser, *flags: str, kind: str = "file", **kwargs: Any) -> None:
+    """Add an output option (``-o FILE``, ``--out DIR``, ``--save-states FILE``...) that :func:`main` checks with
+    :func:`wbqp.io.check_output` before the command does any work (``kind``: one of :data:`wbqp.io.OUTPUT_KINDS`);
+    a value that is not a path (``True`` of ``bench --json`` without OUT) is not checked."""
+    action = parser.add_argument(*flags, **kwargs)
+    parser.set_defaults(_outputs=(*(parser.get_default("_outputs") or ()), (action.dest, flags[0], kind)))
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Every output declared by :func:`add_output_arg` of the command can be written (InputError otherwise)."""
+    outputs = [(flag, value, kind) for dest, flag, kind in getattr(args, "_outputs", ())
+               if isinstance(value := getattr(args, dest), str)]
+    if outputs:
+        from wbqp.io import check_output
+
+        for flag, value, kind in outputs:
+            check_output(value, flag, kind)
 
 
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
@@ -120,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     as_json = bool(getattr(args, "json", False))
     try:
+        check_outputs(args)
         rc = args.func(args)
     except WbqpError as exc:
         _report_error(str(exc), 2, as_json)

@@ -8,7 +8,10 @@ Per tick, with the believed configuration q and the desired tool twist [v; w] (w
              of v_b, which a planar base cannot realise, is handed back to the arm)
     arm    : qd_arm  = WDLS(J_arm, [v; w] - J_base qd_base)   (v_ee relative to the moving base, rotation to the arm)
 
-With the base locked (``robot.base_locked`` or ``base: fixed``) the whole twist goes to the arm (no split).
+With the base locked (``robot.base_locked`` or ``base: fixed``, or both translation limits 0) the whole twist goes to
+the arm (no split). A joint whose velocity limit is 0 is locked, as everywhere in wbqp: a locked arm joint's column
+of J_arm is zeroed before the SVD (the WDLS and s_min use the other joints; its command is 0), and a locked base
+axis (a differential drive's vy = 0) is taken out of the base command in base axes before the arm gets the rest.
 Optionally (``scale_to_velocity_limits``) the command is scaled uniformly so that no joint exceeds its velocity limit
 (the base's in base axes, as the robot YAML gives them; direction kept; status DEGRADED). Aborted split -> zero command, STOPPED.
 
@@ -43,11 +46,12 @@ from wbqp.control.interface import (
     ScanMonitor,
     Status,
     base_twist_in_base_axes,
+    base_twist_in_world_axes,
     clamp_twist,
     twist_caps,
 )
 from wbqp.control.split import SplitParams, front_distance, split_velocity
-from wbqp.control.wdls import DAMPING_MODES, MAX_DAMPING, WDLSSolver
+from wbqp.control.wdls import DAMPING_MODES, WDLSSolver
 
 
 class BaselineResolver:
@@ -60,7 +64,11 @@ class BaselineResolver:
         self.name = name
         self.wdls = wdls
         self.split = split
-        self.base_fixed = bool(base_fixed or robot.base_locked)
+        vmax = np.asarray(robot.v_max, dtype=float)
+        self.base_fixed = bool(base_fixed or robot.base_locked or (vmax[0] == 0.0 and vmax[1] == 0.0))
+        #: arm joints (indices into the arm's columns) and base translation axes (base axes x, y) that are locked
+        self._arm_locked = np.flatnonzero(vmax[3:] == 0.0)
+        self._base_axis_locked = [k for k in (0, 1) if vmax[k] == 0.0]
         self.scale_to_velocity_limits = scale_to_velocity_limits
         self._fid = robot.frame_id(robot.tool_frame)
         self._qd_base = np.zeros(3)
@@ -84,6 +92,8 @@ class BaselineResolver:
         robot.update(inp.q)
         J = robot.frame_jacobian_cached(self._fid)
         J_arm = J[:, 3:]
+        if self._arm_locked.size:
+            J_arm[:, self._arm_locked] = 0.0  # a locked joint takes no part (the Jacobian is the resolver's copy)
         twist = inp.twist
         clamped = clamp_twist(twist, self._caps, self._twist)
         if clamped:
@@ -115,9 +125,15 @@ class BaselineResolver:
                 return ResolverOutput(qd, Status.STOPPED, f"{fault}: {why}" if fault else why, info)
             qb[0] = sp.base_share * twist[0]
             qb[1] = sp.base_share * twist[1]
+            if self._base_axis_locked:  # out of the command in base axes, back to world axes (the arm takes the rest)
+                v_base = base_twist_in_base_axes(inp.q, qb)
+                v_base[self._base_axis_locked] = 0.0
+                qb[:] = base_twist_in_world_axes(inp.q, v_base)
         ta = self._twist_arm
         np.subtract(twist, J[:, :3] @ qb, out=ta)
         qd[3:] = self.wdls.apply(ta)
+        if self._arm_locked.size:
+            qd[3 + self._arm_locked] = 0.0  # exact already for a diagonal Wq; a full Wq could mix it in
         qd[:3] = qb
         status, reason = Status.OK, ""
         if self.scale_to_velocity_limits:
@@ -141,26 +157,27 @@ def baseline_from_node(node: Node, robot) -> BaselineResolver:
     w.check_keys(["Wx", "Wq", "lambda", "damping", "eps"])
     damping = w.string("damping", "all", choices=DAMPING_MODES)
     solver = WDLSSolver(w.weight("Wx", 6, definite=False), w.weight("Wq", robot.n_arm, definite=True),
-                        w.number("lambda", 0.0, min=0.0, max=MAX_DAMPING),
-                        damping, w.number("eps", 1e-5 if damping == "kdl" else 1e-12, min=0.0, strict_min=True))
+                        w.number("lambda", 0.0, quantity="damping"),
+                        damping, w.number("eps", 1e-5 if damping == "kdl" else 1e-12, min=0.0, strict_min=True,
+                                          quantity="singular_value"))
     sp = node.child("split")
     sp.check_keys(["s_low", "s_high", "obstacles", "d_low", "d_high", "abort_threshold", "front_half_angle",
                    "corridor_half_width", "max_scan_age", "max_invalid"])
-    s_low = sp.number("s_low", min=0.0)
-    s_high = sp.number("s_high", min=0.0)
+    s_low = sp.number("s_low", quantity="singular_value")
+    s_high = sp.number("s_high", quantity="singular_value")
     if s_high <= s_low:
         raise sp.error("s_high", f"expected a number > s_low = {s_low}, got {s_high}")
-    d_low = sp.number("d_low", 0.05, min=0.0)
-    d_high = sp.number("d_high", 0.15, min=0.0)
+    d_low = sp.number("d_low", 0.05, quantity="length")
+    d_high = sp.number("d_high", 0.15, quantity="length")
     if d_high <= d_low:
         raise sp.error("d_high", f"expected a number > d_low = {d_low}, got {d_high}")
     params = SplitParams(s_low, s_high, sp.boolean("obstacles", False), d_low, d_high,
-                         sp.number("abort_threshold", 0.05, min=0.0),
-                         sp.number("front_half_angle", float(np.pi / 2), min=0.0),
-                         sp.number("corridor_half_width", 0.0, min=0.0))
+                         sp.number("abort_threshold", 0.05, min=0.0, max=2.0),  # m_cap + b_cap is in [0, 2]
+                         sp.number("front_half_angle", float(np.pi / 2), min=0.0, max=float(np.pi), quantity="angle"),
+                         sp.number("corridor_half_width", 0.0, quantity="length"))
     base = node.string("base", "mobile", choices=("mobile", "fixed"))
     return BaselineResolver(robot, solver, params, base_fixed=base == "fixed",
                             scale_to_velocity_limits=node.boolean("scale_to_velocity_limits", True),
                             name=node.string("name", "baseline"),
-                            max_scan_age=sp.number("max_scan_age", 0.2, min=0.0, strict_min=True),
-                            max_invalid=sp.number("max_invalid", 0.95, min=0.0, max=1.0))
+                            max_scan_age=sp.number("max_scan_age", 0.2, min=0.0, strict_min=True, quantity="duration"),
+                            max_invalid=sp.number("max_invalid", 0.95, quantity="ratio"))

@@ -41,6 +41,7 @@ from wbqp.dmp.discrete import FORMULATIONS, INTEGRATORS, DiscreteDMP
 from wbqp.dmp.quaternion import PoseDMP
 from wbqp.errors import ConfigError, WbqpError
 from wbqp.io import write_yaml_atomic
+from wbqp.ranges import MAX_BFS
 
 FORMAT = "wbqp-dmp-primitive"
 VERSION = 1
@@ -100,7 +101,9 @@ def _matrix(node: Node, key: str, shape: tuple[int, int]) -> np.ndarray:
         if not np.all(np.isfinite(row)):
             raise ConfigError(node.file, f"{node.path + '.' if node.path else ''}{key}[{i}]",
                               "finite numbers, got a NaN or infinite weight")
-    return np.asarray(value, dtype=float)
+    weights = np.asarray(value, dtype=float)
+    node.check_range(key, weights, "dmp_weight")
+    return weights
 
 
 def load_primitive(path: str | Path) -> DiscreteDMP | PoseDMP:
@@ -115,22 +118,23 @@ def load_primitive(path: str | Path) -> DiscreteDMP | PoseDMP:
     if node.integer("version") != VERSION:
         raise node.error("version", f"version {VERSION}")
     kind = node.string("kind", choices=("discrete", "pose"))
-    n_bfs = node.integer("n_bfs", min=1)
+    n_bfs = node.integer("n_bfs", min=1, max=MAX_BFS)
     dof_names = node.strings("dof_names") if node.raw("dof_names", None) is not None else None
-    y0 = node.vector("y0")
+    y0 = node.vector("y0", quantity="demo_position")
     d = y0.size
-    goal = node.vector("goal", d)
+    goal = node.vector("goal", d, quantity="demo_position")
     weights = _matrix(node, "weights", (d, n_bfs))
     if dof_names is not None and len(dof_names) != d:
         raise node.error("dof_names", f"{d} names (one per dof), got {len(dof_names)}")
     kwargs: dict[str, Any] = {
-        "n_bfs": n_bfs, "dt": node.number("dt", min=0.0, strict_min=True),
+        "n_bfs": n_bfs, "dt": node.number("dt", min=0.0, strict_min=True, quantity="time_step"),
         "formulation": node.string("formulation", choices=FORMULATIONS),
         "integrator": node.string("integrator", choices=INTEGRATORS),
-        "alpha_y": node.number("alpha_y", min=0.0, strict_min=True),
-        "beta_y": node.number("beta_y", min=0.0, strict_min=True),
-        "alpha_x": node.number("alpha_x", min=0.0, strict_min=True),
-        "goal_alpha": node.number("goal_alpha", min=0.0), "dof_names": dof_names, "name": node.string("name"),
+        "alpha_y": node.number("alpha_y", min=0.0, strict_min=True, quantity="dmp_gain"),
+        "beta_y": node.number("beta_y", min=0.0, strict_min=True, quantity="dmp_gain"),
+        "alpha_x": node.number("alpha_x", min=0.0, strict_min=True, quantity="dmp_gain"),
+        "goal_alpha": node.number("goal_alpha", quantity="dmp_gain"), "dof_names": dof_names,
+        "name": node.string("name"),
         "labels": node.strings("labels", []), "source": node.string("source", ""),
     }
     if kind == "pose":
