@@ -69,16 +69,17 @@ def test_non_finite_input_is_stopped(robots):
 
 
 def test_slack_relaxes_obstacle_rows_never_the_velocity_limits(robots, tmp_path):
-    """A base inside the safety distance whose dampers (a stiff xi = 1 m/s) ask to back away faster than the base
-    can go: the fallback relaxes the dampers only; the base velocity limits (rows in base axes) stay hard."""
+    """A base inside the safety distance whose dampers (a stiff xi = 10 m/s) ask to back away faster than the base
+    can go: the fallback relaxes the dampers only; the base velocity limits (rows in base axes) stay hard. (Points
+    inside the footprint are the robot itself and make no row: test_tasks_base_obstacles.py.)"""
     robot = robots["hsr"]
     cfg = tmp_path / "qp_stiff.yaml"
-    cfg.write_text(default_config_path("hsr").read_text().replace("xi: 0.15 ", "xi: 1.0 "))
+    cfg.write_text(default_config_path("hsr").read_text().replace("xi: 0.15 ", "xi: 10.0 "))
     res = load_qp(cfg, robot)
     q = robot.neutral()
     q[2] = 0.7  # rotated base: the limits are rows on the world-axis velocity
     c, s = np.cos(q[2]), np.sin(q[2])
-    r = robot.footprint.radius - 0.15  # 15 cm inside the footprint
+    r = robot.footprint.radius + 0.01  # 1 cm outside the footprint, 4 cm inside d_s: h = 40 (0.01 - 0.05) m/s
     local = np.c_[np.full(5, r), np.linspace(-0.04, 0.04, 5)]
     pts = local @ np.array([[c, s], [-s, c]])
     out, _ = safe_solve(res, _inp(robot, q, [0.2 * c, 0.2 * s, 0, 0, 0, 0], pts))

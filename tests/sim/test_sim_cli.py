@@ -35,7 +35,8 @@ def test_scan_json_hsr(scene_file, capsys):
     front = data["ranges"][360]
     assert data["angles"][360] == pytest.approx(0.0, abs=1e-12)
     assert front == pytest.approx(1.4 - 0.1675, abs=1e-9)  # wall face at x 1.4, scanner 0.1675 ahead of base_link
-    assert None in data["ranges"]
+    assert "inf" in data["ranges"] and None not in data["ranges"]  # REP 117: no return within range_max
+    assert all(isinstance(float(r), float) for r in data["ranges"]) and data["inside"] == []
 
 
 def test_scan_human_text_and_seed(scene_file, capsys):

@@ -123,8 +123,8 @@ def test_scanner_agrees_with_wbqp_scanner_within_1_mm(scene_file):
                 continue
             poses += 1
             a, b = ours.scan(q).ranges, theirs.scan(q).ranges
-            np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
-            valid = ~np.isnan(a)
+            valid = np.isfinite(a)
+            np.testing.assert_array_equal(a[~valid], b[~valid])  # the same +inf (no return) and -inf beams
             assert np.abs(a[valid] - b[valid]).max(initial=0.0) < 1e-3
             compared += int(valid.sum())
         assert compared > 100
@@ -140,9 +140,10 @@ def test_scanner_noise_and_dropout_are_the_spec_s_and_seeded():
     theirs.scanner = PhysicsScanner(Engine(robot, scene, 0.01), spec, ours.scanner.height, seed=5)
     q = robot.neutral()
     a, b = ours.scan(q), theirs.scan(q)
-    np.testing.assert_array_equal(np.isnan(a.ranges), np.isnan(b.ranges))
+    np.testing.assert_array_equal(np.isnan(a.ranges), np.isnan(b.ranges))  # the same dropouts
     assert 0.1 < np.isnan(a.ranges).mean() < 0.9
-    valid = ~np.isnan(a.ranges)
+    valid = a.valid
+    np.testing.assert_array_equal(a.ranges[~valid], b.ranges[~valid])
     np.testing.assert_allclose(a.ranges[valid], b.ranges[valid], atol=1e-9)
     np.testing.assert_allclose(a.points_world[valid], b.points_world[valid], atol=1e-9)
 

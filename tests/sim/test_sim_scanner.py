@@ -1,4 +1,5 @@
-"""2D scanner against analytic ranges (noise off, 1e-9), noise/dropout seeding, in-place scanning."""
+"""2D scanner against analytic ranges (noise off, 1e-9), REP 117 (+inf no return within range, -inf nearer than
+range_min, NaN dropout), noise/dropout seeding, in-place scanning."""
 
 from __future__ import annotations
 
@@ -30,7 +31,7 @@ def test_box_face_and_misses():
     a = s.angles
     hits = np.abs(1.5 * np.tan(a)) <= 0.5
     np.testing.assert_allclose(s.ranges[hits], 1.5 / np.cos(a[hits]), rtol=0, atol=1e-9)
-    assert np.all(np.isnan(s.ranges[~hits])) and (~hits).sum() > 100
+    assert np.all(s.ranges[~hits] == np.inf) and (~hits).sum() > 100  # free space up to range_max
     np.testing.assert_allclose(s.points_world[hits, 0], 1.5, atol=1e-9)
     np.testing.assert_allclose(s.points_world[hits, 2], 0.2)
     assert np.all(np.isnan(s.points_world[~hits]))
@@ -46,7 +47,7 @@ def test_rotated_box_vertex_edge_from_a_moved_scanner():
     sc = Scanner(spec(angle_min=-0.5, angle_max=0.5, beams=101), scene(box), 0.0)
     s = sc.scan(ox, oy, th)
     a = np.abs(s.angles)
-    expected = np.where(a <= math.atan(1 / 3), 2 / (np.cos(a) - np.sin(a)), np.nan)
+    expected = np.where(a <= math.atan(1 / 3), 2 / (np.cos(a) - np.sin(a)), np.inf)
     np.testing.assert_allclose(s.ranges, expected, rtol=0, atol=1e-9)
     assert s.ranges[50] == pytest.approx(2.0, abs=1e-12)
 
@@ -60,10 +61,10 @@ def test_cylinder_and_behind():
     front = (np.abs(d * np.sin(a)) <= r) & (np.cos(a) > 0)
     expected = d * np.cos(a[front]) - np.sqrt(r ** 2 - (d * np.sin(a[front])) ** 2)
     np.testing.assert_allclose(s.ranges[front], expected, rtol=0, atol=1e-9)
-    assert front.sum() >= 3 and np.all(np.isnan(s.ranges[~front]))
+    assert front.sum() >= 3 and np.all(s.ranges[~front] == np.inf)
     # the same scene seen with the scanner turned around: the cylinder is behind, nothing returns
     half = Scanner(spec(), cylinder, 0.5)
-    assert np.all(np.isnan(half.scan(0.0, 0.0, math.pi).ranges))
+    assert np.all(half.scan(0.0, 0.0, math.pi).ranges == np.inf)
 
 
 def test_table_legs_top_and_above():
@@ -73,27 +74,30 @@ def test_table_legs_top_and_above():
     three = spec(angle_min=-near, angle_max=near, beams=3)
     legs = Scanner(three, scene(table), 0.2).scan(0.0, 0.0, 0.0)
     np.testing.assert_allclose(legs.ranges[[0, 2]], math.hypot(1.55, 0.45) - 0.05, rtol=0, atol=1e-9)
-    assert math.isnan(legs.ranges[1])  # between the legs, under the top: the top is above the plane, not seen
+    assert legs.ranges[1] == np.inf  # between the legs, under the top: the top is above the plane, not seen
     top = Scanner(three, scene(table), 0.69).scan(0.0, 0.0, 0.0)
     np.testing.assert_allclose(top.ranges, 1.5 / np.cos(top.angles), rtol=0, atol=1e-9)
-    assert np.all(np.isnan(Scanner(three, scene(table), 0.75).scan(0.0, 0.0, 0.0).ranges))
+    assert np.all(Scanner(three, scene(table), 0.75).scan(0.0, 0.0, 0.0).ranges == np.inf)
 
 
 def test_range_window_occlusion_and_inside():
     near_box = {"type": "box", "center": [0.52, 0, 0.5], "size": [1, 0.2, 1]}  # starts 0.02 ahead: < range_min
     far_box = {"type": "box", "center": [3, 0, 0.5], "size": [1, 4, 1]}
     one = spec(angle_min=0.0, angle_max=0.0, beams=1)
-    assert math.isnan(Scanner(one, scene(near_box, far_box), 0.1).scan(0.0, 0.0, 0.0).ranges[0])  # occluded
+    assert Scanner(one, scene(near_box, far_box), 0.1).scan(0.0, 0.0, 0.0).ranges[0] == -np.inf  # occluded
     assert Scanner(one, scene(far_box), 0.1).scan(0.0, 0.0, 0.0).ranges[0] == pytest.approx(2.5, abs=1e-12)
     short = spec(angle_min=0.0, angle_max=0.0, beams=1, range_max=2.4)
-    assert math.isnan(Scanner(short, scene(far_box), 0.1).scan(0.0, 0.0, 0.0).ranges[0])
+    assert Scanner(short, scene(far_box), 0.1).scan(0.0, 0.0, 0.0).ranges[0] == np.inf  # beyond range_max
     inside = {"type": "cylinder", "center": [0, 0, 0.5], "radius": 1.0, "height": 1.0}
-    assert np.all(np.isnan(Scanner(spec(), scene(inside, far_box), 0.1).scan(0.0, 0.0, 0.0).ranges))
+    s = Scanner(spec(), scene(inside, far_box), 0.1)
+    inner = s.scan(0.0, 0.0, 0.0)
+    assert np.all(inner.ranges == -np.inf) and np.all(np.isnan(inner.points_world))  # range 0 on every beam
+    assert s.section.containing(0.0, 0.0) == ("cylinder0",) and s.section.containing(3.0, 3.0) == ()
 
 
 def test_empty_scene_returns_nothing():
     s = Scanner(spec(), Scene(), 0.1).scan(1.0, 2.0, 3.0)
-    assert np.all(np.isnan(s.ranges)) and s.hit_points().shape == (0, 3)
+    assert np.all(s.ranges == np.inf) and s.hit_points().shape == (0, 3) and np.all(np.isnan(s.points_world))
 
 
 @settings(max_examples=30, deadline=None, derandomize=True)  # seeded: the same examples every run
@@ -117,7 +121,7 @@ def test_rigid_motion_invariance(x, y, yaw):
     r0 = Scanner(sp, scene(*base), 0.2).scan(0.0, 0.0, 0.0).ranges
     r1 = Scanner(sp, scene(*map(move, base)), 0.2).scan(x, y, yaw).ranges
     np.testing.assert_allclose(r1, r0, rtol=0, atol=1e-9)
-    assert np.array_equal(np.isnan(r0), np.isnan(r1)) and np.sum(~np.isnan(r0)) > 30
+    assert np.array_equal(np.isfinite(r0), np.isfinite(r1)) and np.sum(np.isfinite(r0)) > 30
 
 
 def test_noise_and_dropout_are_seeded():
@@ -129,8 +133,9 @@ def test_noise_and_dropout_are_seeded():
     np.testing.assert_array_equal(a.ranges, b.ranges)
     assert not np.array_equal(np.isnan(a.ranges), np.isnan(c.ranges))
     truth = Scanner(spec(beams=2001), wall, 0.1).scan(0.0, 0.0, 0.0).ranges
-    err = (a.ranges - truth)[a.valid]
-    assert 0.15 < 1 - a.valid[~np.isnan(truth)].mean() < 0.25
+    err = a.ranges[a.valid] - truth[a.valid]
+    assert 0.15 < np.isnan(a.ranges[np.isfinite(truth)]).mean() < 0.25  # dropouts are NaN (invalid)
+    assert not np.any(np.isnan(truth)) and set(a.ranges[~a.valid & ~np.isnan(a.ranges)]) <= {np.inf}
     assert abs(err.mean()) < 0.002 and 0.009 < err.std() < 0.011
 
 

@@ -48,6 +48,7 @@ from wbqp.control.interface import (
 )
 from wbqp.control.split import SplitParams, front_distance, split_velocity
 from wbqp.control.wdls import DAMPING_MODES, MAX_DAMPING, WDLSSolver
+from wbqp.tasks.base_obstacle_damper import BeamGeometry
 
 
 class BaselineResolver:
@@ -69,9 +70,10 @@ class BaselineResolver:
         self._axes = np.zeros(robot.nv)
         self._caps = twist_caps(robot)
         self._twist = np.zeros(6)
-        self.monitor = None
+        self.monitor = self.beams = None
         if split.obstacles and robot.scanner is not None and not self.base_fixed:
             self.monitor = ScanMonitor(robot.scanner, max_scan_age, max_invalid)
+            self.beams = BeamGeometry(robot)
 
     def reset(self, q0: np.ndarray) -> None:
         """A new run: no usable scan seen yet (the split itself is stateless)."""
@@ -101,11 +103,16 @@ class BaselineResolver:
                 fault = self.monitor.check(inp)
                 if fault and not self.monitor.started:
                     return ResolverOutput(qd, Status.STOPPED,
-                                          f"{fault} since the start: the scanner is blocked or inside an obstacle", info)
+                                          f"{fault} since the start: no usable scan yet", info)
             if fault:
                 d = float("nan")  # unknown: b_cap = 0
             elif self.split.obstacles:
-                d = front_distance(inp.scan_angles, inp.scan_ranges, self.split.front_half_angle,
+                ranges = inp.scan_ranges
+                if self.beams is not None and ranges.shape[0] == self.beams.beams:
+                    own = self.beams.own(ranges)
+                    info["own_points"] = float(np.count_nonzero(own))
+                    ranges = self.beams.effective(ranges, own)
+                d = front_distance(inp.scan_angles, ranges, self.split.front_half_angle,
                                    self.split.corridor_half_width)
                 info["d_obs"] = d
             sp = split_velocity(s_min, self.split, d)

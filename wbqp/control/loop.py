@@ -213,8 +213,9 @@ def safe_command(executor: Executor, t: float, M: pin.SE3) -> tuple[Command, str
 
 
 def believed_hits(scan, pose: tuple[float, float, float]) -> np.ndarray:
-    """Valid hits (n, 2) mapped from the scanner frame to odom through the believed scanner pose (x, y, yaw)."""
+    """The hits (n, 2), the beams with a finite range (REP 117: +inf, -inf and NaN have no point), mapped from the
+    scanner frame to odom through the believed scanner pose (x, y, yaw)."""
     x, y, yaw = pose
-    valid = ~np.isnan(scan.ranges)
+    valid = np.isfinite(scan.ranges)
     r, ang = scan.ranges[valid], scan.angles[valid] + yaw
     return np.column_stack((x + r * np.cos(ang), y + r * np.sin(ang)))

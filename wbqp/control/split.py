@@ -74,10 +74,12 @@ def obstacle_cap(d: float, d_low: float, d_high: float) -> float:
 
 def front_distance(angles: np.ndarray, ranges: np.ndarray, front_half_angle: float,
                    corridor_half_width: float = 0.0) -> float:
-    """d = min over the front beams of range * cos(angle) [m] (inf when no front beam returns).
+    """d = min over the front beams of range * cos(angle) [m] (inf when no front beam has a finite range).
 
     Front beams: |angle| <= ``front_half_angle`` and, when ``corridor_half_width`` > 0, |range sin(angle)| <= it.
-    ``ranges`` NaN = no return. Angles in the scanner frame [rad].
+    Only finite ranges count: +inf (no return within range_max, REP 117) puts no obstacle on the beam, NaN
+    (invalid) proves nothing; a -inf beam (nearer than range_min) must come in as the range of the place its
+    obstacle can be (``BeamGeometry.effective``). Angles in the scanner frame [rad].
     """
     if ranges.shape[0] == 0:
         return float("inf")
@@ -86,7 +88,7 @@ def front_distance(angles: np.ndarray, ranges: np.ndarray, front_half_angle: flo
         mask = np.abs(angles) <= front_half_angle
         if corridor_half_width > 0.0:
             mask &= np.abs(ranges * np.sin(angles)) <= corridor_half_width
-        mask &= ~np.isnan(ranges)
+        mask &= np.isfinite(ranges)
     return float(np.min(ahead[mask])) if np.any(mask) else float("inf")
 
 

@@ -215,8 +215,11 @@ class ControllerCore:
 
     def on_scan(self, frame: str, angle_min: float, angle_increment: float, range_min: float, range_max: float,
                 ranges: Sequence[float], stamp: int, now: float, lag: float = 0.0) -> None:
-        """A sensor_msgs/LaserScan of the base laser. inf or a range outside [range_min, range_max] is no return
-        (REP 117); NaN is an invalid message."""
+        """A sensor_msgs/LaserScan of the base laser, its ranges as REP 117 defines them: +inf no return within
+        range_max, -inf nearer than range_min, NaN an invalid reading; they are kept as they are (the resolvers'
+        scan monitor judges them). A finite range outside [range_min, range_max] (a legacy driver's code, which
+        the message's own documentation says to discard) becomes NaN: it proves nothing. NaN angles or window
+        make the message invalid."""
         inp = self.inputs.get("scan")
         if inp is None:
             return
@@ -225,15 +228,17 @@ class ControllerCore:
         r = np.asarray(ranges, dtype=float)
         if frame != expected:
             inp.error = f"scan: frame '{frame}', expected '{expected}'"
-        elif np.isnan(r).any() or not _finite((angle_min, angle_increment, range_min)) or math.isnan(range_max):
-            inp.error = "scan: NaN in the message"
+        elif not _finite((angle_min, angle_increment, range_min)) or math.isnan(range_max):
+            inp.error = "scan: NaN angle or range window in the message"
         else:
             if self._scan.ranges.shape != r.shape:
                 self._scan = _ScanView(np.zeros(r.shape), np.zeros(r.shape))
             s = self._scan
             np.multiply(np.arange(r.shape[0]), angle_increment, out=s.angles)
             s.angles += angle_min
-            s.ranges[:] = np.where((r >= range_min) & (r <= range_max), r, np.nan)
+            with np.errstate(invalid="ignore"):
+                legacy = np.isfinite(r) & ((r < range_min) | (r > range_max))
+            s.ranges[:] = np.where(legacy, np.nan, r)
 
     def on_goal(self, frame: str, position: Sequence[float], now: float) -> None:
         """A geometry_msgs/PoseStamped goal of the tool (its orientation is not used: the primitives are
@@ -434,10 +439,8 @@ class ControllerCore:
             pts = a["scan_points"][run.n_scans]
             pts[:] = np.nan
             if self._scan.ranges.shape[0] == pts.shape[0]:
-                x, y, yaw = self.scanner.pose(q)
-                ang = self._scan.angles + yaw
-                pts[:, 0] = x + self._scan.ranges * np.cos(ang)
-                pts[:, 1] = y + self._scan.ranges * np.sin(ang)
+                hit = np.isfinite(self._scan.ranges)
+                pts[hit] = believed_hits(self._scan, self.scanner.pose(q))
             run.n_scans += 1
 
     def _end_run(self, outcome: str) -> None:
@@ -491,7 +494,8 @@ class ControllerCore:
 
 @dataclass
 class _ScanView:
-    """The last valid scan as ``loop.believed_hits`` reads it: angles [rad] and ranges [m], NaN = no return."""
+    """The last valid scan as ``loop.believed_hits`` reads it: angles [rad] and ranges [m] (REP 117's +inf, -inf
+    and NaN kept)."""
 
     angles: np.ndarray
     ranges: np.ndarray

@@ -388,7 +388,7 @@ class SimNode(Node):
                 self.scanner.scan(q, out=self.scan)
                 _set_stamp(m["scan"].header.stamp, self.stamp)
                 r = self.scan.ranges
-                m["scan"].ranges = np.where(np.isnan(r), np.inf, r).astype(np.float32).tolist()
+                m["scan"].ranges = r.astype(np.float32).tolist()  # REP 117: +inf, -inf and NaN as they are
             if self.pub_clock is not None:
                 _set_stamp(m["clock"].clock, self.stamp)
         if self.pub_clock is not None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from wbqp.cli import add_json_flag, emit, seed_arg
 
@@ -29,15 +30,37 @@ def _scan(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     q = robot.check_q(args.q, "--q")
     scene = Scene.from_yaml(args.scene)
-    scan = RobotScanner(robot, scene, seed=args.seed).scan(q)
-    ranges = [None if np.isnan(r) else float(r) for r in scan.ranges]
-    data = {"frame": robot.scanner.frame, "angles": scan.angles.tolist(), "ranges": ranges}
-    hits = scan.valid
-    if hits.any():
-        k = int(np.nanargmin(scan.ranges))
-        nearest = f"nearest {scan.ranges[k]:.4f} m at {scan.angles[k]:+.4f} rad"
+    scanner = RobotScanner(robot, scene, seed=args.seed)
+    scan = scanner.scan(q)
+    r = scan.ranges
+    data = {"frame": robot.scanner.frame, "angles": scan.angles.tolist(), "ranges": [json_range(x) for x in r]}
+    hits, free, near = scan.valid, r == np.inf, r == -np.inf
+    invalid = int(np.count_nonzero(np.isnan(r)))
+    counts = f"{int(hits.sum())} returns, {int(free.sum())} no return within {robot.scanner.range_max:g} m"
+    if near.any():
+        counts += f", {int(near.sum())} nearer than range_min {robot.scanner.range_min:g} m"
+    if invalid:
+        counts += f", {invalid} invalid"
+    x, y, _ = scanner.pose(q)
+    inside = scanner.scanner.section.containing(x, y)
+    if inside:
+        names = ", ".join(f"'{n}'" for n in inside)
+        nearest = f"the scanner is inside the obstacle {names}: every beam reads 0 (-inf, blind)"
+    elif near.all():
+        nearest = "every beam is nearer than range_min: the scanner is against an obstacle (blind)"
+    elif hits.any():
+        k = int(np.argmin(np.where(hits, r, np.inf)))
+        nearest = f"nearest {r[k]:.4f} m at {scan.angles[k]:+.4f} rad"
     else:
         nearest = "no return"
-    emit(args, data, f"{robot.name} scanner {robot.scanner.frame}: {scan.ranges.size} beams, "
-                     f"{int(hits.sum())} returns, {nearest}")
+    data["inside"] = list(inside)
+    emit(args, data, f"{robot.name} scanner {robot.scanner.frame}: {r.size} beams, {counts}; {nearest}")
     return 0
+
+
+def json_range(r: float) -> float | str:
+    """A range for JSON (REP 117, which JSON cannot spell as numbers): the number, or "inf" (no return within
+    range_max), "-inf" (nearer than range_min) or "nan" (invalid); ``float()`` reads all four back."""
+    if math.isfinite(r):
+        return float(r)
+    return "nan" if math.isnan(r) else ("inf" if r > 0 else "-inf")

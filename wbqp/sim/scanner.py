@@ -12,11 +12,15 @@ Its range is the nearest intersection t >= 0 of o + t (cos theta_k, sin theta_k)
 (:func:`ray_rectangles` and :func:`ray_circles`); a scanner origin inside a shape gives t = 0. Then, in this order:
 
 1. Gaussian noise: r_k <- r_k + noise * N(0, 1) (only when ``spec.noise`` > 0),
-2. the range window: r_k outside [range_min, range_max] is **no return**,
-3. dropout: each beam independently returns nothing with probability ``spec.dropout``.
+2. the range window (REP 117): r_k > range_max (or no shape on the beam) is **+inf** (no return within range: the
+   beam crossed free space up to range_max), r_k < range_min is **-inf** (something nearer than range_min: an
+   object against the window, or the scanner inside an obstacle, where every beam reads 0),
+3. dropout: each beam independently is **NaN** (an invalid reading, proves nothing) with probability
+   ``spec.dropout``.
 
-No return is stored as **NaN** in ``Scan.ranges`` (and NaN rows in ``Scan.points_world``); ``None``/``null`` only
-appears in the CLI's JSON. An object nearer than range_min is a no-return beam that still occludes what is behind it.
+Only ``Scan.ranges`` carries +inf, -inf and NaN; ``Scan.points_world`` has a NaN row for every beam without a
+finite range (there is no point to draw or to avoid). ``None``/``null`` never appears; the CLI's JSON spells the
+three values as strings. An object nearer than range_min still occludes what is behind it (its beam is -inf).
 """
 
 from __future__ import annotations
@@ -34,8 +38,9 @@ from wbqp.sim.scene import CrossSection, Scene
 
 @dataclass
 class Scan:
-    """One scan. ``angles`` (n,) [rad] in the scanner frame; ``ranges`` (n,) [m], NaN = no return;
-    ``points_world`` (n, 3) hit points in the world frame (z = the scan plane height), NaN rows for no return;
+    """One scan. ``angles`` (n,) [rad] in the scanner frame; ``ranges`` (n,) [m] with REP 117's values (+inf: no
+    return within range_max, -inf: nearer than range_min, NaN: invalid; module docstring); ``points_world`` (n, 3)
+    hit points in the world frame (z = the scan plane height), NaN rows for the beams without a finite range;
     ``stamp`` the time [s] of the measurement (the closed loop sets it before each scan; a scanner that knows
     when it measured overwrites it), NaN = unknown."""
 
@@ -46,16 +51,17 @@ class Scan:
 
     @property
     def valid(self) -> np.ndarray:
-        """Boolean mask (n,) of the beams that returned."""
-        return ~np.isnan(self.ranges)
+        """Boolean mask (n,) of the beams that returned a range within the window (finite: a hit point)."""
+        return np.isfinite(self.ranges)
 
     def hit_points(self, dims: int = 3) -> np.ndarray:
         """The world points (k, dims) of the beams that returned (dims 2: x, y only; 3: x, y, z)."""
         return self.points_world[self.valid, :dims]
 
     def points_scanner(self) -> np.ndarray:
-        """Hit points (n, 2) in the scanner frame, (r cos a, r sin a); NaN rows for no return."""
-        return np.column_stack((self.ranges * np.cos(self.angles), self.ranges * np.sin(self.angles)))
+        """Hit points (n, 2) in the scanner frame, (r cos a, r sin a); NaN rows for the beams without a hit."""
+        r = np.where(np.isfinite(self.ranges), self.ranges, np.nan)
+        return np.column_stack((r * np.cos(self.angles), r * np.sin(self.angles)))
 
 
 def ray_rectangles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, section: CrossSection) -> np.ndarray:
@@ -236,20 +242,23 @@ class Scanner:
             self._noise *= spec.noise
             ranges += self._noise
         np.less(ranges, spec.range_min, out=self._bad)
+        np.copyto(ranges, -np.inf, where=self._bad)
         np.greater(ranges, spec.range_max, out=self._bad2)
-        self._bad |= self._bad2
+        np.copyto(ranges, np.inf, where=self._bad2)
         if spec.dropout > 0.0:
             gen.random(out=self._noise)
             np.less(self._noise, spec.dropout, out=self._bad2)
-            self._bad |= self._bad2
-        np.copyto(ranges, np.nan, where=self._bad)
+            np.copyto(ranges, np.nan, where=self._bad2)
+        hit = self._bad
+        np.isfinite(ranges, out=hit)
         pts = scan.points_world
-        np.multiply(ranges, self._dx, out=pts[:, 0])
-        pts[:, 0] += x
-        np.multiply(ranges, self._dy, out=pts[:, 1])
-        pts[:, 1] += y
+        np.multiply(ranges, self._dx, out=pts[:, 0], where=hit)
+        np.add(pts[:, 0], x, out=pts[:, 0], where=hit)
+        np.multiply(ranges, self._dy, out=pts[:, 1], where=hit)
+        np.add(pts[:, 1], y, out=pts[:, 1], where=hit)
         pts[:, 2] = self.height
-        np.copyto(pts[:, 2], np.nan, where=self._bad)
+        np.logical_not(hit, out=self._bad2)
+        np.copyto(pts, np.nan, where=self._bad2[:, None])
         return scan
 
 
@@ -322,10 +331,13 @@ class RobotScanner:
 
     def points_in_base(self, scan: Scan, out: np.ndarray | None = None) -> np.ndarray:
         """The scan's points (n, 2) in ``base_link`` (what a controller can use without knowing the true pose):
-        p_base = (dx, dy) + R(dyaw) (r cos a, r sin a); NaN rows for no return. Fills ``out`` (n, 2) if given."""
+        p_base = (dx, dy) + R(dyaw) (r cos a, r sin a); NaN rows for the beams without a finite range. Fills ``out``
+        (n, 2) if given."""
         pts = out if out is not None else np.empty((scan.ranges.shape[0], 2))
-        np.multiply(scan.ranges, self._beam_base[0], out=pts[:, 0])
-        np.multiply(scan.ranges, self._beam_base[1], out=pts[:, 1])
+        hit = np.isfinite(scan.ranges)
+        pts[~hit] = np.nan
+        np.multiply(scan.ranges, self._beam_base[0], out=pts[:, 0], where=hit)
+        np.multiply(scan.ranges, self._beam_base[1], out=pts[:, 1], where=hit)
         pts[:, 0] += self.offset[0]
         pts[:, 1] += self.offset[1]
         return pts

@@ -123,6 +123,16 @@ class CrossSection:
     def __len__(self) -> int:
         return len(self.rect_names) + len(self.circ_names)
 
+    def containing(self, x: float, y: float) -> tuple[str, ...]:
+        """The names of the primitives whose slice contains the point (x, y) [m] (boundary included): a rectangle
+        when |R(-yaw) (p - c)| <= h in both axes, a circle when |p - c| <= r."""
+        rel = np.array([x, y]) - self.rect_center
+        c, s = np.cos(self.rect_yaw), np.sin(self.rect_yaw)
+        local = np.abs(np.column_stack((c * rel[:, 0] + s * rel[:, 1], c * rel[:, 1] - s * rel[:, 0])))
+        in_rect = np.all(local <= self.rect_half, axis=1)
+        in_circ = np.hypot(x - self.circ_center[:, 0], y - self.circ_center[:, 1]) <= self.circ_radius
+        return tuple(n for n, k in zip(self.names, np.concatenate([in_rect, in_circ]), strict=True) if k)
+
 
 @dataclass(frozen=True)
 class Scene:

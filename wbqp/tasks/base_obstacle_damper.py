@@ -165,12 +165,15 @@ def extrapolate_edges(points: np.ndarray, length: float, step: float, max_gap: f
 
 
 def seen_free(points_w: np.ndarray, pose: tuple[float, float, float], angles: np.ndarray, ranges: np.ndarray,
-              margin: float = 0.02) -> np.ndarray:
+              margin: float = 0.02, free_range: float | None = None) -> np.ndarray:
     """Mask (k,) of the world points (k, 2) that the scan saw to be empty: the beam nearest to the point's bearing
     from the scanner (within half a beam spacing; pose (x, y, yaw) in the same frame, ``angles`` evenly spaced in
-    the scanner frame) returned a hit farther along it than the point's projection on it by more than ``margin``
-    [m], so its ray passed through the point. A no-return beam (NaN) proves nothing (a dropout), and points beyond
-    the field of view are never free."""
+    the scanner frame) passed through the point, by more than ``margin`` [m] beyond its projection on the beam.
+
+    A beam passed through the point when it returned a hit farther along it. With ``free_range`` [m] (range_max),
+    a +inf beam (REP 117: no return within range_max) passed through every point nearer than ``free_range`` too;
+    without it +inf proves nothing. A NaN beam (invalid) and a -inf beam (blocked at the window) never clear
+    anything, and points beyond the field of view are never free."""
     b = angles.shape[0]
     if b < 2 or points_w.shape[0] == 0:
         return np.zeros(points_w.shape[0], bool)
@@ -183,6 +186,10 @@ def seen_free(points_w: np.ndarray, pose: tuple[float, float, float], angles: np
     inside = idx <= b - 1
     along = np.hypot(rel[:, 0], rel[:, 1]) * np.cos(a - idx * inc)
     r = ranges[np.minimum(idx, b - 1).astype(np.intp)]
+    if free_range is None:  # only hits count
+        r = np.where(np.isfinite(r), r, np.nan)
+    else:  # +inf: free up to range_max
+        r = np.where(r == np.inf, free_range, r)
     with np.errstate(invalid="ignore"):
         return inside & (r > along + margin)
 
@@ -280,11 +287,13 @@ class PointMemory:
     def __init__(self, size: int, stride: int, width: int):
         self.size, self.stride, self.width = int(size), max(int(stride), 1), int(width)
         self._buf = np.full((self.size, self.width, 2), np.nan)
+        self._virtual = np.zeros((self.size, self.width), dtype=bool)
         self._count = np.zeros(self.size, dtype=np.intp)
         self._tick = 0
 
     def reset(self) -> None:
         self._buf[:] = np.nan
+        self._virtual[:] = False
         self._count[:] = 0
         self._tick = 0
 
@@ -294,32 +303,41 @@ class PointMemory:
         return self.size * self.stride
 
     def points(self, current: np.ndarray, store: bool = True, seen_free=None, centre=None,
-               radius: float = math.inf) -> np.ndarray:
+               radius: float = math.inf, virtual: int = 0) -> np.ndarray:
         """``current`` (k, 2) together with the remembered points; stores ``current`` every ``stride`` ticks (when
         ``store``; only its first ``width`` points, and of those the ones within ``radius`` of ``centre`` (x, y)).
-        ``seen_free(points) -> mask``: the remembered points that the current scan saw to be empty are forgotten
-        (an obstacle that moved, a point placed by odometry drift or by the edge extrapolation)."""
+        The last ``virtual`` rows of ``current`` are virtual (extrapolated, :func:`extrapolate_edges`), the others
+        hits. ``seen_free(points, virtual) -> mask``: the remembered points that the current scan saw to be empty
+        are forgotten (an obstacle that moved, a point placed by odometry drift or by the edge extrapolation),
+        ``virtual`` (bool) telling which kind the points are (the two kinds are cleared by different evidence:
+        :class:`BaseObstacleDamper`)."""
         if self.size == 0:
             return current
         if store and self._tick % self.stride == 0:
             i = (self._tick // self.stride) % self.size
             kept = current[:self.width]
+            flags = np.arange(kept.shape[0]) >= current.shape[0] - virtual
             if centre is not None and math.isfinite(radius) and kept.shape[0]:
                 rel = kept - centre
-                kept = kept[np.einsum("ij,ij->i", rel, rel) < radius * radius]
+                near = np.einsum("ij,ij->i", rel, rel) < radius * radius
+                kept, flags = kept[near], flags[near]
             k = kept.shape[0]
             self._buf[i, :k] = kept
+            self._virtual[i, :k] = flags
             self._buf[i, k:self._count[i]] = np.nan
             self._count[i] = k
         self._tick += 1
-        parts = [self._buf[i, :c] for i, c in enumerate(self._count.tolist()) if c]
-        if not parts:
+        slots = [(i, c) for i, c in enumerate(self._count.tolist()) if c]
+        if not slots:
             return current
-        old = np.concatenate(parts)
+        old = np.concatenate([self._buf[i, :c] for i, c in slots])
         keep = ~np.isnan(old[:, 0])
         if seen_free is not None:
-            idx = np.flatnonzero(keep)
-            keep[idx[seen_free(old[idx])]] = False
+            virt = np.concatenate([self._virtual[i, :c] for i, c in slots])
+            for kind in (False, True):
+                idx = np.flatnonzero(keep & (virt == kind))
+                if idx.shape[0]:
+                    keep[idx[seen_free(old[idx], kind)]] = False
         if not keep.all():  # forgotten for good: NaN in their slots
             self._forget(~keep)
             old = old[keep]
@@ -410,7 +428,10 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         if on_scan_fault not in SCAN_FAULT_MODES:
             raise InputError(f"constraint {name}: on_scan_fault must be one of {SCAN_FAULT_MODES}, got {on_scan_fault!r}")
         self.max_scan_age, self.max_invalid, self.on_scan_fault = float(max_scan_age), float(max_invalid), on_scan_fault
-        self.offset = _scanner_offset(robot)
+        self.offset = scanner_offset(robot)
+        self.beams = BeamGeometry(robot) if self.offset is not None else None
+        self.range_max = float(robot.scanner.range_max) if robot.scanner is not None else math.inf
+        self.own_count = 0
         self.points = np.zeros((0, 2))
         #: [m] from the base origin: the farthest a user of :attr:`points` reaches (see :meth:`_keep_radius`)
         self.reach = 0.0
@@ -423,6 +444,7 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
 
     def inequality(self, ctx: TickContext) -> Inequality:
         inp, q = ctx, ctx.q
+        self.own_count = 0
         if not ctx.scan_ok:
             self.d_min = math.inf
             pts = self.memory.points(inp.obstacle_points[:0], store=False)
@@ -431,16 +453,29 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                 return Inequality(self._G[:0], self._h[:0])
         else:
             free = None
-            if self.offset is not None and inp.scan_ranges.shape[0] == inp.scan_angles.shape[0] > 1:
+            ranges = inp.scan_ranges
+            if self.offset is not None and ranges.shape[0] == inp.scan_angles.shape[0] > 1:
                 dx, dy, dyaw = self.offset
                 c, s = math.cos(q[2]), math.sin(q[2])
                 pose = (q[0] + c * dx - s * dy, q[1] + s * dx + c * dy, q[2] + dyaw)
-                free = functools.partial(seen_free, pose=pose, angles=inp.scan_angles, ranges=inp.scan_ranges)
+                free = functools.partial(self._seen_free, pose, inp.scan_angles, ranges)
             pts = inp.obstacle_points
+            own = own_points(q, pts, self.footprint) if pts.shape[0] else None
+            self.own_count = int(np.count_nonzero(own)) if own is not None else 0
+            if self.own_count:
+                pts = pts[~own]
+            virtual = pts[:0]
             if self.extrapolate > 0.0:
                 keep = None if free is None else functools.partial(self._possible, q, free)
-                pts = np.concatenate([pts, extrapolate_edges(pts, self.extrapolate, 0.02, self.max_gap, keep)])
-            pts = self.memory.points(pts, seen_free=free, centre=q[:2], radius=self._keep_radius(ctx.dt))
+                virtual = extrapolate_edges(pts, self.extrapolate, 0.02, self.max_gap, keep)
+            if self.beams is not None and ranges.shape[0] == self.beams.beams:
+                blocked = self.beams.blocked_points(ranges, q)
+                if blocked.shape[0]:
+                    pts = np.concatenate([pts, blocked])
+            if virtual.shape[0]:
+                pts = np.concatenate([pts, virtual])
+            pts = self.memory.points(pts, seen_free=free, centre=q[:2], radius=self._keep_radius(ctx.dt),
+                                     virtual=virtual.shape[0])
         self.points = pts
         self._gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
         ineq, self.d_min = damper_rows(q, pts, self.footprint, self.d_s, self.d_i, self.xi,
@@ -461,14 +496,107 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         c, s = math.cos(q[2]), math.sin(q[2])
         pb = (points_w - q[:2]) @ np.array([[c, -s], [s, c]])
         d, _, _ = footprint_distance(pb, self.footprint)
-        return (d >= 0.0) & ~free(points_w)
+        return (d >= 0.0) & ~free(points_w, True)
+
+    def _seen_free(self, pose: tuple[float, float, float], angles: np.ndarray, ranges: np.ndarray,
+                   points_w: np.ndarray, virtual: bool) -> np.ndarray:
+        """The points the scan saw empty (:func:`seen_free`) by the rule of their kind (class docstring): a virtual
+        point by a hit beyond it or a +inf beam over it, a real one by a hit beyond it only."""
+        return seen_free(points_w, pose, angles, ranges, free_range=self.range_max if virtual else None)
+
+    def info(self) -> dict[str, float]:
+        """The smallest distance of the tick (``d_obs``) and ``own_points``, the current hits inside the footprint
+        that were left out (the robot seeing itself)."""
+        out = super().info()
+        out["own_points"] = float(self.own_count)
+        return out
 
 
 #: what the base-obstacle rows do while the scan is unusable (:class:`BaseObstacleDamper`)
 SCAN_FAULT_MODES = ("stop", "memory")
 
 
-def _scanner_offset(robot) -> tuple[float, float, float] | None:
+class BeamGeometry:
+    """The base laser's beams against the footprint, in ``base_link``, computed once per robot: what a beam's range
+    says about the robot itself (issue 26 item 9, REP 117's -inf).
+
+    Beam k leaves the scanner at o = (dx, dy) (:func:`scanner_offset`) along u_k = (cos(a_k + dyaw),
+    sin(a_k + dyaw)); its hit is p_k = o + r_k u_k.
+
+    - :meth:`own`: the beams whose hit lies inside the footprint (signed distance < 0, :func:`footprint_distance`):
+      the robot seeing itself (a cable, a bumper, a mast). They are not obstacles: nav2 clears the footprint, and a
+      damper row on them would push the base away from its own body for ever.
+    - ``t_block`` (B,): for a -inf beam (something nearer than range_min), the range along the beam of the place of
+      its first range_min nearest to the footprint but outside it (sampled every ``step`` [m]; an obstacle there is
+      the worst case), NaN when that whole stretch lies inside the footprint (then it is the robot itself, or a
+      collision already made). The youBot's laser stands 15 mm ahead of its footprint: t_block = 0 on every beam,
+      the laser window itself. The HSR's and TIAGo's lasers sit more than range_min inside: NaN on every beam.
+    - :meth:`effective`: the ranges as an obstacle distance reads them: own beams NaN, -inf beams t_block.
+    """
+
+    def __init__(self, robot, step: float = 0.001):
+        spec, offset = robot.scanner, scanner_offset(robot)
+        if spec is None or offset is None:
+            raise InputError(f"robot {robot.name}: no horizontal base scanner")
+        dx, dy, dyaw = offset
+        self.footprint, self.origin = robot.footprint, np.array([dx, dy])
+        ang = spec.angles() + dyaw
+        self.u = np.column_stack((np.cos(ang), np.sin(ang)))
+        self.beams = self.u.shape[0]
+        self.radius = footprint_radius(self.footprint)
+        t = np.arange(int(spec.range_min / step) + 1) * step
+        pts = self.origin + t[:, None, None] * self.u[None, :, :]  # (S, B, 2)
+        d = footprint_distance(pts.reshape(-1, 2), self.footprint)[0].reshape(t.shape[0], self.beams)
+        d = np.where(d >= 0.0, d, np.inf)
+        first = np.argmin(d, axis=0)
+        self.t_block = np.where(np.isfinite(d.min(axis=0)), t[first], np.nan)
+        self._pb = np.empty((self.beams, 2))
+
+    def own(self, ranges: np.ndarray) -> np.ndarray:
+        """Mask (B,) of the beams whose hit lies inside the footprint (class docstring)."""
+        pb = self._pb
+        with np.errstate(invalid="ignore"):
+            np.multiply(ranges[:, None], self.u, out=pb)
+        pb += self.origin
+        hit = np.isfinite(ranges)
+        near = hit & (np.einsum("ij,ij->i", pb, pb) < self.radius * self.radius)  # only these can be inside
+        own = np.zeros(self.beams, bool)
+        if near.any():
+            own[near] = footprint_distance(pb[near], self.footprint)[0] < 0.0
+        return own
+
+    def effective(self, ranges: np.ndarray, own: np.ndarray | None = None) -> np.ndarray:
+        """The ranges with the own beams (:meth:`own`, or the mask given) NaN and each -inf beam at its
+        ``t_block`` (a new array)."""
+        out = np.where(ranges == -np.inf, self.t_block, ranges)
+        out[self.own(ranges) if own is None else own] = np.nan
+        return out
+
+    def blocked_points(self, ranges: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """World points (k, 2) of the -inf beams that can be an obstacle (their ``t_block`` place), for the base
+        pose q[:3]."""
+        k = (ranges == -np.inf) & np.isfinite(self.t_block)
+        if not k.any():
+            return np.zeros((0, 2))
+        pb = self.origin + self.t_block[k, None] * self.u[k]
+        c, s = math.cos(q[2]), math.sin(q[2])
+        return q[:2] + pb @ np.array([[c, s], [-s, c]])
+
+
+def own_points(q: np.ndarray, points_w: np.ndarray, fp: Footprint) -> np.ndarray:
+    """Mask (k,) of the world points (k, 2) inside the footprint at the base pose q[:3] (the robot seeing itself,
+    :class:`BeamGeometry`); a radius test first, the footprint distance only for the points within reach."""
+    rel = points_w - q[:2]
+    r = footprint_radius(fp)
+    near = np.einsum("ij,ij->i", rel, rel) < r * r
+    own = np.zeros(points_w.shape[0], bool)
+    if near.any():
+        c, s = math.cos(q[2]), math.sin(q[2])
+        own[near] = footprint_distance(rel[near] @ np.array([[c, -s], [s, c]]), fp)[0] < 0.0
+    return own
+
+
+def scanner_offset(robot) -> tuple[float, float, float] | None:
     """(dx, dy, dyaw) of the robot's base scanner in ``base_link``, or None without a (horizontal) scanner."""
     if robot.scanner is None:
         return None

@@ -201,7 +201,7 @@ class QPResolver:
         """A tick with an unusable scan (module docstring): the general path, the base held or on the memory."""
         if not self._monitor.started:
             return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED,
-                                  f"{fault} since the start: the scanner is blocked or inside an obstacle")
+                                  f"{fault} since the start: no usable scan yet")
         damper = self._base_damper
         self._ctx.scan_ok = False
         try:
