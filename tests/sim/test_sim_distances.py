@@ -136,6 +136,40 @@ def test_ground_truth_counts_a_slab_through_the_hsr_body_at_any_height():
     assert arm == pytest.approx(float(full[~np.array(rows)].min()), abs=1e-6)
 
 
+PANDA_ON_A_BASE = """\
+name: panda_base
+urdf: {package: example-robot-data, path: robots/panda_description/urdf/panda.urdf}
+base: {type: planar, height: 0.40}
+tool_frame: panda_hand_tcp
+arm_joints: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6, panda_joint7]
+footprint: {type: rectangle, size: [0.60, 0.50]}
+"""
+
+
+def test_ground_truth_measures_the_declared_footprint_when_the_urdf_root_has_a_shape(tmp_path):
+    """Issue 27 item 4: a Panda (example-robot-data) on a 0.60 x 0.50 m planar base. The URDF's root link
+    ``panda_link0`` has a collision mesh (a base group for coal), but it is the arm's 0.2 m mount, not the base:
+    with the footprint's corner 7 mm from a wall the base clearance is those 7 mm, not the mount's distance."""
+    path = tmp_path / "panda_base.yaml"
+    path.write_text(PANDA_ON_A_BASE)
+    robot = load_robot(str(path))
+    coll = CollisionDistances(robot, Scene())
+    assert coll.has_group("base")  # the root link's mesh
+    wall = {"type": "box", "name": "wall", "center": [0.0, 1.0, 0.5], "size": [4.0, 0.1, 1.0]}
+    scene = Scene.from_dict({"obstacles": [wall]})
+    q = robot.neutral()
+    yaw = 0.3  # turned: a corner of the footprint is nearest to the wall face at y = 0.95
+    corner_y = 0.30 * math.sin(yaw) + 0.25 * math.cos(yaw)
+    q[:3] = [0.0, 0.95 - 0.007 - corner_y, yaw]
+    base, arm = ground_truth_clearance(robot, scene)(q)
+    mount = CollisionDistances(robot, scene)(q)["base"].distance
+    assert mount > 0.15  # what the ground truth reported before (0.167 m in the issue's corridor run)
+    assert base == pytest.approx(0.007, abs=1e-9)
+    assert arm > base
+    q[1] += 0.01  # the corner 3 mm inside the wall: a collision of the base
+    assert ground_truth_clearance(robot, scene)(q)[0] == pytest.approx(-0.003, abs=1e-9)
+
+
 @pytest.mark.parametrize("name", ["youbot", "hsr", "tiago"])
 def test_culled_minimum_equals_every_pair(name):
     """The bounding-box culling returns coal's minimum over every pair (1e-6 m: GJK's tolerance between the two

@@ -17,8 +17,8 @@ Two measures, both signed (negative = penetration depth) and in metres:
   shapes' distance, so the pairs are visited in the order of that bound and coal is asked only while the bound is
   below the best distance found (a mesh query costs milliseconds, a box gap a few microseconds).
 
-The experiments' ground truth (:func:`ground_truth_clearance`) is coal's, per group; the footprint stands in for the
-base only for a robot without base collision shapes.
+The experiments' ground truth (:func:`ground_truth_clearance`) is coal's, per group, with the footprint's distance
+over :data:`BASE_BAND` as a second measure of the base (the smaller one counts).
 """
 
 from __future__ import annotations
@@ -342,13 +342,18 @@ class CollisionDistances:
 
 def ground_truth_clearance(robot: Any, scene: Scene) -> Any:
     """Per-tick ground truth for the experiments: ``clearance(q) -> (base, arm)`` [m], signed: coal's ``base`` and
-    ``arm`` groups, every collision shape of the robot against every primitive of the scene at any height. A robot
-    without base collision shapes has its footprint measured instead, over :data:`BASE_BAND`."""
+    ``arm`` groups, every collision shape of the robot against every primitive of the scene at any height, and the
+    robot's footprint (the one its YAML declares, which the base dampers protect) over :data:`BASE_BAND`: the base
+    clearance is the smaller of the two. So a base whose URDF holds only an arm's mount at its root (a Panda on a
+    0.60 x 0.50 m planar base: the root ``panda_link0`` is a 0.2 m mesh) is measured by its footprint, and a slab
+    through the HSR's torso at 0.4 m, above the footprint band, by coal."""
     coll = CollisionDistances(robot, scene)
-    foot = None if coll.has_group("base") else FootprintClearance(robot.footprint, scene)
+    foot = FootprintClearance(robot.footprint, scene)
+    shapes = coll.has_group("base")
 
     def clearance(q: np.ndarray) -> tuple[float, float]:
         base, arm = coll.group_minima(q)
-        return (base if foot is None else foot(q[0], q[1], q[2]).min_distance), arm
+        floor = foot(q[0], q[1], q[2]).min_distance
+        return (min(base, floor) if shapes else floor), arm
 
     return clearance
