@@ -292,7 +292,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         figures = (write_figures(staged, used, labels, records, slim, _figure_context(exp, files))
                    if opt.figures else [])
         info = ReportInfo(exp.name, exp.description, exp.robot.name, labels, trials, seed, tol, d_safe, notes,
-                          {p.name: p.dmp.formulation for p in exp.primitives}, variants)
+                          {p.name: p.dmp.formulation for p in exp.primitives}, variants, exp.robot.joint_names)
         sweep = (f"Sweep: {stats.planned} runs planned, {stats.skipped} reused from an earlier sweep, {stats.ran} run "
                  f"now{'' if opt.no_slip is False else ', base slip switched off (--no-slip)'}"
                  f"{'' if opt.sim is None else f', simulator backend {opt.sim} (--sim)'}.")

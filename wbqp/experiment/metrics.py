@@ -144,6 +144,31 @@ def peak_derivatives(qd: np.ndarray, dt: float) -> tuple[float, float]:
     return float(np.max(np.abs(acc))), float(np.max(np.abs(jerk)))
 
 
+#: a commanded velocity counts towards a reversal only beyond this fraction of its joint's limit (both signs)
+REVERSAL_FRACTION = 0.1
+
+
+def velocity_reversals(qd_base_axes: np.ndarray, v_max: np.ndarray, dt: float,
+                       fraction: float = REVERSAL_FRACTION) -> np.ndarray:
+    """Reversals per second of each joint's command (nv,) [1/s]: the number of sign changes of qd_j between
+    beyond +f v_max_j and beyond -f v_max_j (a Schmitt trigger: the command must cross the whole band
+    |qd_j| < f v_max_j, so noise around zero and a slow drift do not count), over the run's duration (T - 1) dt.
+    Base entries in base axes, as their limits. A joint without a limit (0) uses an absolute band of f [unit/s].
+    A chattering joint (the command flipping between opposite limits every tick) reaches 1 / (2 dt): 50 per second
+    at 100 Hz; a smooth motion reverses once per real change of direction."""
+    qd = np.asarray(qd_base_axes, dtype=float)
+    T, n = qd.shape
+    if T < 2:
+        return np.zeros(n)
+    band = fraction * np.where(np.asarray(v_max, dtype=float) > 0, v_max, 1.0)
+    state = np.where(qd > band, 1, np.where(qd < -band, -1, 0))
+    out = np.zeros(n)
+    for j in range(n):
+        s = state[state[:, j] != 0, j]
+        out[j] = np.count_nonzero(s[1:] != s[:-1]) / ((T - 1) * dt)
+    return out
+
+
 def polyline_length(points: np.ndarray) -> float:
     """Length of a polyline sum_k |p_{k+1} - p_k| [m]."""
     p = np.asarray(points, dtype=float)
@@ -259,9 +284,14 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
     q_min, q_max, v_max = _get(run, "q_min"), _get(run, "q_max"), _get(run, "v_max")
     m["joint_limit_ticks"] = float(joint_limit_violations(q_true, q_min, q_max)) if q_min is not None else np.nan
     m["at_limit_share"] = at_limit_share(q_true, q_min, q_max) if q_min is not None else np.nan
-    m["velocity_limit_ticks"] = (float(velocity_limit_violations(base_axes_command(q_odom, qd), v_max))
-                                 if v_max is not None else np.nan)
+    qd_axes = base_axes_command(q_odom, qd)
+    m["velocity_limit_ticks"] = float(velocity_limit_violations(qd_axes, v_max)) if v_max is not None else np.nan
     m["peak_acc"], m["peak_jerk"] = peak_derivatives(qd, dt)
+    if v_max is not None and t.size > 1:
+        rev = velocity_reversals(qd_axes, v_max, dt)
+        m["reversals_per_s"], m["reversal_joint"] = float(rev.max()), float(np.argmax(rev))
+    else:
+        m["reversals_per_s"] = m["reversal_joint"] = np.nan
     s_min = _get(run, "s_min_arm")
     if s_min is None:
         s_min = _get(run, "s_min")

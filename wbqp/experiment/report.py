@@ -27,6 +27,7 @@ class ReportInfo:
         notes: (primitive, goal) -> the YAML's note for that goal.
         formulations: primitive -> DMP formulation ("classic" / "robust").
         variants: primitive -> the primitive it re-runs with another formulation (same demo, same goals).
+        joints: the names of the command's entries (x, y, yaw, arm joints), for the reversal section.
     """
 
     name: str
@@ -40,6 +41,7 @@ class ReportInfo:
     notes: Mapping[tuple[str, int], str] = field(default_factory=dict)
     formulations: Mapping[str, str] = field(default_factory=dict)
     variants: Mapping[str, str] = field(default_factory=dict)
+    joints: Sequence[str] = ()
 
 
 def _num(x: object, digits: int = 3) -> str:
@@ -59,7 +61,8 @@ def _pm(row: Mapping[str, object], key: str) -> str:
 
 
 TABLE_HEADER = ("controller", "primitive", "goal", "success", "path err mm", "path max mm", "goal err mm",
-                "shape err mm", "min clear. m", "coll.", "limit viol.", "s_min", "base share", "tick med/p95 us")
+                "shape err mm", "min clear. m", "coll.", "limit viol.", "rev/s", "s_min", "base share",
+                "tick med/p95 us")
 
 
 def table_rows(summary: Sequence[Mapping[str, object]], timing: Mapping[tuple, Mapping[str, object]]
@@ -73,7 +76,8 @@ def table_rows(summary: Sequence[Mapping[str, object]], timing: Mapping[tuple, M
             str(r["controller"]), str(r["primitive"]), str(r["goal"]),
             f"{round(100 * float(r['success_rate']))} % ({r['trials']})",
             _pm(r, "path_err_mean_mm"), _pm(r, "path_err_max_mm"), _pm(r, "goal_err_mm"), _pm(r, "shape_err_mean_mm"),
-            _num(r["worst_clearance_m"]), str(r["collisions"]), str(r["limit_violations"]), _num(r["s_min_min"]),
+            _num(r["worst_clearance_m"]), str(r["collisions"]), str(r["limit_violations"]),
+            _num(r.get("max_reversals_per_s"), 2), _num(r["s_min_min"]),
             _num(r["base_share"], 2), f"{_num(t.get('tick_median_us'))}/{_num(t.get('tick_p95_us'))}",
         ])
     return out
@@ -294,6 +298,30 @@ def formulation_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[
     return lines
 
 
+def reversals_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
+    """Per controller: the run whose command reverses most often (velocity reversals per second of its worst
+    joint, :func:`~wbqp.experiment.metrics.velocity_reversals`) and the largest commanded acceleration of any run."""
+    from wbqp.experiment.metrics import REVERSAL_FRACTION
+
+    lines = []
+    for c in info.controllers:
+        runs = [r for r in records if r.controller == c and math.isfinite(r.value("reversals_per_s"))]
+        if not runs:
+            continue
+        worst = max(runs, key=lambda r: (r.value("reversals_per_s"), -r.trial))
+        j = int(worst.value("reversal_joint"))
+        name = info.joints[j] if 0 <= j < len(info.joints) else f"entry {j}"
+        acc = [r.value("peak_acc") for r in runs if math.isfinite(r.value("peak_acc"))]
+        over = sum(r.value("reversals_per_s") > 2.0 for r in runs)
+        lines.append(f"- {c}: at most {_num(worst.value('reversals_per_s'), 2)} reversals/s ({name}, "
+                     f"{worst.primitive} goal {worst.goal} trial {worst.trial}); {over} of {len(runs)} runs above 2/s; "
+                     f"largest commanded acceleration {_num(max(acc) if acc else math.nan)} (m/s^2 or rad/s^2).")
+    if lines:
+        lines.append(f"- a reversal: the command of a joint changing sign between beyond +{REVERSAL_FRACTION:g} and "
+                     f"beyond -{REVERSAL_FRACTION:g} of its velocity limit (base in base axes).")
+    return lines
+
+
 #: a shape-error difference between formulations smaller than this [mm] (or than 25 %) is not reported
 SHAPE_CHANGE_MM = 5.0
 
@@ -309,12 +337,15 @@ def report_markdown(info: ReportInfo, summary: Sequence[Mapping[str, object]],
            f"stopped; safety distance {info.safety_distance} m. Errors are mean ± std over trials (the mean alone for "
            "one trial); path err = E(executed, planned) (thesis eq. 3.14), path max = Hausdorff distance, shape "
            "err = E(executed, the demonstration moved to the run's start and goal with its shape kept); min clear. = worst true clearance over trials; limit viol. = trials with a joint- or "
-           "velocity-limit violation."), ""]
+           "velocity-limit violation; rev/s = the most velocity reversals per second of any joint in any trial."), ""]
     if sweep_line:
         out += [sweep_line, ""]
     out += ["## Results", "", markdown_table(TABLE_HEADER, table_rows(summary, tmap)), "",
             "## Verdict", "", *verdict(info, records), "",
             "## Where runs fail and why", "", *failures_section(info, records), ""]
+    rev = reversals_section(info, records)
+    if rev:
+        out += ["## Velocity reversals and accelerations", "", *rev, ""]
     form = formulation_section(info, records)
     if form:
         out += ["## Classic vs robust DMP", "", *form, ""]

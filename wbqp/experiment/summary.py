@@ -27,18 +27,19 @@ MEAN_METRICS = (
     "goal_err_mm", "goal_err_believed_mm", "path_err_believed_mm", "odom_drift_mm",
     "min_clearance_m", "min_clearance_base_m", "min_clearance_arm_m",
     "time_below_safety_s", "joint_limit_ticks", "velocity_limit_ticks", "at_limit_share",
-    "peak_acc", "peak_jerk", "s_min_min", "s_min_mean", "base_share", "stopped_ticks", "duration_s",
+    "peak_acc", "peak_jerk", "reversals_per_s", "s_min_min", "s_min_mean", "base_share", "stopped_ticks",
+    "duration_s",
 )
 
 SUMMARY_COLUMNS = (
     *KEY_COLUMNS, "trials", "failures", "success_rate", "collisions", "limit_violations", "worst_clearance_m",
-    *(c for m in MEAN_METRICS for c in (m, f"{m}_std")),
+    "max_reversals_per_s", *(c for m in MEAN_METRICS for c in (m, f"{m}_std")),
 )
 
 TIMING_COLUMNS = (*KEY_COLUMNS, "runs", *TIMING_METRICS, "tick_max_p95_us")
 
 RUN_COLUMNS = (*KEY_COLUMNS, "trial", "seed", "failed", "reason", "success",
-               *(m for m in MEAN_METRICS), "collision_ticks")
+               *(m for m in MEAN_METRICS), "reversal_joint", "collision_ticks")
 
 
 @dataclass
@@ -104,7 +105,8 @@ def summarize(records: Iterable[RunRecord], order: Sequence[str] | None = None) 
 
     success_rate = successful trials / trials (a failed run counts as a trial without success);
     collisions = trials with a true collision; limit_violations = trials with a joint- or velocity-limit
-    violation; worst_clearance_m = the smallest true clearance over all trials.
+    violation; worst_clearance_m = the smallest true clearance over all trials; max_reversals_per_s = the largest
+    velocity-reversal rate of any joint over all trials (:func:`~wbqp.experiment.metrics.velocity_reversals`).
     ``order``: controller names in the order the rows should list them (default: alphabetical).
     """
     rows = []
@@ -118,6 +120,8 @@ def summarize(records: Iterable[RunRecord], order: Sequence[str] | None = None) 
                                       for r in runs)
         clear = [r.value("min_clearance_m") for r in runs if np.isfinite(r.value("min_clearance_m"))]
         row["worst_clearance_m"] = min(clear) if clear else math.nan
+        rev = [r.value("reversals_per_s") for r in runs if np.isfinite(r.value("reversals_per_s"))]
+        row["max_reversals_per_s"] = max(rev) if rev else math.nan
         for m in MEAN_METRICS:
             row[m], row[f"{m}_std"] = _stats([r.value(m) for r in runs])
         rows.append(row)
@@ -149,7 +153,7 @@ def run_rows(records: Iterable[RunRecord]) -> list[dict[str, object]]:
         for r in runs:
             row: dict[str, object] = dict(zip(KEY_COLUMNS, r.key(), strict=True))
             row.update(trial=r.trial, seed=r.seed, failed=r.failed, reason=r.reason, success=r.value("success"))
-            for m in (*MEAN_METRICS, "collision_ticks"):
+            for m in (*MEAN_METRICS, "reversal_joint", "collision_ticks"):
                 row[m] = r.value(m)
             rows.append(row)
     return rows

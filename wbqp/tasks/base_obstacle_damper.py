@@ -130,37 +130,83 @@ def densify(points: np.ndarray, max_gap: float, pieces: int) -> np.ndarray:
     return np.concatenate([points, extra.reshape(-1, 2)])
 
 
+#: how many times the straight stretch of surface a scan shows at its end :func:`extrapolate_edges` continues it,
+#: and [m] how far the hits of that stretch may stray from its chord at least (a corner ends the stretch; a noisy
+#: scanner's three standard deviations when larger)
+EDGE_RATIO, EDGE_STRAIGHT = 4.0, 0.001
+
+
+def edge_stretch(points: np.ndarray, max_gap: float, longest: float,
+                 straight: float = EDGE_STRAIGHT) -> tuple[np.ndarray, float] | None:
+    """The straight stretch of surface at the end of ``points`` (k, 2; the last point is the end hit p_0, the
+    others in order away from it): (unit direction (2,) in which it goes on, its length L [m]), or None.
+
+    From p_0 back over hits closer than ``max_gap`` to their neighbour, the stretch ends at the farthest hit p_j
+    (at most ``longest`` [m] from p_0) such that every hit between lies within ``straight`` [m] of the chord
+    p_j p_0; the direction is (p_0 - p_j) / L, L = |p_0 - p_j|. So a corner inside the tail (a door jamb's face
+    turning into the wall's) ends the stretch at the corner, and L, hence the extrapolated length, changes
+    continuously as the robot moves. (The old rule took the direction from the last two hits, a few millimetres
+    apart: at a door jamb it swung by tens of degrees from one tick to the next, and a 0.8 m line with it: the
+    TIAGo of issue 27 wedged at a jamb, its nearest point jumping between 1 and 17 mm while the base moved 2 mm.)"""
+    tail = points[::-1]
+    gaps = np.hypot(*np.diff(tail, axis=0).T)
+    reach = np.hypot(*(tail - tail[0]).T)
+    m = tail.shape[0]
+    broken = np.flatnonzero(gaps >= max_gap)
+    if broken.shape[0]:
+        m = int(broken[0]) + 1
+    far = np.flatnonzero(reach[:m] > longest)
+    if far.shape[0]:
+        m = int(far[0]) + 1
+    if m < 2:
+        return None
+    P = tail[:m]
+    chord = P[0] - P[1:]  # (m - 1, 2): chord j (to P[j + 1])
+    L = np.hypot(chord[:, 0], chord[:, 1])
+    u = chord / np.maximum(L, 1e-300)[:, None]
+    rel = P[None, :, :] - P[1:, None, :]  # rel[j, i] = P[i] - P[j + 1]
+    dev = np.abs(rel[:, :, 0] * u[:, None, 1] - rel[:, :, 1] * u[:, None, 0])
+    dev[np.arange(m)[None, :] >= np.arange(1, m)[:, None]] = 0.0  # only the hits between p_0 and p_j count
+    bent = np.flatnonzero(dev.max(axis=1) > straight)
+    j = (int(bent[0]) if bent.shape[0] else m - 1) - 1  # the last chord before the first bent one
+    if j < 0 or L[j] <= 1e-9:
+        return None
+    return u[j], float(L[j])
+
+
 def extrapolate_edges(points: np.ndarray, length: float, step: float, max_gap: float,
                       keep=None) -> np.ndarray:
     """Virtual points continuing the surface seen at both ends of a scan (``points`` (k, 2) in beam order).
 
     A scanner with a limited field of view (the youBot's front laser: +-90 deg) sees a wall beside the base only
-    up to the edge of its view; the base's rear can still turn or slide into the part it does not see. When the
-    last two hits at an end of the scan are closer than ``max_gap`` (a surface, not a gap), the surface is assumed to
-    go on: points every ``step`` [m] up to ``length`` [m] along the line through them, beyond the end hit.
-    ``keep(points) -> mask`` (optional) tells which virtual points are possible: each line ends before its first
-    impossible point (a surface does not go on through space the laser saw free, nor through the robot: two hits
-    on either side of a door jamb's corner point diagonally across the doorway). Returns the virtual points (m, 2)
-    (empty when neither end qualifies)."""
+    up to the edge of its view; the base's rear can still turn or slide into the part it does not see. The surface
+    seen at an end of the scan (:func:`edge_stretch`: its straight stretch of connected hits, of length L) is
+    assumed to go on in its direction: points every ``step`` [m] beyond the end hit, up to min(``length``,
+    ``EDGE_RATIO`` L) [m] (a surface is continued at most four times as far as it was seen straight). ``keep(points) -> mask`` (optional) tells which virtual points are
+    possible: each line ends before its first impossible point (a surface does not go on through space the laser
+    saw free, nor through the robot: two hits on either side of a door jamb's corner point diagonally across the
+    doorway). Returns the virtual points (m, 2) (empty when neither end qualifies)."""
     if points.shape[0] < 2 or length <= 0.0:
         return points[:0]
     t = np.arange(1, int(length / step) + 1) * step
     lines = []
-    for end, prev in ((points[-1], points[-2]), (points[0], points[1])):
-        u = end - prev
-        g = math.hypot(u[0], u[1])
-        if 1e-9 < g < max_gap:
-            lines.append(end + t[:, None] * (u / g))
+    for chain in (points, points[::-1]):
+        edge = edge_stretch(chain, max_gap, length / EDGE_RATIO)
+        if edge is not None:
+            u, stretch = edge
+            lines.append(chain[-1] + t[t <= EDGE_RATIO * stretch, None] * u)
+    lines = [line for line in lines if line.shape[0]]
     if not lines:
         return points[:0]
     both = np.concatenate(lines)
     if keep is None:
         return both
     ok = keep(both)  # one test for both lines; each ends before its first impossible point
-    out = []
-    for i, line in enumerate(lines):
-        bad = np.flatnonzero(~ok[i * t.shape[0]:(i + 1) * t.shape[0]])
+    out, start = [], 0
+    for line in lines:
+        bad = np.flatnonzero(~ok[start:start + line.shape[0]])
         out.append(line[:bad[0]] if bad.shape[0] else line)
+        start += line.shape[0]
     return np.concatenate(out)
 
 

@@ -1,7 +1,9 @@
 # Task-priority QP resolver for the Toyota HSR (SPEC 5; format: docs/qp.md). Units: m, rad, s.
 type: qp
 name: qp
-damping: 1.0e-3          # lambda: cost + lambda^2 ||Wq^-1 qd||^2 (same lambda as the baseline's WDLS)
+damping: 1.0e-3          # lambda: cost + lambda^2 ||Wq^-1 qd||^2 (the baseline's WDLS uses 0.01)
+lm_damping: 0.1          # lambda_LM [m/rad]: the damping grows to sqrt(lambda^2 + lambda_LM^2 rho^2) while a share rho of the
+                         # twist is not realised (blocked arm, held or wedged base): no chatter there (docs/qp.md, issue 27)
 # Wq of the WDLS per variable [x, y, yaw, arm_lift, arm_flex, arm_roll, wrist_flex, wrist_roll] (diagonal).
 joint_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
 base: free               # free | locked
@@ -33,6 +35,10 @@ tasks:
 constraints:
   velocity: {scale: 1.0, base_axes: true}
   joint_position: {gain: 0.5}
+  # acceleration limits [m/s^2, rad/s^2] per variable: 4 v_max, each joint reaches its velocity limit from rest in
+  # 0.25 s at the soonest (wbqp's choice: ROBOT_FACTS and the URDFs give no acceleration limit for this robot)
+  acceleration:
+    max: [0.888, 0.888, 6.68, 0.8, 4.8, 8.0, 6.0, 6.0]   # 4 x [0.222, 0.222, 1.67, 0.2, 1.2, 2.0, 1.5, 1.5]
   base_obstacles:
     d_s: 0.05            # [m]
     d_i: 0.30            # [m]

@@ -3,6 +3,8 @@
 type: qp
 name: qp
 damping: 1.0e-3          # lambda, as the other robots
+lm_damping: 0.1          # lambda_LM [m/rad]: the damping grows to sqrt(lambda^2 + lambda_LM^2 rho^2) while a share rho of the
+                         # twist is not realised (blocked arm, held or wedged base): no chatter there (docs/qp.md, issue 27)
 # Wq per variable [x, y, yaw, torso_lift, arm_1..arm_7] (diagonal)
 joint_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
 base: free
@@ -33,6 +35,10 @@ tasks:
 constraints:
   velocity: {scale: 1.0, base_axes: true}
   joint_position: {gain: 0.5}
+  # acceleration limits [m/s^2, rad/s^2] per variable: 4 v_max, each joint reaches its velocity limit from rest in
+  # 0.25 s at the soonest (wbqp's choice: ROBOT_FACTS and the URDFs give no acceleration limit for this robot)
+  acceleration:
+    max: [2.0, 2.0, 4.0, 0.28, 10.8, 14.64, 18.32, 18.32, 7.8, 7.04, 7.04]   # 4 x v_max (tiago.yaml, URDF)
   base_obstacles:
     d_s: 0.05            # [m]
     d_i: 0.30            # [m]

@@ -1,7 +1,9 @@
 # Task-priority QP resolver for the KUKA youBot (SPEC 5; format: docs/qp.md). Units: m, rad, s.
 type: qp
 name: qp
-damping: 1.0e-3          # lambda: cost + lambda^2 ||Wq^-1 qd||^2 (same lambda as the baseline's WDLS)
+damping: 1.0e-3          # lambda: cost + lambda^2 ||Wq^-1 qd||^2 (the baseline's WDLS uses 0.01)
+lm_damping: 0.1          # lambda_LM [m/rad]: the damping grows to sqrt(lambda^2 + lambda_LM^2 rho^2) while a share rho of the
+                         # twist is not realised (blocked arm, held or wedged base): no chatter there (docs/qp.md, issue 27)
 # Wq of the WDLS, one value per variable [x, y, yaw, arm_joint_1..5] (diagonal; a 8 x 8 list of lists is a full
 # matrix). Larger = that joint is cheaper to move; the QP regularises with Wr = Wq^-1.
 joint_weights: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
@@ -32,6 +34,10 @@ tasks:
 constraints:
   velocity: {scale: 1.0, base_axes: true}   # |qd| <= scale v_max (robot YAML); base x, y limits in base axes
   joint_position: {gain: 0.5}               # (q_min - q)/dt*gain <= qd <= (q_max - q)/dt*gain
+  # acceleration limits [m/s^2, rad/s^2] per variable: 4 v_max, each joint reaches its velocity limit from rest in
+  # 0.25 s at the soonest (wbqp's choice: ROBOT_FACTS and the URDFs give no acceleration limit for this robot)
+  acceleration:
+    max: [1.9, 1.9, 4.92, 6.28, 6.28, 6.28, 6.28, 6.28]   # 4 x [0.475, 0.475, 1.23, 1.5708 x 5]
   base_obstacles:
     d_s: 0.05            # safety distance [m] footprint -> scanner point
     d_i: 0.30            # influence distance [m]: rows only for points closer than this

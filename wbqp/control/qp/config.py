@@ -20,7 +20,8 @@ from wbqp.tasks.base import CONSTRAINT_TYPES, TASK_TYPES, variable_columns
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 
-TOP_KEYS = ("type", "name", "robot", "damping", "joint_weights", "base", "backend", "tasks", "constraints")
+TOP_KEYS = ("type", "name", "robot", "damping", "lm_damping", "joint_weights", "base", "backend", "tasks",
+            "constraints")
 #: the constraint sections present without being written (``joint_position: false`` switches one off)
 DEFAULT_CONSTRAINTS = ("velocity", "joint_position")
 
@@ -64,6 +65,7 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
     Wr = np.linalg.inv(Wq)
     return {"tasks": tasks, "bounds": bounds, "rows": rows,
             "damping": node.number("damping", 1e-3, min=0, max=MAX_DAMPING),
+            "lm_damping": node.number("lm_damping", 0.0, min=0, max=MAX_DAMPING),
             "Wr": Wr, "Wq": Wq, "base_locked": locked, "backend": node.string("backend", "daqp-direct"),
             "name": node.string("name", "qp")}
 
@@ -95,7 +97,7 @@ def qp_from_node(node: Node, robot, backend: str | None = None):
     except InputError as exc:  # an unknown or missing solver: name the key
         raise node.error("backend", str(exc)) from None
     return QPResolver(robot, parts["tasks"], parts["bounds"], parts["rows"], damping=parts["damping"],
-                      Wr=parts["Wr"], base_locked=parts["base_locked"], backend=be,
+                      lm_damping=parts["lm_damping"], Wr=parts["Wr"], base_locked=parts["base_locked"], backend=be,
                       name=parts["name"])
 
 

@@ -20,6 +20,24 @@ Fallbacks, so that nothing escapes (docs/qp.md):
    too, x = 0 clipped into the bounds if it meets the rows that are not relaxable;
 3. only when none of these is a feasible point, or anything raises, the command is zero -> STOPPED.
 
+Levenberg-Marquardt damping (``lm_damping`` lambda_LM > 0; issue 27): the damping of level 1 at tick k is
+
+    lambda_k^2 = lambda^2 + lambda_LM^2 rho_(k-1)^2,    rho = min(1, ||A_1 x - b_1|| / ||b_1||)
+
+rho the share of the weighted level-1 targets (the twist) that the previous command did not realise. A realised
+twist leaves rho ~ 0 and the configured lambda alone. An unrealisable one (the arm at the edge of its workspace
+with the base held; a link pressed against an obstacle; a base wedged at a door jamb) leaves rho ~ 1, and without
+this term the least-squares optimum spends the whole velocity range on the directions of tiny task gain that
+remain: at a fold of the task map (x(theta) ~ x_0 - c theta^2, the stretched arm) the undamped Euler step
+theta <- theta (1 - 2 c |v| dt / lambda^2) overshoots and flips sign every tick unless lambda^2 >= 2 c |v| dt
+(lambda = 1e-3 gave a gain of about 500: measured, a youBot at a doorway with the base held reversed arm joints 3
+and 4 between +-1.57 rad/s 48 times a second), and against an obstacle a witness normal that tilts by a few
+degrees between ticks (a mesh's nearest feature switching) moves the optimum from one vertex of the constraint set
+to another (TIAGo wedged at a jamb: torso and arm reversing 20-50 times a second, the base yaw travelling 28 rad
+for 0.1 rad net). With lambda_LM the blocked robot damps its own motion (the Levenberg-Marquardt step of a
+problem whose target cannot be met, Sugihara 2011) and comes to rest where it is stuck; a twist it realises again
+brings rho, and the damping, back down within a tick. The lower levels use the same lambda_k.
+
 A scan fault (:class:`~wbqp.control.interface.ScanMonitor`: missing, stale or invalid scan) takes the general
 path with the base held still (``on_scan_fault: stop``, the default) or the base-obstacle rows on the remembered
 points only (``memory``); the arm goes on with its own rows -> DEGRADED with the fault as the reason; a fault
@@ -59,6 +77,8 @@ class QPResolver:
         bounds: bound constraints in precedence order (``bounds(ctx)``).
         rows: row constraints (``inequality(ctx)``, ``max_rows``).
         damping: lambda (>= 0) of lambda^2 ||Wr qd||^2.
+        lm_damping: lambda_LM (>= 0) [m/rad] of the Levenberg-Marquardt term (module docstring): the damping of a
+            tick is lambda_k^2 = lambda^2 + lambda_LM^2 rho_(k-1)^2. 0: off (the configured lambda alone).
         Wr: (n, n) regularisation weight over the variables (n = nv, or n_arm with the base locked); Wq^-1 for the
             WDLS's joint weight Wq. Default identity.
         base_locked: the base is not a variable (its command is 0).
@@ -70,7 +90,7 @@ class QPResolver:
 
     name = "qp"
 
-    def __init__(self, robot, tasks: list, bounds: list, rows: list, *, damping: float = 1e-3,
+    def __init__(self, robot, tasks: list, bounds: list, rows: list, *, damping: float = 1e-3, lm_damping: float = 0.0,
                  Wr: np.ndarray | None = None, base_locked: bool = False, backend=None,
                  slack_eps: float = 1e-6, active_tol: float = 1e-7, name: str = "qp", second_backend=None):
         self.robot, self.name = robot, name
@@ -79,13 +99,15 @@ class QPResolver:
         n = self.n = len(range(*self.cols.indices(robot.nv)))
         if not tasks:
             raise InputError("QP resolver: at least one task is needed")
-        if damping < 0:
-            raise InputError(f"QP resolver: damping must be >= 0, got {damping}")
+        if damping < 0 or lm_damping < 0:
+            raise InputError(f"QP resolver: damping and lm_damping must be >= 0, got {damping}, {lm_damping}")
         Wr = np.eye(n) if Wr is None else np.asarray(Wr, dtype=float)
         if Wr.shape != (n, n):
             raise InputError(f"QP resolver: Wr must be {n} x {n}, got {Wr.shape}")
-        self.damping = float(damping)
-        self.reg = self.damping ** 2 * (Wr.T @ Wr)
+        self.damping, self.lm_damping = float(damping), float(lm_damping)
+        self._WrWr = Wr.T @ Wr
+        self.reg = self.damping ** 2 * self._WrWr
+        self._rho = 0.0  # the unrealised share of the last tick's level-1 targets (module docstring)
         prios = sorted({t.priority for t in tasks})
         self.levels = [[t for t in tasks if t.priority == p] for p in prios]
         self.tasks, self.bounds, self.rows = list(tasks), list(bounds), list(rows)
@@ -138,6 +160,8 @@ class QPResolver:
         if self._monitor is not None:
             self._monitor.reset()
         self.last_x = np.zeros(self.n)
+        self._rho = 0.0
+        self.reg = self.damping ** 2 * self._WrWr
 
     # ----------------------------------------------------------------------------------------------- tick
     def build(self, inp: ResolverInput) -> tuple[QPData, list, bool, int]:
@@ -145,6 +169,8 @@ class QPResolver:
         robot, ctx = self.robot, self._ctx
         robot.update(inp.q)
         ctx.read(inp)
+        if self.lm_damping > 0.0:
+            np.multiply(self._WrWr, self.damping ** 2 + (self.lm_damping * self._rho) ** 2, out=self.reg)
         H, f = self._H, self._f
         objs = [t.objective(ctx) for t in self.levels[0]]
         if len(objs) == 1:  # H = A^T A + reg, f = -A^T b, written in place
@@ -266,6 +292,9 @@ class QPResolver:
             qd = np.zeros(self.robot.nv)
             qd[self.cols] = x
         self.last_x = x
+        if self.lm_damping > 0.0:
+            info["damping"] = math.sqrt(self.damping ** 2 + (self.lm_damping * self._rho) ** 2)
+            self._rho = _unrealised(objs, x)
         for c in self._all:  # the terms' diagnostics, the smallest per key (d_obs: base, d_arm: arm)
             for key, value in c.info().items():
                 info[key] = min(value, info.get(key, math.inf))
@@ -362,6 +391,17 @@ class QPResolver:
             if ok and np.all(np.isfinite(x)):
                 return x
         return None
+
+
+def _unrealised(objs: list, x: np.ndarray) -> float:
+    """rho = min(1, ||A x - b|| / ||b||) over the level-1 objectives (A, b) at the command x: the share of the
+    weighted targets the command does not realise (0 without targets)."""
+    res = target = 0.0
+    for A, b in objs:
+        r = A @ x - b
+        res += float(r @ r)
+        target += float(b @ b)
+    return min(1.0, math.sqrt(res / target)) if target > 0.0 else 0.0
 
 
 def _join(reasons: str, more: str) -> str:
