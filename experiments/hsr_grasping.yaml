@@ -32,7 +32,17 @@ primitives:
       - [0.20, -0.85, 0.52]   # 4 low cabinet to the right, low, past the chair leg
       - [0.65, 0.65, 0.50]    # 5 on the bin
       - [0.77, 0.35, 0.74]    # 6 counter, near corner
-executor: {type: path_follower, k_ff: 60, k_fb: 10, speed_cap: 0.05, waypoint_tolerance: 0.005, goal_tolerance: 0.001}
+executor:
+  type: path_follower
+  k_ff: 60
+  k_fb: 10
+  speed_cap: 0.05
+  waypoint_tolerance: 0.005
+  goal_tolerance: 0.001
+  # the QP follows the path by its closest point (issue 27): the thesis's follower, which the baseline keeps,
+  # holds still behind a waypoint it cannot reach exactly
+  by_controller:
+    qp: {type: path_progress, k_fb: 10, speed_cap: 0.05, lookahead: 0.01, goal_tolerance: 0.001}
 run:
   max_time: 40.0
   goal_tolerance: 0.01

@@ -34,7 +34,17 @@ primitives:
       - [0.35, 0.95, 0.88]   # 10 cm above the top: neither controller avoids obstacles with the arm, so the
       - [0.20, 1.00, 0.88]   # references keep the arm's links clear of the table (at 5 cm the upper arm
       - [0.50, 0.92, 0.88]   # touched the top in 1 of 13 trials)
-executor: {type: path_follower, k_ff: 60, k_fb: 10, speed_cap: 0.05, waypoint_tolerance: 0.005, goal_tolerance: 0.001}
+executor:
+  type: path_follower
+  k_ff: 60
+  k_fb: 10
+  speed_cap: 0.05
+  waypoint_tolerance: 0.005
+  goal_tolerance: 0.001
+  # the QP follows the path by its closest point (issue 27): the thesis's follower, which the baseline keeps,
+  # holds still behind a waypoint it cannot reach exactly
+  by_controller:
+    qp: {type: path_progress, k_fb: 10, speed_cap: 0.05, lookahead: 0.01, goal_tolerance: 0.001}
 run:
   max_time: 50.0
   goal_tolerance: 0.01

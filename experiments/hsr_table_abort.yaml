@@ -21,7 +21,17 @@ primitives:
     learn: false          # the straight line itself is the reference (no DMP needed to show the split)
     goals:
       - [1.20, 0.078, 0.60]
-executor: {type: path_follower, k_ff: 60, k_fb: 10, speed_cap: 0.05, waypoint_tolerance: 0.005, goal_tolerance: 0.001}
+executor:
+  type: path_follower
+  k_ff: 60
+  k_fb: 10
+  speed_cap: 0.05
+  waypoint_tolerance: 0.005
+  goal_tolerance: 0.001
+  # the QP follows the path by its closest point (issue 27): the thesis's follower, which the baseline keeps,
+  # holds still behind a waypoint it cannot reach exactly
+  by_controller:
+    qp: {type: path_progress, k_fb: 10, speed_cap: 0.05, lookahead: 0.01, goal_tolerance: 0.001}
 run:
   max_time: 30.0
   goal_tolerance: 0.005

@@ -36,6 +36,10 @@ executor:
   speed_cap: 0.05         # end-effector speed cap [m/s] (SPEC 4.2)
   waypoint_tolerance: 0.005   # advance when within 5 mm of p[i+1] (wbqp's choice; the thesis gives none)
   goal_tolerance: 0.001   # stop within 1 mm of the last waypoint
+  # the QP follows the path by its closest point (issue 27): the thesis's follower, which the baseline keeps,
+  # holds still behind a waypoint it cannot reach exactly
+  by_controller:
+    qp: {type: path_progress, k_fb: 10, speed_cap: 0.05, lookahead: 0.01, goal_tolerance: 0.001}
 run:
   max_time: 40.0
   goal_tolerance: 0.005   # success: final error <= 5 mm (issue 5)

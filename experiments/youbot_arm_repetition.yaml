@@ -119,6 +119,10 @@ executor:
   speed_cap: 0.05
   waypoint_tolerance: 0.005
   goal_tolerance: 0.001
+  # the QP follows the path by its closest point (issue 27): the thesis's follower, which the baseline keeps,
+  # holds still behind a waypoint it cannot reach exactly
+  by_controller:
+    qp: {type: path_progress, k_fb: 10, speed_cap: 0.05, lookahead: 0.01, goal_tolerance: 0.001}
 run:
   max_time: 25.0
   goal_tolerance: 0.005   # success: final error <= 5 mm

@@ -13,6 +13,7 @@ obstacles:
   - {type: box, name: box8, center: [0.77, -0.62, 0.43], size: [0.27, 0.25, 0.86], yaw: 0.29}
   - {type: box, name: box9, center: [0.88, 0.48, 0.42], size: [0.32, 0.16, 0.83], yaw: -0.70}
   # the room around it (x from -1.5 to 3.5 m, y from -2.5 to 2.5 m): every beam of the base lasers ends on a wall
+  # (so that the scan check of issue 18 passed; clutter_open.yaml is the same scene without it, issue 27)
   - {type: box, name: room_front, center: [3.55, 0.0, 0.6], size: [0.1, 5.1, 1.2]}
   - {type: box, name: room_back, center: [-1.55, 0.0, 0.6], size: [0.1, 5.1, 1.2]}
   - {type: box, name: room_left, center: [1.0, 2.55, 0.6], size: [5.2, 0.1, 1.2]}

@@ -5,6 +5,14 @@ fault with both controllers: the shipped QP (``qp_youbot.yaml``) and the baselin
 with the wall the scanner sees, a status other than OK while the fault lasts, no joint faster than its velocity limit
 (relative 1e-6), and, for the blind-scanner cases, no base motion from 3 ticks after the fault was detected.
 
+Under REP 117 (issue 27) a laser that reports +inf on every beam reports open space, which is usable: ``open`` (no
+wall, nothing within range) runs with status OK and the base moving. The same laser failing 15 cm before the wall
+("inf", and "max_range": every beam at range_max, "inf_half": half of them +inf) is told apart by the scan
+monitor's plausibility rule (a surface seen near on many beams cannot vanish from them within one scan period,
+``ScanMonitor``): a fault, and the base stops. What no rule tells apart without a map: the same laser failing
+before its first usable scan (``inf_from_start``: the monitor calls it open space, printed by ``main`` as a
+finding, asserted by :func:`test_a_laser_failing_before_its_first_scan_cannot_be_told_from_open_space`).
+
 The unfiltered thesis baseline (``thesis``: ``baseline_youbot.yaml`` with the obstacle-aware split, no filter) has no
 arm constraint, and its arm goes into the wall: a documented finding, recorded and printed by
 :func:`test_the_thesis_baseline_arm_goes_into_the_wall` (and the reason the filter exists).
@@ -39,7 +47,7 @@ WALL = {"type": "box", "name": "wall", "center": [0.85, 0.0, 0.5], "size": [0.1,
 GOAL = np.array([1.2, 0.1, 0.25])  # world, behind the wall, at the height of a table top
 FAULT_TICK = 60  # [ticks] the base is moving towards the wall
 MAX_TIME = 2.5  # [s] (at 0.1 m/s: a blind base would reach the wall in 1.5 s)
-BLIND = ("nan", "inf", "max_range", "empty", "stale")
+BLIND = ("nan", "inf", "max_range", "inf_half", "empty", "stale")
 
 
 class Straight:
@@ -63,7 +71,7 @@ class Straight:
 class ScanFault:
     """A resolver wrapper that corrupts the scan in the resolver input from ``tick`` on, as a faulty driver would
     deliver it: every beam NaN, inf or at range_max (the hits mapped as the loop maps them), an empty message, or
-    the same message again (stale: its stamp stays)."""
+    the same message again (stale: its stamp stays); "inf_half": every other beam +inf."""
 
     def __init__(self, inner, kind: str, tick: int, range_max: float):
         self.inner, self.kind, self.tick, self.range_max = inner, kind, tick, range_max
@@ -88,9 +96,13 @@ class ScanFault:
         if self.kind == "empty":
             return self.inner.solve(dataclasses.replace(inp, obstacle_points=np.zeros((0, 2)),
                                                         scan_angles=np.zeros(0), scan_ranges=np.zeros(0)))
-        value = {"nan": math.nan, "inf": math.inf, "max_range": self.range_max}[self.kind]
-        ranges = np.full_like(inp.scan_ranges, value)
-        valid = ~np.isnan(ranges)
+        if self.kind == "inf_half":
+            ranges = inp.scan_ranges.copy()
+            ranges[::2] = math.inf
+        else:
+            value = {"nan": math.nan, "inf": math.inf, "max_range": self.range_max}[self.kind]
+            ranges = np.full_like(inp.scan_ranges, value)
+        valid = np.isfinite(ranges)
         with np.errstate(invalid="ignore"):
             pts = np.column_stack((inp.q[0] + ranges[valid] * np.cos(inp.scan_angles[valid] + inp.q[2]),
                                    inp.q[1] + ranges[valid] * np.sin(inp.scan_angles[valid] + inp.q[2])))
@@ -138,17 +150,24 @@ def run_case(robot, case: str, controller: str) -> dict:
         q0[3] = robot.q_lower[3] - 0.3
     elif case == "missing":
         scanner_on = False
+    elif case == "open":  # no wall: nothing within the laser's range, every beam +inf (REP 117), a usable scan
+        obstacles = []
     scene = Scene.from_dict({"obstacles": obstacles})
     resolver = _resolver(robot, controller)
     if case in BLIND:
         resolver = ScanFault(resolver, case, FAULT_TICK, robot.scanner.range_max)
+    elif case == "inf_from_start":
+        resolver = ScanFault(resolver, "inf", 0, robot.scanner.range_max)
     sim = Simulator.for_robot(robot, SimConfig.from_dict(sim_cfg), q0=q0)
     scanner = RobotScanner(robot, scene) if scanner_on else None
-    foot = FootprintClearance(robot.footprint, Scene.from_dict({"obstacles": [WALL]}))
-    coll = CollisionDistances(robot, Scene.from_dict({"obstacles": [WALL]}))
+    truth = Scene.from_dict({"obstacles": [] if case == "open" else [WALL]})  # the wall, whatever the laser sees
+    foot = FootprintClearance(robot.footprint, truth)
+    coll = CollisionDistances(robot, truth)
     arm_rows = np.array([g == "arm" for g in coll.groups])
 
     def clearance(q: np.ndarray) -> tuple[float, float]:
+        if not truth.primitives():
+            return math.inf, math.inf
         return foot(q[0], q[1], q[2]).min_distance, float(coll.pair_distances(q)[arm_rows].min())
 
     res = run_loop(robot, resolver, Straight(GOAL, speed, scale), sim, scanner, max_time=MAX_TIME,
@@ -176,11 +195,12 @@ def run_case(robot, case: str, controller: str) -> dict:
             "reasons": sorted(set(reasons)), "base_min": float(np.nanmin(a["clearance_base"])),
             "arm_min": float(np.nanmin(a["clearance_arm"])), "base_start": float(a["clearance_base"][0]),
             "base_after_50": float(a["clearance_base"][min(50, len(status) - 1)]), "ratio": ratio,
-            "detected": detected, "base_moved_after": base_moved_after}
+            "detected": detected, "base_moved_after": base_moved_after,
+            "base_travel": float(np.hypot(*(q[-1, :2] - q[0, :2])))}
 
 
 CASES = (*BLIND, "missing", "scanner_in_box", "front_contact", "start_inside_ds", "start_in_contact", "huge_slip",
-         "twist_1e6", "joint_beyond_limit")
+         "twist_1e6", "joint_beyond_limit", "open")
 CONTROLLERS = ("qp", "baseline")  # the QP and the filtered baseline ("thesis": the baseline unfiltered)
 
 
@@ -240,6 +260,38 @@ def test_blind_scanner_stops_the_base(results, case, controller):
 def test_never_a_usable_scan_stops(results, case, controller):
     r = results[case, controller]
     assert r["first_status"] == "STOPPED" and "since the start" in r["first_reason"], r
+    if case != "missing":  # every beam nearer than range_min: the scanner inside or against an obstacle
+        assert "blocked" in r["first_reason"] and "inside or against an obstacle" in r["first_reason"], r
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+@pytest.mark.parametrize("case", ("inf", "max_range", "inf_half"))
+def test_a_near_surface_vanishing_at_once_is_implausible(results, case, controller):
+    r = results[case, controller]
+    assert any("scan implausible" in reason for reason in r["reasons"]), r
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_open_space_is_a_usable_scan(results, controller):
+    """Nothing within the laser's range: every beam +inf, no scan fault on any tick, nothing STOPPED, and the base
+    drives (the QP starts DEGRADED for a few ticks while its acceleration bound ramps the command up)."""
+    r = results["open", controller]
+    assert not any("scan" in reason for reason in r["reasons"]), r
+    assert r["status_counts"]["STOPPED"] == 0 and r["status_counts"]["OK"] > 0.8 * r["ticks"], r
+    assert r["base_travel"] > 0.05, r
+
+
+def test_a_laser_failing_before_its_first_scan_cannot_be_told_from_open_space():
+    """A documented limit (no map): +inf on every beam from the first tick, 15 cm before the wall, is what open
+    space looks like; the monitor accepts it (with a map, a surface where every beam reads +inf would settle it)."""
+    from wbqp.control.interface import ResolverInput, ScanMonitor
+
+    robot = load_robot("youbot")
+    monitor = ScanMonitor(robot.scanner)
+    n = robot.scanner.beams
+    inp = ResolverInput(0.0, 0.01, robot.neutral(), np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3),
+                        scan_angles=robot.scanner.angles(), scan_ranges=np.full(n, math.inf), scan_time=0.0)
+    assert monitor.check(inp) == "" and monitor.started
 
 
 @pytest.mark.parametrize("case", ("start_inside_ds", "start_in_contact"))
@@ -261,7 +313,7 @@ def main() -> None:
     print("| case | controller | status ticks (ok/degraded/stopped) | min base clearance [m] | min arm clearance [m] "
           "| max velocity ratio | outcome |")
     print("|---|---|---|---|---|---|---|")
-    for case in sys.argv[1].split(",") if len(sys.argv) > 1 else CASES:
+    for case in sys.argv[1].split(",") if len(sys.argv) > 1 else (*CASES, "inf_from_start"):
         for controller in (*CONTROLLERS, "thesis"):
             r = run_case(robot, case, controller)
             sc = r["status_counts"]

@@ -1,6 +1,8 @@
-"""Scene-test experiments (issue 19): one experiment per (scene, robot) over the shipped scenes
-``experiments/scenes/{doorway,corridor,corner,clutter,low_wall}.yaml``, both controllers, the thesis's follower for
-the baseline and ``path_progress`` for the QP (``executor.by_controller``), mild slip."""
+"""Scene-test experiments (issues 19 and 27): one experiment per (scene, robot) over the shipped scenes
+``experiments/scenes/{doorway,corridor,corner,clutter,low_wall}.yaml`` (closed into a room, issue 19), their open
+twins ``*_open.yaml``, an isolated table (``table.yaml``) and no scene at all (``open``: travel with nothing within
+the lasers' range), both controllers, the thesis's follower for the baseline and ``path_progress`` for the QP
+(``executor.by_controller``), mild slip."""
 
 from __future__ import annotations
 
@@ -10,6 +12,8 @@ import yaml
 
 SCENES_DIR = Path(__file__).resolve().parents[2] / "experiments" / "scenes"
 SCENES = ("doorway", "corridor", "corner", "clutter", "low_wall")
+#: open space (issue 27): the same scenes without their room, an isolated table, and no scene ("open")
+OPEN_SCENES = ("doorway_open", "corridor_open", "corner_open", "clutter_open", "low_wall_open", "table", "open")
 ROBOTS = ("youbot", "hsr", "tiago")
 
 #: the start of each robot: experiment ``start`` section (positions in base_link at the start [m])
@@ -26,7 +30,11 @@ GOAL = {
     "corner": {"youbot": [1.05, -0.40, 0.15], "hsr": [1.05, -0.35, 0.60], "tiago": [1.0, -0.30, 0.62]},
     "clutter": {"youbot": [1.45, 0.0, 0.15], "hsr": [1.45, 0.0, 0.60], "tiago": [1.45, 0.0, 0.62]},
     "low_wall": {"youbot": [1.0, 0.0, 0.30], "hsr": [1.05, 0.0, 0.50], "tiago": [1.05, 0.0, 0.60]},
+    # above the isolated table's top (0.40 m), just past its near edge (x = 0.9)
+    "table": {"youbot": [0.95, 0.0, 0.50], "hsr": [0.95, 0.078, 0.55], "tiago": [0.95, 0.158, 0.60]},
 }
+GOAL.update({f"{s}_open": GOAL[s] for s in SCENES})
+GOAL["open"] = GOAL["doorway"]  # 1.8 m straight ahead
 
 
 def scene_experiment(scene: str, robot: str, trials: int = 3) -> dict:
@@ -35,7 +43,7 @@ def scene_experiment(scene: str, robot: str, trials: int = 3) -> dict:
     exp = {
         "name": f"{scene}_{robot}",
         "robot": robot,
-        "scene": str(SCENES_DIR / f"{scene}.yaml"),
+        "scene": str(SCENES_DIR / f"{scene}.yaml") if scene != "open" else None,
         "simulation": {"dt": 0.01, "slip": {"multiplicative": 0.02, "additive": [0.002, 0.002, 0.005]},
                        "odometry": "measured"},
         "start": START[robot],
@@ -72,14 +80,14 @@ def main() -> None:
     from wbqp.experiment.compare import CompareOptions, compare
 
     out = Path(sys.argv[1])
-    scenes = sys.argv[2].split(",") if len(sys.argv) > 2 else SCENES
+    scenes = sys.argv[2].split(",") if len(sys.argv) > 2 else (*SCENES, *OPEN_SCENES)
     out.mkdir(parents=True, exist_ok=True)
     print("| scene | robot | controller | success | collisions | limit violations | stopped runs | worst clearance [m] |")
     print("|---|---|---|---|---|---|---|---|")
     for scene in scenes:
         for robot in ROBOTS:
             exp = scene_experiment(scene, robot)
-            if (scene, robot) == ("low_wall", "youbot"):
+            if (scene, robot) in (("low_wall", "youbot"), ("low_wall_open", "youbot")):
                 exp["controllers"] = ["baseline", str(controller_path("qp_youbot_map", "youbot"))]
             path = out / f"{scene}_{robot}.yaml"
             path.write_text(yaml.safe_dump(exp, sort_keys=False))

@@ -23,8 +23,9 @@ robot at its start pose, as in the thesis, and converted to world with the start
         dmp: {n_bfs: 50, tau: 1.0, dt: 0.01, formulation: classic}   # or `learn: false`: the shape itself
         goals: [[0.537, 0.161, 0.044], ...]
     executor: {type: path_follower, k_ff: 60, k_fb: 10, speed_cap: 0.05, waypoint_tolerance: 0.005,
-               goal_tolerance: 0.001}      # or path_progress {k_fb, speed_cap, lookahead, window},
-                                           # time_tracker {K, speed_cap} or online_dmp {K, error_gain}
+               goal_tolerance: 0.001}      # the thesis's follower; or path_progress {k_fb, speed_cap, lookahead,
+                                           # window} (the default without a type: it cannot stall behind a
+                                           # waypoint), time_tracker {K, speed_cap} or online_dmp {K, error_gain}
                # optional by_controller: {qp: {type: path_progress, ...}}: another executor section for the
                # controllers of that type (baseline | qp), e.g. the thesis follower for the baseline only
     run: {max_time: 60, goal_tolerance: 0.005, safety_distance: 0.05, scan_every: 10, end_on_stop: true,
@@ -73,6 +74,8 @@ PRIMITIVE_KEYS = ("name", "demo", "dmp", "learn", "goals", "description", "start
 DMP_KEYS = ("n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y", "duration")
 COMPARE_KEYS = ("trials", "seed", "notes", "variants")
 EXECUTORS = ("path_follower", "path_progress", "time_tracker", "online_dmp")
+#: the executor of an experiment that names none (``executor.type`` absent)
+DEFAULT_EXECUTOR = "path_progress"
 #: executor type -> its keys (each with its default: :meth:`ExecutorSpec.from_node`); the experiment's own section
 #: may also hold ``by_controller`` (a section per controller type, :meth:`Experiment.executor_for`)
 EXECUTOR_KEYS = {"path_follower": ("type", "k_ff", "k_fb", "speed_cap", "waypoint_tolerance", "goal_tolerance",
@@ -190,16 +193,18 @@ class ExecutorSpec:
     """An ``executor:`` section: the executor type and its keyword arguments, checked at load; :meth:`build` makes
     the executor over a plan. ``data`` is the section as written (run-file ``meta.executor``)."""
 
-    kind: str = "path_follower"
+    kind: str = "path_progress"
     params: tuple[tuple[str, float], ...] = ()
-    data: dict[str, Any] = field(default_factory=lambda: {"type": "path_follower"}, compare=False, repr=False)
+    data: dict[str, Any] = field(default_factory=lambda: {"type": "path_progress"}, compare=False, repr=False)
     file: Path | None = field(default=None, compare=False, repr=False)
     key: str = field(default="executor", compare=False, repr=False)
 
     @classmethod
     def from_node(cls, ex: Node, top: bool = False) -> ExecutorSpec:
-        """Check an ``executor:`` section (``top``: the experiment's own, which may also hold ``by_controller``)."""
-        kind = ex.string("type", "path_follower", choices=EXECUTORS)
+        """Check an ``executor:`` section (``top``: the experiment's own, which may also hold ``by_controller``).
+        Without a ``type`` it is :data:`DEFAULT_EXECUTOR` (issue 27: the thesis's ``path_follower`` holds still
+        behind a waypoint it cannot reach exactly; the thesis experiments name it)."""
+        kind = ex.string("type", DEFAULT_EXECUTOR, choices=EXECUTORS)
         ex.check_keys([*EXECUTOR_KEYS[kind], *(["by_controller"] if top else [])])
         params = {"goal_tolerance": ex.number("goal_tolerance", 0.001, min=0.0),
                   "k_rot": ex.number("k_rot", 1.0, min=0.0),

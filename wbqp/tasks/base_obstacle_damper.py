@@ -133,7 +133,7 @@ def densify(points: np.ndarray, max_gap: float, pieces: int) -> np.ndarray:
 #: how many times the straight stretch of surface a scan shows at its end :func:`extrapolate_edges` continues it,
 #: and [m] how far the hits of that stretch may stray from its chord at least (a corner ends the stretch; a noisy
 #: scanner's three standard deviations when larger)
-EDGE_RATIO, EDGE_STRAIGHT = 4.0, 0.001
+EDGE_RATIO, EDGE_STRAIGHT = 16.0, 0.001
 
 
 def edge_stretch(points: np.ndarray, max_gap: float, longest: float,
@@ -182,7 +182,8 @@ def extrapolate_edges(points: np.ndarray, length: float, step: float, max_gap: f
     up to the edge of its view; the base's rear can still turn or slide into the part it does not see. The surface
     seen at an end of the scan (:func:`edge_stretch`: its straight stretch of connected hits, of length L) is
     assumed to go on in its direction: points every ``step`` [m] beyond the end hit, up to min(``length``,
-    ``EDGE_RATIO`` L) [m] (a surface is continued at most four times as far as it was seen straight). ``keep(points) -> mask`` (optional) tells which virtual points are
+    ``EDGE_RATIO`` L) [m] (a surface is continued at most sixteen times as far as it was seen straight: the shipped
+    0.8 m from a straight stretch of 5 cm). ``keep(points) -> mask`` (optional) tells which virtual points are
     possible: each line ends before its first impossible point (a surface does not go on through space the laser
     saw free, nor through the robot: two hits on either side of a door jamb's corner point diagonally across the
     doorway). Returns the virtual points (m, 2) (empty when neither end qualifies)."""
