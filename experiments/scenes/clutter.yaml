@@ -1,6 +1,9 @@
 # Ten boxes of random size, height and yaw (numpy default_rng(19), drawn 0.6 m apart, none within 0.85 m of the
 # start or 0.6 m of (1.45, 0)); box8 and box9 moved apart by hand to leave a 0.9 m gap on the way ahead (as drawn
 # they left 0.5 m, narrower than TIAGo). World frame = base_link of the robot at its start.
+# Open space (issue 27): no room around it, so most beams of the base lasers return nothing within range (REP
+# 117: +inf, free space). Until then a room closed it so that every beam ended on a wall, only for the scan
+# check of issue 18, which took no return for a fault.
 obstacles:
   - {type: box, name: box0, center: [1.47, 1.19, 0.40], size: [0.20, 0.16, 0.80], yaw: -0.38}
   - {type: box, name: box1, center: [2.30, 0.11, 0.30], size: [0.21, 0.33, 0.61], yaw: 0.86}
@@ -12,9 +15,3 @@ obstacles:
   - {type: box, name: box7, center: [2.49, 0.71, 0.47], size: [0.31, 0.23, 0.94], yaw: 0.62}
   - {type: box, name: box8, center: [0.77, -0.62, 0.43], size: [0.27, 0.25, 0.86], yaw: 0.29}
   - {type: box, name: box9, center: [0.88, 0.48, 0.42], size: [0.32, 0.16, 0.83], yaw: -0.70}
-  # the room around it (x from -1.5 to 3.5 m, y from -2.5 to 2.5 m): every beam of the base lasers ends on a wall
-  # (so that the scan check of issue 18 passed; clutter_open.yaml is the same scene without it, issue 27)
-  - {type: box, name: room_front, center: [3.55, 0.0, 0.6], size: [0.1, 5.1, 1.2]}
-  - {type: box, name: room_back, center: [-1.55, 0.0, 0.6], size: [0.1, 5.1, 1.2]}
-  - {type: box, name: room_left, center: [1.0, 2.55, 0.6], size: [5.2, 0.1, 1.2]}
-  - {type: box, name: room_right, center: [1.0, -2.55, 0.6], size: [5.2, 0.1, 1.2]}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import yaml
 
 from wbqp.control.interface import ResolverInput, Status, base_twist_in_base_axes, safe_solve
 from wbqp.control.qp import default_config_path, load_qp
@@ -73,8 +74,12 @@ def test_slack_relaxes_obstacle_rows_never_the_velocity_limits(robots, tmp_path)
     can go: the fallback relaxes the dampers only; the base velocity limits (rows in base axes) stay hard. (Points
     inside the footprint are the robot itself and make no row: test_tasks_base_obstacles.py.)"""
     robot = robots["hsr"]
-    cfg = tmp_path / "qp_stiff.yaml"
-    cfg.write_text(default_config_path("hsr").read_text().replace("xi: 0.15 ", "xi: 10.0 "))
+    cfg = tmp_path / "qp_stiff.yaml"  # one tick from rest: no acceleration bound (it would cap the base at a dt)
+    text = default_config_path("hsr").read_text().replace("xi: 0.15 ", "xi: 10.0 ")
+    cfg.write_text(text.replace("  acceleration:\n    max:", "  acceleration_off:\n    max:"))
+    data = yaml.safe_load(cfg.read_text())
+    del data["constraints"]["acceleration_off"]
+    cfg.write_text(yaml.safe_dump(data))
     res = load_qp(cfg, robot)
     q = robot.neutral()
     q[2] = 0.7  # rotated base: the limits are rows on the world-axis velocity

@@ -82,10 +82,13 @@ def run_trials(robot, resolver, scene_name: str, n: int, seed: int, ticks: int =
 def qp_results(robots):
     """The shipped youBot QP with its base rows alone: with the arm rows against the scan (a wall is a prism to
     them) the arm stops before the wall first and the base rows are seldom what stops the base (those rows are
-    tested in tests/control/test_fault_injection.py)."""
+    tested in tests/control/test_fault_injection.py); and without its acceleration bound, which at this test's
+    coarse DT = 0.03 s keeps the base from reaching the wall within the 3 s of a trial (0 of 30 trials within
+    10 cm, against 7 of 30 without it), so that the rows are what stops the base."""
     robot = robots["youbot"]
     data = yaml.safe_load(default_config_path("youbot").read_text())
     del data["constraints"]["arm_obstacles"]
+    del data["constraints"]["acceleration"]
     res = qp_from_mapping(data, robot)
     return {scene: run_trials(robot, res, scene, 100, seed) for seed, scene in enumerate(SCENES)}
 

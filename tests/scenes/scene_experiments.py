@@ -1,19 +1,21 @@
 """Scene-test experiments (issues 19 and 27): one experiment per (scene, robot) over the shipped scenes
-``experiments/scenes/{doorway,corridor,corner,clutter,low_wall}.yaml`` (closed into a room, issue 19), their open
-twins ``*_open.yaml``, an isolated table (``table.yaml``) and no scene at all (``open``: travel with nothing within
-the lasers' range), both controllers, the thesis's follower for the baseline and ``path_progress`` for the QP
-(``executor.by_controller``), mild slip."""
+``experiments/scenes/{doorway,corridor,corner,clutter,low_wall,table}.yaml``, all of them in open space (issue 27:
+no room around them, most beams return nothing within range), and no scene at all (``open``: travel with nothing
+within the lasers' range), both controllers, the thesis's follower for the baseline and ``path_progress`` for the
+QP (``executor.by_controller``), mild slip."""
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 SCENES_DIR = Path(__file__).resolve().parents[2] / "experiments" / "scenes"
-SCENES = ("doorway", "corridor", "corner", "clutter", "low_wall")
-#: open space (issue 27): the same scenes without their room, an isolated table, and no scene ("open")
-OPEN_SCENES = ("doorway_open", "corridor_open", "corner_open", "clutter_open", "low_wall_open", "table", "open")
+#: the scenes of issue 19 (reopened by issue 27), an isolated table and no scene at all ("open", issue 27)
+SCENES = ("doorway", "corridor", "corner", "clutter", "low_wall", "table", "open")
 ROBOTS = ("youbot", "hsr", "tiago")
 
 #: the start of each robot: experiment ``start`` section (positions in base_link at the start [m])
@@ -33,7 +35,6 @@ GOAL = {
     # above the isolated table's top (0.40 m), just past its near edge (x = 0.9)
     "table": {"youbot": [0.95, 0.0, 0.50], "hsr": [0.95, 0.078, 0.55], "tiago": [0.95, 0.158, 0.60]},
 }
-GOAL.update({f"{s}_open": GOAL[s] for s in SCENES})
 GOAL["open"] = GOAL["doorway"]  # 1.8 m straight ahead
 
 
@@ -63,6 +64,42 @@ def scene_experiment(scene: str, robot: str, trials: int = 3) -> dict:
     return exp
 
 
+#: the most velocity reversals per second a scene test allows a QP run on any joint (issue 27)
+MAX_REVERSALS_PER_S = 2.0
+
+
+def acceleration_excess(run_file: Path) -> float:
+    """max over ticks and joints of |qd_k - qd_(k-1)| / (a_max dt) - 1 of a run file (qd_(-1) = 0: the run starts at
+    rest), a_max from the run's controller config (``constraints.acceleration.max``); -inf without one. <= 0: every
+    commanded acceleration within its bound."""
+    with np.load(run_file, allow_pickle=False) as a:
+        config = json.loads(str(a["meta"]))["config"] or {}
+        acc = (config.get("constraints") or {}).get("acceleration")
+        if not acc:
+            return -math.inf
+        qd, t = a["qd_cmd"], a["t"]
+    dt = float(np.median(np.diff(t)))
+    steps = np.abs(np.diff(np.vstack([np.zeros(qd.shape[1]), qd]), axis=0))
+    return float((steps / (np.asarray(acc["max"], float) * dt)).max() - 1.0)
+
+
+def command_problems(out: Path, controller: str, tol: float = 1e-9) -> list[str]:
+    """What a scene test does not allow in the QP runs of a comparison folder: a joint reversing more than
+    :data:`MAX_REVERSALS_PER_S` times a second (runs.csv), a commanded acceleration beyond its bound (the run files)."""
+    import csv
+
+    problems = []
+    with open(out / "runs.csv", newline="") as f:
+        for r in csv.DictReader(f):
+            if r["controller"] == controller and float(r["reversals_per_s"]) > MAX_REVERSALS_PER_S:
+                problems.append(f"trial {r['trial']}: {r['reversals_per_s']} reversals/s (entry {r['reversal_joint']})")
+    for run in sorted((out / "runs").glob(f"{controller}__*.npz")):
+        excess = acceleration_excess(run)
+        if excess > tol:
+            problems.append(f"{run.name}: a commanded acceleration {1.0 + excess:.3f} times its bound")
+    return problems
+
+
 def write_scene_experiment(scene: str, robot: str, folder: Path, trials: int = 3) -> Path:
     path = folder / f"{scene}_{robot}.yaml"
     path.write_text(yaml.safe_dump(scene_experiment(scene, robot, trials), sort_keys=False))
@@ -80,14 +117,15 @@ def main() -> None:
     from wbqp.experiment.compare import CompareOptions, compare
 
     out = Path(sys.argv[1])
-    scenes = sys.argv[2].split(",") if len(sys.argv) > 2 else (*SCENES, *OPEN_SCENES)
+    scenes = sys.argv[2].split(",") if len(sys.argv) > 2 else SCENES
     out.mkdir(parents=True, exist_ok=True)
-    print("| scene | robot | controller | success | collisions | limit violations | stopped runs | worst clearance [m] |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| scene | robot | controller | success | collisions | limit violations | stopped runs | worst clearance [m] "
+          "| max reversals/s | max acceleration / bound |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for scene in scenes:
         for robot in ROBOTS:
             exp = scene_experiment(scene, robot)
-            if (scene, robot) in (("low_wall", "youbot"), ("low_wall_open", "youbot")):
+            if (scene, robot) == ("low_wall", "youbot"):
                 exp["controllers"] = ["baseline", str(controller_path("qp_youbot_map", "youbot"))]
             path = out / f"{scene}_{robot}.yaml"
             path.write_text(yaml.safe_dump(exp, sort_keys=False))
@@ -96,9 +134,13 @@ def main() -> None:
             for row in result.summary:
                 c = row["controller"]
                 stopped = sum(1 for r in result.records if r.controller == c and str(r.reason).startswith("stopped"))
+                runs = sorted((out / f"{scene}_{robot}" / "runs").glob(f"{c}__*.npz"))
+                excess = max((acceleration_excess(r) for r in runs), default=-math.inf)
+                ratio = f"{1.0 + excess:.3f}" if math.isfinite(excess) else "no bound"
                 print(f"| {scene} | {robot} | {c} | {round(float(row['success_rate']) * int(row['trials']))}/"
                       f"{row['trials']} | {row['collisions']} | {row['limit_violations']} | {stopped} "
-                      f"| {float(row['worst_clearance_m']):.3f} |", flush=True)
+                      f"| {float(row['worst_clearance_m']):.3f} | {float(row['max_reversals_per_s']):.2f} | {ratio} |",
+                      flush=True)
 
 
 if __name__ == "__main__":

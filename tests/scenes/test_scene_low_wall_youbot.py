@@ -4,15 +4,15 @@ and above it. A planar laser cannot know how tall what it sees is, so the shippe
 (0/3, stalled). With the map known, ``qp_youbot_map.yaml`` (``source: both``) drops the scan points that a map
 primitive explains (the map gives their true height) and keeps the prism for the others.
 
-Both controllers, 3 trials: the QP has 0 true collisions (any link, any height), 0 limit violations, 0 STOPPED runs
-and a success rate at least the baseline's."""
+Both controllers, 3 trials: the QP has 0 true collisions (any link, any height), 0 limit violations, 0 STOPPED runs,
+a success rate at least the baseline's, and a command that neither chatters nor exceeds its acceleration bounds."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import yaml
-from scene_experiments import scene_experiment
+from scene_experiments import command_problems, scene_experiment
 
 from wbqp.control.registry import controller_path
 from wbqp.experiment.compare import CompareOptions, compare
@@ -36,3 +36,4 @@ def test_scene_low_wall_youbot(tmp_path: Path) -> None:
     assert int(qp["limit_violations"]) == 0, table
     assert not stopped, stopped
     assert float(qp["success_rate"]) >= float(baseline["success_rate"]), table
+    assert not command_problems(tmp_path / "out", "qp_youbot_map"), command_problems(tmp_path / "out", "qp_youbot_map")

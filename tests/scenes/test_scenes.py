@@ -1,15 +1,17 @@
-"""Scenes nobody tuned for (issue 19, "Done when"): a doorway, a corridor, a corner, clutter and a low wall with the
-goal behind it, for youBot, HSR and TIAGo, both controllers, 3 trials each (``scene_experiments``).
+"""Scenes nobody tuned for (issues 19 and 27, "Done when"): a doorway, a corridor, a corner, clutter, a low wall with
+the goal behind it, an isolated table and no scene at all, all in open space (most beams of the lasers return
+nothing within range), for youBot, HSR and TIAGo, both controllers, 3 trials each (``scene_experiments``).
 
-On every (scene, robot) the QP has 0 true collisions (any link at any height, ``wbqp.sim.distances``), 0 joint
-limit violations, 0 STOPPED runs, and a success rate at least the baseline's."""
+On every (scene, robot) the QP has 0 true collisions (any link at any height and the footprint,
+``wbqp.sim.distances``), 0 joint limit violations, 0 STOPPED runs, a success rate at least the baseline's, no
+joint reversing more than twice a second and every commanded acceleration within its configured bound."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
-from scene_experiments import ROBOTS, SCENES, write_scene_experiment
+from scene_experiments import ROBOTS, SCENES, command_problems, write_scene_experiment
 
 from wbqp.experiment.compare import CompareOptions, compare
 
@@ -32,3 +34,4 @@ def test_scene(scene: str, robot: str, tmp_path: Path) -> None:
     assert int(qp["limit_violations"]) == 0, table
     assert not stopped, stopped
     assert float(qp["success_rate"]) >= float(baseline["success_rate"]), table
+    assert not command_problems(tmp_path / "out", "qp"), command_problems(tmp_path / "out", "qp")

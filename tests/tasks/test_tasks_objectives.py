@@ -124,10 +124,17 @@ def test_a_weight_changed_between_ticks_changes_the_next_command(robots):
     """``task.weight = w`` on a live resolver's task takes effect at the next tick (the rows rebuilt by the
     setter): a heavier posture task pulls the arm towards its target faster for the same twist (its share of the
     frame task's null space), setting it back gives the first command again, and a bad weight is refused."""
-    from wbqp.control.qp import default_config_path, load_qp
+    import yaml
+
+    from wbqp.control.qp import default_config_path, qp_from_mapping
 
     robot = robots["youbot"]
-    res = load_qp(default_config_path("youbot"), robot)
+    cfg = yaml.safe_load(default_config_path("youbot").read_text())
+    # the weight alone: no acceleration bound (from qd_prev = 0 it caps every joint at a_max dt and hides the
+    # posture's share) and no Levenberg-Marquardt term (its rho carries from one call to the next)
+    del cfg["constraints"]["acceleration"]
+    cfg["lm_damping"] = 0.0
+    res = qp_from_mapping(cfg, robot)
     posture = next(t for t in res.tasks if t.kind == "posture")
     q = robot.neutral()
     q[3:] = [2.95, 1.0, -1.6, 2.2, 2.95]

@@ -119,6 +119,7 @@ def one_level_mapping(data: dict) -> tuple[dict, list[str]]:
         tasks.append(dict(t, priority=0))
     d["tasks"] = tasks
     d["backend"] = "daqp-direct"
+    d["lm_damping"] = 0.0  # placo's damping is fixed: the one-level problem has no Levenberg-Marquardt term
     return d, dropped
 
 
@@ -131,6 +132,7 @@ def frame_limits_mapping(data: dict) -> dict:
     d["tasks"] = [dict(frames[0], priority=0)]
     d["constraints"] = {k: v for k, v in (d.get("constraints") or {}).items() if k in LIMIT_KEYS}
     d["backend"] = "daqp-direct"
+    d["lm_damping"] = 0.0  # pink's damping is fixed too
     return d
 
 

@@ -89,6 +89,9 @@ class PlacoResolver:
         Wr = parts["Wr"]
         if np.any(Wr != np.diag(np.diag(Wr))):
             raise InputError("placo backend: needs a diagonal joint weight Wq")
+        if parts["lm_damping"] > 0.0:
+            raise InputError("placo backend: placo's damping is fixed; the configuration's lm_damping needs the QP "
+                             "resolver (set lm_damping: 0 for placo)")
         self._dir = tempfile.TemporaryDirectory(prefix="wbqp_placo_")
         self.urdf = placo_urdf(robot, Path(self._dir.name))
         self.rw = placo.RobotWrapper(str(self.urdf), placo.Flags.ignore_collisions)

@@ -1,7 +1,0 @@
-# The open twin of low_wall.yaml (issue 27): the same obstacles without the room around them, so most beams of
-# the base lasers return nothing within range (REP 117: +inf, free space), as in a hall or outdoors.
-# A low wall, 0.25 m high, 0.9 m ahead of the robot's start (issue 19): the scene tests' goals lie behind and above
-# it, so the arm reaches over while the base stops short. Every base laser here scans below 0.2 m and sees it.
-# World frame = base_link of the robot at its start.
-obstacles:
-  - {type: box, name: low_wall, center: [0.9, 0.0, 0.125], size: [0.1, 2.0, 0.25]}
