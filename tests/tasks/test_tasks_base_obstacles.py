@@ -1,4 +1,5 @@
-"""Footprint distances and velocity-damper rows (SPEC 5)."""
+"""Footprint distances and velocity-damper rows (SPEC 5); what the scan's REP 117 values clear, the edge
+extrapolation's straight stretch, and the robot seeing itself (issue 27; issue 26 item 9)."""
 
 from __future__ import annotations
 
@@ -7,15 +8,21 @@ import math
 import numpy as np
 import pytest
 
+from wbqp.robots import load_robot
 from wbqp.robots.spec import Footprint
 from wbqp.tasks.base_obstacle_damper import (
+    EDGE_RATIO,
+    BeamGeometry,
     PointMemory,
     damper_rows,
     densify,
+    edge_stretch,
     extrapolate_edges,
     footprint_distance,
+    own_points,
     sector_points,
     sector_reduce,
+    seen_free,
 )
 
 RECT = Footprint("rectangle", size=(0.6, 0.4), center=(0.05, 0.0))
@@ -184,3 +191,76 @@ def test_no_damper_gain_lets_one_tick_cross_the_safety_distance(fp, xi):
             d1 = footprint_distance(((p - q1[:2]) @ np.array([[c, -s], [s, c]]))[None], fp)[0][0]
             assert d1 >= d_s - 0.02  # exact to first order; the base rotation adds a few mm at most
             assert hk[0] <= (d0 - d_s) / dt + 1e-12
+
+
+def test_what_each_rep117_value_clears():
+    """A point 0.5 m out on each of four beams: a hit at 1 m passed through it, +inf (no return within range_max)
+    did too but only for the lenient rule of virtual points, NaN (invalid) and -inf (blocked at the window) never."""
+    angles = np.array([-0.3, -0.1, 0.1, 0.3])
+    ranges = np.array([1.0, np.inf, np.nan, -np.inf])
+    pts = 0.5 * np.column_stack((np.cos(angles), np.sin(angles)))
+    pose = (0.0, 0.0, 0.0)
+    assert seen_free(pts, pose, angles, ranges).tolist() == [True, False, False, False]
+    assert seen_free(pts, pose, angles, ranges, free_range=5.6).tolist() == [True, True, False, False]
+    assert not seen_free(pts * 12.0, pose, angles, ranges, free_range=5.6)[1]  # beyond range_max: not seen
+
+
+def test_remembered_hits_are_forgotten_by_hits_only_virtual_points_by_no_return_too():
+    """An extrapolated wall must not close an open doorway (+inf clears virtual points); a remembered real obstacle
+    must not be forgotten by a laser that returns nothing (only a hit beyond it proves it gone)."""
+    angles = np.array([0.0, 0.1])
+    pose = (0.0, 0.0, 0.0)
+    real, virtual = np.array([[0.5, 0.0]]), np.array([[0.5 * math.cos(0.1), 0.5 * math.sin(0.1)]])
+    for ranges, left in (([np.inf, np.inf], 1), ([2.0, 2.0], 0)):
+        m = PointMemory(2, 1, 4)
+        m.points(np.concatenate([real, virtual]), virtual=1)  # stored: one hit, one virtual point
+
+        r = np.array(ranges)
+
+        def free(points, is_virtual, r=r):
+            return seen_free(points, pose, angles, r, free_range=5.6 if is_virtual else None)
+
+        kept = m.points(np.zeros((0, 2)), store=False, seen_free=free)
+        assert kept.shape[0] == left, (ranges, kept)
+        if left:
+            np.testing.assert_array_equal(kept, real)  # no return over both: the hit stays, the guess goes
+
+
+def test_edge_stretch_follows_the_last_straight_leg():
+    """Hits 1 cm apart along a wall, then around a corner: the direction is the wall's, the stretch ends at the
+    corner; a stretch a few millimetres long gives a line sixteen times as long, not the full length."""
+    wall = np.column_stack((np.arange(0.0, 0.30, 0.01), np.zeros(30)))  # along +x, the end hit last
+    u, length = edge_stretch(wall, 0.1, 0.05)
+    np.testing.assert_allclose(u, [1.0, 0.0], atol=1e-12)
+    assert 0.05 <= length <= 0.06
+    corner = np.concatenate([wall, [[0.29, 0.005], [0.29, 0.01]]])  # the last two hits turn along +y
+    u, length = edge_stretch(corner, 0.1, 0.05)
+    np.testing.assert_allclose(u, [0.0, 1.0], atol=1e-9)
+    assert length == pytest.approx(0.01, abs=1e-9)  # from the corner hit (0.29, 0) to the end
+    line = extrapolate_edges(corner[-2:], 0.8, 0.02, 0.1)  # two hits 5 mm apart: lines of 16 x 5 mm per end
+    assert 0 < line.shape[0] <= 2 * int(EDGE_RATIO * 0.005 / 0.02)
+    assert edge_stretch(np.array([[0.0, 0.0], [0.2, 0.0]]), 0.1, 0.05) is None  # a gap: no surface
+
+
+def test_the_robot_seeing_itself():
+    """HSR: its laser sits 62 mm inside its footprint, more than range_min, so a -inf beam is the robot itself (no
+    obstacle place, NaN); a hit inside the footprint is its own (a cable, a bumper). youBot: its laser stands
+    15 mm ahead of its footprint, so a -inf beam's obstacle can be at the window itself (range 0)."""
+    hsr, youbot = BeamGeometry(load_robot("hsr")), BeamGeometry(load_robot("youbot"))
+    assert np.all(np.isnan(hsr.t_block)) and np.all(youbot.t_block == 0.0)
+    ranges = np.full(hsr.beams, np.inf)
+    back = int(np.argmin(np.abs(hsr.u[:, 0] + 0.5)))  # a beam pointing back-sideways, into the footprint
+    ranges[back] = 0.2
+    ranges[hsr.beams // 2] = 1.0  # straight ahead: a real obstacle
+    own = hsr.own(ranges)
+    assert np.flatnonzero(own).tolist() == [back]
+    eff = hsr.effective(ranges)
+    assert math.isnan(eff[back]) and eff[hsr.beams // 2] == 1.0
+    q = np.array([1.0, 2.0, 0.7])
+    fp = load_robot("hsr").footprint
+    pts = q[:2] + np.array([[0.1, 0.0], [0.5, 0.0]]) @ np.array([[math.cos(0.7), math.sin(0.7)],
+                                                                [-math.sin(0.7), math.cos(0.7)]])
+    assert own_points(q, pts, fp).tolist() == [True, False]
+    yr = np.full(youbot.beams, np.inf)
+    yr[0] = -np.inf
+    assert youbot.blocked_points(yr, np.zeros(3)).tolist() == [[0.3, 0.0]]  # the laser's own position
