@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wbqp.config import Node
+from wbqp.config import Node, load_yaml
 from wbqp.control.interface import base_twist_in_world_axes
 from wbqp.control.registry import controller_path, load_controller
 from wbqp.experiment.plan import plan
@@ -22,16 +22,18 @@ def quat(yaw: float) -> tuple[float, float, float, float]:
     return 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 
-def experiment_params(exp, primitive: int = 0, sync: str = "stamp", **extra) -> dict:
-    """The controller parameters that make a goal of ``exp`` the same run as ``wbqp run`` (as a YAML mapping)."""
-    return {**experiment_defaults(exp, primitive), "sync": sync, **extra}
+def experiment_params(exp, primitive: int = 0, sync: str = "stamp", controller: str | None = None, **extra) -> dict:
+    """The controller parameters that make a goal of ``exp`` the same run as ``wbqp run`` with ``controller`` (its
+    type picks the executor section, as ``wbqp run`` does; as a YAML mapping)."""
+    ctype = load_yaml(controller_path(controller, exp.robot.name)).data["type"] if controller is not None else None
+    return {**experiment_defaults(exp, primitive, ctype), "sync": sync, **extra}
 
 
 def experiment_core(name: str, controller: str, goal: int = 0, record=None, **extra):
     """(experiment, plan of the goal, core) with the experiment's primitive as the library."""
     exp = load_experiment(EXP / name)
     pl = plan(exp, 0, goal)
-    params = ControllerParams.from_node(Node(experiment_params(exp, **extra), None, ""))
+    params = ControllerParams.from_node(Node(experiment_params(exp, controller=controller, **extra), None, ""))
     resolver, cnode = load_controller(controller_path(controller, exp.robot.name), exp.robot)
     if exp.scene is not None and hasattr(resolver, "set_scene"):
         resolver.set_scene(exp.scene)
@@ -48,7 +50,7 @@ def feed(core: ControllerCore, robot, sim, scanner, scan, stamp: int, now: float
     if scanner is not None:
         spec = robot.scanner
         scanner.scan(q, out=scan)
-        ranges = np.where(np.isnan(scan.ranges), np.inf, scan.ranges).astype(np.float32)
+        ranges = scan.ranges.astype(np.float32)  # REP 117 as it is: +inf, -inf, NaN
         inc = np.float32((spec.angle_max - spec.angle_min) / (spec.beams - 1))
         core.on_scan(spec.frame, float(np.float32(spec.angle_min)), float(inc), float(np.float32(spec.range_min)),
                      float(np.float32(spec.range_max)), ranges.tolist(), stamp, now)

@@ -134,13 +134,25 @@ def test_nan_or_wrong_frame_in_a_message_stops(youbot, bad):
     elif bad == "scan_frame":
         core.on_scan("base_link", -1.5, 0.02, 0.05, 5.6, [1.0] * beams, 8, 40.0)
         why = "scan: frame 'base_link'"
-    else:
-        core.on_scan(exp.robot.scanner.frame, -1.5, 0.02, 0.05, 5.6, [math.nan] + [1.0] * (beams - 1), 8, 40.0)
-        why = "scan: NaN"
+    else:  # a NaN beam is an invalid reading (REP 117), a NaN angle an invalid message
+        core.on_scan(exp.robot.scanner.frame, math.nan, 0.02, 0.05, 5.6, [1.0] * beams, 8, 40.0)
+        why = "scan: NaN angle"
     res = core.tick(40.0, 8)
     assert res.state == "invalid" and why in res.reason and np.all(res.qd == 0.0) and not res.run_tick
     fresh(core, exp, now=40.0, stamp=9)  # valid again: the reference goes on
     assert core.tick(40.0, 9).state == "ok"
+
+
+def test_scan_ranges_are_read_as_rep_117(youbot):
+    """+inf (no return within range_max), -inf (nearer than range_min) and NaN (an invalid beam) are kept for the
+    scan monitor; a finite range outside [range_min, range_max] (a legacy driver's code) becomes NaN."""
+    exp, _, core = youbot
+    beams = exp.robot.scanner.beams
+    ranges = [1.0] * beams
+    ranges[:5] = [math.inf, -math.inf, math.nan, 0.01, 9.0]
+    core.on_scan(exp.robot.scanner.frame, -1.57, 3.14 / (beams - 1), 0.05, 5.6, ranges, 8, 40.0)
+    got = core._scan.ranges[:6]
+    assert got[0] == math.inf and got[1] == -math.inf and np.all(np.isnan(got[2:5])) and got[5] == 1.0
 
 
 @pytest.mark.parametrize("frame,goal,why", [

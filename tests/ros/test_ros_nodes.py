@@ -73,7 +73,7 @@ def _lockstep(tmp_path, graph, experiment: str, controller: str, send) -> tuple:
     pl = _library(tmp_path, exp, "primitive")
     # the simulator waits for the controller in lockstep: a tick's inputs age only while the simulator steps, which
     # a loaded machine can stretch past 3 periods; 1 s keeps the comparison about control, not about load
-    params = _params(tmp_path, exp, input_timeout=1.0)
+    params = _params(tmp_path, exp, input_timeout=1.0, controller=controller)
     procs.append(start(["ros", "sim", "--experiment", str(EXP / experiment), "--seed", "0", "--lockstep"], env, log))
     procs.append(start(["ros", "controller", "--robot", exp.robot.name, "--controller", controller, "--library",
                         str(tmp_path / "lib"), "--params", params, "--record", str(tmp_path / "ros.npz"),

@@ -96,6 +96,7 @@ def build_core(args: argparse.Namespace):
     ROS set-up: bad input is a one-line error)."""
     import numpy as np
 
+    from wbqp.config import load_yaml
     from wbqp.control.registry import controller_path, load_controller
     from wbqp.errors import InputError
     from wbqp.experiment.plan import Plan
@@ -118,8 +119,10 @@ def build_core(args: argparse.Namespace):
         prim = exp.select_primitive(args.primitive)
         pl = plan(exp, prim, exp.select_goal(prim, args.goal) if args.goal is not None else 0)
         goal = pl.goal if args.goal is not None else None
-        params = ControllerParams.load(args.params, experiment_defaults(exp, prim))
         robot = exp.robot
+        data = load_yaml(controller_path(args.controller, robot.name)).data  # its type picks the executor section
+        ctype = data.get("type") if isinstance(data, dict) else None
+        params = ControllerParams.load(args.params, experiment_defaults(exp, prim, ctype))
     elif args.robot:
         if args.goal is not None:
             raise InputError("--goal: needs --experiment (send goals on the goal topic otherwise)")

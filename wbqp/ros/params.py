@@ -23,7 +23,8 @@ Controller (``wbqp ros controller``)::
                                        # stamp: tick when joint state, odometry and scan carry the same stamp
     primitive: null                    # library primitive for goals (null: the library's only one)
     rollout: {tau: 1.0, duration: 1.0} # DMP rollout of a goal (as an experiment's dmp tau and duration)
-    executor: {type: path_follower}    # an experiment's executor section (wbqp.experiment.spec.ExecutorSpec)
+    executor: {type: path_progress}    # an experiment's executor section (wbqp.experiment.spec.ExecutorSpec; the
+                                       # default without a type, as in an experiment)
     run: {max_time: 60.0, goal_tolerance: 0.005, safety_distance: 0.05, end_on_stop: true}
     scene: null                        # the map (scene YAML) for resolvers that use one (the QP's arm rows)
     tool_frame: null                   # the controlled frame (default: the robot's tool frame)
@@ -95,7 +96,7 @@ class ControllerParams:
     primitive: str | None = None
     tau: float = 1.0
     duration: float = 1.0
-    executor: ExecutorSpec = field(default_factory=lambda: _executor(Node({"type": "path_follower"}, None, "executor")))
+    executor: ExecutorSpec = field(default_factory=lambda: _executor(Node({}, None, "executor")))
     max_time: float = 60.0
     goal_tolerance: float = 0.005
     safety_distance: float = 0.05
@@ -122,7 +123,7 @@ class ControllerParams:
                    primitive=node.string("primitive") if node.raw("primitive", None) is not None else None,
                    tau=ro.number("tau", 1.0, min=0.0, strict_min=True),
                    duration=ro.number("duration", 1.0, min=0.0, strict_min=True),
-                   executor=_executor(node.child("executor", {"type": "path_follower"})),
+                   executor=_executor(node.child("executor", {})),
                    max_time=rn.number("max_time", 60.0, min=0.0, strict_min=True),
                    goal_tolerance=rn.number("goal_tolerance", 0.005, min=0.0),
                    safety_distance=rn.number("safety_distance", 0.05, min=0.0),
@@ -140,12 +141,14 @@ class ControllerParams:
         return cls.from_node(node)
 
 
-def experiment_defaults(exp, primitive: int = 0) -> dict:
+def experiment_defaults(exp, primitive: int = 0, controller_type: str | None = None) -> dict:
     """The controller parameters that make a goal of experiment ``exp`` (a loaded
-    :class:`~wbqp.experiment.spec.Experiment`) the run of ``wbqp run``: its tool frame, executor, the
+    :class:`~wbqp.experiment.spec.Experiment`) the run of ``wbqp run``: its tool frame, the executor of a
+    controller of type ``controller_type`` (its ``by_controller`` entry, else the experiment's own section), the
     primitive's rollout, the run section and its scene file."""
     prim = exp.primitive(primitive)
-    data = {"tool_frame": exp.robot.tool_frame, "executor": dict(exp.executor.data),
+    executor = {k: v for k, v in exp.executor_for(controller_type).data.items() if k != "by_controller"}
+    data = {"tool_frame": exp.robot.tool_frame, "executor": executor,
             "rollout": {"tau": prim.dmp.tau, "duration": prim.dmp.duration},
             "run": {"max_time": exp.run.max_time, "goal_tolerance": exp.run.goal_tolerance,
                     "safety_distance": exp.run.safety_distance, "end_on_stop": exp.run.end_on_stop}}

@@ -148,19 +148,20 @@ def edge_stretch(points: np.ndarray, max_gap: float, longest: float,
     continuously as the robot moves. (The old rule took the direction from the last two hits, a few millimetres
     apart: at a door jamb it swung by tens of degrees from one tick to the next, and a 0.8 m line with it: the
     TIAGo of issue 27 wedged at a jamb, its nearest point jumping between 1 and 17 mm while the base moved 2 mm.)"""
-    tail = points[::-1]
-    gaps = np.hypot(*np.diff(tail, axis=0).T)
-    reach = np.hypot(*(tail - tail[0]).T)
-    m = tail.shape[0]
-    broken = np.flatnonzero(gaps >= max_gap)
-    if broken.shape[0]:
-        m = int(broken[0]) + 1
-    far = np.flatnonzero(reach[:m] > longest)
-    if far.shape[0]:
-        m = int(far[0]) + 1
+    k = points.shape[0]
+    end_x, end_y = float(points[-1, 0]), float(points[-1, 1])
+    m = 1  # the connected tail within ``longest``: points[k - m:], walked in Python (a few hits, not the scan)
+    while m < k:
+        px, py = float(points[k - 1 - m, 0]), float(points[k - 1 - m, 1])
+        qx, qy = float(points[k - m, 0]), float(points[k - m, 1])
+        if math.hypot(qx - px, qy - py) >= max_gap:
+            break
+        m += 1
+        if math.hypot(end_x - px, end_y - py) > longest:
+            break
     if m < 2:
         return None
-    P = tail[:m]
+    P = points[k - m:][::-1]  # P[0] = p_0, then away from it
     chord = P[0] - P[1:]  # (m - 1, 2): chord j (to P[j + 1])
     L = np.hypot(chord[:, 0], chord[:, 1])
     u = chord / np.maximum(L, 1e-300)[:, None]
