@@ -413,13 +413,25 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
     pushing from both sides) the resolver's fallback relaxes them by the smallest slack (never past d = 0 in one
     tick while x = 0 meets the bounds); limit rows never are.
 
-    With the scan in the resolver input (ranges and angles), remembered and extrapolated points that the current
-    scan saw to be empty (:func:`seen_free`) are dropped, and an extrapolated line also ends where it would enter
-    the footprint. Scan health (:class:`~wbqp.control.interface.ScanMonitor`, run by the resolver): a scan older
-    than ``max_scan_age`` [s] or with more than ``max_invalid`` of its beams without a return is a fault; the
-    resolver then sets the context's ``scan_ok`` False for the tick and the rows are none (``on_scan_fault``
-    "stop": the resolver holds the base) or those of the remembered points alone ("memory", the scan not stored).
-    ``points``: the points of the last tick's rows (current, extrapolated and remembered), for the arm's scan rows.
+    With the scan in the resolver input (ranges and angles, REP 117), remembered and extrapolated points that the
+    current scan saw to be empty (:func:`seen_free`) are dropped, by evidence of their kind (issue 27):
+
+    - a hit farther along the point's beam (by 2 cm) proves the beam passed through it: it clears both kinds;
+    - a +inf beam (no return within range_max) over it clears an extrapolated (virtual) point only: an extrapolated
+      wall must not close an open doorway, whose beams return nothing, while a remembered real obstacle must not be
+      forgotten by a laser that returns nothing (a black or glossy surface, a fault: nav2's ``inf_is_valid: false``);
+      a remembered hit goes when a hit beyond it proves it gone, or when it ages out of the memory;
+    - NaN (invalid) and -inf (blocked at the window) clear nothing.
+
+    An extrapolated line also ends where it would enter the footprint. The current hits inside the footprint are the
+    robot itself (a cable, a bumper: issue 26 item 9) and are left out before anything else (``own_count``, the
+    info ``own_points``); a -inf beam is an obstacle at its :attr:`BeamGeometry.t_block` place. Scan health
+    (:class:`~wbqp.control.interface.ScanMonitor`, run by the resolver): a scan older than ``max_scan_age`` [s],
+    with more than ``max_invalid`` of its beams NaN or -inf, or implausible (a near surface gone from many beams at
+    once) is a fault; the resolver then sets the context's ``scan_ok`` False for the tick and the rows are none
+    (``on_scan_fault`` "stop": the resolver holds the base) or those of the remembered points alone ("memory", the
+    scan not stored). ``points``: the points of the last tick's rows (current, extrapolated and remembered), for the
+    arm's scan rows.
 
     YAML section ``base_obstacles``: the parameters above and ``relaxable`` (default true).
     """
