@@ -39,6 +39,24 @@ def test_scan_json_hsr(scene_file, capsys):
     assert all(isinstance(float(r), float) for r in data["ranges"]) and data["inside"] == []
 
 
+def test_scan_of_a_scanner_inside_an_obstacle_says_so(tmp_path, capsys):
+    """Issue 26 item 8: the scanner inside a box reads range 0 on every beam, -inf (REP 117); the line names the
+    box, the JSON spells the values as strings and lists it under ``inside``."""
+    path = tmp_path / "box.yaml"
+    path.write_text("obstacles:\n  - {type: box, name: crate, center: [0.3, 0.0, 0.1], size: [0.2, 0.2, 0.2]}\n")
+    q = ["0", "0", "0", "2.94961", "1.13446", "-2.54818", "1.78896", "2.92343"]
+    assert main(["scan", str(path), "--robot", "youbot", "--q", *q]) == 0
+    out = capsys.readouterr().out
+    assert "0 returns" in out and "150 nearer than range_min" in out and "inside the obstacle 'crate'" in out, out
+    assert main(["scan", str(path), "--robot", "youbot", "--q", *q, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data["ranges"]) == {"-inf"} and data["inside"] == ["crate"]
+    q[0] = "-1.0"  # backed out of it: free space ahead, the box seen; no return on the other beams
+    assert main(["scan", str(path), "--robot", "youbot", "--q", *q]) == 0
+    out = capsys.readouterr().out
+    assert "inside" not in out and "no return within 5.6 m" in out and "nearest" in out, out
+
+
 def test_scan_human_text_and_seed(scene_file, capsys):
     q = ["0.2", "0.1", "0.3", "2.94961", "1.13446", "-2.54818", "1.78896", "2.92343"]
     assert main(["scan", str(scene_file), "--robot", "youbot", "--q", *q, "--seed", "3"]) == 0
