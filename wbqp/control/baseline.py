@@ -1,5 +1,9 @@
 """The baseline resolver: the thesis's linear split (SPEC 4.2) + WDLS for the arm (SPEC 4.1).
 
+The obstacle distance d of the split (:func:`~wbqp.control.split.front_distance`) reads the finite ranges, each -inf
+beam at the place its obstacle can be and no beam whose hit lies inside the footprint (the robot itself; info
+``own_points``): :class:`~wbqp.tasks.base_obstacle_damper.BeamGeometry`.
+
 Per tick, with the believed configuration q and the desired tool twist [v; w] (world axes)::
 
     s      = singular values of Wx J_arm Wq,  s_min over the weighted rows            (wdls)
@@ -13,8 +17,9 @@ Optionally (``scale_to_velocity_limits``) the command is scaled uniformly so tha
 (the base's in base axes, as the robot YAML gives them; direction kept; status DEGRADED). Aborted split -> zero command, STOPPED.
 
 With the obstacle-aware split, the scan's health is checked first (:class:`~wbqp.control.interface.ScanMonitor`,
-``split.max_scan_age`` [s] and ``split.max_invalid``): a missing, stale or invalid scan is unknown space, not free
-space, so b_cap = 0 for the tick (the base stops, the arm takes the twist while m_cap allows it) -> DEGRADED with
+``split.max_scan_age`` [s] and ``split.max_invalid``): a missing, stale, blind (NaN), blocked (-inf) or implausible
+scan is unknown space, not free space (an all-+inf scan, REP 117's no return within range, is free space), so
+b_cap = 0 for the tick (the base stops, the arm takes the twist while m_cap allows it) -> DEGRADED with
 the fault as the reason; a fault before the first usable scan -> STOPPED. A desired twist beyond what the robot
 can produce (:func:`~wbqp.control.interface.twist_caps`) is scaled down to it -> DEGRADED.
 

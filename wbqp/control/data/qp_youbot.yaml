@@ -49,7 +49,8 @@ constraints:
     pieces: 4            # points per joined segment (a hit is then within max_gap / 8 of the sampled surface)
     extrapolate: 0.8     # [m] a surface seen at the edge of the view is assumed to go on this far (blind rear)
     max_scan_age: 0.2    # [s] an older scan is a fault: the base stops (on_scan_fault: stop), the arm goes on
-    max_invalid: 0.95    # share of beams without a return above which the scan is a fault (hsr_table_abort: 0.91)
+    max_invalid: 0.95    # share of beams NaN (invalid) or -inf (blocked) above which the scan is a fault (REP 117:
+                         # +inf, no return within range, is free space and usable)
   arm_obstacles:         # the arm's collision shapes against what the base laser sees (no map on the youBot)
     source: scan         # each scan point (current, extrapolated, remembered) as a vertical prism from the floor
     scan_height: 1.0     # [m] ... to this height: the laser cannot tell how tall what it sees is
