@@ -73,6 +73,7 @@ def test_an_experiment_is_parsed_once_into_frozen_objects():
     k_ff = exp.executor.kwargs()["k_ff"]
     exp.executor.data["k_ff"] = -1.0  # the section as written: kept for the run file's meta, never read again
     pl = wbqp.plan(exp, 0, 0)
-    follower = exp.executor_for("qp").build(pl, exp.robot, exp.base)
+    follower = exp.executor_for("baseline").build(pl, exp.robot, exp.base)
     assert isinstance(follower, wbqp.PathFollower) and follower.k_ff == k_ff > 0
+    assert isinstance(exp.executor_for("qp").build(pl, exp.robot, exp.base), wbqp.PathProgress)  # by_controller
     assert exp.with_run(max_time=1.0).run.max_time == 1.0 and exp.run.max_time > 1.0

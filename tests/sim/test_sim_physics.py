@@ -116,7 +116,7 @@ def test_scanner_agrees_with_wbqp_scanner_within_1_mm(scene_file):
         theirs.scanner = PhysicsScanner(eng, ours.scanner.spec, ours.scanner.height)
         free = FootprintClearance(robot.footprint, scene)
         compared = poses = 0
-        while poses < 12:
+        while poses < 12 or (compared <= 100 and poses < 400):  # an open scene (the table) returns few beams a pose
             q = robot.neutral()
             q[:3] = rng.uniform(-1.2, 1.2), rng.uniform(-1.2, 1.2), rng.uniform(-math.pi, math.pi)
             if free(*q[:3]).min_distance <= 0.0:  # the robot cannot stand inside an obstacle
