@@ -1,5 +1,9 @@
 """The baseline resolver: the thesis's linear split (SPEC 4.2) + WDLS for the arm (SPEC 4.1).
 
+The obstacle distance d of the split (:func:`~wbqp.control.split.front_distance`) reads the finite ranges, each -inf
+beam at the place its obstacle can be and no beam whose hit lies inside the footprint (the robot itself; info
+``own_points``): :class:`~wbqp.tasks.base_obstacle_damper.BeamGeometry`.
+
 Per tick, with the believed configuration q and the desired tool twist [v; w] (world axes)::
 
     s      = singular values of Wx J_arm Wq,  s_min over the weighted rows            (wdls)
@@ -16,8 +20,9 @@ Optionally (``scale_to_velocity_limits``) the command is scaled uniformly so tha
 (the base's in base axes, as the robot YAML gives them; direction kept; status DEGRADED). Aborted split -> zero command, STOPPED.
 
 With the obstacle-aware split, the scan's health is checked first (:class:`~wbqp.control.interface.ScanMonitor`,
-``split.max_scan_age`` [s] and ``split.max_invalid``): a missing, stale or invalid scan is unknown space, not free
-space, so b_cap = 0 for the tick (the base stops, the arm takes the twist while m_cap allows it) -> DEGRADED with
+``split.max_scan_age`` [s] and ``split.max_invalid``): a missing, stale, blind (NaN), blocked (-inf) or implausible
+scan is unknown space, not free space (an all-+inf scan, REP 117's no return within range, is free space), so
+b_cap = 0 for the tick (the base stops, the arm takes the twist while m_cap allows it) -> DEGRADED with
 the fault as the reason; a fault before the first usable scan -> STOPPED. A desired twist beyond what the robot
 can produce (:func:`~wbqp.control.interface.twist_caps`) is scaled down to it -> DEGRADED.
 
@@ -52,6 +57,7 @@ from wbqp.control.interface import (
 )
 from wbqp.control.split import SplitParams, front_distance, split_velocity
 from wbqp.control.wdls import DAMPING_MODES, WDLSSolver
+from wbqp.tasks.base_obstacle_damper import BeamGeometry
 
 
 class BaselineResolver:
@@ -77,9 +83,10 @@ class BaselineResolver:
         self._axes = np.zeros(robot.nv)
         self._caps = twist_caps(robot)
         self._twist = np.zeros(6)
-        self.monitor = None
+        self.monitor = self.beams = None
         if split.obstacles and robot.scanner is not None and not self.base_fixed:
             self.monitor = ScanMonitor(robot.scanner, max_scan_age, max_invalid)
+            self.beams = BeamGeometry(robot)
 
     def reset(self, q0: np.ndarray) -> None:
         """A new run: no usable scan seen yet (the split itself is stateless)."""
@@ -111,11 +118,16 @@ class BaselineResolver:
                 fault = self.monitor.check(inp)
                 if fault and not self.monitor.started:
                     return ResolverOutput(qd, Status.STOPPED,
-                                          f"{fault} since the start: the scanner is blocked or inside an obstacle", info)
+                                          f"{fault} since the start: no usable scan yet", info)
             if fault:
                 d = float("nan")  # unknown: b_cap = 0
             elif self.split.obstacles:
-                d = front_distance(inp.scan_angles, inp.scan_ranges, self.split.front_half_angle,
+                ranges = inp.scan_ranges
+                if self.beams is not None and ranges.shape[0] == self.beams.beams:
+                    own = self.beams.own(ranges)
+                    info["own_points"] = float(np.count_nonzero(own))
+                    ranges = self.beams.effective(ranges, own)
+                d = front_distance(inp.scan_angles, ranges, self.split.front_half_angle,
                                    self.split.corridor_half_width)
                 info["d_obs"] = d
             sp = split_velocity(s_min, self.split, d)
