@@ -46,8 +46,10 @@ def sample_count(duration: float, dt: float, what: str, limit: int = MAX_SAMPLES
     return None
 
 
-def load_yaml(path: str | Path) -> Node:
-    """Read a YAML mapping from ``path``; raise :class:`ConfigError` if unreadable or not a mapping."""
+def load_yaml(path: str | Path, *, empty_hint: str = "") -> Node:
+    """Read a YAML mapping from ``path``; raise :class:`ConfigError` if unreadable, empty (no YAML document, or only
+    comments: a file cut to nothing reads the same; ``empty_hint`` says how to write an intended empty one) or not
+    a mapping."""
     p = Path(path)
     if not p.exists():
         raise ConfigError(p, None, "file does not exist")
@@ -64,7 +66,8 @@ def load_yaml(path: str | Path) -> Node:
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         raise ConfigError(p, None, f"invalid YAML{where}: {getattr(exc, 'problem', exc)}") from None
     if data is None:
-        data = {}
+        raise ConfigError(p, None, "the file is empty (no YAML document): expected a YAML mapping"
+                          + (f"; {empty_hint}" if empty_hint else ""))
     if not isinstance(data, dict):
         raise ConfigError(p, None, f"expected a YAML mapping at the top level, got {type(data).__name__}")
     return Node(data, p, "")

@@ -58,7 +58,8 @@ def test_cross_section_selects_by_height():
 
 
 def test_empty_scene(tmp_path):
-    assert Scene.from_yaml(write(tmp_path, "")).obstacles == ()
+    with pytest.raises(ConfigError, match=r"the file is empty.*obstacles: \[\]"):  # a file cut to nothing
+        Scene.from_yaml(write(tmp_path, ""))
     assert Scene.from_yaml(write(tmp_path, "obstacles: []\n")).obstacles == ()
     assert len(Scene().cross_section(0.1)) == 0
 

@@ -143,8 +143,9 @@ class Scene:
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> Scene:
-        """Read a scene file (a mapping with an optional list ``obstacles``)."""
-        return cls.from_node(load_yaml(path))
+        """Read a scene file (a mapping with an optional list ``obstacles``; an empty world is ``obstacles: []``, an
+        empty file an error: a file cut to nothing would read the same)."""
+        return cls.from_node(load_yaml(path, empty_hint="a scene with no obstacles is written 'obstacles: []'"))
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], file: str | Path | None = None) -> Scene:

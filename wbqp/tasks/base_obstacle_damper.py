@@ -448,16 +448,20 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         node.check_keys(cls.keys)
         if (cols.start or 0) != 0:
             raise node.error(None, "no base-obstacle constraint with the base locked")
-        d_s = node.number("d_s", 0.05, min=0)
-        d_i = node.number("d_i", 0.3, min=0)
+        d_s = node.number("d_s", 0.05, min=0, quantity="length")
+        d_i = node.number("d_i", 0.3, min=0, quantity="length")
         if d_i <= d_s:
             raise node.error("d_i", f"a distance > d_s = {d_s}")
-        return cls(robot, cols, d_s=d_s, d_i=d_i, xi=node.number("xi", 0.2, min=0, strict_min=True),
-                   sectors=node.integer("sectors", 8, min=1), memory=node.integer("memory", 0, min=0),
-                   memory_stride=node.integer("memory_stride", 5, min=1),
-                   max_gap=node.number("max_gap", 0.1, min=0), pieces=node.integer("pieces", 4, min=1),
-                   extrapolate=node.number("extrapolate", 0.0, min=0), reduce=node.boolean("reduce", True),
-                   max_scan_age=node.number("max_scan_age", 0.2, min=0, strict_min=True),
+        xi = node.number("xi", 0.2, min=0, strict_min=True, quantity="speed")
+        return cls(robot, cols, d_s=d_s, d_i=d_i, xi=xi,
+                   sectors=node.integer("sectors", 8, min=1, max=MAX_SECTORS),
+                   memory=node.integer("memory", 0, min=0, max=MAX_MEMORY),
+                   memory_stride=node.integer("memory_stride", 5, min=1, max=MAX_MEMORY),
+                   max_gap=node.number("max_gap", 0.1, min=0, quantity="length"),
+                   pieces=node.integer("pieces", 4, min=1, max=MAX_PIECES),
+                   extrapolate=node.number("extrapolate", 0.0, min=0, quantity="length"),
+                   reduce=node.boolean("reduce", True),
+                   max_scan_age=node.number("max_scan_age", 0.2, min=0, strict_min=True, quantity="duration"),
                    max_invalid=node.number("max_invalid", 0.95, min=0, max=1),
                    on_scan_fault=node.string("on_scan_fault", "stop", choices=SCAN_FAULT_MODES),
                    relaxable=node.boolean("relaxable", True))
@@ -574,6 +578,9 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
 
 #: what the base-obstacle rows do while the scan is unusable (:class:`BaseObstacleDamper`)
 SCAN_FAULT_MODES = ("stop", "memory")
+#: YAML limits of the damper's counts: rows (one per sector; the QP's size grows with them), scans remembered
+#: or the stride between them (ticks), points per joined segment
+MAX_SECTORS, MAX_MEMORY, MAX_PIECES = 64, 1000, 64
 
 
 class BeamGeometry:
