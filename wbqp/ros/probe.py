@@ -103,9 +103,12 @@ class Probe:
         return predicate()
 
     def wait_for_controller(self, timeout: float) -> bool:
-        """Until the controller subscribes to the goal and path topics and publishes a status."""
+        """Until the controller subscribes to the goal and path topics and the probe has heard its status, twist and
+        arm command (it publishes all three every period, zero while stale). Discovery matches each topic on its own:
+        a status heard says nothing of the command topics, and a command published before they match is lost."""
         return self.spin_until(lambda: self.pub_goal.get_subscription_count() > 0
-                               and self.pub_path.get_subscription_count() > 0 and bool(self.heard.status), timeout)
+                               and self.pub_path.get_subscription_count() > 0 and bool(self.heard.status)
+                               and bool(self.heard.twist) and bool(self.heard.arm), timeout)
 
     def send_goal(self, position, frame: str = "odom") -> None:
         msg = PoseStamped()
