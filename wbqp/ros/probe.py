@@ -78,9 +78,9 @@ class Probe:
         q = QoSProfile(depth=100)
         self.pub_goal = self.node.create_publisher(PoseStamped, t["goal"], QoSProfile(depth=1))
         self.pub_path = self.node.create_publisher(Path, t["path"], QoSProfile(depth=1))
-        self.node.create_subscription(DiagnosticStatus, t["status"], self._status, q)
-        self.node.create_subscription(Twist, t["cmd_vel"], self._twist, q)
-        self.node.create_subscription(Float64MultiArray, t["arm_command"], self._arm, q)
+        self.subs = [self.node.create_subscription(DiagnosticStatus, t["status"], self._status, q),
+                     self.node.create_subscription(Twist, t["cmd_vel"], self._twist, q),
+                     self.node.create_subscription(Float64MultiArray, t["arm_command"], self._arm, q)]
 
     def _status(self, msg: DiagnosticStatus) -> None:
         values = {kv.key: kv.value for kv in msg.values}
@@ -103,12 +103,14 @@ class Probe:
         return predicate()
 
     def wait_for_controller(self, timeout: float) -> bool:
-        """Until the controller subscribes to the goal and path topics and the probe has heard its status, twist and
-        arm command (it publishes all three every period, zero while stale). Discovery matches each topic on its own:
-        a status heard says nothing of the command topics, and a command published before they match is lost."""
+        """Until the controller subscribes to the goal and path topics, its status, twist and arm command writers
+        are matched with the probe's readers, and a status has been heard. Discovery matches each topic on its own: a
+        status heard says nothing of the command topics, and a command published before they match is lost. (An idle
+        lockstep controller publishes only its status, so matched writers, not heard commands, are the condition.)"""
         return self.spin_until(lambda: self.pub_goal.get_subscription_count() > 0
-                               and self.pub_path.get_subscription_count() > 0 and bool(self.heard.status)
-                               and bool(self.heard.twist) and bool(self.heard.arm), timeout)
+                               and self.pub_path.get_subscription_count() > 0
+                               and all(s.get_publisher_count() > 0 for s in self.subs) and bool(self.heard.status),
+                               timeout)
 
     def send_goal(self, position, frame: str = "odom") -> None:
         msg = PoseStamped()
