@@ -52,11 +52,15 @@ RANGES: dict[str, Range] = {
     "angle": Range("an angle", "rad", -2 * math.pi, 2 * math.pi, _DEG),  # yaw, rpy, scanner angles, half angles
     "joint_position": Range("a joint position", "rad or m", -1e3, 1e3),  # configurations (limits checked apart)
     "quaternion": Range("a quaternion entry (normalised after)", "", -1e3, 1e3),
+    "axis": Range("a joint axis entry (normalised after)", "", -1e3, 1e3),
     "demo_position": Range("a demonstration position", "m, or rad for a joint-space demo", -1e3, 1e3),
     # -- motion
     "speed": Range("a linear speed", "m/s", 0.0, 10.0),  # base limits, speed caps, damper gains, slip
     "angular_speed": Range("an angular speed", "rad/s", 0.0, 100.0),  # yaw rate limits, joint velocity limits
-    "joint_speed": Range("a joint velocity", "rad/s or m/s", 0.0, 100.0),  # URDF velocity limits
+    "joint_speed": Range("a joint velocity", "rad/s or m/s", 0.0, 100.0),
+    # URDF velocity limits: published URDFs write 1000 or 10000 for "no limit" (example-robot-data: baxter, solo,
+    # bolt, borinot, finger_edu); 1e9 or 1e308 is still an error
+    "urdf_joint_speed": Range("a URDF joint velocity limit", "rad/s or m/s", 0.0, 1e4),
     "acceleration": Range("an acceleration", "rad/s^2 or m/s^2", 0.0, 1e4),
     "gain": Range("a feedback gain", "1/s", 0.0, 1e3),  # executor and task gains: error -> velocity
     "error_gain": Range("an error coupling gain", "1/m", 0.0, 1e6),

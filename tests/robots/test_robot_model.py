@@ -247,3 +247,25 @@ def test_base_mount_places_the_urdf_at_an_x_y_yaw_offset(tmp_path):
     bad.write_text(text.replace("base:\n", "base:\n  mount: [0.1, 0.2]\n"))
     with pytest.raises(ConfigError, match="base.mount"):
         load_robot(bad)
+
+
+def test_published_urdfs_pass_the_urdf_check():
+    """"Runs on any URDF": every URDF example-robot-data ships passes wbqp's URDF check (its placeholder velocity
+    limits of 1000 and 10000 rad/s included), but one whose revolute rotor joints have limits of +-1e16 rad, which is
+    refused naming the joint (a continuous joint written as a revolute one)."""
+    from wbqp.robots.loader import _package_share_dirs
+    from wbqp.robots.model import check_urdf
+
+    shares = _package_share_dirs("example-robot-data")
+    if not shares:
+        pytest.skip("example-robot-data is not installed (pip install '.[test]')")
+    files = sorted((shares[0] / "example-robot-data").rglob("*.urdf"))
+    assert len(files) > 30, shares
+    refused = {}
+    for f in files:
+        try:
+            check_urdf(f)
+        except ConfigError as exc:
+            refused[f.name] = str(exc)
+    assert list(refused) == ["iris.urdf"], refused
+    assert "joint 'iris__rotor_0_joint' limit lower" in refused["iris.urdf"]

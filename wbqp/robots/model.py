@@ -101,7 +101,8 @@ def captured_stderr() -> Iterator[list[str]]:
 def check_urdf(path: Path) -> None:
     """What pinocchio accepts without a word but wbqp cannot use: ConfigError naming the URDF and the element for
     a mass < 0 (or not finite), a joint limit with lower > upper, and any number outside the sane range of its
-    quantity (:data:`wbqp.ranges.RANGES`: masses, inertias, joint limits, velocity and effort limits, origins).
+    quantity (:data:`wbqp.ranges.RANGES`: masses, inertias, joint limits, velocity and effort limits, origins, the
+    sizes of boxes, cylinders and spheres (> 0), joint axes (not zero) and colours (0 to 1)).
     A zero mass and inertia is accepted here: the kinematic simulator uses no inertia, and the MuJoCo backend says
     which link it cannot move (:func:`wbqp.sim.physics.build_spec`)."""
     try:
@@ -124,12 +125,33 @@ def check_urdf(path: Path) -> None:
         for attr, quantity in (("xyz", "robot_length"), ("rpy", "angle")):
             for text in (element.get(attr) or "").split():
                 _urdf_range(path, f"origin {attr} '{element.get(attr)}'", _urdf_float(text), quantity)
+    for shape, attrs in (("box", ("size",)), ("cylinder", ("radius", "length")), ("sphere", ("radius",))):
+        for element in root.iter(shape):
+            for attr in attrs:
+                for text in (element.get(attr) or "").split():
+                    value = _urdf_float(text)
+                    if not value > 0:
+                        raise ConfigError(path, f"{shape} {attr} '{element.get(attr)}'",
+                                          f"a size > 0 [m], got {text}")
+                    _urdf_range(path, f"{shape} {attr} '{element.get(attr)}'", value, "robot_length")
+    for element in root.iter("color"):
+        for text in (element.get("rgba") or "").split():
+            _urdf_range(path, f"color rgba '{element.get('rgba')}'", _urdf_float(text), "ratio")
     for joint in root.iter("joint"):
+        axis = joint.find("axis")  # a fixed joint's axis means nothing (URDFs often write "0 0 0" there)
+        if axis is not None and axis.get("xyz") is not None and joint.get("type") in ("revolute", "prismatic",
+                                                                                      "continuous"):
+            where = f"joint '{joint.get('name')}' axis xyz '{axis.get('xyz')}'"
+            values = [_urdf_float(t) for t in axis.get("xyz").split()]
+            for value in values:
+                _urdf_range(path, where, value, "axis")
+            if len(values) != 3 or not math.hypot(*values) > 0:
+                raise ConfigError(path, where, "three numbers, not all zero (the joint's axis direction)")
         limit = joint.find("limit")
         if limit is None or joint.get("type") not in ("revolute", "prismatic", "continuous"):
             continue
         where = f"joint '{joint.get('name')}' limit"
-        for attr, quantity in (("velocity", "joint_speed"), ("effort", "force")):
+        for attr, quantity in (("velocity", "urdf_joint_speed"), ("effort", "force")):
             if attr in limit.attrib:
                 _urdf_range(path, f"{where} {attr}", _urdf_float(limit.get(attr)), quantity)
         if joint.get("type") == "continuous":
