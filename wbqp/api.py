@@ -19,12 +19,22 @@ from wbqp.config import Node, load_yaml
 from wbqp.errors import InputError
 
 
-def controller_config(name: str | Path, robot) -> dict[str, Any]:
-    """The configuration mapping of a controller (a copy to change): ``baseline`` / ``qp`` (the robot's default),
-    a shipped config name (``baseline_youbot_production``) or a controller YAML path."""
+def controller_config(name: str | Path, robot, experiment=None) -> dict[str, Any]:
+    """The configuration mapping of a controller (a copy to change): ``baseline`` / ``qp`` (the robot's default, or
+    the config of that type that ``experiment`` lists), a shipped config name (``baseline_youbot_production``) or a
+    controller YAML path (also from the experiment's folder): :func:`controller_file`."""
+    return copy.deepcopy(load_yaml(controller_file(name, robot, experiment)).data)
+
+
+def controller_file(name: str | Path, robot, experiment=None) -> Path:
+    """The YAML a controller name picks for ``robot``, for a run of ``experiment``
+    (a :class:`wbqp.experiment.spec.Experiment`; None: no experiment), by the rule of ``wbqp run``
+    (:func:`wbqp.control.registry.controller_path`)."""
     from wbqp.control.registry import controller_path
 
-    return copy.deepcopy(load_yaml(controller_path(str(name), robot.name)).data)
+    if experiment is None:
+        return controller_path(str(name), robot.name)
+    return controller_path(str(name), robot.name, experiment.controllers, experiment.path.parent)
 
 
 def build_controller(config: dict[str, Any], robot, file: str | Path | None = None):
@@ -35,12 +45,11 @@ def build_controller(config: dict[str, Any], robot, file: str | Path | None = No
     return build_resolver(Node(config, file or "<python>"), robot)
 
 
-def load_controller(name: str | Path, robot):
-    """The resolver of a controller name or YAML (:func:`controller_config`), built for ``robot``."""
-    from wbqp.control.registry import controller_path
+def load_controller(name: str | Path, robot, experiment=None):
+    """The resolver of a controller name or YAML (:func:`controller_file`), built for ``robot``."""
     from wbqp.control.registry import load_controller as load
 
-    return load(controller_path(str(name), robot.name), robot)[0]
+    return load(controller_file(name, robot, experiment), robot)[0]
 
 
 def configure(config: dict[str, Any], task: str, *, weight: float | None = None, priority: int | None = None,

@@ -94,8 +94,11 @@ def test_every_shipped_experiment_runs_with_every_listed_controller(path, contro
 
 def test_the_shorthand_names_pick_the_config_that_fits_the_experiment():
     """``--controller qp`` on an arm-only experiment is the base-locked QP it lists; elsewhere the robot's default."""
-    from wbqp.experiment.run import controller_file
+    from wbqp.control.registry import controller_path
     from wbqp.experiment.spec import load_experiment
+
+    def controller_file(exp, name):
+        return controller_path(name, exp.robot.name, exp.controllers, exp.path.parent)
 
     arm_only = load_experiment(EXPERIMENTS / "youbot_arm_only.yaml")
     assert controller_file(arm_only, "qp") == (EXPERIMENTS / "controllers" / "youbot_arm" / "qp.yaml").resolve()

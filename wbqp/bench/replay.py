@@ -156,8 +156,7 @@ def build_contenders(exp_path: Path, config: Path, T: int, notes: list[str], pha
     from wbqp.bench.phases import PhaseTimer
     from wbqp.config import Node
     from wbqp.control.qp.config import qp_from_mapping, qp_parts
-    from wbqp.control.registry import load_controller
-    from wbqp.experiment.run import controller_file
+    from wbqp.control.registry import controller_path, load_controller
     from wbqp.experiment.spec import load_experiment
 
     data = qp_mapping(config)
@@ -192,7 +191,7 @@ def build_contenders(exp_path: Path, config: Path, T: int, notes: list[str], pha
         return out
     exp = fresh()
     try:
-        bpath = controller_file(exp, "baseline")
+        bpath = controller_path("baseline", exp.robot.name, exp.controllers, exp.path.parent)
         add("baseline", Path(bpath).name + " (split + WDLS)", load_controller(bpath, exp.robot)[0], exp)
     except WbqpError as exc:
         notes.append(f"baseline skipped: {exc}")
@@ -313,7 +312,7 @@ def run_config_bench(exp_path: str | Path, config: str, states_file: str | Path 
         raise InputError(f"--experiment: {exp_path}: no such file")
     exp = load_experiment(exp_path)
     try:
-        cpath = Path(controller_path(config, exp.robot.name)).resolve()
+        cpath = controller_path(config, exp.robot.name, exp.controllers, exp.path.parent)
     except WbqpError as exc:
         raise InputError(f"--config: {exc}") from None
     qp_mapping(cpath)  # a type: qp config, before the recording

@@ -174,6 +174,15 @@ def controller_label(name: str) -> str:
     return Path(name).stem if name.endswith((".yaml", ".yml")) else name
 
 
+def controller_files(exp: Any, names: Sequence[str]) -> dict[str, str]:
+    """Label -> YAML file of each controller name of a comparison of ``exp``, by the rule of ``wbqp run``
+    (:func:`wbqp.control.registry.controller_path`)."""
+    from wbqp.control.registry import controller_path
+
+    return {controller_label(n): str(controller_path(n, exp.robot.name, exp.controllers, exp.path.parent))
+            for n in names}
+
+
 def _valid_run(token: str):
     from wbqp.experiment.runfile import load_run
 
@@ -232,7 +241,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     """Run the comparison (module doc) and write every output file into ``out``."""
     from wbqp.config import load_yaml
     from wbqp.experiment.report import TABLE_HEADER, ReportInfo, report_markdown, table_rows
-    from wbqp.experiment.run import controller_file, run_warnings
+    from wbqp.experiment.run import run_warnings
     from wbqp.experiment.spec import load_experiment
 
     opt = options if options is not None else CompareOptions()
@@ -258,7 +267,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     labels = [controller_label(n) for n in names]
     if len(set(labels)) != len(labels):
         raise InputError(f"controllers must have distinct names (file stems), got {labels}")
-    files = {controller_label(n): str(controller_file(exp, n)) for n in names}
+    files = controller_files(exp, names)
     check_controllers(exp, files)
     prims = [(p.name, p.goals.shape[0]) for p in exp.primitives]
     chosen = ({prims[exp.select_primitive(str(c), "--primitives")][0] for c in opt.primitives}

@@ -21,7 +21,7 @@ import numpy as np
 from wbqp import __version__
 from wbqp.config import Node, load_yaml
 from wbqp.control.loop import LoopResult, run_loop, tick_count
-from wbqp.control.registry import RESOLVER_TYPES, build_resolver, controller_path
+from wbqp.control.registry import build_resolver, controller_path
 from wbqp.errors import InputError
 from wbqp.experiment.plan import plan
 from wbqp.experiment.spec import Experiment
@@ -72,8 +72,9 @@ class ControllerSource:
 
     @classmethod
     def read(cls, exp: Experiment, name: str) -> ControllerSource:
-        """The controller ``name`` of experiment ``exp`` (:func:`controller_file`), read and checked."""
-        path = controller_file(exp, name)
+        """The controller ``name`` of experiment ``exp`` (:func:`wbqp.control.registry.controller_path`), read and
+        checked."""
+        path = controller_path(name, exp.robot.name, exp.controllers, exp.path.parent)
         source = cls(path, load_yaml(path).data)
         source.build(exp.robot)
         return source
@@ -148,37 +149,6 @@ def resolver_type(resolver: Any) -> str | None:
         if mod is not None and isinstance(resolver, getattr(mod, name)):
             return kind
     return None
-
-
-def controller_file(exp: Experiment, name: str) -> Path:
-    """A controller name -> its YAML, for this experiment. A registered type name (``qp``) that the experiment's
-    ``controllers:`` list does not hold itself is the experiment's own config of that type when the list names
-    exactly one (e.g. the base-locked QP of an arm-only experiment), else the robot's default config of that type.
-    Other names are YAML paths (tried from the current folder, then from the experiment's) or shipped config names
-    (:func:`wbqp.control.registry.controller_path`)."""
-    if name in RESOLVER_TYPES and name not in exp.controllers:
-        own = [p for p in (_listed_file(exp, c) for c in exp.controllers) if p is not None and _yaml_type(p) == name]
-        if len(own) == 1:
-            return own[0]
-    listed = _listed_file(exp, name)
-    return listed if listed is not None else controller_path(name, exp.robot.name).resolve()
-
-
-def _listed_file(exp: Experiment, name: str) -> Path | None:
-    """The YAML file a controller name of the experiment names (current folder first), or None for a type name,
-    a shipped config name or a missing file."""
-    if name in RESOLVER_TYPES:
-        return None
-    for p in (Path(name), exp.path.parent / name):
-        if p.is_file():
-            return p.resolve()
-    return None
-
-
-def _yaml_type(path: Path) -> str | None:
-    """The ``type:`` of a controller YAML, None when it has none (the registry reports that when it is loaded)."""
-    node = load_yaml(path)
-    return node.string("type") if "type" in node else None
 
 
 def seeded_simulation(robot, sim_cfg, q0: np.ndarray, scene, seed: int, backend: str | None = None):

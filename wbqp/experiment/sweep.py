@@ -41,7 +41,7 @@ from wbqp.experiment.compare import (
     CompareOptions,
     check_engine,
     compare,
-    controller_label,
+    controller_files,
 )
 from wbqp.experiment.sources import Sources
 from wbqp.experiment.summary import MEAN_METRICS, RunRecord, csv_text, fmt, summarize
@@ -225,7 +225,6 @@ def sweep(experiment_path: str | Path, axes: Sequence[Axis], out: str | Path,
     comparison (its ``controllers`` select labels or YAMLs, as for ``wbqp compare``)."""
     import time
 
-    from wbqp.experiment.run import controller_file
     from wbqp.experiment.spec import load_experiment
 
     opt = options if options is not None else CompareOptions()
@@ -242,7 +241,7 @@ def sweep(experiment_path: str | Path, axes: Sequence[Axis], out: str | Path,
     path = Path(experiment_path).resolve()
     exp = load_experiment(path)
     names = list(opt.controllers) if opt.controllers else list(exp.controllers)
-    files = {controller_label(n): str(controller_file(exp, n)) for n in names}
+    files = controller_files(exp, names)
     base = Sources.read(path, files)
     points = []
     for i, values in enumerate(combos := grid(axes)):

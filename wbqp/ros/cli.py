@@ -118,7 +118,8 @@ def build_core(args: argparse.Namespace):
         pl = plan(exp, prim, exp.select_goal(prim, args.goal) if args.goal is not None else 0)
         goal = pl.goal if args.goal is not None else None
         robot = exp.robot
-        data = load_yaml(controller_path(args.controller, robot.name)).data  # its type picks the executor section
+        cpath = controller_path(args.controller, robot.name, exp.controllers, exp.path.parent)
+        data = load_yaml(cpath).data  # its type picks the executor section
         ctype = data.get("type") if isinstance(data, dict) else None
         params = ControllerParams.load(args.params, experiment_defaults(exp, prim, ctype))
     elif args.robot:
@@ -126,6 +127,7 @@ def build_core(args: argparse.Namespace):
             raise InputError("--goal: needs --experiment (send goals on the goal topic otherwise)")
         params = ControllerParams.load(args.params)
         robot = load_robot(args.robot)
+        cpath = controller_path(args.controller, robot.name)
     else:
         raise InputError("wbqp ros controller: give --robot or --experiment")
     if params.tool_frame is not None:
@@ -133,7 +135,6 @@ def build_core(args: argparse.Namespace):
             raise InputError(f"{params.file}: key 'tool_frame': a frame of robot {robot.name}, got "
                              f"{params.tool_frame!r}")
         robot.tool_frame = params.tool_frame
-    cpath = controller_path(args.controller, robot.name)
     resolver, cnode = load_controller(cpath, robot)
     scene = None
     if params.scene is not None:
