@@ -17,8 +17,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from wbqp.experiment.batch.ray_engine import ray_session
 from wbqp.experiment.compare import CompareOptions, compare
-from wbqp.experiment.ray_engine import ray_session
 
 EXPERIMENT = Path(__file__).resolve().parents[1] / "experiments" / "youbot_whole_body.yaml"
 

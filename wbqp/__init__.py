@@ -41,7 +41,7 @@ _EXPORTS = {
     "load_experiment": "experiment.spec", "Experiment": "experiment.spec", "ExecutorSpec": "experiment.spec",
     "plan": "experiment.plan", "run_experiment": "experiment.run", "ExperimentRun": "experiment.run",
     "compare": "experiment.compare", "CompareOptions": "experiment.compare",
-    "compare_resolvers": "experiment.compare", "run_metrics": "experiment.metrics",
+    "compare_resolvers": "experiment.compare", "run_metrics": "experiment.analysis.metrics",
     "load_run": "experiment.runfile", "save_run": "experiment.runfile",
     "write_html": "viz.html", "load_playback": "viz.playback", "play_live": "viz.live",
 }

@@ -69,7 +69,7 @@ def check_tracking(rows: Sequence[Mapping[str, Any]], thresholds: Thresholds, re
     """One readable line per violated (row, metric); empty when every row meets every threshold.
 
     A metric that is NaN where it should have been measured (e.g. a path error of a run that failed with an
-    error) is a violation; with the comparison's per-run ``records`` (``wbqp.experiment.summary.RunRecord``) the line
+    error) is a violation; with the comparison's per-run ``records`` (``wbqp.experiment.analysis.summary.RunRecord``) the line
     quotes the first failed trial's error.
     """
     errors: dict[tuple, str] = {}

@@ -155,7 +155,7 @@ def test_remove_stale_temps_removes_only_what_a_killed_write_leaves(tmp_path):
 
 def test_compare_keeps_the_old_outputs_when_a_figure_fails_and_a_resume_removes_killed_temps(tmp_path,
                                                                                           monkeypatch):
-    from wbqp.experiment import figures
+    from wbqp.experiment.analysis import figures
     from wbqp.experiment.compare import CompareOptions, compare
 
     exp = short_experiment(tmp_path)
@@ -267,8 +267,8 @@ def test_dmp_roll_warns_when_the_rollout_leaves_the_demo_scale(tmp_path, capsys,
 
 
 def test_report_blames_the_plan_when_the_plan_misses_the_goal():
-    from wbqp.experiment.report import failure_causes
-    from wbqp.experiment.summary import RunRecord
+    from wbqp.experiment.analysis.report import failure_causes
+    from wbqp.experiment.analysis.summary import RunRecord
 
     def rec(plan_end: float) -> RunRecord:
         r = RunRecord("e", "youbot", "qp", "p", 1, 0, 0)
@@ -283,7 +283,7 @@ def test_report_blames_the_plan_when_the_plan_misses_the_goal():
 
 
 def test_table_has_no_spread_for_one_trial():
-    from wbqp.experiment.report import _pm
+    from wbqp.experiment.analysis.report import _pm
 
     assert _pm({"trials": 1, "goal_err_mm": 3.21, "goal_err_mm_std": 0.0}, "goal_err_mm") == "3.2"
     assert _pm({"trials": 3, "goal_err_mm": 3.21, "goal_err_mm_std": 0.5}, "goal_err_mm") == "3.2 ± 0.5"

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from wbqp.cli import main
+from wbqp.experiment.analysis.summary import SUMMARY_COLUMNS
 from wbqp.experiment.compare import CompareOptions, compare
-from wbqp.experiment.summary import SUMMARY_COLUMNS
 from wbqp.testing import Thresholds, assert_tracking, check_tracking
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbqp.experiment import figures
-from wbqp.experiment.figures import FigureContext, obstacle_outline
+from wbqp.experiment.analysis import figures
+from wbqp.experiment.analysis.figures import FigureContext, obstacle_outline
 from wbqp.sim.scene import Box, Cylinder
 
 
@@ -91,7 +91,7 @@ def test_timeseries_figure_has_units_thresholds_and_says_no_obstacles(captured, 
 
 
 def test_errors_figure_wraps_many_primitives(captured, tmp_path):
-    from wbqp.experiment.summary import RunRecord
+    from wbqp.experiment.analysis.summary import RunRecord
 
     prims = [f"p{i}" for i in range(8)]
     recs = []

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbqp.experiment import metrics as M
+from wbqp.experiment.analysis import metrics as M
 
 
 def _run(T: int = 101, dt: float = 0.01) -> dict[str, np.ndarray]:

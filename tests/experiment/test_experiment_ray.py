@@ -1,4 +1,4 @@
-"""`--engine ray` (wbqp.experiment.ray_engine) on a small slice of the whole-body experiment: the same bytes as the
+"""`--engine ray` (wbqp.experiment.batch.ray_engine) on a small slice of the whole-body experiment: the same bytes as the
 local engine, a killed Ray worker process neither loses nor duplicates a run, and a separate `ray start --head`
 cluster on 127.0.0.1 joined with `--address`.
 
@@ -23,8 +23,8 @@ from pathlib import Path
 import pytest
 
 from wbqp.cli import main
+from wbqp.experiment.batch.ray_engine import ray_session
 from wbqp.experiment.compare import CompareOptions, CompareResult, compare
-from wbqp.experiment.ray_engine import ray_session
 from wbqp.experiment.runfile import load_run
 
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # Ray on 127.0.0.1, not the machine's address

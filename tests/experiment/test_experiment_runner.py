@@ -8,10 +8,11 @@ from typing import ClassVar
 
 import numpy as np
 
-from wbqp.experiment.metrics import run_metrics
+from wbqp.experiment.analysis.metrics import run_metrics
+from wbqp.experiment.analysis.summary import SUMMARY_COLUMNS, RunRecord, csv_text, summarize
+from wbqp.experiment.batch.jobs import job_seed, plan_jobs, read_failure
+from wbqp.experiment.batch.runner import Progress, run_sweep
 from wbqp.experiment.runfile import load_run, save_run
-from wbqp.experiment.runner import Progress, job_seed, plan_jobs, read_failure, run_sweep
-from wbqp.experiment.summary import SUMMARY_COLUMNS, RunRecord, csv_text, summarize
 
 
 class FakeExperiment:

@@ -10,8 +10,8 @@ import pytest
 
 from wbqp.cli import main
 from wbqp.errors import ConfigError, InputError
+from wbqp.experiment.batch.sources import Sources
 from wbqp.experiment.compare import CompareOptions
-from wbqp.experiment.sources import Sources
 from wbqp.experiment.spec import load_experiment
 from wbqp.experiment.sweep import Axis, apply, parse_set, split_key, sweep
 

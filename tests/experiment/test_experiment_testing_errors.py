@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from wbqp.experiment.summary import RunRecord
+from wbqp.experiment.analysis.summary import RunRecord
 from wbqp.testing import Thresholds, check_tracking
 
 

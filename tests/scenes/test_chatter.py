@@ -10,7 +10,7 @@ limits dozens of times a second, with the shipped QP configs.
   grazes the jamb, the base wedges next to it and the arm presses against the wall; the run ends stalled, with the
   arm still.
 
-Measured: reversals per second of every joint (``wbqp.experiment.metrics.velocity_reversals``) and the arm's largest
+Measured: reversals per second of every joint (``wbqp.experiment.analysis.metrics.velocity_reversals``) and the arm's largest
 commanded speed over the last second of the run as a share of each joint's velocity limit (still, or creeping
 smoothly, below :data:`STILL`: the wedged TIAGo's torso creeps at 7 % of its 0.07 m/s as the arm keeps pressing
 against the wall's damper rows, its other joints under 1 %; the youBot's arm comes to rest; a chattering arm runs at
@@ -27,7 +27,7 @@ import yaml
 from scene_experiments import MAX_REVERSALS_PER_S, scene_experiment
 
 import wbqp
-from wbqp.experiment.metrics import base_axes_command, velocity_reversals
+from wbqp.experiment.analysis.metrics import base_axes_command, velocity_reversals
 from wbqp.experiment.run import run_experiment
 from wbqp.experiment.spec import load_experiment
 

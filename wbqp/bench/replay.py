@@ -237,7 +237,7 @@ def replay(states, contenders: list[Contender], progress: TextIO | None = None) 
         c.resolver.reset(states.q0.copy())
     bar = None
     if progress is not None:
-        from wbqp.experiment.runner import Progress
+        from wbqp.experiment.batch.runner import Progress
 
         bar = Progress(T, progress, label="ticks replayed")
     timers = [c.phases for c in contenders if c.phases is not None]

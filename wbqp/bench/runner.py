@@ -228,7 +228,7 @@ def format_results(data: dict) -> str:
 
 
 def _progress(steps: int, stream: TextIO | None, label: str):
-    from wbqp.experiment.runner import Progress
+    from wbqp.experiment.batch.runner import Progress
 
     return Progress(steps, stream, label=label) if stream is not None else None
 

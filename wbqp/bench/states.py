@@ -194,7 +194,7 @@ def record_states(exp, config: str | Path, primitive: int = 0, goal: int = 0, se
     from wbqp.control.loop import run_loop, tick_count
     from wbqp.control.registry import load_controller
     from wbqp.experiment.plan import plan
-    from wbqp.experiment.run import seeded_simulation
+    from wbqp.sim.setup import seeded_simulation
 
     robot = exp.robot
     resolver, cnode = load_controller(config, robot)
@@ -205,7 +205,7 @@ def record_states(exp, config: str | Path, primitive: int = 0, goal: int = 0, se
         max_time, total = (ticks - 1) * dt, ticks
     bar = None
     if progress is not None:
-        from wbqp.experiment.runner import Progress
+        from wbqp.experiment.batch.runner import Progress
 
         bar = Progress(total, progress, label="ticks recorded")
     proxy = _RecordingProxy(resolver, total, bar)

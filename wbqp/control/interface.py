@@ -33,7 +33,7 @@ STATUS_LEGEND = {int(s): s.name.lower() for s in Status}
 #: the status reason of a desired twist scaled down to what the robot can produce (:func:`clamp_twist`)
 TWIST_CLAMPED = "twist clamped to what the robot can do"
 #: a joint position farther than this beyond its limit [rad or m] is outside it (:class:`InputCheck`, and the
-#: joint-limit violations of ``wbqp.experiment.metrics``)
+#: joint-limit violations of ``wbqp.experiment.analysis.metrics``)
 LIMIT_TOL = 1e-6
 
 

@@ -127,8 +127,8 @@ def _goals(text: str | None) -> tuple[int, ...] | None:
 
 def _compare(args: argparse.Namespace) -> int:
     from wbqp.cli import emit
+    from wbqp.experiment.analysis.report import text_table
     from wbqp.experiment.compare import compare, summary_json
-    from wbqp.experiment.report import text_table
 
     opts = _options(args, sim=args.sim, html=args.html)
     result = compare(args.experiment, args.out, opts)
@@ -154,7 +154,7 @@ def _options(args: argparse.Namespace, **extra):
 
 def _sweep(args: argparse.Namespace) -> int:
     from wbqp.cli import emit
-    from wbqp.experiment.report import text_table
+    from wbqp.experiment.analysis.report import text_table
     from wbqp.experiment.sweep import parse_set, sweep, sweep_json
 
     axes = [parse_set(text) for text in args.sets]

@@ -27,9 +27,7 @@ from typing import Any
 import numpy as np
 
 from wbqp.errors import InputError
-from wbqp.experiment.runner import Job, SweepStats, failure_path, plan_jobs, read_failure, run_path, run_sweep
-from wbqp.experiment.sources import Sources
-from wbqp.experiment.summary import (
+from wbqp.experiment.analysis.summary import (
     RUN_COLUMNS,
     SUMMARY_COLUMNS,
     TIMING_COLUMNS,
@@ -39,13 +37,16 @@ from wbqp.experiment.summary import (
     summarize,
     timing_rows,
 )
+from wbqp.experiment.batch.jobs import Job, failure_path, plan_jobs, read_failure, run_path
+from wbqp.experiment.batch.runner import SweepStats, run_sweep
+from wbqp.experiment.batch.sources import Sources
 from wbqp.io import StagedOutputs, output_folder, remove_stale_temps
 
 #: run-file keys kept in memory for the figures (the executed path is decimated by FIGURE_DECIMATION)
 FIGURE_KEYS = ("t", "ee_true", "planned_path", "path_planned", "path_demo", "goal", "s_min_arm", "clearance_base",
                "clearance_arm")
 FIGURE_DECIMATION = 5
-#: where the runs execute: a local process pool, or Ray tasks (wbqp.experiment.ray_engine)
+#: where the runs execute: a local process pool, or Ray tasks (wbqp.experiment.batch.ray_engine)
 ENGINES = ("local", "ray")
 
 
@@ -66,7 +67,7 @@ class CompareOptions:
     html: bool = False
     figures: bool = True
     progress: bool = True
-    #: ``local`` (a process pool of ``workers``) or ``ray`` (wbqp.experiment.ray_engine)
+    #: ``local`` (a process pool of ``workers``) or ``ray`` (wbqp.experiment.batch.ray_engine)
     engine: str = "local"
     #: Ray cluster to join (``auto``, ``HOST:PORT``); None starts a local instance of ``workers`` CPUs
     address: str | None = None
@@ -159,7 +160,7 @@ def check_controllers(exp: Any, files: dict[str, str]) -> None:
 
 def _build_shipped(folder: Path, sources: Sources, no_slip: bool, token: str,
                    sim: str | None = None) -> SweepExperiment:
-    """A Ray worker's experiment: the shipped files written into ``folder`` (wbqp.experiment.sources)."""
+    """A Ray worker's experiment: the shipped files written into ``folder`` (wbqp.experiment.batch.sources)."""
     m = sources.materialize(folder)
     origin = {str(m.experiment): sources.experiment_file,
               **{str(m.controllers[c]): sources.controller_files[c] for c in m.controllers}}
@@ -210,7 +211,7 @@ def collect(jobs: Sequence[Job], runs_dir: Path, experiment: str, robot: str, to
             goal_tolerance: float, safety_distance: float
             ) -> tuple[list[RunRecord], dict[tuple[str, str, int, int], dict[str, np.ndarray]]]:
     """Per-run records (metrics from the run files, failures from their records) and slim arrays for the figures."""
-    from wbqp.experiment.metrics import run_metrics
+    from wbqp.experiment.analysis.metrics import run_metrics
     from wbqp.experiment.runfile import load_run
 
     records, slim = [], {}
@@ -240,7 +241,7 @@ def _stop_reason(run: dict[str, Any]) -> str:
 def compare(experiment_path: str | Path, out: str | Path, options: CompareOptions | None = None) -> CompareResult:
     """Run the comparison (module doc) and write every output file into ``out``."""
     from wbqp.config import load_yaml
-    from wbqp.experiment.report import TABLE_HEADER, ReportInfo, report_markdown, table_rows
+    from wbqp.experiment.analysis.report import TABLE_HEADER, ReportInfo, report_markdown, table_rows
     from wbqp.experiment.run import run_warnings
     from wbqp.experiment.spec import load_experiment
 
@@ -333,7 +334,7 @@ def check_engine(opt: CompareOptions) -> None:
     if opt.address is not None and opt.engine != "ray":
         raise InputError("--address joins a Ray cluster: it needs --engine ray")
     if opt.engine == "ray":
-        from wbqp.experiment.ray_engine import require_ray
+        from wbqp.experiment.batch.ray_engine import require_ray
 
         require_ray(opt.address)
 
@@ -359,7 +360,7 @@ def _finite_or_none(x: float) -> float | None:
 def _figure_context(exp: Any, files: dict[str, str]) -> Any:
     """The scene's obstacles, the baselines' split thresholds (s_l, s_h) and the safety distance for the figures."""
     from wbqp.config import load_yaml
-    from wbqp.experiment.figures import FigureContext
+    from wbqp.experiment.analysis.figures import FigureContext
 
     thresholds = {}
     for label, file in files.items():
@@ -375,7 +376,7 @@ def write_figures(out: StagedOutputs, primitives: Sequence[str], controllers: Se
                   records: Sequence[RunRecord], slim: dict[tuple[str, str, int, int], dict[str, np.ndarray]],
                   context: Any = None) -> list[str]:
     """paths_<primitive>.png, timeseries_<primitive>.png, errors.png, staged in ``out``; returns the file names."""
-    from wbqp.experiment.figures import errors_figure, paths_figure, timeseries_figure
+    from wbqp.experiment.analysis.figures import errors_figure, paths_figure, timeseries_figure
 
     names = []
     for p in primitives:
@@ -442,7 +443,7 @@ class Comparison:
 
     def table(self) -> str:
         """The summary as the text table ``wbqp compare`` prints."""
-        from wbqp.experiment.report import TABLE_HEADER, table_rows, text_table
+        from wbqp.experiment.analysis.report import TABLE_HEADER, table_rows, text_table
 
         timing = {(t["experiment"], t["robot"], t["controller"], t["primitive"], t["goal"]): t
                   for t in timing_rows(self.records)}
@@ -453,10 +454,10 @@ def compare_resolvers(exp: Any, controllers: dict[str, Any], *, trials: int | No
                       goals: Sequence[int] | None = None, primitives: Sequence[str] | None = None,
                       backend: str | None = None) -> Comparison:
     """Every controller of ``controllers`` (label -> resolver object, controller YAML path or name) on the same
-    references and noise seeds as ``wbqp compare`` (:func:`~wbqp.experiment.runner.job_seed`), in this process,
+    references and noise seeds as ``wbqp compare`` (:func:`~wbqp.experiment.batch.jobs.job_seed`), in this process,
     without files: for resolvers built or changed in Python. ``goals``: numbers from 1; ``primitives``: names or
     numbers from 1; ``trials``, ``seed``: default the experiment's ``compare:`` section."""
-    from wbqp.experiment.metrics import run_metrics
+    from wbqp.experiment.analysis.metrics import run_metrics
     from wbqp.experiment.run import run_experiment
 
     trials = exp.compare.trials if trials is None else trials

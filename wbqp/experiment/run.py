@@ -10,7 +10,6 @@ saves its run file and writes its HTML playback.
 from __future__ import annotations
 
 import copy
-import dataclasses
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,9 +21,9 @@ from wbqp import __version__
 from wbqp.config import Node, load_yaml
 from wbqp.control.loop import LoopResult, run_loop, tick_count
 from wbqp.control.registry import build_resolver, controller_path
-from wbqp.errors import InputError
 from wbqp.experiment.plan import plan
 from wbqp.experiment.spec import Experiment
+from wbqp.sim.setup import ground_truth, seeded_simulation
 
 
 class ExperimentRun(NamedTuple):
@@ -42,9 +41,9 @@ class ExperimentRun(NamedTuple):
         return self.result.outcome
 
     def metrics(self) -> dict[str, float]:
-        """The run's metrics (:func:`wbqp.experiment.metrics.run_metrics`: path and goal errors [mm], success,
+        """The run's metrics (:func:`wbqp.experiment.analysis.metrics.run_metrics`: path and goal errors [mm], success,
         clearance, limit violations, base travel share, timing, ...)."""
-        from wbqp.experiment.metrics import run_metrics
+        from wbqp.experiment.analysis.metrics import run_metrics
 
         return run_metrics(self.arrays)
 
@@ -151,37 +150,6 @@ def resolver_type(resolver: Any) -> str | None:
     return None
 
 
-def seeded_simulation(robot, sim_cfg, q0: np.ndarray, scene, seed: int, backend: str | None = None):
-    """The simulator of a :class:`~wbqp.sim.simulator.SimConfig` starting at ``q0`` and the robot's scanner over
-    ``scene`` (None: an empty one), both seeded from ``seed`` as every run does (slip and scanner noise from one
-    SeedSequence). ``backend`` (``kinematic`` | ``mujoco``) overrides the config's ``backend``.
-    Returns (Simulator or PhysicsSimulator, RobotScanner or None when the robot has no scanner)."""
-    from wbqp.sim.scanner import RobotScanner
-    from wbqp.sim.scene import Scene
-    from wbqp.sim.simulator import BACKENDS, Simulator
-
-    if backend is not None and backend not in BACKENDS:
-        raise InputError(f"--sim: expected one of {', '.join(BACKENDS)}, got {backend!r}")
-    seeds = np.random.SeedSequence(seed).generate_state(2)
-    sim_cfg = dataclasses.replace(sim_cfg, slip=dataclasses.replace(sim_cfg.slip, seed=int(seeds[0])),
-                                  backend=backend or sim_cfg.backend)
-    if sim_cfg.backend == "mujoco":
-        from wbqp.sim.physics import PhysicsSimulator
-
-        sim = PhysicsSimulator(robot, scene, sim_cfg, q0)
-    else:
-        sim = Simulator.for_robot(robot, sim_cfg, q0)
-    scanner = None
-    if robot.scanner is not None:
-        scanner = RobotScanner(robot, scene if scene is not None else Scene(), seed=int(seeds[1]))
-        if sim_cfg.backend == "mujoco":
-            from wbqp.sim.physics import PhysicsScanner
-
-            inner = scanner.scanner
-            scanner.scanner = PhysicsScanner(sim.engine, inner.spec, inner.height, rng=inner.rng)
-    return sim, scanner
-
-
 def run_warnings(exp: Experiment, backend: str | None = None) -> list[str]:
     """What a run of ``exp`` on the simulator ``backend`` (None: the YAML's ``simulation.backend``) does without
     being told, for the command to print: arm joints locked by a velocity limit of 0 in the URDF (no controller
@@ -201,11 +169,3 @@ def _scene_name(exp: Experiment) -> str | None:
     if exp.scene is None:
         return None
     return str(exp.scene.file) if exp.scene.file is not None else "inline"
-
-
-def ground_truth(robot, scene):
-    """Ground truth per tick: (base clearance [m], arm-links clearance [m]),
-    :func:`wbqp.sim.distances.ground_truth_clearance` (every link at any height)."""
-    from wbqp.sim.distances import ground_truth_clearance
-
-    return ground_truth_clearance(robot, scene)

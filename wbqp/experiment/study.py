@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from wbqp.config import Node
-from wbqp.experiment.report import markdown_table
-from wbqp.experiment.summary import csv_text
+from wbqp.experiment.analysis.report import markdown_table
+from wbqp.experiment.analysis.summary import csv_text
 from wbqp.io import write_text_atomic
 
 STUDY_COLUMNS = ("experiment", "formulation", "parameter", "value", "err_fwd", "err_rev", "err_max")

@@ -13,7 +13,7 @@
 - **Before anything runs** every grid point is built and loaded (experiment and controllers, by their own
   parsers), so a bad key or value fails with nothing written.
 - **Outputs** (DIR): ``points/<id>/config/`` (the point's experiment, scene and controller YAMLs, as
-  :class:`~wbqp.experiment.sources.Sources` writes them: ``wbqp compare points/<id>/config/<exp>.yaml`` re-runs
+  :class:`~wbqp.experiment.batch.sources.Sources` writes them: ``wbqp compare points/<id>/config/<exp>.yaml`` re-runs
   it) and the point's comparison in ``points/<id>/`` (summary.csv, runs.csv, report.md, runs/; resumable);
   ``sweep.csv``: one row per grid point and controller, the summary metrics over all its runs (byte-identical
   for a seed); ``sweep_<key>.png``: each metric against each swept value (one line per controller and value of
@@ -37,14 +37,14 @@ from typing import Any
 import yaml
 
 from wbqp.errors import ConfigError, InputError, WbqpError
+from wbqp.experiment.analysis.summary import MEAN_METRICS, RunRecord, csv_text, fmt, summarize
+from wbqp.experiment.batch.sources import Sources
 from wbqp.experiment.compare import (
     CompareOptions,
     check_engine,
     compare,
     controller_files,
 )
-from wbqp.experiment.sources import Sources
-from wbqp.experiment.summary import MEAN_METRICS, RunRecord, csv_text, fmt, summarize
 from wbqp.io import write_text_atomic
 
 #: metrics of sweep.csv per (point, controller), over all its runs (as in summary.csv: mean, then _std)
@@ -269,7 +269,7 @@ def sweep(experiment_path: str | Path, axes: Sequence[Axis], out: str | Path,
     write_text_atomic(out_dir / "sweep.csv", csv_text(rows, columns))
     written = ["sweep.csv"]
     if opt.figures:
-        from wbqp.experiment.figures import sweep_figure
+        from wbqp.experiment.analysis.figures import sweep_figure
 
         for axis in axes:
             name = f"sweep_{_slug(axis.key)}.png"
@@ -291,7 +291,7 @@ def _engine(opt: CompareOptions) -> Any:
 
     if opt.engine != "ray":
         return contextlib.nullcontext()
-    from wbqp.experiment.ray_engine import ray_session
+    from wbqp.experiment.batch.ray_engine import ray_session
 
     return ray_session(opt.address, opt.workers)
 

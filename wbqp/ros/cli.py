@@ -179,11 +179,11 @@ def build_sim(args: argparse.Namespace):
     import numpy as np
 
     from wbqp.errors import InputError
-    from wbqp.experiment.run import seeded_simulation
     from wbqp.experiment.spec import load_experiment
     from wbqp.robots import load_robot
     from wbqp.ros.params import SimParams
     from wbqp.sim.scene import Scene
+    from wbqp.sim.setup import seeded_simulation
 
     params = SimParams.load(args.params)
     if args.experiment:

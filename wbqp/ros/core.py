@@ -157,7 +157,7 @@ class ControllerCore:
         self.outcomes: list[str] = []
         self._clearance = None
         if scene is not None and scene.primitives() and self.record is not None:
-            from wbqp.experiment.run import ground_truth
+            from wbqp.sim.setup import ground_truth
 
             self._clearance = ground_truth(robot, scene)
 

@@ -160,7 +160,7 @@ def experiment_defaults(exp, primitive: int = 0, controller_type: str | None = N
 @dataclass
 class SimParams:
     """The simulator node's parameters (module doc). ``simulation`` is the SimConfig of
-    :func:`wbqp.experiment.run.seeded_simulation` (``simulation_given``: the file has the section), ``start`` the
+    :func:`wbqp.sim.setup.seeded_simulation` (``simulation_given``: the file has the section), ``start`` the
     start section (``base``, ``arm``)."""
 
     topics: dict[str, str] = field(default_factory=lambda: dict(SIM_TOPICS))

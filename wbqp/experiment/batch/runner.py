@@ -2,7 +2,7 @@
 
 - **Same references, same noise**: a job's seed depends on (sweep seed, primitive index, goal, trial) only, never on
   the controller, so every controller sees the same reference and the same slip/sensor noise
-  (:func:`job_seed`: ``SeedSequence([seed, primitive, goal, trial]).generate_state(1)[0]``).
+  (:func:`wbqp.experiment.batch.jobs.job_seed`: ``SeedSequence([seed, primitive, goal, trial]).generate_state(1)[0]``).
 - **Resume**: a job is finished when ``runs/<name>.npz`` is a valid run file (``load_run`` accepts it) or
   ``runs/<name>.failed.json`` records its failure; finished jobs are never redone. Files are written atomically, so an
   interrupted sweep leaves no half-written run.
@@ -12,14 +12,13 @@
   loaded modules), else ``spawn``; each worker builds the experiment once (initializer) and then runs jobs.
 - **Interrupts**: Ctrl-C stops the sweep in the parent only (the workers ignore SIGINT and are terminated); a worker
   whose parent was killed exits quietly within :data:`ORPHAN_CHECK_S`.
-- **Engines**: ``local`` (the pool above) or ``ray`` (Ray tasks, :mod:`wbqp.experiment.ray_engine`): the same jobs,
+- **Engines**: ``local`` (the pool above) or ``ray`` (Ray tasks, :mod:`wbqp.experiment.batch.ray_engine`): the same jobs,
   the same files.
 - **Progress**: a bar on stderr (``[#####.....] 37/120 runs  3.2 runs/s  eta 26 s``).
 """
 
 from __future__ import annotations
 
-import json
 import multiprocessing as mp
 import os
 import signal
@@ -31,85 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-import numpy as np
-
-from wbqp.io import write_json_atomic
-
-
-@dataclass(frozen=True)
-class Job:
-    """One run of one controller on one (primitive, goal, trial); ``goal`` is the 0-based index (file names and
-    tables number goals from 1, as the thesis does: g1..g5)."""
-
-    controller: str
-    primitive: str
-    primitive_index: int
-    goal: int
-    trial: int
-    seed: int
-
-    @property
-    def name(self) -> str:
-        return f"{self.controller}__{self.primitive}__g{self.goal + 1}__t{self.trial:02d}"
-
-
-def job_seed(seed: int, primitive_index: int, goal: int, trial: int) -> int:
-    """Noise seed of a (primitive, goal, trial), the same for every controller (32-bit, from a SeedSequence)."""
-    return int(np.random.SeedSequence([seed, primitive_index, goal, trial]).generate_state(1)[0])
-
-
-def plan_jobs(controllers: Sequence[str], primitives: Sequence[tuple[str, int]], trials: int, seed: int,
-              goals: Sequence[int] | None = None) -> list[Job]:
-    """All jobs, ordered trial-major so that a partial sweep already covers every controller and goal.
-
-    ``primitives``: (name, number of goals) in experiment order; ``goals``: restrict to these goal indices.
-    """
-    jobs = []
-    for trial in range(trials):
-        for p_index, (prim, n_goals) in enumerate(primitives):
-            for g in range(n_goals):
-                if goals is not None and g not in goals:
-                    continue
-                for c in controllers:
-                    jobs.append(Job(c, prim, p_index, g, trial, job_seed(seed, p_index, g, trial)))
-    return jobs
-
-
-def run_path(runs_dir: Path, job: Job) -> Path:
-    return runs_dir / f"{job.name}.npz"
-
-
-def failure_path(runs_dir: Path, job: Job) -> Path:
-    return runs_dir / f"{job.name}.failed.json"
-
-
-def read_failure(path: Path, token: str = "") -> str | None:
-    """The recorded reason of a failed job, or None when the file is absent, unreadable or was written for another
-    configuration (its ``token`` differs)."""
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(data, dict) or data.get("token", "") != token:
-        return None
-    return str(data.get("reason", ""))
-
-
-def is_finished(runs_dir: Path, job: Job, validate: Callable[[Path], bool], token: str = "") -> bool:
-    """True when the job has a valid run file or a failure record of the same configuration ``token``."""
-    p = run_path(runs_dir, job)
-    if p.is_file() and validate(p):
-        return True
-    return read_failure(failure_path(runs_dir, job), token) is not None
-
-
-@dataclass
-class JobOutcome:
-    job: Job
-    ok: bool
-    reason: str
-    seconds: float
-
+from wbqp.experiment.batch.jobs import Job, JobOutcome, execute_job, is_finished
 
 # Worker-process state: the experiment built once per process by the pool initializer.
 _WORKER: dict[str, Any] = {}
@@ -130,20 +51,6 @@ def _init_worker(build: Callable[..., Any], build_args: tuple, runs_dir: str, to
     _WORKER["exp"] = build(*build_args)
     _WORKER["runs_dir"] = Path(runs_dir)
     _WORKER["token"] = token
-
-
-def execute_job(exp: Any, job: Job, runs_dir: Path, token: str = "") -> JobOutcome:
-    """Run one job with ``exp.run_job(job, path)`` (which writes the run file); an exception becomes a failure
-    record. Never raises except for KeyboardInterrupt/SystemExit."""
-    t0 = time.perf_counter()
-    try:
-        exp.run_job(job, run_path(runs_dir, job))
-        return JobOutcome(job, True, "", time.perf_counter() - t0)
-    except Exception as exc:  # noqa: BLE001 - a failed run is data, the sweep goes on
-        reason = f"{type(exc).__name__}: {exc}"
-        write_json_atomic(failure_path(runs_dir, job),
-                          {"job": job.name, "reason": reason, "seed": job.seed, "token": token})
-        return JobOutcome(job, False, reason, time.perf_counter() - t0)
 
 
 def _exit_when_orphaned(parent: int) -> None:
@@ -215,7 +122,7 @@ def run_sweep(jobs: Sequence[Job], runs_dir: Path, build: Callable[..., Any], bu
     importable at module level for spawn); ``validate(path)`` says whether a run file is complete and belongs to
     this configuration; ``token`` identifies the configuration in failure records.
 
-    ``engine="ray"`` runs the jobs as Ray tasks instead (:mod:`wbqp.experiment.ray_engine`: ``build(folder,
+    ``engine="ray"`` runs the jobs as Ray tasks instead (:mod:`wbqp.experiment.batch.ray_engine`: ``build(folder,
     *build_args)`` in each Ray worker, ``address`` the cluster or None for a local instance of ``workers`` CPUs).
     """
     runs_dir.mkdir(parents=True, exist_ok=True)
@@ -225,7 +132,7 @@ def run_sweep(jobs: Sequence[Job], runs_dir: Path, build: Callable[..., Any], bu
     t0 = time.perf_counter()
     failed = 0
     if engine == "ray" and todo:
-        from wbqp.experiment.ray_engine import run_jobs
+        from wbqp.experiment.batch.ray_engine import run_jobs
 
         def done(out: JobOutcome) -> None:
             nonlocal failed

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from wbqp.experiment.summary import RunRecord
+from wbqp.experiment.analysis.summary import RunRecord
 from wbqp.io import atomic_path
 
 AXES = "xyz"

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wbqp.experiment.summary import RunRecord
+from wbqp.experiment.analysis.summary import RunRecord
 
 
 @dataclass
@@ -300,8 +300,8 @@ def formulation_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[
 
 def reversals_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
     """Per controller: the run whose command reverses most often (velocity reversals per second of its worst
-    joint, :func:`~wbqp.experiment.metrics.velocity_reversals`) and the largest commanded acceleration of any run."""
-    from wbqp.experiment.metrics import REVERSAL_FRACTION
+    joint, :func:`~wbqp.experiment.analysis.metrics.velocity_reversals`) and the largest commanded acceleration of any run."""
+    from wbqp.experiment.analysis.metrics import REVERSAL_FRACTION
 
     lines = []
     for c in info.controllers:

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wbqp.experiment.metrics import TIMING_METRICS
+from wbqp.experiment.analysis.metrics import TIMING_METRICS
 
 KEY_COLUMNS = ("experiment", "robot", "controller", "primitive", "goal")
 
@@ -106,7 +106,7 @@ def summarize(records: Iterable[RunRecord], order: Sequence[str] | None = None) 
     success_rate = successful trials / trials (a failed run counts as a trial without success);
     collisions = trials with a true collision; limit_violations = trials with a joint- or velocity-limit
     violation; worst_clearance_m = the smallest true clearance over all trials; max_reversals_per_s = the largest
-    velocity-reversal rate of any joint over all trials (:func:`~wbqp.experiment.metrics.velocity_reversals`).
+    velocity-reversal rate of any joint over all trials (:func:`~wbqp.experiment.analysis.metrics.velocity_reversals`).
     ``order``: controller names in the order the rows should list them (default: alphabetical).
     """
     rows = []

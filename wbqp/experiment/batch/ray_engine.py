@@ -6,7 +6,7 @@ local pool's, as Ray tasks; needs the extra ``wbqp[ray]``.
   machine, ``ray start --address HOST:PORT`` on the others). An already connected driver (a test's shared
   instance, the sweep's one instance for all its grid points) is reused and left running.
 - **What a worker gets**: ``build(folder, *build_args)`` with picklable arguments; the comparison passes its
-  :class:`~wbqp.experiment.sources.Sources` (experiment, scene, robot, controller YAMLs as data), put into Ray's
+  :class:`~wbqp.experiment.batch.sources.Sources` (experiment, scene, robot, controller YAMLs as data), put into Ray's
   object store once. Each worker process materializes it into a temporary folder of its own and builds the
   experiment once per configuration token (a small per-process cache), as the pool's initializer does. Workers
   need wbqp installed (the same version), nothing of the driver's working directory or file system.
@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from wbqp.errors import InputError, WbqpError
-from wbqp.experiment.runner import Job, JobOutcome, execute_job, failure_path, run_path
+from wbqp.experiment.batch.jobs import Job, JobOutcome, execute_job, failure_path, run_path
 from wbqp.io import atomic_path, write_json_atomic
 from wbqp.ranges import RANGES
 
