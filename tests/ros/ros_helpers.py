@@ -25,7 +25,9 @@ def quat(yaw: float) -> tuple[float, float, float, float]:
 def experiment_params(exp, primitive: int = 0, sync: str = "stamp", controller: str | None = None, **extra) -> dict:
     """The controller parameters that make a goal of ``exp`` the same run as ``wbqp run`` with ``controller`` (its
     type picks the executor section, as ``wbqp run`` does; as a YAML mapping)."""
-    ctype = load_yaml(controller_path(controller, exp.robot.name)).data["type"] if controller is not None else None
+    ctype = None
+    if controller is not None:
+        ctype = load_yaml(controller_path(controller, exp.robot.name, exp.controllers, exp.path.parent)).data["type"]
     return {**experiment_defaults(exp, primitive, ctype), "sync": sync, **extra}
 
 
@@ -34,7 +36,8 @@ def experiment_core(name: str, controller: str, goal: int = 0, record=None, **ex
     exp = load_experiment(EXP / name)
     pl = plan(exp, 0, goal)
     params = ControllerParams.from_node(Node(experiment_params(exp, controller=controller, **extra), None, ""))
-    resolver, cnode = load_controller(controller_path(controller, exp.robot.name), exp.robot)
+    cpath = controller_path(controller, exp.robot.name, exp.controllers, exp.path.parent)
+    resolver, cnode = load_controller(cpath, exp.robot)
     if exp.scene is not None and hasattr(resolver, "set_scene"):
         resolver.set_scene(exp.scene)
     core = ControllerCore(exp.robot, resolver, params, 1.0 / 0.01, library=pl.dmp, scene=exp.scene, record=record,

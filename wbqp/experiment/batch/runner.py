@@ -2,7 +2,8 @@
 
 - **Same references, same noise**: a job's seed depends on (sweep seed, primitive index, goal, trial) only, never on
   the controller, so every controller sees the same reference and the same slip/sensor noise
-  (:func:`wbqp.experiment.batch.jobs.job_seed`: ``SeedSequence([seed, primitive, goal, trial]).generate_state(1)[0]``).
+  (:func:`wbqp.experiment.batch.jobs.job_seed`:
+  ``SeedSequence([seed, primitive, goal, trial]).generate_state(1)[0]``).
 - **Resume**: a job is finished when ``runs/<name>.npz`` is a valid run file (``load_run`` accepts it) or
   ``runs/<name>.failed.json`` records its failure; finished jobs are never redone. Files are written atomically, so an
   interrupted sweep leaves no half-written run.
@@ -12,8 +13,8 @@
   loaded modules), else ``spawn``; each worker builds the experiment once (initializer) and then runs jobs.
 - **Interrupts**: Ctrl-C stops the sweep in the parent only (the workers ignore SIGINT and are terminated); a worker
   whose parent was killed exits quietly within :data:`ORPHAN_CHECK_S`.
-- **Engines**: ``local`` (the pool above) or ``ray`` (Ray tasks, :mod:`wbqp.experiment.batch.ray_engine`): the same jobs,
-  the same files.
+- **Engines**: ``local`` (the pool above) or ``ray`` (Ray tasks, :mod:`wbqp.experiment.batch.ray_engine`): the
+  same jobs, the same files.
 - **Progress**: a bar on stderr (``[#####.....] 37/120 runs  3.2 runs/s  eta 26 s``).
 """
 
