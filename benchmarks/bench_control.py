@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from wbqp.control.baseline.wdls import wdls
 from wbqp.control.interface import ResolverInput
 from wbqp.control.registry import controller_path, load_controller
-from wbqp.control.wdls import wdls
 from wbqp.experiment.run import run_experiment
 from wbqp.experiment.spec import load_experiment
 

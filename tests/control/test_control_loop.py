@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from wbqp.control.baseline import BaselineResolver
+from wbqp.control.baseline.split import SplitParams
+from wbqp.control.baseline.wdls import WDLSSolver
 from wbqp.control.executor import Executor, PathFollower, TimeTracker, orientation_error
-from wbqp.control.interface import ResolverOutput, Status
+from wbqp.control.interface import Resolver, ResolverOutput, Status
 from wbqp.control.loop import run_loop
-from wbqp.control.split import SplitParams
-from wbqp.control.wdls import WDLSSolver
 from wbqp.errors import ConfigError, InputError
 from wbqp.experiment.runfile import REQUIRED_KEYS, load_run, save_run
 from wbqp.robots import load_robot
@@ -81,7 +81,7 @@ def test_time_tracker_feedforward_and_feedback():
     assert cmd.waypoint == -1 and isinstance(tt, Executor)
 
 
-class _Boom:
+class _Boom(Resolver):
     name = "boom"
 
     def reset(self, q0):

@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbqp.control.split import SplitParams, front_distance, manipulability_cap, obstacle_cap, split_velocity
+from wbqp.control.baseline.split import (
+    SplitParams,
+    front_distance,
+    manipulability_cap,
+    obstacle_cap,
+    split_velocity,
+)
 
 YB = SplitParams(s_low=0.01, s_high=0.085)
 HSR = SplitParams(s_low=0.15, s_high=0.25, obstacles=True, d_low=0.05, d_high=0.15, abort_threshold=0.05)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbqp.control.wdls import WDLSSolver, smallest_singular_value, wdls
+from wbqp.control.baseline.wdls import WDLSSolver, smallest_singular_value, wdls
 
 
 def _random_case(rng: np.random.Generator, m: int, n: int, rank: int):

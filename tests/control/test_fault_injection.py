@@ -38,6 +38,7 @@ from wbqp.control.executor import Command
 from wbqp.control.interface import (
     LIMIT_TOL,
     InputCheck,
+    Resolver,
     ResolverInput,
     Status,
     base_twist_in_base_axes,
@@ -76,13 +77,13 @@ class Straight:
         return self.cmd
 
 
-class ScanFault:
+class ScanFault(Resolver):
     """A resolver wrapper that corrupts the scan in the resolver input from ``tick`` on, as a faulty driver would
     deliver it: every beam NaN, inf or at range_max (the hits mapped as the loop maps them), an empty message, or
     the same message again (stale: its stamp stays); "inf_half": every other beam +inf."""
 
-    def __init__(self, inner, kind: str, tick: int, range_max: float):
-        self.inner, self.kind, self.tick, self.range_max = inner, kind, tick, range_max
+    def __init__(self, inner, fault: str, tick: int, range_max: float):
+        self.inner, self.fault, self.tick, self.range_max = inner, fault, tick, range_max
         self.name = inner.name
         self.k = 0
         self.frozen = None
@@ -95,20 +96,20 @@ class ScanFault:
         self.k += 1
         if self.k <= self.tick:
             return self.inner.solve(inp)
-        if self.kind == "stale":
+        if self.fault == "stale":
             if self.frozen is None:
                 self.frozen = (inp.obstacle_points.copy(), inp.scan_ranges.copy(), inp.scan_time)
             pts, ranges, stamp = self.frozen
             return self.inner.solve(dataclasses.replace(inp, obstacle_points=pts, scan_ranges=ranges,
                                                         scan_time=stamp))
-        if self.kind == "empty":
+        if self.fault == "empty":
             return self.inner.solve(dataclasses.replace(inp, obstacle_points=np.zeros((0, 2)),
                                                         scan_angles=np.zeros(0), scan_ranges=np.zeros(0)))
-        if self.kind == "inf_half":
+        if self.fault == "inf_half":
             ranges = inp.scan_ranges.copy()
             ranges[::2] = math.inf
         else:
-            value = {"nan": math.nan, "inf": math.inf, "max_range": self.range_max}[self.kind]
+            value = {"nan": math.nan, "inf": math.inf, "max_range": self.range_max}[self.fault]
             ranges = np.full_like(inp.scan_ranges, value)
         valid = np.isfinite(ranges)
         with np.errstate(invalid="ignore"):

@@ -11,7 +11,7 @@ import yaml
 
 from wbqp.config import Node
 from wbqp.control.baseline import BaselineResolver
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status
+from wbqp.control.interface import Resolver, ResolverInput, ResolverOutput, Status
 from wbqp.control.qp.config import constraint_parts
 from wbqp.control.registry import controller_path, default_controller_path, load_controller
 from wbqp.control.safety import PROJECTED, SafetyFilter
@@ -24,7 +24,7 @@ def youbot():
     return load_robot("youbot")
 
 
-class Fixed:
+class Fixed(Resolver):
     """An inner resolver that returns ``qd`` (or raises ``error``) with ``status`` and ``reason``."""
 
     name = "fixed"

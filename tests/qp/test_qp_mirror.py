@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from wbqp.control.baseline.wdls import wdls
 from wbqp.control.interface import ResolverInput, Status
 from wbqp.control.qp import qp_from_mapping
-from wbqp.control.wdls import wdls
 
 
 def _spd(rng, n):

@@ -11,7 +11,7 @@ import pytest
 from ros_helpers import EXP, drive, experiment_core, feed, quat
 
 from wbqp.cli import build_parser, main
-from wbqp.control.interface import ResolverOutput, Status
+from wbqp.control.interface import Resolver, ResolverOutput, Status
 from wbqp.experiment.plan import plan
 from wbqp.experiment.run import run_experiment, seeded_simulation
 from wbqp.experiment.runfile import load_run
@@ -187,7 +187,7 @@ def test_path_in_another_frame_or_with_nan_and_goal_without_library_are_refused(
         core.library = lib
 
 
-class _Raises:
+class _Raises(Resolver):
     name = "raises"
 
     def reset(self, q0):

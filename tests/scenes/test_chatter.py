@@ -27,6 +27,7 @@ import yaml
 from scene_experiments import MAX_REVERSALS_PER_S, scene_experiment
 
 import wbqp
+from wbqp.control.interface import Resolver
 from wbqp.experiment.metrics import base_axes_command, velocity_reversals
 from wbqp.experiment.run import run_experiment
 from wbqp.experiment.spec import load_experiment
@@ -36,7 +37,7 @@ from wbqp.experiment.spec import load_experiment
 STILL = 0.1
 
 
-class BlindAfterFirstTick:
+class BlindAfterFirstTick(Resolver):
     """A resolver wrapper: every beam NaN (invalid) from the second tick on; the base is then held."""
 
     name = "qp"

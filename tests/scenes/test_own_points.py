@@ -15,12 +15,13 @@ import pytest
 import yaml
 from scene_experiments import scene_experiment
 
+from wbqp.control.interface import Resolver
 from wbqp.experiment.run import ControllerSource, run_experiment
 from wbqp.experiment.spec import load_experiment
 from wbqp.tasks.base_obstacle_damper import BeamGeometry
 
 
-class Phantom:
+class Phantom(Resolver):
     """A resolver wrapper: the beam at 80 degrees (to the left, among the baseline's front beams) reads 0.1 m, a
     hit inside the footprint, and its point joins the believed hits (as the loop would map it). Read as an
     obstacle, its r cos(a) = 17 mm stops the baseline's base (b_cap = 0) and makes the QP's dampers push away."""

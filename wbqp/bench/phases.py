@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from wbqp.tasks.base import Term
+
 #: (resolver attribute, method of each object, phase label prefix); a list attribute means "each element"
 TARGETS = (("robot", "update", "robot.update"), ("backend", "solve", "backend.solve"),
            ("tasks", "objective", "task"), ("bounds", "bounds", "bounds"), ("rows", "inequality", "rows"))
@@ -28,7 +30,7 @@ TARGETS = (("robot", "update", "robot.update"), ("backend", "solve", "backend.so
 def _label(prefix: str, obj: Any, many: bool) -> str:
     if not many:
         return prefix
-    name = getattr(obj, "name", None)
+    name = obj.name if isinstance(obj, Term) else None  # a task or constraint; a foreign part is named by its class
     kind = type(obj).__name__
     return f"{prefix} {name} ({kind})" if isinstance(name, str) and name else f"{prefix} {kind}"
 

@@ -33,7 +33,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status
+from wbqp.control.interface import Resolver, ResolverInput, ResolverOutput, Status
 from wbqp.errors import ConfigError, InputError, WbqpError
 
 #: the limits kept in the "frame task + limits" problem (the constraints' keys of a ``type: qp`` YAML)
@@ -68,7 +68,7 @@ class Contender:
         self.reason = [""] * self.T
 
 
-class _PinkResolver:
+class _PinkResolver(Resolver):
     """pink's pipeline (:func:`wbqp.bench.runner._pink_step`) behind ``solve`` / ``reset``."""
 
     name = "pink"
@@ -169,7 +169,7 @@ def build_contenders(exp_path: Path, config: Path, T: int, notes: list[str], pha
     name = config.name
 
     def add(cname, problem, resolver, exp, reference=None, timer=None):
-        if exp.scene is not None and hasattr(resolver, "set_scene"):
+        if exp.scene is not None:
             resolver.set_scene(exp.scene)
         c = Contender(cname, problem, resolver, T, exp.robot.nv, reference, timer)
         c.inp = ResolverInput(0.0, 0.01, np.zeros(exp.robot.nq), np.zeros(exp.robot.nv), np.zeros(6), np.zeros(3),

@@ -37,7 +37,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status
+from wbqp.control.interface import Resolver, ResolverInput, ResolverOutput, Status
 from wbqp.errors import ConfigError, InputError
 from wbqp.io import atomic_path, read_npz
 
@@ -152,17 +152,18 @@ def load_states(path: str | Path, robot) -> RecordedStates:
                           [str(r) for r in data["reason"]], meta)
 
 
-class _RecordingProxy:
+class _RecordingProxy(Resolver):
     """A resolver that records what the loop gives its inner resolver and what that returns (module docstring)."""
 
-    def __init__(self, inner, limit: int, progress=None):
-        self.inner, self.name = inner, getattr(inner, "name", "resolver")
+    def __init__(self, inner: Resolver, limit: int, progress=None):
+        self.inner, self.name, self.kind = inner, inner.name, inner.kind
         self.limit, self.progress = limit, progress
         self.q0: np.ndarray | None = None
         self.inputs: list[ResolverInput] = []
         self.outputs: list[tuple[np.ndarray, int, str]] = []
-        if hasattr(inner, "set_scene"):
-            self.set_scene = inner.set_scene
+
+    def set_scene(self, scene) -> None:
+        self.inner.set_scene(scene)
 
     def reset(self, q0: np.ndarray) -> None:
         self.q0 = np.array(q0, float)
@@ -209,7 +210,7 @@ def record_states(exp, config: str | Path, primitive: int = 0, goal: int = 0, se
 
         bar = Progress(total, progress, label="ticks recorded")
     proxy = _RecordingProxy(resolver, total, bar)
-    if exp.scene is not None and hasattr(proxy, "set_scene"):  # as run_experiment does
+    if exp.scene is not None:  # as run_experiment does
         proxy.set_scene(exp.scene)
     pl = plan(exp, primitive, goal)
     executor = exp.executor_for(cnode.string("type")).build(pl, robot, exp.base)
@@ -225,7 +226,7 @@ def record_states(exp, config: str | Path, primitive: int = 0, goal: int = 0, se
     from wbqp import __version__
 
     meta = {"robot": robot.name, "experiment": exp.name, "experiment_file": str(exp.path), "config": str(config),
-            "controller": getattr(resolver, "name", ""), "primitive": exp.primitive(primitive).name,
+            "controller": resolver.name, "primitive": exp.primitive(primitive).name,
             "primitive_index": primitive, "goal_index": goal, "seed": seed, "outcome": result.outcome,
             "loop_ticks": result.ticks, "ticks": len(proxy.inputs), "wbqp_version": __version__}
     qd = np.array([o[0] for o in proxy.outputs], float)

@@ -11,11 +11,11 @@ driver wants it in ``base_link`` axes: :func:`base_twist_in_base_axes`.
 
 from __future__ import annotations
 
+import abc
 import math
 import time
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -87,15 +87,26 @@ class ResolverOutput:
     info: dict[str, float] = field(default_factory=dict)
 
 
-@runtime_checkable
-class Resolver(Protocol):
-    """Differential inverse kinematics of the whole body: desired twist -> joint velocities."""
+class Resolver(abc.ABC):
+    """Differential inverse kinematics of the whole body: desired twist -> joint velocities.
 
-    name: str
+    Every resolver derives from it: the shipped ones (baseline, QP, placo), the safety filter, the bench's
+    recording proxy and any registered or wrapping one. ``name``: what run files and tables call it. ``kind``: the
+    registered controller type it is built from (``baseline`` | ``qp``; a wrapper gives its inner resolver's), the
+    executor of ``executor.by_controller`` a resolver object runs with; None for a type that is not registered."""
 
+    name: str = "resolver"
+    kind: str | None = None
+
+    def set_scene(self, scene) -> None:
+        """The known map (a :class:`~wbqp.sim.Scene` in the odom frame the controller believes), for a resolver
+        whose constraints use one; the others ignore it."""
+
+    @abc.abstractmethod
     def reset(self, q0: np.ndarray) -> None:
         """Prepare for a new run starting at ``q0`` (clear warm starts, filters, latched states)."""
 
+    @abc.abstractmethod
     def solve(self, inp: ResolverInput) -> ResolverOutput:
         """One tick. Must return a safe command and a status; exceptions are a bug (see :func:`safe_solve`)."""
 

@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from wbqp.config import Node
-from wbqp.control.interface import TWIST_CLAMPED, ResolverInput, ResolverOutput, Status
+from wbqp.control.interface import TWIST_CLAMPED, Resolver, ResolverInput, ResolverOutput, Status
 from wbqp.tasks.base import Objective, Task, TickContext, variable_columns
 
 #: the controller-YAML key of the filter's section
@@ -69,16 +69,17 @@ class CommandTracking(Task):
         return Objective(self._A, self._b)
 
 
-class SafetyFilter:
-    """``inner``'s command projected onto the hard rows ``bounds`` and ``rows`` (module docstring); the resolver
-    interface (``solve``, ``reset``, ``set_scene``, ``name``)."""
+class SafetyFilter(Resolver):
+    """``inner``'s command projected onto the hard rows ``bounds`` and ``rows`` (module docstring); a
+    :class:`~wbqp.control.interface.Resolver` of ``inner``'s ``kind``."""
 
-    def __init__(self, inner, robot, bounds: list, rows: list, *, base_locked: bool = False,
+    def __init__(self, inner: Resolver, robot, bounds: list, rows: list, *, base_locked: bool = False,
                  tolerance: float = 1e-6, backend=None, name: str | None = None):
         from wbqp.control.qp.resolver import QPResolver
 
         self.inner, self.robot = inner, robot
-        self.name = name if name is not None else getattr(inner, "name", "filtered")
+        self.name = name if name is not None else inner.name
+        self.kind = inner.kind
         self.tolerance = float(tolerance)
         locked = base_locked or robot.base_locked
         self._task = CommandTracking(robot.nv, variable_columns(robot.nv, locked))
@@ -93,8 +94,7 @@ class SafetyFilter:
     def set_scene(self, scene) -> None:
         """The known map, for the inner resolver (when it uses one) and the filter's arm rows (``source`` scene or
         both)."""
-        if hasattr(self.inner, "set_scene"):
-            self.inner.set_scene(scene)
+        self.inner.set_scene(scene)
         self.projection.set_scene(scene)
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
@@ -133,7 +133,7 @@ class SafetyFilter:
         return ResolverOutput(p.qd, Status.DEGRADED, f"{out.reason}; {reason}" if out.reason else reason, info)
 
 
-def wrap_from_node(inner, node: Node, robot) -> SafetyFilter | object:
+def wrap_from_node(inner: Resolver, node: Node, robot) -> Resolver:
     """``inner`` wrapped by the filter of the controller YAML ``node``'s ``safety_filter`` section, or ``inner``
     itself without one (module docstring)."""
     if SECTION not in node:

@@ -153,7 +153,7 @@ def check_controllers(exp: Any, files: dict[str, str]) -> None:
 
     for file in files.values():
         resolver, _ = load_controller(file, exp.robot)
-        if exp.scene is not None and hasattr(resolver, "set_scene"):
+        if exp.scene is not None:
             resolver.set_scene(exp.scene)
 
 

@@ -1,8 +1,8 @@
 """One run of an experiment: the controller, the plan, the executor, the seeded simulator and scanner, the loop.
 
 :func:`run_experiment` takes the controller as a name (``baseline``, ``qp``: the robot's default config of that type;
-or a controller YAML path; or a shipped config name) or as a resolver object built in Python (anything with
-``reset(q0)`` and ``solve(ResolverInput) -> ResolverOutput``, :class:`wbqp.control.interface.Resolver`); it returns
+or a controller YAML path; or a shipped config name) or as a resolver object built in Python (a :class:`wbqp.control.interface.Resolver`: ``reset(q0)``,
+``solve(ResolverInput) -> ResolverOutput``, ``name``, ``kind``, ``set_scene``); it returns
 an :class:`ExperimentRun` (the loop's result, the run-file arrays and the meta data), which reads its metrics,
 saves its run file and writes its HTML playback.
 """
@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -93,15 +92,15 @@ def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 
     or a resolver object.
     ``seed`` drives the slip and the scanner noise. ``backend`` (``kinematic`` | ``mujoco``) overrides
     ``simulation.backend`` (the CLI's ``--sim``). ``controller_type`` (``baseline`` | ``qp``) picks the executor of
-    ``executor.by_controller``; by default the config's ``type:``, or for an object the resolver class's type."""
+    ``executor.by_controller``; by default the config's ``type:``, or for an object the resolver's ``kind``."""
     robot = exp.robot
     if isinstance(controller, (str, Path)):
         controller = ControllerSource.read(exp, str(controller))
     if isinstance(controller, ControllerSource):
         resolver, kind, config, cfile = controller.build(robot), controller.type, controller.data, str(controller.path)
     else:
-        resolver, kind, config, cfile = controller, resolver_type(controller), None, None
-    if exp.scene is not None and hasattr(resolver, "set_scene"):  # the map, for constraints that use one
+        resolver, kind, config, cfile = controller, controller.kind, None, None
+    if exp.scene is not None:  # the map, for constraints that use one
         resolver.set_scene(exp.scene)
     pl = plan(exp, primitive, goal)
     executor = exp.executor_for(controller_type or kind).build(pl, robot, exp.base)
@@ -124,7 +123,7 @@ def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 
                   q_max=robot.q_upper, v_max=robot.v_max, goal_tolerance=np.array(run.goal_tolerance),
                   safety_distance=np.array(run.safety_distance), completed=np.array(result.outcome == "reached"))
     meta = {"robot": robot.name, "experiment": exp.name, "experiment_file": str(exp.path),
-            "controller": getattr(resolver, "name", str(controller)), "controller_file": cfile,
+            "controller": resolver.name, "controller_file": cfile,
             "config": config, "seed": seed, "wbqp_version": __version__, "primitive": exp.primitive(primitive).name,
             "primitive_index": primitive, "goal_index": goal, "trial": seed, "scene": _scene_name(exp),
             "outcome": result.outcome, "executor": exp.executor.data, "simulation": exp.simulation_data,
@@ -132,22 +131,6 @@ def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 
             "dmp": pl.dmp_params if pl.dmp is not None else None, "base_fixed": exp.base_fixed,
             "status_legend": {"0": "ok", "1": "degraded", "2": "stopped"}}
     return ExperimentRun(result, arrays, meta)
-
-
-#: (module, class) of the shipped resolvers -> their registered type (an object's executor in ``by_controller``)
-_RESOLVER_CLASSES = (("wbqp.control.baseline", "BaselineResolver", "baseline"),
-                     ("wbqp.control.qp.resolver", "QPResolver", "qp"),
-                     ("wbqp.control.qp.placo_backend", "PlacoResolver", "qp"))
-
-
-def resolver_type(resolver: Any) -> str | None:
-    """The registered controller type of a resolver object (``baseline``, ``qp``), None for another class. Only
-    modules already imported are looked at: an object of a class whose module is not loaded cannot exist."""
-    for module, name, kind in _RESOLVER_CLASSES:
-        mod = sys.modules.get(module)
-        if mod is not None and isinstance(resolver, getattr(mod, name)):
-            return kind
-    return None
 
 
 def controller_file(exp: Experiment, name: str) -> Path:

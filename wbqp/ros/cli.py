@@ -83,11 +83,11 @@ def _library(path: str, name: str | None):
         dmp = lib.get(name if name is not None else names[0])
     else:
         dmp = load_primitive(p)
-        if name is not None and getattr(dmp, "name", name) != name:
+        if name is not None and dmp.name != name:
             raise InputError(f"--library {p}: holds primitive '{dmp.name}', parameter 'primitive' is '{name}'")
     if not isinstance(dmp, DiscreteDMP):
         raise InputError(f"--library {p}: the controller rolls out position primitives (kind: discrete); "
-                         f"'{getattr(dmp, 'name', '?')}' is a pose primitive")
+                         f"'{dmp.name}' is a pose primitive")
     return dmp
 
 
@@ -140,8 +140,7 @@ def build_core(args: argparse.Namespace):
         from wbqp.sim.scene import Scene
 
         scene = Scene.from_yaml(params.scene)
-        if hasattr(resolver, "set_scene"):
-            resolver.set_scene(scene)
+        resolver.set_scene(scene)
     if exp is not None:
         if pl.dmp is None:
             raise InputError(f"--experiment {args.experiment}: primitive {args.primitive} is not learned "

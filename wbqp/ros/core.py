@@ -466,7 +466,7 @@ class ControllerCore:
                       q_max=robot.q_upper, v_max=robot.v_max, goal_tolerance=np.array(p.goal_tolerance),
                       safety_distance=np.array(p.safety_distance), completed=np.array(outcome == "reached"))
         meta = {"robot": robot.name, "experiment": "ros", "experiment_file": None,
-                "controller": getattr(self.resolver, "name", ""), "controller_file": self.controller_file,
+                "controller": self.resolver.name, "controller_file": self.controller_file,
                 "config": self.config, "seed": None, "trial": None, "wbqp_version": __version__,
                 "primitive": run.source, "primitive_index": None, "goal_index": len(self.outcomes) - 1,
                 "scene": str(p.scene) if p.scene is not None else None, "outcome": outcome,

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status
+from wbqp.control.interface import Resolver, ResolverInput, ResolverOutput, Status
 from wbqp.control.qp.problem import intersect_bounds
 from wbqp.errors import InputError
 from wbqp.tasks import FrameTask, TickContext
@@ -74,8 +74,10 @@ def placo_urdf(robot, folder: Path) -> Path:
     return path
 
 
-class PlacoResolver:
+class PlacoResolver(Resolver):
     """The QP of :func:`wbqp.control.qp.config.qp_parts` solved by placo (module docstring)."""
+
+    kind = "qp"
 
     def __init__(self, robot, parts: dict, dt: float = 0.01, name: str = "qp-placo"):
         import placo

@@ -53,6 +53,7 @@ import numpy as np
 
 from wbqp.control.interface import (
     TWIST_CLAMPED,
+    Resolver,
     ResolverInput,
     ResolverOutput,
     ScanMonitor,
@@ -68,7 +69,7 @@ from wbqp.tasks.base import TickContext, variable_columns
 from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper
 
 
-class QPResolver:
+class QPResolver(Resolver):
     """Weighted, lexicographic QP resolver (module docstring).
 
     Args:
@@ -89,6 +90,7 @@ class QPResolver:
     """
 
     name = "qp"
+    kind = "qp"
 
     def __init__(self, robot, tasks: list, bounds: list, rows: list, *, damping: float = 1e-3, lm_damping: float = 0.0,
                  Wr: np.ndarray | None = None, base_locked: bool = False, backend=None,

@@ -1,6 +1,6 @@
 """The baseline resolver: the thesis's linear split (SPEC 4.2) + WDLS for the arm (SPEC 4.1).
 
-The obstacle distance d of the split (:func:`~wbqp.control.split.front_distance`) reads the finite ranges, each -inf
+The obstacle distance d of the split (:func:`~wbqp.control.baseline.split.front_distance`) reads the finite ranges, each -inf
 beam at the place its obstacle can be and no beam whose hit lies inside the footprint (the robot itself; info
 ``own_points``): :class:`~wbqp.tasks.base_obstacle_damper.BeamGeometry`.
 
@@ -44,8 +44,11 @@ from __future__ import annotations
 import numpy as np
 
 from wbqp.config import Node
+from wbqp.control.baseline.split import SplitParams, front_distance, split_velocity
+from wbqp.control.baseline.wdls import DAMPING_MODES, WDLSSolver
 from wbqp.control.interface import (
     TWIST_CLAMPED,
+    Resolver,
     ResolverInput,
     ResolverOutput,
     ScanMonitor,
@@ -55,13 +58,13 @@ from wbqp.control.interface import (
     clamp_twist,
     twist_caps,
 )
-from wbqp.control.split import SplitParams, front_distance, split_velocity
-from wbqp.control.wdls import DAMPING_MODES, WDLSSolver
 from wbqp.tasks.base_obstacle_damper import BeamGeometry
 
 
-class BaselineResolver:
+class BaselineResolver(Resolver):
     """Split + WDLS (see the module doc). ``robot``: a :class:`~wbqp.robots.RobotModel`."""
+
+    kind = "baseline"
 
     def __init__(self, robot, wdls: WDLSSolver, split: SplitParams, base_fixed: bool = False,
                  scale_to_velocity_limits: bool = True, name: str = "baseline", max_scan_age: float = 0.2,
