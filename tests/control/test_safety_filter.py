@@ -45,7 +45,7 @@ class Fixed(Resolver):
 def _filter(robot, inner, constraints=None):
     cons = {"velocity": {}, "joint_position": {}} if constraints is None else constraints
     parts = constraint_parts(Node({"constraints": cons}, None, "safety_filter"), robot)
-    return SafetyFilter(inner, robot, parts["bounds"], parts["rows"])
+    return SafetyFilter(inner, robot, parts.bounds, parts.rows)
 
 
 def _input(robot, **kw):

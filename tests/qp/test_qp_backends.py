@@ -31,10 +31,9 @@ def level_one_problems(robots, make_input, state_config):
         for _ in range(500):
             inp = make_input(robot, rng)
             res.reset(inp.q)
-            qp, *_ = res.build(inp)
-            qp = copy.deepcopy(qp)
-            x, ok = DaqpDirect().solve(qp)
-            out.append((qp, x, ok))
+            qp = copy.deepcopy(res.build(inp).qp)
+            sol = DaqpDirect().solve(qp)
+            out.append((qp, sol.x, sol.ok))
     return out
 
 
@@ -53,10 +52,10 @@ def _agreement(level_one_problems, solver):
     backend = QpsolversBackend(solver)
     errors, same_ok = [], 0
     for qp, x_ref, ok_ref in level_one_problems:
-        x, ok = backend.solve(qp)
-        same_ok += ok == ok_ref
-        if ok and ok_ref:
-            errors.append(float(np.abs(x - x_ref).max()))
+        sol = backend.solve(qp)
+        same_ok += sol.ok == ok_ref
+        if sol.ok and ok_ref:
+            errors.append(float(np.abs(sol.x - x_ref).max()))
     return np.array(errors), same_ok
 
 

@@ -11,7 +11,7 @@ import yaml
 
 from wbqp.control.interface import ResolverInput, Status
 from wbqp.control.qp import default_config_path, load_qp, qp_from_mapping
-from wbqp.control.qp.backends import DaqpDirect, installed_qpsolvers
+from wbqp.control.qp.backends import DaqpDirect, SolveResult, installed_qpsolvers
 from wbqp.sim import RobotScanner, Scene
 from wbqp.tasks.base import TickContext
 from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper, extrapolate_edges
@@ -141,7 +141,7 @@ class _GivesUpOnRelaxed(DaqpDirect):
     def solve(self, qp):
         if qp.n == self.n and qp.stacked is None and self.refused == 0:
             self.refused += 1
-            return np.zeros(qp.n), False
+            return SolveResult(np.zeros(qp.n), False)
         return super().solve(qp)
 
 

@@ -29,12 +29,15 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 import numpy as np
 
 from wbqp.control.interface import Resolver, ResolverInput, ResolverOutput, Status
 from wbqp.errors import ConfigError, InputError, WbqpError
+
+if TYPE_CHECKING:
+    from wbqp.control.qp.config import QPParts
 
 #: the limits kept in the "frame task + limits" problem (the constraints' keys of a ``type: qp`` YAML)
 LIMIT_KEYS = ("velocity", "joint_position", "acceleration")
@@ -73,7 +76,7 @@ class _PinkResolver(Resolver):
 
     name = "pink"
 
-    def __init__(self, robot, parts: dict, position_cost: float, orientation_cost: float, frame: str):
+    def __init__(self, robot, parts: QPParts, position_cost: float, orientation_cost: float, frame: str):
         from wbqp.bench.runner import _pink_step
 
         self._step = _pink_step(robot, parts, position_cost, orientation_cost, frame)

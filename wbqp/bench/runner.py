@@ -81,7 +81,7 @@ def _pink_step(robot, parts, position_cost: float = 1.0, orientation_cost: float
     config = pink.Configuration(model, model.createData(), robot.to_pin(robot.neutral()).copy())
     frame = frame or robot.tool_frame
     task = FrameTask(frame, position_cost=position_cost, orientation_cost=orientation_cost)
-    lam2 = parts["damping"] ** 2
+    lam2 = parts.damping ** 2
     from wbqp.control.qp.problem import intersect_bounds
     from wbqp.tasks import TickContext
 
@@ -100,11 +100,11 @@ def _pink_step(robot, parts, position_cost: float = 1.0, orientation_cost: float
         ctx.read(inp)
         lo[:] = -np.inf
         hi[:] = np.inf
-        for bc in parts["bounds"]:  # the same bound code as wbqp's resolver
+        for bc in parts.bounds:  # the same bound code as wbqp's resolver
             intersect_bounds(lo, hi, *bc.bounds(ctx))
         lbp[vidx] = lo * dt
         ubp[vidx] = hi * dt
-        rows = [rc.inequality(ctx) for rc in parts["rows"]]
+        rows = [rc.inequality(ctx) for rc in parts.rows]
         if rows:
             G = np.zeros((sum(h.shape[0] for _, h in rows), model.nv))
             G[:, vidx] = np.vstack([G for G, _ in rows])

@@ -1,9 +1,10 @@
 """QP backends: DAQP called directly (the default, fast path) and every installed qpsolvers solver.
 
-A backend solves a :class:`~wbqp.control.qp.problem.QPData` and returns (x, ok). DAQP and quadprog (active-set,
-exact up to round-off) run with tightened defaults; the first-order solvers (OSQP, ProxQP...) solve the whitened
-QP (identity Hessian, :func:`~wbqp.control.qp.problem.whitened`) with tight tolerances, then the QP as it is if that
-fails, and their result goes through the active-set polish (agreement measured in tests/qp, docs/qp.md).
+A backend solves a :class:`~wbqp.control.qp.problem.QPData` and returns a :class:`SolveResult` (x, ok). DAQP and
+quadprog (active-set, exact up to round-off) run with tightened defaults; the first-order solvers (OSQP, ProxQP...)
+solve the whitened QP (identity Hessian, :func:`~wbqp.control.qp.problem.whitened`) with tight tolerances, then the
+QP as it is if that fails, and their result goes through the active-set polish (agreement measured in tests/qp,
+docs/qp.md).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import io
 import os
 import sys
 import warnings
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -62,11 +64,20 @@ POLISHED = ("osqp", "proxqp", "scs", "clarabel", "piqp", "ecos", "cvxopt")
 STATUS_CHECKED = ("proxqp",)
 
 
+@dataclass(frozen=True, slots=True)
+class SolveResult:
+    """A backend's answer to one QP: ``x`` the solution, ``ok`` False when the solver reports infeasibility or
+    failure (``x`` is then meaningless)."""
+
+    x: np.ndarray
+    ok: bool
+
+
 class Backend(Protocol):
     name: str
 
-    def solve(self, qp: QPData) -> tuple[np.ndarray, bool]:
-        """(x, ok): ok False when the solver reports infeasibility or failure (x is then meaningless)."""
+    def solve(self, qp: QPData) -> SolveResult:
+        """The solution of ``qp`` and whether the solver found one."""
 
 
 class DaqpDirect:
@@ -92,7 +103,7 @@ class DaqpDirect:
         self._models.clear()
         self._warm = None
 
-    def solve(self, qp: QPData) -> tuple[np.ndarray, bool]:
+    def solve(self, qp: QPData) -> SolveResult:
         warm = self._warm
         if warm is not None and warm[0] is qp:  # the same buffers as the last warm solve: straight to DAQP
             model = warm[1]
@@ -101,7 +112,7 @@ class DaqpDirect:
             self.multipliers = info["lam"]
             if flag < 0:
                 self._drop((qp.f.shape[0], qp.C.shape[0]))
-            return x, flag >= 0
+            return SolveResult(x, flag >= 0)
         n, m = qp.f.shape[0], qp.C.shape[0]
         key = (n, m)
         model = self._models.get(key)
@@ -139,12 +150,12 @@ class DaqpDirect:
         self._warm = None
         return self._result(key, model)
 
-    def _result(self, key: tuple[int, int], model) -> tuple[np.ndarray, bool]:
+    def _result(self, key: tuple[int, int], model) -> SolveResult:
         x, _, flag, info = model.solve()
         if flag < 0:
             self._drop(key)
         self.multipliers = info["lam"]
-        return x, flag >= 0
+        return SolveResult(x, flag >= 0)
 
     def _drop(self, key: tuple[int, int]) -> None:
         """A failed solve can leave a bad working set: the next one of this shape starts cold."""
@@ -173,7 +184,7 @@ class QpsolversBackend:
     def reset(self) -> None:
         """No state."""
 
-    def solve(self, qp: QPData) -> tuple[np.ndarray, bool]:
+    def solve(self, qp: QPData) -> SolveResult:
         """First-order solvers (:data:`POLISHED`) try the whitened QP first (:func:`whitened`: identity Hessian,
         x = M y), then the QP as it is, each with the normal then the retry settings. A feasible result whose active
         set polishes into a certified optimum (:func:`~wbqp.control.qp.problem.polish`) is taken whatever the
@@ -197,10 +208,10 @@ class QpsolversBackend:
                 if self.solver in POLISHED:
                     xp = polish(qp, x)
                     if xp is not None:
-                        return xp, True
+                        return SolveResult(xp, True)
                 if found or self.solver not in STATUS_CHECKED:
-                    return x, True
-        return np.zeros(qp.n), False
+                    return SolveResult(x, True)
+        return SolveResult(np.zeros(qp.n), False)
 
     def _attempt(self, qp: QPData, G, h, lb, ub, settings: dict) -> tuple[np.ndarray | None, bool]:
         """(x or None when missing, non-finite or infeasible beyond ``feasibility_tol``, the solver's success)."""

@@ -7,6 +7,7 @@ resolver with ``backend: placo``) from the mapping. The shipped files are ``wbqp
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +37,45 @@ def _task(node: Node, robot, cols: slice, base: str) -> Any:
         raise node.error(key, f"{exc}{hint if robot.base_locked else ''}") from None
 
 
-def qp_parts(node: Node, robot) -> dict[str, Any]:
+@dataclass
+class QPParts:
+    """A ``type: qp`` mapping parsed (:func:`qp_parts`): what a QP resolver is built from.
+
+    Attributes:
+        tasks: the tasks (:class:`~wbqp.tasks.base.Task`).
+        bounds: the bound constraints, in precedence order.
+        rows: the row constraints.
+        damping: lambda of the damping lambda^2 ||Wr qd||^2.
+        lm_damping: lambda_LM of the Levenberg-Marquardt term (0: off).
+        Wr: the regularisation weight over the variables, Wq^-1.
+        Wq: the joint weight ``joint_weights`` (identity by default).
+        base_locked: the base is not a variable (``base: locked`` or a robot whose base is locked).
+        backend: the backend name (``daqp-direct``, ``qpsolvers:<solver>``, ``placo``).
+        name: the controller's name.
+    """
+
+    tasks: list
+    bounds: list
+    rows: list
+    damping: float
+    lm_damping: float
+    Wr: np.ndarray
+    Wq: np.ndarray
+    base_locked: bool
+    backend: str
+    name: str
+
+
+@dataclass
+class ConstraintParts:
+    """The hard constraints of a ``constraints:`` section (:func:`constraint_parts`)."""
+
+    bounds: list
+    rows: list
+    base_locked: bool
+
+
+def qp_parts(node: Node, robot) -> QPParts:
     """Parse a ``type: qp`` mapping into the resolver's parts (tasks, bounds, rows, weights, backend name): each
     task and constraint section by the registered type of that name (:mod:`wbqp.tasks.base`)."""
     node.check_keys(TOP_KEYS)
@@ -62,22 +101,19 @@ def qp_parts(node: Node, robot) -> dict[str, Any]:
     rows = [c for c in built if isinstance(c, RowConstraint)]
     Wq = node.weight("joint_weights", n, definite=True) if "joint_weights" in node else np.eye(n)
     Wr = np.linalg.inv(Wq)
-    return {"tasks": tasks, "bounds": bounds, "rows": rows,
-            "damping": node.number("damping", 1e-3, quantity="damping"),
-            "lm_damping": node.number("lm_damping", 0.0, quantity="damping"),
-            "Wr": Wr, "Wq": Wq, "base_locked": locked, "backend": node.string("backend", "daqp-direct"),
-            "name": node.string("name", "qp")}
+    return QPParts(tasks, bounds, rows, damping=node.number("damping", 1e-3, quantity="damping"),
+                   lm_damping=node.number("lm_damping", 0.0, quantity="damping"), Wr=Wr, Wq=Wq, base_locked=locked,
+                   backend=node.string("backend", "daqp-direct"), name=node.string("name", "qp"))
 
 
-def constraint_parts(parent: Node, robot, base: str = "free") -> dict[str, Any]:
+def constraint_parts(parent: Node, robot, base: str = "free") -> ConstraintParts:
     """The hard constraints of ``parent``'s ``constraints:`` section, in the format of a QP config's (e.g. a safety
     filter's, :mod:`wbqp.control.safety`), parsed by :func:`qp_parts` itself: one parser, the same defaults, and
-    errors that name ``parent``'s keys. Returns {"bounds", "rows", "base_locked"}; ``base``: free | locked, as a QP
-    config's ``base``."""
+    errors that name ``parent``'s keys. ``base``: free | locked, as a QP config's ``base``."""
     outer = Node({"base": base, "tasks": [{"type": "posture"}], "constraints": parent.raw("constraints", {})},
                  parent.file, parent.path)
     parts = qp_parts(outer, robot)
-    return {"bounds": parts["bounds"], "rows": parts["rows"], "base_locked": parts["base_locked"]}
+    return ConstraintParts(parts.bounds, parts.rows, parts.base_locked)
 
 
 def qp_from_node(node: Node, robot, backend: str | None = None):
@@ -86,7 +122,7 @@ def qp_from_node(node: Node, robot, backend: str | None = None):
     from wbqp.control.qp.resolver import QPResolver
 
     parts = qp_parts(node, robot)
-    name = backend or parts["backend"]
+    name = backend or parts.backend
     if name == "placo":
         from wbqp.control.qp.placo_backend import PlacoResolver
 
@@ -95,9 +131,9 @@ def qp_from_node(node: Node, robot, backend: str | None = None):
         be = make_backend(name)
     except InputError as exc:  # an unknown or missing solver: name the key
         raise node.error("backend", str(exc)) from None
-    return QPResolver(robot, parts["tasks"], parts["bounds"], parts["rows"], damping=parts["damping"],
-                      lm_damping=parts["lm_damping"], Wr=parts["Wr"], base_locked=parts["base_locked"], backend=be,
-                      name=parts["name"])
+    return QPResolver(robot, parts.tasks, parts.bounds, parts.rows, damping=parts.damping,
+                      lm_damping=parts.lm_damping, Wr=parts.Wr, base_locked=parts.base_locked, backend=be,
+                      name=parts.name)
 
 
 def qp_from_mapping(data: dict, robot, file: str | Path | None = None, backend: str | None = None):

@@ -60,11 +60,11 @@ def solve_lower_levels(x0: np.ndarray, first_rows: np.ndarray, levels: list[tupl
         H = A.T @ A + reg
         f = -(A.T @ b)
         qp = lower_level_qp(H, f, x, N, hard)
-        z, ok = backend.solve(qp)
-        if not ok:
+        sol = backend.solve(qp)
+        if not sol.ok:
             failed += 1
             continue
-        x = x + N @ z
+        x = x + N @ sol.x
         if i < last:  # the null space of this level too, for the next one
             N = N @ null_space(A @ N, rank_tol)
     return x, failed

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbqp.control.interface import Resolver, ResolverInput, ResolverOutput, Status
+from wbqp.control.qp.config import QPParts
 from wbqp.control.qp.problem import intersect_bounds
 from wbqp.errors import InputError
 from wbqp.tasks import FrameTask, TickContext
@@ -79,19 +80,19 @@ class PlacoResolver(Resolver):
 
     kind = "qp"
 
-    def __init__(self, robot, parts: dict, dt: float = 0.01, name: str = "qp-placo"):
+    def __init__(self, robot, parts: QPParts, dt: float = 0.01, name: str = "qp-placo"):
         import placo
 
         self.robot, self.name, self.parts = robot, name, parts
-        tasks = parts["tasks"]
+        tasks = parts.tasks
         if len({t.priority for t in tasks}) > 1:
             raise InputError("placo backend: placo has one soft level; the configuration has several priorities")
-        if parts["base_locked"]:
+        if parts.base_locked:
             raise InputError("placo backend: needs a free base (the planar base is mapped to placo joints)")
-        Wr = parts["Wr"]
+        Wr = parts.Wr
         if np.any(Wr != np.diag(np.diag(Wr))):
             raise InputError("placo backend: needs a diagonal joint weight Wq")
-        if parts["lm_damping"] > 0.0:
+        if parts.lm_damping > 0.0:
             raise InputError("placo backend: placo's damping is fixed; the configuration's lm_damping needs the QP "
                              "resolver (set lm_damping: 0 for placo)")
         self._dir = tempfile.TemporaryDirectory(prefix="wbqp_placo_")
@@ -109,7 +110,7 @@ class PlacoResolver(Resolver):
         self.nq_placo, self.nv_placo = model.nq, model.nv
         self._hs_cols = self._q_idx if self._half_space_width() == model.nq else self._v_idx
         reg = self.solver.add_regularization_task(1.0)
-        lam2 = parts["damping"] ** 2
+        lam2 = parts.damping ** 2
         for k, n in enumerate(self.names):
             reg.set_joint_weight(n, max(lam2 * Wr[k, k] ** 2 - PLACO_INTERNAL_REGULARIZATION, 0.0))
         self._frame, self._joint_tasks = [], []
@@ -117,7 +118,7 @@ class PlacoResolver(Resolver):
         robot.update(self._ctx.q)
         for t in tasks:
             self._add_task(t)
-        nrows = 2 * robot.nv + sum(r.max_rows for r in parts["rows"])
+        nrows = 2 * robot.nv + sum(r.max_rows for r in parts.rows)
         self._A = np.zeros((nrows, self._hs_width))
         self._b = np.zeros(nrows)
         self._hs = None
@@ -173,7 +174,7 @@ class PlacoResolver(Resolver):
 
     def _terms(self) -> list:
         p = self.parts
-        return [*p["tasks"], *p["bounds"], *p["rows"]]
+        return [*p.tasks, *p.bounds, *p.rows]
 
     def reset(self, q0: np.ndarray) -> None:
         """No warm start to clear; the terms forget what they remember."""
@@ -214,7 +215,7 @@ class PlacoResolver(Resolver):
         lo, hi = self._lo, self._hi
         lo[:] = -np.inf
         hi[:] = np.inf
-        for bc in self.parts["bounds"]:  # by precedence, as the QP resolver
+        for bc in self.parts.bounds:  # by precedence, as the QP resolver
             intersect_bounds(lo, hi, *bc.bounds(ctx))
         A, b = self._A, self._b
         A[:] = 0.0
@@ -225,7 +226,7 @@ class PlacoResolver(Resolver):
             A[m + np.arange(k.size), cols[k]] = sign
             b[m:m + k.size] = sign * lim[k] * dt + sign * q[k]
             m += k.size
-        for rc in self.parts["rows"]:
+        for rc in self.parts.rows:
             G, h = rc.inequality(ctx)
             r = h.shape[0]
             A[m:m + r, cols] = G

@@ -46,6 +46,23 @@ class QPData:
         return v
 
 
+@dataclass
+class Level1:
+    """Level 1 of a tick as :meth:`~wbqp.control.qp.resolver.QPResolver.build` assembles it.
+
+    Attributes:
+        qp: the QP (the resolver's own buffers, rewritten every tick).
+        objectives: the level-1 tasks' weighted rows (A, b).
+        conflict: bounds that did not meet somewhere (:func:`intersect_bounds`): the status is DEGRADED.
+        rows: the number of real rows of ``qp.C`` this tick (the rest is padding, 0 x <= inf).
+    """
+
+    qp: QPData
+    objectives: list
+    conflict: bool
+    rows: int
+
+
 def accumulate_cost(objectives: list, H: np.ndarray, f: np.ndarray, tmp: np.ndarray) -> None:
     """H += sum A^T A, f -= sum A^T b over the (A, b) rows of ``objectives`` (in place; ``tmp`` is n x n, and
     (n,) scratch is its first row)."""

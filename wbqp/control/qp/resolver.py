@@ -6,7 +6,7 @@ buffers (:mod:`wbqp.control.qp.problem`) with every hard constraint: bounds inte
 axes, base-obstacle dampers) and padded to a fixed count so the DAQP workspace is reused. Lower levels follow
 (:mod:`wbqp.control.qp.hierarchy`).
 
-Fallbacks, so that nothing escapes (docs/qp.md):
+Fallbacks, so that nothing escapes (docs/qp.md; fallback 2 is :mod:`wbqp.control.qp.slack`):
 1. bounds that do not meet (a joint outside its limits beyond what its velocity limit can undo in one tick, an
    acceleration limit against a position limit) collapse onto the earlier constraint's nearer end -> DEGRADED;
 2. an infeasible level 1 (start inside the safety distance, dampers pushing from both sides): the rows are relaxed
@@ -61,9 +61,10 @@ from wbqp.control.interface import (
     clamp_twist,
     twist_caps,
 )
-from wbqp.control.qp.backends import DaqpDirect, QpsolversBackend, installed_qpsolvers
+from wbqp.control.qp.backends import DaqpDirect, QpsolversBackend, SolveResult, installed_qpsolvers
 from wbqp.control.qp.hierarchy import solve_lower_levels
-from wbqp.control.qp.problem import QPData, accumulate_cost, intersect_bounds
+from wbqp.control.qp.problem import Level1, QPData, accumulate_cost, intersect_bounds
+from wbqp.control.qp.slack import Relaxation, solve_with_slack
 from wbqp.errors import InputError
 from wbqp.tasks.base import TickContext, variable_columns
 from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper
@@ -83,7 +84,7 @@ class QPResolver(Resolver):
         Wr: (n, n) regularisation weight over the variables (n = nv, or n_arm with the base locked); Wq^-1 for the
             WDLS's joint weight Wq. Default identity.
         base_locked: the base is not a variable (its command is 0).
-        backend: a backend object (``solve(QPData) -> (x, ok)``), default :class:`DaqpDirect`.
+        backend: a backend object (``solve(QPData) -> SolveResult``), default :class:`DaqpDirect`.
         second_backend: the backend of the fallbacks' retries; default quadprog when installed ("none": no retry).
         slack_eps: the small regularisation of x in the relaxation QP of fallback 2.
         active_tol: a bound or row within this of its limit counts as active (status DEGRADED).
@@ -170,8 +171,8 @@ class QPResolver(Resolver):
         self.reg = self.damping ** 2 * self._WrWr
 
     # ----------------------------------------------------------------------------------------------- tick
-    def build(self, inp: ResolverInput) -> tuple[QPData, list, bool, int]:
-        """Assemble level 1: returns (qp, level-1 objectives, bounds conflict, number of real rows)."""
+    def build(self, inp: ResolverInput) -> Level1:
+        """Assemble level 1: the QP, the level-1 objectives, the bounds conflict, the number of real rows."""
         robot, ctx = self.robot, self._ctx
         robot.update(inp.q)
         ctx.read(inp)
@@ -212,7 +213,7 @@ class QPResolver(Resolver):
             spans[i] = k, r  # which rows are whose (for the fallback: relaxable, distances)
             k += r
         self._end_rows(k)
-        return self._qp, objs, conflict, k
+        return Level1(self._qp, objs, conflict, k)
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
         """One tick: the scan's health and the twist's sanity first (module docstring), then the QP."""
@@ -237,15 +238,15 @@ class QPResolver(Resolver):
         damper = self._base_damper
         self._ctx.scan_ok = False
         try:
-            qp, objs, conflict, k = self.build(inp)
+            level = self.build(inp)
         finally:
             self._ctx.scan_ok = True
+        qp = level.qp
         hold = damper.on_scan_fault == "stop"
         if hold:
             qp.lb[:3] = 0.0  # the base damper exists only with the base among the variables (columns 0..2)
             qp.ub[:3] = 0.0
-        x, ok = self.backend.solve(qp)
-        out = self._finish(qp, objs, conflict, k, x, ok)
+        out = self._finish(level, self.backend.solve(qp))
         if out.status != Status.STOPPED:
             out.status = Status.DEGRADED
             out.reason = _join(f"{fault}: " + ("base stopped" if hold else "base on the remembered obstacles"),
@@ -254,22 +255,23 @@ class QPResolver(Resolver):
 
     def _solve_qp(self, inp: ResolverInput) -> ResolverOutput:
         """The QP of a tick with a usable scan: build + solve + finish."""
-        qp, objs, conflict, k = self.build(inp)
-        x, ok = self.backend.solve(qp)
-        return self._finish(qp, objs, conflict, k, x, ok)
+        level = self.build(inp)
+        return self._finish(level, self.backend.solve(level.qp))
 
-    def _finish(self, qp: QPData, objs: list, conflict: bool, k: int, x: np.ndarray, ok: bool) -> ResolverOutput:
-        """Everything after the level-1 solve (x, ok): the fallbacks, the lower levels, the clip, the status."""
+    def _finish(self, level1: Level1, sol: SolveResult) -> ResolverOutput:
+        """Everything after the level-1 solve: the fallbacks, the lower levels, the clip, the status."""
+        qp, objs, conflict, k, x = level1.qp, level1.objectives, level1.conflict, level1.rows, sol.x
         self.last_qp = qp
         info: dict[str, float] = {"rows": float(k)}
         hard = qp
         reasons = ""
-        if not ok:
-            x, s, how = self._solve_with_slack(qp, k)
-            if how is None:
+        if not sol.ok:
+            relax = self._relax(qp, k)
+            if relax.how is None:
                 return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED, "qp infeasible, slack fallback failed", info)
+            x, s = relax.x, relax.s
             info["slack"] = float(s.max(initial=0.0))
-            reasons = "constraints relaxed by slack" + how  # the value is info['slack']: one string per way
+            reasons = "constraints relaxed by slack" + relax.how  # the value is info['slack']: one string per way
             hard = QPData(qp.H, qp.f, qp.lb, qp.ub, qp.C, qp.cl, qp.cu.copy())
             hard.cu[:k] += s + 1e-9
         if len(self.levels) > 1:
@@ -333,52 +335,14 @@ class QPResolver(Resolver):
             return "bound and row"
         return "bound" if bound else ("row" if row else "")
 
-    def _solve_with_slack(self, qp: QPData, k: int) -> tuple[np.ndarray, np.ndarray, str | None]:
-        """Fallback 2 (module docstring) in two well-conditioned steps: the smallest relaxation s >= 0 of the
-        relaxable rows (the obstacle dampers; velocity-limit rows stay hard, s = 0 there), each obstacle row's s
-        capped so that its distance stays >= 0 in one tick,
-        min 1/2 (||s||^2 + eps ||x||^2) s.t. bounds and C x - s <= cu,
-        then level 1 itself with the rows relaxed to cu + s (+ 1e-9). A single QP with the penalty rho ||s||^2
-        would mix curvatures 1e6 and lambda^2 = 1e-6 and make the active-set solvers cycle.
-        Returns (x, s, how): how None when no feasible point was found, else the note for the status reason
-        ("" when the relaxed level 1 was solved)."""
+    def _relax(self, qp: QPData, k: int) -> Relaxation:
+        """Fallback 2 (module docstring; :func:`~wbqp.control.qp.slack.solve_with_slack`) over this tick's k real
+        rows: which are relaxable and their distances, from the rows' owners."""
         for rc, (k0, r) in zip(self.rows, self._spans):  # the rows' owners of this tick
             self._soft[k0:k0 + r] = rc.relaxable
             self._distance_rows(rc, k0, r)
-        n = qp.n
-        H = np.zeros((n + k, n + k))
-        H[:n, :n] = self.slack_eps * np.eye(n)
-        H[n:, n:] = np.eye(k)
-        lb = np.concatenate([qp.lb, np.zeros(k)])
-        soft = self._soft[:k]
-        cap = np.where(soft, np.inf, 0.0)
-        ds, scale = self._row_ds[:k], self._row_scale[:k]
-        dist = soft & np.isfinite(ds)
-        d = ds[dist] + qp.cu[:k][dist] * scale[dist]
-        cap[dist] = np.maximum(np.maximum(d, 0.0) / self._ctx.dt - qp.cu[:k][dist], 0.0)
-        C = np.hstack([qp.C[:k], -np.eye(k)])
-        y = None
-        for ub_s, note in ((cap, ""), (np.where(soft, np.inf, 0.0), ", rows contradictory: past d = 0")):
-            phase1 = QPData(H, np.zeros(n + k), lb, np.concatenate([qp.ub, ub_s]), C, np.full(k, -np.inf),
-                            qp.cu[:k].copy())
-            y = self._solve_twice(phase1)
-            if y is not None:
-                break
-            if not np.any(dist):
-                break
-        if y is None:  # no solver found the first QP's point: x = 0 in the bounds, when the hard rows allow it
-            x = np.minimum(np.maximum(np.zeros(n), qp.lb), qp.ub)
-            viol = qp.C[:k] @ x - qp.cu[:k]
-            if np.any(viol[~soft] > 1e-9) or not np.all(qp.lb <= qp.ub):
-                return np.zeros(n), np.zeros(k), None
-            return x, np.maximum(viol, 0.0), ", first QP unsolved: x = 0 in the bounds"
-        s = np.maximum(y[n:], 0.0)
-        relaxed = QPData(qp.H, qp.f, qp.lb, qp.ub, qp.C, qp.cl, qp.cu.copy())
-        relaxed.cu[:k] += s + 1e-9
-        x = self._solve_twice(relaxed)
-        if x is not None:
-            return x, s, note
-        return np.minimum(np.maximum(y[:n], qp.lb), qp.ub), s, note + ", relaxed QP unsolved: the first QP's point"
+        return solve_with_slack(qp, k, self._soft[:k], self._row_ds[:k], self._row_scale[:k], self._ctx.dt,
+                                self.slack_eps, self._solve_twice)
 
     @property
     def second_backend(self):
@@ -389,14 +353,14 @@ class QPResolver(Resolver):
 
     def _solve_twice(self, qp: QPData) -> np.ndarray | None:
         """x of ``qp`` from the backend, else from the second backend; None when neither solves it."""
-        x, ok = self.backend.solve(qp)
-        if ok and np.all(np.isfinite(x)):
-            return x
+        sol = self.backend.solve(qp)
+        if sol.ok and np.all(np.isfinite(sol.x)):
+            return sol.x
         second = self.second_backend
         if second is not None:
-            x, ok = second.solve(qp)
-            if ok and np.all(np.isfinite(x)):
-                return x
+            sol = second.solve(qp)
+            if sol.ok and np.all(np.isfinite(sol.x)):
+                return sol.x
         return None
 
 
