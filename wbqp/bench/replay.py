@@ -29,12 +29,15 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 import numpy as np
 
-from wbqp.control.interface import ResolverInput, ResolverOutput, Status
+from wbqp.control.interface import Resolver, ResolverInput, ResolverOutput, Status
 from wbqp.errors import ConfigError, InputError, WbqpError
+
+if TYPE_CHECKING:
+    from wbqp.control.qp.config import QPParts
 
 #: the limits kept in the "frame task + limits" problem (the constraints' keys of a ``type: qp`` YAML)
 LIMIT_KEYS = ("velocity", "joint_position", "acceleration")
@@ -68,12 +71,12 @@ class Contender:
         self.reason = [""] * self.T
 
 
-class _PinkResolver:
+class _PinkResolver(Resolver):
     """pink's pipeline (:func:`wbqp.bench.runner._pink_step`) behind ``solve`` / ``reset``."""
 
     name = "pink"
 
-    def __init__(self, robot, parts: dict, position_cost: float, orientation_cost: float, frame: str):
+    def __init__(self, robot, parts: QPParts, position_cost: float, orientation_cost: float, frame: str):
         from wbqp.bench.runner import _pink_step
 
         self._step = _pink_step(robot, parts, position_cost, orientation_cost, frame)
@@ -168,7 +171,7 @@ def build_contenders(exp_path: Path, config: Path, T: int, notes: list[str], pha
     name = config.name
 
     def add(cname, problem, resolver, exp, reference=None, timer=None):
-        if exp.scene is not None and hasattr(resolver, "set_scene"):
+        if exp.scene is not None:
             resolver.set_scene(exp.scene)
         c = Contender(cname, problem, resolver, T, exp.robot.nv, reference, timer)
         c.inp = ResolverInput(0.0, 0.01, np.zeros(exp.robot.nq), np.zeros(exp.robot.nv), np.zeros(6), np.zeros(3),
