@@ -94,7 +94,7 @@ def test_no_extrapolated_or_remembered_point_on_a_ray_seen_free(robots, doorway_
     checked = 0
     for q_end in doorway_poses:
         damper = _damper(robot)
-        ctx = TickContext(robot, q_end, 0.01)
+        ctx = TickContext(robot, None)  # each tick's input by ctx.read
         for k in range(12):  # approach q_end from 0.3 m back, the belief drifting by up to 4 cm
             q_true = q_end.copy()
             q_true[0] -= 0.3 * (1.0 - k / 11)
@@ -122,7 +122,7 @@ def test_the_rear_stays_covered_in_a_corridor(robots):
     q = robot.neutral()
     damper = _damper(robot, memory=0)
     inp = _scan_input(robot, scanner, q, q)
-    damper.inequality(TickContext(robot, q, 0.01).read(inp))
+    damper.inequality(TickContext(robot, inp))
     virtual = damper.points[inp.obstacle_points.shape[0]:]
     behind = virtual[virtual[:, 0] < -0.1]
     assert behind.shape[0] >= 20

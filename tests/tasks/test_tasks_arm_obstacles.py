@@ -28,6 +28,11 @@ def hsr():
     return load_robot("hsr")
 
 
+def _ctx(robot, q):
+    """The tick context of the configuration q (no twist, no scan)."""
+    return TickContext(robot, ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3)))
+
+
 def hand_over_table(robot, gap):
     """The HSR's "reach" pose (arm forward, base at the origin) and a 0.3 x 0.3 x 0.1 m table whose top is ``gap``
     below the hand's tool frame."""
@@ -51,7 +56,7 @@ def test_rows_are_the_plane_distance_rates_of_their_support_points(hsr):
     for _ in range(40):
         q = robot.random_configuration(rng, base_box=0.3)
         robot.update(q)
-        G, h = damper.inequality(TickContext(robot, q, 0.01))
+        G, h = damper.inequality(_ctx(robot, q))
         for d, pair, p_r, p_o, n in damper.pair_distances():
             assert float(n @ (p_o - p_r)) == pytest.approx(d, abs=1e-9)
             overlapping += d < 0
@@ -78,10 +83,10 @@ def test_no_scene_no_rows_and_closest_pair_reported(hsr):
     cols = variable_columns(hsr.nv, False)
     damper = ArmObstacleDamper(hsr, cols)
     hsr.update(hsr.neutral())
-    G, _h = damper.inequality(TickContext(hsr, hsr.neutral(), 0.01))
+    G, _h = damper.inequality(_ctx(hsr, hsr.neutral()))
     assert G.shape[0] == 0 and damper.d_min == math.inf
     damper.set_scene(Scene())
-    assert damper.inequality(TickContext(hsr, hsr.neutral(), 0.01)).G.shape[0] == 0
+    assert damper.inequality(_ctx(hsr, hsr.neutral())).G.shape[0] == 0
 
 
 def _pushed_down(robot, resolver, scene, q, x, ticks=400, speed=0.1):
@@ -201,7 +206,7 @@ def _scan_rows(robot, source, scene, q, points):
     robot.update(q)
     x, R = robot.frame_pose(q)
     inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R, obstacle_points=points)
-    _, h = damper.inequality(TickContext(robot, q, 0.01).read(inp))
+    _, h = damper.inequality(TickContext(robot, inp))
     return h.shape[0], damper.d_min
 
 

@@ -26,7 +26,7 @@ def youbot():
 def _ctx(robot, q, qd_prev=None, dt=0.01):
     inp = ResolverInput(0.0, dt, q, np.zeros(robot.nv) if qd_prev is None else qd_prev, np.zeros(6), np.zeros(3),
                         np.eye(3))
-    return TickContext(robot, q, dt).read(inp)
+    return TickContext(robot, inp)
 
 
 def test_position_limit_bounds(youbot):

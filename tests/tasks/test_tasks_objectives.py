@@ -31,7 +31,7 @@ def _ctx(robot, q, twist=None, x_ref=None, R_ref=None):
     robot.update(q)
     inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6) if twist is None else twist,
                         np.zeros(3) if x_ref is None else x_ref, np.eye(3) if R_ref is None else R_ref)
-    return TickContext(robot, q, 0.01).read(inp)
+    return TickContext(robot, inp)
 
 
 @pytest.mark.parametrize("locked", [False, True])

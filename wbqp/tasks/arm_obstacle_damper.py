@@ -26,7 +26,7 @@ d_s must cover it (docs/qp.md).
 
 What the base laser sees (``source`` "scan" or "both"; for robots without a map): a planar laser measures where
 an obstacle crosses its plane, not how tall it is, so each scan point (the base dampers' points of the tick:
-current, extrapolated and remembered; :attr:`BaseObstacleDamper.points`) stands for a vertical prism from the
+current, extrapolated and remembered: the context's ``scan_points``) stands for a vertical prism from the
 floor to ``scan_height`` [m] (a wall, a box, a table leg), modelled as a vertical segment (a capsule of radius
 ``SCAN_RADIUS``) from z = 0 to z = ``scan_height``: a link is kept d_s away from every such segment near it by the
 same rows (witness and support points). Per shape, the ``SCAN_PER_SHAPE`` segments nearest by a bounding-sphere
@@ -80,13 +80,14 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
 
     Parameters: ``d_s`` safety distance [m], ``d_i`` influence distance [m] (> d_s), ``xi`` damper gain [m/s]
     (approach speed allowed at d_i), ``max_rows`` rows at most (the closest pairs), ``links`` the links whose shapes
-    count (default: every shape an arm joint moves), ``source`` and ``scan_height`` [m] (module docstring),
-    ``scan_source`` an object whose ``points`` are the scan points of the tick (the base damper; None: the
-    resolver input's ``obstacle_points``). ``d_min`` holds the smallest distance of the tick (inf without candidate
-    pairs); ``closest`` its (link, obstacle) names.
+    count (default: every shape an arm joint moves), ``source`` and ``scan_height`` [m] (module docstring). The
+    scan points of the tick are the context's ``scan_points`` (those of the base damper, which comes first in
+    precedence) when set, else the resolver input's ``obstacle_points``; with a scan source, ``scan_reach`` says how
+    far from the base they are read (:meth:`horizon` + d_i + the prism's radius), for the base damper's memory.
+    ``d_min`` holds the smallest distance of the tick (inf without candidate pairs); ``closest`` its (link,
+    obstacle) names.
 
-    YAML section ``arm_obstacles``: the parameters above and ``relaxable`` (default true); the scan source is the
-    ``base_obstacles`` constraint when the file has one.
+    YAML section ``arm_obstacles``: the parameters above and ``relaxable`` (default true).
     """
 
     kind = "arm_obstacles"
@@ -98,7 +99,6 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
     @classmethod
     def from_node(cls, node, robot, cols: slice, built: list) -> ArmObstacleDamper:
         from wbqp.errors import InputError as _InputError
-        from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper
 
         node.check_keys(cls.keys)
         d_s = node.number("d_s", 0.02, quantity="length")
@@ -111,7 +111,6 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
                        max_rows=node.integer("max_rows", 12, min=1, max=MAX_ROWS), links=links,
                        source=node.string("source", "scene", choices=SOURCES),
                        scan_height=node.number("scan_height", 1.0, min=0, strict_min=True, quantity="length"),
-                       scan_source=next((r for r in built if isinstance(r, BaseObstacleDamper)), None),
                        map_tolerance=node.number("map_tolerance", MAP_TOLERANCE, quantity="length"),
                        relaxable=node.boolean("relaxable", True))
         except _InputError as exc:
@@ -119,7 +118,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
 
     def __init__(self, robot, cols: slice, *, d_s: float = 0.02, d_i: float = 0.15, xi: float = 0.1,
                  max_rows: int = 12, links: list[str] | None = None, source: str = "scene",
-                 scan_height: float = 1.0, scan_source=None, map_tolerance: float = MAP_TOLERANCE,
+                 scan_height: float = 1.0, map_tolerance: float = MAP_TOLERANCE,
                  relaxable: bool = True, name: str = "arm_obstacles"):
         if not 0.0 <= d_s < d_i:
             raise InputError(f"constraint {name}: need 0 <= d_s < d_i, got d_s={d_s}, d_i={d_i}")
@@ -130,7 +129,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
                              f"{scan_height}")
         if not map_tolerance >= 0.0:
             raise InputError(f"constraint {name}: need map_tolerance >= 0, got {map_tolerance}")
-        self.source, self.scan_height, self.scan_source = source, float(scan_height), scan_source
+        self.source, self.scan_height = source, float(scan_height)
         self.relaxable = bool(relaxable)
         self.map_tolerance = float(map_tolerance)
         self._section = None  # the map's cross-section at the laser's height (source "both" with a map)
@@ -167,8 +166,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
             self._prism = coal.Capsule(SCAN_RADIUS, self.scan_height)
             self._prism_req = coal.DistanceRequest()
             self._build(None)
-            if scan_source is not None:  # the scan memory must keep the points these rows can reach
-                scan_source.reach = max(scan_source.reach, self.horizon() + self.d_i + SCAN_RADIUS)
+            self.scan_reach = self.horizon() + self.d_i + SCAN_RADIUS  # the scan memory must keep what rows reach
 
     def horizon(self) -> float:
         """An upper bound [m] of the distance from the base origin of any point of the damper's shapes, over every
@@ -330,8 +328,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
         if scan:
             if not self._pairs:
                 pin.updateGeometryPlacements(robot.pin_model, data, self._gm, self._gd)
-            src = self.scan_source
-            pts = src.points if src is not None else ctx.obstacle_points
+            pts = ctx.scan_points if ctx.scan_points is not None else ctx.obstacle_points
             if self._section is not None and pts.shape[0]:
                 pts = pts[~explained(pts, self._section, self.map_tolerance)]
             pairs += [(d, i, p_r, p_o, n, "scan") for d, i, p_r, p_o, n in self.scan_distances(pts)]

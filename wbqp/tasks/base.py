@@ -20,6 +20,9 @@ package that sets ``kind`` (its YAML name) and is registered by subclassing (:da
 - ``objective(ctx)`` / ``bounds(ctx)`` / ``inequality(ctx)``: the rows of the tick;
 - ``reset()`` (a new run), ``set_scene(scene)`` (the known map, for the terms that use one), ``info()`` (scalar
   diagnostics of the tick for the run file, e.g. ``{"d_obs": 0.21}``);
+- ``scan_use()`` (the scan monitor a term that reads the base scan needs, and the QP columns to hold on a scan
+  fault: :class:`ScanUse`) and ``scan_reach`` (how far from the base the term reads the tick's scan points,
+  ``ctx.scan_points``);
 - a row constraint's ``max_rows``, ``relaxable`` (the resolver's infeasibility fallback may relax its rows; every
   row constraint section takes ``relaxable: true|false`` in YAML, as placo's ``configure(name, "soft"|"hard")``)
   and ``row_distance()`` ((d_s, s) with the row's distance d = d_s + s h, for the fallback's one-tick cap);
@@ -34,6 +37,7 @@ from __future__ import annotations
 
 import abc
 import math
+from collections.abc import Iterable
 from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
@@ -60,59 +64,96 @@ class Inequality(NamedTuple):
     h: np.ndarray
 
 
-_EMPTY2 = np.zeros((0, 2))
-_EMPTY = np.zeros(0)
+class ScanUse(NamedTuple):
+    """What a term that reads the base scan asks of the resolver (:meth:`Term.scan_use`): the limits of the scan
+    monitor it needs (:class:`~wbqp.control.interface.ScanMonitor`) and what to do while the scan is unusable (the
+    context's ``scan_ok`` False).
+
+    Attributes:
+        max_scan_age: a scan older than this [s] is a fault.
+        max_invalid: a scan with more than this share of its beams NaN or -inf is a fault.
+        hold: the QP variable columns held at zero velocity on a fault (None: none held).
+        on_fault: the status reason's words after the fault's ("base stopped").
+    """
+
+    max_scan_age: float
+    max_invalid: float
+    hold: slice | None
+    on_fault: str
 
 
 class TickContext:
     """What tasks and constraints read at one tick. ``robot.update(q)`` has been called for ``q``.
 
-    Attributes (the caller's arrays, not copies; see :meth:`read`):
+    The tick's data are the resolver input ``inp`` itself (a :class:`~wbqp.control.interface.ResolverInput`, or any
+    object with its attributes), held by reference and read through the properties below (the caller's arrays, not
+    copies): ``q`` believed configuration (nq,), public layout; ``dt`` control period [s]; ``twist`` desired tool
+    twist (6,) [m/s; rad/s], world-aligned, at the tool frame origin; ``x_ref``, ``R_ref`` reference tool position
+    (3,) [m] and orientation (3, 3), world (odom) frame; ``qd_prev`` previous command (nv,); ``obstacle_points``
+    (k, 2) scanner hits in the world (odom) frame [m]; ``scan_angles``, ``scan_ranges`` (B,) the scan's beam angles
+    [rad] and ranges [m] (NaN: no return).
+
+    Attributes of the context itself:
         robot: the :class:`~wbqp.robots.RobotModel`.
-        q: believed configuration (nq,), public layout.
-        dt: control period [s].
-        twist: desired tool twist (6,) [m/s; rad/s], world-aligned, at the tool frame origin.
-        x_ref, R_ref: reference tool position (3,) [m] and orientation (3, 3), world (odom) frame.
-        qd_prev: previous command (nv,).
-        obstacle_points: (k, 2) scanner hits in the world (odom) frame [m].
-        scan_angles, scan_ranges: (B,) the scan's beam angles [rad] and ranges [m] (NaN: no return).
+        inp: the tick's resolver input (:meth:`read`).
         scan_ok: False while the scan is unusable (the resolver's scan monitor): the terms reading the scan then
             use what they remember only.
+        scan_points: (k, 2) the base scan's points of the tick as the base-obstacle rows use them (current,
+            extrapolated and remembered; world frame [m]), set by the term that makes them (the base damper) for
+            the terms after it in precedence (the arm's scan rows); None (each :meth:`read`) until then.
+        scan_reach: [m] from the base origin, the farthest any of ``terms`` reads ``scan_points``
+            (:attr:`Term.scan_reach`): the producer of the points keeps them that far.
     """
 
-    __slots__ = (
-        "R_ref",
-        "dt",
-        "obstacle_points",
-        "q",
-        "qd_prev",
-        "robot",
-        "scan_angles",
-        "scan_ok",
-        "scan_ranges",
-        "twist",
-        "x_ref",
-    )
+    __slots__ = ("inp", "robot", "scan_ok", "scan_points", "scan_reach")
 
-    def __init__(self, robot, q: np.ndarray, dt: float, *, twist: np.ndarray | None = None,
-                 x_ref: np.ndarray | None = None, R_ref: np.ndarray | None = None,
-                 qd_prev: np.ndarray | None = None, obstacle_points: np.ndarray = _EMPTY2,
-                 scan_angles: np.ndarray = _EMPTY, scan_ranges: np.ndarray = _EMPTY, scan_ok: bool = True):
-        self.robot, self.q, self.dt = robot, q, float(dt)
-        self.twist = np.zeros(6) if twist is None else twist
-        self.x_ref = np.zeros(3) if x_ref is None else x_ref
-        self.R_ref = np.eye(3) if R_ref is None else R_ref
-        self.qd_prev = np.zeros(q.shape[0]) if qd_prev is None else qd_prev
-        self.obstacle_points, self.scan_angles, self.scan_ranges = obstacle_points, scan_angles, scan_ranges
-        self.scan_ok = scan_ok
+    def __init__(self, robot, inp: Any, terms: Iterable[Term] = ()):
+        self.robot, self.inp = robot, inp
+        self.scan_ok = True
+        self.scan_points: np.ndarray | None = None
+        self.scan_reach = max((float(t.scan_reach) for t in terms), default=0.0)
 
     def read(self, inp: Any) -> TickContext:
-        """Take the tick's data from a resolver input (any object with the attributes of the class docstring and
-        ``q``, ``dt``), by reference; returns self."""
-        self.q, self.dt, self.twist, self.x_ref, self.R_ref = inp.q, inp.dt, inp.twist, inp.x_ref, inp.R_ref
-        self.qd_prev, self.obstacle_points = inp.qd_prev, inp.obstacle_points
-        self.scan_angles, self.scan_ranges = inp.scan_angles, inp.scan_ranges
+        """Hold the tick's resolver input (by reference; nothing is copied); returns self."""
+        self.inp = inp
+        self.scan_points = None
         return self
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.inp.q
+
+    @property
+    def dt(self) -> float:
+        return self.inp.dt
+
+    @property
+    def twist(self) -> np.ndarray:
+        return self.inp.twist
+
+    @property
+    def x_ref(self) -> np.ndarray:
+        return self.inp.x_ref
+
+    @property
+    def R_ref(self) -> np.ndarray:
+        return self.inp.R_ref
+
+    @property
+    def qd_prev(self) -> np.ndarray:
+        return self.inp.qd_prev
+
+    @property
+    def obstacle_points(self) -> np.ndarray:
+        return self.inp.obstacle_points
+
+    @property
+    def scan_angles(self) -> np.ndarray:
+        return self.inp.scan_angles
+
+    @property
+    def scan_ranges(self) -> np.ndarray:
+        return self.inp.scan_ranges
 
 
 #: YAML ``type`` of a task -> its class; YAML section name of a constraint -> its class (filled by subclassing)
@@ -128,6 +169,8 @@ class Term(abc.ABC):
     #: the keys its YAML mapping may hold (checked by :meth:`from_node` implementations through ``check_keys``)
     keys: ClassVar[tuple[str, ...]] = ()
     name: str = ""
+    #: [m] from the base origin, the farthest the term reads the context's ``scan_points`` (0: it does not)
+    scan_reach: float = 0.0
 
     def reset(self) -> None:
         """A new run: forget what the term remembers (scan memory...)."""
@@ -140,6 +183,11 @@ class Term(abc.ABC):
         """Scalar diagnostics of the last tick for the run file (merged by the resolver: the smallest value per
         key)."""
         return {}
+
+    def scan_use(self) -> ScanUse | None:
+        """The scan monitor the term needs and its policy on a scan fault (:class:`ScanUse`); None: the term needs
+        no monitor."""
+        return None
 
     @classmethod
     def from_node(cls, node, robot, cols: slice, built: list) -> Term | list[Term]:

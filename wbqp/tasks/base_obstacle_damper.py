@@ -22,7 +22,7 @@ import numpy as np
 
 from wbqp.errors import InputError
 from wbqp.robots.spec import Footprint
-from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, TickContext, n_columns
+from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, ScanUse, TickContext, n_columns
 
 _RECTANGLES: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
 
@@ -430,8 +430,9 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
     with more than ``max_invalid`` of its beams NaN or -inf, or implausible (a near surface gone from many beams at
     once) is a fault; the resolver then sets the context's ``scan_ok`` False for the tick and the rows are none
     (``on_scan_fault`` "stop": the resolver holds the base) or those of the remembered points alone ("memory", the
-    scan not stored). ``points``: the points of the last tick's rows (current, extrapolated and remembered), for the
-    arm's scan rows.
+    scan not stored); the damper declares this to the resolver by :meth:`scan_use`. ``points``: the points of the
+    last tick's rows (current, extrapolated and remembered), also given to the terms after it as the context's
+    ``scan_points`` (the arm's scan rows); the memory keeps them as far as the context's ``scan_reach``.
 
     YAML section ``base_obstacles``: the parameters above and ``relaxable`` (default true).
     """
@@ -497,8 +498,6 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         self.range_max = float(robot.scanner.range_max) if robot.scanner is not None else math.inf
         self.own_count = 0
         self.points = np.zeros((0, 2))
-        #: [m] from the base origin: the farthest a user of :attr:`points` reaches (see :meth:`_keep_radius`)
-        self.reach = 0.0
         self._v_base = math.hypot(float(robot.v_max[0]), float(robot.v_max[1]))
 
     def reset(self) -> None:
@@ -513,7 +512,7 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
             self.d_min = math.inf
             pts = self.memory.points(inp.obstacle_points[:0], store=False)
             if self.on_scan_fault == "stop":  # the base is held; the remembered points stay for the arm's rows
-                self.points = pts
+                self.points = ctx.scan_points = pts
                 return Inequality(self._G[:0], self._h[:0])
         else:
             free = None
@@ -538,22 +537,29 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                     pts = np.concatenate([pts, blocked])
             if virtual.shape[0]:
                 pts = np.concatenate([pts, virtual])
-            pts = self.memory.points(pts, seen_free=free, centre=q[:2], radius=self._keep_radius(ctx.dt),
+            pts = self.memory.points(pts, seen_free=free, centre=q[:2], radius=self._keep_radius(ctx),
                                      virtual=virtual.shape[0])
-        self.points = pts
+        self.points = ctx.scan_points = pts
         self._gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
         ineq, self.d_min = damper_rows(q, pts, self.footprint, self.d_s, self.d_i, self.xi,
                                        self.max_rows, self._G, self._h, max_gap=self.max_gap, pieces=self.pieces,
                                        reduce=self.reduce, dt=ctx.dt)
         return ineq
 
-    def _keep_radius(self, dt: float) -> float:
+    def _keep_radius(self, ctx: TickContext) -> float:
         """How far from the base [m] a stored point can matter before the memory forgets it (:class:`PointMemory`):
-        the reach of the base rows (or ``reach``, when a user of :attr:`points` such as the arm's scan rows reaches
-        farther) plus the distance the base can travel at its velocity limit in the memory's lifetime, with a
-        quarter more for odometry noise."""
-        travel = self._v_base * self.memory.lifetime * dt
-        return max(footprint_radius(self.footprint) + self.d_i + self.max_gap, self.reach) + 1.25 * travel
+        the reach of the base rows (or the context's ``scan_reach``, when a user of the points such as the arm's
+        scan rows reaches farther) plus the distance the base can travel at its velocity limit in the memory's
+        lifetime, with a quarter more for odometry noise."""
+        travel = self._v_base * self.memory.lifetime * ctx.dt
+        return max(footprint_radius(self.footprint) + self.d_i + self.max_gap, ctx.scan_reach) + 1.25 * travel
+
+    def scan_use(self) -> ScanUse:
+        """The scan monitor of :attr:`max_scan_age` and :attr:`max_invalid`; on a fault the base columns (0..2:
+        the damper exists only with the base among the variables) held with ``on_scan_fault`` "stop"."""
+        if self.on_scan_fault == "stop":
+            return ScanUse(self.max_scan_age, self.max_invalid, slice(0, 3), "base stopped")
+        return ScanUse(self.max_scan_age, self.max_invalid, None, "base on the remembered obstacles")
 
     def _possible(self, q: np.ndarray, free, points_w: np.ndarray) -> np.ndarray:
         """Mask of the virtual points that can be an obstacle: not seen empty (``free``) and not in the footprint."""

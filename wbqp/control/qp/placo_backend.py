@@ -111,8 +111,10 @@ class PlacoResolver:
         for k, n in enumerate(self.names):
             reg.set_joint_weight(n, max(lam2 * Wr[k, k] ** 2 - PLACO_INTERNAL_REGULARIZATION, 0.0))
         self._frame, self._joint_tasks = [], []
-        self._ctx = TickContext(robot, robot.neutral(), dt)
-        robot.update(self._ctx.q)
+        q0 = robot.neutral()  # the context of the constant rows read below (joint_rows tasks)
+        self._ctx = TickContext(robot, ResolverInput(0.0, dt, q0, np.zeros(robot.nv), np.zeros(6), np.zeros(3),
+                                                     np.eye(3)), self._terms())
+        robot.update(q0)
         for t in tasks:
             self._add_task(t)
         nrows = 2 * robot.nv + sum(r.max_rows for r in parts["rows"])

@@ -65,7 +65,6 @@ from wbqp.control.qp.hierarchy import solve_lower_levels
 from wbqp.control.qp.problem import QPData, accumulate_cost, intersect_bounds
 from wbqp.errors import InputError
 from wbqp.tasks.base import TickContext, variable_columns
-from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper
 
 
 class QPResolver:
@@ -131,15 +130,16 @@ class QPResolver:
         self._row_scale = np.full(m, np.nan)
         self._spans = [(0, 0)] * len(self.rows)
         self._all = (*self.tasks, *self.bounds, *self.rows)
-        self._base_damper = next((r for r in self.rows if isinstance(r, BaseObstacleDamper)), None)
+        # the scan monitor and fault policy of the first term that reads the base scan (the base damper)
+        self._scan_use = next((u for u in (c.scan_use() for c in self._all) if u is not None), None)
         self._monitor = None
-        if self._base_damper is not None and robot.scanner is not None:
-            self._monitor = ScanMonitor(robot.scanner, self._base_damper.max_scan_age, self._base_damper.max_invalid)
+        if self._scan_use is not None and robot.scanner is not None:
+            self._monitor = ScanMonitor(robot.scanner, self._scan_use.max_scan_age, self._scan_use.max_invalid)
         self._caps = twist_caps(robot)
         self._twist = np.zeros(6)
         self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu, stacked=(lower, upper))
         self._k_prev = m
-        self._ctx = TickContext(robot, np.zeros(robot.nq), 0.01)
+        self._ctx = TickContext(robot, None, self._all)
         self._full = n == robot.nv
         # the variables whose velocity limit is not 0: a locked joint sits at its bounds on every tick, which is not
         # a limit the motion ran into (the activity test of the status skips it)
@@ -232,22 +232,21 @@ class QPResolver:
         if not self._monitor.started:
             return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED,
                                   f"{fault} since the start: no usable scan yet")
-        damper = self._base_damper
+        use = self._scan_use
         self._ctx.scan_ok = False
         try:
             qp, objs, conflict, k = self.build(inp)
         finally:
             self._ctx.scan_ok = True
-        hold = damper.on_scan_fault == "stop"
-        if hold:
-            qp.lb[:3] = 0.0  # the base damper exists only with the base among the variables (columns 0..2)
-            qp.ub[:3] = 0.0
+        hold = use.hold
+        if hold is not None:  # the columns the term holds on a fault (the base damper's "stop": the base)
+            qp.lb[hold] = 0.0
+            qp.ub[hold] = 0.0
         x, ok = self.backend.solve(qp)
         out = self._finish(qp, objs, conflict, k, x, ok)
         if out.status != Status.STOPPED:
             out.status = Status.DEGRADED
-            out.reason = _join(f"{fault}: " + ("base stopped" if hold else "base on the remembered obstacles"),
-                               out.reason)
+            out.reason = _join(f"{fault}: {use.on_fault}", out.reason)
         return out
 
     def _solve_qp(self, inp: ResolverInput) -> ResolverOutput:
