@@ -11,7 +11,7 @@ simulation:
   dt: 0.01                # control period [s] (the DMP's dt in the thesis)
 start:
   base: [0.0, 0.0, 0.0]
-  base_fixed: true        # arm only
+  base_locked: true       # arm only
   tool_position: [0.522, -0.058, 0.042]          # parabola 1 initial position (SPEC 7)
   arm_seed: [2.95, 2.2, -1.5, 2.2, 2.923]         # elbow-up reaching pose; the IK keeps the arm near it (s_min 0.14)
 primitives:

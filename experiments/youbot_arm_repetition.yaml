@@ -14,7 +14,7 @@ simulation:
   dt: 0.01
 start:
   base: [0.0, 0.0, 0.0]
-  base_fixed: true        # arm only
+  base_locked: true       # arm only
   tool_position: [0.522, -0.058, 0.042]          # parabola 1 initial position (SPEC 7)
   arm_seed: [2.95, 2.2, -1.5, 2.2, 2.923]
 primitives:

@@ -21,7 +21,7 @@ simulation:
   odometry: measured
 start:
   base: [0.0, 0.0, 0.0]
-  base_fixed: false
+  base_locked: false
   tool_position: [0.423, -0.173, 0.110]          # SPEC 7, whole-body parabola, initial position
   arm_seed: [2.95, 2.2, -1.5, 2.2, 2.923]
 primitives:

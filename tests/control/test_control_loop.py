@@ -26,9 +26,9 @@ def youbot():
     return load_robot("youbot")
 
 
-def _baseline(robot, base_fixed=False):
+def _baseline(robot, base_locked=False):
     return BaselineResolver(robot, WDLSSolver(np.diag([1, 1, 1, 0, 0, 0.0]), np.eye(5), 0.01),
-                            SplitParams(0.01, 0.085), base_fixed=base_fixed)
+                            SplitParams(0.01, 0.085), base_locked=base_locked)
 
 
 def _start(robot, p_base=(0.5, 0.0, 0.1)):
@@ -148,6 +148,8 @@ def test_loop_reaches_a_short_path_and_run_file_round_trip(youbot, tmp_path):
     assert set(REQUIRED_KEYS) <= set(back) and back["meta"]["robot"] == "youbot"
     for key in ("t", "q_true", "qd_cmd", "ee_ref", "status", "s_min", "reasons"):
         np.testing.assert_array_equal(back[key], a[key])
+    old = save_run(tmp_path / "old.npz", {**a, "path_planned": path}, {"robot": "youbot", "base_fixed": True})
+    assert load_run(old)["meta"] == {"robot": "youbot", "base_locked": True}  # the key's name before base_locked
     bad = {k: v for k, v in a.items() if k != "q_odom"}
     with pytest.raises(InputError):
         save_run(tmp_path / "bad.npz", bad, {})
@@ -169,7 +171,7 @@ def test_baseline_splits_and_keeps_the_twist(youbot):
     assert out.qd[2] == 0.0  # the base does not rotate
     np.testing.assert_allclose(out.qd[:2], (1 - out.info["m_cap"]) * twist[:2])
     np.testing.assert_allclose(J[:3] @ out.qd, twist[:3], atol=2e-3)
-    fixed = _baseline(youbot, base_fixed=True).solve(
+    fixed = _baseline(youbot, base_locked=True).solve(
         ResolverInput(0.0, 0.01, q, np.zeros(8), twist, np.zeros(3), np.eye(3)))
     np.testing.assert_array_equal(fixed.qd[:3], 0.0)
 

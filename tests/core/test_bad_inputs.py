@@ -62,7 +62,7 @@ def compare(tmp: Path, edit: Callable[[dict], None], *extra: str) -> list[str]:
 def controller(tmp: Path, edit: Callable[[dict], None], src: str = "qp_youbot.yaml") -> list[str]:
     """``wbqp run`` of the whole-body experiment with an edited copy of a shipped controller."""
     path = _edit(CONTROLLERS / src, tmp / src, edit)
-    return run(tmp, lambda d: d.update(start={**d["start"], "base_fixed": False}), "--controller", str(path))
+    return run(tmp, lambda d: d.update(start={**d["start"], "base_locked": False}), "--controller", str(path))
 
 
 def robot(tmp: Path, edit: Callable[[dict], None], urdf: Callable[[str], str] | None = None) -> list[str]:
@@ -181,6 +181,11 @@ ROWS: list[tuple[str, Callable[[Path], list[str]], int, tuple[str, ...]]] = [
      ("'tasks[0].wieght'", "did you mean 'weight'")),
     ("baseline wdls.lamda", lambda t: controller(t, _rename("wdls.lambda", "lamda"), "baseline_youbot.yaml"), 2,
      ("baseline_youbot.yaml", "'wdls.lamda'", "did you mean 'lambda'")),
+    # -- renamed keys and values: the old name says the new one
+    ("experiment start.base_fixed (now base_locked)", lambda t: run(t, _rename("start.base_locked", "base_fixed")), 2,
+     ("youbot_arm_only.yaml", "'start.base_fixed'", "now base_locked")),
+    ("baseline base: fixed (now locked)", lambda t: controller(t, _set("base", "fixed"), "baseline_youbot.yaml"), 2,
+     ("baseline_youbot.yaml", "'base'", "now locked")),
     ("robot top: scaner", lambda t: robot(t, _rename("scanner", "scaner")), 2,
      ("robot.yaml", "'scaner'", "did you mean 'scanner'")),
     ("robot footprint.sise", lambda t: robot(t, _rename("footprint.size", "sise")), 2,
@@ -234,7 +239,7 @@ ROWS: list[tuple[str, Callable[[Path], list[str]], int, tuple[str, ...]]] = [
      ("qp_youbot.yaml", "'constraints.acceleration.max'", "> 0")),
     ("QP unknown frame in a task", lambda t: controller(t, _set("tasks.0.frame", "no_such_frame")), 2,
      ("qp_youbot.yaml", "'tasks[0].frame'", "no_such_frame")),
-    ("start.arm outside the joint limits", lambda t: run(t, _set("start", {"base": [0, 0, 0], "base_fixed": True,
+    ("start.arm outside the joint limits", lambda t: run(t, _set("start", {"base": [0, 0, 0], "base_locked": True,
                                                                           "arm": [2.9, 1.1, -2.5, 1.7, 9.0]})), 2,
      ("'start.arm'", "arm_joint_5", "outside")),
     ("unknown demo shape", lambda t: run(t, _set("primitives.0.demo.shape", "spiral")), 2,

@@ -30,7 +30,7 @@ def test_youbot_arm_only_parabola1_five_goals():
         assert res.outcome == "reached" and true_err <= 0.005, (goal, res.outcome, true_err)
         np.testing.assert_array_equal(a["q_true"][:, :3], 0.0)  # the base never moved
         assert path_errors(a["ee_true"][:, :3], a["path_planned"]).hausdorff < 0.01
-        assert meta["base_fixed"] and meta["goal_index"] == goal
+        assert meta["base_locked"] and meta["goal_index"] == goal
 
 
 def test_youbot_whole_body_without_slip_moves_the_base_and_reaches_every_goal():

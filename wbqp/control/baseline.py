@@ -12,7 +12,7 @@ Per tick, with the believed configuration q and the desired tool twist [v; w] (w
              of v_b, which a planar base cannot realise, is handed back to the arm)
     arm    : qd_arm  = WDLS(J_arm, [v; w] - J_base qd_base)   (v_ee relative to the moving base, rotation to the arm)
 
-With the base locked (``robot.base_locked`` or ``base: fixed``, or both translation limits 0) the whole twist goes to
+With the base locked (``robot.base_locked`` or ``base: locked``, or both translation limits 0) the whole twist goes to
 the arm (no split). A joint whose velocity limit is 0 is locked, as everywhere in wbqp: a locked arm joint's column
 of J_arm is zeroed before the SVD (the WDLS and s_min use the other joints; its command is 0), and a locked base
 axis (a differential drive's vy = 0) is taken out of the base command in base axes before the arm gets the rest.
@@ -31,7 +31,7 @@ Controller YAML (``type: baseline``; see ``data/baseline_youbot.yaml`` for a doc
     type: baseline
     robot: youbot                 # optional; must match the experiment's robot when given
     name: baseline_youbot         # optional
-    base: mobile                  # mobile | fixed
+    base: mobile                  # mobile | locked
     wdls: {Wx: [1, 1, 1, 0, 0, 0], Wq: [1, 1, 1, 1, 1], lambda: 0.01,   # diagonals or full matrices
            damping: all, eps: 1.0e-12}   # all (SPEC 4.1) | kdl (KDL's CartToJnt: damp only s < eps, eps 1e-5)
     split: {s_low: 0.01, s_high: 0.085, obstacles: false, d_low: 0.05, d_high: 0.15, abort_threshold: 0.05,
@@ -63,7 +63,7 @@ from wbqp.tasks.base_obstacle_damper import BeamGeometry
 class BaselineResolver:
     """Split + WDLS (see the module doc). ``robot``: a :class:`~wbqp.robots.RobotModel`."""
 
-    def __init__(self, robot, wdls: WDLSSolver, split: SplitParams, base_fixed: bool = False,
+    def __init__(self, robot, wdls: WDLSSolver, split: SplitParams, base_locked: bool = False,
                  scale_to_velocity_limits: bool = True, name: str = "baseline", max_scan_age: float = 0.2,
                  max_invalid: float = 0.95):
         self.robot = robot
@@ -71,7 +71,7 @@ class BaselineResolver:
         self.wdls = wdls
         self.split = split
         vmax = np.asarray(robot.v_max, dtype=float)
-        self.base_fixed = bool(base_fixed or robot.base_locked or (vmax[0] == 0.0 and vmax[1] == 0.0))
+        self.base_locked = bool(base_locked or robot.base_locked or (vmax[0] == 0.0 and vmax[1] == 0.0))
         #: arm joints (indices into the arm's columns) and base translation axes (base axes x, y) that are locked
         self._arm_locked = np.flatnonzero(vmax[3:] == 0.0)
         self._base_axis_locked = [k for k in (0, 1) if vmax[k] == 0.0]
@@ -84,7 +84,7 @@ class BaselineResolver:
         self._caps = twist_caps(robot)
         self._twist = np.zeros(6)
         self.monitor = self.beams = None
-        if split.obstacles and robot.scanner is not None and not self.base_fixed:
+        if split.obstacles and robot.scanner is not None and not self.base_locked:
             self.monitor = ScanMonitor(robot.scanner, max_scan_age, max_invalid)
             self.beams = BeamGeometry(robot)
 
@@ -112,7 +112,7 @@ class BaselineResolver:
         qb = self._qd_base
         qb[:] = 0.0
         fault = ""
-        if not self.base_fixed:
+        if not self.base_locked:
             d = float("inf")
             if self.monitor is not None:
                 fault = self.monitor.check(inp)
@@ -187,8 +187,10 @@ def baseline_from_node(node: Node, robot) -> BaselineResolver:
                          sp.number("abort_threshold", 0.05, min=0.0, max=2.0),  # m_cap + b_cap is in [0, 2]
                          sp.number("front_half_angle", float(np.pi / 2), min=0.0, max=float(np.pi), quantity="angle"),
                          sp.number("corridor_half_width", 0.0, quantity="length"))
-    base = node.string("base", "mobile", choices=("mobile", "fixed"))
-    return BaselineResolver(robot, solver, params, base_fixed=base == "fixed",
+    if node.raw("base", None) == "fixed":  # the old name of locked
+        raise node.error("base", "renamed: the value fixed is now locked")
+    base = node.string("base", "mobile", choices=("mobile", "locked"))
+    return BaselineResolver(robot, solver, params, base_locked=base == "locked",
                             scale_to_velocity_limits=node.boolean("scale_to_velocity_limits", True),
                             name=node.string("name", "baseline"),
                             max_scan_age=sp.number("max_scan_age", 0.2, min=0.0, strict_min=True, quantity="duration"),

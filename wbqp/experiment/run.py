@@ -129,7 +129,7 @@ def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 
             "primitive_index": primitive, "goal_index": goal, "trial": seed, "scene": _scene_name(exp),
             "outcome": result.outcome, "executor": exp.executor.data, "simulation": exp.simulation_data,
             "sim_backend": sim.config.backend,
-            "dmp": pl.dmp_params if pl.dmp is not None else None, "base_fixed": exp.base_fixed,
+            "dmp": pl.dmp_params if pl.dmp is not None else None, "base_locked": exp.base_locked,
             "status_legend": {"0": "ok", "1": "degraded", "2": "stopped"}}
     return ExperimentRun(result, arrays, meta)
 

@@ -98,6 +98,9 @@ def load_run(path: str | Path) -> dict[str, Any]:
         data["meta"] = json.loads(str(data["meta"]))
     except json.JSONDecodeError as exc:
         raise ConfigError(p, "meta", f"a JSON string ({exc})") from None
+    meta = data["meta"]
+    if isinstance(meta, dict) and "base_fixed" in meta:  # a run file written before the key was named base_locked
+        meta.setdefault("base_locked", meta.pop("base_fixed"))
     return data
 
 

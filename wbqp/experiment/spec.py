@@ -14,7 +14,7 @@ robot at its start pose, as in the thesis, and converted to world with the start
                                        # backend: kinematic | mujoco (wbqp.sim.physics)
     start:
       base: [0, 0, 0]                  # x, y, yaw in world
-      base_fixed: true                 # lock the base (arm-only experiments)
+      base_locked: true                # lock the base (arm-only experiments)
       tool_position: [0.522, -0.058, 0.042]   # IK (wbqp.robots.ik) from arm_seed puts the tool there
       arm_seed: [2.95, 2.2, -1.5, 2.2, 2.923] # or a configuration name ("candle"); or give `arm:` to skip the IK
     primitives:
@@ -68,7 +68,7 @@ from wbqp.sim.simulator import SimConfig
 
 TOP_KEYS = ("name", "description", "robot", "tool_frame", "scene", "simulation", "start", "primitives", "executor",
             "run", "controllers", "compare")
-START_KEYS = ("base", "base_fixed", "tool_position", "arm_seed", "arm")
+START_KEYS = ("base", "base_locked", "tool_position", "arm_seed", "arm")
 RUN_KEYS = ("max_time", "goal_tolerance", "safety_distance", "scan_every", "end_on_stop", "stall_time")
 PRIMITIVE_KEYS = ("name", "demo", "dmp", "learn", "goals", "description", "start", "via", "then")
 DMP_KEYS = ("n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y", "duration")
@@ -322,7 +322,7 @@ class Experiment:
     scene: Any
     simulation: SimConfig
     base: np.ndarray
-    base_fixed: bool
+    base_locked: bool
     q_start: np.ndarray
     primitives: tuple[Primitive, ...]
     executor: ExecutorSpec
@@ -410,10 +410,12 @@ def load_experiment(path: str | Path) -> Experiment:
         raw = node.raw("scene")
         scene = Scene.from_yaml(node.path_value("scene")) if isinstance(raw, str) else Scene.from_node(node.child("scene"))
     start = node.child("start")
+    if "base_fixed" in start:  # the old name of base_locked
+        raise start.error("base_fixed", "renamed: the key is now base_locked")
     start.check_keys(START_KEYS)
     base = start.vector("base", 3, [0.0, 0.0, 0.0], quantity=BASE_POSE)
-    base_fixed = start.boolean("base_fixed", False)
-    if base_fixed:
+    base_locked = start.boolean("base_locked", False)
+    if base_locked:
         lock_base(robot)
     q_start = _start_configuration(robot, start, base)
     prim_nodes = node.children("primitives")
@@ -440,7 +442,7 @@ def load_experiment(path: str | Path) -> Experiment:
     if too_long:
         raise node.child("run", {}).error("max_time", f"a run that fits in memory: {too_long}")
     compare = CompareSpec.from_node(node.child("compare", {}), [(p.name, p.goals.shape[0]) for p in prims])
-    return Experiment(node.string("name", Path(path).stem), Path(path), robot, scene, simulation, base, base_fixed,
+    return Experiment(node.string("name", Path(path).stem), Path(path), robot, scene, simulation, base, base_locked,
                       q_start, prims, executor, run, tuple(node.strings("controllers", ["baseline"])),
                       str(node.raw("description", "")), compare, by_controller, sim_node.data)
 

@@ -471,7 +471,7 @@ class ControllerCore:
                 "primitive": run.source, "primitive_index": None, "goal_index": len(self.outcomes) - 1,
                 "scene": str(p.scene) if p.scene is not None else None, "outcome": outcome,
                 "executor": p.executor.data, "simulation": None, "dmp": pl.dmp_params or None,
-                "base_fixed": bool(getattr(robot, "base_locked", False)),
+                "base_locked": bool(getattr(robot, "base_locked", False)),
                 "status_legend": {"0": "ok", "1": "degraded", "2": "stopped"},
                 "source": "wbqp ros controller", "ground_truth": bool(np.all(np.isfinite(self._truth)))}
         path = self.record

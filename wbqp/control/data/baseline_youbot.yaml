@@ -2,7 +2,7 @@
 type: baseline
 robot: youbot
 name: baseline_youbot
-base: mobile              # the arm-only experiments lock the base in the experiment (start.base_fixed: true)
+base: mobile              # the arm-only experiments lock the base in the experiment (start.base_locked: true)
 wdls:
   # Task-space weight: position rows 1, rotation rows 0 ("rotation rows 0 on the 5-DOF arms, i.e. position only",
   # SPEC 4.1 / the thesis).
