@@ -16,7 +16,7 @@ from wbqp.errors import ConfigError, InputError
 from wbqp.robots import load_robot
 from wbqp.sim import Scene
 from wbqp.sim.distances import CollisionDistances
-from wbqp.tasks import ArmObstacleDamper
+from wbqp.tasks import ArmObstacleDamper, BaseObstacleDamper
 from wbqp.tasks.arm_obstacle_damper import explained
 from wbqp.tasks.base import TickContext, variable_columns
 
@@ -244,3 +244,23 @@ def test_map_tolerance_is_checked(hsr):
     cfg = _config(source="both", map_tolerance=-0.1)
     with pytest.raises(ConfigError, match="map_tolerance"):
         qp_from_mapping(cfg, hsr)
+
+
+def test_the_arm_scan_rows_read_the_base_dampers_points_through_the_context():
+    """The base damper gives its points of the tick as the context's ``scan_points``; the arm's scan rows after it
+    read those (not the input's hits), and each tick's context starts without them."""
+    robot = load_robot("youbot")
+    q, _, points = _youbot_over_low_wall(robot)
+    cols = variable_columns(robot.nv, False)
+    base = BaseObstacleDamper(robot, cols)
+    arm = ArmObstacleDamper(robot, cols, source="scan")
+    robot.update(q)
+    x, R = robot.frame_pose(q)
+    ctx = TickContext(robot, ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R), [base, arm])
+    assert ctx.scan_points is None and arm.inequality(ctx).h.shape[0] == 0  # no hits in the input
+    with_hits = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R, obstacle_points=points)
+    base.inequality(ctx.read(with_hits))
+    assert ctx.scan_points is base.points and base.points.shape[0] == points.shape[0]
+    ctx.inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R)  # the arm sees no hits itself
+    assert arm.inequality(ctx).h.shape[0] > 0
+    assert ctx.read(with_hits).scan_points is None
