@@ -16,7 +16,7 @@ from wbqp.errors import ConfigError, InputError
 from wbqp.robots import load_robot
 from wbqp.sim import Scene
 from wbqp.sim.distances import CollisionDistances
-from wbqp.tasks import ArmObstacleDamper
+from wbqp.tasks import ArmObstacleDamper, BaseObstacleDamper
 from wbqp.tasks.arm_obstacle_damper import explained
 from wbqp.tasks.base import TickContext, variable_columns
 
@@ -26,6 +26,11 @@ TABLE = {"obstacles": [{"type": "box", "name": "table", "center": [0.55, 0.0, 0.
 @pytest.fixture(scope="module")
 def hsr():
     return load_robot("hsr")
+
+
+def _ctx(robot, q):
+    """The tick context of the configuration q (no twist, no scan)."""
+    return TickContext(robot, ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3)))
 
 
 def hand_over_table(robot, gap):
@@ -51,7 +56,7 @@ def test_rows_are_the_plane_distance_rates_of_their_support_points(hsr):
     for _ in range(40):
         q = robot.random_configuration(rng, base_box=0.3)
         robot.update(q)
-        G, h = damper.inequality(TickContext(robot, q, 0.01))
+        G, h = damper.inequality(_ctx(robot, q))
         for d, pair, p_r, p_o, n in damper.pair_distances():
             assert float(n @ (p_o - p_r)) == pytest.approx(d, abs=1e-9)
             overlapping += d < 0
@@ -78,10 +83,10 @@ def test_no_scene_no_rows_and_closest_pair_reported(hsr):
     cols = variable_columns(hsr.nv, False)
     damper = ArmObstacleDamper(hsr, cols)
     hsr.update(hsr.neutral())
-    G, _h = damper.inequality(TickContext(hsr, hsr.neutral(), 0.01))
+    G, _h = damper.inequality(_ctx(hsr, hsr.neutral()))
     assert G.shape[0] == 0 and damper.d_min == math.inf
     damper.set_scene(Scene())
-    assert damper.inequality(TickContext(hsr, hsr.neutral(), 0.01)).G.shape[0] == 0
+    assert damper.inequality(_ctx(hsr, hsr.neutral())).G.shape[0] == 0
 
 
 def _pushed_down(robot, resolver, scene, q, x, ticks=400, speed=0.1):
@@ -201,7 +206,7 @@ def _scan_rows(robot, source, scene, q, points):
     robot.update(q)
     x, R = robot.frame_pose(q)
     inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R, obstacle_points=points)
-    _, h = damper.inequality(TickContext(robot, q, 0.01).read(inp))
+    _, h = damper.inequality(TickContext(robot, inp))
     return h.shape[0], damper.d_min
 
 
@@ -239,3 +244,23 @@ def test_map_tolerance_is_checked(hsr):
     cfg = _config(source="both", map_tolerance=-0.1)
     with pytest.raises(ConfigError, match="map_tolerance"):
         qp_from_mapping(cfg, hsr)
+
+
+def test_the_arm_scan_rows_read_the_base_dampers_points_through_the_context():
+    """The base damper gives its points of the tick as the context's ``scan_points``; the arm's scan rows after it
+    read those (not the input's hits), and each tick's context starts without them."""
+    robot = load_robot("youbot")
+    q, _, points = _youbot_over_low_wall(robot)
+    cols = variable_columns(robot.nv, False)
+    base = BaseObstacleDamper(robot, cols)
+    arm = ArmObstacleDamper(robot, cols, source="scan")
+    robot.update(q)
+    x, R = robot.frame_pose(q)
+    ctx = TickContext(robot, ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R), [base, arm])
+    assert ctx.scan_points is None and arm.inequality(ctx).h.shape[0] == 0  # no hits in the input
+    with_hits = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R, obstacle_points=points)
+    base.inequality(ctx.read(with_hits))
+    assert ctx.scan_points is base.points and base.points.shape[0] == points.shape[0]
+    ctx.inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R)  # the arm sees no hits itself
+    assert arm.inequality(ctx).h.shape[0] > 0
+    assert ctx.read(with_hits).scan_points is None
