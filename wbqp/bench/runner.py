@@ -85,7 +85,7 @@ def _pink_step(robot, parts, position_cost: float = 1.0, orientation_cost: float
     from wbqp.control.qp.problem import intersect_bounds
     from wbqp.tasks import TickContext
 
-    ctx = TickContext(robot, None, [*parts["bounds"], *parts["rows"]])
+    ctx = TickContext(robot, None, [*parts.bounds, *parts.rows])
     lo, hi = np.zeros(robot.nv), np.zeros(robot.nv)
     lbp, ubp = np.zeros(model.nv), np.zeros(model.nv)
     vidx = np.array([robot.to_pin_v(e).argmax() for e in np.eye(robot.nv)])
