@@ -34,11 +34,11 @@ _EXPORTS = {
     "BaseVelocityLimit": "tasks", "AccelerationLimit": "tasks", "BaseObstacleDamper": "tasks",
     "ArmObstacleDamper": "tasks", "variable_columns": "tasks.base",
     # executors and the loop
-    "Executor": "control.executor", "Command": "control.executor", "PathFollower": "control.executor",
-    "PathProgress": "control.executor", "TimeTracker": "control.executor", "OnlineDMP": "control.executor",
+    "Executor": "control.executors", "Command": "control.executors", "PathFollower": "control.executors",
+    "PathProgress": "control.executors", "TimeTracker": "control.executors", "OnlineDMP": "control.executors",
     "run_loop": "control.loop",
     # experiments, runs, comparisons, metrics, playback
-    "load_experiment": "experiment.spec", "Experiment": "experiment.spec", "ExecutorSpec": "experiment.spec",
+    "load_experiment": "experiment.spec", "Experiment": "experiment.spec", "ExecutorSpec": "control.executors",
     "plan": "experiment.plan", "run_experiment": "experiment.run", "ExperimentRun": "experiment.run",
     "compare": "experiment.compare", "CompareOptions": "experiment.compare",
     "compare_resolvers": "experiment.compare", "run_metrics": "experiment.metrics",

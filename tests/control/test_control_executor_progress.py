@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from wbqp.control.executor import PathFollower, PathProgress
+from wbqp.control.executors import PathFollower, PathProgress
 from wbqp.errors import WbqpError
 from wbqp.experiment.plan import plan
 from wbqp.experiment.run import run_experiment

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wbqp.control.baseline import BaselineResolver
-from wbqp.control.executor import Executor, PathFollower, TimeTracker, orientation_error
+from wbqp.control.executors import Executor, PathFollower, TimeTracker, orientation_error
 from wbqp.control.interface import ResolverOutput, Status
 from wbqp.control.loop import run_loop
 from wbqp.control.split import SplitParams

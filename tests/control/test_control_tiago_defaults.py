@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from wbqp.control.executor import PathFollower, PathProgress
+from wbqp.control.executors import PathFollower, PathProgress
 from wbqp.control.registry import controller_path, load_controller
 from wbqp.experiment.plan import plan
 from wbqp.experiment.run import run_experiment

@@ -34,7 +34,7 @@ import yaml
 
 from wbqp.config import Node
 from wbqp.control.baseline import baseline_from_node
-from wbqp.control.executor import Command
+from wbqp.control.executors import Command
 from wbqp.control.interface import (
     LIMIT_TOL,
     InputCheck,

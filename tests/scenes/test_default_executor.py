@@ -1,5 +1,5 @@
 """An executor that finishes (issue 27): TIAGo reaching behind and over the 0.25 m low wall, the QP, in an experiment
-that names no executor type. It gets ``path_progress`` (``wbqp.experiment.spec.DEFAULT_EXECUTOR``), which follows
+that names no executor type. It gets ``path_progress`` (``wbqp.control.executors.DEFAULT_EXECUTOR``), which follows
 the path by its closest point and cannot wait behind a waypoint it cannot reach exactly, as the thesis's path
 follower can after an overshoot (its feed-forward cancelling its feedback there:
 ``tests/control/test_control_executor_progress.py``). The issue's stall of the follower 3-6 mm from this goal was
@@ -12,8 +12,9 @@ from __future__ import annotations
 import yaml
 from scene_experiments import scene_experiment
 
+from wbqp.control.executors import DEFAULT_EXECUTOR
 from wbqp.experiment.compare import CompareOptions, compare
-from wbqp.experiment.spec import DEFAULT_EXECUTOR, load_experiment
+from wbqp.experiment.spec import load_experiment
 
 
 def test_a_new_experiment_s_default_executor_finishes(tmp_path):

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbqp.control.executor import Command, Executor
+from wbqp.control.executors import Command, Executor
 from wbqp.control.interface import InputCheck, ResolverInput, ResolverOutput, Status, safe_solve
 
 KNOWN_INFO = ("s_min", "m_cap", "b_cap", "d_obs")

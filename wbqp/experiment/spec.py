@@ -1,7 +1,8 @@
 """Experiments: one YAML names the robot, the scene, the simulation, the primitive(s) with their synthesised
 demonstration, the start, the goals, the executor and the controllers. :func:`load_experiment` parses it once,
-into frozen typed objects (:class:`Experiment`, :class:`Primitive`, :class:`ExecutorSpec`, :class:`RunSpec`,
-:class:`DmpSpec`, :class:`CompareSpec`); :func:`wbqp.experiment.run.run_experiment` runs one goal of it.
+into frozen typed objects (:class:`Experiment`, :class:`Primitive`, :class:`RunSpec`, :class:`DmpSpec`,
+:class:`CompareSpec`; the executor sections are :class:`wbqp.control.executors.ExecutorSpec`, parsed by the executor
+they name); :func:`wbqp.experiment.run.run_experiment` runs one goal of it.
 
 Format (docs/control.md has a full example; positions of ``start``/``demo``/``goals`` are in ``base_link`` of the
 robot at its start pose, as in the thesis, and converted to world with the start base pose and ``base_height``)::
@@ -56,10 +57,9 @@ from typing import Any
 import numpy as np
 
 from wbqp.config import Node, load_yaml, sample_count
-from wbqp.control.executor import OnlineDMP, PathFollower, PathProgress, TimeTracker
+from wbqp.control.executors import ExecutorSpec
 from wbqp.control.registry import RESOLVER_TYPES
 from wbqp.errors import ConfigError, InputError
-from wbqp.experiment.plan import Plan, WorldDMP
 from wbqp.experiment.shapes import SHAPES, ShapeSpec
 from wbqp.ranges import MAX_BFS, MAX_SAMPLES, MAX_TRIALS
 from wbqp.robots.frames import base_to_world
@@ -73,16 +73,9 @@ RUN_KEYS = ("max_time", "goal_tolerance", "safety_distance", "scan_every", "end_
 PRIMITIVE_KEYS = ("name", "demo", "dmp", "learn", "goals", "description", "start", "via", "then")
 DMP_KEYS = ("n_bfs", "tau", "dt", "formulation", "integrator", "alpha_y", "duration")
 COMPARE_KEYS = ("trials", "seed", "notes", "variants")
-EXECUTORS = ("path_follower", "path_progress", "time_tracker", "online_dmp")
-#: the executor of an experiment that names none (``executor.type`` absent)
-DEFAULT_EXECUTOR = "path_progress"
-#: executor type -> its keys (each with its default: :meth:`ExecutorSpec.from_node`); the experiment's own section
-#: may also hold ``by_controller`` (a section per controller type, :meth:`Experiment.executor_for`)
-EXECUTOR_KEYS = {"path_follower": ("type", "k_ff", "k_fb", "speed_cap", "waypoint_tolerance", "goal_tolerance",
-                                   "k_rot"),
-                 "path_progress": ("type", "k_fb", "speed_cap", "lookahead", "window", "goal_tolerance", "k_rot"),
-                 "time_tracker": ("type", "K", "speed_cap", "goal_tolerance", "k_rot"),
-                 "online_dmp": ("type", "K", "error_gain", "speed_cap", "goal_tolerance", "k_rot")}
+#: the keys of the experiment's ``executor:`` section besides those of the executor it names (wbqp.control.executors):
+#: ``by_controller``, a section per controller type (:meth:`Experiment.executor_for`)
+EXECUTOR_OWN_KEYS = ("by_controller",)
 SHAPE_KEYS = ("shape", "start", "end", "bulge", "axis", "step_width", "amplitude", "periods", "normal", "sharpness",
               "duration", "dt", "shake", "shake_hz", "seed")
 #: the largest coordinate of an experiment position [m] (base_link at start): a mobile manipulator's room
@@ -192,65 +185,6 @@ class Primitive:
 
     def error(self, key: str, expected: str) -> ConfigError:
         return ConfigError(self.file, f"{self.key}.{key}", expected)
-
-
-@dataclass(frozen=True)
-class ExecutorSpec:
-    """An ``executor:`` section: the executor type and its keyword arguments, checked at load; :meth:`build` makes
-    the executor over a plan. ``data`` is the section as written (run-file ``meta.executor``)."""
-
-    kind: str = "path_progress"
-    params: tuple[tuple[str, float], ...] = ()
-    data: dict[str, Any] = field(default_factory=lambda: {"type": "path_progress"}, compare=False, repr=False)
-    file: Path | None = field(default=None, compare=False, repr=False)
-    key: str = field(default="executor", compare=False, repr=False)
-
-    @classmethod
-    def from_node(cls, ex: Node, top: bool = False) -> ExecutorSpec:
-        """Check an ``executor:`` section (``top``: the experiment's own, which may also hold ``by_controller``).
-        Without a ``type`` it is :data:`DEFAULT_EXECUTOR` (issue 27: the thesis's ``path_follower`` holds still
-        behind a waypoint it cannot reach exactly; the thesis experiments name it)."""
-        kind = ex.string("type", DEFAULT_EXECUTOR, choices=EXECUTORS)
-        ex.check_keys([*EXECUTOR_KEYS[kind], *(["by_controller"] if top else [])])
-        params = {"goal_tolerance": ex.number("goal_tolerance", 0.001, quantity="length"),
-                  "k_rot": ex.number("k_rot", 1.0, quantity="gain"),
-                  "speed_cap": ex.number("speed_cap", 0.05 if kind in ("path_follower", "path_progress") else 0.0,
-                                         quantity="speed")}
-        if kind == "path_follower":
-            params.update(k_ff=ex.number("k_ff", 60.0, quantity="gain"), k_fb=ex.number("k_fb", 10.0, quantity="gain"),
-                          waypoint_tolerance=ex.number("waypoint_tolerance", 0.005, quantity="length"))
-        elif kind == "path_progress":
-            params.update(k_fb=ex.number("k_fb", 10.0, quantity="gain"),
-                          lookahead=ex.number("lookahead", 0.01, min=0.0, strict_min=True, quantity="length"),
-                          window=ex.number("window", 0.1, min=0.0, strict_min=True, quantity="length"))
-        else:
-            params["K"] = ex.number("K", 10.0, quantity="gain")
-            if kind == "online_dmp":
-                params["error_gain"] = ex.number("error_gain", 1.0, quantity="error_gain")
-        return cls(kind, tuple(params.items()), ex.data, ex.file, ex.path or "executor")
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any], file: str | Path | None = None, key: str = "executor") -> ExecutorSpec:
-        """:meth:`from_node` for a plain mapping (``{"type": "time_tracker", "K": 5.0}``)."""
-        return cls.from_node(Node(dict(data), file, key))
-
-    def kwargs(self) -> dict[str, float]:
-        """The executor's keyword arguments."""
-        return dict(self.params)
-
-    def build(self, pl: Plan, robot, base: np.ndarray):
-        """The executor over the plan ``pl`` (world frame); ``base`` (x, y, yaw) is the base pose whose ``base_link``
-        the plan's DMP works in (used by ``online_dmp``)."""
-        params = self.kwargs()
-        if self.kind == "path_follower":
-            return PathFollower(pl.path, **params)
-        if self.kind == "path_progress":
-            return PathProgress(pl.path, **params)
-        if self.kind == "time_tracker":
-            return TimeTracker(pl.t, pl.path, pl.velocity, **params)
-        if pl.dmp is None:
-            raise ConfigError(self.file, f"{self.key}.type", "online_dmp needs a learned primitive (learn: true)")
-        return OnlineDMP(WorldDMP(pl.dmp, robot, base), pl.path[0], pl.goal, pl.dmp_params["tau"], 1.0, **params)
 
 
 @dataclass(frozen=True)
@@ -423,16 +357,16 @@ def load_experiment(path: str | Path) -> Experiment:
     prims = tuple(_finish_primitive(robot, start, base, q_start, p, i, parts)
                   for i, (p, parts) in enumerate(zip(prim_nodes, parsed, strict=True)))
     ex = node.child("executor", {})
-    executor = ExecutorSpec.from_node(ex, top=True)
+    executor = ExecutorSpec.from_node(ex, EXECUTOR_OWN_KEYS)
     by_controller: tuple[tuple[str, ExecutorSpec], ...] = ()
     if "by_controller" in ex:
         bc = ex.child("by_controller")
         bc.check_keys(list(RESOLVER_TYPES))
         by_controller = tuple((k, ExecutorSpec.from_node(bc.child(k))) for k in bc)
     for spec in (executor, *(s for _, s in by_controller)):
-        if spec.kind == "online_dmp" and not all(p.learn for p in prims):
+        if spec.needs_dmp and not all(p.learn for p in prims):
             raise ConfigError(spec.file, f"{spec.key}.type",
-                              "online_dmp needs learned primitives (learn: true in every primitive)")
+                              f"{spec.kind} needs learned primitives (learn: true in every primitive)")
     run = RunSpec.from_node(node.child("run", {}))
     sim_node = node.child("simulation", {})
     simulation = SimConfig.from_node(sim_node)

@@ -97,9 +97,9 @@ def build_core(args: argparse.Namespace):
     import numpy as np
 
     from wbqp.config import load_yaml
+    from wbqp.control.reference import Plan
     from wbqp.control.registry import controller_path, load_controller
     from wbqp.errors import InputError
-    from wbqp.experiment.plan import Plan
     from wbqp.robots import load_robot
     from wbqp.ros.core import ControllerCore
     from wbqp.ros.params import ControllerParams, experiment_defaults

@@ -31,8 +31,8 @@ import numpy as np
 from wbqp import __version__
 from wbqp.control.interface import InputCheck, ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
 from wbqp.control.loop import Recorder, believed_hits, control_tick, pose7
+from wbqp.control.reference import Plan, rolled_path, world_plan
 from wbqp.errors import WbqpError
-from wbqp.experiment.plan import Plan, rolled_path, world_plan
 from wbqp.robots.frames import world_to_base
 from wbqp.ros.params import ControllerParams
 

@@ -23,7 +23,7 @@ Controller (``wbqp ros controller``)::
                                        # stamp: tick when joint state, odometry and scan carry the same stamp
     primitive: null                    # library primitive for goals (null: the library's only one)
     rollout: {tau: 1.0, duration: 1.0} # DMP rollout of a goal (as an experiment's dmp tau and duration)
-    executor: {type: path_progress}    # an experiment's executor section (wbqp.experiment.spec.ExecutorSpec; the
+    executor: {type: path_progress}    # an experiment's executor section (wbqp.control.executors.ExecutorSpec; the
                                        # default without a type, as in an experiment)
     run: {max_time: 60.0, goal_tolerance: 0.005, safety_distance: 0.05, end_on_stop: true}
     scene: null                        # the map (scene YAML) for resolvers that use one (the QP's arm rows)
@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING
 from wbqp.config import Node, load_yaml
 
 if TYPE_CHECKING:
-    from wbqp.experiment.spec import ExecutorSpec
+    from wbqp.control.executors import ExecutorSpec
     from wbqp.sim.simulator import SimConfig
 
 CONTROLLER_TOPICS = {"joint_states": "joint_states", "odom": "odom", "scan": "scan", "goal": "goal_pose",
@@ -61,7 +61,7 @@ SYNC_MODES = ("latest", "stamp")
 
 
 def _executor(node: Node) -> ExecutorSpec:
-    from wbqp.experiment.spec import ExecutorSpec
+    from wbqp.control.executors import ExecutorSpec
 
     return ExecutorSpec.from_node(node)
 
