@@ -8,7 +8,7 @@ import pytest
 from wbqp.control.baseline import BaselineResolver
 from wbqp.control.baseline.split import SplitParams
 from wbqp.control.baseline.wdls import WDLSSolver
-from wbqp.control.executor import Executor, PathFollower, TimeTracker, orientation_error
+from wbqp.control.executors import Executor, PathFollower, TimeTracker, orientation_error
 from wbqp.control.interface import Resolver, ResolverOutput, Status
 from wbqp.control.loop import run_loop
 from wbqp.errors import ConfigError, InputError
