@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from wbqp.experiment.runfile import save_run
+from wbqp.control.runfile import save_run
 from wbqp.robots import load_robot
 from wbqp.sim.scanner import RobotScanner
 from wbqp.sim.scene import Scene

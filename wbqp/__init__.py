@@ -42,7 +42,7 @@ _EXPORTS = {
     "plan": "experiment.plan", "run_experiment": "experiment.run", "ExperimentRun": "experiment.run",
     "compare": "experiment.compare", "CompareOptions": "experiment.compare",
     "compare_resolvers": "experiment.compare", "run_metrics": "experiment.metrics",
-    "load_run": "experiment.runfile", "save_run": "experiment.runfile",
+    "load_run": "control.runfile", "save_run": "control.runfile",
     "write_html": "viz.html", "load_playback": "viz.playback", "play_live": "viz.live",
 }
 

@@ -9,10 +9,10 @@ from wbqp.control.baseline import BaselineResolver
 from wbqp.control.executor import Executor, PathFollower, TimeTracker, orientation_error
 from wbqp.control.interface import ResolverOutput, Status
 from wbqp.control.loop import run_loop
+from wbqp.control.runfile import REQUIRED_KEYS, load_run, save_run
 from wbqp.control.split import SplitParams
 from wbqp.control.wdls import WDLSSolver
 from wbqp.errors import ConfigError, InputError
-from wbqp.experiment.runfile import REQUIRED_KEYS, load_run, save_run
 from wbqp.robots import load_robot
 from wbqp.robots.frames import base_to_world
 from wbqp.robots.ik import tool_position_ik

@@ -23,9 +23,9 @@ from pathlib import Path
 import pytest
 
 from wbqp.cli import main
+from wbqp.control.runfile import load_run
 from wbqp.experiment.compare import CompareOptions, CompareResult, compare
 from wbqp.experiment.ray_engine import ray_session
-from wbqp.experiment.runfile import load_run
 
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # Ray on 127.0.0.1, not the machine's address
 try:

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from wbqp.cli import main
+from wbqp.control.runfile import OPTIONAL_KEYS, REQUIRED_KEYS, load_run
 from wbqp.experiment.plan import plan
 from wbqp.experiment.run import run_experiment
-from wbqp.experiment.runfile import OPTIONAL_KEYS, REQUIRED_KEYS, load_run
 from wbqp.experiment.spec import ExecutorSpec, load_experiment
 
 EXP = Path(__file__).resolve().parents[2] / "experiments"

@@ -8,8 +8,8 @@ from typing import ClassVar
 
 import numpy as np
 
+from wbqp.control.runfile import load_run, save_run
 from wbqp.experiment.metrics import run_metrics
-from wbqp.experiment.runfile import load_run, save_run
 from wbqp.experiment.runner import Progress, job_seed, plan_jobs, read_failure, run_sweep
 from wbqp.experiment.summary import SUMMARY_COLUMNS, RunRecord, csv_text, summarize
 

@@ -12,9 +12,9 @@ from ros_helpers import EXP, drive, experiment_core, feed, quat
 
 from wbqp.cli import build_parser, main
 from wbqp.control.interface import ResolverOutput, Status
+from wbqp.control.runfile import load_run
 from wbqp.experiment.plan import plan
 from wbqp.experiment.run import run_experiment, seeded_simulation
-from wbqp.experiment.runfile import load_run
 from wbqp.experiment.spec import load_experiment
 from wbqp.ros.cli import build_core
 

@@ -18,10 +18,10 @@ import yaml
 from ros_helpers import EXP, experiment_params
 
 from wbqp.cli import main
+from wbqp.control.runfile import load_run
 from wbqp.dmp.library import Library
 from wbqp.experiment.plan import plan
 from wbqp.experiment.run import run_experiment
-from wbqp.experiment.runfile import load_run
 from wbqp.experiment.spec import load_experiment
 
 if importlib.util.find_spec("rclpy") is None:

@@ -27,10 +27,10 @@ except ImportError:
 from wbqp.cli import main
 from wbqp.control.interface import ResolverInput, Status
 from wbqp.control.qp import default_config_path, qp_from_mapping
+from wbqp.control.runfile import OPTIONAL_KEYS, REQUIRED_KEYS, load_run
 from wbqp.errors import ConfigError
 from wbqp.experiment.metrics import run_metrics
 from wbqp.experiment.run import run_experiment
-from wbqp.experiment.runfile import OPTIONAL_KEYS, REQUIRED_KEYS, load_run
 from wbqp.experiment.spec import load_experiment
 from wbqp.robots import load_robot
 from wbqp.sim.distances import CollisionDistances, FootprintClearance

@@ -46,7 +46,7 @@ def synthetic_arrays(robot_name: str = "youbot", duration: float = 4.0, dt: floa
 
 
 def write_synthetic_run(path: Path, **kwargs) -> Path:
-    from wbqp.experiment.runfile import save_run
+    from wbqp.control.runfile import save_run
 
     arrays, meta = synthetic_arrays(**kwargs)
     return save_run(path, arrays, meta)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
+from wbqp.control.runfile import load_run, save_run
 from wbqp.errors import ConfigError
-from wbqp.experiment.runfile import load_run, save_run
 from wbqp.viz.playback import load_playback
 
 SCENE = {"obstacles": [{"type": "cylinder", "center": [1.0, 1.0, 0.3], "radius": 0.1, "height": 0.6,

@@ -176,9 +176,9 @@ def _run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from wbqp.cli import emit
+    from wbqp.control.runfile import save_run
     from wbqp.dmp.metrics import path_errors
     from wbqp.experiment.run import run_experiment, run_warnings
-    from wbqp.experiment.runfile import save_run
     from wbqp.experiment.spec import load_experiment
 
     exp = load_experiment(args.experiment)

@@ -122,8 +122,8 @@ class SweepExperiment:
         self.origin = origin or {}
 
     def run_job(self, job: Job, path: Path) -> None:
+        from wbqp.control.runfile import save_run
         from wbqp.experiment.run import run_experiment
-        from wbqp.experiment.runfile import save_run
 
         _, arrays, meta = run_experiment(self.exp, self.controllers[job.controller], goal=job.goal,
                                          seed=job.seed, primitive=job.primitive_index, backend=self.sim)
@@ -175,7 +175,7 @@ def controller_label(name: str) -> str:
 
 
 def _valid_run(token: str):
-    from wbqp.experiment.runfile import load_run
+    from wbqp.control.runfile import load_run
 
     def check(path: Path) -> bool:
         try:
@@ -201,8 +201,8 @@ def collect(jobs: Sequence[Job], runs_dir: Path, experiment: str, robot: str, to
             goal_tolerance: float, safety_distance: float
             ) -> tuple[list[RunRecord], dict[tuple[str, str, int, int], dict[str, np.ndarray]]]:
     """Per-run records (metrics from the run files, failures from their records) and slim arrays for the figures."""
+    from wbqp.control.runfile import load_run
     from wbqp.experiment.metrics import run_metrics
-    from wbqp.experiment.runfile import load_run
 
     records, slim = [], {}
     for job in jobs:

@@ -1,7 +1,7 @@
 """Metrics of one run (SPEC section 8), computed from the arrays of a run file alone.
 
 Every metric is a pure function over arrays; :func:`run_metrics` evaluates all of them on one loaded run file
-(``wbqp.experiment.runfile`` format, docs/runfile.md) and returns a flat ``dict[str, float]``. Lengths in the keys
+(``wbqp.control.runfile`` format, docs/runfile.md) and returns a flat ``dict[str, float]``. Lengths in the keys
 ending ``_mm`` are millimetres, ``_m`` metres, ``_s`` seconds, ``_us`` microseconds; everything else is a count or
 a ratio. Keys the metrics read beyond the required run-file keys (the sweep writes them, see docs/experiment.md):
 

@@ -50,7 +50,7 @@ class ExperimentRun(NamedTuple):
 
     def save(self, path: str | Path) -> Path:
         """Write the run file (``.npz``, docs/runfile.md) atomically; returns its path."""
-        from wbqp.experiment.runfile import save_run
+        from wbqp.control.runfile import save_run
 
         return save_run(path, self.arrays, self.meta)
 

@@ -477,7 +477,7 @@ class ControllerCore:
         path = self.record
         if self.runs_written:
             path = path.with_name(f"{path.stem}-{len(self.runs_written) + 1}{path.suffix}")
-        from wbqp.experiment.runfile import save_run
+        from wbqp.control.runfile import save_run
 
         save_run(path, arrays, meta)
         self.runs_written.append(path)

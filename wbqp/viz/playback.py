@@ -1,6 +1,6 @@
 """What the viewer draws of one run: a :class:`Playback`, read from a run file (``docs/runfile.md``).
 
-A run file is read with :func:`wbqp.experiment.runfile.load_run` (key, shape and version checks). Then the viewer
+A run file is read with :func:`wbqp.control.runfile.load_run` (key, shape and version checks). Then the viewer
 picks, for the chosen ``source``:
 
 - ``ground-truth`` (default): the robot at ``q_true``, the executed tool path ``ee_true`` (world);
@@ -78,11 +78,11 @@ class Playback:
 
 def load_playback(run: str | Path | Mapping[str, Any], source: str = "ground-truth",
                   name: str | None = None) -> Playback:
-    """A :class:`Playback` from a run file path or from the mapping :func:`~wbqp.experiment.runfile.load_run` returns.
+    """A :class:`Playback` from a run file path or from the mapping :func:`~wbqp.control.runfile.load_run` returns.
 
     Raises :class:`~wbqp.errors.ConfigError` naming the file and the key for a missing, unreadable or foreign file.
     """
-    from wbqp.experiment.runfile import load_run
+    from wbqp.control.runfile import load_run
 
     if source not in SOURCES:
         raise ConfigError(None, "source", f"one of {sorted(SOURCES)}, got {source!r}")
