@@ -193,6 +193,7 @@ def record_states(exp, config: str | Path, primitive: int = 0, goal: int = 0, se
     progress bar over the recorded calls."""
     from wbqp.control.loop import run_loop, tick_count
     from wbqp.control.registry import load_controller
+    from wbqp.control.runfile import run_meta
     from wbqp.experiment.plan import plan
     from wbqp.experiment.run import seeded_simulation
 
@@ -222,12 +223,10 @@ def record_states(exp, config: str | Path, primitive: int = 0, goal: int = 0, se
         bar._draw()
     if not proxy.inputs:
         raise InputError(f"{exp.path}: the run made no resolver call (outcome {result.outcome})")
-    from wbqp import __version__
-
-    meta = {"robot": robot.name, "experiment": exp.name, "experiment_file": str(exp.path), "config": str(config),
-            "controller": getattr(resolver, "name", ""), "primitive": exp.primitive(primitive).name,
-            "primitive_index": primitive, "goal_index": goal, "seed": seed, "outcome": result.outcome,
-            "loop_ticks": result.ticks, "ticks": len(proxy.inputs), "wbqp_version": __version__}
+    meta = run_meta(robot, experiment=exp.name, experiment_file=str(exp.path), config=str(config),
+                    controller=getattr(resolver, "name", ""), primitive=exp.primitive(primitive).name,
+                    primitive_index=primitive, goal_index=goal, seed=seed, outcome=result.outcome,
+                    loop_ticks=result.ticks, ticks=len(proxy.inputs))
     qd = np.array([o[0] for o in proxy.outputs], float)
     return RecordedStates(proxy.q0, proxy.inputs, qd, np.array([o[1] for o in proxy.outputs], int),
                           [o[2] for o in proxy.outputs], meta)

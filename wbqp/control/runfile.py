@@ -1,6 +1,9 @@
 """Run files (``.npz``): save and load one closed-loop run, with a format version and key checks.
 
 The keys are documented in ``docs/runfile.md`` (required keys) and in :data:`OPTIONAL_KEYS` (the loop's extras).
+:func:`run_record` assembles one run's arrays and meta from the :class:`~wbqp.control.loop.Recorder` arrays and the
+plan (``wbqp run`` and the ROS controller); :func:`run_meta` is the identity of a run every record of it carries (also
+the states file of ``wbqp bench``).
 Files hold numeric arrays and unicode strings only (no pickles); ``meta`` is a JSON string. Writing is atomic
 (:func:`wbqp.io.atomic_path`): a failed run never leaves a half-written file or replaces an existing one.
 """
@@ -13,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from wbqp import __version__
 from wbqp.errors import ConfigError, InputError
 from wbqp.io import atomic_path, read_npz
 
@@ -67,6 +71,31 @@ OPTIONAL_KEYS: dict[str, tuple[int, str]] = {
 }
 
 STATUS_CODES = {0: "ok", 1: "degraded", 2: "stopped"}
+
+
+def run_meta(robot, *, experiment: str, experiment_file: str | None, config: Any, controller: str, primitive: str,
+             primitive_index: int | None, goal_index: int, seed: int | None, outcome: str,
+             **fields: Any) -> dict[str, Any]:
+    """The identity of one run: the robot's name, the experiment (name and file), the controller's config and name,
+    the primitive (name and 0-based index), the 0-based goal, the seed and the outcome; then ``fields`` and the wbqp
+    version."""
+    return {"robot": robot.name, "experiment": experiment, "experiment_file": experiment_file, "config": config,
+            "controller": controller, "primitive": primitive, "primitive_index": primitive_index,
+            "goal_index": goal_index, "seed": seed, "outcome": outcome, **fields, "wbqp_version": __version__}
+
+
+def run_record(arrays: dict[str, np.ndarray], plan, robot, *, goal_tolerance: float, safety_distance: float,
+               outcome: str, base_fixed: bool, **meta: Any) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The arrays and the meta of one run's file: the recorded ``arrays`` (copied) with the plan (planned path, its
+    times, the demonstration, the goal), the robot's limits, the run's tolerances and whether it completed; the meta
+    of :func:`run_meta` (``meta``: its keywords and the run's further keys) with the plan's DMP parameters (None
+    without a DMP), ``base_fixed`` and the status legend."""
+    out = dict(arrays)
+    out.update(path_planned=plan.path, planned_t=plan.t, path_demo=plan.demo, goal=plan.goal, q_min=robot.q_lower,
+               q_max=robot.q_upper, v_max=robot.v_max, goal_tolerance=np.array(goal_tolerance),
+               safety_distance=np.array(safety_distance), completed=np.array(outcome == "reached"))
+    return out, run_meta(robot, outcome=outcome, **meta, dmp=plan.dmp_params if plan.dmp is not None else None,
+                         base_fixed=base_fixed, status_legend={str(k): v for k, v in STATUS_CODES.items()})
 
 
 def save_run(path: str | Path, arrays: dict[str, Any], meta: dict[str, Any]) -> Path:

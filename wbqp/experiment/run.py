@@ -18,10 +18,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from wbqp import __version__
 from wbqp.config import Node, load_yaml
 from wbqp.control.loop import LoopResult, run_loop, tick_count
 from wbqp.control.registry import RESOLVER_TYPES, build_resolver, controller_path
+from wbqp.control.runfile import run_record
 from wbqp.errors import InputError
 from wbqp.experiment.plan import plan
 from wbqp.experiment.spec import Experiment
@@ -120,17 +120,13 @@ def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 
     arrays = dict(result.arrays)
     if truth is not None:
         arrays.update(truth.arrays())
-    arrays.update(path_planned=pl.path, planned_t=pl.t, path_demo=pl.demo, goal=pl.goal, q_min=robot.q_lower,
-                  q_max=robot.q_upper, v_max=robot.v_max, goal_tolerance=np.array(run.goal_tolerance),
-                  safety_distance=np.array(run.safety_distance), completed=np.array(result.outcome == "reached"))
-    meta = {"robot": robot.name, "experiment": exp.name, "experiment_file": str(exp.path),
-            "controller": getattr(resolver, "name", str(controller)), "controller_file": cfile,
-            "config": config, "seed": seed, "wbqp_version": __version__, "primitive": exp.primitive(primitive).name,
-            "primitive_index": primitive, "goal_index": goal, "trial": seed, "scene": _scene_name(exp),
-            "outcome": result.outcome, "executor": exp.executor.data, "simulation": exp.simulation_data,
-            "sim_backend": sim.config.backend,
-            "dmp": pl.dmp_params if pl.dmp is not None else None, "base_fixed": exp.base_fixed,
-            "status_legend": {"0": "ok", "1": "degraded", "2": "stopped"}}
+    arrays, meta = run_record(
+        arrays, pl, robot, goal_tolerance=run.goal_tolerance, safety_distance=run.safety_distance,
+        outcome=result.outcome, base_fixed=exp.base_fixed, experiment=exp.name, experiment_file=str(exp.path),
+        controller=getattr(resolver, "name", str(controller)), controller_file=cfile,
+        config=config, seed=seed, primitive=exp.primitive(primitive).name,
+        primitive_index=primitive, goal_index=goal, trial=seed, scene=_scene_name(exp),
+        executor=exp.executor.data, simulation=exp.simulation_data, sim_backend=sim.config.backend)
     return ExperimentRun(result, arrays, meta)
 
 

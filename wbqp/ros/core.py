@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from wbqp import __version__
 from wbqp.control.interface import InputCheck, ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
-from wbqp.control.loop import Recorder, believed_hits, control_tick, pose7
+from wbqp.control.loop import Recorder, believed_hits, control_tick, pose7, tick_count
+from wbqp.control.runfile import run_record, save_run
 from wbqp.errors import WbqpError
 from wbqp.experiment.plan import Plan, rolled_path, world_plan
 from wbqp.robots.frames import world_to_base
@@ -377,7 +377,7 @@ class ControllerCore:
         self.inp.qd_prev[:] = 0.0
         run = _Run(pl, executor, kind, stamp0=stamp)
         if self.record is not None:
-            T = math.floor(RECORD_MAX_TIME / self.dt + 1e-9) + 1
+            T = tick_count(RECORD_MAX_TIME, self.dt)
             beams = self.robot.scanner.beams if self.scanner is not None else 0
             run.rec = Recorder(T, robot.nq, beams, T // SCAN_EVERY + 1)
         self.run = run
@@ -460,25 +460,19 @@ class ControllerCore:
             return
         outcome = run.outcome
         n = min(run.k, run.rec.T)
-        arrays = dict(run.rec.arrays(n, run.n_scans))
         pl, robot, p = run.plan, self.robot, self.params
-        arrays.update(path_planned=pl.path, planned_t=pl.t, path_demo=pl.demo, goal=pl.goal, q_min=robot.q_lower,
-                      q_max=robot.q_upper, v_max=robot.v_max, goal_tolerance=np.array(p.goal_tolerance),
-                      safety_distance=np.array(p.safety_distance), completed=np.array(outcome == "reached"))
-        meta = {"robot": robot.name, "experiment": "ros", "experiment_file": None,
-                "controller": getattr(self.resolver, "name", ""), "controller_file": self.controller_file,
-                "config": self.config, "seed": None, "trial": None, "wbqp_version": __version__,
-                "primitive": run.source, "primitive_index": None, "goal_index": len(self.outcomes) - 1,
-                "scene": str(p.scene) if p.scene is not None else None, "outcome": outcome,
-                "executor": p.executor.data, "simulation": None, "dmp": pl.dmp_params or None,
-                "base_fixed": bool(getattr(robot, "base_locked", False)),
-                "status_legend": {"0": "ok", "1": "degraded", "2": "stopped"},
-                "source": "wbqp ros controller", "ground_truth": bool(np.all(np.isfinite(self._truth)))}
+        arrays, meta = run_record(
+            run.rec.arrays(n, run.n_scans), pl, robot, goal_tolerance=p.goal_tolerance,
+            safety_distance=p.safety_distance, outcome=outcome,
+            base_fixed=bool(getattr(robot, "base_locked", False)), experiment="ros", experiment_file=None,
+            controller=getattr(self.resolver, "name", ""), controller_file=self.controller_file,
+            config=self.config, seed=None, trial=None, primitive=run.source, primitive_index=None,
+            goal_index=len(self.outcomes) - 1, scene=str(p.scene) if p.scene is not None else None,
+            executor=p.executor.data, simulation=None, source="wbqp ros controller",
+            ground_truth=bool(np.all(np.isfinite(self._truth))))
         path = self.record
         if self.runs_written:
             path = path.with_name(f"{path.stem}-{len(self.runs_written) + 1}{path.suffix}")
-        from wbqp.control.runfile import save_run
-
         save_run(path, arrays, meta)
         self.runs_written.append(path)
 
