@@ -45,16 +45,16 @@ def experiment_core(name: str, controller: str, goal: int = 0, record=None, **ex
 def feed(core: ControllerCore, robot, sim, scanner, scan, stamp: int, now: float) -> None:
     """The messages of ``wbqp ros sim`` for the current state, as plain values (float32 scan as in LaserScan)."""
     q, qo = sim.q_true, sim.q_odom
-    core.on_ground_truth(q[0], q[1], quat(q[2]), stamp, now)
-    core.on_odom("odom", qo[0], qo[1], quat(qo[2]), stamp, now)
+    core.inputs.on_ground_truth(q[0], q[1], quat(q[2]), stamp, now)
+    core.inputs.on_odom("odom", qo[0], qo[1], quat(qo[2]), stamp, now)
     if scanner is not None:
         spec = robot.scanner
         scanner.scan(q, out=scan)
         ranges = scan.ranges.astype(np.float32)  # REP 117 as it is: +inf, -inf, NaN
         inc = np.float32((spec.angle_max - spec.angle_min) / (spec.beams - 1))
-        core.on_scan(spec.frame, float(np.float32(spec.angle_min)), float(inc), float(np.float32(spec.range_min)),
+        core.inputs.on_scan(spec.frame, float(np.float32(spec.angle_min)), float(inc), float(np.float32(spec.range_min)),
                      float(np.float32(spec.range_max)), ranges.tolist(), stamp, now)
-    core.on_joint_state(list(robot.arm_joints), q[3:].tolist(), stamp, now)
+    core.inputs.on_joint_state(list(robot.arm_joints), q[3:].tolist(), stamp, now)
 
 
 def drive(core: ControllerCore, robot, sim, scanner, max_ticks: int) -> int:

@@ -75,7 +75,7 @@ def test_a_message_stamped_long_ago_is_stale_on_arrival(youbot):
     fresh(core, exp, now=15.0, stamp=2)
     core.on_goal("odom", pl.goal, 15.0)
     assert core.tick(15.0, 2).state == "ok"
-    core.on_joint_state(list(exp.robot.arm_joints), exp.q_start[3:].tolist(), 3, 15.0, lag=0.05)
+    core.inputs.on_joint_state(list(exp.robot.arm_joints), exp.q_start[3:].tolist(), 3, 15.0, lag=0.05)
     res = core.tick(15.0, 3)
     assert res.state == "stale" and "joint_states is 0.050 s old" in res.reason and np.all(res.qd == 0.0)
 
@@ -95,7 +95,7 @@ def test_missing_or_unknown_joint_stops(youbot, names, why):
     exp, pl, core = youbot
     fresh(core, exp, now=20.0, stamp=3)
     core.on_goal("odom", pl.goal, 20.0)
-    core.on_joint_state(names, [0.1] * len(names), 3, 20.0)
+    core.inputs.on_joint_state(names, [0.1] * len(names), 3, 20.0)
     res = core.tick(20.0, 3)
     assert res.state == "invalid" and why in res.reason and np.all(res.qd == 0.0)
 
@@ -108,7 +108,7 @@ def test_joints_in_any_order_with_extras_give_the_same_command(youbot):
     core.pending = ("goal", pl.goal)  # restart from the same state
     q = exp.q_start
     names = ["gripper_finger_joint_l", *reversed(exp.robot.arm_joints), "wheel_joint_fl"]
-    core.on_joint_state(names, [float("nan"), *q[3:][::-1], 1.0], 5, 30.0)  # NaN in an unused joint is ignored
+    core.inputs.on_joint_state(names, [float("nan"), *q[3:][::-1], 1.0], 5, 30.0)  # NaN in an unused joint is ignored
     again = core.tick(30.0, 5)
     assert again.state == "ok"
     np.testing.assert_allclose(again.qd, first, rtol=0, atol=1e-12)
@@ -123,19 +123,19 @@ def test_nan_or_wrong_frame_in_a_message_stops(youbot, bad):
     q = exp.q_start
     beams = exp.robot.scanner.beams
     if bad == "joint":
-        core.on_joint_state(list(exp.robot.arm_joints), [q[3], math.nan, *q[5:]], 8, 40.0)
+        core.inputs.on_joint_state(list(exp.robot.arm_joints), [q[3], math.nan, *q[5:]], 8, 40.0)
         why = "non-finite position of arm_joint_2"
     elif bad == "odom":
-        core.on_odom("odom", math.nan, 0.0, quat(0.0), 8, 40.0)
+        core.inputs.on_odom("odom", math.nan, 0.0, quat(0.0), 8, 40.0)
         why = "odom: non-finite pose"
     elif bad == "odom_frame":
-        core.on_odom("map", 0.0, 0.0, quat(0.0), 8, 40.0)
+        core.inputs.on_odom("map", 0.0, 0.0, quat(0.0), 8, 40.0)
         why = "odom: frame 'map', expected 'odom'"
     elif bad == "scan_frame":
-        core.on_scan("base_link", -1.5, 0.02, 0.05, 5.6, [1.0] * beams, 8, 40.0)
+        core.inputs.on_scan("base_link", -1.5, 0.02, 0.05, 5.6, [1.0] * beams, 8, 40.0)
         why = "scan: frame 'base_link'"
     else:  # a NaN beam is an invalid reading (REP 117), a NaN angle an invalid message
-        core.on_scan(exp.robot.scanner.frame, math.nan, 0.02, 0.05, 5.6, [1.0] * beams, 8, 40.0)
+        core.inputs.on_scan(exp.robot.scanner.frame, math.nan, 0.02, 0.05, 5.6, [1.0] * beams, 8, 40.0)
         why = "scan: NaN angle"
     res = core.tick(40.0, 8)
     assert res.state == "invalid" and why in res.reason and np.all(res.qd == 0.0) and not res.run_tick
@@ -150,8 +150,8 @@ def test_scan_ranges_are_read_as_rep_117(youbot):
     beams = exp.robot.scanner.beams
     ranges = [1.0] * beams
     ranges[:5] = [math.inf, -math.inf, math.nan, 0.01, 9.0]
-    core.on_scan(exp.robot.scanner.frame, -1.57, 3.14 / (beams - 1), 0.05, 5.6, ranges, 8, 40.0)
-    got = core._scan.ranges[:6]
+    core.inputs.on_scan(exp.robot.scanner.frame, -1.57, 3.14 / (beams - 1), 0.05, 5.6, ranges, 8, 40.0)
+    got = core.inputs.scan.ranges[:6]
     assert got[0] == math.inf and got[1] == -math.inf and np.all(np.isnan(got[2:5])) and got[5] == 1.0
 
 

@@ -1,7 +1,9 @@
-"""The controller node without ROS: input checks, one tick of the closed loop, the run file (docs/ros.md).
+"""The controller node without ROS: one tick of the closed loop, the reference it follows, the run file (docs/ros.md).
 
-The node (:mod:`wbqp.ros.nodes`) hands every message to a ``on_*`` method as plain values and publishes what
-:meth:`ControllerCore.tick` and :meth:`ControllerCore.watchdog` return. A tick runs the same objects in the same
+The node (:mod:`wbqp.ros.nodes`) hands every sensor message to an ``on_*`` method of :attr:`ControllerCore.inputs`
+(:class:`wbqp.ros.inputs.Inputs`, the input checks) and every goal or path to :meth:`ControllerCore.on_goal` /
+:meth:`ControllerCore.on_path`, as plain values, and publishes what :meth:`ControllerCore.tick`,
+:meth:`ControllerCore.watchdog` and :meth:`ControllerCore.stop` return. A tick runs the same objects in the same
 order as one iteration of :func:`wbqp.control.loop.run_loop`::
 
     q        = [odom x, y, yaw, arm joints by name]         the believed configuration
@@ -34,6 +36,7 @@ from wbqp.control.runfile import run_record, save_run
 from wbqp.errors import WbqpError
 from wbqp.experiment.plan import Plan, rolled_path, world_plan
 from wbqp.robots.frames import world_to_base
+from wbqp.ros.inputs import Inputs, finite
 from wbqp.ros.params import ControllerParams
 
 #: run-file scan rows: one scan every this many ticks, as ``run.scan_every`` of an experiment
@@ -76,21 +79,6 @@ class Tick:
 
 
 @dataclass
-class Input:
-    """One input topic: steady-clock time of its last message [s], its stamp [ns], how old the stamp already was
-    when it arrived [s] (``lag``), its error ("" = valid)."""
-
-    name: str
-    rx: float = -math.inf
-    stamp: int = -1
-    error: str = ""
-    lag: float = 0.0
-
-    def received(self, now: float, stamp: int, lag: float) -> None:
-        self.rx, self.stamp, self.error, self.lag = now, stamp, "", max(lag, 0.0)
-
-
-@dataclass
 class _Run:
     """The reference being followed: its plan, executor, first stamp, tick count and record."""
 
@@ -105,15 +93,6 @@ class _Run:
     outcome: str = ""
 
 
-def _finite(values: Any) -> bool:
-    return bool(np.all(np.isfinite(np.asarray(values, dtype=float))))
-
-
-def yaw_of(qx: float, qy: float, qz: float, qw: float) -> float:
-    """Yaw [rad] of a quaternion (x, y, z, w): atan2(2 (w z + x y), 1 - 2 (y^2 + z^2))."""
-    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-
-
 class ControllerCore:
     """The controller node's logic (module doc). ``library``: the DMP goals are rolled out with (or None);
     ``scene``: the map given to resolvers that use one; ``record``: run-file path (None: no run file)."""
@@ -122,32 +101,23 @@ class ControllerCore:
                  record: str | Path | None = None, controller_file: str = "", config: dict | None = None):
         self.robot, self.resolver, self.params = robot, resolver, params
         self.dt = 1.0 / rate
-        self.timeout = params.input_timeout if params.input_timeout is not None else 3.0 * self.dt
+        timeout = params.input_timeout if params.input_timeout is not None else 3.0 * self.dt
         self.library, self.scene, self.record = library, scene, Path(record) if record is not None else None
         self.controller_file, self.config = controller_file, config or {}
         nq, na = robot.nq, robot.n_arm
         self.q = np.zeros(nq)
-        self._arm = np.zeros(na)
-        self._base = np.zeros(3)
-        self._truth = np.full(3, np.nan)
         self._q_true = np.zeros(nq)
         self.inp = ResolverInput(0.0, self.dt, np.zeros(nq), np.zeros(nq), np.zeros(6), np.zeros(3), np.eye(3))
         self.check = InputCheck(robot)
         self._zero = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
         self._out = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
-        self.inputs = {"joint_states": Input("joint_states"), "odom": Input("odom")}
         self.scanner = None
         if robot.scanner is not None and params.topics["scan"]:
             from wbqp.sim.scanner import RobotScanner
             from wbqp.sim.scene import Scene
 
             self.scanner = RobotScanner(robot, Scene())
-            self.inputs["scan"] = Input("scan")
-        self.truth_input = Input("ground_truth")
-        self._scan = _ScanView(np.zeros(0), np.zeros(0))
-        self._names: tuple[str, ...] = ()
-        self._index: np.ndarray | None = None
-        self._index_error = ""
+        self.inputs = Inputs(robot, params.frames["odom"], timeout, self.scanner is not None)
         self.pending: tuple[str, Any] | None = None
         self._post: tuple | None = None
         self.run: _Run | None = None
@@ -161,95 +131,16 @@ class ControllerCore:
 
             self._clearance = ground_truth(robot, scene)
 
-    # ---------------------------------------------------------------- inputs
-    def on_joint_state(self, names: Sequence[str], positions: Sequence[float], stamp: int, now: float,
-                       lag: float = 0.0) -> None:
-        """A sensor_msgs/JointState: the arm joints by name (any order, other joints ignored). Every ``on_*``
-        input takes its stamp [ns], the steady-clock time ``now`` [s] and ``lag`` [s], the age of its stamp on
-        arrival (node clock minus stamp; 0 when not checked)."""
-        inp = self.inputs["joint_states"]
-        inp.received(now, stamp, lag)
-        key = tuple(names)
-        if key != self._names:
-            self._names, self._index, self._index_error = key, *self._joint_index(key)
-        if self._index is None:
-            inp.error = self._index_error
-            return
-        if len(positions) != len(key):
-            inp.error = f"joint_states: {len(key)} names but {len(positions)} positions"
-            return
-        arm = self._arm
-        for i, j in enumerate(self._index):
-            arm[i] = positions[j]
-        if not _finite(arm):
-            bad = [self.robot.arm_joints[i] for i in np.flatnonzero(~np.isfinite(arm))]
-            inp.error = f"joint_states: non-finite position of {', '.join(bad)}"
-
-    def _joint_index(self, names: tuple[str, ...]) -> tuple[np.ndarray | None, str]:
-        where = {n: i for i, n in enumerate(names)}
-        if len(where) != len(names):
-            return None, "joint_states: a joint name appears twice"
-        missing = [n for n in self.robot.arm_joints if n not in where]
-        if missing:
-            unknown = sorted(set(names) - set(self.robot.arm_joints))
-            extra = f" (it has {', '.join(unknown)})" if unknown else ""
-            return None, f"joint_states: no {', '.join(missing)}{extra}"
-        return np.array([where[n] for n in self.robot.arm_joints]), ""
-
-    def on_odom(self, frame: str, x: float, y: float, quat: Sequence[float], stamp: int, now: float,
-                lag: float = 0.0) -> None:
-        """A nav_msgs/Odometry: the base pose (x, y, yaw of the quaternion) in the odom frame."""
-        inp = self.inputs["odom"]
-        inp.received(now, stamp, lag)
-        if frame != self.params.frames["odom"]:
-            inp.error = f"odom: frame '{frame}', expected '{self.params.frames['odom']}'"
-        elif not (_finite((x, y)) and _finite(quat)):
-            inp.error = "odom: non-finite pose"
-        else:
-            self._base[:] = x, y, yaw_of(*quat)
-
-    def on_ground_truth(self, x: float, y: float, quat: Sequence[float], stamp: int, now: float) -> None:
-        """The true base pose (simulator only): recorded as ``q_true``, never used to control."""
-        ti = self.truth_input
-        ti.rx, ti.stamp = now, stamp
-        self._truth[:] = (x, y, yaw_of(*quat)) if _finite((x, y)) and _finite(quat) else np.nan
-
-    def on_scan(self, frame: str, angle_min: float, angle_increment: float, range_min: float, range_max: float,
-                ranges: Sequence[float], stamp: int, now: float, lag: float = 0.0) -> None:
-        """A sensor_msgs/LaserScan of the base laser, its ranges as REP 117 defines them: +inf no return within
-        range_max, -inf nearer than range_min, NaN an invalid reading; they are kept as they are (the resolvers'
-        scan monitor judges them). A finite range outside [range_min, range_max] (a legacy driver's code, which
-        the message's own documentation says to discard) becomes NaN: it proves nothing. NaN angles or window
-        make the message invalid."""
-        inp = self.inputs.get("scan")
-        if inp is None:
-            return
-        inp.received(now, stamp, lag)
-        expected = self.robot.scanner.frame
-        r = np.asarray(ranges, dtype=float)
-        if frame != expected:
-            inp.error = f"scan: frame '{frame}', expected '{expected}'"
-        elif not _finite((angle_min, angle_increment, range_min)) or math.isnan(range_max):
-            inp.error = "scan: NaN angle or range window in the message"
-        else:
-            if self._scan.ranges.shape != r.shape:
-                self._scan = _ScanView(np.zeros(r.shape), np.zeros(r.shape))
-            s = self._scan
-            np.multiply(np.arange(r.shape[0]), angle_increment, out=s.angles)
-            s.angles += angle_min
-            with np.errstate(invalid="ignore"):
-                legacy = np.isfinite(r) & ((r < range_min) | (r > range_max))
-            s.ranges[:] = np.where(legacy, np.nan, r)
-
+    # ---------------------------------------------------------------- reference
     def on_goal(self, frame: str, position: Sequence[float], now: float) -> None:
         """A geometry_msgs/PoseStamped goal of the tool (its orientation is not used: the primitives are
         positions). Replaces the running reference; a bad goal stops the robot."""
-        self._command_in(frame, "goal", lambda: ("goal", np.array(position, dtype=float)), _finite(position))
+        self._command_in(frame, "goal", lambda: ("goal", np.array(position, dtype=float)), finite(position))
 
     def on_path(self, frame: str, points: np.ndarray, times: np.ndarray | None, now: float) -> None:
         """A nav_msgs/Path of tool positions (N, 3) in odom; ``times`` (N,) [s] from the poses' stamps or None."""
         pts = np.asarray(points, dtype=float)
-        ok = pts.ndim == 2 and pts.shape[0] >= 1 and pts.shape[1] == 3 and _finite(pts)
+        ok = pts.ndim == 2 and pts.shape[0] >= 1 and pts.shape[1] == 3 and finite(pts)
         self._command_in(frame, "path", lambda: ("path", (pts, times)), ok)
 
     def _command_in(self, frame: str, what: str, make, finite: bool) -> None:
@@ -272,31 +163,14 @@ class ControllerCore:
     # ---------------------------------------------------------------- ticks
     def ready(self) -> bool:
         """``sync: stamp``: joint state, odometry and scan (and the ground truth once seen) carry one new stamp."""
-        js = self.inputs["joint_states"].stamp
-        if js <= self.last_stamp and self.pending is None:
+        if self.inputs.topics["joint_states"].stamp <= self.last_stamp and self.pending is None:
             return False
-        stamps = [i.stamp for i in self.inputs.values()]
-        if self.record is not None and self.truth_input.stamp >= 0:
-            stamps.append(self.truth_input.stamp)
-        return all(s == js for s in stamps)
-
-    def problem(self, now: float) -> tuple[str, str]:
-        """("stale" | "invalid", why) for the first input that is too old or invalid, else ("", "")."""
-        for inp in self.inputs.values():
-            if inp.rx == -math.inf:
-                return "stale", f"no {inp.name} received"
-            age = now - inp.rx + inp.lag
-            if age > self.timeout:
-                return "stale", f"{inp.name} is {age:.3f} s old (timeout {self.timeout:.3f} s)"
-        for inp in self.inputs.values():
-            if inp.error:
-                return "invalid", inp.error
-        return "", ""
+        return self.inputs.one_stamp(with_truth=self.record is not None)
 
     def watchdog(self, now: float) -> Tick | None:
         """Every control period: a zero command with the status ``stale`` when an input is too old, else None."""
-        state, why = self.problem(now)
-        return self._stop(state, why) if state == "stale" else None
+        state, why = self.inputs.problem(now)
+        return self.stop(state, why) if state == "stale" else None
 
     def tick(self, now: float, stamp: int) -> Tick:
         """One tick on the joint state stamped ``stamp`` [ns]; never raises."""
@@ -304,36 +178,39 @@ class ControllerCore:
             return self._tick(now, stamp)
         except Exception as exc:  # noqa: BLE001 - the node never dies: a zero command and the cause
             self.run, self._post = None, None
-            return self._stop("error", f"internal error: {type(exc).__name__}: {exc}")
+            return self.stop("error", f"internal error: {type(exc).__name__}: {exc}")
 
-    def _stop(self, state: str, why: str) -> Tick:
+    def stop(self, state: str, why: str) -> Tick:
+        """The zero command with the status ``state`` (a key of :data:`LEVELS`) and the reason ``why``; the same
+        object every time (the node publishes it before the next call)."""
         z = self._zero
         z.state, z.reason, z.run_tick = state, why, False
         return z
 
     def _tick(self, now: float, stamp: int) -> Tick:
         self.flush()
-        state, why = self.problem(now)
+        state, why = self.inputs.problem(now)
         if state:
-            return self._stop(state, why)
+            return self.stop(state, why)
         self.last_stamp = stamp
         q = self.q
-        q[:3], q[3:] = self._base, self._arm
+        sensors = self.inputs
+        q[:3], q[3:] = sensors.base, sensors.arm
         if self.pending is not None:
             self._start(stamp)
         run = self.run
         if run is None:
-            return self._stop("idle", self.note)
+            return self.stop("idle", self.note)
         robot, inp = self.robot, self.inp
         if self.scanner is not None:
-            inp.scan_angles, inp.scan_ranges = self._scan.angles, self._scan.ranges
-            inp.obstacle_points = believed_hits(self._scan, self.scanner.pose(q))
+            inp.scan_angles, inp.scan_ranges = sensors.scan.angles, sensors.scan.ranges
+            inp.obstacle_points = believed_hits(sensors.scan, self.scanner.pose(q))
         t = (stamp - run.stamp0) * 1e-9
         M = robot.frame_placement(q, robot.tool_frame)
         cmd, out, us = control_tick(run.executor, self.resolver, inp, t, q, M, self.check)
         self._q_true[:] = q
-        if np.all(np.isfinite(self._truth)):
-            self._q_true[:3] = self._truth
+        if np.all(np.isfinite(sensors.truth)):
+            self._q_true[:3] = sensors.truth
         self._post = (run, t, cmd, out, us)
         outcome = ""
         if cmd.done:
@@ -344,7 +221,7 @@ class ControllerCore:
             outcome = "timeout"
         if outcome and outcome != "timeout":
             self._end_run(outcome)
-            return self._stop("reached" if outcome == "reached" else "stopped", outcome)
+            return self.stop("reached" if outcome == "reached" else "stopped", outcome)
         res = self._out
         res.qd[:] = out.qd
         res.v_base[:] = base_twist_in_base_axes(q, out.qd)
@@ -439,9 +316,10 @@ class ControllerCore:
             a["scan_t"][run.n_scans] = t
             pts = a["scan_points"][run.n_scans]
             pts[:] = np.nan
-            if self._scan.ranges.shape[0] == pts.shape[0]:
-                hit = np.isfinite(self._scan.ranges)
-                pts[hit] = believed_hits(self._scan, self.scanner.pose(q))
+            scan = self.inputs.scan
+            if scan.ranges.shape[0] == pts.shape[0]:
+                hit = np.isfinite(scan.ranges)
+                pts[hit] = believed_hits(scan, self.scanner.pose(q))
             run.n_scans += 1
 
     def _end_run(self, outcome: str) -> None:
@@ -469,7 +347,7 @@ class ControllerCore:
             config=self.config, seed=None, trial=None, primitive=run.source, primitive_index=None,
             goal_index=len(self.outcomes) - 1, scene=str(p.scene) if p.scene is not None else None,
             executor=p.executor.data, simulation=None, source="wbqp ros controller",
-            ground_truth=bool(np.all(np.isfinite(self._truth))))
+            ground_truth=bool(np.all(np.isfinite(self.inputs.truth))))
         path = self.record
         if self.runs_written:
             path = path.with_name(f"{path.stem}-{len(self.runs_written) + 1}{path.suffix}")
@@ -485,15 +363,6 @@ class ControllerCore:
     def executed_path(self) -> np.ndarray:
         """The believed tool positions of the current run (every 10th tick), (n, 3)."""
         return np.array(self.run.executed) if self.run is not None and self.run.executed else np.zeros((0, 3))
-
-
-@dataclass
-class _ScanView:
-    """The last valid scan as ``loop.believed_hits`` reads it: angles [rad] and ranges [m] (REP 117's +inf, -inf
-    and NaN kept)."""
-
-    angles: np.ndarray
-    ranges: np.ndarray
 
 
 def now_s() -> float:

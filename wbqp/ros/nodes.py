@@ -104,7 +104,7 @@ class ControllerNode(Node):
         self.pub_executed = self.create_publisher(Path, tp["executed_path"], QoSProfile(depth=1))
         self.create_subscription(JointState, tp["joint_states"], self._on_joint_state, reliable)
         self.create_subscription(Odometry, tp["odom"], self._on_odom, reliable)
-        if "scan" in core.inputs:
+        if "scan" in core.inputs.topics:
             self.create_subscription(LaserScan, tp["scan"], self._on_scan, qos_profile_sensor_data)
         if core.record is not None:
             self.create_subscription(Odometry, tp["ground_truth"], self._on_truth, reliable)
@@ -125,11 +125,11 @@ class ControllerNode(Node):
     def _guard(self, t_in: float, fn, *args) -> None:
         try:
             fn(*args)
-            latest = self.params.sync == "latest" and fn == self.core.on_joint_state
+            latest = self.params.sync == "latest" and fn == self.core.inputs.on_joint_state
             if latest or (self.params.sync == "stamp" and self.core.ready()):
-                self._tick(t_in, self.core.inputs["joint_states"].stamp)
+                self._tick(t_in, self.core.inputs.topics["joint_states"].stamp)
         except Exception as exc:  # noqa: BLE001 - a bad message is a zero command and a status, never a crash
-            self._publish(self.core._stop("error", f"internal error: {type(exc).__name__}: {exc}"), t_in)
+            self._publish(self.core.stop("error", f"internal error: {type(exc).__name__}: {exc}"), t_in)
 
     def _lag(self, stamp: int) -> float:
         """How old ``stamp`` [ns] is on the node's clock [s] (0 with ``check_stamps: false``)."""
@@ -137,22 +137,22 @@ class ControllerNode(Node):
 
     def _on_joint_state(self, msg: JointState) -> None:
         t, stamp = time.perf_counter(), stamp_ns(msg.header.stamp)
-        self._guard(t, self.core.on_joint_state, msg.name, msg.position, stamp, now_s(), self._lag(stamp))
+        self._guard(t, self.core.inputs.on_joint_state, msg.name, msg.position, stamp, now_s(), self._lag(stamp))
 
     def _on_odom(self, msg: Odometry) -> None:
         t, p, o = time.perf_counter(), msg.pose.pose.position, msg.pose.pose.orientation
         stamp = stamp_ns(msg.header.stamp)
-        self._guard(t, self.core.on_odom, msg.header.frame_id, p.x, p.y, (o.x, o.y, o.z, o.w), stamp, now_s(),
+        self._guard(t, self.core.inputs.on_odom, msg.header.frame_id, p.x, p.y, (o.x, o.y, o.z, o.w), stamp, now_s(),
                     self._lag(stamp))
 
     def _on_truth(self, msg: Odometry) -> None:
         p, o = msg.pose.pose.position, msg.pose.pose.orientation
-        self._guard(time.perf_counter(), self.core.on_ground_truth, p.x, p.y, (o.x, o.y, o.z, o.w),
+        self._guard(time.perf_counter(), self.core.inputs.on_ground_truth, p.x, p.y, (o.x, o.y, o.z, o.w),
                     stamp_ns(msg.header.stamp), now_s())
 
     def _on_scan(self, msg: LaserScan) -> None:
         stamp = stamp_ns(msg.header.stamp)
-        self._guard(time.perf_counter(), self.core.on_scan, msg.header.frame_id, msg.angle_min,
+        self._guard(time.perf_counter(), self.core.inputs.on_scan, msg.header.frame_id, msg.angle_min,
                     msg.angle_increment, msg.range_min, msg.range_max, msg.ranges, stamp, now_s(), self._lag(stamp))
 
     def _on_goal(self, msg: PoseStamped) -> None:
@@ -173,10 +173,10 @@ class ControllerNode(Node):
             if res is not None:
                 self._publish(res, t)
             elif not self._ticked:  # no tick this period (an idle lockstep simulator): the status as a heartbeat
-                self.pub_status.publish(self._status_msg(self.core._stop("idle", self.core.note)))
+                self.pub_status.publish(self._status_msg(self.core.stop("idle", self.core.note)))
             self._ticked = False
         except Exception as exc:  # noqa: BLE001
-            self._publish(self.core._stop("error", f"internal error: {type(exc).__name__}: {exc}"), t)
+            self._publish(self.core.stop("error", f"internal error: {type(exc).__name__}: {exc}"), t)
 
     def _tick(self, t_in: float, stamp: int) -> None:
         res = self.core.tick(now_s(), stamp)
@@ -233,7 +233,7 @@ class ControllerNode(Node):
 
     def publish_zero(self, why: str) -> None:
         """The one zero command of a shutdown."""
-        self._publish(self.core._stop("stopped", why), time.perf_counter())
+        self._publish(self.core.stop("stopped", why), time.perf_counter())
 
     def summary(self) -> dict[str, Any]:
         return {"node": "controller", "ticks": self.ticks, "latency_us": _percentiles(self.latency_us[:self.n_latency]),
