@@ -11,9 +11,14 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[2] / "wbqp"
 
-#: (layer, the packages none of its modules may import)
-RULES = [("control", ("wbqp.experiment", "wbqp.record", "wbqp.viz")),
-         ("tasks", ("wbqp.control",))]
+#: (layer: a folder or a module of wbqp, the packages none of its modules may import); issues 13, 23 and 24
+RULES = [("control", ("wbqp.experiment", "wbqp.record", "wbqp.viz", "wbqp.ros", "wbqp.bench")),
+         ("tasks", ("wbqp.control", "wbqp.sim", "wbqp.experiment")),
+         ("scan", ("wbqp.sim", "wbqp.control", "wbqp.experiment")),
+         ("world", ("wbqp.sim", "wbqp.control", "wbqp.experiment")),
+         ("viz", ("wbqp.experiment",)),
+         ("ros/core.py", ("wbqp.experiment",)),
+         ("experiment/analysis", ("wbqp.experiment.batch",))]
 
 
 def imported_modules(path: Path) -> list[tuple[int, str]]:
@@ -32,7 +37,8 @@ def imported_modules(path: Path) -> list[tuple[int, str]]:
 
 def violations(layer: str, forbidden: tuple[str, ...]) -> list[str]:
     found = []
-    for path in sorted((PACKAGE / layer).rglob("*.py")):
+    where = PACKAGE / layer
+    for path in sorted(where.rglob("*.py")) if where.is_dir() else [where]:
         for line, module in imported_modules(path):
             if any(module == f or module.startswith(f + ".") for f in forbidden):
                 found.append(f"{path.relative_to(PACKAGE.parent)}:{line} imports {module}")
@@ -52,3 +58,53 @@ def test_the_checker_sees_lazy_and_relative_imports(tmp_path, monkeypatch):
     assert violations("control", ("wbqp.experiment", "wbqp.viz")) == [
         "wbqp/control/m.py:2 imports wbqp.experiment", "wbqp/control/m.py:2 imports wbqp.experiment.spec",
         "wbqp/control/m.py:3 imports wbqp.viz.html"]
+
+
+def package_cycles() -> list[list[str]]:
+    """Import cycles among the modules of one package (a folder's own .py files and its subpackages, lazy imports
+    counted): each cycle as its modules, e.g. ``["wbqp.experiment.runner", "wbqp.experiment.ray_engine"]``."""
+    cycles = []
+    for init in sorted(PACKAGE.rglob("__init__.py")):
+        folder = init.parent
+        package = ".".join(folder.relative_to(PACKAGE.parent).parts)
+        members = {f"{package}.{p.stem}": p for p in folder.glob("*.py") if p.stem != "__init__"}
+        members.update({f"{package}.{d.name}": d / "__init__.py" for d in folder.iterdir()
+                        if (d / "__init__.py").is_file()})
+        edges = {}
+        for name, path in members.items():
+            files = sorted(path.parent.rglob("*.py")) if path.name == "__init__.py" else [path]
+            targets = set()
+            for f in files:
+                for _, module in imported_modules(f):
+                    for other in members:
+                        if other != name and (module == other or module.startswith(other + ".")):
+                            targets.add(other)
+            edges[name] = targets
+        reach = {v: set(edges[v]) for v in edges}  # transitive closure (a package holds a few dozen modules)
+        changed = True
+        while changed:
+            changed = False
+            for seen in reach.values():
+                new = set().union(*(reach[w] for w in seen)) - seen
+                if new:
+                    seen |= new
+                    changed = True
+        out = sorted({tuple(sorted({v} | {w for w in reach[v] if v in reach[w]})) for v in reach if v in reach[v]})
+        cycles += [list(c) for c in out]
+    return cycles
+
+
+def test_no_import_cycle_inside_a_package():
+    assert package_cycles() == []
+
+
+def test_the_cycle_finder_sees_a_cycle(tmp_path, monkeypatch):
+    pkg = tmp_path / "wbqp" / "experiment"
+    pkg.mkdir(parents=True)
+    (tmp_path / "wbqp" / "__init__.py").write_text("")
+    (pkg / "__init__.py").write_text("")
+    (pkg / "runner.py").write_text("def f():\n    from wbqp.experiment import ray_engine\n")
+    (pkg / "ray_engine.py").write_text("from .runner import f\n")
+    (pkg / "spec.py").write_text("import wbqp.experiment.runner\n")
+    monkeypatch.setattr(sys.modules[__name__], "PACKAGE", tmp_path / "wbqp")
+    assert package_cycles() == [["wbqp.experiment.ray_engine", "wbqp.experiment.runner"]]
