@@ -27,8 +27,8 @@ from wbqp.robots import load_robot
 from wbqp.sim.distances import CollisionDistances, FootprintClearance
 from wbqp.sim.physics import PhysicsScanner, PhysicsSimulator, PhysicsTruth
 from wbqp.sim.scanner import RobotScanner
-from wbqp.sim.scene import Scene
 from wbqp.sim.simulator import PseudoVelocity, SimConfig, Simulator, Slip
+from wbqp.world.scene import Scene
 
 SCENES = Path(__file__).resolve().parents[1] / "experiments" / "scenes"
 CASES = (("youbot", "youbot_whole_body.yaml"), ("hsr", "hsr_pick_place.yaml"))

@@ -24,8 +24,8 @@ import pinocchio as pin
 from wbqp.robots import ScannerSpec, load_robot
 from wbqp.sim.distances import CollisionDistances, FootprintClearance
 from wbqp.sim.scanner import Scanner, ray_circles, ray_rectangles
-from wbqp.sim.scene import Scene
 from wbqp.sim.simulator import PseudoVelocity, SimConfig, Simulator, Slip
+from wbqp.world.scene import Scene
 
 
 def timed(fn: Callable[[], object], repeat: int) -> tuple[float, float]:

@@ -19,9 +19,9 @@ import pinocchio as pin
 from wbqp.control.runfile import save_run
 from wbqp.robots import load_robot
 from wbqp.sim.scanner import RobotScanner
-from wbqp.sim.scene import Scene
 from wbqp.viz import write_html
 from wbqp.viz.drawing import Animation
+from wbqp.world.scene import Scene
 
 SCENE = {"obstacles": [
     {"type": "box", "center": [1.5, 1.2, 0.5], "size": [3.0, 0.1, 1.0], "name": "wall"},

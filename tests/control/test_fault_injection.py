@@ -49,8 +49,9 @@ from wbqp.control.loop import run_loop
 from wbqp.control.qp import default_config_path, load_qp
 from wbqp.control.registry import controller_path, default_controller_path, load_controller
 from wbqp.robots import load_robot
-from wbqp.sim import RobotScanner, Scene, SimConfig, Simulator
+from wbqp.sim import RobotScanner, SimConfig, Simulator
 from wbqp.sim.distances import CollisionDistances, FootprintClearance
+from wbqp.world import Scene
 
 WALL = {"type": "box", "name": "wall", "center": [0.85, 0.0, 0.5], "size": [0.1, 4.0, 1.0]}
 GOAL = np.array([1.2, 0.1, 0.25])  # world, behind the wall, at the height of a table top

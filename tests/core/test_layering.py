@@ -21,11 +21,20 @@ RULES = [("control", ("wbqp.experiment", "wbqp.record", "wbqp.viz", "wbqp.ros", 
          ("experiment/analysis", ("wbqp.experiment.batch",))]
 
 
-def imported_modules(path: Path) -> list[tuple[int, str]]:
-    """(line, absolute module name) of every import in ``path`` (relative imports resolved)."""
+def imported_modules(path: Path, runtime: bool = False) -> list[tuple[int, str]]:
+    """(line, absolute module name) of every import in ``path`` (relative imports resolved); ``runtime``: not those
+    under ``if TYPE_CHECKING:`` (they are never executed, so they make no import cycle)."""
     package = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts[:-1])
     out = []
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    skip = set()
+    if runtime:
+        for node in ast.walk(tree):
+            if isinstance(node, ast.If) and ast.unparse(node.test) in ("TYPE_CHECKING", "typing.TYPE_CHECKING"):
+                skip |= {id(n) for stmt in node.body for n in ast.walk(stmt)}
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
         if isinstance(node, ast.Import):
             out += [(node.lineno, alias.name) for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -75,7 +84,7 @@ def package_cycles() -> list[list[str]]:
             files = sorted(path.parent.rglob("*.py")) if path.name == "__init__.py" else [path]
             targets = set()
             for f in files:
-                for _, module in imported_modules(f):
+                for _, module in imported_modules(f, runtime=True):
                     for other in members:
                         if other != name and (module == other or module.startswith(other + ".")):
                             targets.add(other)
@@ -106,5 +115,8 @@ def test_the_cycle_finder_sees_a_cycle(tmp_path, monkeypatch):
     (pkg / "runner.py").write_text("def f():\n    from wbqp.experiment import ray_engine\n")
     (pkg / "ray_engine.py").write_text("from .runner import f\n")
     (pkg / "spec.py").write_text("import wbqp.experiment.runner\n")
+    # plan <-> study only through a TYPE_CHECKING import: never executed, no cycle
+    (pkg / "plan.py").write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from . import study\n")
+    (pkg / "study.py").write_text("from . import plan\n")
     monkeypatch.setattr(sys.modules[__name__], "PACKAGE", tmp_path / "wbqp")
     assert package_cycles() == [["wbqp.experiment.ray_engine", "wbqp.experiment.runner"]]

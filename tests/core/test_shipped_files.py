@@ -29,7 +29,7 @@ def _load(path: Path) -> object:
 
         return load_experiment(path)  # every section checked at load, the comparison's too
     if path.parent.name == "scenes":
-        from wbqp.sim.scene import Scene
+        from wbqp.world.scene import Scene
 
         return Scene.from_yaml(path)
     if "controllers" in path.parts or path.parent == ROOT / "control" / "data":

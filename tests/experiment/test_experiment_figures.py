@@ -8,7 +8,7 @@ import pytest
 
 from wbqp.experiment.analysis import figures
 from wbqp.experiment.analysis.figures import FigureContext, obstacle_outline
-from wbqp.sim.scene import Box, Cylinder
+from wbqp.world.scene import Box, Cylinder
 
 
 @pytest.fixture

@@ -11,7 +11,7 @@ import yaml
 from wbqp.dmp.metrics import path_errors
 from wbqp.experiment.run import run_experiment
 from wbqp.experiment.spec import load_experiment
-from wbqp.sim.scene import Scene
+from wbqp.world.scene import Scene
 
 EXP = Path(__file__).resolve().parents[2] / "experiments"
 DATA = Path(__file__).resolve().parents[2] / "wbqp" / "control" / "data"

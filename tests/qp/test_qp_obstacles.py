@@ -10,7 +10,8 @@ import yaml
 
 from wbqp.control.interface import ResolverInput, base_twist_in_base_axes
 from wbqp.control.qp import default_config_path, qp_from_mapping
-from wbqp.sim import FootprintClearance, RobotScanner, Scene, SimConfig, Simulator
+from wbqp.sim import FootprintClearance, RobotScanner, SimConfig, Simulator
+from wbqp.world import Scene
 
 DT = 0.03
 TICKS = 100

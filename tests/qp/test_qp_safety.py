@@ -12,9 +12,10 @@ import yaml
 from wbqp.control.interface import ResolverInput, Status
 from wbqp.control.qp import default_config_path, load_qp, qp_from_mapping
 from wbqp.control.qp.backends import DaqpDirect, SolveResult, installed_qpsolvers
-from wbqp.sim import RobotScanner, Scene
+from wbqp.sim import RobotScanner
 from wbqp.tasks.base import TickContext
 from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper, extrapolate_edges
+from wbqp.world import Scene
 
 DOORWAY = {"obstacles": [  # a 0.9 m doorway in a wall at x = 1.0, in a closed room
     {"type": "box", "name": "jamb_left", "center": [1.05, 1.45, 0.5], "size": [0.1, 2.0, 1.0]},

@@ -20,10 +20,10 @@ from wbqp.robots import load_robot
 from wbqp.scan.localiser import LocalisationStatus, Localiser, OdometryNoise
 from wbqp.scan.matcher import MatcherSettings, ScanMatcher
 from wbqp.sim.scanner import RobotScanner
-from wbqp.sim.scene import Scene
 from wbqp.sim.simulator import integrate_base, slip_velocity
 from wbqp.world.distance import DistanceField
 from wbqp.world.raster import rasterise
+from wbqp.world.scene import Scene
 
 ROOM = [
     {"type": "box", "name": "wall_n", "center": [0.0, 2.55, 0.5], "size": [6.2, 0.1, 1.0]},

@@ -14,7 +14,7 @@ import pytest
 from drive import UNMAPPED, drive, laser, localiser_for, room
 
 from wbqp.scan.localiser import LocalisationStatus, OdometryNoise
-from wbqp.sim.scene import Scene
+from wbqp.world.scene import Scene
 
 CORRIDOR = Scene.from_dict({"obstacles": [
     {"type": "box", "name": "left", "center": [0.0, 0.85, 0.5], "size": [60.0, 0.1, 1.0]},

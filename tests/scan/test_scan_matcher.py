@@ -18,8 +18,8 @@ from wbqp.scan.matcher import (
     refine_pose,
 )
 from wbqp.sim.scanner import RobotScanner
-from wbqp.sim.scene import Scene
 from wbqp.world.distance import DistanceField
+from wbqp.world.scene import Scene
 
 
 def _matcher(robot_name: str, scene: Scene | None = None, settings: MatcherSettings | None = None):

@@ -15,8 +15,8 @@ from wbqp.scan import obstacle_grid as og
 from wbqp.scan.obstacle_grid import ObstacleGrid
 from wbqp.scan.polar import beams_to_points, compose
 from wbqp.sim.scanner import RobotScanner
-from wbqp.sim.scene import Scene
 from wbqp.tasks.base_obstacle_damper import footprint_distance, sector_points, sector_reduce, seen_free
+from wbqp.world.scene import Scene
 
 ANGLES = np.linspace(-1.5, 1.5, 301)
 FOOT = Footprint("rectangle", size=(0.5, 0.3))

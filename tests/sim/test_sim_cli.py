@@ -10,8 +10,9 @@ import pytest
 
 from wbqp.cli import main
 from wbqp.robots import load_robot
-from wbqp.sim.scanner import RobotScanner, Scanner, pose_from_transform
-from wbqp.sim.scene import Scene
+from wbqp.robots.frames import pose_from_transform
+from wbqp.sim.scanner import RobotScanner, Scanner
+from wbqp.world.scene import Scene
 
 SCENE = """
 obstacles:

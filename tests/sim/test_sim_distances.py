@@ -16,10 +16,10 @@ from wbqp.sim.distances import (
     CollisionDistances,
     FootprintClearance,
     ground_truth_clearance,
-    point_rectangle_sdf,
     rectangle_rectangle_sdf,
 )
-from wbqp.sim.scene import Scene
+from wbqp.world.geometry import point_rectangle_sdf
+from wbqp.world.scene import Scene
 
 
 def test_point_rectangle_sdf():
@@ -198,7 +198,7 @@ def test_culled_minimum_equals_every_pair(name):
 _ORDER_SCRIPT = """
 import sys
 import numpy as np
-import wbqp.sim.distances as D
+import wbqp.world.geometry as D
 from wbqp.experiment.run import run_experiment
 from wbqp.experiment.spec import load_experiment
 if sys.argv[2] == "unsettled":

@@ -36,8 +36,8 @@ from wbqp.robots import load_robot
 from wbqp.sim.distances import CollisionDistances, FootprintClearance
 from wbqp.sim.physics import Engine, PhysicsScanner, PhysicsSimulator, PhysicsTruth
 from wbqp.sim.scanner import RobotScanner
-from wbqp.sim.scene import Scene
 from wbqp.sim.simulator import SimConfig
+from wbqp.world.scene import Scene
 
 EXP = Path(__file__).resolve().parents[2] / "experiments"
 #: stiff actuators for the comparison with the kinematic simulator: gains far above the links' inertia over the

@@ -12,9 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from wbqp.errors import InputError
+from wbqp.robots.frames import pose_from_transform
 from wbqp.robots.spec import ScannerSpec
-from wbqp.sim.scanner import Scanner, pose_from_transform
-from wbqp.sim.scene import Scene
+from wbqp.sim.scanner import Scanner
+from wbqp.world.scene import Scene
 
 
 def spec(angle_min=-math.pi / 2, angle_max=math.pi / 2, beams=181, range_min=0.05, range_max=20.0, **kw):

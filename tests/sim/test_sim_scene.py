@@ -7,7 +7,7 @@ import math
 import pytest
 
 from wbqp.errors import ConfigError
-from wbqp.sim.scene import TABLE_TOP_THICKNESS, Box, Cylinder, Scene
+from wbqp.world.scene import TABLE_TOP_THICKNESS, Box, Cylinder, Scene
 
 
 def write(tmp_path, text: str):

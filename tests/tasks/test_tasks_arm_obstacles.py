@@ -14,11 +14,11 @@ from wbqp.control.interface import ResolverInput, Status
 from wbqp.control.qp import default_config_path, qp_from_mapping
 from wbqp.errors import ConfigError, InputError
 from wbqp.robots import load_robot
-from wbqp.sim import Scene
 from wbqp.sim.distances import CollisionDistances
 from wbqp.tasks import ArmObstacleDamper, BaseObstacleDamper
 from wbqp.tasks.arm_obstacle_damper import explained
 from wbqp.tasks.base import TickContext, variable_columns
+from wbqp.world import Scene
 
 TABLE = {"obstacles": [{"type": "box", "name": "table", "center": [0.55, 0.0, 0.35], "size": [0.5, 0.8, 0.1]}]}
 

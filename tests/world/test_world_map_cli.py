@@ -10,10 +10,10 @@ import pytest
 from wbqp.cli import main
 from wbqp.robots import load_robot
 from wbqp.sim.scanner import RobotScanner
-from wbqp.sim.scene import Scene
 from wbqp.world.distance import DistanceField
 from wbqp.world.mapfile import read_map
 from wbqp.world.raster import rasterise
+from wbqp.world.scene import Scene
 
 SCENE = """
 obstacles:

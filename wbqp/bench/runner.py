@@ -126,8 +126,9 @@ def run_bench(robot_name: str, steps: int, seed: int = 0, progress: TextIO | Non
     from wbqp.control.qp.config import qp_from_mapping, qp_parts
     from wbqp.control.qp.placo_backend import PlacoResolver
     from wbqp.robots import load_robot
-    from wbqp.sim import RobotScanner, Scene
+    from wbqp.sim import RobotScanner
     from wbqp.tasks.base_obstacle_damper import sector_points
+    from wbqp.world import Scene
 
     robot = load_robot(robot_name)
     q0 = robot.neutral()
@@ -241,7 +242,8 @@ def run_breakdown(robot_name: str, steps: int, seed: int = 0, progress: TextIO |
     integration, ``scan_reduction`` outside the tick (the scan to one point per footprint sector, shared)."""
     from wbqp.control.qp.config import qp_from_mapping
     from wbqp.robots import load_robot
-    from wbqp.sim import RobotScanner, Scene
+    from wbqp.sim import RobotScanner
+    from wbqp.world import Scene
 
     robot = load_robot(robot_name)
     q = robot.neutral()

@@ -99,7 +99,7 @@ class Resolver(abc.ABC):
     kind: str | None = None
 
     def set_scene(self, scene) -> None:
-        """The known map (a :class:`~wbqp.sim.Scene` in the odom frame the controller believes), for a resolver
+        """The known map (a :class:`~wbqp.world.Scene` in the odom frame the controller believes), for a resolver
         whose constraints use one; the others ignore it."""
 
     @abc.abstractmethod

@@ -10,7 +10,7 @@ robot at its start pose, as in the thesis, and converted to world with the start
     name: youbot_arm_only
     robot: youbot                      # built-in name or robot YAML path
     tool_frame: gripper_tcp            # optional: the controlled frame (default: the robot's tool frame)
-    scene: null                        # scene YAML path or an inline {obstacles: [...]} mapping (wbqp.sim.scene)
+    scene: null                        # scene YAML path or an inline {obstacles: [...]} mapping (wbqp.world.scene)
     simulation: {dt: 0.01, slip: {...}}   # wbqp.sim.simulator.SimConfig; the run seed replaces slip.seed;
                                        # backend: kinematic | mujoco (wbqp.sim.physics)
     start:
@@ -328,7 +328,7 @@ def load_experiment(path: str | Path) -> Experiment:
     """Read an experiment YAML (module doc), check every section and build the robot, the scene, the start
     configurations and the demonstrations' shapes."""
     from wbqp.robots import load_robot
-    from wbqp.sim.scene import Scene
+    from wbqp.world.scene import Scene
 
     node = load_yaml(path)
     node.check_keys(TOP_KEYS)

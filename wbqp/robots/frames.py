@@ -39,3 +39,14 @@ def base_to_world(robot, base: np.ndarray, p_base: np.ndarray) -> np.ndarray:
 def world_to_base(robot, base: np.ndarray, p_world: np.ndarray) -> np.ndarray:
     """Inverse of :func:`base_to_world`: p_b = Rz(yaw)^T (p_w - (x, y, base_height)). Accepts (3,) or (N, 3)."""
     return (_points(p_world) - np.array([base[0], base[1], robot.base_height])) @ yaw_matrix(base[2])
+
+
+def pose_from_transform(p: np.ndarray, R: np.ndarray, tol: float = 1e-6) -> tuple[float, float, float, float]:
+    """(x, y, z, yaw) of a scanner frame given its world position ``p`` (3,) and rotation ``R`` (3, 3).
+
+    yaw = atan2(R[1, 0], R[0, 0]). The scan plane must be horizontal: raises ValueError when the frame's z axis
+    deviates from the world's by more than ``tol`` (|1 - R[2, 2]| > tol).
+    """
+    if abs(1.0 - R[2, 2]) > tol:
+        raise ValueError(f"the scanner frame is not horizontal (its z axis is {R[:, 2].tolist()})")
+    return float(p[0]), float(p[1]), float(p[2]), float(np.arctan2(R[1, 0], R[0, 0]))

@@ -138,7 +138,7 @@ def build_core(args: argparse.Namespace):
     resolver, cnode = load_controller(cpath, robot)
     scene = None
     if params.scene is not None:
-        from wbqp.sim.scene import Scene
+        from wbqp.world.scene import Scene
 
         scene = Scene.from_yaml(params.scene)
         resolver.set_scene(scene)
@@ -181,8 +181,8 @@ def build_sim(args: argparse.Namespace):
     from wbqp.experiment.spec import load_experiment
     from wbqp.robots import load_robot
     from wbqp.ros.params import SimParams
-    from wbqp.sim.scene import Scene
     from wbqp.sim.setup import seeded_simulation
+    from wbqp.world.scene import Scene
 
     params = SimParams.load(args.params)
     if args.experiment:

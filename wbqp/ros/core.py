@@ -114,7 +114,7 @@ class ControllerCore:
         self.scanner = None
         if robot.scanner is not None and params.topics["scan"]:
             from wbqp.sim.scanner import RobotScanner
-            from wbqp.sim.scene import Scene
+            from wbqp.world.scene import Scene
 
             self.scanner = RobotScanner(robot, Scene())
         self.inputs = Inputs(robot, params.frames["odom"], timeout, self.scanner is not None)

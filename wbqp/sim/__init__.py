@@ -1,4 +1,4 @@
-"""Simulation: scenes, the 2D base laser scanner, the kinematic simulator and ground-truth distances (docs/sim.md).
+"""Simulation: the 2D base laser scanner, the kinematic simulator and ground-truth distances (docs/sim.md).
 
 The names below are imported on first use, so that ``wbqp.sim.cli`` (and ``wbqp --help``) do not load pinocchio
 and coal.
@@ -18,21 +18,13 @@ _EXPORTS = {
     "RobotScanner": "scanner",
     "Scan": "scanner",
     "Scanner": "scanner",
-    "pose_from_transform": "scanner",
-    "TABLE_TOP_THICKNESS": "scene",
-    "Box": "scene",
-    "CrossSection": "scene",
-    "Cylinder": "scene",
-    "Scene": "scene",
-    "Table": "scene",
     "PseudoVelocity": "simulator",
     "SimConfig": "simulator",
     "Simulator": "simulator",
     "Slip": "simulator",
 }
 
-__all__ = ["BASE_BAND", "TABLE_TOP_THICKNESS", "Box", "Clearance", "CollisionDistances", "CrossSection", "Cylinder",
-           "FootprintClearance", "GroupDistance", "PseudoVelocity", "RobotScanner", "Scan", "Scanner", "Scene",
-           "SimConfig", "Simulator", "Slip", "Table", "ground_truth_clearance", "pose_from_transform"]
+__all__ = ["BASE_BAND", "Clearance", "CollisionDistances", "FootprintClearance", "GroupDistance", "PseudoVelocity",
+           "RobotScanner", "Scan", "Scanner", "SimConfig", "Simulator", "Slip", "ground_truth_clearance"]
 
 __getattr__, __dir__ = lazy_exports(globals(), _EXPORTS)

@@ -25,7 +25,7 @@ def _scan(args: argparse.Namespace) -> int:
 
     from wbqp.robots import load_robot
     from wbqp.sim.scanner import RobotScanner
-    from wbqp.sim.scene import Scene
+    from wbqp.world.scene import Scene
 
     robot = load_robot(args.robot)
     q = robot.check_q(args.q, "--q")

@@ -63,9 +63,9 @@ def _map(args: argparse.Namespace) -> int:
     from wbqp.errors import InputError
     from wbqp.robots import load_robot
     from wbqp.sim.scanner import RobotScanner
-    from wbqp.sim.scene import Scene
     from wbqp.world.mapfile import map_summary, write_map
     from wbqp.world.raster import rasterise
+    from wbqp.world.scene import Scene
 
     robot = load_robot(args.robot)
     scene = Scene.from_yaml(args.scene)

@@ -45,8 +45,8 @@ import numpy as np
 from wbqp.errors import InputError, ModelError
 from wbqp.robots.spec import ScannerSpec
 from wbqp.sim.scanner import Scanner
-from wbqp.sim.scene import Box, Scene
 from wbqp.sim.simulator import SimConfig, Simulator, integrate_base
+from wbqp.world.scene import Box, Scene
 
 #: geom group of the scene's primitives (the scanner's rays see only this group)
 SCENE_GROUP = 3

@@ -1,7 +1,7 @@
 """A planar 2D laser scanner: vectorised ray casting against the scene's cross-section at the scan plane.
 
 The scan plane is the scanner frame's x-y plane, assumed horizontal (a base laser). A :class:`Scanner` is built once
-from a :class:`~wbqp.robots.spec.ScannerSpec`, a :class:`~wbqp.sim.scene.Scene` and the plane height z [m] above the
+from a :class:`~wbqp.robots.spec.ScannerSpec`, a :class:`~wbqp.world.scene.Scene` and the plane height z [m] above the
 floor; it keeps the scene's cross-section at that height (every primitive whose closed z-range contains z: boxes as
 rotated rectangles, cylinders as circles; a table's top only when the plane crosses the slab, its legs below it) and
 all work arrays, so :meth:`Scanner.scan` allocates no arrays when given ``out`` (numpy's transient broadcasting
@@ -32,8 +32,9 @@ from typing import Any
 import numpy as np
 
 from wbqp.errors import InputError, ModelError
+from wbqp.robots.frames import pose_from_transform
 from wbqp.robots.spec import ScannerSpec
-from wbqp.sim.scene import CrossSection, Scene
+from wbqp.world.scene import CrossSection, Scene
 
 
 @dataclass
@@ -275,17 +276,6 @@ class Scanner:
                          self._circ_buf, self._circ_t)
             np.min(self._circ_t, axis=0, out=self._noise)
             np.minimum(ranges, self._noise, out=ranges)
-
-
-def pose_from_transform(p: np.ndarray, R: np.ndarray, tol: float = 1e-6) -> tuple[float, float, float, float]:
-    """(x, y, z, yaw) of a scanner frame given its world position ``p`` (3,) and rotation ``R`` (3, 3).
-
-    yaw = atan2(R[1, 0], R[0, 0]). The scan plane must be horizontal: raises ValueError when the frame's z axis
-    deviates from the world's by more than ``tol`` (|1 - R[2, 2]| > tol).
-    """
-    if abs(1.0 - R[2, 2]) > tol:
-        raise ValueError(f"the scanner frame is not horizontal (its z axis is {R[:, 2].tolist()})")
-    return float(p[0]), float(p[1]), float(p[2]), float(np.arctan2(R[1, 0], R[0, 0]))
 
 
 class RobotScanner:

@@ -18,8 +18,8 @@ def seeded_simulation(robot, sim_cfg, q0: np.ndarray, scene, seed: int, backend:
     SeedSequence). ``backend`` (``kinematic`` | ``mujoco``) overrides the config's ``backend``.
     Returns (Simulator or PhysicsSimulator, RobotScanner or None when the robot has no scanner)."""
     from wbqp.sim.scanner import RobotScanner
-    from wbqp.sim.scene import Scene
     from wbqp.sim.simulator import BACKENDS, Simulator
+    from wbqp.world.scene import Scene
 
     if backend is not None and backend not in BACKENDS:
         raise InputError(f"--sim: expected one of {', '.join(BACKENDS)}, got {backend!r}")

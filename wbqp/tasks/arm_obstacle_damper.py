@@ -193,7 +193,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
 
     # ------------------------------------------------------------------------------------------- the map
     def set_scene(self, scene) -> None:
-        """Build the geometry for ``scene`` (:class:`~wbqp.sim.Scene`, odom frame; None or empty: no rows from a
+        """Build the geometry for ``scene`` (:class:`~wbqp.world.Scene`, odom frame; None or empty: no rows from a
         map). With ``source`` "scan" the map is not used."""
         self._build(scene if self.source != "scan" else None)
 
@@ -201,7 +201,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
         """The robot shapes and the scene's primitives as a pinocchio geometry model, with their pairs."""
         import coal
 
-        from wbqp.sim.distances import add_scene_geometry
+        from wbqp.world.geometry import add_scene_geometry
 
         robot = self.robot
         self.scene = scene
@@ -363,7 +363,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
 
 
 def _laser_section(robot, scene):
-    """The map's cross-section (:class:`~wbqp.sim.scene.CrossSection`) at the height of the robot's base laser, or
+    """The map's cross-section (:class:`~wbqp.world.scene.CrossSection`) at the height of the robot's base laser, or
     None without a scanner, a map, or a primitive at that height."""
     if scene is None or robot.scanner is None:
         return None
@@ -377,7 +377,7 @@ def _laser_section(robot, scene):
 def explained(points: np.ndarray, section, tol: float) -> np.ndarray:
     """Mask (k,) of the world points (k, 2) within ``tol`` [m] of a shape of the cross-section ``section`` (rotated
     rectangles, circles; inside counts): the points a map primitive explains (module docstring)."""
-    from wbqp.sim.distances import point_rectangle_sdf
+    from wbqp.world.geometry import point_rectangle_sdf
 
     px, py = points[:, :1], points[:, 1:]
     out = np.zeros(points.shape[0], bool)

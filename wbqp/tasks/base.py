@@ -176,7 +176,7 @@ class Term(abc.ABC):
         """A new run: forget what the term remembers (scan memory...)."""
 
     def set_scene(self, scene) -> None:
-        """The known map (a :class:`~wbqp.sim.Scene` in the odom frame the controller believes), for the terms
+        """The known map (a :class:`~wbqp.world.Scene` in the odom frame the controller believes), for the terms
         that use one; the others ignore it."""
 
     def info(self) -> dict[str, float]:

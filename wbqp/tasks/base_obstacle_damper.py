@@ -673,7 +673,7 @@ def scanner_offset(robot) -> tuple[float, float, float] | None:
     """(dx, dy, dyaw) of the robot's base scanner in ``base_link``, or None without a (horizontal) scanner."""
     if robot.scanner is None:
         return None
-    from wbqp.sim.scanner import pose_from_transform
+    from wbqp.robots.frames import pose_from_transform
 
     q0 = robot.neutral()
     q0[:3] = 0.0

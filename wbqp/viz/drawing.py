@@ -157,7 +157,7 @@ def _pose(x: float, y: float, z: float, yaw: float) -> np.ndarray:
 
 
 def _primitive_corners(p: Any) -> list[tuple[float, float, float]]:
-    from wbqp.sim.scene import Box
+    from wbqp.world.scene import Box
 
     cx, cy, cz = p.center
     if isinstance(p, Box):
@@ -172,7 +172,7 @@ def _draw_environment(vis: Any, root: Any, runs: Sequence[Playback], centre: np.
                       mg: Any) -> None:
     """Floor and grid around ``centre`` (``radius`` + 0.5 m), obstacles, white background, meshcat's own grid and
     axes hidden. Grid spacing 0.5 m, 1 m for floors wider than 6 m."""
-    from wbqp.sim.scene import Box
+    from wbqp.world.scene import Box
 
     vis["/Grid"].set_property("visible", False)
     vis["/Axes"].set_property("visible", False)

@@ -11,7 +11,7 @@ in the odom frame, which is the world frame at the start of the run. The goal ma
 planned path's last point), the start marker at the planned path's first point. Scan hits are ``scan_points``
 (S, B, 2) at times ``scan_t``, drawn at the scanner height of the robot. The obstacles come from ``meta["scene"]``:
 
-- a scene mapping (``{obstacles: [...]}``, the format of ``wbqp.sim.scene``);
+- a scene mapping (``{obstacles: [...]}``, the format of ``wbqp.world.scene``);
 - ``"inline"``: the ``scene`` section of the experiment YAML ``meta["experiment_file"]``;
 - any other string: the path (as given, else relative to the run file's folder) of a scene YAML, or of an
   experiment YAML whose ``scene`` section is used (the loop names the experiment file for an inline scene);
@@ -43,7 +43,7 @@ class Playback:
 
     ``t`` (T,), ``q`` (T, nq) public configurations, ``ee`` (T, 3) executed tool positions, ``planned`` (P, 3)
     planned tool positions, ``goal`` (3,) or None, ``scan_t`` (S,) and ``scan_points`` (S, B, 2) or None, ``scene`` a
-    :class:`wbqp.sim.scene.Scene` or None, ``notes`` what could not be drawn and why, ``warnings`` what the user
+    :class:`wbqp.world.scene.Scene` or None, ``notes`` what could not be drawn and why, ``warnings`` what the user
     should be told (module doc).
     """
 
@@ -163,7 +163,7 @@ def _finite(data: Mapping[str, Any], key: str, where: str, allow_nan: bool = Fal
 
 
 def _scene(meta: Mapping[str, Any], where: str, folder: Path, notes: list[str]) -> Any:
-    from wbqp.sim.scene import Scene
+    from wbqp.world.scene import Scene
 
     spec = meta.get("scene")
     if spec is None:
@@ -189,7 +189,7 @@ def _scene(meta: Mapping[str, Any], where: str, folder: Path, notes: list[str]) 
 def _scene_file(path: Path) -> Any:
     """A scene YAML, or the ``scene`` section of an experiment YAML (inline mapping or scene file path)."""
     from wbqp.config import load_yaml
-    from wbqp.sim.scene import Scene
+    from wbqp.world.scene import Scene
 
     node = load_yaml(path)
     if "scene" not in node:

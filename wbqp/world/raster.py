@@ -1,6 +1,6 @@
 """Rasterisation of a scene's cross-section (what a planar laser at one height can see) into an occupancy grid.
 
-The cross-section is any object with the arrays of :meth:`wbqp.sim.scene.Scene.cross_section`: rotated rectangles
+The cross-section is any object with the arrays of :meth:`wbqp.world.scene.Scene.cross_section`: rotated rectangles
 ``rect_center`` (m, 2), ``rect_half`` (m, 2) [m], ``rect_yaw`` (m,) [rad] and circles ``circ_center`` (k, 2),
 ``circ_radius`` (k,) [m], in the world frame.
 

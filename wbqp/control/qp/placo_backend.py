@@ -23,15 +23,18 @@ from __future__ import annotations
 import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from wbqp.control.interface import Resolver, ResolverInput, ResolverOutput, Status
-from wbqp.control.qp.config import QPParts
 from wbqp.control.qp.problem import intersect_bounds
 from wbqp.errors import InputError
 from wbqp.tasks import FrameTask, TickContext
+
+if TYPE_CHECKING:  # config builds this resolver (qp_from_node): a run-time import would be a cycle
+    from wbqp.control.qp.config import QPParts
 
 BASE_JOINTS = ("wbqp_base_x", "wbqp_base_y", "wbqp_base_yaw")
 

@@ -43,7 +43,7 @@ class FigureContext:
     """What the figures draw besides the runs.
 
     Attributes:
-        obstacles: the scene's primitives (:meth:`wbqp.sim.scene.Scene.primitives`: boxes and cylinders, world).
+        obstacles: the scene's primitives (:meth:`wbqp.world.scene.Scene.primitives`: boxes and cylinders, world).
         thresholds: controller label -> (s_l, s_h) of a baseline's split (units of its weighted Jacobian, m/rad
             for the shipped position-only weights, the same measure as ``s_min_arm``).
         safety_distance: [m], drawn in the clearance panel.
