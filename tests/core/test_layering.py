@@ -54,6 +54,18 @@ def violations(layer: str, forbidden: tuple[str, ...]) -> list[str]:
     return sorted(set(found))
 
 
+#: the packages from the bottom up (the README's layout): none imports a package after it
+LAYERS = ("robots", "world", "tasks", "scan", "dmp", "record", "control", "sim", "viz", "experiment", "bench", "ros")
+
+
+def test_packages_import_only_the_ones_below():
+    assert sorted(p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()) == sorted(LAYERS)
+    found = []
+    for i, layer in enumerate(LAYERS):
+        found += violations(layer, tuple(f"wbqp.{higher}" for higher in LAYERS[i + 1:]))
+    assert found == []
+
+
 @pytest.mark.parametrize(("layer", "forbidden"), RULES, ids=[r[0] for r in RULES])
 def test_layer_does_not_import_upwards(layer, forbidden):
     assert violations(layer, forbidden) == []
