@@ -93,10 +93,12 @@ class Resolver(abc.ABC):
     Every resolver derives from it: the shipped ones (baseline, QP, placo), the safety filter, the bench's
     recording proxy and any registered or wrapping one. ``name``: what run files and tables call it. ``kind``: the
     registered controller type it is built from (``baseline`` | ``qp``; a wrapper gives its inner resolver's), the
-    executor of ``executor.by_controller`` a resolver object runs with; None for a type that is not registered."""
+    executor of ``executor.by_controller`` a resolver object runs with; None for a type that is not registered.
+    ``base_locked``: the resolver holds the base (it commands zero base velocity whatever the robot allows)."""
 
     name: str = "resolver"
     kind: str | None = None
+    base_locked: bool = False
 
     def set_scene(self, scene) -> None:
         """The known map (a :class:`~wbqp.world.Scene` in the odom frame the controller believes), for a resolver

@@ -142,7 +142,7 @@ def wrap_from_node(inner: Resolver, node: Node, robot) -> Resolver:
 
     sf = node.child(SECTION)
     sf.check_keys(("tolerance", "constraints"))
-    locked = bool(getattr(inner, "base_locked", False))
+    locked = inner.base_locked
     parts = constraint_parts(sf, robot, "locked" if locked else "free")
     tolerance = sf.number("tolerance", 1e-6, quantity="joint_speed")
     return SafetyFilter(inner, robot, parts.bounds, parts.rows, base_locked=parts.base_locked,
