@@ -10,6 +10,7 @@ from wbqp.config import Node
 from wbqp.control.executors import (
     DEFAULT_EXECUTOR,
     EXECUTOR_TYPES,
+    Command,
     ExecutorSpec,
     LoadableExecutor,
     OnlineDMP,
@@ -83,8 +84,10 @@ def registered_executor():
         def reset(self, p0, R0):
             pass
 
-        def command(self, t, p, R):
-            raise NotImplementedError
+        def command(self, t, p, R):  # a proportional pull to the goal, position only
+            twist = np.zeros(6)
+            twist[:3] = self.gain * (np.asarray(self.goal) - p)
+            return Command(np.asarray(self.goal), R, done=False, twist=twist)
 
     yield Hold
     del EXECUTOR_TYPES["hold"]
@@ -95,5 +98,7 @@ def test_a_new_executor_is_one_class(registered_executor):
     spec = ExecutorSpec.from_dict({"type": "hold", "gain": 3.0})
     ex = spec.build(_plan(), None, np.zeros(3))
     assert isinstance(ex, registered_executor) and ex.gain == 3.0
+    cmd = ex.command(0.0, np.zeros(3), np.eye(3))  # the class's own command, through the registry's build
+    assert np.allclose(cmd.twist[:3], 3.0 * np.asarray(ex.goal)) and not cmd.done
     with pytest.raises(ConfigError, match=r"'executor\.K'.*unknown key"):
         ExecutorSpec.from_dict({"type": "hold", "K": 1.0})
