@@ -91,7 +91,7 @@ class TickContext:
     twist (6,) [m/s; rad/s], world-aligned, at the tool frame origin; ``x_ref``, ``R_ref`` reference tool position
     (3,) [m] and orientation (3, 3), world (odom) frame; ``qd_prev`` previous command (nv,); ``obstacle_points``
     (k, 2) scanner hits in the world (odom) frame [m]; ``scan_angles``, ``scan_ranges`` (B,) the scan's beam angles
-    [rad] and ranges [m] (NaN: no return).
+    [rad] and ranges [m] (REP 117: +inf no return, -inf too close, NaN invalid).
 
     Attributes of the context itself:
         robot: the :class:`~wbqp.robots.RobotModel`.
