@@ -55,7 +55,7 @@ def violations(layer: str, forbidden: tuple[str, ...]) -> list[str]:
 
 
 #: the packages from the bottom up (the README's layout): none imports a package after it
-LAYERS = ("robots", "world", "tasks", "scan", "dmp", "record", "control", "sim", "viz", "experiment", "bench", "ros")
+LAYERS = ("robots", "world", "scan", "tasks", "dmp", "record", "control", "sim", "viz", "experiment", "bench", "ros")
 
 
 def test_packages_import_only_the_ones_below():

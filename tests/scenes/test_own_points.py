@@ -18,7 +18,7 @@ from scene_experiments import scene_experiment
 from wbqp.control.interface import Resolver
 from wbqp.experiment.run import ControllerSource, run_experiment
 from wbqp.experiment.spec import load_experiment
-from wbqp.tasks.base_obstacle_damper import BeamGeometry
+from wbqp.scan.beams import BeamGeometry
 
 
 class Phantom(Resolver):

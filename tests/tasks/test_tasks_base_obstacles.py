@@ -1,5 +1,6 @@
-"""Footprint distances and velocity-damper rows (SPEC 5); what the scan's REP 117 values clear, the edge
-extrapolation's straight stretch, and the robot seeing itself (issue 27; issue 26 item 9)."""
+"""Footprint distances and velocity-damper rows (SPEC 5); what the scan's REP 117 values clear in the damper's
+obstacle grid, the rear of a front laser guarded by the grid's memory, the removed point-memory keys (issue 23), and
+the robot seeing itself (issue 27; issue 26 item 9)."""
 
 from __future__ import annotations
 
@@ -8,22 +9,16 @@ import math
 import numpy as np
 import pytest
 
+from wbqp.config import Node
+from wbqp.errors import ConfigError
 from wbqp.robots import load_robot
 from wbqp.robots.spec import Footprint
-from wbqp.tasks.base_obstacle_damper import (
-    EDGE_RATIO,
-    BeamGeometry,
-    PointMemory,
-    damper_rows,
-    densify,
-    edge_stretch,
-    extrapolate_edges,
-    footprint_distance,
-    own_points,
-    sector_points,
-    sector_reduce,
-    seen_free,
-)
+from wbqp.scan.beams import BeamGeometry
+from wbqp.sim import RobotScanner
+from wbqp.tasks.base import TickContext
+from wbqp.tasks.base_obstacle_damper import REMOVED_KEYS, BaseObstacleDamper, damper_rows
+from wbqp.world import Scene
+from wbqp.world.footprint import footprint_distance, own_points, sector_points, sector_reduce
 
 RECT = Footprint("rectangle", size=(0.6, 0.4), center=(0.05, 0.0))
 CIRC = Footprint("circle", radius=0.25, center=(0.0, 0.02))
@@ -91,20 +86,6 @@ def test_side_wall_keeps_front_and_rear_corner_rows():
     assert Gk.shape[0] == 4  # front corner, the two sectors of the side, rear corner
     yaw_coeff = Gk[:, 2]
     assert yaw_coeff.max() > 0 > yaw_coeff.min()  # turning either way is limited by one of the corners
-
-
-def test_densify_extrapolate_memory():
-    pts = np.array([[0.0, 0.0], [0.05, 0.0], [0.5, 0.0]])
-    dense = densify(pts, 0.1, 4)
-    assert dense.shape[0] == 3 + 3 and np.allclose(dense[3:, 0], [0.0125, 0.025, 0.0375])
-    ext = extrapolate_edges(np.array([[0.0, 0.0], [0.02, 0.0], [0.04, 0.0]]), 0.1, 0.02, 0.1)
-    assert np.allclose(ext[:5, 0], [0.06, 0.08, 0.10, 0.12, 0.14]) and np.allclose(ext[5:, 0], -ext[:5, 0] + 0.04)
-    mem = PointMemory(2, 1, 3)
-    a = mem.points(np.array([[1.0, 1.0]]))
-    b = mem.points(np.array([[2.0, 2.0]]))
-    c = mem.points(np.array([[3.0, 3.0]]))
-    assert a.shape[0] == 2 and b.shape[0] == 3 and c.shape[0] == 3  # the oldest scan is dropped
-    assert not np.any(np.all(c == 1.0, axis=1))
 
 
 def _sort_by_sector(points, center, sectors):
@@ -193,53 +174,80 @@ def test_no_damper_gain_lets_one_tick_cross_the_safety_distance(fp, xi):
             assert hk[0] <= (d0 - d_s) / dt + 1e-12
 
 
+def _input(q, angles, ranges, t):
+    from wbqp.control.interface import ResolverInput
+
+    return ResolverInput(t, 0.01, q.copy(), np.zeros(q.shape[0]), np.zeros(6), np.zeros(3), np.eye(3),
+                         scan_angles=angles, scan_ranges=ranges, scan_time=t)
+
+
 def test_what_each_rep117_value_clears():
-    """A point 0.5 m out on each of four beams: a hit at 1 m passed through it, +inf (no return within range_max)
-    did too but only for the lenient rule of virtual points, NaN (invalid) and -inf (blocked at the window) never."""
-    angles = np.array([-0.3, -0.1, 0.1, 0.3])
-    ranges = np.array([1.0, np.inf, np.nan, -np.inf])
-    pts = 0.5 * np.column_stack((np.cos(angles), np.sin(angles)))
-    pose = (0.0, 0.0, 0.0)
-    assert seen_free(pts, pose, angles, ranges).tolist() == [True, False, False, False]
-    assert seen_free(pts, pose, angles, ranges, free_range=5.6).tolist() == [True, True, False, False]
-    assert not seen_free(pts * 12.0, pose, angles, ranges, free_range=5.6)[1]  # beyond range_max: not seen
+    """A wall 0.5 m ahead remembered by the damper's grid, then each beam's REP 117 value: a hit beyond it (1 m)
+    clears the remembered point, +inf (no return within range_max) only with ``clear_no_return``, NaN (invalid) and
+    -inf (blocked at the window) never."""
+    robot = load_robot("hsr")
+    angles = robot.scanner.angles()
+    n = angles.shape[0]
+    q = robot.neutral()
+    q[:3] = 0.0
+    quarter = n // 4
+    for clear_no_return, expect in ((False, [True, False, False, False]), (True, [True, True, False, False])):
+        damper = BaseObstacleDamper(robot, slice(0, robot.nv), clear_no_return=clear_no_return)
+        ctx = TickContext(robot, None)
+        dx, dy, _ = damper.offset
+        wall = np.where(np.abs(angles) < 1.2, 0.5 / np.cos(np.clip(angles, -1.2, 1.2)), np.inf)  # x = dx + 0.5
+        damper.inequality(ctx.read(_input(q, angles, wall, 0.0)))
+        later = np.empty(n)
+        parts = [slice(0, quarter), slice(quarter, 2 * quarter), slice(2 * quarter, 3 * quarter), slice(3 * quarter, n)]
+        for part, value in zip(parts, (1.0 / np.cos(np.clip(angles, -1.2, 1.2)), np.inf, np.nan, -np.inf)):
+            later[part] = value[part] if isinstance(value, np.ndarray) else value
+        later[np.abs(angles) >= 1.2] = np.inf
+        damper.inequality(ctx.read(_input(q, angles, later, 0.1)))
+        kept = damper.grid.points()
+        on_wall = np.isclose(kept[:, 0], dx + 0.5, atol=1e-9)
+        bearing = np.arctan2(kept[on_wall, 1] - dy, kept[on_wall, 0] - dx)
+        for part, cleared in zip(parts, expect):
+            lo, hi = angles[part][0], angles[part][-1]
+            inside = (bearing > lo + 0.01) & (bearing < hi - 0.01) & (np.abs(bearing) < 1.19)
+            seen = np.any((angles[part] > lo + 0.01) & (np.abs(angles[part]) < 1.19))
+            if seen:
+                assert (not inside.any()) == cleared, (clear_no_return, lo, hi, inside.sum())
 
 
-def test_remembered_hits_are_forgotten_by_hits_only_virtual_points_by_no_return_too():
-    """An extrapolated wall must not close an open doorway (+inf clears virtual points); a remembered real obstacle
-    must not be forgotten by a laser that returns nothing (only a hit beyond it proves it gone)."""
-    angles = np.array([0.0, 0.1])
-    pose = (0.0, 0.0, 0.0)
-    real, virtual = np.array([[0.5, 0.0]]), np.array([[0.5 * math.cos(0.1), 0.5 * math.sin(0.1)]])
-    for ranges, left in (([np.inf, np.inf], 1), ([2.0, 2.0], 0)):
-        m = PointMemory(2, 1, 4)
-        m.points(np.concatenate([real, virtual]), virtual=1)  # stored: one hit, one virtual point
+def test_the_grid_guards_the_rear_of_a_front_laser():
+    """The youBot (+-90 degree front laser) drives 0.8 m along a wall 0.15 m beside its footprint: the current scan
+    no longer sees the wall beside the rear, the grid still does: a row at the rear corner. With ``decay`` 0 (the
+    current scan only) that row is missing."""
+    robot = load_robot("youbot")
+    hy = robot.footprint.size[1] / 2
+    hx = robot.footprint.size[0] / 2
+    scene = Scene.from_dict({"obstacles": [{"type": "box", "center": [0.0, hy + 0.15 + 0.05, 0.3],
+                                            "size": [6.0, 0.1, 0.6]}]})
+    scanner = RobotScanner(robot, scene)
+    rear = {}
+    for decay in (10.0, 0.0):
+        damper = BaseObstacleDamper(robot, slice(0, robot.nv), decay=decay)
+        ctx = TickContext(robot, None)
+        q = robot.neutral()
+        q[:3] = 0.0
+        for k in range(81):
+            q[0] = 0.01 * k
+            scan = scanner.scan(q)
+            damper.inequality(ctx.read(_input(q, scan.angles, scan.ranges, 0.01 * k)))
+        pb = damper.points - q[:2]
+        rear[decay] = np.any((pb[:, 0] < -hx + 0.05) & (np.abs(pb[:, 1] - (hy + 0.15)) < 0.01))
+        if decay > 0.0:
+            d, _, _ = footprint_distance(pb, robot.footprint)
+            assert np.isclose(d.min(), 0.15, atol=0.005)  # the wall itself, not a point nearer
+    assert rear == {10.0: True, 0.0: False}
 
-        r = np.array(ranges)
 
-        def free(points, is_virtual, r=r):
-            return seen_free(points, pose, angles, r, free_range=5.6 if is_virtual else None)
-
-        kept = m.points(np.zeros((0, 2)), store=False, seen_free=free)
-        assert kept.shape[0] == left, (ranges, kept)
-        if left:
-            np.testing.assert_array_equal(kept, real)  # no return over both: the hit stays, the guess goes
-
-
-def test_edge_stretch_follows_the_last_straight_leg():
-    """Hits 1 cm apart along a wall, then around a corner: the direction is the wall's, the stretch ends at the
-    corner; a stretch a few millimetres long gives a line sixteen times as long, not the full length."""
-    wall = np.column_stack((np.arange(0.0, 0.30, 0.01), np.zeros(30)))  # along +x, the end hit last
-    u, length = edge_stretch(wall, 0.1, 0.05)
-    np.testing.assert_allclose(u, [1.0, 0.0], atol=1e-12)
-    assert 0.05 <= length <= 0.06
-    corner = np.concatenate([wall, [[0.29, 0.005], [0.29, 0.01]]])  # the last two hits turn along +y
-    u, length = edge_stretch(corner, 0.1, 0.05)
-    np.testing.assert_allclose(u, [0.0, 1.0], atol=1e-9)
-    assert length == pytest.approx(0.01, abs=1e-9)  # from the corner hit (0.29, 0) to the end
-    line = extrapolate_edges(corner[-2:], 0.8, 0.02, 0.1)  # two hits 5 mm apart: lines of 16 x 5 mm per end
-    assert 0 < line.shape[0] <= 2 * int(EDGE_RATIO * 0.005 / 0.02)
-    assert edge_stretch(np.array([[0.0, 0.0], [0.2, 0.0]]), 0.1, 0.05) is None  # a gap: no surface
+@pytest.mark.parametrize("key", sorted(REMOVED_KEYS))
+def test_a_removed_point_memory_key_names_what_replaced_it(key):
+    robot = load_robot("youbot")
+    with pytest.raises(ConfigError, match=f"base_obstacles.{key}'.*removed \\(issue 23\\)"):
+        BaseObstacleDamper.from_node(Node({key: 1}, "qp.yaml", "constraints.base_obstacles"), robot,
+                                     slice(0, robot.nv), [])
 
 
 def test_the_robot_seeing_itself():

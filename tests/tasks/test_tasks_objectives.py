@@ -8,6 +8,7 @@ import pytest
 
 from wbqp.control.interface import ResolverInput
 from wbqp.robots import load_robot
+from wbqp.robots.frames import wrap_angle
 from wbqp.tasks import (
     BaseOrientationTask,
     BaseRegularizationTask,
@@ -17,7 +18,6 @@ from wbqp.tasks import (
     TickContext,
 )
 from wbqp.tasks.base import variable_columns
-from wbqp.tasks.base_orientation_task import wrap_angle
 from wbqp.tasks.manipulability_task import manipulability_and_gradient
 from wbqp.tasks.posture_task import posture_target
 

@@ -39,8 +39,8 @@ CONFIG = {
     "damping": 1e-3,
     "tasks": [{"type": "frame", "Wx": [1.0, 1.0, 1.0, 0.01, 0.01, 0.01]}],
     "constraints": {"velocity": {"scale": 1.0}, "joint_position": {"gain": 0.5},
-                    "base_obstacles": {"d_s": 0.05, "d_i": 1.5, "xi": 0.3, "sectors": 8, "memory": 0,
-                                       "max_gap": 0.0, "extrapolate": 0.0, "reduce": False}},
+                    "base_obstacles": {"d_s": 0.05, "d_i": 1.5, "xi": 0.3, "sectors": 8, "decay": 0.0,
+                                       "reduce": False}},
 }
 ROOM = {"obstacles": [{"type": "box", "center": [0.3, 1.3, 0.3], "size": [3.2, 0.1, 0.6]},
                       {"type": "box", "center": [0.3, -1.3, 0.3], "size": [3.2, 0.1, 0.6]},
@@ -127,8 +127,8 @@ def run_bench(robot_name: str, steps: int, seed: int = 0, progress: TextIO | Non
     from wbqp.control.qp.placo_backend import PlacoResolver
     from wbqp.robots import load_robot
     from wbqp.sim import RobotScanner
-    from wbqp.tasks.base_obstacle_damper import sector_points
     from wbqp.world import Scene
+    from wbqp.world.footprint import sector_points
 
     robot = load_robot(robot_name)
     q0 = robot.neutral()
@@ -259,7 +259,7 @@ def _generic_breakdown(robot, res, q: np.ndarray, scanner, steps: int, phase: fl
                        progress: TextIO | None) -> dict:
     """The loop of :func:`run_breakdown` for ``res``."""
     from wbqp.bench.phases import PhaseTimer
-    from wbqp.tasks.base_obstacle_damper import sector_points
+    from wbqp.world.footprint import sector_points
 
     damper = res.rows[-1]
     x0, R0 = robot.frame_pose(q)

@@ -30,6 +30,7 @@ import pinocchio as pin
 
 from wbqp.control.executors import Command, Executor
 from wbqp.control.interface import InputCheck, ResolverInput, ResolverOutput, Status, safe_solve
+from wbqp.scan.polar import beams_to_points
 
 KNOWN_INFO = ("s_min", "m_cap", "b_cap", "d_obs")
 
@@ -216,9 +217,14 @@ def safe_command(executor: Executor, t: float, M: pin.SE3) -> tuple[Command, str
 
 
 def believed_hits(scan, pose: tuple[float, float, float]) -> np.ndarray:
-    """The hits (n, 2), the beams with a finite range (REP 117: +inf, -inf and NaN have no point), mapped from the
-    scanner frame to odom through the believed scanner pose (x, y, yaw)."""
-    x, y, yaw = pose
-    valid = np.isfinite(scan.ranges)
-    r, ang = scan.ranges[valid], scan.angles[valid] + yaw
-    return np.column_stack((x + r * np.cos(ang), y + r * np.sin(ang)))
+    """The hits (n, 2), the beams with a range within [range_min, range_max] (REP 117: +inf, -inf and NaN have no
+    point), mapped from the scanner frame to odom through the believed scanner pose (x, y, yaw)
+    (:func:`~wbqp.scan.polar.beams_to_points`; the scan's ``range_min`` and ``range_max`` when it has them, else
+    every finite range)."""
+    n = scan.ranges.shape[0]
+    out, beam = np.empty((n, 2)), np.empty(n, np.int64)
+    ang = scan.angles
+    k = beams_to_points(scan.ranges, np.cos(ang), np.sin(ang), float(getattr(scan, "range_min", 0.0)),
+                        float(getattr(scan, "range_max", math.inf)), float(pose[0]), float(pose[1]), float(pose[2]),
+                        out, beam)
+    return out[:k]

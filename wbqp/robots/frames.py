@@ -12,9 +12,19 @@ p_base = Rz(yaw)^T (p_world - (x, y, base_height)) (:func:`world_to_base`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from wbqp.errors import InputError
+
+
+def wrap_angle(a: float) -> float:
+    """a wrapped to [-pi, pi) [rad]; an angle already in that range is returned as it is (not rounded by the
+    wrapping's arithmetic: the scanner pose of a base yaw in range is bit for bit the sum yaw + dyaw)."""
+    if -math.pi <= a < math.pi:
+        return a
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def yaw_matrix(yaw: float) -> np.ndarray:

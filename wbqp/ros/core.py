@@ -36,8 +36,10 @@ from wbqp.control.reference import Plan, rolled_path, world_plan
 from wbqp.control.runfile import run_record, save_run
 from wbqp.errors import WbqpError
 from wbqp.robots.frames import world_to_base
+from wbqp.robots.scanner import scanner_offset
 from wbqp.ros.inputs import Inputs, finite
 from wbqp.ros.params import ControllerParams
+from wbqp.scan.polar import compose
 
 #: run-file scan rows: one scan every this many ticks, as ``run.scan_every`` of an experiment
 SCAN_EVERY = 10
@@ -111,12 +113,8 @@ class ControllerCore:
         self.check = InputCheck(robot)
         self._zero = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
         self._out = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
-        self.scanner = None
-        if robot.scanner is not None and params.topics["scan"]:
-            from wbqp.sim.scanner import RobotScanner
-            from wbqp.world.scene import Scene
-
-            self.scanner = RobotScanner(robot, Scene())
+        #: the scanner's (dx, dy, dyaw) in base_link (wbqp.robots.scanner), None without the scan input
+        self.scanner = scanner_offset(robot) if params.topics["scan"] else None
         self.inputs = Inputs(robot, params.frames["odom"], timeout, self.scanner is not None)
         self.pending: tuple[str, Any] | None = None
         self._post: tuple | None = None
@@ -204,7 +202,7 @@ class ControllerCore:
         robot, inp = self.robot, self.inp
         if self.scanner is not None:
             inp.scan_angles, inp.scan_ranges = sensors.scan.angles, sensors.scan.ranges
-            inp.obstacle_points = believed_hits(sensors.scan, self.scanner.pose(q))
+            inp.obstacle_points = believed_hits(sensors.scan, compose(q, self.scanner))
         t = (stamp - run.stamp0) * 1e-9
         M = robot.frame_placement(q, robot.tool_frame)
         cmd, out, us = control_tick(run.executor, self.resolver, inp, t, q, M, self.check)
@@ -319,7 +317,7 @@ class ControllerCore:
             scan = self.inputs.scan
             if scan.ranges.shape[0] == pts.shape[0]:
                 hit = np.isfinite(scan.ranges)
-                pts[hit] = believed_hits(scan, self.scanner.pose(q))
+                pts[hit] = believed_hits(scan, compose(q, self.scanner))
             run.n_scans += 1
 
     def _end_run(self, outcome: str) -> None:

@@ -42,9 +42,9 @@ from typing import NamedTuple
 import numpy as np
 
 from wbqp.errors import InputError
+from wbqp.robots.frames import wrap_angle
 from wbqp.scan.matcher import MatchResult, ScanMatcher
 from wbqp.scan.polar import between, compose
-from wbqp.tasks.base_orientation_task import wrap_angle
 
 #: 99.9 % quantiles of chi^2 with 1, 2, 3 degrees of freedom (scipy.stats.chi2.ppf(0.999, k))
 CHI2_GATE = (10.827566170662733, 13.815510557964274, 16.266236196238129)

@@ -50,8 +50,8 @@ import numpy as np
 
 from wbqp.errors import InputError
 from wbqp.jit import kernel
+from wbqp.robots.frames import wrap_angle
 from wbqp.scan.polar import beams_to_points
-from wbqp.tasks.base_orientation_task import wrap_angle
 from wbqp.world.distance import DistanceField, sample
 
 

@@ -15,7 +15,7 @@ Each scan, in this order (:meth:`ObstacleGrid.update`):
    scanner when several returns of one scan fall in one cell): the grid deduplicates points, it does not quantise
    them (a cell centre would move a wall by up to res / sqrt 2);
 4. **footprint clearing**: points inside the base's footprint (signed distance < 0,
-   :func:`~wbqp.tasks.base_obstacle_damper.footprint_distance`) are removed.
+   :func:`~wbqp.world.footprint.footprint_distance`) are removed.
 
 Storage: every cell of global index (floor(x / res), floor(y / res)) has the slot (index mod N) of an N x N map
 (N the power of two at or above ceil(size / res) + 2, so no two cells of the window share a slot and mod N is a
@@ -23,7 +23,7 @@ bit mask) to its entry in packed arrays of the occupied
 cells (slot, cell index, point, time marked, scan marked), which the per-scan passes read in order; nothing is
 allocated after construction. Queries: :meth:`ObstacleGrid.points_within` (the occupied points within a
 radius) and :meth:`ObstacleGrid.sector_points` (the base dampers' reduction,
-:func:`~wbqp.tasks.base_obstacle_damper.sector_points`: the closest point of each footprint sector within d_i).
+:func:`~wbqp.world.footprint.sector_points`: the closest point of each footprint sector within d_i).
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from wbqp.errors import InputError
 from wbqp.jit import kernel
 from wbqp.robots.spec import Footprint
 from wbqp.scan.polar import beams_to_points, compose
-from wbqp.tasks.base_obstacle_damper import footprint_distance, footprint_radius, sector_points
+from wbqp.world.footprint import footprint_distance, footprint_radius, sector_points
 
 
 class ObstacleGrid:
@@ -149,7 +149,7 @@ class ObstacleGrid:
     def sector_points(self, base: tuple[float, float, float] | np.ndarray, d_i: float, sectors: int) -> np.ndarray:
         """The base dampers' points: the closest remembered point of each of ``sectors`` footprint sectors within
         ``d_i`` [m] of the footprint, for the base at ``base`` (x, y, yaw) in odom
-        (:func:`~wbqp.tasks.base_obstacle_damper.sector_points` on :meth:`points_within` the reach)."""
+        (:func:`~wbqp.world.footprint.sector_points` on :meth:`points_within` the reach)."""
         q = np.asarray(base, dtype=float)
         pts = self.points_within(q[:2], self._radius + d_i)
         return sector_points(q, pts, self.footprint, d_i, sectors)

@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from wbqp.jit import kernel
-from wbqp.tasks.base_orientation_task import wrap_angle
+from wbqp.robots.frames import wrap_angle
 
 
 def compose(a: tuple[float, float, float] | np.ndarray,

@@ -31,9 +31,10 @@ from typing import Any
 
 import numpy as np
 
-from wbqp.errors import InputError, ModelError
-from wbqp.robots.frames import pose_from_transform
+from wbqp.errors import InputError
+from wbqp.robots.scanner import scanner_mount
 from wbqp.robots.spec import ScannerSpec
+from wbqp.scan.polar import compose
 from wbqp.world.scene import CrossSection, Scene
 
 
@@ -292,28 +293,15 @@ class RobotScanner:
         spec = spec if spec is not None else robot.scanner
         if spec is None:
             raise InputError(f"robot {robot.name} has no scanner")
-        model = robot.pin_model
-        frame = model.frames[robot.frame_id(spec.frame)]
-        arm_ids = {model.getJointId(n) for n in robot.arm_joints}
-        if any(j in arm_ids for j in model.supports[frame.parentJoint]):
-            raise ModelError(f"robot {robot.name}: scanner frame '{spec.frame}' moves with the arm; a base scanner "
-                             "must be fixed to the base")
-        q0 = robot.neutral()
-        q0[:3] = 0.0
-        p, R = robot.frame_pose(q0, spec.frame)
-        try:
-            dx, dy, z, dyaw = pose_from_transform(p, R)
-        except ValueError as exc:
-            raise ModelError(f"robot {robot.name}: scanner frame '{spec.frame}': {exc}") from None
+        dx, dy, z, dyaw = scanner_mount(robot, spec.frame)
         self.robot, self.offset = robot, (dx, dy, dyaw)
         self.scanner = Scanner(spec, scene, z, seed=seed, rng=rng)
         self._beam_base = (np.cos(self.scanner.angles + dyaw), np.sin(self.scanner.angles + dyaw))  # in base_link
 
     def pose(self, q: np.ndarray) -> tuple[float, float, float]:
-        """World pose (x, y, yaw) of the scanner for the public configuration ``q``."""
-        dx, dy, dyaw = self.offset
-        c, s = math.cos(q[2]), math.sin(q[2])
-        return q[0] + c * dx - s * dy, q[1] + s * dx + c * dy, q[2] + dyaw
+        """World pose (x, y, yaw) of the scanner for the public configuration ``q``
+        (:func:`~wbqp.scan.polar.compose` of the base pose and the offset)."""
+        return compose(q, self.offset)
 
     def scan(self, q: np.ndarray, rng: np.random.Generator | None = None, out: Scan | None = None) -> Scan:
         """Scan with the robot at ``q`` (see :meth:`Scanner.scan`)."""

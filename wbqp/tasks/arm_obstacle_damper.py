@@ -26,7 +26,7 @@ d_s must cover it (docs/qp.md).
 
 What the base laser sees (``source`` "scan" or "both"; for robots without a map): a planar laser measures where
 an obstacle crosses its plane, not how tall it is, so each scan point (the base dampers' points of the tick:
-current, extrapolated and remembered: the context's ``scan_points``) stands for a vertical prism from the
+the obstacle grid's points near the base: the context's ``scan_points``) stands for a vertical prism from the
 floor to ``scan_height`` [m] (a wall, a box, a table leg), modelled as a vertical segment (a capsule of radius
 ``SCAN_RADIUS``) from z = 0 to z = ``scan_height``: a link is kept d_s away from every such segment near it by the
 same rows (witness and support points). Per shape, the ``SCAN_PER_SHAPE`` segments nearest by a bounding-sphere
@@ -83,7 +83,8 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
     count (default: every shape an arm joint moves), ``source`` and ``scan_height`` [m] (module docstring). The
     scan points of the tick are the context's ``scan_points`` (those of the base damper, which comes first in
     precedence) when set, else the resolver input's ``obstacle_points``; with a scan source, ``scan_reach`` says how
-    far from the base they are read (:meth:`horizon` + d_i + the prism's radius), for the base damper's memory.
+    far from the base they are read (:meth:`horizon` + d_i + the prism's radius), for the base damper's
+    obstacle grid.
     ``d_min`` holds the smallest distance of the tick (inf without candidate pairs); ``closest`` its (link,
     obstacle) names.
 
@@ -166,7 +167,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
             self._prism = coal.Capsule(SCAN_RADIUS, self.scan_height)
             self._prism_req = coal.DistanceRequest()
             self._build(None)
-            self.scan_reach = self.horizon() + self.d_i + SCAN_RADIUS  # the scan memory must keep what rows reach
+            self.scan_reach = self.horizon() + self.d_i + SCAN_RADIUS  # the obstacle grid gives what rows reach
 
     def horizon(self) -> float:
         """An upper bound [m] of the distance from the base origin of any point of the damper's shapes, over every
@@ -367,10 +368,9 @@ def _laser_section(robot, scene):
     None without a scanner, a map, or a primitive at that height."""
     if scene is None or robot.scanner is None:
         return None
-    q0 = robot.neutral()
-    q0[:3] = 0.0
-    z = float(robot.frame_pose(q0, robot.scanner.frame)[0][2])
-    section = scene.cross_section(z)
+    from wbqp.robots.scanner import scanner_mount
+
+    section = scene.cross_section(scanner_mount(robot).z)
     return section if len(section) else None
 
 

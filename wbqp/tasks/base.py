@@ -98,8 +98,8 @@ class TickContext:
         inp: the tick's resolver input (:meth:`read`).
         scan_ok: False while the scan is unusable (the resolver's scan monitor): the terms reading the scan then
             use what they remember only.
-        scan_points: (k, 2) the base scan's points of the tick as the base-obstacle rows use them (current,
-            extrapolated and remembered; world frame [m]), set by the term that makes them (the base damper) for
+        scan_points: (k, 2) the base scan's points of the tick as the base-obstacle rows use them (the obstacle
+            grid's points within ``scan_reach``; world frame [m]), set by the term that makes them (the base damper) for
             the terms after it in precedence (the arm's scan rows); None (each :meth:`read`) until then.
         scan_reach: [m] from the base origin, the farthest any of ``terms`` reads ``scan_points``
             (:attr:`Term.scan_reach`): the producer of the points keeps them that far.

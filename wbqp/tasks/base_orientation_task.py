@@ -7,12 +7,8 @@ import math
 import numpy as np
 
 from wbqp.errors import InputError
+from wbqp.robots.frames import wrap_angle
 from wbqp.tasks.base import Objective, Task, TickContext, n_columns
-
-
-def wrap_angle(a: float) -> float:
-    """a wrapped to [-pi, pi) [rad]."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def heading_to(q: np.ndarray, target_xy: np.ndarray, offset: float) -> float:

@@ -2,7 +2,7 @@
 
 The obstacle distance d of the split (:func:`~wbqp.control.baseline.split.front_distance`) reads the finite ranges, each -inf
 beam at the place its obstacle can be and no beam whose hit lies inside the footprint (the robot itself; info
-``own_points``): :class:`~wbqp.tasks.base_obstacle_damper.BeamGeometry`.
+``own_points``): :class:`~wbqp.scan.beams.BeamGeometry`.
 
 Per tick, with the believed configuration q and the desired tool twist [v; w] (world axes)::
 
@@ -58,7 +58,7 @@ from wbqp.control.interface import (
     clamp_twist,
     twist_caps,
 )
-from wbqp.tasks.base_obstacle_damper import BeamGeometry
+from wbqp.scan.beams import BeamGeometry
 
 
 class BaselineResolver(Resolver):

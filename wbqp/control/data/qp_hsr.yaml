@@ -44,11 +44,13 @@ constraints:
     d_i: 0.30            # [m]
     xi: 0.15             # [m/s] (the HSR's base tops out at 0.222 m/s)
     sectors: 8           # at most one row per 45 degree sector
-    memory: 10           # scans remembered (odom frame): the scanner is blind behind the base
-    memory_stride: 10    # one kept every 10 ticks (10 x 10 ticks = 1 s at 100 Hz)
-    max_gap: 0.10        # [m] hits closer than this are joined: the surface between them is sampled too
-    pieces: 4            # points per joined segment (a hit is then within max_gap / 8 of the sampled surface)
-    extrapolate: 0.8     # [m] a surface seen at the edge of the view is assumed to go on this far (blind rear)
+    # the obstacle memory: an occupancy grid in odom (nav2's obstacle layer; docs/qp.md): each scan marks its hits'
+    # cells, clears what its beams saw through and the footprint
+    resolution: 0.025    # [m] cell side: one exact hit kept per cell
+    window: 5.0          # [m] side of the square kept around the base
+    decay: 10.0          # [s] a cell not seen again is forgotten (the front laser is blind behind the base: the rear
+                         # is guarded by what the laser saw there before)
+    clear_no_return: false  # a +inf beam (no return) does not clear a remembered obstacle (a black or glossy surface)
   arm_obstacles:         # the arm's collision shapes against the known scene (the experiment's map; not SPEC 5)
     d_s: 0.02            # [m] the hand picks 3.3 cm above the low table's top; odometry drift is a few mm
     d_i: 0.15            # [m] (0.08 measured: the upper arm then met the high table's edge too late and stuck under it)

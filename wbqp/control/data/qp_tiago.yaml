@@ -44,11 +44,10 @@ constraints:
     d_i: 0.30            # [m]
     xi: 0.20             # [m/s] as the youBot (TIAGo's base limit here is 0.5 m/s, robot YAML)
     sectors: 8
-    memory: 10
-    memory_stride: 10
-    max_gap: 0.10
-    pieces: 4
-    extrapolate: 0.8     # [m] as the shipped configs (issue 19 item 1 is h-safety's)
+    resolution: 0.025    # [m] the obstacle grid as the youBot's (qp_youbot.yaml)
+    window: 5.0          # [m]
+    decay: 10.0          # [s]
+    clear_no_return: false
   arm_obstacles:         # the arm's collision shapes (meshes) against the known scene, as on the HSR
     d_s: 0.02
     d_i: 0.15

@@ -46,11 +46,13 @@ constraints:
     d_i: 0.30            # influence distance [m]: rows only for points closer than this
     xi: 0.20             # damper gain [m/s]: approach speed allowed at d_i, 0 at d_s
     sectors: 8           # at most one row per 45 degree sector around the base
-    memory: 10           # scans remembered (odom frame): the front laser is blind behind the base
-    memory_stride: 10    # one kept every 10 ticks (10 x 10 ticks = 1 s at 100 Hz)
-    max_gap: 0.10        # [m] hits closer than this are joined: the surface between them is sampled too
-    pieces: 4            # points per joined segment (a hit is then within max_gap / 8 of the sampled surface)
-    extrapolate: 0.8     # [m] a surface seen at the edge of the view is assumed to go on this far (blind rear)
+    # the obstacle memory: an occupancy grid in odom (nav2's obstacle layer; docs/qp.md): each scan marks its hits'
+    # cells, clears what its beams saw through and the footprint
+    resolution: 0.025    # [m] cell side: one exact hit kept per cell
+    window: 5.0          # [m] side of the square kept around the base
+    decay: 10.0          # [s] a cell not seen again is forgotten (the front laser is blind behind the base: the rear
+                         # is guarded by what the laser saw there before)
+    clear_no_return: false  # a +inf beam (no return) does not clear a remembered obstacle (a black or glossy surface)
     max_scan_age: 0.2    # [s] an older scan is a fault: the base stops (on_scan_fault: stop), the arm goes on
     max_invalid: 0.95    # share of beams NaN (invalid) or -inf (blocked) above which the scan is a fault (REP 117:
                          # +inf, no return within range, is free space and usable)

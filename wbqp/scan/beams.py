@@ -1,0 +1,79 @@
+"""The base laser's beams against the robot's own footprint (issue 26 item 9, REP 117's -inf): which hits are the
+robot itself, and where a too-close beam's obstacle can be (:class:`BeamGeometry`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from wbqp.errors import InputError
+from wbqp.robots.scanner import scanner_offset
+from wbqp.world.footprint import footprint_distance, footprint_radius
+
+
+class BeamGeometry:
+    """The base laser's beams against the footprint, in ``base_link``, computed once per robot: what a beam's range
+    says about the robot itself (issue 26 item 9, REP 117's -inf).
+
+    Beam k leaves the scanner at o = (dx, dy) (:func:`~wbqp.robots.scanner.scanner_offset`) along u_k = (cos(a_k + dyaw),
+    sin(a_k + dyaw)); its hit is p_k = o + r_k u_k.
+
+    - :meth:`own`: the beams whose hit lies inside the footprint (signed distance < 0, :func:`footprint_distance`):
+      the robot seeing itself (a cable, a bumper, a mast). They are not obstacles: nav2 clears the footprint, and a
+      damper row on them would push the base away from its own body for ever.
+    - ``t_block`` (B,): for a -inf beam (something nearer than range_min), the range along the beam of the place of
+      its first range_min nearest to the footprint but outside it (sampled every ``step`` [m]; an obstacle there is
+      the worst case), NaN when that whole stretch lies inside the footprint (then it is the robot itself, or a
+      collision already made). The youBot's laser stands 15 mm ahead of its footprint: t_block = 0 on every beam,
+      the laser window itself. The HSR's and TIAGo's lasers sit more than range_min inside: NaN on every beam.
+    - :meth:`effective`: the ranges as an obstacle distance reads them: own beams NaN, -inf beams t_block.
+    """
+
+    def __init__(self, robot, step: float = 0.001):
+        spec, offset = robot.scanner, scanner_offset(robot)
+        if spec is None or offset is None:
+            raise InputError(f"robot {robot.name}: no horizontal base scanner")
+        dx, dy, dyaw = offset
+        self.footprint, self.origin = robot.footprint, np.array([dx, dy])
+        ang = spec.angles() + dyaw
+        self.u = np.column_stack((np.cos(ang), np.sin(ang)))
+        self.beams = self.u.shape[0]
+        self.radius = footprint_radius(self.footprint)
+        t = np.arange(int(spec.range_min / step) + 1) * step
+        pts = self.origin + t[:, None, None] * self.u[None, :, :]  # (S, B, 2)
+        d = footprint_distance(pts.reshape(-1, 2), self.footprint)[0].reshape(t.shape[0], self.beams)
+        d = np.where(d >= 0.0, d, np.inf)
+        first = np.argmin(d, axis=0)
+        self.t_block = np.where(np.isfinite(d.min(axis=0)), t[first], np.nan)
+        self._pb = np.empty((self.beams, 2))
+
+    def own(self, ranges: np.ndarray) -> np.ndarray:
+        """Mask (B,) of the beams whose hit lies inside the footprint (class docstring)."""
+        pb = self._pb
+        with np.errstate(invalid="ignore"):
+            np.multiply(ranges[:, None], self.u, out=pb)
+        pb += self.origin
+        hit = np.isfinite(ranges)
+        near = hit & (np.einsum("ij,ij->i", pb, pb) < self.radius * self.radius)  # only these can be inside
+        own = np.zeros(self.beams, bool)
+        if near.any():
+            own[near] = footprint_distance(pb[near], self.footprint)[0] < 0.0
+        return own
+
+    def effective(self, ranges: np.ndarray, own: np.ndarray | None = None) -> np.ndarray:
+        """The ranges with the own beams (:meth:`own`, or the mask given) NaN and each -inf beam at its
+        ``t_block`` (a new array)."""
+        out = np.where(ranges == -np.inf, self.t_block, ranges)
+        out[self.own(ranges) if own is None else own] = np.nan
+        return out
+
+    def blocked_points(self, ranges: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """World points (k, 2) of the -inf beams that can be an obstacle (their ``t_block`` place), for the base
+        pose q[:3]."""
+        k = (ranges == -np.inf) & np.isfinite(self.t_block)
+        if not k.any():
+            return np.zeros((0, 2))
+        pb = self.origin + self.t_block[k, None] * self.u[k]
+        c, s = math.cos(q[2]), math.sin(q[2])
+        return q[:2] + pb @ np.array([[c, s], [-s, c]])
