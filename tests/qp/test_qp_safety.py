@@ -1,5 +1,6 @@
-"""Issue 19, items 1-3: no obstacle point where the laser saw free space, a slack fallback that returns the feasible
-point when DAQP gives up on a relaxed problem, and obstacle rows never relaxed past d = 0."""
+"""Issue 19, items 1-3: no obstacle point where the laser saw free space (the obstacle grid's clearing, issue 23), a
+slack fallback that returns the feasible point when DAQP gives up on a relaxed problem, and obstacle rows never relaxed
+past d = 0."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from wbqp.control.qp import default_config_path, load_qp, qp_from_mapping
 from wbqp.control.qp.backends import DaqpDirect, SolveResult, installed_qpsolvers
 from wbqp.sim import RobotScanner
 from wbqp.tasks.base import TickContext
-from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper, extrapolate_edges
+from wbqp.tasks.base_obstacle_damper import BaseObstacleDamper
 from wbqp.world import Scene
 
 DOORWAY = {"obstacles": [  # a 0.9 m doorway in a wall at x = 1.0, in a closed room
@@ -24,7 +25,7 @@ DOORWAY = {"obstacles": [  # a 0.9 m doorway in a wall at x = 1.0, in a closed r
     {"type": "box", "name": "back", "center": [-2.0, 0.0, 0.5], "size": [0.1, 6.0, 1.0]},
     {"type": "box", "name": "left", "center": [0.5, 2.5, 0.5], "size": [5.0, 0.1, 1.0]},
     {"type": "box", "name": "right", "center": [0.5, -2.5, 0.5], "size": [5.0, 0.1, 1.0]}]}
-MARGIN = 0.02  # [m] of seen_free: a point closer than the beam's hit by more than this lies on the ray
+MARGIN = 0.02  # [m] of the grid's clearing: a point closer than the beam's hit by more than this lies on the ray
 
 
 def _scan_input(robot, scanner, q_true, q_believed, t=0.0):
@@ -57,43 +58,34 @@ def _on_seen_ray(points, pose, angles, ranges, margin=MARGIN):
 
 
 def _damper(robot, **kw):
-    args = {"d_s": 0.05, "d_i": 0.3, "xi": 0.2, "sectors": 8, "memory": 10, "memory_stride": 1, "max_gap": 0.1,
-            "pieces": 4, "extrapolate": 0.8}
+    args = {"d_s": 0.05, "d_i": 0.3, "xi": 0.2, "sectors": 8, "decay": 10.0}
     args.update(kw)
     return BaseObstacleDamper(robot, slice(0, robot.nv), **args)
 
 
 @pytest.fixture(scope="module")
-def doorway_poses(robots):
-    """Poses before and in the doorway (deterministic) where the old edge extrapolation puts points on rays the
-    scan saw pass through: the last two hits at the view's edge straddle a jamb."""
-    robot = robots["youbot"]
-    scanner = RobotScanner(robot, Scene.from_dict(DOORWAY))
+def doorway_poses():
+    """Poses in the doorway (deterministic), where the two hits at an edge of the youBot's view straddle a jamb (the
+    old edge extrapolation drew a wall across the doorway from them)."""
     rng = np.random.default_rng(4)
     found = []
-    for _ in range(400):
-        q = robot.neutral()
-        q[:3] = [rng.uniform(0.5, 1.0), rng.uniform(-0.2, 0.2), rng.uniform(-0.6, 0.6)]  # in the doorway
-        inp = _scan_input(robot, scanner, q, q)
-        virtual = extrapolate_edges(inp.obstacle_points, 0.8, 0.02, 0.1)
-        if _on_seen_ray(virtual, scanner.pose(q), inp.scan_angles, inp.scan_ranges):
-            found.append(q)
-        if len(found) == 4:
-            break
+    for _ in range(4):
+        q = np.zeros(3)
+        q[:3] = [rng.uniform(0.5, 1.0), rng.uniform(-0.2, 0.2), rng.uniform(-0.6, 0.6)]
+        found.append(q)
     return found
 
 
-def test_the_old_extrapolation_invents_points_on_seen_rays(doorway_poses):
-    assert len(doorway_poses) == 4  # the check below is not vacuous
-
-
-def test_no_extrapolated_or_remembered_point_on_a_ray_seen_free(robots, doorway_poses):
-    """The damper's points (current hits, extrapolated, remembered) after a drive through the doorway with odometry
-    drift (the believed pose 4 cm off the truth, growing): none lies on a ray of the current scan before its hit."""
+def test_no_remembered_point_on_a_ray_seen_free(robots, doorway_poses):
+    """The damper's points (the obstacle grid's within reach: current hits and remembered ones) after a drive
+    through the doorway with odometry drift (the believed pose 4 cm off the truth, growing): none lies on a ray of
+    the current scan before its hit, though the drift puts remembered hits there (the grid clears them)."""
     robot = robots["youbot"]
     scanner = RobotScanner(robot, Scene.from_dict(DOORWAY))
     checked = 0
-    for q_end in doorway_poses:
+    for base in doorway_poses:
+        q_end = robot.neutral()
+        q_end[:3] = base
         damper = _damper(robot)
         ctx = TickContext(robot, None)  # each tick's input by ctx.read
         for k in range(12):  # approach q_end from 0.3 m back, the belief drifting by up to 4 cm
@@ -102,32 +94,16 @@ def test_no_extrapolated_or_remembered_point_on_a_ray_seen_free(robots, doorway_
             q_bel = q_true.copy()
             q_bel[1] += 0.04 * k / 11
             inp = _scan_input(robot, scanner, q_true, q_bel, t=0.01 * k)
+            ctx.scan_reach = 3.0  # every remembered point near the doorway
             ctx.read(inp)
             damper.inequality(ctx)
         pts = damper.points
-        cur = inp.obstacle_points.shape[0]
-        bad = _on_seen_ray(pts[cur:], scanner.pose(q_bel), inp.scan_angles, inp.scan_ranges)
-        assert not bad, pts[cur:][bad]
-        checked += pts.shape[0] - cur
-    assert checked > 0
-
-
-def test_the_rear_stays_covered_in_a_corridor(robots):
-    """Walls on both sides, seen only in front (the youBot's laser: +-90 deg): the walls go on beside and behind
-    the base as extrapolated points outside the view."""
-    robot = robots["youbot"]
-    scene = Scene.from_dict({"obstacles": [
-        {"type": "box", "center": [0.0, 0.45, 0.3], "size": [8.0, 0.1, 0.6]},
-        {"type": "box", "center": [0.0, -0.45, 0.3], "size": [8.0, 0.1, 0.6]}]})
-    scanner = RobotScanner(robot, scene)
-    q = robot.neutral()
-    damper = _damper(robot, memory=0)
-    inp = _scan_input(robot, scanner, q, q)
-    damper.inequality(TickContext(robot, inp))
-    virtual = damper.points[inp.obstacle_points.shape[0]:]
-    behind = virtual[virtual[:, 0] < -0.1]
-    assert behind.shape[0] >= 20
-    assert np.all(np.abs(np.abs(behind[:, 1]) - 0.4) < 0.02)  # on the walls' faces
+        bad = _on_seen_ray(pts, scanner.pose(q_bel), inp.scan_angles, inp.scan_ranges)
+        assert not bad, pts[bad]
+        cur = inp.obstacle_points[np.all(np.isfinite(inp.obstacle_points), axis=1)]
+        current = np.any(np.all(np.abs(pts[:, None, :] - cur[None, :, :]) <= 1e-12, axis=2), axis=1)
+        checked += int(np.count_nonzero(~current))
+    assert checked > 0  # remembered points were there to be checked
 
 
 class _GivesUpOnRelaxed(DaqpDirect):

@@ -272,3 +272,44 @@ def test_the_robot_seeing_itself():
     yr = np.full(youbot.beams, np.inf)
     yr[0] = -np.inf
     assert youbot.blocked_points(yr, np.zeros(3)).tolist() == [[0.3, 0.0]]  # the laser's own position
+
+
+@pytest.mark.parametrize("name", ["youbot", "hsr", "tiago"])
+def test_own_beams_by_interval_are_the_hits_inside_the_footprint(name):
+    """BeamGeometry.own (each beam's open interval inside the convex footprint) finds exactly the beams whose hit
+    has a negative footprint distance, on random ranges (away from the boundary by 1e-9 m)."""
+    geom = BeamGeometry(load_robot(name))
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        r = rng.uniform(0.0, 0.8, geom.beams)
+        r[rng.random(geom.beams) < 0.1] = np.nan
+        hits = geom.origin + np.nan_to_num(r)[:, None] * geom.u
+        d = footprint_distance(hits, geom.footprint)[0]
+        clear = np.abs(d) > 1e-9
+        expect = np.isfinite(r) & (d < 0.0)
+        assert np.array_equal(geom.own(r)[clear], expect[clear])
+    assert not geom.own(np.full(geom.beams, np.inf)).any() and not geom.own(np.full(geom.beams, -np.inf)).any()
+
+
+def test_the_row_kernels_equal_their_python_reference():
+    from wbqp.jit import reference
+    from wbqp.tasks.base_obstacle_damper import _SCRATCH, sector_rows
+    from wbqp.world.footprint import footprint_params, point_footprint
+
+    rng = np.random.default_rng(5)
+    for fp in (RECT, CIRC):
+        params = footprint_params(fp)
+        for _ in range(30):
+            p = rng.uniform(-0.6, 0.6, 2)
+            assert reference(point_footprint)(p[0], p[1], *params) == pytest.approx(point_footprint(p[0], p[1], *params),
+                                                                                   abs=1e-15)
+            pts = rng.uniform(-1.0, 1.0, (100, 2))
+            q = rng.uniform(-0.2, 0.2, 3)
+            out = []
+            for fn in (sector_rows, reference(sector_rows)):
+                G, h = np.zeros((8, 4)), np.zeros(8)
+                k, dmin = fn(pts, q[0], q[1], q[2], *params, 1.0, 0.05, 0.3, 0.8, 8, True, 1, G, h, _SCRATCH)
+                out.append((k, dmin, G[:k].copy(), h[:k].copy()))
+            assert out[0][0] == out[1][0] and out[0][1] == pytest.approx(out[1][1], abs=1e-15)
+            np.testing.assert_allclose(out[0][2], out[1][2], atol=1e-15)
+            np.testing.assert_allclose(out[0][3], out[1][3], atol=1e-15)

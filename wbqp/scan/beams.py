@@ -46,20 +46,15 @@ class BeamGeometry:
         d = np.where(d >= 0.0, d, np.inf)
         first = np.argmin(d, axis=0)
         self.t_block = np.where(np.isfinite(d.min(axis=0)), t[first], np.nan)
-        self._pb = np.empty((self.beams, 2))
+        self._blocks = bool(np.isfinite(self.t_block).any())  # False: a -inf beam is never an obstacle place
+        self.t_in, self.t_out = footprint_interval(self.origin, self.u, self.footprint)
 
     def own(self, ranges: np.ndarray) -> np.ndarray:
-        """Mask (B,) of the beams whose hit lies inside the footprint (class docstring)."""
-        pb = self._pb
+        """Mask (B,) of the beams whose hit lies inside the footprint (class docstring): the footprint is convex, so
+        a beam is inside it over one open interval (t_in, t_out) of its range (:func:`footprint_interval`,
+        computed once), and the test is two comparisons per beam."""
         with np.errstate(invalid="ignore"):
-            np.multiply(ranges[:, None], self.u, out=pb)
-        pb += self.origin
-        hit = np.isfinite(ranges)
-        near = hit & (np.einsum("ij,ij->i", pb, pb) < self.radius * self.radius)  # only these can be inside
-        own = np.zeros(self.beams, bool)
-        if near.any():
-            own[near] = footprint_distance(pb[near], self.footprint)[0] < 0.0
-        return own
+            return (ranges > self.t_in) & (ranges < self.t_out)
 
     def effective(self, ranges: np.ndarray, own: np.ndarray | None = None) -> np.ndarray:
         """The ranges with the own beams (:meth:`own`, or the mask given) NaN and each -inf beam at its
@@ -71,9 +66,39 @@ class BeamGeometry:
     def blocked_points(self, ranges: np.ndarray, q: np.ndarray) -> np.ndarray:
         """World points (k, 2) of the -inf beams that can be an obstacle (their ``t_block`` place), for the base
         pose q[:3]."""
+        if not self._blocks:
+            return np.zeros((0, 2))
         k = (ranges == -np.inf) & np.isfinite(self.t_block)
         if not k.any():
             return np.zeros((0, 2))
         pb = self.origin + self.t_block[k, None] * self.u[k]
         c, s = math.cos(q[2]), math.sin(q[2])
         return q[:2] + pb @ np.array([[c, s], [-s, c]])
+
+
+def footprint_interval(origin: np.ndarray, u: np.ndarray, fp) -> tuple[np.ndarray, np.ndarray]:
+    """(t_in (B,), t_out (B,)) [m]: the ray o + t u_k (t >= 0; ``origin`` (2,), ``u`` (B, 2) unit directions, in
+    ``base_link``) lies strictly inside the footprint for t_in < t < t_out (t_in >= t_out: never). A rectangle
+    (centre c, half sizes h) by slabs: on each axis i with u_i != 0 the ray is inside for t between
+    (c_i -+ h_i - o_i) / u_i; an axis with u_i = 0 holds for every t when |o_i - c_i| < h_i, for none otherwise. A
+    circle (centre c, radius r): |o - c + t u|^2 < r^2, t between -b -+ sqrt(b^2 - |o - c|^2 + r^2), b = u . (o - c)."""
+    rel = np.asarray(origin, float) - np.asarray(fp.center, float)
+    n = u.shape[0]
+    if fp.kind == "circle":
+        b = u @ rel
+        disc = b * b - (rel @ rel - fp.radius ** 2)
+        root = np.sqrt(np.maximum(disc, 0.0))
+        lo, hi = -b - root, -b + root
+        hi = np.where(disc > 0.0, hi, -np.inf)
+    else:
+        half = np.array([fp.size[0] / 2.0, fp.size[1] / 2.0])
+        lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
+        for i in range(2):
+            ui = u[:, i]
+            moving = ui != 0.0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t1 = (-half[i] - rel[i]) / ui
+                t2 = (half[i] - rel[i]) / ui
+            lo = np.where(moving, np.maximum(lo, np.minimum(t1, t2)), lo)
+            hi = np.where(moving, np.minimum(hi, np.maximum(t1, t2)), hi if abs(rel[i]) < half[i] else -np.inf)
+    return np.maximum(lo, 0.0), hi

@@ -24,18 +24,18 @@ import math
 import numpy as np
 
 from wbqp.errors import InputError
+from wbqp.jit import kernel
 from wbqp.robots.scanner import scanner_offset
 from wbqp.robots.spec import Footprint
 from wbqp.scan.beams import BeamGeometry
 from wbqp.scan.obstacle_grid import ObstacleGrid
 from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, ScanUse, TickContext, n_columns
-from wbqp.world.footprint import (
-    footprint_distance,
-    footprint_radius,
-    own_points,
-    points_in_base,
-    sector_reduce,
-)
+from wbqp.world.footprint import footprint_params, footprint_radius, own_points, point_footprint
+
+#: YAML limit of the damper's rows (one per sector; the QP's size grows with them)
+MAX_SECTORS = 64
+#: per-sector scratch of :func:`sector_rows` (best distance, point index)
+_SCRATCH = np.zeros((MAX_SECTORS, 2))
 
 
 def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, d_i: float, xi: float,
@@ -45,37 +45,86 @@ def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, 
 
     Writes up to ``sectors`` rows into ``G`` (columns base_col..base_col + 2 are xdot, ydot, yawdot; the other
     columns are never written and must be zero) and ``h``; returns (the rows as views, the smallest signed distance
-    seen [m], inf without points). With ``reduce`` False the points are taken as already reduced
-    (:func:`~wbqp.world.footprint.sector_points`): one row per point within d_i, the first ``sectors`` of them.
+    seen [m], inf without points). With ``reduce`` the rows are those of the closest point of each footprint sector
+    within d_i (:func:`~wbqp.world.footprint.sector_reduce`), in sector order; without, the points are taken as
+    already reduced (:func:`~wbqp.world.footprint.sector_points`): one row per point within d_i, the first
+    ``sectors`` of them. More than 64 points: only those within the footprint's radius + d_i of the base origin
+    count (for the smallest distance too). One pass over the points (:func:`sector_rows`).
     """
-    if points_w.shape[0] > 64:  # a cheap radius test first on many points
-        rel = points_w - q[:2]
-        reach = footprint_radius(fp) + d_i
-        points_w = points_w[np.einsum("ij,ij->i", rel, rel) < reach * reach]
-    if points_w.shape[0] == 0:
-        return Inequality(G[:0], h[:0]), math.inf
-    pb, rot = points_in_base(q, points_w)
-    d, cb, nb = footprint_distance(pb, fp)
-    d_min = float(d.min())
-    if d_min >= d_i:
-        return Inequality(G[:0], h[:0]), d_min
+    kind, cx, cy, a, b = _footprint_params(fp)
+    reach = footprint_radius(fp) + d_i if points_w.shape[0] > 64 else math.inf
+    k, d_min = sector_rows(points_w, float(q[0]), float(q[1]), float(q[2]), kind, cx, cy, a, b, reach, d_s, d_i,
+                           damper_gain(xi, d_s, d_i, dt), sectors, reduce, base_col, G, h, _SCRATCH)
+    return Inequality(G[:k], h[:k]), d_min
+
+
+_PARAMS: dict[Footprint, tuple[int, float, float, float, float]] = {}
+
+
+def _footprint_params(fp: Footprint) -> tuple[int, float, float, float, float]:
+    got = _PARAMS.get(fp)
+    if got is None:
+        got = _PARAMS[fp] = footprint_params(fp)
+    return got
+
+
+@kernel
+def sector_rows(points_w: np.ndarray, x: float, y: float, yaw: float, kind: int, cx: float, cy: float, a: float,
+                b: float, reach: float, d_s: float, d_i: float, gain: float, sectors: int, reduce: bool,
+                base_col: int, G: np.ndarray, h: np.ndarray, scratch: np.ndarray) -> tuple[int, float]:
+    """The rows of :func:`damper_rows` into ``G``, ``h``; returns (rows, smallest distance). Each point within
+    ``reach`` of (x, y): p_b = R(yaw)^T (p - (x, y)), its footprint distance d, closest point c_b and normal n_b
+    (:func:`~wbqp.world.footprint.point_footprint`), its sector from the bearing of c_b about the footprint centre
+    (atan2 + pi) sectors / 2 pi; the closest of each sector (the first of equal distances) within d_i, or with
+    ``reduce`` False the first ``sectors`` points within d_i in order. Row: G = [-(R n_b)^T, n_bx c_by - n_by c_bx],
+    h = gain (d - d_s)."""
+    c = math.cos(yaw)
+    s = math.sin(yaw)
+    d_min = math.inf
+    r2 = reach * reach
+    for j in range(sectors):
+        scratch[j, 0] = math.inf
+        scratch[j, 1] = -1.0
+    k = 0
+    for i in range(points_w.shape[0]):
+        rx = points_w[i, 0] - x
+        ry = points_w[i, 1] - y
+        if rx * rx + ry * ry >= r2:
+            continue
+        d, qx, qy, nx, ny = point_footprint(c * rx + s * ry, -s * rx + c * ry, kind, cx, cy, a, b)
+        d_min = min(d_min, d)
+        if not d < d_i:
+            continue
+        if reduce:
+            ang = (math.atan2(qy - cy, qx - cx) + math.pi) * (sectors / (2.0 * math.pi))
+            sec = min(int(ang), sectors - 1)
+            if d < scratch[sec, 0]:
+                scratch[sec, 0] = d
+                scratch[sec, 1] = i
+        elif k < sectors:
+            _write_row(k, d, qx, qy, nx, ny, c, s, d_s, gain, base_col, G, h)
+            k += 1
     if reduce:
-        keep = sector_reduce(cb, d, fp.center, sectors, d_i)
-    elif d.shape[0] <= sectors and d.max() < d_i:  # already reduced, every point in range: all of them
-        keep = None
-    else:
-        keep = np.flatnonzero(d < d_i)[:sectors]
-    if keep is not None:
-        d, cb, nb = d[keep], cb[keep], nb[keep]
-    k = d.shape[0]
-    # G = -n_w^T J_c = [-n_w, -(r_w x n_w)]: n_w = R n_b, and the 2-D cross product is the same in base_link axes
-    Gk = G[:k]
-    np.matmul(nb, -rot.T, out=Gk[:, base_col:base_col + 2])
-    Gk[:, base_col + 2] = nb[:, 0] * cb[:, 1] - nb[:, 1] * cb[:, 0]
-    hk = h[:k]
-    np.subtract(d, d_s, out=hk)
-    hk *= damper_gain(xi, d_s, d_i, dt)
-    return Inequality(Gk, hk), d_min
+        for j in range(sectors):
+            if scratch[j, 1] >= 0.0:
+                i = int(scratch[j, 1])
+                rx = points_w[i, 0] - x
+                ry = points_w[i, 1] - y
+                d, qx, qy, nx, ny = point_footprint(c * rx + s * ry, -s * rx + c * ry, kind, cx, cy, a, b)
+                _write_row(k, d, qx, qy, nx, ny, c, s, d_s, gain, base_col, G, h)
+                k += 1
+    return k, d_min
+
+
+@kernel
+def _write_row(k: int, d: float, qx: float, qy: float, nx: float, ny: float, c: float, s: float, d_s: float,
+               gain: float, base_col: int, G: np.ndarray, h: np.ndarray) -> None:
+    """Row k of :func:`sector_rows`: G = -n_w^T J_c = [-n_w, -(r_w x n_w)], n_w = R n_b (the 2-D cross product is
+    the same in base_link axes)."""
+    G[k, base_col] = -(c * nx - s * ny)
+    G[k, base_col + 1] = -(s * nx + c * ny)
+    G[k, base_col + 2] = nx * qy - ny * qx
+    h[k] = (d - d_s) * gain
 
 
 def damper_gain(xi: float, d_s: float, d_i: float, dt: float | None = None) -> float:
@@ -88,8 +137,6 @@ def damper_gain(xi: float, d_s: float, d_i: float, dt: float | None = None) -> f
 
 #: what the base-obstacle rows do while the scan is unusable (:class:`BaseObstacleDamper`)
 SCAN_FAULT_MODES = ("stop", "memory")
-#: YAML limit of the damper's rows (one per sector; the QP's size grows with them)
-MAX_SECTORS = 64
 #: the YAML keys of the point memory before issue 23, and what replaced each (a user's YAML naming one is an error)
 REMOVED_KEYS = {
     "memory": "removed (issue 23): the obstacle memory is an occupancy grid; set decay [s] (how long a cell not "
@@ -192,8 +239,9 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
             raise InputError(f"constraint {name}: the base is locked, base-obstacle rows have no variable")
         if not 0.0 <= d_s < d_i:
             raise InputError(f"constraint {name}: need 0 <= d_s < d_i, got d_s={d_s}, d_i={d_i}")
-        if xi <= 0 or sectors < 1:
-            raise InputError(f"constraint {name}: need xi > 0 and sectors >= 1, got xi={xi}, sectors={sectors}")
+        if xi <= 0 or not 1 <= sectors <= MAX_SECTORS:
+            raise InputError(f"constraint {name}: need xi > 0 and 1 <= sectors <= {MAX_SECTORS}, got xi={xi}, "
+                             f"sectors={sectors}")
         if not decay >= 0.0:
             raise InputError(f"constraint {name}: need decay >= 0, got {decay}")
         self.name, self.footprint = name, robot.footprint

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from wbqp.jit import kernel
 from wbqp.robots.spec import Footprint
 
 _RECTANGLES: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
@@ -136,3 +137,60 @@ def sector_points(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_i: float
     if d.min() >= d_i:
         return points_w[:0]
     return points_w[sector_reduce(cb, d, fp.center, sectors, d_i)]
+
+
+#: footprint kinds of the scalar kernels (:func:`point_footprint`)
+RECTANGLE, CIRCLE = 0, 1
+
+
+def footprint_params(fp: Footprint) -> tuple[int, float, float, float, float]:
+    """(kind, centre x, centre y, a, b) of ``fp`` for the scalar kernels: a rectangle's half sizes (a, b), a circle's
+    radius (a, b = a)."""
+    cx, cy = float(fp.center[0]), float(fp.center[1])
+    if fp.kind == "circle":
+        return CIRCLE, cx, cy, float(fp.radius), float(fp.radius)
+    return RECTANGLE, cx, cy, 0.5 * float(fp.size[0]), 0.5 * float(fp.size[1])
+
+
+@kernel
+def point_footprint(px: float, py: float, kind: int, cx: float, cy: float, a: float,
+                    b: float) -> tuple[float, float, float, float, float]:
+    """:func:`footprint_distance` of one point (px, py) in ``base_link`` (the footprint as
+    :func:`footprint_params`): (signed distance, closest footprint point x, y, normal x, y), the same equations."""
+    rx = px - cx
+    ry = py - cy
+    if kind == CIRCLE:
+        rho = max(math.hypot(rx, ry), 1e-12)
+        ux = rx / rho
+        uy = ry / rho
+        return rho - a, a * ux + cx, a * uy + cy, -ux, -uy
+    qx = min(max(rx, -a), a)
+    qy = min(max(ry, -b), b)
+    dx = qx - rx
+    dy = qy - ry
+    dist = math.hypot(dx, dy)
+    if dist >= 1e-12:  # outside
+        return dist, qx + cx, qy + cy, dx / dist, dy / dist
+    ex = abs(rx) - a
+    ey = abs(ry) - b
+    inside = ex < 0.0 and ey < 0.0
+    sx = 1.0 if rx >= 0.0 else -1.0
+    sy = 1.0 if ry >= 0.0 else -1.0
+    if inside:  # push the nearer axis onto its edge
+        if ex >= ey:
+            qx = sx * a
+        else:
+            qy = sy * b
+    dx = qx - rx
+    dy = qy - ry
+    dist = math.hypot(dx, dy)
+    if dist < 1e-12:  # on the boundary: minus the outward normal of the nearer edge
+        if ex >= ey:
+            nx, ny = -sx, 0.0
+        else:
+            nx, ny = 0.0, -sy
+    elif inside:
+        nx, ny = -dx / dist, -dy / dist
+    else:
+        nx, ny = dx / max(dist, 1e-12), dy / max(dist, 1e-12)
+    return (-dist if inside else dist), qx + cx, qy + cy, nx, ny
