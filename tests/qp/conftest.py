@@ -51,10 +51,10 @@ def make_input():
 
 def random_state_config(robot_name: str, backend: str | None = None) -> dict:
     """The shipped configuration for independent random states: no obstacle memory (decay 0: the current scan
-    only) and no arm rows against the scan (the random points are not a scan of a surface; these only make sense in closed
+    only), no extrapolation past the view and no arm rows against the scan (the random points are not a scan of a surface; these only make sense in closed
     loop)."""
     data = yaml.safe_load(default_config_path(robot_name).read_text())
-    data["constraints"]["base_obstacles"].update(decay=0.0)
+    data["constraints"]["base_obstacles"].update(decay=0.0, extrapolate=0.0)
     if data["constraints"].get("arm_obstacles", {}).get("source") == "scan":  # prisms of these points: a cage
         del data["constraints"]["arm_obstacles"]
     if backend is not None:

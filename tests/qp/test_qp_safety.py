@@ -58,7 +58,7 @@ def _on_seen_ray(points, pose, angles, ranges, margin=MARGIN):
 
 
 def _damper(robot, **kw):
-    args = {"d_s": 0.05, "d_i": 0.3, "xi": 0.2, "sectors": 8, "decay": 10.0}
+    args = {"d_s": 0.05, "d_i": 0.3, "xi": 0.2, "sectors": 8, "decay": 10.0, "extrapolate": 0.8}
     args.update(kw)
     return BaseObstacleDamper(robot, slice(0, robot.nv), **args)
 
@@ -77,8 +77,8 @@ def doorway_poses():
 
 
 def test_no_remembered_point_on_a_ray_seen_free(robots, doorway_poses):
-    """The damper's points (the obstacle grid's within reach: current hits and remembered ones) after a drive
-    through the doorway with odometry drift (the believed pose 4 cm off the truth, growing): none lies on a ray of
+    """The damper's points (the obstacle grid's within reach: current hits and remembered ones; the extrapolated
+    ones) after a drive through the doorway with odometry drift (the believed pose 4 cm off the truth, growing): none lies on a ray of
     the current scan before its hit, though the drift puts remembered hits there (the grid clears them)."""
     robot = robots["youbot"]
     scanner = RobotScanner(robot, Scene.from_dict(DOORWAY))
@@ -104,6 +104,25 @@ def test_no_remembered_point_on_a_ray_seen_free(robots, doorway_poses):
         current = np.any(np.all(np.abs(pts[:, None, :] - cur[None, :, :]) <= 1e-12, axis=2), axis=1)
         checked += int(np.count_nonzero(~current))
     assert checked > 0  # remembered points were there to be checked
+
+
+def test_the_rear_stays_covered_in_a_corridor(robots):
+    """Walls on both sides, seen only in front (the youBot's laser: +-90 deg), at the start (nothing remembered):
+    the walls go on beside and behind the base as extrapolated points outside the view."""
+    robot = robots["youbot"]
+    scene = Scene.from_dict({"obstacles": [
+        {"type": "box", "center": [0.0, 0.45, 0.3], "size": [8.0, 0.1, 0.6]},
+        {"type": "box", "center": [0.0, -0.45, 0.3], "size": [8.0, 0.1, 0.6]}]})
+    scanner = RobotScanner(robot, scene)
+    q = robot.neutral()
+    damper = _damper(robot, decay=0.0)
+    inp = _scan_input(robot, scanner, q, q)
+    damper.inequality(TickContext(robot, inp))
+    behind = damper.points[damper.points[:, 0] < -0.1]
+    assert behind.shape[0] >= 20
+    assert np.all(np.abs(np.abs(behind[:, 1]) - 0.4) < 0.02)  # on the walls' faces
+    assert _damper(robot, decay=0.0, extrapolate=0.0).inequality(TickContext(robot, inp)).G.shape[0] < \
+        damper.inequality(TickContext(robot, inp)).G.shape[0]  # without it, fewer rows: the rear's are missing
 
 
 class _GivesUpOnRelaxed(DaqpDirect):

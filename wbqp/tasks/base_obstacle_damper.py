@@ -28,9 +28,18 @@ from wbqp.jit import kernel
 from wbqp.robots.scanner import scanner_offset
 from wbqp.robots.spec import Footprint
 from wbqp.scan.beams import BeamGeometry
+from wbqp.scan.edges import extrapolate_edges, seen_free
 from wbqp.scan.obstacle_grid import ObstacleGrid
+from wbqp.scan.polar import beams_to_points, compose
 from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, ScanUse, TickContext, n_columns
-from wbqp.world.footprint import footprint_params, footprint_radius, own_points, point_footprint
+from wbqp.world.footprint import (
+    footprint_distance,
+    footprint_params,
+    footprint_radius,
+    own_points,
+    point_footprint,
+    points_in_base,
+)
 
 #: YAML limit of the damper's rows (one per sector; the QP's size grows with them)
 MAX_SECTORS = 64
@@ -143,12 +152,12 @@ REMOVED_KEYS = {
               "seen again is kept; 0: the current scan only), resolution [m] and window [m]",
     "memory_stride": "removed (issue 23): the obstacle grid is updated by every new scan; set decay [s]",
     "max_gap": "removed (issue 23): the obstacle grid keeps one exact hit per cell of resolution [m]; no points "
-               "are put between hits",
+               "are put between hits (the edge extrapolation joins hits closer than 0.1 m)",
     "pieces": "removed (issue 23): the obstacle grid keeps one exact hit per cell of resolution [m]; no points are "
               "put between hits",
-    "extrapolate": "removed (issue 23): the obstacle grid remembers the surfaces the laser saw for decay [s]; no "
-                   "surface is continued beyond the view",
 }
+#: [m] the edge extrapolation's point spacing, and the gap between hits that ends a surface
+EDGE_STEP, EDGE_GAP = 0.02, 0.1
 #: the obstacle grid's window side in cells at most (its arrays hold about (2 window / resolution)^2 entries)
 MAX_CELLS = 1024
 
@@ -178,7 +187,11 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
       9), counted as ``own_count`` (the info ``own_points``), and a remembered point the base now covers goes too.
 
     A front laser (the youBot's +-90 degrees, the HSR's) is blind behind the base: the grid remembers what it saw
-    there before, for ``decay`` seconds. The rows are written on the grid's points within reach, the closest of
+    there before, for ``decay`` seconds; what it never saw there (a wall beside the base at the start of a run, or
+    driven past backwards) is guarded by ``extrapolate`` [m] (0: off): the straight stretch of surface seen at each
+    end of the scan is continued that far, as virtual points of the tick (not remembered), each line ending before
+    its first point inside the footprint or seen empty by the scan (a hit beyond it, or a +inf beam over it: an
+    extrapolated wall must not close an open doorway; :mod:`wbqp.scan.edges`). The rows are written on the grid's points within reach, the closest of
     each footprint sector. A -inf beam is an obstacle at its :attr:`~wbqp.scan.beams.BeamGeometry.t_block` place for
     the tick (not remembered). Obstacle points given without ranges (no scanner, a points-only input) are used as
     they come, without memory.
@@ -196,7 +209,7 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
     """
 
     kind = "base_obstacles"
-    keys = ("d_s", "d_i", "xi", "sectors", "resolution", "window", "decay", "clear_no_return", "reduce",
+    keys = ("d_s", "d_i", "xi", "sectors", "resolution", "window", "decay", "clear_no_return", "extrapolate", "reduce",
             "max_scan_age", "max_invalid", "on_scan_fault", "relaxable")
     precedence = 40
     relaxable = True
@@ -224,6 +237,7 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                    resolution=resolution, window=window,
                    decay=node.number("decay", 10.0, min=0, quantity="duration"),
                    clear_no_return=node.boolean("clear_no_return", False),
+                   extrapolate=node.number("extrapolate", 0.0, min=0, quantity="length"),
                    reduce=node.boolean("reduce", True),
                    max_scan_age=node.number("max_scan_age", 0.2, min=0, strict_min=True, quantity="duration"),
                    max_invalid=node.number("max_invalid", 0.95, min=0, max=1),
@@ -232,7 +246,7 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
 
     def __init__(self, robot, cols: slice, *, d_s: float = 0.05, d_i: float = 0.3, xi: float = 0.2,
                  sectors: int = 8, resolution: float = 0.025, window: float = 5.0, decay: float = 10.0,
-                 clear_no_return: bool = False, reduce: bool = True, max_scan_age: float = 0.2,
+                 clear_no_return: bool = False, extrapolate: float = 0.0, reduce: bool = True, max_scan_age: float = 0.2,
                  max_invalid: float = 0.95, on_scan_fault: str = "stop", relaxable: bool = True,
                  name: str = "base_obstacles"):
         if (cols.start or 0) != 0:
@@ -267,6 +281,13 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                                      resolution=resolution, size=window, clear_no_return=clear_no_return,
                                      decay=self.decay if self.decay > 0.0 else 1e-9)
         self._reach = footprint_radius(self.footprint) + self.d_i
+        self.extrapolate = float(extrapolate)
+        if self.grid is not None:
+            spec = robot.scanner
+            self._angles = spec.angles()
+            self._cos, self._sin = np.cos(self._angles), np.sin(self._angles)
+            self._hits, self._beam = np.zeros((spec.beams, 2)), np.zeros(spec.beams, np.int64)
+            self.range_max = float(spec.range_max)
         self._stamp = math.nan
         self.own_count = 0
         self.points = np.zeros((0, 2))
@@ -306,6 +327,10 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
             blocked = self.beams.blocked_points(ranges, q)
             if blocked.shape[0]:
                 pts = np.concatenate([pts, blocked])
+            if self.extrapolate > 0.0:
+                virtual = self._virtual(q, ranges, own)
+                if virtual.shape[0]:
+                    pts = np.concatenate([pts, virtual])
         else:  # points without ranges: as they come, without memory (the robot's own left out)
             pts = ctx.obstacle_points
             if pts.shape[0] and self.grid is not None:
@@ -319,6 +344,24 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                                        self._h, reduce=reduce, dt=ctx.dt)
         self._gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
         return ineq
+
+    def _virtual(self, q: np.ndarray, ranges: np.ndarray, own: np.ndarray) -> np.ndarray:
+        """The tick's virtual points (:func:`~wbqp.scan.edges.extrapolate_edges` of the current hits, the robot's own
+        left out, in beam order), each line ending before its first point inside the footprint or seen empty by the
+        current scan (:func:`~wbqp.scan.edges.seen_free`: a hit beyond it, or a +inf beam over it within range_max:
+        an extrapolated wall must not close an open doorway)."""
+        pose = compose(q, self.offset)
+        spec_min = self.grid.range_min
+        k = beams_to_points(ranges, self._cos, self._sin, spec_min, self.range_max, pose[0], pose[1], pose[2],
+                            self._hits, self._beam)
+        hits = self._hits[:k][~own[self._beam[:k]]]
+
+        def possible(points_w: np.ndarray) -> np.ndarray:
+            pb, _ = points_in_base(q, points_w)
+            d, _, _ = footprint_distance(pb, self.footprint)
+            return (d >= 0.0) & ~seen_free(points_w, pose, self._angles, ranges, free_range=self.range_max)
+
+        return extrapolate_edges(hits, self.extrapolate, EDGE_STEP, EDGE_GAP, possible)
 
     def scan_use(self) -> ScanUse:
         """The scan monitor of :attr:`max_scan_age` and :attr:`max_invalid`; on a fault the base columns (0..2:

@@ -21,6 +21,7 @@ safety_filter:
     velocity: {scale: 1.0, base_axes: true}
     joint_position: {gain: 0.5}
     base_obstacles: {d_s: 0.05, d_i: 0.30, xi: 0.20, sectors: 8, resolution: 0.025, window: 5.0, decay: 10.0,
-                     clear_no_return: false, max_scan_age: 0.2, max_invalid: 0.95}
+                     clear_no_return: false, extrapolate: 0.8, max_scan_age: 0.2,
+                     max_invalid: 0.95}
     arm_obstacles:        # the arm against what the base laser sees: scan points as 1 m vertical prisms
       {source: scan, scan_height: 1.0, d_s: 0.02, d_i: 0.15, xi: 0.10, max_rows: 12}

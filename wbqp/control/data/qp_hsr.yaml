@@ -51,6 +51,8 @@ constraints:
     decay: 10.0          # [s] a cell not seen again is forgotten (the front laser is blind behind the base: the rear
                          # is guarded by what the laser saw there before)
     clear_no_return: false  # a +inf beam (no return) does not clear a remembered obstacle (a black or glossy surface)
+    extrapolate: 0.8     # [m] a surface seen at the edge of the view is assumed to go on this far, for the tick:
+                         # the rear beside a wall the laser never saw (the start of a run, driving backwards)
   arm_obstacles:         # the arm's collision shapes against the known scene (the experiment's map; not SPEC 5)
     d_s: 0.02            # [m] the hand picks 3.3 cm above the low table's top; odometry drift is a few mm
     d_i: 0.15            # [m] (0.08 measured: the upper arm then met the high table's edge too late and stuck under it)

@@ -48,6 +48,7 @@ constraints:
     window: 5.0          # [m]
     decay: 10.0          # [s]
     clear_no_return: false
+    extrapolate: 0.8     # [m] as the shipped configs
   arm_obstacles:         # the arm's collision shapes (meshes) against the known scene, as on the HSR
     d_s: 0.02
     d_i: 0.15

@@ -53,6 +53,8 @@ constraints:
     decay: 10.0          # [s] a cell not seen again is forgotten (the front laser is blind behind the base: the rear
                          # is guarded by what the laser saw there before)
     clear_no_return: false  # a +inf beam (no return) does not clear a remembered obstacle (a black or glossy surface)
+    extrapolate: 0.8     # [m] a surface seen at the edge of the view is assumed to go on this far, for the tick:
+                         # the rear beside a wall the laser never saw (the start of a run, driving backwards)
     max_scan_age: 0.2    # [s] an older scan is a fault: the base stops (on_scan_fault: stop), the arm goes on
     max_invalid: 0.95    # share of beams NaN (invalid) or -inf (blocked) above which the scan is a fault (REP 117:
                          # +inf, no return within range, is free space and usable)
