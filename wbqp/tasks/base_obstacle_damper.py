@@ -28,17 +28,15 @@ from wbqp.jit import kernel
 from wbqp.robots.scanner import scanner_offset
 from wbqp.robots.spec import Footprint
 from wbqp.scan.beams import BeamGeometry
-from wbqp.scan.edges import extrapolate_edges, seen_free
+from wbqp.scan.edges import edge_points
 from wbqp.scan.obstacle_grid import ObstacleGrid
 from wbqp.scan.polar import beams_to_points, compose
 from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, ScanUse, TickContext, n_columns
 from wbqp.world.footprint import (
-    footprint_distance,
     footprint_params,
     footprint_radius,
     own_points,
     point_footprint,
-    points_in_base,
 )
 
 #: YAML limit of the damper's rows (one per sector; the QP's size grows with them)
@@ -158,6 +156,8 @@ REMOVED_KEYS = {
 }
 #: [m] the edge extrapolation's point spacing, and the gap between hits that ends a surface
 EDGE_STEP, EDGE_GAP = 0.02, 0.1
+#: [m] how far beyond a point a beam's hit must lie to prove the point empty (the obstacle grid's margin too)
+SEEN_MARGIN = 0.02
 #: the obstacle grid's window side in cells at most (its arrays hold about (2 window / resolution)^2 entries)
 MAX_CELLS = 1024
 
@@ -288,6 +288,9 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
             self._cos, self._sin = np.cos(self._angles), np.sin(self._angles)
             self._hits, self._beam = np.zeros((spec.beams, 2)), np.zeros(spec.beams, np.int64)
             self.range_max = float(spec.range_max)
+            self._a0 = float(self._angles[0])
+            self._inc = float((self._angles[-1] - self._angles[0]) / max(spec.beams - 1, 1))
+            self._virtual_buf = np.zeros((2 * int(self.extrapolate / EDGE_STEP) + 2, 2))
         self._stamp = math.nan
         self.own_count = 0
         self.points = np.zeros((0, 2))
@@ -346,22 +349,21 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         return ineq
 
     def _virtual(self, q: np.ndarray, ranges: np.ndarray, own: np.ndarray) -> np.ndarray:
-        """The tick's virtual points (:func:`~wbqp.scan.edges.extrapolate_edges` of the current hits, the robot's own
+        """The tick's virtual points (:func:`~wbqp.scan.edges.edge_points` of the current hits, the robot's own
         left out, in beam order), each line ending before its first point inside the footprint or seen empty by the
-        current scan (:func:`~wbqp.scan.edges.seen_free`: a hit beyond it, or a +inf beam over it within range_max:
-        an extrapolated wall must not close an open doorway)."""
-        pose = compose(q, self.offset)
-        spec_min = self.grid.range_min
-        k = beams_to_points(ranges, self._cos, self._sin, spec_min, self.range_max, pose[0], pose[1], pose[2],
+        current scan (a hit beyond it, or a +inf beam over it within range_max: an extrapolated wall must not close
+        an open doorway)."""
+        sx, sy, syaw = compose(q, self.offset)
+        k = beams_to_points(ranges, self._cos, self._sin, self.grid.range_min, self.range_max, sx, sy, syaw,
                             self._hits, self._beam)
-        hits = self._hits[:k][~own[self._beam[:k]]]
-
-        def possible(points_w: np.ndarray) -> np.ndarray:
-            pb, _ = points_in_base(q, points_w)
-            d, _, _ = footprint_distance(pb, self.footprint)
-            return (d >= 0.0) & ~seen_free(points_w, pose, self._angles, ranges, free_range=self.range_max)
-
-        return extrapolate_edges(hits, self.extrapolate, EDGE_STEP, EDGE_GAP, possible)
+        hits = self._hits[:k]
+        if own.any():
+            hits = hits[~own[self._beam[:k]]]
+        kind, cx, cy, a, b = _footprint_params(self.footprint)
+        m = edge_points(hits, self.extrapolate, EDGE_STEP, EDGE_GAP, float(q[0]), float(q[1]), float(q[2]), kind,
+                        cx, cy, a, b, sx, sy, syaw, self._a0, self._inc, ranges, self.range_max, SEEN_MARGIN,
+                        self._virtual_buf)
+        return self._virtual_buf[:m].copy()
 
     def scan_use(self) -> ScanUse:
         """The scan monitor of :attr:`max_scan_age` and :attr:`max_invalid`; on a fault the base columns (0..2:
