@@ -11,13 +11,16 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[2] / "wbqp"
 
-#: (layer: a folder or a module of wbqp, the packages none of its modules may import); issues 13, 23 and 24
+#: (layer: a folder or a module of wbqp, the packages none of its modules may import); issues 13, 23 and 24 (the
+#: base laser's data in scan/ and world/, the damper law in tasks/: none of them imports the simulator, the control
+#: layer or the experiments)
 RULES = [("control", ("wbqp.experiment", "wbqp.record", "wbqp.viz", "wbqp.ros", "wbqp.bench")),
          ("tasks", ("wbqp.control", "wbqp.sim", "wbqp.experiment")),
          ("scan", ("wbqp.sim", "wbqp.control", "wbqp.experiment")),
          ("world", ("wbqp.sim", "wbqp.control", "wbqp.experiment")),
          ("viz", ("wbqp.experiment",)),
-         ("ros/core.py", ("wbqp.experiment",)),
+         # the ROS core reads the scanner's pose from the robot model (wbqp.robots.scanner): no simulator object
+         ("ros/core.py", ("wbqp.experiment", "wbqp.sim.scanner", "wbqp.sim.simulator", "wbqp.sim.physics")),
          ("experiment/analysis", ("wbqp.experiment.batch",))]
 
 
@@ -54,7 +57,9 @@ def violations(layer: str, forbidden: tuple[str, ...]) -> list[str]:
     return sorted(set(found))
 
 
-#: the packages from the bottom up (the README's layout): none imports a package after it
+#: the packages from the bottom up (the README's layout): none imports a package after it. scan/ sits below tasks/
+#: (issue 23): the base dampers keep their obstacle memory in scan's ObstacleGrid, and scan needs only robots/
+#: (the scanner's mount, wrap_angle) and world/ (the footprint geometry, the map)
 LAYERS = ("robots", "world", "scan", "tasks", "dmp", "record", "control", "sim", "viz", "experiment", "bench", "ros")
 
 
