@@ -187,12 +187,15 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
       9), counted as ``own_count`` (the info ``own_points``), and a remembered point the base now covers goes too.
 
     A front laser (the youBot's +-90 degrees, the HSR's) is blind behind the base: the grid remembers what it saw
-    there before, for ``decay`` seconds; what it never saw there (a wall beside the base at the start of a run, or
+    there before, for ``decay`` seconds. The current scan's hits within reach are used too: a cell keeps one hit,
+    and the nearest point of a wall to a round footprint can lie between two kept hits (up to 0.3 mm nearer than
+    either at the 2.5 cm default, the HSR's base against the table of ``hsr_table_abort``); the scan samples it every
+    few millimetres near the robot. What the laser never saw there (a wall beside the base at the start of a run, or
     driven past backwards) is guarded by ``extrapolate`` [m] (0: off): the straight stretch of surface seen at each
     end of the scan is continued that far, as virtual points of the tick (not remembered), each line ending before
     its first point inside the footprint or seen empty by the scan (a hit beyond it, or a +inf beam over it: an
-    extrapolated wall must not close an open doorway; :mod:`wbqp.scan.edges`). The rows are written on the grid's points within reach, the closest of
-    each footprint sector. A -inf beam is an obstacle at its :attr:`~wbqp.scan.beams.BeamGeometry.t_block` place for
+    extrapolated wall must not close an open doorway; :mod:`wbqp.scan.edges`). The rows are written on these points
+    within reach, the closest of each footprint sector. A -inf beam is an obstacle at its :attr:`~wbqp.scan.beams.BeamGeometry.t_block` place for
     the tick (not remembered). Obstacle points given without ranges (no scanner, a points-only input) are used as
     they come, without memory.
 
@@ -326,14 +329,15 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                 why = self.grid.update(stamp, q[:3], ranges)
                 if not why:
                     self._stamp = stamp
-            pts = self.grid.points_within(q[:2], reach).copy()
+            hits, pose = self._current_hits(q, ranges, own)
+            rel = hits - q[:2]
+            parts = [self.grid.points_within(q[:2], reach), hits[np.einsum("ij,ij->i", rel, rel) < reach * reach]]
             blocked = self.beams.blocked_points(ranges, q)
             if blocked.shape[0]:
-                pts = np.concatenate([pts, blocked])
+                parts.append(blocked)
             if self.extrapolate > 0.0:
-                virtual = self._virtual(q, ranges, own)
-                if virtual.shape[0]:
-                    pts = np.concatenate([pts, virtual])
+                parts.append(self._virtual(q, hits, pose, ranges))
+            pts = np.concatenate(parts)
         else:  # points without ranges: as they come, without memory (the robot's own left out)
             pts = ctx.obstacle_points
             if pts.shape[0] and self.grid is not None:
@@ -348,22 +352,26 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         self._gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
         return ineq
 
-    def _virtual(self, q: np.ndarray, ranges: np.ndarray, own: np.ndarray) -> np.ndarray:
-        """The tick's virtual points (:func:`~wbqp.scan.edges.edge_points` of the current hits, the robot's own
-        left out, in beam order), each line ending before its first point inside the footprint or seen empty by the
-        current scan (a hit beyond it, or a +inf beam over it within range_max: an extrapolated wall must not close
-        an open doorway)."""
-        sx, sy, syaw = compose(q, self.offset)
-        k = beams_to_points(ranges, self._cos, self._sin, self.grid.range_min, self.range_max, sx, sy, syaw,
-                            self._hits, self._beam)
+    def _current_hits(self, q: np.ndarray, ranges: np.ndarray,
+                      own: np.ndarray) -> tuple[np.ndarray, tuple[float, float, float]]:
+        """(the current scan's hits (k, 2) in odom, in beam order, the robot's own left out; the scanner pose)."""
+        pose = compose(q, self.offset)
+        k = beams_to_points(ranges, self._cos, self._sin, self.grid.range_min, self.range_max, pose[0], pose[1],
+                            pose[2], self._hits, self._beam)
         hits = self._hits[:k]
-        if own.any():
-            hits = hits[~own[self._beam[:k]]]
+        return (hits[~own[self._beam[:k]]] if own.any() else hits), pose
+
+    def _virtual(self, q: np.ndarray, hits: np.ndarray, pose: tuple[float, float, float],
+                 ranges: np.ndarray) -> np.ndarray:
+        """The tick's virtual points (:func:`~wbqp.scan.edges.edge_points` of the current hits from the scanner
+        pose ``pose``), each line ending before its first point inside the footprint or seen empty by the current
+        scan (a hit beyond it, or a +inf beam over it within range_max: an extrapolated wall must not close an open
+        doorway)."""
         kind, cx, cy, a, b = _footprint_params(self.footprint)
         m = edge_points(hits, self.extrapolate, EDGE_STEP, EDGE_GAP, float(q[0]), float(q[1]), float(q[2]), kind,
-                        cx, cy, a, b, sx, sy, syaw, self._a0, self._inc, ranges, self.range_max, SEEN_MARGIN,
-                        self._virtual_buf)
-        return self._virtual_buf[:m].copy()
+                        cx, cy, a, b, pose[0], pose[1], pose[2], self._a0, self._inc, ranges, self.range_max,
+                        SEEN_MARGIN, self._virtual_buf)
+        return self._virtual_buf[:m]
 
     def scan_use(self) -> ScanUse:
         """The scan monitor of :attr:`max_scan_age` and :attr:`max_invalid`; on a fault the base columns (0..2:
