@@ -235,6 +235,11 @@ def test_jit_and_reference_agree():
     assert a.count == b.count > 0
     assert np.array_equal(a._slot[:a.count], b._slot[:b.count]) and np.array_equal(a._pos, b._pos)
     assert np.allclose(a.points(), b.points(), rtol=0, atol=1e-12)
+    before = a.count
+    for g, clear in zip(grids, (og.grid_clear_footprint, reference(og.grid_clear_footprint))):  # the base on the box
+        clear(g._pos, g._slot, g._key, g._xy, g._seen, g._mark, g._count, 1.05, 0.3, 0.2, g._radius, *g._footprint)
+    assert 0 < a.count == b.count < before
+    assert np.array_equal(a._pos, b._pos) and np.array_equal(a.points(), b.points())
 
 
 @pytest.mark.parametrize("bad", [{"resolution": 0.0}, {"size": -1.0}, {"decay": math.inf}, {"margin": -0.01}])

@@ -15,7 +15,7 @@ Each scan, in this order (:meth:`ObstacleGrid.update`):
    scanner when several returns of one scan fall in one cell): the grid deduplicates points, it does not quantise
    them (a cell centre would move a wall by up to res / sqrt 2);
 4. **footprint clearing**: points inside the base's footprint (signed distance < 0,
-   :func:`~wbqp.world.footprint.footprint_distance`) are removed.
+   :func:`~wbqp.world.footprint.point_footprint`) are removed.
 
 Storage: every cell of global index (floor(x / res), floor(y / res)) has the slot (index mod N) of an N x N map
 (N the power of two at or above ceil(size / res) + 2, so no two cells of the window share a slot and mod N is a
@@ -36,7 +36,7 @@ from wbqp.errors import InputError
 from wbqp.jit import kernel
 from wbqp.robots.spec import Footprint
 from wbqp.scan.polar import beams_to_points, compose
-from wbqp.world.footprint import footprint_distance, footprint_radius, sector_points
+from wbqp.world.footprint import footprint_params, footprint_radius, point_footprint, sector_points
 
 
 class ObstacleGrid:
@@ -90,6 +90,10 @@ class ObstacleGrid:
         self._hits = np.zeros((a.shape[0], 2))
         self._beam = np.zeros(a.shape[0], dtype=np.int64)
         self._radius = footprint_radius(footprint)
+        self._footprint = footprint_params(footprint)
+        #: the last update's returns within the marking range (k, 2) in odom, in beam order, and their beams (k,)
+        #: (views of work arrays, valid until the next update)
+        self.hits, self.hit_beams = self._hits[:0], self._beam[:0]
 
     def reset(self) -> None:
         """Forget every point."""
@@ -109,7 +113,8 @@ class ObstacleGrid:
         if r.shape != (self._beams,):
             return f"obstacle grid: expected {self._beams} ranges, got shape {r.shape}"
         b = np.asarray(base, dtype=float).reshape(-1)
-        if b.shape != (3,) or not np.all(np.isfinite(b)) or not math.isfinite(stamp):
+        if b.shape != (3,) or not (math.isfinite(b[0]) and math.isfinite(b[1]) and math.isfinite(b[2])
+                                   and math.isfinite(stamp)):
             return f"obstacle grid: base pose or stamp not finite: {b.tolist()}, {stamp}"
         sx, sy, syaw = compose(b, self.offset)
         hits = beams_to_points(r, self._cos, self._sin, self.range_min, min(self.range_max, self.mark_range), sx, sy,
@@ -119,17 +124,10 @@ class ObstacleGrid:
                     self.clear_range, self.clear_no_return, self.margin, self.decay, sx, sy, syaw,
                     self._hits[:hits], float(b[0]), float(b[1]), 0.5 * self.size, self.resolution)
         self._tick += 1
-        m = grid_collect(self._xy, self._slot, self._count[0], float(b[0]), float(b[1]), self._radius,
-                         self._out, self._slot_buf)
-        if m:
-            c, s = math.cos(b[2]), math.sin(b[2])
-            rel = self._out[:m] - b[:2]
-            pb = np.column_stack((c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]))  # R(yaw)^T (p - b)
-            d, _, _ = footprint_distance(pb, self.footprint)
-            inside = np.flatnonzero(d < 0.0)
-            if inside.shape[0]:
-                grid_remove(self._slot_buf[inside], self._pos, self._slot, self._key, self._xy, self._seen,
-                            self._mark, self._count)
+        grid_clear_footprint(self._pos, self._slot, self._key, self._xy, self._seen, self._mark, self._count,
+                             float(b[0]), float(b[1]), float(b[2]), self._radius, *self._footprint)
+        self.hits = self._hits[:hits]
+        self.hit_beams = self._beam[:hits]
         return ""
 
     def points(self) -> np.ndarray:
@@ -265,11 +263,21 @@ def grid_collect(xy: np.ndarray, slot: np.ndarray, count: int, cx: float, cy: fl
 
 
 @kernel
-def grid_remove(slots: np.ndarray, pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray,
-                seen: np.ndarray, mark: np.ndarray, count: np.ndarray) -> None:
-    """Empty the cells of ``slots`` (those not already empty)."""
-    n_slots = pos.shape[0]
-    for q in range(slots.shape[0]):
-        e = pos[slots[q] // n_slots, slots[q] % n_slots]
-        if e >= 0:
-            drop_entry(e, pos, slot, key, xy, seen, mark, count)
+def grid_clear_footprint(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray, seen: np.ndarray,
+                         mark: np.ndarray, count: np.ndarray, bx: float, by: float, byaw: float, radius: float,
+                         kind: int, cx: float, cy: float, a: float, b: float) -> None:
+    """Step 4 of the module docstring: empty every cell whose point lies inside the footprint (signed distance < 0,
+    :func:`~wbqp.world.footprint.point_footprint`; the footprint as :func:`~wbqp.world.footprint.footprint_params`)
+    at the base pose (bx, by, byaw); only the points within ``radius`` of the base origin are measured."""
+    c = math.cos(byaw)
+    s = math.sin(byaw)
+    r2 = radius * radius
+    k = count[0] - 1
+    while k >= 0:
+        rx = xy[k, 0] - bx
+        ry = xy[k, 1] - by
+        if rx * rx + ry * ry <= r2:
+            d, _, _, _, _ = point_footprint(c * rx + s * ry, -s * rx + c * ry, kind, cx, cy, a, b)
+            if d < 0.0:
+                drop_entry(k, pos, slot, key, xy, seen, mark, count)
+        k -= 1

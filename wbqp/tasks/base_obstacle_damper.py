@@ -325,13 +325,18 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                 stamp = float(ctx.inp.t)
             elif stamp == self._stamp:  # the same scan again (a laser slower than the loop): nothing new
                 stamp = math.nan
+            fresh = False
             if math.isfinite(stamp):
-                why = self.grid.update(stamp, q[:3], ranges)
-                if not why:
+                fresh = not self.grid.update(stamp, q[:3], ranges)
+                if fresh:
                     self._stamp = stamp
-            hits, pose = self._current_hits(q, ranges, own)
-            rel = hits - q[:2]
-            parts = [self.grid.points_within(q[:2], reach), hits[np.einsum("ij,ij->i", rel, rel) < reach * reach]]
+            hits, pose = self._current_hits(q, ranges, own, fresh)
+            if ctx.scan_reach > 0.0:  # a term reads the points: those within its reach (the rows' own test is theirs)
+                rel = hits - q[:2]
+                hits_near = hits[np.einsum("ij,ij->i", rel, rel) < reach * reach]
+            else:  # the rows alone: damper_rows keeps the hits within their reach
+                hits_near = hits
+            parts = [self.grid.points_within(q[:2], reach), hits_near]
             blocked = self.beams.blocked_points(ranges, q)
             if blocked.shape[0]:
                 parts.append(blocked)
@@ -352,14 +357,18 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         self._gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
         return ineq
 
-    def _current_hits(self, q: np.ndarray, ranges: np.ndarray,
-                      own: np.ndarray) -> tuple[np.ndarray, tuple[float, float, float]]:
-        """(the current scan's hits (k, 2) in odom, in beam order, the robot's own left out; the scanner pose)."""
+    def _current_hits(self, q: np.ndarray, ranges: np.ndarray, own: np.ndarray,
+                      fresh: bool) -> tuple[np.ndarray, tuple[float, float, float]]:
+        """(the current scan's hits (k, 2) in odom, in beam order, the robot's own left out; the scanner pose): the
+        grid's when it was ``fresh``-ly updated from this scan at q, else mapped here."""
         pose = compose(q, self.offset)
-        k = beams_to_points(ranges, self._cos, self._sin, self.grid.range_min, self.range_max, pose[0], pose[1],
-                            pose[2], self._hits, self._beam)
-        hits = self._hits[:k]
-        return (hits[~own[self._beam[:k]]] if own.any() else hits), pose
+        if fresh:
+            hits, beam = self.grid.hits, self.grid.hit_beams
+        else:
+            k = beams_to_points(ranges, self._cos, self._sin, self.grid.range_min, self.range_max, pose[0], pose[1],
+                                pose[2], self._hits, self._beam)
+            hits, beam = self._hits[:k], self._beam[:k]
+        return (hits[~own[beam]] if own.any() else hits), pose
 
     def _virtual(self, q: np.ndarray, hits: np.ndarray, pose: tuple[float, float, float],
                  ranges: np.ndarray) -> np.ndarray:
