@@ -30,6 +30,14 @@ frame task + limits:
   wbqp bench --config qp_hsr --experiment EXP --ticks 500 --save-states hsr.npz
   wbqp bench --config qp_hsr --experiment EXP --states hsr.npz    replay a saved recording
 
+The base laser's scan matcher (wbqp.bench.localisation; docs/localisation.md "wbqp bench
+--matcher"): --steps scans of the robot's laser (noise 1 cm, 40 Hz) along a seeded drive
+round a mapped 6 x 5 m room with slip, each matched from the odometry prediction by
+wbqp's ScanMatcher, its Localiser and small_gicp's ICP (when installed), interleaved:
+
+  wbqp bench --matcher --robot hsr                    median, p90, p99 per scan, the share
+                                                      searched, the ratio to small_gicp
+
 A progress bar goes to stderr (--quiet: none). Timings depend on the machine's load."""
 
 
@@ -41,13 +49,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--robot", default="youbot", help="built-in robot name or robot YAML (default youbot)")
     p.add_argument("--steps", type=quantity_arg(integer=True, min=10, max=MAX_SAMPLES), default=3000,
-                   help="control ticks per method (default 3000)")
-    p.add_argument("--seed", type=seed_arg, default=0, help="seed of the target's phase (default 0)")
+                   help="control ticks per method; with --matcher scans (default 3000)")
+    p.add_argument("--seed", type=seed_arg, default=0, help="seed of the target's phase; with --matcher of the drive's slip and laser noise (default 0)")
     add_output_arg(p, "--json", nargs="?", const=True, default=False, metavar="OUT",
                    help="write the JSON result to OUT; without OUT print it instead of the table")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     p.add_argument("--breakdown", action="store_true",
                    help="also time each phase of wbqp's default path (kinematics, tasks, bounds, rows, solve)")
+    p.add_argument("--matcher", action="store_true",
+                   help="time the scan matcher and the localiser per scan against small_gicp's ICP (--steps scans)")
     g = p.add_argument_group("the real work (wbqp bench --config ... --experiment ...)")
     g.add_argument("--config", default=None, metavar="CONFIG",
                    help="QP config: qp_youbot | qp_hsr | qp (the robot's default) | a controller YAML path")
@@ -70,6 +80,8 @@ def _bench(args: argparse.Namespace) -> int:
     from wbqp.errors import InputError
     from wbqp.io import write_json_atomic
 
+    if args.matcher:
+        return _bench_matcher(args)
     if args.config is not None or args.experiment is not None:
         return _bench_config(args)
     for flag in ("states", "save_states", "ticks"):
@@ -102,6 +114,28 @@ def _bench_config(args: argparse.Namespace) -> int:
                             goal=args.goal, seed=args.seed, ticks=args.ticks, save_states=args.save_states,
                             progress=None if args.quiet else sys.stderr)
     text = format_config_bench(data)
+    if isinstance(args.json, str):
+        write_json_atomic(args.json, data)
+        args.json = False
+    emit(args, data, text)
+    return 0
+
+
+def _bench_matcher(args: argparse.Namespace) -> int:
+    import sys
+
+    from wbqp.bench.localisation import format_matcher_bench, run_matcher_bench
+    from wbqp.cli import emit
+    from wbqp.errors import InputError
+    from wbqp.io import write_json_atomic
+
+    for flag in ("config", "experiment", "states", "save_states", "ticks"):
+        if getattr(args, flag) is not None:
+            raise InputError(f"--matcher: does not take --{flag.replace('_', '-')} (the scans are its own drive's)")
+    if args.breakdown:
+        raise InputError("--matcher: does not take --breakdown")
+    data = run_matcher_bench(args.robot, args.steps, seed=args.seed, progress=None if args.quiet else sys.stderr)
+    text = format_matcher_bench(data)
     if isinstance(args.json, str):
         write_json_atomic(args.json, data)
         args.json = False
