@@ -110,3 +110,11 @@ def test_the_drive_runs_laps_at_the_scan_rate_with_slip():
     assert abs(step[0] - 0.25) < 0.01 and abs(step[1]) < 1e-3
     # the room in view: a return on at least 80 % of the beams (the youBot laser reaches 5.6 m: measured 82 %)
     assert all(np.isfinite(x.ranges).sum() >= 0.8 * x.ranges.shape[0] for x in s)
+
+
+def test_matcher_bench_json_on_stdout_and_its_progress_bar(capfd):
+    assert main(["bench", "--matcher", "--robot", "youbot", "--steps", "10", "--json"]) == 0
+    captured = capfd.readouterr()
+    data = json.loads(captured.out)  # the JSON alone, no table
+    assert data["scans"] == 10 and data["robot"] == "youbot"
+    assert "10/10 scans" in captured.err
