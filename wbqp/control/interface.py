@@ -55,6 +55,9 @@ class ResolverInput:
         scan_ranges: (B,) ranges [m] as REP 117 gives them: +inf = no return within range_max, -inf = nearer than
             range_min, NaN = invalid (:class:`ScanMonitor`).
         scan_time: time [s] the scan was taken (the loop stamps it); NaN = not stamped, its age is not checked.
+        scan_fault: an upstream verdict on the scan, "" when none: the localiser's FAULT (a frozen scan, or one no
+            pose near the prediction explains, :mod:`wbqp.scan.localiser`); :class:`ScanMonitor` reports it as the
+            tick's scan fault.
     """
 
     t: float
@@ -68,6 +71,7 @@ class ResolverInput:
     scan_angles: np.ndarray = field(default_factory=lambda: np.zeros(0))
     scan_ranges: np.ndarray = field(default_factory=lambda: np.zeros(0))
     scan_time: float = math.nan
+    scan_fault: str = ""
 
 
 @dataclass
@@ -233,6 +237,8 @@ class ScanMonitor:
     :meth:`check` returns "" for a usable scan, else the fault:
 
     - :data:`SCAN_MISSING` (no ranges and no points, the robot having a scanner);
+    - ``inp.scan_fault`` when the caller set it (the localiser's verdict: a frozen scan, or one the map no longer
+      explains);
     - :data:`SCAN_STALE` (``inp.t - inp.scan_time`` > ``max_age`` [s]);
     - :data:`SCAN_BLOCKED` / :data:`SCAN_INVALID`: more than ``max_invalid`` of the beams are -inf or invalid (the
       one of the two that holds more beams names the fault); a scanner inside an obstacle reads range 0 on every
@@ -276,6 +282,8 @@ class ScanMonitor:
         n = r.shape[0]
         if n == 0 and inp.obstacle_points.shape[0] == 0:
             return SCAN_MISSING
+        if inp.scan_fault:
+            return inp.scan_fault
         if inp.t - inp.scan_time > self.max_age:  # False for an unstamped scan (NaN)
             return SCAN_STALE
         if n:

@@ -2,21 +2,27 @@
 
 One tick at time t = k dt (:func:`run_loop`)::
 
-    scan     = scanner.scan(q_true)                           hits mapped to odom through scanner.pose(q_odom),
-                                                              stamped t (inp.scan_time: the resolvers check its age)
-    p, R     = tool pose from q_odom                          (what the controller believes)
+    scan     = scanner.scan(q_true)                           stamped t (inp.scan_time: the resolvers check its age)
+    q        = q_odom, or with a localiser (wbqp.scan.localiser) q_odom with the base pose it believes in the map:
+               est = localiser.update(t, q_odom[:3], scan)    (odometry predicts, the scan corrects); its FAULT is
+                                                              the tick's scan fault (inp.scan_fault)
+               hits mapped to the believed frame through scanner.pose(q)
+    p, R     = tool pose from q                               (what the controller believes)
     cmd      = executor.command(t, p, R)                      desired twist, reference pose, done? (Executor protocol)
     out, us  = safe_solve(resolver, input)                    input: cmd's twist and reference copied in;
                                                               never raises; a NaN reference -> STOPPED
                                                               (both steps: :func:`control_tick`)
-    record   (true and believed poses, command, status, diagnostics, scan every ``scan_every`` ticks)
+    record   (true, odometry and believed poses, command, status, diagnostics, localisation, scan every
+             ``scan_every`` ticks)
     stop when cmd.done ("reached") or, with ``end_on_stop``, when the status is STOPPED ("stopped: reason");
              an executor exception or a non-finite reference or pose is a STOPPED tick too
-    sim.step(out.qd)
+    sim.step(out.qd)                                          the base part from the believed axes to odom's:
+                                                              R(yaw_odom - yaw) [qd_x, qd_y] (the same base-axis
+                                                              command, :func:`to_odom_axes`)
 
 Recording arrays are allocated once for the whole run (``max_time / dt + 1`` rows) and trimmed at the end
 (:class:`Recorder`); the keys are the required and optional keys of ``docs/runfile.md``. Nothing is allocated per
-tick by the loop itself.
+tick by the loop itself (the localiser's match allocates its result).
 """
 
 from __future__ import annotations
@@ -30,6 +36,9 @@ import pinocchio as pin
 
 from wbqp.control.executors import Command, Executor
 from wbqp.control.interface import InputCheck, ResolverInput, ResolverOutput, Status, safe_solve
+
+#: the localiser's status codes (wbqp.scan.localiser.LocalisationStatus) recorded per tick: OK 0, DEGRADED 1, FAULT 2
+LOC_FAULT = 2
 
 KNOWN_INFO = ("s_min", "m_cap", "b_cap", "d_obs")
 
@@ -46,7 +55,7 @@ class LoopResult:
 class Recorder:
     """Preallocated per-tick arrays (T_max rows) of the run-file keys; :meth:`tick` records one tick."""
 
-    def __init__(self, T: int, nq: int, beams: int, scan_rows: int):
+    def __init__(self, T: int, nq: int, beams: int, scan_rows: int, localised: bool = False):
         self.a = {"t": np.zeros(T), "q_true": np.zeros((T, nq)), "q_odom": np.zeros((T, nq)),
                   "qd_cmd": np.zeros((T, nq)), "ee_true": np.zeros((T, 7)), "ee_believed": np.zeros((T, 7)),
                   "ee_ref": np.zeros((T, 7)), "status": np.zeros(T, np.int8), "tick_us": np.zeros(T),
@@ -56,9 +65,13 @@ class Recorder:
                   "scan_points": np.full((scan_rows, beams, 2), np.nan, np.float32)}
         for key in KNOWN_INFO:
             self.a[key] = np.full(T, np.nan)
+        if localised:  # the believed configuration (the localised base), its standard deviations and status
+            self.a.update({"q_believed": np.zeros((T, nq)), "loc_std": np.full((T, 3), np.nan),
+                           "loc_status": np.zeros(T, np.int8), "loc_reason_code": np.zeros(T, np.int16)})
         self.T = T
         self.extra: dict[str, np.ndarray] = {}
         self.reasons = {"": 0}
+        self.loc_reasons = {"": 0}
 
     def tick(self, k: int, t: float, q_true: np.ndarray, q_odom: np.ndarray, cmd: Command, out: ResolverOutput,
              us: float) -> None:
@@ -83,9 +96,19 @@ class Recorder:
         code = self.reasons.setdefault(text, len(self.reasons))
         self.a["reason_code"][k] = code
 
+    def localisation(self, k: int, q: np.ndarray, est) -> None:
+        """Row ``k`` of the localisation arrays: the believed configuration ``q`` and the estimate ``est``."""
+        a = self.a
+        a["q_believed"][k] = q
+        a["loc_std"][k] = np.sqrt(np.maximum(np.diagonal(est.covariance), 0.0))
+        a["loc_status"][k] = int(est.status)
+        a["loc_reason_code"][k] = self.loc_reasons.setdefault(est.reason, len(self.loc_reasons))
+
     def arrays(self, n: int, n_scans: int) -> dict[str, np.ndarray]:
         out = {k: (v[:n_scans] if k.startswith("scan_") else v[:n]) for k, v in self.a.items()}
         out["reasons"] = np.array(list(self.reasons), dtype=str)
+        if "loc_status" in self.a:
+            out["loc_reasons"] = np.array(list(self.loc_reasons), dtype=str)
         names = sorted(self.extra)
         out["info_names"] = np.array(names, dtype=str)
         out["info"] = np.column_stack([self.extra[k][:n] for k in names]) if names else np.zeros((n, 0))
@@ -106,20 +129,25 @@ def tick_count(max_time: float, dt: float) -> int:
 def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time: float, scan_every: int = 10,
              end_on_stop: bool = True,
              clearance: Callable[[np.ndarray], tuple[float, float]] | None = None,
-             stall_time: float = 0.0, stall_distance: float = 0.001) -> LoopResult:
+             stall_time: float = 0.0, stall_distance: float = 0.001, localiser=None) -> LoopResult:
     """Run one closed loop from the simulator's current state until reached, stopped or ``max_time`` [s].
 
     ``sim``: a ``wbqp.sim.simulator.Simulator`` (reset by the caller); ``scanner``: a
     ``wbqp.sim.scanner.RobotScanner`` (the base laser on this robot) or None; ``clearance(q_true) -> (base, arm)``: ground-truth clearances [m] for the record, or None.
     ``stall_time`` > 0 [s]: end the run as ``"stalled"`` when the true tool position has stayed within
     ``stall_distance`` [m] of where it was ``stall_time`` ago (a stuck controller; saves the rest of ``max_time``).
+    ``localiser``: a :class:`wbqp.scan.localiser.Localiser` on the map (world frame), started at the true start
+    pose: the controller then believes its base where the localiser puts it (module docstring); None: odometry.
     """
     dt = sim.config.dt
     T = tick_count(max_time, dt)
     beams = scanner.scanner.spec.beams if scanner is not None else 0
-    rec = Recorder(T, robot.nq, beams, T // scan_every + 1)
+    rec = Recorder(T, robot.nq, beams, T // scan_every + 1, localised=localiser is not None)
     a = rec.a
     q0 = sim.q_odom.copy()
+    q_bel, qd_sim = q0.copy(), np.zeros(robot.nq)
+    if localiser is not None:
+        localiser.reset(sim.q_true[:3])
     resolver.reset(q0)
     M0 = robot.frame_placement(q0, robot.tool_frame)
     executor.reset(M0.translation.copy(), M0.rotation.copy())
@@ -135,18 +163,28 @@ def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time
     for k in range(T):
         t = k * dt
         q_true, q_odom = sim.q_true, sim.q_odom
+        q = q_odom
         if scanner is not None:
             scan.stamp = t
             scanner.scan(q_true, out=scan)
             inp.scan_time = scan.stamp
-            inp.obstacle_points = believed_hits(scan, scanner.pose(q_odom))
+        if localiser is not None:
+            est = localiser.update(t, q_odom[:3], scan.ranges if scan is not None else None,
+                                   scan.angles if scan is not None else None, scan_stamp=t)
+            q = q_bel
+            q[:] = q_odom
+            q[:3] = est.pose
+            inp.scan_fault = est.reason if est.status == LOC_FAULT else ""
+            rec.localisation(k, q, est)
+        if scanner is not None:
+            inp.obstacle_points = believed_hits(scan, scanner.pose(q))
             if k % scan_every == 0:
                 a["scan_t"][n_scans] = t
                 a["scan_points"][n_scans] = scan.points_world[:, :2]
                 n_scans += 1
-        M = robot.frame_placement(q_odom, robot.tool_frame)
+        M = robot.frame_placement(q, robot.tool_frame)
         pose7(M, a["ee_believed"][k])
-        cmd, out, us = control_tick(executor, resolver, inp, t, q_odom, M, check)
+        cmd, out, us = control_tick(executor, resolver, inp, t, q, M, check)
         M_true = robot.frame_placement(q_true, robot.tool_frame)  # (pinocchio's buffer: M is overwritten)
         pose7(M_true, a["ee_true"][k])
         rec.tick(k, t, q_true, q_odom, cmd, out, us)
@@ -162,9 +200,25 @@ def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time
         if stall.stalled(M_true.translation, k):
             outcome = stall.outcome
             break
-        sim.step(out.qd)
+        if localiser is not None:
+            sim.step(to_odom_axes(out.qd, q[2], q_odom[2], qd_sim))
+        else:
+            sim.step(out.qd)
         inp.qd_prev[:] = out.qd
     return LoopResult(rec.arrays(n, n_scans), outcome, n)
+
+
+def to_odom_axes(qd: np.ndarray, yaw: float, yaw_odom: float, out: np.ndarray) -> np.ndarray:
+    """The command ``qd`` (base part in the axes of the frame the controller believes its base yaw ``yaw`` in) with
+    its base part in odom's axes, where the base's yaw is ``yaw_odom``: [qd_x, qd_y] <- R(yaw_odom - yaw)
+    [qd_x, qd_y], so that the base-axis command R(yaw_odom)^T [qd_x, qd_y] the simulator sends is the one the
+    controller meant, R(yaw)^T [qd_x, qd_y]. Written into ``out``."""
+    out[:] = qd
+    d = yaw_odom - yaw
+    c, s = math.cos(d), math.sin(d)
+    out[0] = c * qd[0] - s * qd[1]
+    out[1] = s * qd[0] + c * qd[1]
+    return out
 
 
 def control_tick(executor: Executor, resolver, inp: ResolverInput, t: float, q: np.ndarray, M: pin.SE3,

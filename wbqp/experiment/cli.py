@@ -82,6 +82,8 @@ def add_selection_flags(p: argparse.ArgumentParser) -> None:
                    help="comma-separated primitive names or numbers, from 1 (default: all)")
     p.add_argument("--goals", default=None, help="comma-separated goal numbers, from 1 (default: all)")
     p.add_argument("--no-slip", action="store_true", help="switch the base slip off")
+    p.add_argument("--no-localisation", action="store_true",
+                   help="switch the experiment's localisation off: the controller believes odometry")
 
 
 #: the most worker processes of a comparison
@@ -148,7 +150,7 @@ def _options(args: argparse.Namespace, **extra):
 
     return CompareOptions(trials=args.trials, seed=args.seed, controllers=_csv(args.controllers),
                           primitives=_csv(args.primitives), goals=_goals(args.goals), workers=workers_of(args),
-                          no_slip=args.no_slip, figures=not args.no_figures, progress=not args.quiet,
+                          no_slip=args.no_slip, no_localisation=args.no_localisation, figures=not args.no_figures, progress=not args.quiet,
                           engine=args.engine, address=args.address, **extra)
 
 

@@ -28,13 +28,13 @@ import numpy as np
 
 from wbqp.errors import InputError
 from wbqp.experiment.analysis.summary import (
-    RUN_COLUMNS,
-    SUMMARY_COLUMNS,
     TIMING_COLUMNS,
     RunRecord,
     csv_text,
+    run_columns,
     run_rows,
     summarize,
+    summary_columns,
     timing_rows,
 )
 from wbqp.experiment.batch.jobs import Job, failure_path, plan_jobs, read_failure, run_path
@@ -62,6 +62,8 @@ class CompareOptions:
     goals: tuple[int, ...] | None = None
     workers: int = 1
     no_slip: bool = False
+    #: ``--no-localisation``: the controller believes odometry even where the experiment localises
+    no_localisation: bool = False
     #: ``--sim``: the simulator backend (kinematic | mujoco) instead of the YAML's ``simulation.backend``
     sim: str | None = None
     html: bool = False
@@ -89,7 +91,7 @@ class CompareResult:
 
 
 def config_token(experiment_path: Path, no_slip: bool, controller_files: Sequence[Path],
-                 scene_file: Path | None = None, sim: str | None = None) -> str:
+                 scene_file: Path | None = None, sim: str | None = None, no_localisation: bool = False) -> str:
     """sha256 over the experiment YAML, its scene YAML, the controller YAMLs and the options that change runs: a run
     file or a failure record made under another token is not reused on resume."""
     h = hashlib.sha256()
@@ -99,6 +101,8 @@ def config_token(experiment_path: Path, no_slip: bool, controller_files: Sequenc
     for p in controller_files:
         h.update(Path(p).read_bytes())
     h.update(b"no_slip" if no_slip else b"slip")
+    if no_localisation:
+        h.update(b"no_localisation")
     if sim is not None:
         h.update(f"sim={sim}".encode())
     return h.hexdigest()[:16]
@@ -108,7 +112,7 @@ class SweepExperiment:
     """What a worker process holds: the loaded experiment; :meth:`run_job` runs one job and writes its run file."""
 
     def __init__(self, path: str, no_slip: bool, token: str, controller_files: dict[str, str],
-                 sim: str | None = None, origin: dict[str, str] | None = None):
+                 sim: str | None = None, origin: dict[str, str] | None = None, no_localisation: bool = False):
         from wbqp.experiment.run import ControllerSource
         from wbqp.experiment.spec import load_experiment
 
@@ -116,6 +120,8 @@ class SweepExperiment:
         self.sim = sim
         if no_slip:
             self.exp = self.exp.without_slip()
+        if no_localisation:
+            self.exp = self.exp.without_localisation()
         self.token = token
         #: every controller YAML read once per process (each run builds a fresh resolver from it)
         self.controllers = {label: ControllerSource.read(self.exp, file) for label, file in controller_files.items()}
@@ -143,8 +149,8 @@ def arm_s_min(robot: Any, q: np.ndarray) -> np.ndarray:
 
 
 def _build(path: str, no_slip: bool, token: str, controller_files: dict[str, str],
-           sim: str | None = None) -> SweepExperiment:
-    return SweepExperiment(path, no_slip, token, controller_files, sim)
+           sim: str | None = None, no_localisation: bool = False) -> SweepExperiment:
+    return SweepExperiment(path, no_slip, token, controller_files, sim, no_localisation=no_localisation)
 
 
 def check_controllers(exp: Any, files: dict[str, str]) -> None:
@@ -159,7 +165,7 @@ def check_controllers(exp: Any, files: dict[str, str]) -> None:
 
 
 def _build_shipped(folder: Path, sources: Sources, no_slip: bool, token: str,
-                   sim: str | None = None) -> SweepExperiment:
+                   sim: str | None = None, no_localisation: bool = False) -> SweepExperiment:
     """A Ray worker's experiment: the shipped files written into ``folder`` (wbqp.experiment.batch.sources)."""
     m = sources.materialize(folder)
     origin = {str(m.experiment): sources.experiment_file,
@@ -167,7 +173,7 @@ def _build_shipped(folder: Path, sources: Sources, no_slip: bool, token: str,
     if sources.scene_file is not None:
         origin[str(m.experiment.parent / "scene" / Path(sources.scene_file).name)] = sources.scene_file
     return SweepExperiment(str(m.experiment), no_slip, token, {c: str(p) for c, p in m.controllers.items()}, sim,
-                           origin)
+                           origin, no_localisation)
 
 
 def controller_label(name: str) -> str:
@@ -283,13 +289,14 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     notes, variants = dict(exp.compare.notes), dict(exp.compare.variants)
     scene_file = getattr(exp.scene, "file", None) if exp.scene is not None else None
     token = config_token(path, opt.no_slip, [Path(f) for f in files.values()],
-                         Path(scene_file) if scene_file is not None else None, opt.sim)
+                         Path(scene_file) if scene_file is not None else None, opt.sim, opt.no_localisation)
     out_dir = output_folder(out)
     runs_dir = out_dir / "runs"
     for folder in (out_dir, runs_dir):
         remove_stale_temps(folder)
-    build, args = ((_build_shipped, (Sources.read(path, files), opt.no_slip, token, opt.sim)) if opt.engine == "ray"
-                   else (_build, (str(path), opt.no_slip, token, files, opt.sim)))
+    build, args = ((_build_shipped, (Sources.read(path, files), opt.no_slip, token, opt.sim, opt.no_localisation))
+                   if opt.engine == "ray" else
+                   (_build, (str(path), opt.no_slip, token, files, opt.sim, opt.no_localisation)))
     stats = run_sweep(jobs, runs_dir, build, args, workers=opt.workers, validate=_valid_run(token), token=token,
                       progress=opt.progress, engine=opt.engine, address=opt.address)
     tol, d_safe = exp.run.goal_tolerance, exp.run.safety_distance
@@ -298,8 +305,8 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     timing = timing_rows(records)
     written = ["summary.csv", "runs.csv", "timing.csv"]
     with StagedOutputs(out_dir) as staged:  # every output replaces the old one only when all are complete
-        staged.write_text("summary.csv", csv_text(summary, SUMMARY_COLUMNS))
-        staged.write_text("runs.csv", csv_text(run_rows(records), RUN_COLUMNS))
+        staged.write_text("summary.csv", csv_text(summary, summary_columns(records)))
+        staged.write_text("runs.csv", csv_text(run_rows(records), run_columns(records)))
         staged.write_text("timing.csv", csv_text(timing, TIMING_COLUMNS))
         used = [p for p, _ in prims if chosen is None or p in chosen]
         figures = (write_figures(staged, used, labels, records, slim, _figure_context(exp, files))
@@ -308,7 +315,8 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
                           {p.name: p.dmp.formulation for p in exp.primitives}, variants, exp.robot.joint_names)
         sweep = (f"Sweep: {stats.planned} runs planned, {stats.skipped} reused from an earlier sweep, {stats.ran} run "
                  f"now{'' if opt.no_slip is False else ', base slip switched off (--no-slip)'}"
-                 f"{'' if opt.sim is None else f', simulator backend {opt.sim} (--sim)'}.")
+                 f"{'' if opt.sim is None else f', simulator backend {opt.sim} (--sim)'}"
+                 f"{'' if not opt.no_localisation else ', localisation switched off (--no-localisation)'}.")
         staged.write_text("report.md", report_markdown(info, summary, timing, records, figures, sweep))
         written += ["report.md", *figures]
         if opt.html:
@@ -318,6 +326,7 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
             "planned": stats.planned, "skipped": stats.skipped, "ran": stats.ran, "failed_now": stats.failed,
             "seconds": round(stats.seconds, 3), "runs_per_second": _finite_or_none(stats.runs_per_second),
             "workers": opt.workers, "no_slip": opt.no_slip, "engine": opt.engine,
+            **({"no_localisation": True} if opt.no_localisation else {}),
             **({"sim": opt.sim} if opt.sim is not None else {})},
             indent=2) + "\n")
         staged.commit()

@@ -114,8 +114,14 @@ def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 
             clearance = truth = PhysicsTruth(sim.engine, tick_count(run.max_time, sim.config.dt))
         elif scanner is not None:
             clearance = ground_truth(robot, exp.scene)
+    localiser = None
+    if exp.localisation.enabled and scanner is not None:
+        spec = scanner.scanner.spec
+        localiser = exp.localisation.localiser(exp.scene, scanner.scanner.height, scanner.offset, spec.range_min,
+                                               spec.range_max)
     result = run_loop(robot, resolver, executor, sim, scanner, max_time=run.max_time, scan_every=run.scan_every,
-                      end_on_stop=run.end_on_stop, clearance=clearance, stall_time=run.stall_time)
+                      end_on_stop=run.end_on_stop, clearance=clearance, stall_time=run.stall_time,
+                      localiser=localiser)
     arrays = dict(result.arrays)
     if truth is not None:
         arrays.update(truth.arrays())
@@ -125,7 +131,8 @@ def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 
         controller=resolver.name, controller_file=cfile,
         config=config, seed=seed, primitive=exp.primitive(primitive).name,
         primitive_index=primitive, goal_index=goal, trial=seed, scene=_scene_name(exp),
-        executor=exp.executor.data, simulation=exp.simulation_data, sim_backend=sim.config.backend)
+        executor=exp.executor.data, simulation=exp.simulation_data, sim_backend=sim.config.backend,
+        **({"localisation": exp.localisation.as_dict()} if localiser is not None else {}))
     return ExperimentRun(result, arrays, meta)
 
 

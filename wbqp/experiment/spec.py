@@ -13,6 +13,8 @@ robot at its start pose, as in the thesis, and converted to world with the start
     scene: null                        # scene YAML path or an inline {obstacles: [...]} mapping (wbqp.world.scene)
     simulation: {dt: 0.01, slip: {...}}   # wbqp.sim.simulator.SimConfig; the run seed replaces slip.seed;
                                        # backend: kinematic | mujoco (wbqp.sim.physics)
+    localisation: {enabled: false}     # wbqp.scan.localisation: scan-to-map localisation fused with odometry
+                                       # (map: a nav2 map YAML, default the scene at the scanner's height)
     start:
       base: [0, 0, 0]                  # x, y, yaw in world
       base_locked: true                # lock the base (arm-only experiments)
@@ -64,10 +66,11 @@ from wbqp.experiment.shapes import SHAPES, ShapeSpec
 from wbqp.ranges import MAX_BFS, MAX_SAMPLES, MAX_TRIALS
 from wbqp.robots.frames import base_to_world
 from wbqp.robots.ik import tool_position_ik
+from wbqp.scan.localisation import LocalisationSpec
 from wbqp.sim.simulator import SimConfig
 
-TOP_KEYS = ("name", "description", "robot", "tool_frame", "scene", "simulation", "start", "primitives", "executor",
-            "run", "controllers", "compare")
+TOP_KEYS = ("name", "description", "robot", "tool_frame", "scene", "simulation", "localisation", "start",
+            "primitives", "executor", "run", "controllers", "compare")
 START_KEYS = ("base", "base_locked", "tool_position", "arm_seed", "arm")
 RUN_KEYS = ("max_time", "goal_tolerance", "safety_distance", "scan_every", "end_on_stop", "stall_time")
 PRIMITIVE_KEYS = ("name", "demo", "dmp", "learn", "goals", "description", "start", "via", "then")
@@ -267,6 +270,8 @@ class Experiment:
     #: controller type (``baseline``, ``qp``) -> its own executor section (``executor.by_controller``)
     executor_by_controller: tuple[tuple[str, ExecutorSpec], ...] = ()
     simulation_data: dict[str, Any] = field(default_factory=dict, repr=False)
+    #: ``localisation:`` (off by default: the controller believes odometry)
+    localisation: LocalisationSpec = field(default_factory=LocalisationSpec)
 
     def replace(self, **changes: Any) -> Experiment:
         """A copy with ``changes`` (dataclasses.replace)."""
@@ -280,6 +285,10 @@ class Experiment:
         """A copy with the base slip switched off (``--no-slip``)."""
         data = {**self.simulation_data, "slip": {"multiplicative": 0.0, "additive": 0.0}}
         return dataclasses.replace(self, simulation=SimConfig.from_dict(data, self.path), simulation_data=data)
+
+    def without_localisation(self) -> Experiment:
+        """A copy whose controller believes odometry (``--no-localisation``)."""
+        return dataclasses.replace(self, localisation=dataclasses.replace(self.localisation, enabled=False))
 
     def executor_for(self, controller_type: str | None = None) -> ExecutorSpec:
         """The executor section that applies to a controller of type ``controller_type`` (``baseline``, ``qp``): its
@@ -376,9 +385,38 @@ def load_experiment(path: str | Path) -> Experiment:
     if too_long:
         raise node.child("run", {}).error("max_time", f"a run that fits in memory: {too_long}")
     compare = CompareSpec.from_node(node.child("compare", {}), [(p.name, p.goals.shape[0]) for p in prims])
+    localisation = _localisation(node, robot, scene)
     return Experiment(node.string("name", Path(path).stem), Path(path), robot, scene, simulation, base, base_locked,
                       q_start, prims, executor, run, tuple(node.strings("controllers", ["baseline"])),
-                      str(node.raw("description", "")), compare, by_controller, sim_node.data)
+                      str(node.raw("description", "")), compare, by_controller, sim_node.data, localisation)
+
+
+def _localisation(node: Node, robot, scene) -> LocalisationSpec:
+    """``localisation:`` parsed and, when enabled, its map built once (a map that cannot be had is an error at
+    load naming the key, not a failure of every run)."""
+    section = node.child("localisation", {})
+    spec = LocalisationSpec.from_node(section)
+    if not spec.enabled:
+        return spec
+    from wbqp.sim.scanner import RobotScanner
+
+    if robot.scanner is None:
+        raise section.error("enabled", f"a robot with a base laser to localise with; {robot.name} has none")
+    try:
+        rs = RobotScanner(robot, scene if scene is not None else _empty_scene())
+    except InputError as exc:
+        raise section.error("enabled", f"a horizontal base scanner fixed to the base ({exc})") from None
+    try:
+        spec.grid(scene, rs.scanner.height)
+    except (InputError, ConfigError) as exc:
+        raise section.error("map", f"a map to localise in: {str(exc).removeprefix('localisation: ')}") from None
+    return spec
+
+
+def _empty_scene():
+    from wbqp.world.scene import Scene
+
+    return Scene()
 
 
 def _start_configuration(robot, start: Node, base: np.ndarray) -> np.ndarray:

@@ -34,7 +34,10 @@ def seeded_simulation(robot, sim_cfg, q0: np.ndarray, scene, seed: int, backend:
         sim = Simulator.for_robot(robot, sim_cfg, q0)
     scanner = None
     if robot.scanner is not None:
-        scanner = RobotScanner(robot, scene if scene is not None else Scene(), seed=int(seeds[1]))
+        spec = robot.scanner
+        if sim_cfg.laser is not None:  # simulation.laser: the experiment's laser noise and dropout
+            spec = dataclasses.replace(spec, noise=sim_cfg.laser[0], dropout=sim_cfg.laser[1])
+        scanner = RobotScanner(robot, scene if scene is not None else Scene(), seed=int(seeds[1]), spec=spec)
         if sim_cfg.backend == "mujoco":
             from wbqp.sim.physics import PhysicsScanner
 

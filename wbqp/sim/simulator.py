@@ -35,6 +35,8 @@ YAML (the ``simulation:`` section of an experiment; every key optional, defaults
       pseudo_velocity: {latency_ticks: 0, quantum: 0.0}   # omit the key to switch it off
       slip: {multiplicative: 0.0, additive: 0.0, seed: 0}  # std devs; a number or [vx, vy, wz]
       odometry: measured              # measured | commanded
+      laser: {noise: 0.0, dropout: 0.0}   # the base laser's range noise std [m] and dropout probability;
+                                      # omit the key to keep the robot YAML's
       backend: kinematic              # kinematic | mujoco (wbqp.sim.physics: the same items 1-6, then MuJoCo)
 """
 
@@ -92,6 +94,8 @@ class SimConfig:
     slip: Slip = field(default_factory=Slip)
     odometry: str = "measured"
     backend: str = "kinematic"
+    #: ``laser:`` (noise std [m], dropout probability) replacing the robot's scanner's; None: the robot's
+    laser: tuple[float, float] | None = None
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None, file: Any = None, path: str = "simulation") -> SimConfig:
@@ -100,7 +104,7 @@ class SimConfig:
 
     @classmethod
     def from_node(cls, node: Node) -> SimConfig:
-        node.check_keys(["dt", "actuator_lag", "pseudo_velocity", "slip", "odometry", "backend"])
+        node.check_keys(["dt", "actuator_lag", "pseudo_velocity", "slip", "odometry", "backend", "laser"])
         dt = node.number("dt", 0.01, min=0.0, strict_min=True, quantity="time_step")
         lag_base = lag_arm = 0.0
         if "actuator_lag" in node and not isinstance(node.raw("actuator_lag"), dict):
@@ -120,8 +124,13 @@ class SimConfig:
         sl.check_keys(["multiplicative", "additive", "seed"])
         slip = Slip(_three(sl, "multiplicative", ("ratio",) * 3), _three(sl, "additive", SLIP_ADDITIVE),
                     sl.integer("seed", 0, min=0))
+        laser = None
+        if node.raw("laser", None) is not None:
+            ln = node.child("laser")
+            ln.check_keys(["noise", "dropout"])
+            laser = (ln.number("noise", 0.0, min=0.0, quantity="length"), ln.number("dropout", 0.0, min=0.0, max=1.0))
         return cls(dt, lag_base, lag_arm, pseudo, slip, node.string("odometry", "measured", choices=ODOMETRY_SOURCES),
-                   node.string("backend", "kinematic", choices=BACKENDS))
+                   node.string("backend", "kinematic", choices=BACKENDS), laser)
 
 
 #: the quantities of the additive slip's standard deviations (vx, vy [m/s], wz [rad/s])

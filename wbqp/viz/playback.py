@@ -4,7 +4,8 @@ A run file is read with :func:`wbqp.control.runfile.load_run` (key, shape and ve
 picks, for the chosen ``source``:
 
 - ``ground-truth`` (default): the robot at ``q_true``, the executed tool path ``ee_true`` (world);
-- ``odometry``: the robot at ``q_odom``, the executed tool path ``ee_believed`` (odom frame).
+- ``odometry``: what the controller believed: the robot at ``q_odom`` (``q_believed``, the localised base, in a run
+  with localisation), the executed tool path ``ee_believed``.
 
 The planned tool path is ``path_planned`` when the file has it, else the reference positions ``ee_ref``; both are
 in the odom frame, which is the world frame at the start of the run. The goal marker is at ``goal`` (else the
@@ -99,6 +100,8 @@ def load_playback(run: str | Path | Mapping[str, Any], source: str = "ground-tru
     if not isinstance(robot, str) or not robot:
         raise ConfigError(where, "meta", f"a 'robot' entry (youbot, hsr, tiago or a robot YAML), got {robot!r}")
     q_key, ee_key = SOURCES[source]
+    if source == "odometry" and "q_believed" in data:  # a localised run: the pose the controller believed
+        q_key = "q_believed"
     t = _finite(data, "t", where)
     q = _finite(data, q_key, where)
     _check_robot(robot, q, q_key, where)

@@ -22,6 +22,8 @@ key                       shape       meaning
 ``safety_distance``       ()          clearance below which time is counted [m]
 ``contact_count``         (T,)        robot-scene contacts in the engine (MuJoCo runs): when present, the
                                       collision ticks are the ticks with a contact instead of clearance <= 0
+``q_believed``            (T, nq)     the believed configuration of a run with localisation (then also
+``loc_status``            (T,)        the localiser's status): the :data:`LOCALISATION_METRICS`
 ========================  ==========  ===================================================================
 
 A key that is absent gives NaN for the metrics that need it (never a made-up number).
@@ -227,6 +229,7 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
     dt = float(np.median(np.diff(t))) if t.size > 1 else np.nan
     q_true = np.asarray(run["q_true"], dtype=float)
     q_odom = np.asarray(run["q_odom"], dtype=float)
+    q_bel = np.asarray(run["q_believed"], dtype=float) if "q_believed" in run else q_odom  # qd_cmd's base axes
     qd = np.asarray(run["qd_cmd"], dtype=float)
     ee_true = np.asarray(run["ee_true"], dtype=float)[:, :3]
     ee_bel = np.asarray(run["ee_believed"], dtype=float)[:, :3]
@@ -260,6 +263,8 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
     m["plan_end_err_mm"] = (1e3 * goal_error_m(planned[-1], goal) if planned is not None and goal is not None
                             and len(planned) else np.nan)
     m["odom_drift_mm"] = 1e3 * float(np.linalg.norm(q_true[-1, :2] - q_odom[-1, :2])) if t.size else np.nan
+    if "q_believed" in run:
+        m.update(localisation_metrics(q_true, q_bel, np.asarray(run["loc_status"])))
 
     collision_ticks = 0
     clear = []
@@ -286,7 +291,7 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
     q_min, q_max, v_max = _get(run, "q_min"), _get(run, "q_max"), _get(run, "v_max")
     m["joint_limit_ticks"] = float(joint_limit_violations(q_true, q_min, q_max)) if q_min is not None else np.nan
     m["at_limit_share"] = at_limit_share(q_true, q_min, q_max) if q_min is not None else np.nan
-    qd_axes = base_axes_command(q_odom, qd)
+    qd_axes = base_axes_command(q_bel, qd)
     m["velocity_limit_ticks"] = float(velocity_limit_violations(qd_axes, v_max)) if v_max is not None else np.nan
     m["peak_acc"], m["peak_jerk"] = peak_derivatives(qd, dt)
     if v_max is not None and t.size > 1:
@@ -310,6 +315,25 @@ def run_metrics(run: Mapping[str, np.ndarray], goal_tolerance: float | None = No
     m["success"] = float(finished and finite and goal_ok and collision_ticks == 0)
     m["tick_median_us"], m["tick_p95_us"] = tick_stats_us(_get(run, "tick_us"))
     return m
+
+
+#: the metrics of a run with localisation (:func:`localisation_metrics`), only in such runs
+LOCALISATION_METRICS = ("loc_err_median_mm", "loc_err_p99_mm", "loc_err_max_mm", "loc_err_final_mm",
+                        "loc_yaw_err_median_deg", "loc_degraded_share", "loc_fault_ticks")
+
+
+def localisation_metrics(q_true: np.ndarray, q_believed: np.ndarray, status: np.ndarray) -> dict[str, float]:
+    """The localisation error per tick, estimate vs truth: position |xy_believed - xy_true| [mm] (median, 99th
+    percentile, max, at the last tick), |yaw error| [deg] (median); the share of ticks DEGRADED and the FAULT
+    ticks."""
+    if not q_true.shape[0]:
+        return dict.fromkeys(LOCALISATION_METRICS, np.nan)
+    pos = 1e3 * np.hypot(q_believed[:, 0] - q_true[:, 0], q_believed[:, 1] - q_true[:, 1])
+    yaw = np.abs((q_believed[:, 2] - q_true[:, 2] + np.pi) % (2 * np.pi) - np.pi)
+    return {"loc_err_median_mm": float(np.median(pos)), "loc_err_p99_mm": float(np.percentile(pos, 99)),
+            "loc_err_max_mm": float(pos.max()), "loc_err_final_mm": float(pos[-1]),
+            "loc_yaw_err_median_deg": float(np.degrees(np.median(yaw))),
+            "loc_degraded_share": float(np.mean(status == 1)), "loc_fault_ticks": float(np.count_nonzero(status == 2))}
 
 
 def finished_flag(run: Mapping[str, np.ndarray]) -> bool:

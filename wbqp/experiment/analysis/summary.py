@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wbqp.experiment.analysis.metrics import TIMING_METRICS
+from wbqp.experiment.analysis.metrics import LOCALISATION_METRICS, TIMING_METRICS
 
 KEY_COLUMNS = ("experiment", "robot", "controller", "primitive", "goal")
 
@@ -35,6 +35,11 @@ SUMMARY_COLUMNS = (
     *KEY_COLUMNS, "trials", "failures", "success_rate", "collisions", "limit_violations", "worst_clearance_m",
     "max_reversals_per_s", *(c for m in MEAN_METRICS for c in (m, f"{m}_std")),
 )
+
+#: the columns a comparison with localisation adds at the end of summary.csv (mean and std) and runs.csv: the
+#: localisation error beside odom_drift_mm (:data:`~wbqp.experiment.analysis.metrics.LOCALISATION_METRICS`);
+#: a comparison without localisation has neither
+LOCALISATION_SUMMARY_COLUMNS = tuple(c for m in LOCALISATION_METRICS for c in (m, f"{m}_std"))
 
 TIMING_COLUMNS = (*KEY_COLUMNS, "runs", *TIMING_METRICS, "tick_max_p95_us")
 
@@ -81,6 +86,21 @@ def fmt(value: object) -> str:
     return str(value)
 
 
+def localised(records: Iterable[RunRecord]) -> bool:
+    """Whether any of the runs localised (its metrics hold the localisation error)."""
+    return any(LOCALISATION_METRICS[0] in r.metrics for r in records)
+
+
+def summary_columns(records: Sequence[RunRecord]) -> tuple[str, ...]:
+    """summary.csv's columns: :data:`SUMMARY_COLUMNS`, and the localisation columns when a run localised."""
+    return SUMMARY_COLUMNS + (LOCALISATION_SUMMARY_COLUMNS if localised(records) else ())
+
+
+def run_columns(records: Sequence[RunRecord]) -> tuple[str, ...]:
+    """runs.csv's columns: :data:`RUN_COLUMNS`, and the localisation metrics when a run localised."""
+    return RUN_COLUMNS + (LOCALISATION_METRICS if localised(records) else ())
+
+
 def _stats(values: Sequence[float]) -> tuple[float, float]:
     arr = np.asarray([v for v in values if np.isfinite(v)], dtype=float)
     if arr.size == 0:
@@ -109,6 +129,8 @@ def summarize(records: Iterable[RunRecord], order: Sequence[str] | None = None) 
     velocity-reversal rate of any joint over all trials (:func:`~wbqp.experiment.analysis.metrics.velocity_reversals`).
     ``order``: controller names in the order the rows should list them (default: alphabetical).
     """
+    records = list(records)
+    means = MEAN_METRICS + (LOCALISATION_METRICS if localised(records) else ())
     rows = []
     for key, runs in group_runs(records).items():
         row: dict[str, object] = dict(zip(KEY_COLUMNS, key, strict=True))
@@ -122,7 +144,7 @@ def summarize(records: Iterable[RunRecord], order: Sequence[str] | None = None) 
         row["worst_clearance_m"] = min(clear) if clear else math.nan
         rev = [r.value("reversals_per_s") for r in runs if np.isfinite(r.value("reversals_per_s"))]
         row["max_reversals_per_s"] = max(rev) if rev else math.nan
-        for m in MEAN_METRICS:
+        for m in means:
             row[m], row[f"{m}_std"] = _stats([r.value(m) for r in runs])
         rows.append(row)
     if order is not None:
@@ -148,12 +170,14 @@ def timing_rows(records: Iterable[RunRecord]) -> list[dict[str, object]]:
 
 def run_rows(records: Iterable[RunRecord]) -> list[dict[str, object]]:
     """One row per run (deterministic metrics only)."""
+    records = list(records)
+    extra = LOCALISATION_METRICS if localised(records) else ()
     rows = []
     for runs in group_runs(records).values():
         for r in runs:
             row: dict[str, object] = dict(zip(KEY_COLUMNS, r.key(), strict=True))
             row.update(trial=r.trial, seed=r.seed, failed=r.failed, reason=r.reason, success=r.value("success"))
-            for m in (*MEAN_METRICS, "reversal_joint", "collision_ticks"):
+            for m in (*MEAN_METRICS, "reversal_joint", "collision_ticks", *extra):
                 row[m] = r.value(m)
             rows.append(row)
     return rows
