@@ -2,7 +2,7 @@
 ``experiments/scenes/{doorway,corridor,corner,clutter,low_wall,table}.yaml``, all of them in open space (issue 27:
 no room around them, most beams return nothing within range), and no scene at all (``open``: travel with nothing
 within the lasers' range), both controllers, the thesis's follower for the baseline and ``path_progress`` for the
-QP (``executor.by_controller``), mild slip."""
+QP (``executor.by_controller``), mild slip. The low wall's experiment has a map (:data:`MAPPED`)."""
 
 from __future__ import annotations
 
@@ -61,7 +61,15 @@ def scene_experiment(scene: str, robot: str, trials: int = 3) -> dict:
     }
     if robot == "youbot":
         exp["tool_frame"] = "gripper_tcp"
+    if scene in MAPPED:
+        exp["localisation"] = {"enabled": True}
     return exp
+
+
+#: the scenes whose experiment has a map (issue 23): the robot localises in the scene, which is then its map with
+#: the true heights (a planar laser alone takes the low wall for a 1 m prism, and the youBot's arm cannot reach
+#: over it)
+MAPPED = ("low_wall",)
 
 
 #: the most velocity reversals per second a scene test allows a QP run on any joint (issue 27)
@@ -109,11 +117,9 @@ def write_scene_experiment(scene: str, robot: str, folder: Path, trials: int = 3
 def main() -> None:
     """``python tests/scenes/scene_experiments.py OUT [SCENE,...]``: the scene comparisons (3 trials, 2 workers) into
     OUT/<scene>_<robot>/ and their table (scene, robot, controller, success, collisions, limit violations, STOPPED
-    runs, worst true clearance), the table of issue 19's note. The youBot behind the low wall runs
-    qp_youbot_map.yaml, as its test does."""
+    runs, worst true clearance), the table of issue 19's note."""
     import sys
 
-    from wbqp.control.registry import controller_path
     from wbqp.experiment.compare import CompareOptions, compare
 
     out = Path(sys.argv[1])
@@ -125,8 +131,6 @@ def main() -> None:
     for scene in scenes:
         for robot in ROBOTS:
             exp = scene_experiment(scene, robot)
-            if (scene, robot) == ("low_wall", "youbot"):
-                exp["controllers"] = ["baseline", str(controller_path("qp_youbot_map", "youbot"))]
             path = out / f"{scene}_{robot}.yaml"
             path.write_text(yaml.safe_dump(exp, sort_keys=False))
             result = compare(path, out / f"{scene}_{robot}",

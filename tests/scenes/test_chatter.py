@@ -49,8 +49,8 @@ class BlindAfterFirstTick(Resolver):
         self.inner.reset(q0)
         self.k = 0
 
-    def set_scene(self, scene):
-        self.inner.set_scene(scene)
+    def set_scene(self, scene, localised=False):
+        self.inner.set_scene(scene, localised)
 
     def solve(self, inp):
         self.k += 1

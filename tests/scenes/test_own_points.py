@@ -36,8 +36,8 @@ class Phantom(Resolver):
     def reset(self, q0):
         self.inner.reset(q0)
 
-    def set_scene(self, scene):
-        self.inner.set_scene(scene)
+    def set_scene(self, scene, localised=False):
+        self.inner.set_scene(scene, localised)
 
     def solve(self, inp):
         ranges = inp.scan_ranges.copy()

@@ -15,9 +15,10 @@ from scene_experiments import ROBOTS, SCENES, command_problems, write_scene_expe
 
 from wbqp.experiment.compare import CompareOptions, compare
 
-#: every (scene, robot) but the youBot behind the low wall: its shipped QP's scan prisms block the arm over the wall
-#: (0/3, stalled); test_scene_low_wall_youbot.py runs it with the map-aware QP config (qp_youbot_map.yaml)
-CASES = [(s, r) for s in SCENES for r in ROBOTS if (s, r) != ("low_wall", "youbot")]
+#: every (scene, robot). The low wall's experiment has a map (scene_experiments.MAPPED, issue 23): without one the
+#: youBot's shipped QP takes every scan point for a 1 m prism and cannot reach over the 0.25 m wall (0/3, stalled);
+#: with the scene as its map the points the wall explains take its true height
+CASES = [(s, r) for s in SCENES for r in ROBOTS]
 
 
 @pytest.mark.parametrize(("scene", "robot"), CASES)

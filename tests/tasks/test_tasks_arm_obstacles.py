@@ -199,10 +199,10 @@ def _youbot_over_low_wall(robot):
     return q, wall, points
 
 
-def _scan_rows(robot, source, scene, q, points):
+def _scan_rows(robot, source, scene, q, points, localised=False):
     damper = ArmObstacleDamper(robot, variable_columns(robot.nv, False), source=source)
     if scene is not None:
-        damper.set_scene(scene)
+        damper.set_scene(scene, localised)
     robot.update(q)
     x, R = robot.frame_pose(q)
     inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R, obstacle_points=points)
@@ -225,6 +225,22 @@ def test_scan_points_the_map_explains_need_no_prism():
              "leg_radius": 0.005, "thickness": 0.02}  # its top is above the laser: only the legs are seen
     rows, _ = _scan_rows(robot, "both", Scene.from_dict({"obstacles": [table]}), q, points)
     assert rows > 0
+
+
+def test_a_scan_source_takes_the_heights_of_the_map_the_robot_localises_in():
+    """``source: scan`` ignores a scene it is only told of, and works as ``both`` when the robot localises in it (issue
+    23: the scene is then its map)."""
+    robot = load_robot("youbot")
+    q, wall, points = _youbot_over_low_wall(robot)
+    scene = Scene.from_dict({"obstacles": [wall]})
+    rows, d = _scan_rows(robot, "scan", scene, q, points)
+    assert rows > 0 and d < 0.06  # told of the scene, not localised in it: prisms
+    assert _scan_rows(robot, "scan", scene, q, points, localised=True) == (0, math.inf)
+    assert _scan_rows(robot, "scan", scene, q, points, localised=True) == _scan_rows(robot, "both", scene, q, points)
+    other = Scene.from_dict({"obstacles": [{"type": "box", "name": "elsewhere", "center": [-1.0, 0.0, 0.5],
+                                            "size": [0.1, 1.0, 1.0]}]})
+    rows, d = _scan_rows(robot, "scan", other, q, points, localised=True)
+    assert rows > 0 and d < 0.06  # an obstacle missing from the map keeps its prism
 
 
 def test_explained_is_the_distance_to_the_section_at_the_laser_height():

@@ -172,7 +172,7 @@ def build_contenders(exp_path: Path, config: Path, T: int, notes: list[str], pha
 
     def add(cname, problem, resolver, exp, reference=None, timer=None):
         if exp.scene is not None:
-            resolver.set_scene(exp.scene)
+            resolver.set_scene(exp.scene, exp.localised_in_scene)
         c = Contender(cname, problem, resolver, T, exp.robot.nv, reference, timer)
         c.inp = ResolverInput(0.0, 0.01, np.zeros(exp.robot.nq), np.zeros(exp.robot.nv), np.zeros(6), np.zeros(3),
                               np.eye(3))

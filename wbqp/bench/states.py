@@ -162,8 +162,8 @@ class _RecordingProxy(Resolver):
         self.inputs: list[ResolverInput] = []
         self.outputs: list[tuple[np.ndarray, int, str]] = []
 
-    def set_scene(self, scene) -> None:
-        self.inner.set_scene(scene)
+    def set_scene(self, scene, localised: bool = False) -> None:
+        self.inner.set_scene(scene, localised)
 
     def reset(self, q0: np.ndarray) -> None:
         self.q0 = np.array(q0, float)
@@ -196,6 +196,7 @@ def record_states(exp, config: str | Path, primitive: int = 0, goal: int = 0, se
     from wbqp.control.registry import load_controller
     from wbqp.control.runfile import run_meta
     from wbqp.experiment.plan import plan
+    from wbqp.experiment.run import localiser_for
     from wbqp.sim.setup import seeded_simulation
 
     robot = exp.robot
@@ -212,13 +213,13 @@ def record_states(exp, config: str | Path, primitive: int = 0, goal: int = 0, se
         bar = Progress(total, progress, label="ticks recorded")
     proxy = _RecordingProxy(resolver, total, bar)
     if exp.scene is not None:  # as run_experiment does
-        proxy.set_scene(exp.scene)
+        proxy.set_scene(exp.scene, exp.localised_in_scene)
     pl = plan(exp, primitive, goal)
     executor = exp.executor_for(cnode.string("type")).build(pl, robot, exp.base)
     sim, scanner = seeded_simulation(robot, exp.simulation, exp.start_of(primitive), exp.scene, seed)
     run = exp.run
     result = run_loop(robot, proxy, executor, sim, scanner, max_time=max_time, scan_every=run.scan_every,
-                      end_on_stop=run.end_on_stop, stall_time=run.stall_time)
+                      end_on_stop=run.end_on_stop, stall_time=run.stall_time, localiser=localiser_for(exp, scanner))
     if bar is not None and bar.done < bar.total:  # the run ended before the tick budget
         bar.total = bar.done
         bar._draw()

@@ -104,9 +104,10 @@ class Resolver(abc.ABC):
     kind: str | None = None
     base_locked: bool = False
 
-    def set_scene(self, scene) -> None:
+    def set_scene(self, scene, localised: bool = False) -> None:
         """The known map (a :class:`~wbqp.world.Scene` in the odom frame the controller believes), for a resolver
-        whose constraints use one; the others ignore it."""
+        whose constraints use one; the others ignore it. ``localised``: the robot localises in this scene (the
+        experiment's ``localisation:`` with the scene as its map, :meth:`wbqp.tasks.base.Term.set_scene`)."""
 
     @abc.abstractmethod
     def reset(self, q0: np.ndarray) -> None:

@@ -91,11 +91,11 @@ class SafetyFilter(Resolver):
         self.inner.reset(q0)
         self.projection.reset(q0)
 
-    def set_scene(self, scene) -> None:
+    def set_scene(self, scene, localised: bool = False) -> None:
         """The known map, for the inner resolver (when it uses one) and the filter's arm rows (``source`` scene or
-        both)."""
-        self.inner.set_scene(scene)
-        self.projection.set_scene(scene)
+        both, or scan when the robot localises in it)."""
+        self.inner.set_scene(scene, localised)
+        self.projection.set_scene(scene, localised)
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
         """One tick: the inner command, then its projection (module docstring). Never raises."""

@@ -161,7 +161,7 @@ def check_controllers(exp: Any, files: dict[str, str]) -> None:
     for file in files.values():
         resolver, _ = load_controller(file, exp.robot)
         if exp.scene is not None:
-            resolver.set_scene(exp.scene)
+            resolver.set_scene(exp.scene, exp.localised_in_scene)
 
 
 def _build_shipped(folder: Path, sources: Sources, no_slip: bool, token: str,

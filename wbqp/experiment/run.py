@@ -101,7 +101,7 @@ def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 
     else:
         resolver, kind, config, cfile = controller, controller.kind, None, None
     if exp.scene is not None:  # the map, for constraints that use one
-        resolver.set_scene(exp.scene)
+        resolver.set_scene(exp.scene, exp.localised_in_scene)
     pl = plan(exp, primitive, goal)
     executor = exp.executor_for(controller_type or kind).build(pl, robot, exp.base)
     sim, scanner = seeded_simulation(robot, exp.simulation, exp.start_of(primitive), exp.scene, seed, backend)
@@ -114,11 +114,7 @@ def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 
             clearance = truth = PhysicsTruth(sim.engine, tick_count(run.max_time, sim.config.dt))
         elif scanner is not None:
             clearance = ground_truth(robot, exp.scene)
-    localiser = None
-    if exp.localisation.enabled and scanner is not None:
-        spec = scanner.scanner.spec
-        localiser = exp.localisation.localiser(exp.scene, scanner.scanner.height, scanner.offset, spec.range_min,
-                                               spec.range_max)
+    localiser = localiser_for(exp, scanner)
     result = run_loop(robot, resolver, executor, sim, scanner, max_time=run.max_time, scan_every=run.scan_every,
                       end_on_stop=run.end_on_stop, clearance=clearance, stall_time=run.stall_time,
                       localiser=localiser)
@@ -134,6 +130,16 @@ def run_experiment(exp: Experiment, controller: Any, goal: int = 0, seed: int = 
         executor=exp.executor.data, simulation=exp.simulation_data, sim_backend=sim.config.backend,
         **({"localisation": exp.localisation.as_dict()} if localiser is not None else {}))
     return ExperimentRun(result, arrays, meta)
+
+
+def localiser_for(exp: Experiment, scanner) -> Any:
+    """A fresh :class:`~wbqp.scan.localiser.Localiser` of the experiment's ``localisation:`` for the run's
+    ``scanner`` (a :class:`~wbqp.sim.scanner.RobotScanner`), or None when it does not localise."""
+    if not exp.localisation.enabled or scanner is None:
+        return None
+    spec = scanner.scanner.spec
+    return exp.localisation.localiser(exp.scene, scanner.scanner.height, scanner.offset, spec.range_min,
+                                      spec.range_max)
 
 
 def run_warnings(exp: Experiment, backend: str | None = None) -> list[str]:

@@ -286,6 +286,13 @@ class Experiment:
         data = {**self.simulation_data, "slip": {"multiplicative": 0.0, "additive": 0.0}}
         return dataclasses.replace(self, simulation=SimConfig.from_dict(data, self.path), simulation_data=data)
 
+    @property
+    def localised_in_scene(self) -> bool:
+        """Whether the controller localises in the scene itself (localisation on, the map the scene at the
+        scanner's height): the scene is then the robot's map, with its 3-D geometry
+        (:meth:`wbqp.control.interface.Resolver.set_scene`'s ``localised``)."""
+        return bool(self.localisation.enabled and self.localisation.map_file is None and self.scene is not None)
+
     def without_localisation(self) -> Experiment:
         """A copy whose controller believes odometry (``--no-localisation``)."""
         return dataclasses.replace(self, localisation=dataclasses.replace(self.localisation, enabled=False))

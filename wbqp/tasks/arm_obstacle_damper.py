@@ -192,12 +192,15 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
         return best
 
     # ------------------------------------------------------------------------------------------- the map
-    def set_scene(self, scene) -> None:
+    def set_scene(self, scene, localised: bool = False) -> None:
         """Build the geometry for ``scene`` (:class:`~wbqp.world.Scene`, odom frame; None or empty: no rows from a
-        map). With ``source`` "scan" the map is not used."""
-        self._build(scene if self.source != "scan" else None)
+        map). With ``source`` "scan" the scene is not used unless the robot localises in it (``localised``: it is
+        the robot's map): then the damper works as with "both", the map's primitives with their true height for
+        the scan points they explain, prisms for the others."""
+        use = self.source != "scan" or localised
+        self._build(scene if use else None, both=self.source == "both" or (self.source == "scan" and localised))
 
-    def _build(self, scene) -> None:
+    def _build(self, scene, both: bool = False) -> None:
         """The robot shapes and the scene's primitives as a pinocchio geometry model, with their pairs."""
         import coal
 
@@ -205,7 +208,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
 
         robot = self.robot
         self.scene = scene
-        self._section = _laser_section(robot, scene) if self.source == "both" else None
+        self._section = _laser_section(robot, scene) if both else None
         prims = list(scene.primitives()) if scene is not None else []
         gm = pin.GeometryModel()
         src = robot.collision_model.geometryObjects

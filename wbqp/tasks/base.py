@@ -175,9 +175,10 @@ class Term(abc.ABC):
     def reset(self) -> None:
         """A new run: forget what the term remembers (scan memory...)."""
 
-    def set_scene(self, scene) -> None:
+    def set_scene(self, scene, localised: bool = False) -> None:
         """The known map (a :class:`~wbqp.world.Scene` in the odom frame the controller believes), for the terms
-        that use one; the others ignore it."""
+        that use one; the others ignore it. ``localised``: the robot localises in this scene (it is its map, in
+        the frame of the believed pose), so its 3-D geometry may stand for what the laser sees of it."""
 
     def info(self) -> dict[str, float]:
         """Scalar diagnostics of the last tick for the run file (merged by the resolver: the smallest value per

@@ -53,7 +53,8 @@ constraints:
                          # +inf, no return within range, is free space and usable)
   arm_obstacles:         # the arm's collision shapes against what the base laser sees (no map on the youBot)
     source: scan         # each scan point (current, extrapolated, remembered) as a vertical prism from the floor
-    scan_height: 1.0     # [m] ... to this height: the laser cannot tell how tall what it sees is
+    scan_height: 1.0     # [m] ... to this height: the laser cannot tell how tall what it sees is (when the robot
+                         # localises in the scene, the points the map explains take its true heights instead)
     d_s: 0.02            # [m]
     d_i: 0.15            # [m]
     xi: 0.10             # [m/s] approach speed allowed at d_i

@@ -172,10 +172,10 @@ class PlacoResolver(Resolver):
         else:
             raise InputError(f"placo backend: task '{t.name}' ({type(t).__name__}) has no placo equivalent")
 
-    def set_scene(self, scene) -> None:
+    def set_scene(self, scene, localised: bool = False) -> None:
         """The known map for the constraints that use one (:meth:`QPResolver.set_scene`)."""
         for c in self._terms():
-            c.set_scene(scene)
+            c.set_scene(scene, localised)
 
     def _terms(self) -> list:
         p = self.parts

@@ -151,11 +151,12 @@ class QPResolver(Resolver):
         self.last_qp: QPData | None = None
         self.last_x = np.zeros(n)  #: the last tick's solution over the variables (the solver's array, not a copy)
 
-    def set_scene(self, scene) -> None:
+    def set_scene(self, scene, localised: bool = False) -> None:
         """Give every task and constraint the known map (``set_scene``; the arm-obstacle dampers use it), in the
-        odom frame the controller believes. The base dampers read the scan, not this."""
+        odom frame the controller believes (``localised``: the robot localises in it). The base dampers read the
+        scan, not this."""
         for c in self._all:
-            c.set_scene(scene)
+            c.set_scene(scene, localised)
 
     def reset(self, q0: np.ndarray) -> None:
         """Forget the backend's warm start."""
