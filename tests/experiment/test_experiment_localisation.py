@@ -44,10 +44,22 @@ def _rows(path: Path) -> list[dict[str, str]]:
 
 
 @pytest.fixture(scope="module")
-def mapped_runs(tmp_path_factory) -> list[dict[str, str]]:
+def mapped_out(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("mapped")
     compare(MAPPED, out, CompareOptions(trials=3, controllers=("qp",), workers=2, figures=False, progress=False))
-    return _rows(out / "runs.csv")
+    return out
+
+
+@pytest.fixture(scope="module")
+def mapped_runs(mapped_out) -> list[dict[str, str]]:
+    return _rows(mapped_out / "runs.csv")
+
+
+def test_compare_reports_the_localisation_error_beside_the_odometry_drift(mapped_out):
+    header = (mapped_out / "summary.csv").read_text().splitlines()[0].split(",")
+    assert header.index("loc_err_median_mm") > header.index("odom_drift_mm")
+    report = (mapped_out / "report.md").read_text()
+    assert "## Localisation" in report and "localisation error median" in report and "odometry drift" in report
 
 
 def test_the_qp_reaches_every_goal_within_3_mm_median_5_mm_max(mapped_runs):
@@ -104,6 +116,9 @@ def test_localisation_off_is_the_experiment_without_the_section(tmp_path):
     a = run_experiment(off, "qp", goal=0, seed=1).arrays
     b = run_experiment(load_experiment(plain), "qp", goal=0, seed=1).arrays
     assert "q_believed" not in a and "loc_status" not in a
+    on = run_experiment(load_experiment(MAPPED).with_run(max_time=1.0), "qp", goal=0, seed=1).arrays
+    assert on["loc_inliers"].shape == on["t"].shape and np.nanmin(on["loc_inliers"]) > 0.9
+    assert np.nanmax(on["loc_residual"]) < 0.02 and np.all(np.isfinite(on["loc_std"]))
     for key in ("q_true", "q_odom", "qd_cmd", "ee_believed", "status"):
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
 

@@ -67,7 +67,8 @@ class Recorder:
             self.a[key] = np.full(T, np.nan)
         if localised:  # the believed configuration (the localised base), its standard deviations and status
             self.a.update({"q_believed": np.zeros((T, nq)), "loc_std": np.full((T, 3), np.nan),
-                           "loc_status": np.zeros(T, np.int8), "loc_reason_code": np.zeros(T, np.int16)})
+                           "loc_status": np.zeros(T, np.int8), "loc_reason_code": np.zeros(T, np.int16),
+                           "loc_inliers": np.full(T, np.nan), "loc_residual": np.full(T, np.nan)})
         self.T = T
         self.extra: dict[str, np.ndarray] = {}
         self.reasons = {"": 0}
@@ -103,6 +104,8 @@ class Recorder:
         a["loc_std"][k] = np.sqrt(np.maximum(np.diagonal(est.covariance), 0.0))
         a["loc_status"][k] = int(est.status)
         a["loc_reason_code"][k] = self.loc_reasons.setdefault(est.reason, len(self.loc_reasons))
+        if est.match is not None:  # a new scan matched this tick: its quality
+            a["loc_inliers"][k], a["loc_residual"][k] = est.match.inlier_share, est.match.residual
 
     def arrays(self, n: int, n_scans: int) -> dict[str, np.ndarray]:
         out = {k: (v[:n_scans] if k.startswith("scan_") else v[:n]) for k, v in self.a.items()}

@@ -69,6 +69,8 @@ OPTIONAL_KEYS: dict[str, tuple[int, str]] = {
     "q_believed": (2, "believed configuration (T, nq): odometry with the localised base; runs with localisation"),
     "loc_std": (2, "localisation standard deviations of x [m], y [m], yaw [rad] (T, 3); runs with localisation"),
     "loc_status": (1, "localisation status (T,) int8: 0 ok, 1 degraded, 2 fault; runs with localisation"),
+    "loc_inliers": (1, "inlier share of the scan matched at each tick (T,), NaN without a new scan; localisation"),
+    "loc_residual": (1, "RMS residual of its inliers [m] (T,), NaN without a new scan; runs with localisation"),
     "loc_reason_code": (1, "index into `loc_reasons` of the localisation status reason (T,) int16; 0 = ''"),
     "loc_reasons": (1, "distinct localisation reasons (L,) str; loc_reasons[0] = ''"),
     "info_names": (1, "names of any further resolver diagnostics recorded in `info` (K,) str"),

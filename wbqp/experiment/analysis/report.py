@@ -322,6 +322,28 @@ def reversals_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[st
     return lines
 
 
+def localisation_section(info: ReportInfo, records: Sequence[RunRecord]) -> list[str]:
+    """Per controller, over the runs that localised: the localisation error (estimate vs truth, every tick) beside
+    the odometry's drift at the end and the believed vs true goal error."""
+    lines = []
+    for c in info.controllers:
+        runs = [r for r in records if r.controller == c and math.isfinite(r.value("loc_err_median_mm"))]
+        if not runs:
+            continue
+
+        def span(key: str, digits: int = 2, runs: list[RunRecord] = runs) -> str:
+            values = [r.value(key) for r in runs]
+            return f"{_num(min(values), digits)}-{_num(max(values), digits)}"
+
+        faults = int(sum(r.value("loc_fault_ticks") for r in runs))
+        lines.append(f"- {c} ({len(runs)} runs): localisation error median {span('loc_err_median_mm')} mm, p99 "
+                     f"{span('loc_err_p99_mm')} mm, max {span('loc_err_max_mm')} mm, yaw median "
+                     f"{span('loc_yaw_err_median_deg', 3)} deg; odometry drift at the end {span('odom_drift_mm')} mm; "
+                     f"goal error true {span('goal_err_mm')} mm, believed {span('goal_err_believed_mm')} mm; "
+                     f"degraded {span('loc_degraded_share')} of the ticks, {faults} fault ticks in all.")
+    return lines
+
+
 #: a shape-error difference between formulations smaller than this [mm] (or than 25 %) is not reported
 SHAPE_CHANGE_MM = 5.0
 
@@ -343,6 +365,9 @@ def report_markdown(info: ReportInfo, summary: Sequence[Mapping[str, object]],
     out += ["## Results", "", markdown_table(TABLE_HEADER, table_rows(summary, tmap)), "",
             "## Verdict", "", *verdict(info, records), "",
             "## Where runs fail and why", "", *failures_section(info, records), ""]
+    loc = localisation_section(info, records)
+    if loc:
+        out += ["## Localisation", "", *loc, ""]
     rev = reversals_section(info, records)
     if rev:
         out += ["## Velocity reversals and accelerations", "", *rev, ""]
