@@ -221,3 +221,36 @@ def test_localisation_without_a_map_or_scene_is_refused(tmp_path):
     with pytest.raises(ConfigError) as info:
         load_experiment(path)
     assert "localisation.map" in str(info.value) or "map" in str(info.value), str(info.value)
+
+
+def test_wbqp_run_prints_the_localisation_error(tmp_path, capsys):
+    import json
+
+    from wbqp.cli import main
+
+    data = yaml.safe_load(MAPPED.read_text())
+    data["scene"] = str(ROOM)
+    data["run"]["max_time"] = 2.0
+    path = tmp_path / "short.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    assert main(["run", str(path), "--controller", "qp", "-o", str(tmp_path / "r.npz")]) == 0
+    assert "localisation error median" in capsys.readouterr().out
+    assert main(["run", str(path), "--controller", "qp", "-o", str(tmp_path / "r.npz"), "--json"]) == 0
+    loc = json.loads(capsys.readouterr().out)["localisation"]
+    assert loc["loc_err_median_mm"] < 2.0 and loc["loc_fault_ticks"] == 0
+
+
+def test_the_summary_has_localisation_columns_only_when_a_run_localised():
+    from wbqp.experiment.analysis.summary import (
+        RUN_COLUMNS,
+        SUMMARY_COLUMNS,
+        RunRecord,
+        run_columns,
+        summary_columns,
+    )
+
+    plain = [RunRecord("e", "youbot", "qp", "p", 0, 0, 0, metrics={"goal_err_mm": 1.0})]
+    assert summary_columns(plain) == SUMMARY_COLUMNS and run_columns(plain) == RUN_COLUMNS
+    loc = [*plain, RunRecord("e", "youbot", "qp", "p", 0, 1, 1, metrics={"loc_err_median_mm": 0.3})]
+    assert summary_columns(loc)[len(SUMMARY_COLUMNS):][:2] == ("loc_err_median_mm", "loc_err_median_mm_std")
+    assert "loc_err_median_mm" in run_columns(loc)

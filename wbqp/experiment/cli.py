@@ -211,5 +211,14 @@ def _run(args: argparse.Namespace) -> int:
             f"max {1e3 * pe.hausdorff:.2f} mm\n"
             f"  status ok/degraded/stopped {'/'.join(str(v) for v in summary['status_counts'].values())}, "
             f"resolver median {summary['tick_us_median']:.0f} us")
+    if "q_believed" in arrays:  # the run localised: its error beside the odometry's drift
+        from wbqp.experiment.analysis.metrics import localisation_metrics
+
+        loc = localisation_metrics(arrays["q_true"], arrays["q_believed"], arrays["loc_status"])
+        summary["localisation"] = {**loc, "odom_drift_mm": 1e3 * float(np.linalg.norm(
+            arrays["q_true"][-1, :2] - arrays["q_odom"][-1, :2]))}
+        text += (f"\n  localisation error median {loc['loc_err_median_mm']:.2f} mm, p99 {loc['loc_err_p99_mm']:.2f} "
+                 f"mm, final {loc['loc_err_final_mm']:.2f} mm (odometry drift "
+                 f"{summary['localisation']['odom_drift_mm']:.2f} mm), {int(loc['loc_fault_ticks'])} fault ticks")
     emit(args, summary, text)
     return 0
