@@ -254,3 +254,25 @@ def test_the_summary_has_localisation_columns_only_when_a_run_localised():
     loc = [*plain, RunRecord("e", "youbot", "qp", "p", 0, 1, 1, metrics={"loc_err_median_mm": 0.3})]
     assert summary_columns(loc)[len(SUMMARY_COLUMNS):][:2] == ("loc_err_median_mm", "loc_err_median_mm_std")
     assert "loc_err_median_mm" in run_columns(loc)
+
+
+def test_a_map_file_travels_with_the_jobs(tmp_path):
+    """The Ray engine's and the sweep's Sources carry localisation.map (its YAML and image) into a worker's folder,
+    which then loads the same map."""
+    from wbqp.control.registry import controller_path as path_of
+    from wbqp.experiment.batch.sources import Sources
+    from wbqp.world.mapfile import read_map
+
+    exp = load_experiment(MAPPED)
+    _, scanner = seeded_simulation(exp.robot, exp.simulation, exp.q_start, exp.scene, 0)
+    (tmp_path / "maps").mkdir()
+    write_map(rasterise(scanner.scanner.section, 0.05), tmp_path / "maps" / "room.yaml")
+    data = yaml.safe_load(MAPPED.read_text())
+    data["scene"] = str(ROOM)
+    data["localisation"] = {"enabled": True, "map": "maps/room.yaml"}
+    path = tmp_path / "with_map.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    m = Sources.read(path, {"qp": str(path_of("qp", "youbot"))}).materialize(tmp_path / "worker")
+    moved = load_experiment(m.experiment)
+    assert moved.localisation.map_file == tmp_path / "worker" / "map" / "room.yaml"
+    assert read_map(moved.localisation.map_file) == read_map(tmp_path / "maps" / "room.yaml")

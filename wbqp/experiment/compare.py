@@ -91,13 +91,16 @@ class CompareResult:
 
 
 def config_token(experiment_path: Path, no_slip: bool, controller_files: Sequence[Path],
-                 scene_file: Path | None = None, sim: str | None = None, no_localisation: bool = False) -> str:
-    """sha256 over the experiment YAML, its scene YAML, the controller YAMLs and the options that change runs: a run
-    file or a failure record made under another token is not reused on resume."""
+                 scene_file: Path | None = None, sim: str | None = None, no_localisation: bool = False,
+                 map_files: Sequence[Path] = ()) -> str:
+    """sha256 over the experiment YAML, its scene YAML, the controller YAMLs, the localisation map's files and the
+    options that change runs: a run file or a failure record made under another token is not reused on resume."""
     h = hashlib.sha256()
     h.update(Path(experiment_path).read_bytes())
     if scene_file is not None:
         h.update(Path(scene_file).read_bytes())
+    for p in map_files:
+        h.update(Path(p).read_bytes())
     for p in controller_files:
         h.update(Path(p).read_bytes())
     h.update(b"no_slip" if no_slip else b"slip")
@@ -289,7 +292,8 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     notes, variants = dict(exp.compare.notes), dict(exp.compare.variants)
     scene_file = getattr(exp.scene, "file", None) if exp.scene is not None else None
     token = config_token(path, opt.no_slip, [Path(f) for f in files.values()],
-                         Path(scene_file) if scene_file is not None else None, opt.sim, opt.no_localisation)
+                         Path(scene_file) if scene_file is not None else None, opt.sim, opt.no_localisation,
+                         exp.localisation.files() if exp.localisation.enabled else ())
     out_dir = output_folder(out)
     runs_dir = out_dir / "runs"
     for folder in (out_dir, runs_dir):

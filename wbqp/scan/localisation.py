@@ -118,6 +118,14 @@ class LocalisationSpec:
                          fault_after=self.fault_after, frozen_motion=self.frozen_motion,
                          max_scan_age=self.max_scan_age)
 
+    def files(self) -> list[Path]:
+        """The files the section reads: the map YAML and its image (none for the scene map)."""
+        if self.map_file is None:
+            return []
+        from wbqp.config import load_yaml
+
+        return [self.map_file, load_yaml(self.map_file).path_value("image")]
+
     def as_dict(self) -> dict[str, Any]:
         """The section as plain data (the run file's meta)."""
         out = dataclasses.asdict(self)

@@ -3,11 +3,12 @@
 A :class:`Sources` holds the parsed experiment YAML, its scene file, its robot YAML and URDF (when ``robot:`` is a
 YAML path rather than a built-in name) and every controller YAML, plus the driver's paths of those files.
 :meth:`Sources.materialize` writes them into a folder with a fixed layout and the experiment's file references
-(``scene:``, ``robot:``, the robot's ``urdf:``) rewritten into that folder::
+(``scene:``, ``robot:``, the robot's ``urdf:``, ``localisation.map`` and its ``image:``) rewritten into that folder::
 
     ROOT/<experiment file name>           the experiment YAML (its stem stays the default experiment name)
     ROOT/scene/<scene file name>          the scene, when the experiment names a scene file
     ROOT/robot/<robot YAML>, <URDF>       a robot given by YAML (package_dirs become the driver's absolute paths)
+    ROOT/map/<map YAML>, <image>          the map file of ``localisation.map`` (a nav2 map_server YAML + image)
     ROOT/controllers/<label>.yaml         one per controller, named by its label (its column in the tables);
                                           the experiment's ``controllers:`` lists these files
 
@@ -51,6 +52,10 @@ class Sources:
     robot: dict[str, Any] | None = None
     urdf_name: str | None = None
     urdf: bytes | None = field(default=None, repr=False)
+    map_file: str | None = None
+    map: dict[str, Any] | None = None
+    map_image_name: str | None = None
+    map_image: bytes | None = field(default=None, repr=False)
 
     @classmethod
     def read(cls, experiment_path: str | Path, controller_files: dict[str, str]) -> Sources:
@@ -71,6 +76,12 @@ class Sources:
             if isinstance(rnode.raw("urdf", None), str):
                 urdf = rnode.path_value("urdf")
                 src.urdf_name, src.urdf = urdf.name, urdf.read_bytes()
+        loc = node.raw("localisation", None)
+        if isinstance(loc, dict) and isinstance(loc.get("map"), str):
+            mnode = load_yaml(node.child("localisation").path_value("map").resolve())
+            src.map_file, src.map = str(mnode.file), copy.deepcopy(mnode.data)
+            image = mnode.path_value("image")
+            src.map_image_name, src.map_image = image.name, image.read_bytes()
         return src
 
     def materialize(self, root: str | Path) -> Materialized:
@@ -93,6 +104,12 @@ class Sources:
             name = Path(str(self.robot_file)).name
             _dump(root / "robot" / name, robot)
             exp["robot"] = f"robot/{name}"
+        if self.map is not None and self.map_image is not None and self.map_image_name is not None:
+            (root / "map").mkdir(parents=True, exist_ok=True)
+            (root / "map" / self.map_image_name).write_bytes(self.map_image)
+            name = Path(str(self.map_file)).name
+            _dump(root / "map" / name, {**self.map, "image": self.map_image_name})
+            exp["localisation"] = {**exp["localisation"], "map": f"map/{name}"}
         exp["controllers"] = [f"controllers/{label}.yaml" for label in self.controllers]
         experiment = root / Path(self.experiment_file).name
         _dump(experiment, exp)
