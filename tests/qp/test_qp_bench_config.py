@@ -52,7 +52,7 @@ def test_cli_runs_both_shipped_configs(robot, tmp_path, capfd):
     placo = next(r for r in data["results"] if r["contender"] == "placo")
     assert placo["agreement"]["max_abs_qd_diff"] < 1e-5  # the same one-level problem, another solver
     assert {"wbqp_1level/placo", "wbqp/baseline"} <= set(data["ratios"])
-    assert ("pink/wbqp_frame" in data["ratios"]) == pink
+    assert ("pink/wbqp_frame" in data["ratios"]) == pink == ("wbqp/pink" in data["ratios"])
     assert 0 <= data["phases"]["quiet_ticks"] <= 12
     assert all("median_us_quiet" in p for p in data["phases"]["per_tick"])
     phases = {p["phase"] for p in data["phases"]["per_tick"]}

@@ -364,7 +364,8 @@ def run_config_bench(exp_path: str | Path, config: str, states_file: str | Path 
     med = {r["contender"]: r["median_us"] for r in results}
     ratios = {}
     for key, a, b in (("wbqp_1level/placo", "wbqp-1level", "placo"), ("pink/wbqp_frame", "pink", "wbqp-frame"),
-                      ("wbqp/baseline", "wbqp", "baseline"), ("wbqp/wbqp_1level", "wbqp", "wbqp-1level")):
+                      ("wbqp/baseline", "wbqp", "baseline"), ("wbqp/wbqp_1level", "wbqp", "wbqp-1level"),
+                      ("wbqp/pink", "wbqp", "pink")):  # the full tick against pink's frame + limits tick (issue 25)
         if a in med and b in med and med[b] > 0:
             ratios[key] = med[a] / med[b]
     data = {"machine": dict(_machine(), loadavg_start=load_start, loadavg_end=_loadavg()),
