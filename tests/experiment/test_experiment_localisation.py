@@ -276,3 +276,12 @@ def test_a_map_file_travels_with_the_jobs(tmp_path):
     moved = load_experiment(m.experiment)
     assert moved.localisation.map_file == tmp_path / "worker" / "map" / "room.yaml"
     assert read_map(moved.localisation.map_file) == read_map(tmp_path / "maps" / "room.yaml")
+
+
+def test_the_mapped_room_is_the_room_of_the_matcher_bench():
+    """experiments/scenes/mapped_room.yaml and wbqp bench --matcher's drive (tests/scan's too) are one room."""
+    from wbqp.bench.localisation import ROOM as BENCH_ROOM
+    from wbqp.bench.localisation import START
+
+    assert yaml.safe_load(ROOM.read_text())["obstacles"] == BENCH_ROOM
+    assert tuple(yaml.safe_load(MAPPED.read_text())["start"]["base"]) == START

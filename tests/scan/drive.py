@@ -1,5 +1,5 @@
-"""A synthetic drive for the localisation tests and the benchmark: a youBot- or HSR-like base laser in a 6 x 5 m
-room (walls, a pillar, two boxes), the simulator's slip model on the base, odometry from the commanded velocity.
+"""A synthetic drive for the localisation tests: a youBot- or HSR-like base laser in the 6 x 5 m
+room of ``wbqp bench --matcher`` (:data:`wbqp.bench.localisation.ROOM`: walls, a pillar, two boxes), the simulator's slip model on the base, odometry from the commanded velocity.
 
 The path (base-axis velocities from the start pose (-2.2, -1.9, 0)) goes round the room: 4.6 m forward, a quarter
 turn, 3.7 m, a quarter turn, 4.9 m, a quarter turn, 3.4 m (75 s at 0.25 m/s and 0.5 rad/s), keeping the bases
@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from wbqp.bench.localisation import ROOM, START  # the room and start of wbqp bench --matcher's drive
 from wbqp.robots import load_robot
 from wbqp.scan.localiser import LocalisationStatus, Localiser, OdometryNoise
 from wbqp.scan.matcher import MatcherSettings, ScanMatcher
@@ -25,19 +26,9 @@ from wbqp.world.distance import DistanceField
 from wbqp.world.raster import rasterise
 from wbqp.world.scene import Scene
 
-ROOM = [
-    {"type": "box", "name": "wall_n", "center": [0.0, 2.55, 0.5], "size": [6.2, 0.1, 1.0]},
-    {"type": "box", "name": "wall_s", "center": [0.0, -2.55, 0.5], "size": [6.2, 0.1, 1.0]},
-    {"type": "box", "name": "wall_e", "center": [3.05, 0.0, 0.5], "size": [0.1, 5.0, 1.0]},
-    {"type": "box", "name": "wall_w", "center": [-3.05, 0.0, 0.5], "size": [0.1, 5.0, 1.0]},
-    {"type": "cylinder", "name": "pillar", "center": [0.9, 1.1, 0.5], "radius": 0.12, "height": 1.0},
-    {"type": "box", "name": "box_a", "center": [1.6, -1.2, 0.3], "size": [0.5, 0.4, 0.6], "yaw": 0.35},
-    {"type": "box", "name": "box_b", "center": [-1.7, 1.0, 0.3], "size": [0.4, 0.6, 0.6], "yaw": -0.5},
-]
 #: a box the map does not have, in view of the first and second legs
 UNMAPPED = {"type": "box", "name": "unmapped", "center": [0.3, -0.9, 0.3], "size": [0.45, 0.35, 0.6], "yaw": 0.2}
 
-START = (-2.2, -1.9, 0.0)
 #: (vx [m/s], vy [m/s], wz [rad/s], duration [s]) in base axes
 LEGS = ((0.25, 0.0, 0.0, 18.4), (0.0, 0.0, 0.5, math.pi), (0.25, 0.0, 0.0, 14.8), (0.0, 0.0, 0.5, math.pi),
         (0.25, 0.0, 0.0, 19.6), (0.0, 0.0, 0.5, math.pi), (0.25, 0.0, 0.0, 13.6))
