@@ -1,5 +1,6 @@
 """A synthetic drive for the localisation tests: a youBot- or HSR-like base laser in the 6 x 5 m
-room of ``wbqp bench --matcher`` (:data:`wbqp.bench.localisation.ROOM`: walls, a pillar, two boxes), the simulator's slip model on the base, odometry from the commanded velocity.
+room of ``wbqp bench --matcher`` (:data:`wbqp.bench.localisation.ROOM`: walls, a pillar, two boxes), the
+simulator's slip model on the base, odometry from the commanded velocity.
 
 The path (base-axis velocities from the start pose (-2.2, -1.9, 0)) goes round the room: 4.6 m forward, a quarter
 turn, 3.7 m, a quarter turn, 4.9 m, a quarter turn, 3.4 m (75 s at 0.25 m/s and 0.5 rad/s), keeping the bases
