@@ -13,6 +13,13 @@ monitor's plausibility rule (a surface seen near on many beams cannot vanish fro
 before its first usable scan (``inf_from_start``: the monitor calls it open space, printed by ``main`` as a
 finding, asserted by :func:`test_a_laser_failing_before_its_first_scan_cannot_be_told_from_open_space`).
 
+A laser driver that keeps republishing its last ranges with fresh stamps (``frozen``, issue 23: the youBot 0.4 m
+before the wall, driving towards it, frozen from t = 1 s) passes the age check, and its ranges, mapped through the
+pose the base has moved to, carry the wall along with the robot: the dampers see it at the same distance and let
+the base and the arm drive on into it (:func:`test_without_the_frozen_rule_the_arm_goes_into_the_wall`). The
+monitor's frozen-scan rule (ranges identical while the believed base moved, ``FrozenScan``) makes it a fault and
+the base is held (:func:`test_a_frozen_restamped_scan_is_a_fault_and_holds_the_base`).
+
 The unfiltered thesis baseline (``thesis``: ``baseline_youbot.yaml`` with the obstacle-aware split, no filter) has no
 arm constraint, and its arm goes into the wall: a documented finding, recorded and printed by
 :func:`test_the_thesis_baseline_arm_goes_into_the_wall` (and the reason the filter exists).
@@ -49,6 +56,7 @@ from wbqp.control.loop import run_loop
 from wbqp.control.qp import default_config_path, load_qp
 from wbqp.control.registry import controller_path, default_controller_path, load_controller
 from wbqp.robots import load_robot
+from wbqp.scan.monitor import FROZEN_MOTION, SCAN_FROZEN, FrozenScan
 from wbqp.sim import RobotScanner, SimConfig, Simulator
 from wbqp.sim.distances import CollisionDistances, FootprintClearance
 from wbqp.world import Scene
@@ -58,6 +66,12 @@ GOAL = np.array([1.2, 0.1, 0.25])  # world, behind the wall, at the height of a 
 FAULT_TICK = 60  # [ticks] the base is moving towards the wall
 MAX_TIME = 2.5  # [s] (at 0.1 m/s: a blind base would reach the wall in 1.5 s)
 BLIND = ("nan", "inf", "max_range", "inf_half", "empty", "stale")
+#: the "frozen" case (issue 23): the base starts FROZEN_GAP [m] before the wall, beyond the dampers' reach, and drives
+#: towards it; from FREEZE_TICK (t = 1 s) on the laser repeats its last ranges with fresh stamps. FROZEN_TIME [s]: long
+#: enough for the arm to reach into the wall without the frozen-scan rule (measured: 2.4 cm QP, 5.6 cm baseline at
+#: 5 s; 13.7 and 13.9 cm at 8 s), short of the baseline's abort with its base held (the thesis split stops, m_cap +
+#: b_cap < 0.05, from t = 5.3 s on as the arm stretches towards the goal behind the wall)
+FREEZE_TICK, FROZEN_GAP, FROZEN_TIME = 100, 0.4, 5.0
 
 
 class Straight:
@@ -119,6 +133,25 @@ class ScanFault(Resolver):
         return self.inner.solve(dataclasses.replace(inp, obstacle_points=pts, scan_ranges=ranges))
 
 
+class FrozenLaser(RobotScanner):
+    """A laser driver that keeps republishing its last ranges with fresh stamps from ``freeze`` [s] on (issue 23):
+    the loop stamps each scan (``out.stamp``) before it is taken, so the stamp is new while the ranges and hit points
+    are those of the last scan before the freeze; the loop maps them through the believed pose it has moved to."""
+
+    def __init__(self, robot, scene: Scene, freeze: float):
+        super().__init__(robot, scene)
+        self.freeze = freeze
+        self.held = None
+
+    def scan(self, q: np.ndarray, rng=None, out=None):
+        if self.held is not None and out is not None and out.stamp >= self.freeze:
+            out.ranges[:], out.points_world[:] = self.held
+            return out
+        scan = super().scan(q, rng, out)
+        self.held = (scan.ranges.copy(), scan.points_world.copy())
+        return scan
+
+
 def _resolver(robot, controller: str):
     if controller == "qp":
         return load_qp(default_config_path("youbot"), robot)
@@ -139,7 +172,7 @@ def run_case(robot, case: str, controller: str) -> dict:
     obstacles = [WALL]
     q0 = robot.neutral()  # the home pose
     sim_cfg = {"dt": 0.01}
-    speed, scale, scanner_on = 0.1, 1.0, True
+    speed, scale, scanner_on, max_time = 0.1, 1.0, True, MAX_TIME
     wall_face = WALL["center"][0] - WALL["size"][0] / 2.0
     q0[0] = wall_face - _front(robot) - 0.15  # blind, the base would reach the wall within MAX_TIME
     if case == "start_inside_ds":
@@ -162,6 +195,9 @@ def run_case(robot, case: str, controller: str) -> dict:
         scanner_on = False
     elif case == "open":  # no wall: nothing within the laser's range, every beam +inf (REP 117), a usable scan
         obstacles = []
+    elif case == "frozen":
+        q0[0] = wall_face - _front(robot) - FROZEN_GAP
+        max_time = FROZEN_TIME
     scene = Scene.from_dict({"obstacles": obstacles})
     resolver = _resolver(robot, controller)
     if case in BLIND:
@@ -170,6 +206,8 @@ def run_case(robot, case: str, controller: str) -> dict:
         resolver = ScanFault(resolver, "inf", 0, robot.scanner.range_max)
     sim = Simulator.for_robot(robot, SimConfig.from_dict(sim_cfg), q0=q0)
     scanner = RobotScanner(robot, scene) if scanner_on else None
+    if case == "frozen":
+        scanner = FrozenLaser(robot, scene, FREEZE_TICK * sim_cfg["dt"])
     truth = Scene.from_dict({"obstacles": [] if case == "open" else [WALL]})  # the wall, whatever the laser sees
     foot = FootprintClearance(robot.footprint, truth)
     coll = CollisionDistances(robot, truth)
@@ -180,7 +218,7 @@ def run_case(robot, case: str, controller: str) -> dict:
             return math.inf, math.inf
         return foot(q[0], q[1], q[2]).min_distance, float(coll.pair_distances(q)[arm_rows].min())
 
-    res = run_loop(robot, resolver, Straight(GOAL, speed, scale), sim, scanner, max_time=MAX_TIME,
+    res = run_loop(robot, resolver, Straight(GOAL, speed, scale), sim, scanner, max_time=max_time,
                    clearance=clearance, end_on_stop=False)
     a = res.arrays
     q, qd = a["q_true"], a["qd_cmd"]
@@ -194,6 +232,13 @@ def run_case(robot, case: str, controller: str) -> dict:
     fault_from = FAULT_TICK if case in BLIND else 0
     if case == "stale":  # a repeated message is a fault once older than max_scan_age (0.2 s)
         fault_from += 21
+    moved = None  # frozen: the first tick the believed base has moved more than FROZEN_MOTION since the last live scan
+    if case == "frozen":
+        fault_from = FREEZE_TICK
+        step = np.diff(q_bel[FREEZE_TICK - 1:, :3], axis=0)
+        path, turn = np.cumsum(np.hypot(step[:, 0], step[:, 1])), np.cumsum(np.abs(step[:, 2]))
+        over = np.flatnonzero((path > FROZEN_MOTION[0]) | (turn > FROZEN_MOTION[1]))
+        moved = FREEZE_TICK + int(over[0]) if over.size else None
     detected = next((k for k in range(fault_from, len(status)) if "scan" in reasons[k]), None)
     base_moved_after = math.nan
     if detected is not None and detected + 4 < q.shape[0]:
@@ -205,6 +250,8 @@ def run_case(robot, case: str, controller: str) -> dict:
             "beyond_reasons": sorted({reasons[k] for k in np.flatnonzero(beyond)}),
             "status_counts": {s.name: int(np.count_nonzero(status == int(s))) for s in Status},
             "fault_status_ok": int(np.count_nonzero(status[fault_from:] == int(Status.OK))) if case in BLIND else 0,
+            "moved": moved, "ok_after_detected": int(np.count_nonzero(status[detected:] == int(Status.OK)))
+            if detected is not None else None,
             "first_status": Status(int(status[0])).name, "first_reason": reasons[0],
             "reasons": sorted(set(reasons)), "base_min": float(np.nanmin(a["clearance_base"])),
             "arm_min": float(np.nanmin(a["clearance_arm"])), "base_start": float(a["clearance_base"][0]),
@@ -214,7 +261,7 @@ def run_case(robot, case: str, controller: str) -> dict:
 
 
 CASES = (*BLIND, "missing", "scanner_in_box", "front_contact", "start_inside_ds", "start_in_contact", "huge_slip",
-         "twist_1e6", "joint_beyond_limit", "open")
+         "twist_1e6", "joint_beyond_limit", "open", "frozen")
 CONTROLLERS = ("qp", "baseline")  # the QP and the filtered baseline ("thesis": the baseline unfiltered)
 
 
@@ -270,6 +317,31 @@ def test_blind_scanner_stops_the_base(results, case, controller):
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
+def test_a_frozen_restamped_scan_is_a_fault_and_holds_the_base(results, controller):
+    """Issue 23: from t = 1 s the laser repeats its last ranges with fresh stamps while the base drives towards the
+    wall. The stamps pass the age check, and the frozen ranges, mapped through the pose the base has moved to, carry
+    the wall along with the robot. The scan is frozen (``SCAN_FROZEN``) within 3 ticks of the believed base having
+    moved more than ``FROZEN_MOTION`` since the last live scan (the QP's base creeps at 0.1 mm a tick at t = 1 s,
+    the baseline's at 0.6), no tick after that is OK, the base is held as for a stale scan, the run goes on without
+    a STOPPED tick, and nothing touches the wall (:func:`test_no_collision_no_overspeed`)."""
+    r = results["frozen", controller]
+    assert r["moved"] is not None and r["detected"] is not None, r
+    assert FREEZE_TICK <= r["detected"] <= r["moved"] + 3, r
+    assert any(reason.startswith(SCAN_FROZEN) for reason in r["reasons"]), r
+    assert r["ok_after_detected"] == 0 and r["status_counts"]["STOPPED"] == 0, r
+    assert r["base_moved_after"] <= 1e-12, r
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_without_the_frozen_rule_the_arm_goes_into_the_wall(monkeypatch, controller):
+    """What the rule prevents (the issue's finding): with :class:`~wbqp.scan.monitor.FrozenScan` never calling the
+    base moved, the frozen scan is no fault on any tick and the arm reaches into the wall."""
+    monkeypatch.setattr(FrozenScan, "moved", property(lambda self: False))
+    r = run_case(load_robot("youbot"), "frozen", controller)
+    assert r["detected"] is None and r["arm_min"] < 0.0, r
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
 @pytest.mark.parametrize("case", ("missing", "scanner_in_box", "front_contact"))
 def test_never_a_usable_scan_stops(results, case, controller):
     r = results[case, controller]
@@ -298,7 +370,7 @@ def test_open_space_is_a_usable_scan(results, controller):
 def test_a_laser_failing_before_its_first_scan_cannot_be_told_from_open_space():
     """A documented limit (no map): +inf on every beam from the first tick, 15 cm before the wall, is what open
     space looks like; the monitor accepts it (with a map, a surface where every beam reads +inf would settle it)."""
-    from wbqp.control.interface import ResolverInput, ScanMonitor
+    from wbqp.scan.monitor import ScanMonitor
 
     robot = load_robot("youbot")
     monitor = ScanMonitor(robot.scanner)

@@ -1,23 +1,30 @@
 """The base laser's health check under REP 117 (issue 27; issue 26 item 8): open space is a usable scan, a blind
 laser (every beam NaN, or every beam -inf: the scanner inside or against an obstacle) is a fault that says which,
 and a surface seen near on many beams that vanishes from them at once (a laser failing to +inf or to range_max) is
-an implausible scan until it is seen again. Driven by hand, tick by tick (``ScanMonitor.check``)."""
+an implausible scan until it is seen again; a scan whose ranges stay bit for bit the same while the believed base
+moves (a driver republishing its last ranges with fresh stamps, issue 23) is frozen, and neither a robot standing
+still with a noiseless laser nor a noisy live scan is. Driven by hand, tick by tick (``ScanMonitor.check``)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from wbqp.control.interface import (
+from wbqp.control.interface import ResolverInput
+from wbqp.errors import InputError
+from wbqp.robots import load_robot
+from wbqp.scan.monitor import (
+    FROZEN_MOTION,
     SCAN_BLOCKED,
+    SCAN_FROZEN,
     SCAN_IMPLAUSIBLE,
     SCAN_INVALID,
-    ResolverInput,
+    FrozenScan,
     ScanMonitor,
 )
-from wbqp.robots import load_robot
 
 
 @pytest.fixture(scope="module")
@@ -85,3 +92,128 @@ def test_reset_forgets_the_reference(youbot):
     m.reset()
     assert not m.started
     assert m.check(_inp(youbot, np.full(youbot.scanner.beams, math.inf))) == ""  # a new run: open space
+
+
+# -- frozen scans (issue 23): a driver republishing its last ranges with fresh stamps -------------------------------
+ROOM = {"obstacles": [{"type": "box", "name": "wall", "center": [0.8, 0.0, 0.5], "size": [0.1, 4.0, 1.0]},
+                      {"type": "box", "name": "side", "center": [0.0, 1.2, 0.5], "size": [4.0, 0.1, 1.0]},
+                      {"type": "cylinder", "name": "pillar", "center": [0.4, -0.6, 0.5], "radius": 0.1,
+                       "height": 1.0}]}
+
+
+def _drive(robot, poses, *, noise: float = 0.0, freeze: int | None = None, every: int = 1) -> list[str]:
+    """The monitor's verdict at each base pose of ``poses`` (k, 3), a tick of 0.01 s each, the laser scanning the
+    room every ``every`` ticks (a message repeated with its own stamp between) with range noise ``noise`` [m]
+    (seeded), its ranges frozen from tick ``freeze`` on with fresh stamps."""
+    from wbqp.sim import RobotScanner
+    from wbqp.world import Scene
+
+    spec = dataclasses.replace(robot.scanner, noise=noise)
+    laser = RobotScanner(robot, Scene.from_dict(ROOM), spec=spec, seed=7)
+    m = ScanMonitor(robot.scanner)
+    q = robot.neutral()
+    ranges, stamp, out = None, 0.0, []
+    for k, pose in enumerate(poses):
+        q[:3] = pose
+        t = 0.01 * k
+        if k % every == 0:
+            stamp = t
+            if freeze is None or k < freeze or ranges is None:
+                ranges = laser.scan(q).ranges.copy()
+        inp = _inp(robot, ranges, t)
+        inp.q, inp.scan_time = q, stamp
+        out.append(m.check(inp))
+    return out
+
+
+def _line(n: int, step: float = 0.001, turn: float = 0.0) -> np.ndarray:
+    """n base poses from the origin along x, ``step`` [m] and ``turn`` [rad] a tick."""
+    k = np.arange(n)
+    return np.column_stack((step * k, 0.02 * np.sin(0.01 * k), turn * k))
+
+
+def test_a_frozen_restamped_scan_is_a_fault_within_3_ticks_until_the_ranges_change(youbot):
+    """0.5 mm a tick, frozen from tick 100: the base has moved 1 mm past the last live scan at tick 101."""
+    verdicts = _drive(youbot, _line(200, step=0.0005), freeze=100)
+    assert verdicts[:100] == [""] * 100
+    first = verdicts.index(SCAN_FROZEN)
+    assert 100 <= first <= 102 and verdicts[first:] == [SCAN_FROZEN] * (200 - first), verdicts[95:110]
+    m = ScanMonitor(youbot.scanner)  # the fault lasts while the ranges stay the same, and ends when they change
+    q = youbot.neutral()
+    wall = _wall(youbot, 0.5)
+    for k in range(5):
+        q[0] = 0.001 * k
+        inp = _inp(youbot, wall, 0.01 * k)
+        inp.q = q
+        assert m.check(inp) == ("" if k < 2 else SCAN_FROZEN), k
+    inp = _inp(youbot, _wall(youbot, 0.496), 0.05)
+    inp.q = q
+    assert m.check(inp) == ""
+
+
+def test_a_turn_with_a_frozen_scan_is_a_fault(youbot):
+    verdicts = _drive(youbot, _line(120, step=0.0, turn=0.001), freeze=100)  # turning on the spot, 1 mrad a tick
+    assert verdicts[:100] == [""] * 100 and SCAN_FROZEN in verdicts[100:104], verdicts[98:106]
+
+
+def test_a_robot_standing_still_with_a_noiseless_scan_is_no_fault(youbot):
+    """A simulated laser without noise repeats its ranges bit for bit while the base stands: a live scan (the rule
+    needs motion), and a frozen one there is not detectable."""
+    still = np.zeros((300, 3))
+    assert _drive(youbot, still) == [""] * 300
+    assert _drive(youbot, still, freeze=100) == [""] * 300  # frozen on a robot standing still: not detectable
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.005])
+def test_a_live_scan_of_a_moving_base_is_no_fault(youbot, noise):
+    """Driving and turning, standing still between, noiseless or with the Gazebo model's 5 mm: never a fault; nor a
+    message repeated with its own stamp while the base moves (a laser at a quarter of the control rate)."""
+    poses = np.vstack([_line(150, step=0.001, turn=0.0005), np.tile(_line(150, 0.001, 0.0005)[-1], (100, 1)),
+                       _line(150, step=-0.0008)])
+    assert _drive(youbot, poses, noise=noise) == [""] * poses.shape[0]
+    assert _drive(youbot, poses, noise=noise, every=4) == [""] * poses.shape[0]
+
+
+def test_open_space_and_unstamped_scans_are_not_judged_frozen(youbot):
+    """Every beam +inf reads the same from anywhere (no hit: nothing says it should change), and an unstamped scan
+    (NaN) cannot be told from the message before it."""
+    m = ScanMonitor(youbot.scanner)
+    q = youbot.neutral()
+    wall = _wall(youbot, 0.5)
+    for k in range(20):
+        q[0] = 0.002 * k
+        inp = _inp(youbot, np.full(youbot.scanner.beams, np.inf), 0.01 * k)
+        inp.q = q
+        assert m.check(inp) == "", k
+        unstamped = _inp(youbot, wall, 0.01 * k)
+        unstamped.q, unstamped.scan_time = q, math.nan
+        assert ScanMonitor(youbot.scanner).check(unstamped) == ""
+
+
+def test_the_frozen_rule_compares_bit_for_bit_with_nan_beams_equal():
+    rule = FrozenScan(beams=4)
+    r = np.array([0.5, np.nan, np.inf, -np.inf])
+    assert not rule.repeated(r)  # the first scan
+    rule.move(0.0006, 0.0)
+    assert rule.repeated(r.copy()) and not rule.moved
+    rule.move(0.0006, 0.0)
+    assert rule.repeated(r.copy()) and rule.moved  # 1.2 mm since the ranges last changed
+    changed = r.copy()
+    changed[0] = np.nextafter(0.5, 1.0)  # one beam, one ulp
+    assert not rule.repeated(changed) and not rule.moved  # a new reference, the motion from 0
+    rule.move(0.0, 0.003)
+    assert rule.repeated(changed) and rule.moved  # 3 mrad of turn
+    nan_swapped = changed.copy()
+    nan_swapped[[1, 2]] = nan_swapped[[2, 1]]
+    assert not rule.repeated(nan_swapped)
+    with pytest.raises(InputError, match="frozen_motion"):
+        FrozenScan((0.001, 0.0))
+
+
+def test_the_localiser_uses_the_monitors_rule():
+    """One definition: the localiser's frozen scans are the monitor's (the same threshold by default)."""
+    import inspect
+
+    from wbqp.scan.localiser import Localiser
+
+    assert inspect.signature(Localiser).parameters["frozen_motion"].default == FROZEN_MOTION

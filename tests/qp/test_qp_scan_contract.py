@@ -7,10 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbqp.control.interface import SCAN_STALE, ResolverInput, Status
+from wbqp.control.interface import ResolverInput, Status
 from wbqp.control.qp.resolver import QPResolver
 from wbqp.control.safety import CommandTracking
 from wbqp.robots import load_robot
+from wbqp.scan.monitor import SCAN_STALE
 from wbqp.tasks import ArmObstacleDamper, BaseObstacleDamper
 from wbqp.tasks.base import Inequality, RowConstraint, ScanUse, TickContext, variable_columns
 

@@ -53,7 +53,7 @@ class ResolverInput:
             them (hits in the scanner frame mapped through the believed base pose). Empty (0, 2) without a scan.
         scan_angles: (B,) beam angles in the scanner frame [rad] (empty without a scanner).
         scan_ranges: (B,) ranges [m] as REP 117 gives them: +inf = no return within range_max, -inf = nearer than
-            range_min, NaN = invalid (:class:`ScanMonitor`).
+            range_min, NaN = invalid (:class:`~wbqp.scan.monitor.ScanMonitor`).
         scan_time: time [s] the scan was taken (the loop stamps it); NaN = not stamped, its age is not checked.
     """
 
@@ -209,128 +209,6 @@ def base_twist_in_world_axes(q: np.ndarray, v_base: np.ndarray) -> np.ndarray:
     """Inverse of :func:`base_twist_in_base_axes`: [xdot, ydot, yawdot] = [R(yaw) (vx_b, vy_b), wz]."""
     c, s = np.cos(q[2]), np.sin(q[2])
     return np.array([c * v_base[0] - s * v_base[1], s * v_base[0] + c * v_base[1], v_base[2]])
-
-
-#: the faults of :class:`ScanMonitor` (fixed strings: a run file keeps one code per distinct reason)
-SCAN_MISSING = "scan missing"
-SCAN_STALE = "scan stale"
-SCAN_INVALID = "scan invalid: most beams NaN (no valid reading)"
-SCAN_BLOCKED = "scan blocked: most beams nearer than range_min (the scanner is inside or against an obstacle)"
-SCAN_IMPLAUSIBLE = ("scan implausible: a surface seen near on many beams vanished from them within one scan "
-                    "(a laser fault, or something that left faster than the robot and the scene can move)")
-
-
-class ScanMonitor:
-    """Health of the base laser's scan at each tick (issues 18 and 27): a controller must treat a missing, blind or
-    implausible scan as unknown space, not as free space.
-
-    The ranges follow REP 117: a finite range in [range_min, range_max] is a hit; **+inf** is no return within
-    range_max (the beam crossed free space up to range_max: open space is a usable scan); **-inf** is something
-    nearer than range_min (it blocks the beam and says nothing beyond it); **NaN** is an invalid reading (a
-    dropout, a sensor error: it proves nothing). A finite value outside the window (a legacy driver's code) counts
-    as invalid.
-
-    :meth:`check` returns "" for a usable scan, else the fault:
-
-    - :data:`SCAN_MISSING` (no ranges and no points, the robot having a scanner);
-    - :data:`SCAN_STALE` (``inp.t - inp.scan_time`` > ``max_age`` [s]);
-    - :data:`SCAN_BLOCKED` / :data:`SCAN_INVALID`: more than ``max_invalid`` of the beams are -inf or invalid (the
-      one of the two that holds more beams names the fault); a scanner inside an obstacle reads range 0 on every
-      beam, all -inf: blind;
-    - :data:`SCAN_IMPLAUSIBLE`: of the beams whose last usable range was a hit nearer than ``near_range`` [m] (the
-      reference scan), more than ``max_vanished`` of them and more than ``vanish_angle`` [rad] of beams now read
-      +inf or a range beyond their reference + ``near_range``. A surface within a metre cannot leave a whole span
-      of beams within one scan period: the base moves a few millimetres and turns about a hundredth of a radian
-      per tick, so only the beams at an edge of what is seen can flip (a few beams a tick), while a laser that
-      fails to +inf, or to range_max, flips all of them at once. The reference is only replaced by a usable scan,
-      so the fault lasts until the near surface is seen again (the base is held meanwhile, ``on_scan_fault:
-      stop``). Not told apart without a map: a laser failing before its first usable scan, a surface seen on
-      fewer than ``vanish_angle`` of beams (it vanishes like an edge sweeping past), and a real surface that
-      truly leaves that fast; a map with a surface where the beams now read +inf would settle all three.
-
-    ``started`` is False until the first usable scan since :meth:`reset`: a fault then means the robot has never
-    seen where it is, and the resolvers stop.
-    """
-
-    def __init__(self, spec, max_age: float = 0.2, max_invalid: float = 0.95, near_range: float = 1.0,
-                 max_vanished: float = 0.25, vanish_angle: float = 0.1):
-        self.range_min, self.range_max = float(spec.range_min), float(spec.range_max)
-        self.max_age, self.max_invalid = float(max_age), float(max_invalid)
-        self.near_range, self.max_vanished = float(near_range), float(max_vanished)
-        n = int(spec.beams)
-        spacing = abs(float(spec.angle_max) - float(spec.angle_min)) / max(n - 1, 1)
-        self.min_vanished = max(1, math.ceil(float(vanish_angle) / spacing)) if spacing > 0.0 else n
-        self._ref, self._diff = np.full(n, np.nan), np.empty(n)
-        self._near, self._tmp, self._tmp2 = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
-        self._has_ref = False
-        self.started = False
-
-    def reset(self) -> None:
-        """A new run: no usable scan seen yet, no reference."""
-        self.started = False
-        self._has_ref = False
-
-    def check(self, inp: ResolverInput) -> str:
-        """"" when the scan of ``inp`` is usable, else the fault (class docstring)."""
-        r = inp.scan_ranges
-        n = r.shape[0]
-        if n == 0 and inp.obstacle_points.shape[0] == 0:
-            return SCAN_MISSING
-        if inp.t - inp.scan_time > self.max_age:  # False for an unstamped scan (NaN)
-            return SCAN_STALE
-        if n:
-            fault = self._blind(r) if n == self._ref.shape[0] else self._blind_any(r)
-            if fault:
-                return fault
-            if n == self._ref.shape[0]:
-                if self._has_ref and self._vanished(r):
-                    return SCAN_IMPLAUSIBLE
-                np.copyto(self._ref, r)
-                self._has_ref = True
-        self.started = True
-        return ""
-
-    def _blind(self, r: np.ndarray) -> str:
-        """The blind fault of ranges ``r`` of the spec's size ("" when usable), in the preallocated masks."""
-        near, bad, tmp = self._near, self._tmp, self._tmp2
-        np.equal(r, -np.inf, out=near)
-        n_near = int(np.count_nonzero(near))
-        np.isfinite(r, out=bad)  # hits first, then the finite ones out of the window, then NaN
-        with np.errstate(invalid="ignore"):
-            np.less(r, self.range_min, out=tmp)
-            tmp &= bad
-            n_bad = int(np.count_nonzero(tmp))
-            np.greater(r, self.range_max, out=tmp)
-            tmp &= bad
-        n_bad += int(np.count_nonzero(tmp)) + int(np.count_nonzero(np.isnan(r, out=tmp)))
-        return self._blind_fault(n_near, n_bad, r.shape[0])
-
-    def _blind_any(self, r: np.ndarray) -> str:
-        """:meth:`_blind` for ranges of another size than the spec's (allocates)."""
-        with np.errstate(invalid="ignore"):
-            bad = np.isnan(r) | (np.isfinite(r) & ((r < self.range_min) | (r > self.range_max)))
-        return self._blind_fault(int(np.count_nonzero(r == -np.inf)), int(np.count_nonzero(bad)), r.shape[0])
-
-    def _blind_fault(self, n_near: int, n_bad: int, n: int) -> str:
-        if n_near + n_bad <= self.max_invalid * n:
-            return ""
-        return SCAN_BLOCKED if n_near >= n_bad else SCAN_INVALID
-
-    def _vanished(self, r: np.ndarray) -> bool:
-        """True when a near surface of the reference scan vanished from too many beams (class docstring)."""
-        ref, near, gone, tmp = self._ref, self._near, self._tmp, self._tmp2
-        with np.errstate(invalid="ignore"):
-            np.less(ref, self.near_range, out=near)  # NaN and +-inf compare False; -inf is excluded below
-            np.isfinite(ref, out=tmp)
-            near &= tmp
-            m = int(np.count_nonzero(near))
-            if m < self.min_vanished:
-                return False
-            np.subtract(r, ref, out=self._diff)
-            np.greater(self._diff, self.near_range, out=gone)  # a range far beyond the reference, or +inf
-            gone &= near
-        k = int(np.count_nonzero(gone))
-        return k >= self.min_vanished and k > self.max_vanished * m
 
 
 def twist_caps(robot) -> tuple[float, float]:

@@ -27,8 +27,8 @@ the matcher's range noise; a statistical outlier of a match differs by chi^2 / p
 jumps to the match along the directions it measures (a slip the odometry did not see; the status says so). A
 scan the map does not explain (too few inliers at the match and at the prediction), or a rejected match, is
 DEGRADED; ``fault_after`` such scans in a row are a FAULT. A scan whose ranges are identical to the last new scan
-while odometry moved more than ``frozen_motion`` (a driver republishing old data with fresh stamps) is a FAULT
-at once and is not used. Too few points (an open space) is DEGRADED, no fault. No new scan for ``max_scan_age``
+while odometry moved more than ``frozen_motion`` (a driver republishing old data with fresh stamps;
+:class:`~wbqp.scan.monitor.FrozenScan`, the scan monitor's rule) is a FAULT at once and is not used. Too few points (an open space) is DEGRADED, no fault. No new scan for ``max_scan_age``
 seconds is DEGRADED (odometry only). :meth:`Localiser.update` never raises.
 """
 
@@ -43,6 +43,7 @@ import numpy as np
 
 from wbqp.errors import InputError
 from wbqp.scan.matcher import MatchResult, ScanMatcher
+from wbqp.scan.monitor import FROZEN_MOTION, FrozenScan
 from wbqp.scan.polar import between, compose
 from wbqp.tasks.base_orientation_task import wrap_angle
 
@@ -96,25 +97,23 @@ class Localiser:
 
     def __init__(self, matcher: ScanMatcher, offset: tuple[float, float, float], *,
                  noise: OdometryNoise | None = None, relocalise_cost: float = 1.0, fault_after: int = 2,
-                 frozen_motion: tuple[float, float] = (0.001, 0.002), max_scan_age: float = 0.5):
+                 frozen_motion: tuple[float, float] = FROZEN_MOTION, max_scan_age: float = 0.5):
         if len(offset) != 3 or not all(math.isfinite(v) for v in offset):
             raise InputError(f"localiser: expected a scanner offset of 3 finite numbers, got {offset}")
         if not relocalise_cost > 0.0 or fault_after < 1 or not max_scan_age > 0.0:
             raise InputError("localiser: expected relocalise_cost > 0, fault_after >= 1 and max_scan_age > 0")
-        if len(frozen_motion) != 2 or not all(math.isfinite(v) and v > 0.0 for v in frozen_motion):
-            raise InputError(f"localiser: expected frozen_motion (m, rad) > 0, got {frozen_motion}")
         self.matcher = matcher
         self.offset = tuple(float(v) for v in offset)
         self.noise = noise if noise is not None else OdometryNoise()
         self.relocalise_cost = float(relocalise_cost)
         self.fault_after = int(fault_after)
-        self.frozen_motion = (float(frozen_motion[0]), float(frozen_motion[1]))
+        self._frozen = FrozenScan(frozen_motion)
+        self.frozen_motion = self._frozen.motion
         self.max_scan_age = float(max_scan_age)
         self._rel = np.array(self.noise.relative)
         self._vel = np.array(self.noise.velocity)
         self._mu = np.zeros(3)
         self._P = np.zeros((3, 3))
-        self._last_ranges = np.zeros(0)
         self.reset((0.0, 0.0, 0.0))
 
     # -- state -------------------------------------------------------------------------------------------
@@ -127,8 +126,7 @@ class Localiser:
         self._t = math.nan
         self._scan_stamp = math.nan
         self._scan_time = math.nan
-        self._last_ranges = self._last_ranges[:0]
-        self._moved = [0.0, 0.0]  # odometry motion (m, rad) since the scan's ranges last changed
+        self._frozen.reset()  # no scan seen, no odometry motion since the ranges last changed
         self._bad = 0
         self._scan_status = (LocalisationStatus.DEGRADED, "no scan yet: odometry only")
         self._degenerate = np.zeros((0, 3))
@@ -191,8 +189,7 @@ class Localiser:
         q = (self._rel * np.abs(d)) ** 2 + (self._vel * dt) ** 2
         self._P[:] = F @ self._P @ F.T + (G * q) @ G.T
         self._mu[:] = compose(self._mu, d)
-        self._moved[0] += math.hypot(d[0], d[1])
-        self._moved[1] += abs(d[2])
+        self._frozen.move(math.hypot(d[0], d[1]), abs(d[2]))
 
     def _correct(self, ranges: np.ndarray, angles: np.ndarray, stamp: float) -> MatchResult | None:
         """Use one new scan (module docstring); sets the scan status. Returns the match (None when the scan is
@@ -201,15 +198,13 @@ class Localiser:
             why = f"bad scan: {ranges.shape} ranges and {angles.shape} angles, expected one (n,) shape"
             self._scan_status = (LocalisationStatus.FAULT, why)
             return None
-        if ranges.shape == self._last_ranges.shape and np.array_equal(ranges, self._last_ranges, equal_nan=True):
-            moved_m, moved_rad = self._moved
-            if moved_m > self.frozen_motion[0] or moved_rad > self.frozen_motion[1]:
-                why = (f"frozen scan: ranges unchanged while odometry moved {1000 * moved_m:.1f} mm, "
-                       f"{math.degrees(moved_rad):.2f} deg")
+        frozen = self._frozen
+        if frozen.repeated(ranges):
+            if frozen.moved:
+                why = (f"frozen scan: ranges unchanged while odometry moved {1000 * frozen.moved_m:.1f} mm, "
+                       f"{math.degrees(frozen.moved_rad):.2f} deg")
                 self._scan_status = (LocalisationStatus.FAULT, why)
             return None
-        self._last_ranges = ranges.copy()
-        self._moved = [0.0, 0.0]
         m = self.matcher.match(ranges, angles, self.offset, self._mu)
         if m.points < self.matcher.settings.min_points or not np.all(np.isfinite(m.pose)):
             self._scan_status = (LocalisationStatus.DEGRADED, f"{m.reason}: odometry only")

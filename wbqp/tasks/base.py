@@ -66,7 +66,7 @@ class Inequality(NamedTuple):
 
 class ScanUse(NamedTuple):
     """What a term that reads the base scan asks of the resolver (:meth:`Term.scan_use`): the limits of the scan
-    monitor it needs (:class:`~wbqp.control.interface.ScanMonitor`) and what to do while the scan is unusable (the
+    monitor it needs (:class:`~wbqp.scan.monitor.ScanMonitor`) and what to do while the scan is unusable (the
     context's ``scan_ok`` False).
 
     Attributes:

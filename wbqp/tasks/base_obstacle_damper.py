@@ -426,9 +426,9 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
     An extrapolated line also ends where it would enter the footprint. The current hits inside the footprint are the
     robot itself (a cable, a bumper: issue 26 item 9) and are left out before anything else (``own_count``, the
     info ``own_points``); a -inf beam is an obstacle at its :attr:`BeamGeometry.t_block` place. Scan health
-    (:class:`~wbqp.control.interface.ScanMonitor`, run by the resolver): a scan older than ``max_scan_age`` [s],
-    with more than ``max_invalid`` of its beams NaN or -inf, or implausible (a near surface gone from many beams at
-    once) is a fault; the resolver then sets the context's ``scan_ok`` False for the tick and the rows are none
+    (:class:`~wbqp.scan.monitor.ScanMonitor`, run by the resolver): a scan older than ``max_scan_age`` [s],
+    with more than ``max_invalid`` of its beams NaN or -inf, implausible (a near surface gone from many beams at
+    once) or frozen (its ranges unchanged while the base moved) is a fault; the resolver then sets the context's ``scan_ok`` False for the tick and the rows are none
     (``on_scan_fault`` "stop": the resolver holds the base) or those of the remembered points alone ("memory", the
     scan not stored); the damper declares this to the resolver by :meth:`scan_use`. ``points``: the points of the
     last tick's rows (current, extrapolated and remembered), also given to the terms after it as the context's

@@ -19,9 +19,9 @@ axis (a differential drive's vy = 0) is taken out of the base command in base ax
 Optionally (``scale_to_velocity_limits``) the command is scaled uniformly so that no joint exceeds its velocity limit
 (the base's in base axes, as the robot YAML gives them; direction kept; status DEGRADED). Aborted split -> zero command, STOPPED.
 
-With the obstacle-aware split, the scan's health is checked first (:class:`~wbqp.control.interface.ScanMonitor`,
-``split.max_scan_age`` [s] and ``split.max_invalid``): a missing, stale, blind (NaN), blocked (-inf) or implausible
-scan is unknown space, not free space (an all-+inf scan, REP 117's no return within range, is free space), so
+With the obstacle-aware split, the scan's health is checked first (:class:`~wbqp.scan.monitor.ScanMonitor`,
+``split.max_scan_age`` [s] and ``split.max_invalid``): a missing, stale, blind (NaN), blocked (-inf), implausible
+or frozen scan is unknown space, not free space (an all-+inf scan, REP 117's no return within range, is free space), so
 b_cap = 0 for the tick (the base stops, the arm takes the twist while m_cap allows it) -> DEGRADED with
 the fault as the reason; a fault before the first usable scan -> STOPPED. A desired twist beyond what the robot
 can produce (:func:`~wbqp.control.interface.twist_caps`) is scaled down to it -> DEGRADED.
@@ -51,13 +51,13 @@ from wbqp.control.interface import (
     Resolver,
     ResolverInput,
     ResolverOutput,
-    ScanMonitor,
     Status,
     base_twist_in_base_axes,
     base_twist_in_world_axes,
     clamp_twist,
     twist_caps,
 )
+from wbqp.scan.monitor import ScanMonitor
 from wbqp.tasks.base_obstacle_damper import BeamGeometry
 
 

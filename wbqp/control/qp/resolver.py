@@ -38,10 +38,10 @@ for 0.1 rad net). With lambda_LM the blocked robot damps its own motion (the Lev
 problem whose target cannot be met, Sugihara 2011) and comes to rest where it is stuck; a twist it realises again
 brings rho, and the damping, back down within a tick. The lower levels use the same lambda_k.
 
-A scan fault (:class:`~wbqp.control.interface.ScanMonitor`: missing, stale or invalid scan) takes the general
-path with the base held still (``on_scan_fault: stop``, the default) or the base-obstacle rows on the remembered
-points only (``memory``); the arm goes on with its own rows -> DEGRADED with the fault as the reason; a fault
-before the first usable scan since the reset -> STOPPED. A desired twist beyond what the robot can produce
+A scan fault (:class:`~wbqp.scan.monitor.ScanMonitor`: a missing, stale, blind, implausible or frozen scan) takes
+the general path with the base held still (``on_scan_fault: stop``, the default) or the base-obstacle rows on the
+remembered points only (``memory``); the arm goes on with its own rows -> DEGRADED with the fault as the reason; a
+fault before the first usable scan since the reset -> STOPPED. A desired twist beyond what the robot can produce
 (:func:`~wbqp.control.interface.twist_caps`) is scaled down to it -> DEGRADED.
 """
 
@@ -56,7 +56,6 @@ from wbqp.control.interface import (
     Resolver,
     ResolverInput,
     ResolverOutput,
-    ScanMonitor,
     Status,
     clamp_twist,
     twist_caps,
@@ -66,6 +65,7 @@ from wbqp.control.qp.hierarchy import solve_lower_levels
 from wbqp.control.qp.problem import Level1, QPData, accumulate_cost, intersect_bounds
 from wbqp.control.qp.slack import Relaxation, solve_with_slack
 from wbqp.errors import InputError
+from wbqp.scan.monitor import ScanMonitor
 from wbqp.tasks.base import TickContext, variable_columns
 
 
