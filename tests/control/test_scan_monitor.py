@@ -217,3 +217,28 @@ def test_the_localiser_uses_the_monitors_rule():
     from wbqp.scan.localiser import Localiser
 
     assert inspect.signature(Localiser).parameters["frozen_motion"].default == FROZEN_MOTION
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.005])
+def test_a_noiseless_laser_driving_along_a_corridor_repeats_its_ranges(youbot, noise):
+    """A documented limit of the rule (it needs the ranges to change with the motion): a laser without noise
+    translating exactly along the only surfaces it sees (two long walls, their ends beyond range_max) repeats its
+    ranges bit for bit, and the monitor calls that frozen; with the Gazebo model's 5 mm of noise, as on a real
+    laser, it never does."""
+    from wbqp.sim import RobotScanner
+    from wbqp.world import Scene
+
+    walls = Scene.from_dict({"obstacles": [
+        {"type": "box", "name": "left", "center": [0.0, 0.6, 0.5], "size": [40.0, 0.1, 1.0]},
+        {"type": "box", "name": "right", "center": [0.0, -0.6, 0.5], "size": [40.0, 0.1, 1.0]}]})
+    laser = RobotScanner(youbot, walls, spec=dataclasses.replace(youbot.scanner, noise=noise), seed=3)
+    m = ScanMonitor(youbot.scanner)
+    q = youbot.neutral()
+    q[:3] = 0.0
+    verdicts = []
+    for k in range(50):
+        q[0] = 0.001 * k
+        inp = _inp(youbot, laser.scan(q).ranges.copy(), 0.01 * k)
+        inp.q = q
+        verdicts.append(m.check(inp))
+    assert verdicts == ([""] * 2 + [SCAN_FROZEN] * 48 if noise == 0.0 else [""] * 50), verdicts[:5]

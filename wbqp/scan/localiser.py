@@ -28,8 +28,9 @@ jumps to the match along the directions it measures (a slip the odometry did not
 scan the map does not explain (too few inliers at the match and at the prediction), or a rejected match, is
 DEGRADED; ``fault_after`` such scans in a row are a FAULT. A scan whose ranges are identical to the last new scan
 while odometry moved more than ``frozen_motion`` (a driver republishing old data with fresh stamps;
-:class:`~wbqp.scan.monitor.FrozenScan`, the scan monitor's rule) is a FAULT at once and is not used. Too few points (an open space) is DEGRADED, no fault. No new scan for ``max_scan_age``
-seconds is DEGRADED (odometry only). :meth:`Localiser.update` never raises.
+:class:`~wbqp.scan.monitor.FrozenScan`, the scan monitor's rule) is a FAULT at once and is not used. Too few
+points (an open space) is DEGRADED, no fault. No new scan for ``max_scan_age`` seconds is DEGRADED (odometry
+only). :meth:`Localiser.update` never raises.
 """
 
 from __future__ import annotations

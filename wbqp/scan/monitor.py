@@ -43,7 +43,10 @@ class FrozenScan:
     robot standing still does, and that is a live scan. Why a hit: a scan without one (open space, every beam +inf,
     or a blind one) reads the same from anywhere. What the rule cannot tell: a frozen scan on a robot standing
     still (nothing says its ranges should have changed; it is caught once the base moves), and a frozen scan of
-    open space.
+    open space. What it calls frozen wrongly: a laser without noise translating exactly along the only surfaces it
+    sees (a corridor whose ends lie beyond range_max) repeats its ranges bit for bit too; a simulation artefact (a
+    real laser's noise, or slip, changes them), tested as a documented limit
+    (tests/control/test_scan_monitor.py).
 
     ``beams``: the size of the buffers allocated up front (a scan of another size reallocates them once).
     """
