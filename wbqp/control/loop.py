@@ -172,12 +172,9 @@ def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time
             scanner.scan(q_true, out=scan)
             inp.scan_time = scan.stamp
         if localiser is not None:
-            est = localiser.update(t, q_odom[:3], scan.ranges if scan is not None else None,
-                                   scan.angles if scan is not None else None, scan_stamp=t)
             q = q_bel
-            q[:] = q_odom
-            q[:3] = est.pose
-            inp.scan_fault = est.reason if est.status == LOC_FAULT else ""
+            est = localise(localiser, t, q_odom, scan.ranges if scan is not None else None,
+                           scan.angles if scan is not None else None, t, q, inp)
             rec.localisation(k, q, est)
         if scanner is not None:
             inp.obstacle_points = believed_hits(scan, scanner.pose(q))
@@ -209,6 +206,19 @@ def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time
             sim.step(out.qd)
         inp.qd_prev[:] = out.qd
     return LoopResult(rec.arrays(n, n_scans), outcome, n)
+
+
+def localise(localiser, t: float, q_odom: np.ndarray, ranges: np.ndarray | None, angles: np.ndarray | None,
+             scan_stamp: float, q: np.ndarray, inp: ResolverInput):
+    """The localisation step of a tick (module docstring; the ROS controller core runs the same function):
+    ``localiser.update(t, odometry base pose, scan)`` (a :class:`wbqp.scan.localiser.Localiser`, or anything with
+    its ``update``), the believed configuration written into ``q`` (odometry's, with the estimate's base pose), and
+    the estimate's FAULT as the tick's scan fault (``inp.scan_fault``, "" otherwise). Returns the estimate."""
+    est = localiser.update(t, q_odom[:3], ranges, angles, scan_stamp=scan_stamp)
+    q[:] = q_odom
+    q[:3] = est.pose
+    inp.scan_fault = est.reason if est.status == LOC_FAULT else ""
+    return est
 
 
 def to_odom_axes(qd: np.ndarray, yaw: float, yaw_odom: float, out: np.ndarray) -> np.ndarray:

@@ -35,6 +35,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                                             "resolver's dt (default 100)")
     c.add_argument("--params", help="parameter YAML (topics, timeouts, executor, rollout; wbqp.ros.params)")
     add_output_arg(c, "--record", metavar="RUN.npz", help="write each goal's run file here (wbqp play shows it)")
+    c.add_argument("--map", metavar="MAP.yaml", help="localise with wbqp's own matcher in this nav2 map_server YAML "
+                                                    "(goals then in the map frame; docs/ros.md)")
+    c.add_argument("--localise", action="store_true", help="localise with wbqp's own matcher in the map of the "
+                                                           "'map' topic (nav_msgs/OccupancyGrid, as map_server)")
+    c.add_argument("--pose-topic", metavar="TOPIC", help="take the base pose in the map from this "
+                                                         "PoseWithCovarianceStamped topic (nav2 AMCL: amcl_pose) "
+                                                         "instead of the own matcher")
     c.add_argument("--ros-args", dest="ros_args", nargs=argparse.REMAINDER, default=[],
                    help="everything after it goes to ROS (remapping -r a:=b, -p name:=value, ...)")
     c.set_defaults(func=_controller)
@@ -158,11 +165,63 @@ def build_core(args: argparse.Namespace):
                           robot, np.zeros(3))
     if args.record:
         Path(args.record).parent.mkdir(parents=True, exist_ok=True)
+    if exp is not None and not params.localisation_given:
+        params.localisation = exp.localisation
+    localisation = _localisation(args, params, robot, exp)
     core = ControllerCore(robot, resolver, params, args.rate, library=library, scene=scene, record=args.record,
-                          controller_file=str(cpath), config=cnode.data)
+                          controller_file=str(cpath), config=cnode.data, localisation=localisation)
     if goal is not None:
-        core.on_goal(params.frames["odom"], goal, 0.0)
+        core.on_goal(core.ref_frame, goal, 0.0)
     return core, params
+
+
+def _localisation(args: argparse.Namespace, params, robot, exp):
+    """The controller's :class:`~wbqp.ros.localisation.NodeLocalisation` from ``--map``, ``--localise``,
+    ``--pose-topic`` and the parameters ``localisation`` / ``external_pose`` (with ``--experiment``: the
+    experiment's section, its map included), or None (odometry)."""
+    import dataclasses
+
+    from wbqp.errors import InputError
+    from wbqp.ros.localisation import NodeLocalisation
+
+    if args.map and args.localise:
+        raise InputError("--map and --localise: the map comes from the file or from the map topic; give one")
+    pose_topic = args.pose_topic if args.pose_topic is not None else params.pose_topic
+    if args.pose_topic is not None and not args.pose_topic:
+        raise InputError("--pose-topic: expected a topic name, got ''")
+    spec = params.localisation
+    own = bool(args.map or args.localise or (spec.enabled and args.pose_topic is None))
+    if own and pose_topic:
+        flags = [f for f, on in (("--map", args.map), ("--localise", args.localise),
+                                 ("localisation.enabled", spec.enabled)) if on]
+        raise InputError(f"{flags[0]} and an external pose ({'--pose-topic' if args.pose_topic else 'external_pose.topic'} "
+                         f"{pose_topic}): the pose comes from one of them")
+    frame = params.frames["map"]
+    if pose_topic:
+        return NodeLocalisation("external", spec, map_frame=frame, pose_topic=pose_topic,
+                                max_age=params.max_pose_age)
+    if not own:
+        return None
+    if args.map:
+        spec = dataclasses.replace(spec, map_file=Path(args.map))
+    what = "--map" if args.map else "--localise" if args.localise else "localisation.enabled"
+    if robot.scanner is None:
+        raise InputError(f"{what}: robot {robot.name} has no base laser to localise with")
+    if not params.topics["scan"]:
+        raise InputError(f"{what}: the own localiser needs the scan (the parameter topics.scan is '')")
+    from wbqp.sim.scanner import RobotScanner
+    from wbqp.world.scene import Scene
+
+    rs = RobotScanner(robot, Scene())  # the scanner's offset and height in base_link
+    grid = None
+    if args.localise:
+        pass  # the map topic
+    elif spec.map_file is not None:
+        grid = spec.grid(None, rs.scanner.height)
+    elif exp is not None and not params.localisation_given:  # the experiment's map: its scene at the laser's height
+        grid = spec.grid(exp.scene, rs.scanner.height)
+    return NodeLocalisation("matcher", spec, map_frame=frame, offset=rs.offset, range_min=robot.scanner.range_min,
+                            range_max=robot.scanner.range_max, grid=grid, map_topic=params.topics["map"])
 
 
 def _controller(args: argparse.Namespace) -> int:

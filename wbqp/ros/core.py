@@ -12,6 +12,11 @@ order as one iteration of :func:`wbqp.control.loop.run_loop`::
     out, us  = safe_solve(resolver, input)                never raises (both: loop.control_tick)
     publish  out.qd (base in base_link axes); the tick that ends the run (reached, stopped, timeout) publishes zero
 
+With localisation (:mod:`wbqp.ros.localisation`: the own matcher on a map, or an external estimate) the tick's
+first step is the loop's (``loop.localise``): q = odometry's with the estimate's base pose in the map, a FAULT the
+tick's scan fault; goals and paths are then in the map frame, and until there is a map (or a first estimate) the
+robot is held with the status ``degraded``.
+
 Safety (each tick, before anything else): an input older than ``input_timeout`` on the steady clock (default 3
 control periods), a joint state without an arm joint (or with an unknown name in its place), NaN or inf in any
 value used, a goal or path in another frame than odom -> a zero command and a status naming the cause. No method
@@ -26,18 +31,21 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from wbqp.control.interface import InputCheck, ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
-from wbqp.control.loop import Recorder, believed_hits, control_tick, pose7, tick_count
+from wbqp.control.loop import LOC_FAULT, Recorder, believed_hits, control_tick, pose7, tick_count
 from wbqp.control.reference import Plan, rolled_path, world_plan
 from wbqp.control.runfile import run_record, save_run
 from wbqp.errors import WbqpError
 from wbqp.robots.frames import world_to_base
 from wbqp.ros.inputs import Inputs, finite
 from wbqp.ros.params import ControllerParams
+
+if TYPE_CHECKING:
+    from wbqp.ros.localisation import NodeLocalisation
 
 #: run-file scan rows: one scan every this many ticks, as ``run.scan_every`` of an experiment
 SCAN_EVERY = 10
@@ -98,7 +106,8 @@ class ControllerCore:
     ``scene``: the map given to resolvers that use one; ``record``: run-file path (None: no run file)."""
 
     def __init__(self, robot, resolver, params: ControllerParams, rate: float, *, library=None, scene=None,
-                 record: str | Path | None = None, controller_file: str = "", config: dict | None = None):
+                 record: str | Path | None = None, controller_file: str = "", config: dict | None = None,
+                 localisation: NodeLocalisation | None = None):
         self.robot, self.resolver, self.params = robot, resolver, params
         self.dt = 1.0 / rate
         timeout = params.input_timeout if params.input_timeout is not None else 3.0 * self.dt
@@ -118,6 +127,12 @@ class ControllerCore:
 
             self.scanner = RobotScanner(robot, Scene())
         self.inputs = Inputs(robot, params.frames["odom"], timeout, self.scanner is not None)
+        #: the localisation (None: the controller believes odometry), the frame goals and paths are in, the
+        #: odometry's configuration and this tick's (stamp [ns], estimate) when it localised
+        self.loc = localisation
+        self.ref_frame = params.frames["map"] if localisation is not None else params.frames["odom"]
+        self._q_odom = np.zeros(nq)
+        self.localised: tuple[int, Any] | None = None
         self.pending: tuple[str, Any] | None = None
         self._post: tuple | None = None
         self.run: _Run | None = None
@@ -144,7 +159,7 @@ class ControllerCore:
         self._command_in(frame, "path", lambda: ("path", (pts, times)), ok)
 
     def _command_in(self, frame: str, what: str, make, finite: bool) -> None:
-        odom = self.params.frames["odom"]
+        odom = self.ref_frame
         if frame != odom:
             self._abort(f"{what} in frame '{frame}', expected '{odom}': ignored")
         elif not finite:
@@ -196,6 +211,11 @@ class ControllerCore:
         q = self.q
         sensors = self.inputs
         q[:3], q[3:] = sensors.base, sensors.arm
+        self.localised = None
+        if self.loc is not None:
+            held = self._localise(stamp)
+            if held is not None:
+                return held
         if self.pending is not None:
             self._start(stamp)
         run = self.run
@@ -227,10 +247,46 @@ class ControllerCore:
         res.v_base[:] = base_twist_in_base_axes(q, out.qd)
         res.arm[:] = out.qd[3:]
         res.state, res.reason, res.run_tick, res.stamp = out.status.name.lower(), out.reason, True, stamp
+        if self.localised is not None:
+            self._localisation_status(res)
         inp.qd_prev[:] = out.qd
         if outcome:
             self._end_run(outcome)
         return res
+
+    # ---------------------------------------------------------------- localisation
+    def _localise(self, stamp: int) -> Tick | None:
+        """The loop's localisation step for this tick (``self.q`` becomes the believed configuration); a zero
+        command while there is nothing to localise with (no map, no estimate yet) or its message was bad."""
+        loc = self.loc
+        loc.odometry(stamp, self.q[:3])
+        if loc.error:
+            return self.stop("invalid", loc.error)
+        wait = loc.waiting()
+        if wait:
+            return self.stop("degraded", f"localisation: {wait}: base and arm held")
+        self._q_odom[:] = self.q
+        scan = self.inputs.scan if self.scanner is not None else None
+        scan_stamp = self.inputs.topics["scan"].stamp if scan is not None else -1
+        est = loc.step(stamp, self._q_odom, scan, scan_stamp, self.q, self.inp)
+        self.localised = (stamp, est)
+        return None
+
+    def _localisation_status(self, res: Tick) -> None:
+        """A DEGRADED estimate makes an OK tick ``degraded`` and is said after the resolver's reason of a degraded
+        one (a FAULT already is the resolver's, through the scan fault)."""
+        est = self.localised[1]
+        if est.status == 0 or est.status == LOC_FAULT or res.state not in ("ok", "degraded"):
+            return
+        why = f"localisation: {est.reason}"
+        res.reason = f"{res.reason}; {why}" if res.state == "degraded" and res.reason else why
+        res.state = "degraded"
+
+    def _loc_meta(self) -> dict[str, Any]:
+        loc = self.loc
+        data = {"mode": loc.mode, **({"pose_topic": loc.pose_topic} if loc.mode == "external" else
+                                     loc.spec.as_dict())}
+        return data
 
     def _start(self, stamp: int) -> None:
         """Plan the pending goal or path from the believed configuration and start following it."""
@@ -256,7 +312,7 @@ class ControllerCore:
         if self.record is not None:
             T = tick_count(RECORD_MAX_TIME, self.dt)
             beams = self.robot.scanner.beams if self.scanner is not None else 0
-            run.rec = Recorder(T, robot.nq, beams, T // SCAN_EVERY + 1)
+            run.rec = Recorder(T, robot.nq, beams, T // SCAN_EVERY + 1, localised=self.loc is not None)
         self.run = run
 
     def _goal_plan(self, goal: np.ndarray) -> Plan:
@@ -308,7 +364,9 @@ class ControllerCore:
         a, k, qt = rec.a, run.k, self._q_true
         pose7(M, a["ee_believed"][k])
         pose7(self.robot.frame_placement(qt, self.robot.tool_frame), a["ee_true"][k])
-        rec.tick(k, t, qt, q, cmd, out, us)
+        rec.tick(k, t, qt, self._q_odom if self.loc is not None else q, cmd, out, us)
+        if self.loc is not None and self.localised is not None:
+            rec.localisation(k, q, self.localised[1])
         rec.info(k, {"latency_us": latency_us})
         if self._clearance is not None:
             a["clearance_base"][k], a["clearance_arm"][k] = self._clearance(qt)
@@ -347,7 +405,8 @@ class ControllerCore:
             config=self.config, seed=None, trial=None, primitive=run.source, primitive_index=None,
             goal_index=len(self.outcomes) - 1, scene=str(p.scene) if p.scene is not None else None,
             executor=p.executor.data, simulation=None, source="wbqp ros controller",
-            ground_truth=bool(np.all(np.isfinite(self.inputs.truth))))
+            ground_truth=bool(np.all(np.isfinite(self.inputs.truth))),
+            **({"localisation": self._loc_meta()} if self.loc is not None else {}))
         path = self.record
         if self.runs_written:
             path = path.with_name(f"{path.stem}-{len(self.runs_written) + 1}{path.suffix}")

@@ -17,18 +17,19 @@ from typing import Any
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, Twist
-from nav_msgs.msg import Odometry, Path
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
+from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState, LaserScan
 from std_msgs.msg import Float64MultiArray
 
 from wbqp.control.interface import base_twist_in_world_axes
 from wbqp.ros.core import ControllerCore, Tick, now_s
+from wbqp.ros.localisation import covariance36
 from wbqp.ros.params import ControllerParams, SimParams
 
 #: names of the base entries of the stamped ``joint_command``: the base twist in base_link axes
@@ -48,6 +49,11 @@ def _set_stamp(stamp: Any, ns: int) -> None:
 
 def _quat_z(yaw: float) -> tuple[float, float, float, float]:
     return 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+
+
+#: the map's QoS as nav2's map_server publishes it (the last map kept for late subscribers); the localised pose
+#: is published the same way (as AMCL's amcl_pose): a volatile subscriber matches it too
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def _percentiles(samples: np.ndarray) -> dict[str, float | int]:
@@ -111,6 +117,9 @@ class ControllerNode(Node):
         self.create_subscription(PoseStamped, tp["goal"], self._on_goal, QoSProfile(depth=1))
         self.create_subscription(Path, tp["path"], self._on_path, QoSProfile(depth=1))
         self.create_timer(core.dt, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.pub_pose = None
+        if core.loc is not None:
+            self._localisation_topics(core.loc, tp, reliable)
         self.twist, self.arm = Twist(), Float64MultiArray()
         self.joint = JointState()
         self.joint.name = [*BASE_COMMAND_NAMES, *core.robot.arm_joints]
@@ -120,6 +129,45 @@ class ControllerNode(Node):
         self._planned_run = None
         self._ticked = False
         self._robot_name = core.robot.name
+
+    def _localisation_topics(self, loc, tp: dict[str, str], reliable: QoSProfile) -> None:
+        """The map (transient local), initial pose and external estimate subscriptions, the localised pose."""
+        self.pub_pose = self.create_publisher(PoseWithCovarianceStamped, tp["localised_pose"], LATCHED)
+        self.pose_msg = PoseWithCovarianceStamped()
+        self.pose_msg.header.frame_id = loc.map_frame
+        if loc.subscribe_map:
+            self.create_subscription(OccupancyGrid, tp["map"], self._on_map, LATCHED)
+        if loc.mode == "matcher":
+            self.create_subscription(PoseWithCovarianceStamped, tp["initial_pose"], self._on_initial_pose, reliable)
+        else:  # volatile and reliable: matches AMCL's transient-local publisher and volatile ones
+            self.create_subscription(PoseWithCovarianceStamped, loc.pose_topic, self._on_pose, reliable)
+
+    def _on_map(self, msg: OccupancyGrid) -> None:
+        info, o = msg.info, msg.info.origin
+        self._guard(time.perf_counter(), self.core.loc.on_map, msg.header.frame_id, info.width, info.height,
+                    info.resolution, (o.position.x, o.position.y), (o.orientation.x, o.orientation.y,
+                                                                    o.orientation.z, o.orientation.w), msg.data)
+
+    def _pose_args(self, msg: PoseWithCovarianceStamped) -> tuple:
+        p, o = msg.pose.pose.position, msg.pose.pose.orientation
+        return msg.header.frame_id, p.x, p.y, (o.x, o.y, o.z, o.w), msg.pose.covariance
+
+    def _on_pose(self, msg: PoseWithCovarianceStamped) -> None:
+        self._guard(time.perf_counter(), self.core.loc.on_pose, *self._pose_args(msg), stamp_ns(msg.header.stamp))
+
+    def _on_initial_pose(self, msg: PoseWithCovarianceStamped) -> None:
+        self._guard(time.perf_counter(), self.core.loc.on_initial_pose, *self._pose_args(msg))
+
+    def _publish_pose(self) -> None:
+        """The estimate of the tick that localised: the base pose in the map, (x, y, yaw) covariance at [0, 1, 5]."""
+        stamp, est = self.core.localised
+        m = self.pose_msg
+        _set_stamp(m.header.stamp, stamp)
+        p, o = m.pose.pose.position, m.pose.pose.orientation
+        p.x, p.y = float(est.pose[0]), float(est.pose[1])
+        o.x, o.y, o.z, o.w = _quat_z(float(est.pose[2]))
+        m.pose.covariance = covariance36(est.covariance)
+        self.pub_pose.publish(m)
 
     # callbacks: every one catches everything (the node never dies) and ends in a safe publish
     def _guard(self, t_in: float, fn, *args) -> None:
@@ -181,6 +229,8 @@ class ControllerNode(Node):
     def _tick(self, t_in: float, stamp: int) -> None:
         res = self.core.tick(now_s(), stamp)
         self._publish(res, t_in)
+        if self.pub_pose is not None and self.core.localised is not None:
+            self._publish_pose()
         us = (time.perf_counter() - t_in) * 1e6
         self.core.flush(us)
         self._ticked = True
@@ -215,11 +265,13 @@ class ControllerNode(Node):
         st.message = f"{res.state}: {res.reason}" if res.reason else res.state
         st.values = [KeyValue(key="state", value=res.state), KeyValue(key="reason", value=res.reason),
                      KeyValue(key="stamp", value=str(res.stamp if res.run_tick else -1))]
+        if self.core.loc is not None:
+            st.values.append(KeyValue(key="localisation", value=self.core.loc.text()))
         return st
 
     def _path_msg(self, points: np.ndarray) -> Path:
         msg = Path()
-        msg.header.frame_id = self.params.frames["odom"]
+        msg.header.frame_id = self.core.ref_frame
         msg.header.stamp = self.get_clock().now().to_msg()
         poses = []
         for p in points:

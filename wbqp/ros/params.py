@@ -15,7 +15,10 @@ Controller (``wbqp ros controller``)::
       planned_path: planned_path       # out nav_msgs/Path (RViz)
       executed_path: executed_path     # out nav_msgs/Path (RViz)
       status: status                   # out diagnostic_msgs/DiagnosticStatus
-    frames: {odom: odom, base: base_link}
+      map: map                         # in  nav_msgs/OccupancyGrid (transient local, as map_server): localisation
+      initial_pose: initialpose        # in  geometry_msgs/PoseWithCovarianceStamped: restart the matcher there
+      localised_pose: localised_pose   # out geometry_msgs/PoseWithCovarianceStamped: the believed base pose in map
+    frames: {odom: odom, base: base_link, map: map}
     input_timeout: null                # [s] an input older than this stops the robot; null = 3 control periods
     check_stamps: true                 # an input's age counts from its header stamp on the node's clock (run
                                        # with use_sim_time:=true on a simulated clock); false: from its arrival
@@ -28,6 +31,10 @@ Controller (``wbqp ros controller``)::
     run: {max_time: 60.0, goal_tolerance: 0.005, safety_distance: 0.05, end_on_stop: true}
     scene: null                        # the map (scene YAML) for resolvers that use one (the QP's arm rows)
     tool_frame: null                   # the controlled frame (default: the robot's tool frame)
+    localisation: {enabled: false, ...}  # wbqp's own localiser (wbqp.scan.localisation, every key of an experiment's
+                                       # section); map: a nav2 map YAML, null = the map topic
+    external_pose: {topic: "", max_age: 1.0}   # instead of the own localiser: the estimates of this topic (nav2
+                                       # AMCL's amcl_pose), carried on odometry; older than max_age [s]: degraded
 
 Simulator (``wbqp ros sim``)::
 
@@ -46,6 +53,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from wbqp.config import Node, load_yaml
+from wbqp.scan.localisation import LocalisationSpec
 
 if TYPE_CHECKING:
     from wbqp.control.executors import ExecutorSpec
@@ -54,9 +62,11 @@ if TYPE_CHECKING:
 CONTROLLER_TOPICS = {"joint_states": "joint_states", "odom": "odom", "scan": "scan", "goal": "goal_pose",
                      "path": "reference_path", "ground_truth": "ground_truth", "cmd_vel": "cmd_vel",
                      "arm_command": "arm_controller/commands", "joint_command": "joint_command",
-                     "planned_path": "planned_path", "executed_path": "executed_path", "status": "status"}
+                     "planned_path": "planned_path", "executed_path": "executed_path", "status": "status",
+                     "map": "map", "initial_pose": "initialpose", "localised_pose": "localised_pose"}
 SIM_TOPICS = {k: CONTROLLER_TOPICS[k] for k in ("joint_states", "odom", "scan", "ground_truth", "cmd_vel",
                                                 "arm_command", "joint_command")}
+CONTROLLER_FRAMES = {"odom": "odom", "base": "base_link", "map": "map"}
 SYNC_MODES = ("latest", "stamp")
 
 
@@ -89,7 +99,7 @@ class ControllerParams:
     """The controller node's parameters (module doc); ``input_timeout`` None = 3 control periods."""
 
     topics: dict[str, str] = field(default_factory=lambda: dict(CONTROLLER_TOPICS))
-    frames: dict[str, str] = field(default_factory=lambda: {"odom": "odom", "base": "base_link"})
+    frames: dict[str, str] = field(default_factory=lambda: dict(CONTROLLER_FRAMES))
     input_timeout: float | None = None
     check_stamps: bool = True
     sync: str = "latest"
@@ -103,12 +113,16 @@ class ControllerParams:
     end_on_stop: bool = True
     scene: Path | None = None
     tool_frame: str | None = None
+    localisation: LocalisationSpec = field(default_factory=LocalisationSpec)
+    pose_topic: str = ""
+    max_pose_age: float = 1.0
+    localisation_given: bool = False
     file: Path | None = None
 
     @classmethod
     def from_node(cls, node: Node) -> ControllerParams:
         node.check_keys(["topics", "frames", "input_timeout", "check_stamps", "sync", "primitive", "rollout", "executor", "run",
-                         "scene", "tool_frame"])
+                         "scene", "tool_frame", "localisation", "external_pose"])
         timeout = None
         if node.raw("input_timeout", None) is not None:
             timeout = node.number("input_timeout", min=0.0, strict_min=True, quantity="duration")
@@ -116,8 +130,10 @@ class ControllerParams:
         ro.check_keys(["tau", "duration"])
         rn = node.child("run", {})
         rn.check_keys(["max_time", "goal_tolerance", "safety_distance", "end_on_stop"])
+        ep = node.child("external_pose", {})
+        ep.check_keys(["topic", "max_age"])
         return cls(topics=_topics(node, CONTROLLER_TOPICS),
-                   frames=_frames(node, {"odom": "odom", "base": "base_link"}), input_timeout=timeout,
+                   frames=_frames(node, CONTROLLER_FRAMES), input_timeout=timeout,
                    check_stamps=node.boolean("check_stamps", True),
                    sync=node.string("sync", "latest", choices=SYNC_MODES),
                    primitive=node.string("primitive") if node.raw("primitive", None) is not None else None,
@@ -130,6 +146,10 @@ class ControllerParams:
                    end_on_stop=rn.boolean("end_on_stop", True),
                    scene=node.path_value("scene") if node.raw("scene", None) is not None else None,
                    tool_frame=node.string("tool_frame") if node.raw("tool_frame", None) is not None else None,
+                   localisation=LocalisationSpec.from_node(node.child("localisation", {})),
+                   pose_topic=ep.string("topic", ""),
+                   max_pose_age=ep.number("max_age", 1.0, min=0.0, strict_min=True, quantity="duration"),
+                   localisation_given="localisation" in node.data or "external_pose" in node.data,
                    file=node.file)
 
     @classmethod

@@ -18,12 +18,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import PoseStamped, Twist
-from nav_msgs.msg import Path
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
+from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
 
@@ -61,6 +61,9 @@ class Heard:
     status: list[tuple[float, str, str, int]] = field(default_factory=list)
     twist: list[tuple[float, tuple[float, float, float]]] = field(default_factory=list)
     arm: list[tuple[float, tuple[float, ...]]] = field(default_factory=list)
+    #: per topic of :meth:`Probe.listen_poses`: (stamp [ns], frame, (x, y, yaw), 6 x 6 covariance as 36 numbers)
+    poses: dict[str, list[tuple[int, str, tuple[float, float, float], tuple[float, ...]]]] = field(
+        default_factory=dict)
 
 
 class Probe:
@@ -75,6 +78,8 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.heard = Heard()
+        self.map_publishers: list = []
+        self.pose_publishers: dict = {}
         q = QoSProfile(depth=100)
         self.pub_goal = self.node.create_publisher(PoseStamped, t["goal"], QoSProfile(depth=1))
         self.pub_path = self.node.create_publisher(Path, t["path"], QoSProfile(depth=1))
@@ -92,6 +97,60 @@ class Probe:
 
     def _arm(self, msg: Float64MultiArray) -> None:
         self.heard.arm.append((time.monotonic(), tuple(msg.data)))
+
+    def publish_map(self, grid, topic: str = "map", frame: str = "map", width: int | None = None) -> None:
+        """Publish the occupancy grid ``grid`` (:class:`wbqp.world.grid.OccupancyGrid`) as nav2's map_server does:
+        transient local, reliable, depth 1 (the publisher is kept: readers that join later get it). ``width``
+        overrides the message's width (a malformed map)."""
+        from wbqp.ros.nodes import LATCHED, _quat_z
+
+        msg = OccupancyGrid()
+        msg.header.frame_id = frame
+        rows, cols = grid.shape
+        msg.info.width, msg.info.height = cols if width is None else width, rows
+        msg.info.resolution = float(grid.resolution)
+        msg.info.origin.position.x, msg.info.origin.position.y = float(grid.origin[0]), float(grid.origin[1])
+        (msg.info.origin.orientation.x, msg.info.origin.orientation.y, msg.info.origin.orientation.z,
+         msg.info.origin.orientation.w) = _quat_z(grid.origin[2])
+        msg.data = grid.data.reshape(-1).tolist()
+        pub = self.node.create_publisher(OccupancyGrid, topic, LATCHED)
+        self.map_publishers.append(pub)
+        pub.publish(msg)
+
+    def publish_pose(self, topic: str, pose, covariance, stamp_ns: int, frame: str = "map") -> None:
+        """A geometry_msgs/PoseWithCovarianceStamped (x, y, yaw; a (3, 3) covariance of x, y, yaw)."""
+        from wbqp.ros.localisation import covariance36
+        from wbqp.ros.nodes import _quat_z, _set_stamp
+
+        pub = self.pose_publishers.get(topic)
+        if pub is None:
+            pub = self.pose_publishers[topic] = self.node.create_publisher(PoseWithCovarianceStamped, topic,
+                                                                           QoSProfile(depth=10))
+        msg = PoseWithCovarianceStamped()
+        msg.header.frame_id = frame
+        _set_stamp(msg.header.stamp, stamp_ns)
+        p, o = msg.pose.pose.position, msg.pose.pose.orientation
+        p.x, p.y = float(pose[0]), float(pose[1])
+        o.x, o.y, o.z, o.w = _quat_z(float(pose[2]))
+        msg.pose.covariance = covariance36(np.asarray(covariance, dtype=float))
+        pub.publish(msg)
+
+    def listen_poses(self, topic: str, odometry: bool = False) -> None:
+        """Keep every PoseWithCovarianceStamped (``odometry``: nav_msgs/Odometry) of ``topic`` in
+        ``heard.poses[topic]``."""
+        from wbqp.ros.inputs import yaw_of
+        from wbqp.ros.nodes import stamp_ns
+
+        got = self.heard.poses.setdefault(topic, [])
+
+        def keep(msg) -> None:
+            p, o = msg.pose.pose.position, msg.pose.pose.orientation
+            got.append((stamp_ns(msg.header.stamp), msg.header.frame_id, (p.x, p.y, yaw_of(o.x, o.y, o.z, o.w)),
+                        tuple(msg.pose.covariance)))
+
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+        self.subs.append(self.node.create_subscription(Odometry if odometry else PoseWithCovarianceStamped, topic,
+                                                       keep, qos))
 
     def spin_until(self, predicate, timeout: float) -> bool:
         """Spin until ``predicate()`` is true or ``timeout`` [s] passed; returns whether it became true."""

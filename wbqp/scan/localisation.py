@@ -114,6 +114,11 @@ class LocalisationSpec:
             (scene.primitives(), round(float(height), 9), self.resolution)
         matcher = ScanMatcher(distance_field(key, lambda: self.grid(scene, height)), range_min, range_max,
                               self.matcher)
+        return self.localiser_on(matcher, offset)
+
+    def localiser_on(self, matcher: ScanMatcher, offset: tuple[float, float, float]) -> Localiser:
+        """A fresh :class:`~wbqp.scan.localiser.Localiser` with this section's settings on ``matcher`` (a map got
+        elsewhere: the ROS controller's map topic) for a scanner at ``offset`` (dx, dy, dyaw) in ``base_link``."""
         return Localiser(matcher, offset, noise=self.noise, relocalise_cost=self.relocalise_cost,
                          fault_after=self.fault_after, frozen_motion=self.frozen_motion,
                          max_scan_age=self.max_scan_age)
