@@ -194,3 +194,49 @@ def test_ctrl_c_or_sigterm_publishes_one_zero_command_and_exits_0(tmp_path, grap
     last = [(s, r) for _, s, r, _ in probe.heard.status[n:]]
     assert ("stopped", "node shut down") in last
     assert probe.heard.twist[-1][1] == (0.0, 0.0, 0.0) and not any(probe.heard.arm[-1][1])
+
+
+def test_a_map_latched_before_the_controller_starts_is_received_and_localised_pose_follows_the_truth(tmp_path,
+                                                                                                     graph):
+    """The probe publishes the mapped room's map as map_server does (transient local) before the controller
+    exists; the controller (``--localise``) receives it, localises, and publishes ``localised_pose`` (frame map,
+    x, y, yaw covariance at [0, 1, 5]) every tick of the goal, within 2 mm median and 5 mm max of the simulated
+    truth of the same stamp (slip on: odometry drifts)."""
+    from wbqp.sim.setup import seeded_simulation
+
+    env, log, procs = graph
+    mapped = EXP / "youbot_mapped_room.yaml"
+    exp = load_experiment(mapped)
+    pl = _library(tmp_path, exp, "primitive")
+    _, scanner = seeded_simulation(exp.robot, exp.simulation, exp.q_start, exp.scene, 0)
+    grid = exp.localisation.grid(exp.scene, scanner.scanner.height)
+    params = _params(tmp_path, exp, input_timeout=1.0, controller="qp")
+    probe = Probe(env)
+    try:
+        probe.publish_map(grid)
+        probe.listen_poses("localised_pose")
+        probe.listen_poses("ground_truth", odometry=True)
+        procs.append(start(["ros", "sim", "--experiment", str(mapped), "--seed", "0", "--lockstep"], env, log))
+        procs.append(start(["ros", "controller", "--robot", "youbot", "--controller", "qp", "--library",
+                            str(tmp_path / "lib"), "--params", params, "--localise", "--ros-args", "-p",
+                            "use_sim_time:=true"], env, log))
+        assert probe.wait_for_controller(UP), "the controller did not come up"
+        probe.send_goal(pl.goal, frame="map")
+        poses = probe.heard.poses["localised_pose"]
+        assert probe.spin_until(lambda: len(poses) >= 300, RUN), (len(poses), probe.heard.status[-3:])
+    finally:
+        probe.close()
+    assert stop(procs[1])[0] == 0 and stop(procs[0])[0] == 0
+    truth = {stamp: pose for stamp, _, pose, _ in probe.heard.poses["ground_truth"]}
+    err, yaw = [], []
+    for stamp, frame, pose, cov in poses:
+        assert frame == "map" and cov[0] > 0.0 and cov[7] > 0.0 and cov[35] > 0.0 and cov[14] == 0.0
+        if stamp in truth:
+            err.append(float(np.hypot(pose[0] - truth[stamp][0], pose[1] - truth[stamp][1])))
+            yaw.append(abs(pose[2] - truth[stamp][2]))
+    moved = float(np.hypot(*(np.array(poses[-1][2][:2]) - poses[0][2][:2])))
+    print(f"\nlocalised_pose over ROS: {len(poses)} poses, {len(err)} matched to the truth by stamp; error median "
+          f"{1e3 * np.median(err):.3f} mm, max {1e3 * max(err):.3f} mm, yaw median "
+          f"{np.degrees(np.median(yaw)):.4f} deg; the base moved {1e3 * moved:.1f} mm")
+    assert len(err) >= 0.9 * len(poses) and moved > 0.01
+    assert np.median(err) <= 0.002 and max(err) <= 0.005
