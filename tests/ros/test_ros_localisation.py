@@ -44,7 +44,7 @@ def core_for(exp, scanner, mode: str = "matcher", record=None, **loc):
     params = ControllerParams.from_node(Node(experiment_params(exp, controller="qp"), None, ""))
     resolver, cnode = load_controller(controller_path("qp", exp.robot.name, exp.controllers, exp.path.parent),
                                       exp.robot)
-    resolver.set_scene(exp.scene)
+    resolver.set_scene(exp.scene, exp.localised_in_scene)  # as wbqp run: the robot localises in its scene
     spec = exp.robot.scanner
     localisation = NodeLocalisation(mode, exp.localisation, offset=scanner.offset, range_min=spec.range_min,
                                     range_max=spec.range_max, **loc)
@@ -260,7 +260,7 @@ def test_the_command_line_builds_each_localisation(room, tmp_path):
     parse = build_parser().parse_args
     core, _ = build_core(parse(["ros", "controller", "--experiment", str(MAPPED), "--controller", "qp"]))
     assert core.loc.mode == "matcher" and core.loc.grid == grid and not core.loc.subscribe_map
-    assert core.ref_frame == "map"
+    assert core.ref_frame == "map" and core.loc.source == "scene"
     core, _ = build_core(parse(["ros", "controller", "--experiment", str(MAPPED), "--localise"]))
     assert core.loc.grid is None and core.loc.subscribe_map
     core, _ = build_core(parse(["ros", "controller", "--experiment", str(MAPPED), "--pose-topic", "amcl_pose"]))

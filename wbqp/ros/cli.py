@@ -142,13 +142,18 @@ def build_core(args: argparse.Namespace):
             raise InputError(f"{params.file}: key 'tool_frame': a frame of robot {robot.name}, got "
                              f"{params.tool_frame!r}")
         robot.tool_frame = params.tool_frame
+    if exp is not None and not params.localisation_given:
+        params.localisation = exp.localisation
+    localisation = _localisation(args, params, robot, exp)
     resolver, cnode = load_controller(cpath, robot)
     scene = None
     if params.scene is not None:
         from wbqp.world.scene import Scene
 
         scene = Scene.from_yaml(params.scene)
-        resolver.set_scene(scene)
+        # the scene is the robot's map (its 3-D geometry for the arm rows) when the controller localises in it
+        in_scene = localisation is not None and localisation.source == "scene" and exp.scene.file == params.scene
+        resolver.set_scene(scene, in_scene)
     if exp is not None:
         if pl.dmp is None:
             raise InputError(f"--experiment {args.experiment}: primitive {args.primitive} is not learned "
@@ -165,9 +170,6 @@ def build_core(args: argparse.Namespace):
                           robot, np.zeros(3))
     if args.record:
         Path(args.record).parent.mkdir(parents=True, exist_ok=True)
-    if exp is not None and not params.localisation_given:
-        params.localisation = exp.localisation
-    localisation = _localisation(args, params, robot, exp)
     core = ControllerCore(robot, resolver, params, args.rate, library=library, scene=scene, record=args.record,
                           controller_file=str(cpath), config=cnode.data, localisation=localisation)
     if goal is not None:
@@ -199,7 +201,7 @@ def _localisation(args: argparse.Namespace, params, robot, exp):
     frame = params.frames["map"]
     if pose_topic:
         return NodeLocalisation("external", spec, map_frame=frame, pose_topic=pose_topic,
-                                max_age=params.max_pose_age)
+                                max_age=params.max_pose_age, source="external")
     if not own:
         return None
     if args.map:
@@ -213,15 +215,16 @@ def _localisation(args: argparse.Namespace, params, robot, exp):
     from wbqp.world.scene import Scene
 
     rs = RobotScanner(robot, Scene())  # the scanner's offset and height in base_link
-    grid = None
+    grid, source = None, "topic"
     if args.localise:
         pass  # the map topic
     elif spec.map_file is not None:
-        grid = spec.grid(None, rs.scanner.height)
+        grid, source = spec.grid(None, rs.scanner.height), "file"
     elif exp is not None and not params.localisation_given:  # the experiment's map: its scene at the laser's height
-        grid = spec.grid(exp.scene, rs.scanner.height)
+        grid, source = spec.grid(exp.scene, rs.scanner.height), "scene"
     return NodeLocalisation("matcher", spec, map_frame=frame, offset=rs.offset, range_min=robot.scanner.range_min,
-                            range_max=robot.scanner.range_max, grid=grid, map_topic=params.topics["map"])
+                            range_max=robot.scanner.range_max, grid=grid, map_topic=params.topics["map"],
+                            source=source)
 
 
 def _controller(args: argparse.Namespace) -> int:

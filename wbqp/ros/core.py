@@ -284,7 +284,7 @@ class ControllerCore:
 
     def _loc_meta(self) -> dict[str, Any]:
         loc = self.loc
-        data = {"mode": loc.mode, **({"pose_topic": loc.pose_topic} if loc.mode == "external" else
+        data = {"mode": loc.mode, "source": loc.source, **({"pose_topic": loc.pose_topic} if loc.mode == "external" else
                                      loc.spec.as_dict())}
         return data
 

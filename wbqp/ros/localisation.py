@@ -160,17 +160,20 @@ class NodeLocalisation:
     """The controller's localisation (module docstring). ``mode`` "matcher" (``spec``'s localiser on ``grid``, or
     on the map topic when ``grid`` is None) or "external" (the estimates of ``pose_topic``, DEGRADED beyond
     ``max_age`` [s]); ``map_frame`` the frame maps and estimates must be in; the scanner's ``offset`` (dx, dy,
-    dyaw) in base_link and range window [``range_min``, ``range_max``] [m] for the matcher."""
+    dyaw) in base_link and range window [``range_min``, ``range_max``] [m] for the matcher; ``source`` where the map
+    came from (:attr:`source`)."""
 
     def __init__(self, mode: str, spec: LocalisationSpec, *, map_frame: str = "map",
                  offset: tuple[float, float, float] = (0.0, 0.0, 0.0), range_min: float = 0.0,
                  range_max: float = math.inf, grid: OccupancyGrid | None = None, pose_topic: str = "",
-                 max_age: float = 1.0, map_topic: str = "map"):
+                 max_age: float = 1.0, map_topic: str = "map", source: str = ""):
         if mode not in MODES:
             raise InputError(f"localisation: mode must be one of {MODES}, got {mode!r}")
         self.mode, self.spec, self.map_frame = mode, spec, map_frame
         self.offset, self.range_min, self.range_max = offset, float(range_min), float(range_max)
         self.pose_topic, self.map_topic = pose_topic, map_topic
+        #: where the pose or map comes from: "file", "scene" (an experiment's scene rasterised), "topic", "external"
+        self.source = source or ("external" if mode == "external" else "topic" if grid is None else "file")
         self.subscribe_map = mode == "matcher" and grid is None
         self.error = ""
         self.note = ""
