@@ -19,8 +19,8 @@ robot is held with the status ``degraded``.
 
 Safety (each tick, before anything else): an input older than ``input_timeout`` on the steady clock (default 3
 control periods), a joint state without an arm joint (or with an unknown name in its place), NaN or inf in any
-value used, a goal or path in another frame than odom -> a zero command and a status naming the cause. No method
-raises: an unexpected exception is a zero command with the status ``error``.
+value used, a goal or path in another frame than odom (the map when localising) -> a zero command and a status
+naming the cause. No method raises: an unexpected exception is a zero command with the status ``error``.
 """
 
 from __future__ import annotations
@@ -69,9 +69,10 @@ LEVELS = {"idle": Level.OK, "ok": Level.OK, "reached": Level.OK, "degraded": Lev
 
 @dataclass
 class Tick:
-    """What the node publishes after one tick. ``qd`` (nq,) world axes; ``v_base`` (3,) = (vx, vy [m/s], wz
-    [rad/s]) in base_link axes; ``arm`` (n_arm,) [rad/s]; ``state`` a key of :data:`LEVELS`; ``run_tick``: a tick
-    of a running reference whose command the robot executes (the stamped ``joint_command`` is published)."""
+    """What the node publishes after one tick. ``qd`` (nq,) in the believed frame's axes (odom; the map when
+    localising); ``v_base`` (3,) = (vx, vy [m/s], wz [rad/s]) in base_link axes; ``arm`` (n_arm,) [rad/s];
+    ``state`` a key of :data:`LEVELS`; ``run_tick``: a tick of a running reference whose command the robot
+    executes (the stamped ``joint_command`` is published)."""
 
     qd: np.ndarray
     v_base: np.ndarray
@@ -284,9 +285,8 @@ class ControllerCore:
 
     def _loc_meta(self) -> dict[str, Any]:
         loc = self.loc
-        data = {"mode": loc.mode, "source": loc.source, **({"pose_topic": loc.pose_topic} if loc.mode == "external" else
-                                     loc.spec.as_dict())}
-        return data
+        more = {"pose_topic": loc.pose_topic} if loc.mode == "external" else loc.spec.as_dict()
+        return {"mode": loc.mode, "source": loc.source, **more}
 
     def _start(self, stamp: int) -> None:
         """Plan the pending goal or path from the believed configuration and start following it."""
