@@ -1,7 +1,7 @@
 """``wbqp ros sim`` and ``wbqp ros controller`` as two separate processes on a private ROS graph (a random
 ROS_DOMAIN_ID, discovery restricted to localhost), with a probe node in the test process.
 
-Skipped when rclpy is absent, unless WBQP_REQUIRE_ROS=1 (CI) turns the skip into a failure. Each test runs one goal.
+Skipped when rclpy is absent, unless WBQP_REQUIRE_ROS=1 (CI) turns the skip into a failure. Each test runs one goal at most.
 No assertion on time: the stale case checks what was published, and prints the measured delay.
 """
 
@@ -240,3 +240,38 @@ def test_a_map_latched_before_the_controller_starts_is_received_and_localised_po
           f"{np.degrees(np.median(yaw)):.4f} deg; the base moved {1e3 * moved:.1f} mm")
     assert len(err) >= 0.9 * len(poses) and moved > 0.01
     assert np.median(err) <= 0.002 and max(err) <= 0.005
+
+
+def test_an_external_pose_topic_replaces_the_matcher(tmp_path, graph):
+    """``--pose-topic amcl_pose``: an estimate 10 cm and 2 deg off the simulated truth (no matcher would say so),
+    published once by the probe as AMCL would, is the controller's ``localised_pose`` (the robot stands: odometry
+    carries it unchanged), with its covariance."""
+    env, log, procs = graph
+    mapped = EXP / "youbot_mapped_room.yaml"
+    exp = load_experiment(mapped)
+    _library(tmp_path, exp, "primitive")
+    params = _params(tmp_path, exp, input_timeout=1.0, sync="latest")
+    probe = Probe(env)
+    try:
+        probe.listen_poses("localised_pose")
+        probe.listen_poses("ground_truth", odometry=True)
+        amcl = probe.pose_publisher("amcl_pose")
+        procs.append(start(["ros", "sim", "--experiment", str(mapped)], env, log))
+        procs.append(start(["ros", "controller", "--robot", "youbot", "--controller", "baseline", "--library",
+                            str(tmp_path / "lib"), "--params", params, "--pose-topic", "amcl_pose"], env, log))
+        assert probe.wait_for_controller(UP), "the controller did not come up"
+        assert probe.spin_until(lambda: amcl.get_subscription_count() > 0, UP)
+        truth = probe.heard.poses["ground_truth"]
+        assert probe.spin_until(lambda: bool(truth), RUN)
+        stamp, _, (x, y, yaw), _ = truth[-1]
+        estimate = (x + 0.1, y, yaw + np.radians(2.0))
+        probe.publish_pose("amcl_pose", estimate, np.diag([1e-3, 2e-3, 3e-3]), stamp)
+        poses = probe.heard.poses["localised_pose"]
+        assert probe.spin_until(lambda: len(poses) >= 5, RUN), probe.heard.status[-3:]
+    finally:
+        probe.close()
+    assert stop(procs[1])[0] == 0
+    _, frame, pose, cov = poses[-1]
+    assert frame == "map"
+    np.testing.assert_allclose(pose, estimate, atol=1e-9)
+    assert cov[0] >= 1e-3 and cov[7] >= 2e-3 and cov[35] >= 3e-3

@@ -117,15 +117,21 @@ class Probe:
         self.map_publishers.append(pub)
         pub.publish(msg)
 
+    def pose_publisher(self, topic: str):
+        """The probe's PoseWithCovarianceStamped publisher on ``topic`` (made once; wait for its
+        ``get_subscription_count()`` before publishing: a message sent before a reader matches is lost)."""
+        pub = self.pose_publishers.get(topic)
+        if pub is None:
+            pub = self.pose_publishers[topic] = self.node.create_publisher(PoseWithCovarianceStamped, topic,
+                                                                           QoSProfile(depth=10))
+        return pub
+
     def publish_pose(self, topic: str, pose, covariance, stamp_ns: int, frame: str = "map") -> None:
         """A geometry_msgs/PoseWithCovarianceStamped (x, y, yaw; a (3, 3) covariance of x, y, yaw)."""
         from wbqp.ros.localisation import covariance36
         from wbqp.ros.nodes import _quat_z, _set_stamp
 
-        pub = self.pose_publishers.get(topic)
-        if pub is None:
-            pub = self.pose_publishers[topic] = self.node.create_publisher(PoseWithCovarianceStamped, topic,
-                                                                           QoSProfile(depth=10))
+        pub = self.pose_publisher(topic)
         msg = PoseWithCovarianceStamped()
         msg.header.frame_id = frame
         _set_stamp(msg.header.stamp, stamp_ns)
