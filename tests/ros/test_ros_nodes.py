@@ -1,7 +1,7 @@
 """``wbqp ros sim`` and ``wbqp ros controller`` as two separate processes on a private ROS graph (a random
 ROS_DOMAIN_ID, discovery restricted to localhost), with a probe node in the test process.
 
-Skipped when rclpy is absent, unless WBQP_REQUIRE_ROS=1 (CI) turns the skip into a failure. Each test runs one goal.
+Skipped when rclpy is absent, unless WBQP_REQUIRE_ROS=1 (CI) turns the skip into a failure. Each test runs one goal at most.
 No assertion on time: the stale case checks what was published, and prints the measured delay.
 """
 
@@ -194,3 +194,84 @@ def test_ctrl_c_or_sigterm_publishes_one_zero_command_and_exits_0(tmp_path, grap
     last = [(s, r) for _, s, r, _ in probe.heard.status[n:]]
     assert ("stopped", "node shut down") in last
     assert probe.heard.twist[-1][1] == (0.0, 0.0, 0.0) and not any(probe.heard.arm[-1][1])
+
+
+def test_a_map_latched_before_the_controller_starts_is_received_and_localised_pose_follows_the_truth(tmp_path,
+                                                                                                     graph):
+    """The probe publishes the mapped room's map as map_server does (transient local) before the controller
+    exists; the controller (``--localise``) receives it, localises, and publishes ``localised_pose`` (frame map,
+    x, y, yaw covariance at [0, 1, 5]) every tick of the goal, within 2 mm median and 5 mm max of the simulated
+    truth of the same stamp (slip on: odometry drifts)."""
+    from wbqp.sim.setup import seeded_simulation
+
+    env, log, procs = graph
+    mapped = EXP / "youbot_mapped_room.yaml"
+    exp = load_experiment(mapped)
+    pl = _library(tmp_path, exp, "primitive")
+    _, scanner = seeded_simulation(exp.robot, exp.simulation, exp.q_start, exp.scene, 0)
+    grid = exp.localisation.grid(exp.scene, scanner.scanner.height)
+    params = _params(tmp_path, exp, input_timeout=1.0, controller="qp")
+    probe = Probe(env)
+    try:
+        probe.publish_map(grid)
+        probe.listen_poses("localised_pose")
+        probe.listen_poses("ground_truth", odometry=True)
+        procs.append(start(["ros", "sim", "--experiment", str(mapped), "--seed", "0", "--lockstep"], env, log))
+        procs.append(start(["ros", "controller", "--robot", "youbot", "--controller", "qp", "--library",
+                            str(tmp_path / "lib"), "--params", params, "--localise", "--ros-args", "-p",
+                            "use_sim_time:=true"], env, log))
+        assert probe.wait_for_controller(UP), "the controller did not come up"
+        probe.send_goal(pl.goal, frame="map")
+        poses = probe.heard.poses["localised_pose"]
+        assert probe.spin_until(lambda: len(poses) >= 300, RUN), (len(poses), probe.heard.status[-3:])
+    finally:
+        probe.close()
+    assert stop(procs[1])[0] == 0 and stop(procs[0])[0] == 0
+    truth = {stamp: pose for stamp, _, pose, _ in probe.heard.poses["ground_truth"]}
+    err, yaw = [], []
+    for stamp, frame, pose, cov in poses:
+        assert frame == "map" and cov[0] > 0.0 and cov[7] > 0.0 and cov[35] > 0.0 and cov[14] == 0.0
+        if stamp in truth:
+            err.append(float(np.hypot(pose[0] - truth[stamp][0], pose[1] - truth[stamp][1])))
+            yaw.append(abs(pose[2] - truth[stamp][2]))
+    moved = float(np.hypot(*(np.array(poses[-1][2][:2]) - poses[0][2][:2])))
+    print(f"\nlocalised_pose over ROS: {len(poses)} poses, {len(err)} matched to the truth by stamp; error median "
+          f"{1e3 * np.median(err):.3f} mm, max {1e3 * max(err):.3f} mm, yaw median "
+          f"{np.degrees(np.median(yaw)):.4f} deg; the base moved {1e3 * moved:.1f} mm")
+    assert len(err) >= 0.9 * len(poses) and moved > 0.01
+    assert np.median(err) <= 0.002 and max(err) <= 0.005
+
+
+def test_an_external_pose_topic_replaces_the_matcher(tmp_path, graph):
+    """``--pose-topic amcl_pose``: an estimate 10 cm and 2 deg off the simulated truth (no matcher would say so),
+    published once by the probe as AMCL would, is the controller's ``localised_pose`` (the robot stands: odometry
+    carries it unchanged), with its covariance."""
+    env, log, procs = graph
+    mapped = EXP / "youbot_mapped_room.yaml"
+    exp = load_experiment(mapped)
+    _library(tmp_path, exp, "primitive")
+    params = _params(tmp_path, exp, input_timeout=1.0, sync="latest")
+    probe = Probe(env)
+    try:
+        probe.listen_poses("localised_pose")
+        probe.listen_poses("ground_truth", odometry=True)
+        amcl = probe.pose_publisher("amcl_pose")
+        procs.append(start(["ros", "sim", "--experiment", str(mapped)], env, log))
+        procs.append(start(["ros", "controller", "--robot", "youbot", "--controller", "baseline", "--library",
+                            str(tmp_path / "lib"), "--params", params, "--pose-topic", "amcl_pose"], env, log))
+        assert probe.wait_for_controller(UP), "the controller did not come up"
+        assert probe.spin_until(lambda: amcl.get_subscription_count() > 0, UP)
+        truth = probe.heard.poses["ground_truth"]
+        assert probe.spin_until(lambda: bool(truth), RUN)
+        stamp, _, (x, y, yaw), _ = truth[-1]
+        estimate = (x + 0.1, y, yaw + np.radians(2.0))
+        probe.publish_pose("amcl_pose", estimate, np.diag([1e-3, 2e-3, 3e-3]), stamp)
+        poses = probe.heard.poses["localised_pose"]
+        assert probe.spin_until(lambda: len(poses) >= 5, RUN), probe.heard.status[-3:]
+    finally:
+        probe.close()
+    assert stop(procs[1])[0] == 0
+    _, frame, pose, cov = poses[-1]
+    assert frame == "map"
+    np.testing.assert_allclose(pose, estimate, atol=1e-9)
+    assert cov[0] >= 1e-3 and cov[7] >= 2e-3 and cov[35] >= 3e-3
