@@ -272,3 +272,52 @@ def test_cli_bad_params_name_the_file_and_key(tmp_path, capsys):
     bad.write_text("simulation: {dt: 0.01}\n")
     assert main(["ros", "sim", "--experiment", str(EXP / "youbot_whole_body.yaml"), "--params", str(bad)]) == 2
     assert "give them in one place" in capsys.readouterr().err
+
+
+class _FrozenLaser:
+    """The run's scanner until :attr:`ranges` is set, then those ranges again (a driver republishing old data)."""
+
+    def __init__(self, inner):
+        self.inner, self.scanner, self.ranges = inner, inner.scanner, None
+
+    def scan(self, q, out):
+        if self.ranges is None:
+            return self.inner.scan(q, out=out)
+        out.ranges[:] = self.ranges
+        return out
+
+
+def test_a_frozen_restamped_scan_is_a_fault_on_ros_too():
+    """A laser driver that republishes its last ranges with fresh stamps (issue 23): the core hands the scan's stamp
+    to the resolver (``scan_time``), whose scan monitor calls the repeat a frozen scan once the base has moved, and
+    the base is held; no exception, never OK again while it lasts."""
+    from wbqp.control.interface import base_twist_in_world_axes
+    from wbqp.scan.monitor import SCAN_FROZEN
+
+    exp, pl, core = experiment_core("youbot_whole_body.yaml", "qp")
+    robot = exp.robot
+    sim, scanner = seeded_simulation(robot, exp.simulation, exp.q_start, exp.scene, 0)
+    laser = _FrozenLaser(scanner)
+    scan = scanner.scanner.new_scan()
+    qd = np.zeros(robot.nq)
+    freeze, states, base = 150, [], []
+    for k in range(400):
+        stamp = k * 10_000_000
+        if k == freeze:
+            laser.ranges = scan.ranges.copy()
+        feed(core, robot, sim, laser, scan, stamp, 0.0)
+        if k == 0:
+            core.on_goal("odom", pl.goal, 0.0)
+        res = core.tick(0.0, stamp)
+        core.flush()
+        states.append((res.state, res.reason))
+        base.append(float(np.abs(res.v_base).max()))
+        qd[:3] = base_twist_in_world_axes(sim.q_odom, res.v_base)
+        qd[3:] = res.arm
+        sim.step(qd)
+    assert max(base[freeze - 20:freeze]) > 1e-4  # the base was moving
+    assert all(not r.startswith(SCAN_FROZEN) for _, r in states[:freeze])
+    first = next(k for k in range(freeze, len(states)) if states[k][1].startswith(SCAN_FROZEN))
+    assert first - freeze <= 10, first - freeze
+    assert all(s != "ok" for s, _ in states[first:]), states[first:first + 5]
+    assert max(base[first:]) <= 1e-9

@@ -223,10 +223,13 @@ class ControllerCore:
         if run is None:
             return self.stop("idle", self.note)
         robot, inp = self.robot, self.inp
+        t = (stamp - run.stamp0) * 1e-9
         if self.scanner is not None:
             inp.scan_angles, inp.scan_ranges = sensors.scan.angles, sensors.scan.ranges
             inp.obstacle_points = believed_hits(sensors.scan, self.scanner.pose(q))
-        t = (stamp - run.stamp0) * 1e-9
+            # the scan's own stamp on the run's clock: the resolvers' scan monitor judges its age and whether a
+            # new message repeats the last one's ranges (a frozen driver)
+            inp.scan_time = (self.inputs.topics["scan"].stamp - run.stamp0) * 1e-9
         M = robot.frame_placement(q, robot.tool_frame)
         cmd, out, us = control_tick(run.executor, self.resolver, inp, t, q, M, self.check)
         self._q_true[:] = q
