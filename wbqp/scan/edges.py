@@ -19,7 +19,7 @@ import numpy as np
 from wbqp.jit import kernel
 from wbqp.world.footprint import point_footprint
 
-#: how many times the straight stretch of surface a scan shows at its end :func:`extrapolate_edges` continues it,
+#: how many times the straight stretch of surface a scan shows at its end :func:`edge_points` continues it,
 #: and [m] how far the hits of that stretch may stray from its chord at least (a corner ends the stretch; a noisy
 #: scanner's three standard deviations when larger)
 EDGE_RATIO, EDGE_STRAIGHT = 16.0, 0.001

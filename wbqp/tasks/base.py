@@ -66,7 +66,7 @@ class Inequality(NamedTuple):
 
 class ScanUse(NamedTuple):
     """What a term that reads the base scan asks of the resolver (:meth:`Term.scan_use`): the limits of the scan
-    monitor it needs (:class:`~wbqp.control.interface.ScanMonitor`) and what to do while the scan is unusable (the
+    monitor it needs (:class:`~wbqp.scan.monitor.ScanMonitor`) and what to do while the scan is unusable (the
     context's ``scan_ok`` False).
 
     Attributes:
@@ -175,9 +175,10 @@ class Term(abc.ABC):
     def reset(self) -> None:
         """A new run: forget what the term remembers (scan memory...)."""
 
-    def set_scene(self, scene) -> None:
+    def set_scene(self, scene, localised: bool = False) -> None:
         """The known map (a :class:`~wbqp.world.Scene` in the odom frame the controller believes), for the terms
-        that use one; the others ignore it."""
+        that use one; the others ignore it. ``localised``: the robot localises in this scene (it is its map, in
+        the frame of the believed pose), so its 3-D geometry may stand for what the laser sees of it."""
 
     def info(self) -> dict[str, float]:
         """Scalar diagnostics of the last tick for the run file (merged by the resolver: the smallest value per

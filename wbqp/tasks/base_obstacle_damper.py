@@ -195,15 +195,15 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
     end of the scan is continued that far, as virtual points of the tick (not remembered), each line ending before
     its first point inside the footprint or seen empty by the scan (a hit beyond it, or a +inf beam over it: an
     extrapolated wall must not close an open doorway; :mod:`wbqp.scan.edges`). The rows are written on these points
-    within reach, the closest of each footprint sector. A -inf beam is an obstacle at its :attr:`~wbqp.scan.beams.BeamGeometry.t_block` place for
-    the tick (not remembered). Obstacle points given without ranges (no scanner, a points-only input) are used as
+    within reach, the closest of each footprint sector. A -inf beam is an obstacle at its
+    :attr:`~wbqp.scan.beams.BeamGeometry.t_block` place for the tick (not remembered). Obstacle points given without ranges (no scanner, a points-only input) are used as
     they come, without memory.
 
-    Scan health (the resolver's scan monitor): a scan older than ``max_scan_age`` [s], with more than
-    ``max_invalid`` of its beams NaN or -inf, or implausible (a near surface gone from many beams at once) is a
-    fault; the resolver then sets the context's ``scan_ok`` False for the tick, the grid is not updated and the rows
-    are none (``on_scan_fault`` "stop": the resolver holds the base) or those of the remembered points alone
-    ("memory"); the damper declares this to the resolver by :meth:`scan_use`. ``points``: the grid's points of the
+    Scan health (:class:`~wbqp.scan.monitor.ScanMonitor`, run by the resolver): a scan older than ``max_scan_age``
+    [s], with more than ``max_invalid`` of its beams NaN or -inf, implausible (a near surface gone from many beams at
+    once) or frozen (its ranges unchanged while the base moved) is a fault; the resolver then sets the context's
+    ``scan_ok`` False for the tick, the grid is not updated and the rows are none (``on_scan_fault`` "stop": the
+    resolver holds the base) or those of the remembered points alone ("memory"); the damper declares this to the resolver by :meth:`scan_use`. ``points``: the grid's points of the
     tick within the reach of the base rows or the context's ``scan_reach`` (the arm's scan rows), whichever is
     farther, also given to the terms after it as the context's ``scan_points``.
 

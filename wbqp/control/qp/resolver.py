@@ -38,10 +38,10 @@ for 0.1 rad net). With lambda_LM the blocked robot damps its own motion (the Lev
 problem whose target cannot be met, Sugihara 2011) and comes to rest where it is stuck; a twist it realises again
 brings rho, and the damping, back down within a tick. The lower levels use the same lambda_k.
 
-A scan fault (:class:`~wbqp.control.interface.ScanMonitor`: missing, stale or invalid scan) takes the general
-path with the base held still (``on_scan_fault: stop``, the default) or the base-obstacle rows on the remembered
-points only (``memory``); the arm goes on with its own rows -> DEGRADED with the fault as the reason; a fault
-before the first usable scan since the reset -> STOPPED. A desired twist beyond what the robot can produce
+A scan fault (:class:`~wbqp.scan.monitor.ScanMonitor`: a missing, stale, blind, implausible or frozen scan) takes
+the general path with the base held still (``on_scan_fault: stop``, the default) or the base-obstacle rows on the
+remembered points only (``memory``); the arm goes on with its own rows -> DEGRADED with the fault as the reason; a
+fault before the first usable scan since the reset -> STOPPED. A desired twist beyond what the robot can produce
 (:func:`~wbqp.control.interface.twist_caps`) is scaled down to it -> DEGRADED.
 """
 
@@ -56,7 +56,6 @@ from wbqp.control.interface import (
     Resolver,
     ResolverInput,
     ResolverOutput,
-    ScanMonitor,
     Status,
     clamp_twist,
     twist_caps,
@@ -66,6 +65,7 @@ from wbqp.control.qp.hierarchy import solve_lower_levels
 from wbqp.control.qp.problem import Level1, QPData, accumulate_cost, intersect_bounds
 from wbqp.control.qp.slack import Relaxation, solve_with_slack
 from wbqp.errors import InputError
+from wbqp.scan.monitor import ScanMonitor
 from wbqp.tasks.base import TickContext, variable_columns
 
 
@@ -151,11 +151,12 @@ class QPResolver(Resolver):
         self.last_qp: QPData | None = None
         self.last_x = np.zeros(n)  #: the last tick's solution over the variables (the solver's array, not a copy)
 
-    def set_scene(self, scene) -> None:
+    def set_scene(self, scene, localised: bool = False) -> None:
         """Give every task and constraint the known map (``set_scene``; the arm-obstacle dampers use it), in the
-        odom frame the controller believes. The base dampers read the scan, not this."""
+        odom frame the controller believes (``localised``: the robot localises in it). The base dampers read the
+        scan, not this."""
         for c in self._all:
-            c.set_scene(scene)
+            c.set_scene(scene, localised)
 
     def reset(self, q0: np.ndarray) -> None:
         """Forget the backend's warm start."""
