@@ -190,6 +190,30 @@ def test_open_space_and_unstamped_scans_are_not_judged_frozen(youbot):
         assert ScanMonitor(youbot.scanner).check(unstamped) == ""
 
 
+def test_a_hit_on_the_robot_itself_is_no_hit_for_the_frozen_rule():
+    """Open space seen past the robot's own cable (a hit inside the footprint on one beam, every other beam +inf)
+    reads the same from anywhere: no frozen scan while the base moves. The same beam hitting a wall outside the
+    footprint is one (issue 23; tests/scenes/test_own_points.py's phantom hit, the HSR travelling in the open)."""
+    from wbqp.scan.beams import own_intervals
+
+    hsr = load_robot("hsr")
+    inside = own_intervals(hsr)
+    k = int(np.argmin(np.abs(hsr.scanner.angles() - math.radians(80.0))))
+    assert inside[0][k] < 0.1 < inside[1][k]  # 0.1 m along that beam is inside the footprint
+    for r_k, frozen in ((0.1, False), (2.0, True)):
+        ranges = np.full(hsr.scanner.beams, np.inf)
+        ranges[k] = r_k
+        m = ScanMonitor(hsr.scanner, inside=inside)
+        q = hsr.neutral()
+        faults = []
+        for tick in range(20):
+            q[0] = 0.002 * tick
+            inp = _inp(hsr, ranges.copy(), 0.01 * tick)
+            inp.q = q
+            faults.append(m.check(inp))
+        assert (SCAN_FROZEN in faults) == frozen, (r_k, faults)
+
+
 def test_the_frozen_rule_compares_bit_for_bit_with_nan_beams_equal():
     rule = FrozenScan(beams=4)
     r = np.array([0.5, np.nan, np.inf, -np.inf])

@@ -137,9 +137,11 @@ def localiser_for(exp: Experiment, scanner) -> Any:
     ``scanner`` (a :class:`~wbqp.sim.scanner.RobotScanner`), or None when it does not localise."""
     if not exp.localisation.enabled or scanner is None:
         return None
+    from wbqp.scan.beams import own_intervals
+
     spec = scanner.scanner.spec
     return exp.localisation.localiser(exp.scene, scanner.scanner.height, scanner.offset, spec.range_min,
-                                      spec.range_max)
+                                      spec.range_max, own_intervals(exp.robot))
 
 
 def run_warnings(exp: Experiment, backend: str | None = None) -> list[str]:

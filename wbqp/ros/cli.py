@@ -212,6 +212,7 @@ def _localisation(args: argparse.Namespace, params, robot, exp):
     if not params.topics["scan"]:
         raise InputError(f"{what}: the own localiser needs the scan (the parameter topics.scan is '')")
     from wbqp.robots.scanner import scanner_mount
+    from wbqp.scan.beams import own_intervals
 
     mount = scanner_mount(robot)  # the scanner's offset and height in base_link
     grid, source = None, "topic"
@@ -223,7 +224,7 @@ def _localisation(args: argparse.Namespace, params, robot, exp):
         grid, source = spec.grid(exp.scene, mount.z), "scene"
     return NodeLocalisation("matcher", spec, map_frame=frame, offset=mount.offset, range_min=robot.scanner.range_min,
                             range_max=robot.scanner.range_max, grid=grid, map_topic=params.topics["map"],
-                            source=source)
+                            source=source, inside=own_intervals(robot))
 
 
 def _controller(args: argparse.Namespace) -> int:

@@ -166,11 +166,12 @@ class NodeLocalisation:
     def __init__(self, mode: str, spec: LocalisationSpec, *, map_frame: str = "map",
                  offset: tuple[float, float, float] = (0.0, 0.0, 0.0), range_min: float = 0.0,
                  range_max: float = math.inf, grid: OccupancyGrid | None = None, pose_topic: str = "",
-                 max_age: float = 1.0, map_topic: str = "map", source: str = ""):
+                 max_age: float = 1.0, map_topic: str = "map", source: str = "", inside=None):
         if mode not in MODES:
             raise InputError(f"localisation: mode must be one of {MODES}, got {mode!r}")
         self.mode, self.spec, self.map_frame = mode, spec, map_frame
         self.offset, self.range_min, self.range_max = offset, float(range_min), float(range_max)
+        self.inside = inside  # the beams' ranges inside the footprint (wbqp.scan.monitor.FrozenScan)
         self.pose_topic, self.map_topic = pose_topic, map_topic
         #: where the pose or map comes from: "file", "scene" (an experiment's scene rasterised), "topic", "external"
         self.source = source or ("external" if mode == "external" else "topic" if grid is None else "file")
@@ -207,7 +208,7 @@ class NodeLocalisation:
 
         matcher = ScanMatcher(DistanceField(grid), self.range_min, self.range_max, self.spec.matcher)
         if self.localiser is None:
-            self.localiser = self.spec.localiser_on(matcher, self.offset)
+            self.localiser = self.spec.localiser_on(matcher, self.offset, self.inside)
         else:  # the estimate goes on in the new map
             self.localiser.matcher = matcher
         self.grid = grid

@@ -76,6 +76,16 @@ class BeamGeometry:
         return q[:2] + pb @ np.array([[c, s], [-s, c]])
 
 
+def own_intervals(robot) -> tuple[np.ndarray, np.ndarray] | None:
+    """(t_in, t_out) of the robot's laser beams against its footprint (:attr:`BeamGeometry.t_in`, ``t_out``: a hit
+    between them is the robot itself), or None without a horizontal base scanner."""
+    try:
+        geom = BeamGeometry(robot)
+    except InputError:
+        return None
+    return geom.t_in, geom.t_out
+
+
 def footprint_interval(origin: np.ndarray, u: np.ndarray, fp) -> tuple[np.ndarray, np.ndarray]:
     """(t_in (B,), t_out (B,)) [m]: the ray o + t u_k (t >= 0; ``origin`` (2,), ``u`` (B, 2) unit directions, in
     ``base_link``) lies strictly inside the footprint for t_in < t < t_out (t_in >= t_out: never). A rectangle

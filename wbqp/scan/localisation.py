@@ -106,7 +106,7 @@ class LocalisationSpec:
         return rasterise(section, self.resolution)
 
     def localiser(self, scene: Any, height: float, offset: tuple[float, float, float], range_min: float,
-                  range_max: float) -> Localiser:
+                  range_max: float, inside: tuple[Any, Any] | None = None) -> Localiser:
         """A fresh :class:`~wbqp.scan.localiser.Localiser` for a scanner at ``offset`` (dx, dy, dyaw) in
         ``base_link`` and ``height`` [m], range window [``range_min``, ``range_max``], on this section's map
         (:meth:`grid`; its distance field shared, :func:`distance_field`)."""
@@ -114,14 +114,16 @@ class LocalisationSpec:
             (scene.primitives(), round(float(height), 9), self.resolution)
         matcher = ScanMatcher(distance_field(key, lambda: self.grid(scene, height)), range_min, range_max,
                               self.matcher)
-        return self.localiser_on(matcher, offset)
+        return self.localiser_on(matcher, offset, inside)
 
-    def localiser_on(self, matcher: ScanMatcher, offset: tuple[float, float, float]) -> Localiser:
+    def localiser_on(self, matcher: ScanMatcher, offset: tuple[float, float, float],
+                     inside: tuple[Any, Any] | None = None) -> Localiser:
         """A fresh :class:`~wbqp.scan.localiser.Localiser` with this section's settings on ``matcher`` (a map got
-        elsewhere: the ROS controller's map topic) for a scanner at ``offset`` (dx, dy, dyaw) in ``base_link``."""
+        elsewhere: the ROS controller's map topic) for a scanner at ``offset`` (dx, dy, dyaw) in ``base_link``;
+        ``inside``: the beams' ranges inside the footprint (:class:`~wbqp.scan.monitor.FrozenScan`)."""
         return Localiser(matcher, offset, noise=self.noise, relocalise_cost=self.relocalise_cost,
                          fault_after=self.fault_after, frozen_motion=self.frozen_motion,
-                         max_scan_age=self.max_scan_age)
+                         max_scan_age=self.max_scan_age, inside=inside)
 
     def files(self) -> list[Path]:
         """The files the section reads: the map YAML and its image (none for the scene map)."""

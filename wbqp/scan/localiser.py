@@ -98,7 +98,8 @@ class Localiser:
 
     def __init__(self, matcher: ScanMatcher, offset: tuple[float, float, float], *,
                  noise: OdometryNoise | None = None, relocalise_cost: float = 1.0, fault_after: int = 2,
-                 frozen_motion: tuple[float, float] = FROZEN_MOTION, max_scan_age: float = 0.5):
+                 frozen_motion: tuple[float, float] = FROZEN_MOTION, max_scan_age: float = 0.5,
+                 inside: tuple[np.ndarray, np.ndarray] | None = None):
         if len(offset) != 3 or not all(math.isfinite(v) for v in offset):
             raise InputError(f"localiser: expected a scanner offset of 3 finite numbers, got {offset}")
         if not relocalise_cost > 0.0 or fault_after < 1 or not max_scan_age > 0.0:
@@ -108,7 +109,7 @@ class Localiser:
         self.noise = noise if noise is not None else OdometryNoise()
         self.relocalise_cost = float(relocalise_cost)
         self.fault_after = int(fault_after)
-        self._frozen = FrozenScan(frozen_motion)
+        self._frozen = FrozenScan(frozen_motion, inside=inside)
         self.frozen_motion = self._frozen.motion
         self.max_scan_age = float(max_scan_age)
         self._rel = np.array(self.noise.relative)

@@ -48,18 +48,26 @@ class FrozenScan:
     real laser's noise, or slip, changes them), tested as a documented limit
     (tests/control/test_scan_monitor.py).
 
+    A hit on the robot itself (a cable, a bumper in the laser's view: inside the footprint) moves with the base and
+    reads the same from anywhere too, so it is no hit here: ``inside`` = (t_in, t_out) (B,) [m], the ranges over
+    which each beam is inside the footprint (:func:`wbqp.scan.beams.footprint_interval`; None: no beam is), and a
+    hit counts only outside them (an open space seen past the robot's own cable is no frozen scan).
+
     ``beams``: the size of the buffers allocated up front (a scan of another size reallocates them once).
     """
 
-    def __init__(self, motion: tuple[float, float] = FROZEN_MOTION, beams: int = 0):
+    def __init__(self, motion: tuple[float, float] = FROZEN_MOTION, beams: int = 0,
+                 inside: tuple[np.ndarray, np.ndarray] | None = None):
         if len(motion) != 2 or not all(math.isfinite(v) and v > 0.0 for v in motion):
             raise InputError(f"frozen_motion: expected (m, rad), two finite numbers > 0, got {motion}")
         self.motion = (float(motion[0]), float(motion[1]))
+        self._inside = None if inside is None else (np.asarray(inside[0], float), np.asarray(inside[1], float))
         self._alloc(int(beams))
         self.reset()
 
     def _alloc(self, n: int) -> None:
         self._last, self._eq, self._tmp = np.empty(n), np.empty(n, bool), np.empty(n, bool)
+        self._own, self._own2 = np.empty(n, bool), np.empty(n, bool)
 
     def reset(self) -> None:
         """A new run: no scan seen, no motion."""
@@ -82,6 +90,13 @@ class FrozenScan:
         scan is frozen when this is True and :attr:`moved`."""
         if self._has and ranges.shape == self._last.shape and self._same(ranges):
             np.isfinite(ranges, out=self._tmp)
+            if self._inside is not None and self._inside[0].shape == ranges.shape:  # not the robot itself
+                with np.errstate(invalid="ignore"):
+                    np.greater(ranges, self._inside[0], out=self._own)
+                    np.less(ranges, self._inside[1], out=self._own2)
+                self._own &= self._own2
+                np.logical_not(self._own, out=self._own)
+                self._tmp &= self._own
             if self._tmp.any():
                 return True
         if ranges.shape != self._last.shape:
@@ -154,7 +169,8 @@ class ScanMonitor:
 
     def __init__(self, spec, max_age: float = 0.2, max_invalid: float = 0.95, near_range: float = 1.0,
                  max_vanished: float = 0.25, vanish_angle: float = 0.1,
-                 frozen_motion: tuple[float, float] = FROZEN_MOTION):
+                 frozen_motion: tuple[float, float] = FROZEN_MOTION,
+                 inside: tuple[np.ndarray, np.ndarray] | None = None):
         self.range_min, self.range_max = float(spec.range_min), float(spec.range_max)
         self.max_age, self.max_invalid = float(max_age), float(max_invalid)
         self.near_range, self.max_vanished = float(near_range), float(max_vanished)
@@ -163,7 +179,7 @@ class ScanMonitor:
         self.min_vanished = max(1, math.ceil(float(vanish_angle) / spacing)) if spacing > 0.0 else n
         self._ref, self._diff = np.full(n, np.nan), np.empty(n)
         self._near, self._tmp, self._tmp2 = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
-        self._frozen = FrozenScan(frozen_motion, n)
+        self._frozen = FrozenScan(frozen_motion, n, inside)
         self.reset()
 
     def reset(self) -> None:

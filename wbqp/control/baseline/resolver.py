@@ -57,7 +57,7 @@ from wbqp.control.interface import (
     clamp_twist,
     twist_caps,
 )
-from wbqp.scan.beams import BeamGeometry
+from wbqp.scan.beams import BeamGeometry, own_intervals
 from wbqp.scan.monitor import ScanMonitor
 
 
@@ -88,7 +88,7 @@ class BaselineResolver(Resolver):
         self._twist = np.zeros(6)
         self.monitor = self.beams = None
         if split.obstacles and robot.scanner is not None and not self.base_locked:
-            self.monitor = ScanMonitor(robot.scanner, max_scan_age, max_invalid)
+            self.monitor = ScanMonitor(robot.scanner, max_scan_age, max_invalid, inside=own_intervals(robot))
             self.beams = BeamGeometry(robot)
 
     def reset(self, q0: np.ndarray) -> None:

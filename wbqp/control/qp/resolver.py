@@ -65,6 +65,7 @@ from wbqp.control.qp.hierarchy import solve_lower_levels
 from wbqp.control.qp.problem import Level1, QPData, accumulate_cost, intersect_bounds
 from wbqp.control.qp.slack import Relaxation, solve_with_slack
 from wbqp.errors import InputError
+from wbqp.scan.beams import own_intervals
 from wbqp.scan.monitor import ScanMonitor
 from wbqp.tasks.base import TickContext, variable_columns
 
@@ -137,7 +138,8 @@ class QPResolver(Resolver):
         self._scan_use = next((u for u in (c.scan_use() for c in self._all) if u is not None), None)
         self._monitor = None
         if self._scan_use is not None and robot.scanner is not None:
-            self._monitor = ScanMonitor(robot.scanner, self._scan_use.max_scan_age, self._scan_use.max_invalid)
+            self._monitor = ScanMonitor(robot.scanner, self._scan_use.max_scan_age, self._scan_use.max_invalid,
+                                        inside=own_intervals(robot))
         self._caps = twist_caps(robot)
         self._twist = np.zeros(6)
         self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu, stacked=(lower, upper))
