@@ -327,6 +327,7 @@ def test_a_frozen_restamped_scan_is_a_fault_and_holds_the_base(results, controll
     r = results["frozen", controller]
     assert r["moved"] is not None and r["detected"] is not None, r
     assert FREEZE_TICK <= r["detected"] <= r["moved"] + 3, r
+    assert r["detected"] <= FREEZE_TICK + 3, r  # the bound: within 3 ticks of the freeze
     assert any(reason.startswith(SCAN_FROZEN) for reason in r["reasons"]), r
     assert r["ok_after_detected"] == 0 and r["status_counts"]["STOPPED"] == 0, r
     assert r["base_moved_after"] <= 1e-12, r

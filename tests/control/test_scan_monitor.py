@@ -133,7 +133,8 @@ def _line(n: int, step: float = 0.001, turn: float = 0.0) -> np.ndarray:
 
 
 def test_a_frozen_restamped_scan_is_a_fault_within_3_ticks_until_the_ranges_change(youbot):
-    """0.5 mm a tick, frozen from tick 100: the base has moved 1 mm past the last live scan at tick 101."""
+    """0.5 mm a tick, frozen from tick 100: the base has moved more than FROZEN_MOTION (0.2 mm) past the last live
+    scan at tick 100."""
     verdicts = _drive(youbot, _line(200, step=0.0005), freeze=100)
     assert verdicts[:100] == [""] * 100
     first = verdicts.index(SCAN_FROZEN)
@@ -145,7 +146,7 @@ def test_a_frozen_restamped_scan_is_a_fault_within_3_ticks_until_the_ranges_chan
         q[0] = 0.001 * k
         inp = _inp(youbot, wall, 0.01 * k)
         inp.q = q
-        assert m.check(inp) == ("" if k < 2 else SCAN_FROZEN), k
+        assert m.check(inp) == ("" if k < 1 else SCAN_FROZEN), k  # 1 mm a tick: frozen at the first repeat
     inp = _inp(youbot, _wall(youbot, 0.496), 0.05)
     inp.q = q
     assert m.check(inp) == ""
@@ -216,17 +217,18 @@ def test_a_hit_on_the_robot_itself_is_no_hit_for_the_frozen_rule():
 
 def test_the_frozen_rule_compares_bit_for_bit_with_nan_beams_equal():
     rule = FrozenScan(beams=4)
+    m, rad = FROZEN_MOTION
     r = np.array([0.5, np.nan, np.inf, -np.inf])
     assert not rule.repeated(r)  # the first scan
-    rule.move(0.0006, 0.0)
+    rule.move(0.6 * m, 0.0)
     assert rule.repeated(r.copy()) and not rule.moved
-    rule.move(0.0006, 0.0)
-    assert rule.repeated(r.copy()) and rule.moved  # 1.2 mm since the ranges last changed
+    rule.move(0.6 * m, 0.0)
+    assert rule.repeated(r.copy()) and rule.moved  # 1.2 FROZEN_MOTION since the ranges last changed
     changed = r.copy()
     changed[0] = np.nextafter(0.5, 1.0)  # one beam, one ulp
     assert not rule.repeated(changed) and not rule.moved  # a new reference, the motion from 0
-    rule.move(0.0, 0.003)
-    assert rule.repeated(changed) and rule.moved  # 3 mrad of turn
+    rule.move(0.0, 1.5 * rad)
+    assert rule.repeated(changed) and rule.moved  # 1.5 FROZEN_MOTION of turn
     nan_swapped = changed.copy()
     nan_swapped[[1, 2]] = nan_swapped[[2, 1]]
     assert not rule.repeated(nan_swapped)
@@ -265,4 +267,4 @@ def test_a_noiseless_laser_driving_along_a_corridor_repeats_its_ranges(youbot, n
         inp = _inp(youbot, laser.scan(q).ranges.copy(), 0.01 * k)
         inp.q = q
         verdicts.append(m.check(inp))
-    assert verdicts == ([""] * 2 + [SCAN_FROZEN] * 48 if noise == 0.0 else [""] * 50), verdicts[:5]
+    assert verdicts == ([""] + [SCAN_FROZEN] * 49 if noise == 0.0 else [""] * 50), verdicts[:5]

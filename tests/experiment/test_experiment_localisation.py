@@ -157,10 +157,12 @@ def test_a_frozen_scan_is_a_localisation_fault_and_holds_the_base():
     loc, status, q = a["loc_status"], a["status"], a["q_true"]
     reasons = [str(a["reasons"][c]) for c in a["reason_code"]]
     assert np.all(loc[:freeze] != 2) and not any(r.startswith("frozen") for r in reasons[:freeze])
+    from wbqp.scan.monitor import FROZEN_MOTION
+
     moved = np.hypot(*(q[freeze:freeze + 20, :2] - q[freeze, :2]).T)
-    assert moved.max() > 0.001  # the base moved on after the freeze: what tells a frozen scan apart
+    assert moved.max() > FROZEN_MOTION[0]  # the base moved on after the freeze: what tells a frozen scan apart
     first = freeze + int(np.argmax(loc[freeze:] == 2))
-    assert loc[first] == 2 and first - freeze <= 3 + int(np.argmax(moved > 0.001)), (first, freeze)
+    assert loc[first] == 2 and first - freeze <= 3, (first, freeze)
     reason = str(a["loc_reasons"][a["loc_reason_code"][first]])
     assert reason.startswith("frozen scan"), reason
     assert np.all(status[first:] != 0)

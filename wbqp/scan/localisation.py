@@ -12,7 +12,7 @@ YAML (every key optional, defaults shown)::
         velocity: [0.005, 0.005, 0.01]   # std of a velocity noise per tick [m/s, m/s, rad/s]
       relocalise_cost: 1.0    # sigma^2 a point a far match must explain the scan better by to be a jump
       fault_after: 2          # scans in a row no pose near the prediction explains: a FAULT
-      frozen_motion: [0.001, 0.002]   # [m, rad] odometry motion under unchanged ranges that makes a frozen scan
+      frozen_motion: [0.0002, 0.0005]   # [m, rad] odometry motion under unchanged ranges that makes a frozen scan
       max_scan_age: 0.5       # [s] no new scan for longer: DEGRADED, odometry only
       matcher: {huber: 0.01, truncation: 0.05, ...}   # wbqp.scan.matcher.MatcherSettings, every field
 
@@ -33,6 +33,7 @@ from wbqp.config import Node
 from wbqp.errors import InputError
 from wbqp.scan.localiser import Localiser, OdometryNoise
 from wbqp.scan.matcher import MatcherSettings, ScanMatcher
+from wbqp.scan.monitor import FROZEN_MOTION
 
 KEYS = ("enabled", "map", "resolution", "odometry_noise", "relocalise_cost", "fault_after", "frozen_motion",
         "max_scan_age", "matcher")
@@ -59,7 +60,7 @@ class LocalisationSpec:
     noise: OdometryNoise = field(default_factory=OdometryNoise)
     relocalise_cost: float = 1.0
     fault_after: int = 2
-    frozen_motion: tuple[float, float] = (0.001, 0.002)
+    frozen_motion: tuple[float, float] = FROZEN_MOTION
     max_scan_age: float = 0.5
     matcher: MatcherSettings = field(default_factory=MatcherSettings)
 
@@ -73,7 +74,7 @@ class LocalisationSpec:
             tuple(float(v) for v in noise_node.vector("relative", 3, list(default.relative), quantity="ratio")),
             tuple(float(v) for v in noise_node.vector("velocity", 3, list(default.velocity),
                                                       quantity=("speed", "speed", "angular_speed"))))
-        frozen = node.vector("frozen_motion", 2, [0.001, 0.002], quantity=("length", "angle"))
+        frozen = node.vector("frozen_motion", 2, list(FROZEN_MOTION), quantity=("length", "angle"))
         if not all(v > 0.0 for v in frozen):
             raise node.error("frozen_motion", f"expected 2 numbers > 0 (m, rad), got {frozen.tolist()}")
         map_file = node.path_value("map") if node.raw("map", None) is not None else None

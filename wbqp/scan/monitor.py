@@ -29,8 +29,10 @@ SCAN_FROZEN = ("scan frozen: ranges identical to the last new scan's while the b
                "republishing old ranges with fresh stamps)")
 
 #: [m, rad] the frozen-scan rule's motion (:class:`FrozenScan`): the path and the turn of the base since the
-#: ranges last changed beyond which identical ranges are a frozen scan
-FROZEN_MOTION = (0.001, 0.002)
+#: ranges last changed beyond which identical ranges are a frozen scan. Small, so that a base creeping at 0.1 mm a
+#: tick (the QP's as its arm starts first) is caught within 3 ticks of the freeze; any motion at all changes a live
+#: laser's ranges (its noise, and the geometry: a range moves by far more than a float's last bit)
+FROZEN_MOTION = (0.0002, 0.0005)
 
 
 class FrozenScan:
