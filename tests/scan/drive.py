@@ -141,3 +141,34 @@ def summary(d: Drive, skip: int = 0) -> str:
     return (f"pos mm median {1000 * np.median(pos):.2f} p99 {1000 * np.percentile(pos, 99):.2f} max "
             f"{1000 * pos.max():.2f}; yaw deg median {math.degrees(np.median(yaw)):.3f} p99 "
             f"{math.degrees(np.percentile(yaw, 99)):.3f}; {counts}")
+
+
+def seen_free(points_w: np.ndarray, pose: tuple[float, float, float], angles: np.ndarray, ranges: np.ndarray,
+              margin: float = 0.02, free_range: float | None = None) -> np.ndarray:
+    """The point memory's free-space test before issue 23, the reference of the grid's clearing and of the edge
+    kernels (tests/scan/test_scan_obstacle_grid.py, test_scan_edges.py). Mask (k,) of the world points (k, 2) that the scan saw to be empty: the beam nearest to the point's bearing
+    from the scanner (within half a beam spacing; pose (x, y, yaw) in the same frame, ``angles`` evenly spaced in
+    the scanner frame) passed through the point, by more than ``margin`` [m] beyond its projection on the beam.
+
+    A beam passed through the point when it returned a hit farther along it. With ``free_range`` [m] (range_max),
+    a +inf beam (REP 117: no return within range_max) passed through every point nearer than ``free_range`` too;
+    without it +inf proves nothing. A NaN beam (invalid) and a -inf beam (blocked at the window) never clear
+    anything, and points beyond the field of view are never free."""
+    b = angles.shape[0]
+    if b < 2 or points_w.shape[0] == 0:
+        return np.zeros(points_w.shape[0], bool)
+    x, y, yaw = pose
+    rel = points_w - (x, y)
+    inc = (angles[-1] - angles[0]) / (b - 1)
+    a = np.arctan2(rel[:, 1], rel[:, 0]) - (yaw + angles[0])
+    a = np.mod(a + 0.5 * inc, 2.0 * math.pi) - 0.5 * inc  # bearing from the first beam, in [-inc/2, 2 pi - inc/2)
+    idx = np.rint(a / inc)
+    inside = idx <= b - 1
+    along = np.hypot(rel[:, 0], rel[:, 1]) * np.cos(a - idx * inc)
+    r = ranges[np.minimum(idx, b - 1).astype(np.intp)]
+    if free_range is None:  # only hits count
+        r = np.where(np.isfinite(r), r, np.nan)
+    else:  # +inf: free up to range_max
+        r = np.where(r == np.inf, free_range, r)
+    with np.errstate(invalid="ignore"):
+        return inside & (r > along + margin)

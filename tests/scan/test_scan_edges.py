@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from drive import seen_free
 
 from wbqp.jit import reference
 from wbqp.robots import load_robot
@@ -105,36 +106,6 @@ def old_extrapolate_edges(points: np.ndarray, length: float, step: float, max_ga
     return np.concatenate(out)
 
 
-def old_seen_free(points_w: np.ndarray, pose: tuple[float, float, float], angles: np.ndarray, ranges: np.ndarray,
-              margin: float = 0.02, free_range: float | None = None) -> np.ndarray:
-    """Mask (k,) of the world points (k, 2) that the scan saw to be empty: the beam nearest to the point's bearing
-    from the scanner (within half a beam spacing; pose (x, y, yaw) in the same frame, ``angles`` evenly spaced in
-    the scanner frame) passed through the point, by more than ``margin`` [m] beyond its projection on the beam.
-
-    A beam passed through the point when it returned a hit farther along it. With ``free_range`` [m] (range_max),
-    a +inf beam (REP 117: no return within range_max) passed through every point nearer than ``free_range`` too;
-    without it +inf proves nothing. A NaN beam (invalid) and a -inf beam (blocked at the window) never clear
-    anything, and points beyond the field of view are never free."""
-    b = angles.shape[0]
-    if b < 2 or points_w.shape[0] == 0:
-        return np.zeros(points_w.shape[0], bool)
-    x, y, yaw = pose
-    rel = points_w - (x, y)
-    inc = (angles[-1] - angles[0]) / (b - 1)
-    a = np.arctan2(rel[:, 1], rel[:, 0]) - (yaw + angles[0])
-    a = np.mod(a + 0.5 * inc, 2.0 * math.pi) - 0.5 * inc  # bearing from the first beam, in [-inc/2, 2 pi - inc/2)
-    idx = np.rint(a / inc)
-    inside = idx <= b - 1
-    along = np.hypot(rel[:, 0], rel[:, 1]) * np.cos(a - idx * inc)
-    r = ranges[np.minimum(idx, b - 1).astype(np.intp)]
-    if free_range is None:  # only hits count
-        r = np.where(np.isfinite(r), r, np.nan)
-    else:  # +inf: free up to range_max
-        r = np.where(r == np.inf, free_range, r)
-    with np.errstate(invalid="ignore"):
-        return inside & (r > along + margin)
-
-
 def _kernel_points(fn, hits, q, robot, scan, length=0.8):
     kind, cx, cy, a, b = footprint_params(robot.footprint)
     sx, sy, syaw = compose(q, scanner_offset(robot))
@@ -153,7 +124,7 @@ def _oracle_points(hits, q, robot, scan, length=0.8):
         c, s = math.cos(q[2]), math.sin(q[2])
         pb = (points_w - q[:2]) @ np.array([[c, -s], [s, c]])
         d = footprint_distance(pb, robot.footprint)[0]
-        return (d >= 0.0) & ~old_seen_free(points_w, pose, scan.angles, scan.ranges, free_range=robot.scanner.range_max)
+        return (d >= 0.0) & ~seen_free(points_w, pose, scan.angles, scan.ranges, free_range=robot.scanner.range_max)
 
     return old_extrapolate_edges(hits, length, 0.02, 0.1, possible)
 

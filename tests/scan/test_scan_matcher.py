@@ -9,6 +9,7 @@ import pytest
 import small_gicp
 from drive import laser, localiser_for, room
 
+from wbqp.bench.localisation import map_points  # the map as points for ICP, as the bench does
 from wbqp.errors import InputError
 from wbqp.jit import reference
 from wbqp.scan.matcher import (
@@ -35,19 +36,6 @@ def _free_poses(field: DistanceField, rng: np.random.Generator, n: int, clearanc
         if field.distance(p[None, :2])[0] > clearance:
             poses.append(p)
     return poses
-
-
-def map_points(field: DistanceField) -> np.ndarray:
-    """The map as points for ICP: a lattice of a quarter cell projected onto the field's zero level,
-    p - D(p) grad D(p), where |D| < res / 4 (one point every 5 mm along a surface of a 2 cm map)."""
-    g = field.grid
-    res = g.resolution
-    rows, cols = g.shape
-    u, v = np.meshgrid((np.arange(cols * 4) + 0.5) * res / 4, (np.arange(rows * 4) + 0.5) * res / 4)
-    p = g.from_map(np.column_stack((u.ravel(), v.ravel())))
-    look = field.lookup(p)
-    near = np.abs(look[:, 0]) < res / 4
-    return p[near] - look[near, :1] * look[near, 1:]
 
 
 def _se3(pose: np.ndarray) -> np.ndarray:

@@ -104,30 +104,21 @@ def _bench_config(args: argparse.Namespace) -> int:
     import sys
 
     from wbqp.bench.replay import format_config_bench, run_config_bench
-    from wbqp.cli import emit
     from wbqp.errors import InputError
-    from wbqp.io import write_json_atomic
 
     if args.experiment is None:
         raise InputError("--config: needs --experiment EXP.yaml (the states are a run of that experiment)")
     data = run_config_bench(args.experiment, args.config or "qp", states_file=args.states, primitive=args.primitive,
                             goal=args.goal, seed=args.seed, ticks=args.ticks, save_states=args.save_states,
                             progress=None if args.quiet else sys.stderr)
-    text = format_config_bench(data)
-    if isinstance(args.json, str):
-        write_json_atomic(args.json, data)
-        args.json = False
-    emit(args, data, text)
-    return 0
+    return _emit_bench(args, data, format_config_bench(data))
 
 
 def _bench_matcher(args: argparse.Namespace) -> int:
     import sys
 
     from wbqp.bench.localisation import format_matcher_bench, run_matcher_bench
-    from wbqp.cli import emit
     from wbqp.errors import InputError
-    from wbqp.io import write_json_atomic
 
     for flag in ("config", "experiment", "states", "save_states", "ticks"):
         if getattr(args, flag) is not None:
@@ -135,7 +126,15 @@ def _bench_matcher(args: argparse.Namespace) -> int:
     if args.breakdown:
         raise InputError("--matcher: does not take --breakdown")
     data = run_matcher_bench(args.robot, args.steps, seed=args.seed, progress=None if args.quiet else sys.stderr)
-    text = format_matcher_bench(data)
+    return _emit_bench(args, data, format_matcher_bench(data))
+
+
+def _emit_bench(args: argparse.Namespace, data: dict, text: str) -> int:
+    """Print the bench's ``text`` (or its JSON with ``--json``; ``--json OUT`` writes the file atomically, then
+    prints the text)."""
+    from wbqp.cli import emit
+    from wbqp.io import write_json_atomic
+
     if isinstance(args.json, str):
         write_json_atomic(args.json, data)
         args.json = False
