@@ -218,6 +218,7 @@ def test_an_unexpected_error_in_a_tick_is_a_status(youbot):
     exp, pl, core = youbot
     fresh(core, exp, now=60.0, stamp=13)
     core.on_goal("odom", pl.goal, 60.0)
+    core.flush()  # an earlier test's tick on this module's core is recorded now, not inside this one
     core.q = None  # anything inside the tick failing
     try:
         res = core.tick(60.0, 13)

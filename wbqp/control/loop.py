@@ -161,6 +161,7 @@ def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time
         scan = scanner.scanner.new_scan()
         inp.scan_angles = scanner.scanner.angles
         inp.scan_ranges = scan.ranges
+    hits = BelievedHits()
     outcome, n, n_scans = "timeout", 0, 0
     stall = StallWatch(M0.translation, stall_time, stall_distance, dt)
     check = InputCheck(robot)
@@ -178,7 +179,7 @@ def run_loop(robot, resolver, executor: Executor, sim, scanner=None, *, max_time
                            scan.angles if scan is not None else None, t, q, inp)
             rec.localisation(k, q, est)
         if scanner is not None:
-            inp.obstacle_points = believed_hits(scan, scanner.pose(q))
+            inp.obstacle_points = hits(scan, scanner.pose(q))
             if k % scan_every == 0:
                 a["scan_t"][n_scans] = t
                 a["scan_points"][n_scans] = scan.points_world[:, :2]
@@ -283,15 +284,27 @@ def safe_command(executor: Executor, t: float, M: pin.SE3) -> tuple[Command, str
         return _INVALID, f"executor error: {type(exc).__name__}: {exc}"
 
 
-def believed_hits(scan, pose: tuple[float, float, float]) -> np.ndarray:
-    """The hits (n, 2), the beams with a range within [range_min, range_max] (REP 117: +inf, -inf and NaN have no
-    point), mapped from the scanner frame to odom through the believed scanner pose (x, y, yaw)
-    (:func:`~wbqp.scan.polar.beams_to_points`; the scan's ``range_min`` and ``range_max`` when it has them, else
-    every finite range)."""
-    n = scan.ranges.shape[0]
-    out, beam = np.empty((n, 2)), np.empty(n, np.int64)
-    ang = scan.angles
-    k = beams_to_points(scan.ranges, np.cos(ang), np.sin(ang), float(getattr(scan, "range_min", 0.0)),
-                        float(getattr(scan, "range_max", math.inf)), float(pose[0]), float(pose[1]), float(pose[2]),
-                        out, beam)
-    return out[:k]
+class BelievedHits:
+    """A scan's hits in the believed frame, every tick: :meth:`__call__` gives the hits (n, 2), the beams with a
+    range within [range_min, range_max] (REP 117: +inf, -inf and NaN have no point), mapped from the scanner frame to
+    odom through the believed scanner pose (x, y, yaw) (:func:`~wbqp.scan.polar.beams_to_points`; the scan's
+    ``range_min`` and ``range_max`` when it has them, else every finite range).
+
+    The beams' cosines and sines and the output buffers are kept between calls (computed again only for other beam
+    angles), so a tick allocates nothing; the result is a view of the buffer, valid until the next call."""
+
+    def __init__(self) -> None:
+        self._angles = np.zeros(0)
+        self._cos = self._sin = self._angles
+        self._out, self._beam = np.zeros((0, 2)), np.zeros(0, np.int64)
+
+    def __call__(self, scan, pose: tuple[float, float, float]) -> np.ndarray:
+        ang = scan.angles
+        if ang is not self._angles and (ang.shape != self._angles.shape or not np.array_equal(ang, self._angles)):
+            self._cos, self._sin = np.cos(ang), np.sin(ang)
+            self._out, self._beam = np.empty((ang.shape[0], 2)), np.empty(ang.shape[0], np.int64)
+        self._angles = ang
+        k = beams_to_points(scan.ranges, self._cos, self._sin, float(getattr(scan, "range_min", 0.0)),
+                            float(getattr(scan, "range_max", math.inf)), float(pose[0]), float(pose[1]),
+                            float(pose[2]), self._out, self._beam)
+        return self._out[:k]

@@ -7,7 +7,7 @@ The node (:mod:`wbqp.ros.nodes`) hands every sensor message to an ``on_*`` metho
 order as one iteration of :func:`wbqp.control.loop.run_loop`::
 
     q        = [odom x, y, yaw, arm joints by name]         the believed configuration
-    hits     = scan ranges mapped to odom through the believed scanner pose (loop.believed_hits)
+    hits     = scan ranges mapped to odom through the believed scanner pose (loop.BelievedHits)
     cmd      = executor.command(t, tool pose)             t = joint-state stamp - stamp of the run's first tick
     out, us  = safe_solve(resolver, input)                never raises (both: loop.control_tick)
     publish  out.qd (base in base_link axes); the tick that ends the run (reached, stopped, timeout) publishes zero
@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wbqp.control.interface import InputCheck, ResolverInput, ResolverOutput, Status, base_twist_in_base_axes
-from wbqp.control.loop import LOC_FAULT, Recorder, believed_hits, control_tick, pose7, tick_count
+from wbqp.control.loop import LOC_FAULT, BelievedHits, Recorder, control_tick, pose7, tick_count
 from wbqp.control.reference import Plan, rolled_path, world_plan
 from wbqp.control.runfile import run_record, save_run
 from wbqp.errors import WbqpError
@@ -125,6 +125,7 @@ class ControllerCore:
         self._out = Tick(np.zeros(nq), np.zeros(3), np.zeros(na))
         #: the scanner's (dx, dy, dyaw) in base_link (wbqp.robots.scanner), None without the scan input
         self.scanner = scanner_offset(robot) if params.topics["scan"] else None
+        self._hits, self._record_hits = BelievedHits(), BelievedHits()  # the tick's, the run file's (own buffers)
         self.inputs = Inputs(robot, params.frames["odom"], timeout, self.scanner is not None)
         #: the localisation (None: the controller believes odometry), the frame goals and paths are in, the
         #: odometry's configuration and this tick's (stamp [ns], estimate) when it localised
@@ -224,7 +225,7 @@ class ControllerCore:
         t = (stamp - run.stamp0) * 1e-9
         if self.scanner is not None:
             inp.scan_angles, inp.scan_ranges = sensors.scan.angles, sensors.scan.ranges
-            inp.obstacle_points = believed_hits(sensors.scan, compose(q, self.scanner))
+            inp.obstacle_points = self._hits(sensors.scan, compose(q, self.scanner))
             # the scan's own stamp on the run's clock: the resolvers' scan monitor judges its age and whether a
             # new message repeats the last one's ranges (a frozen driver)
             inp.scan_time = (self.inputs.topics["scan"].stamp - run.stamp0) * 1e-9
@@ -378,7 +379,7 @@ class ControllerCore:
             scan = self.inputs.scan
             if scan.ranges.shape[0] == pts.shape[0]:
                 hit = np.isfinite(scan.ranges)
-                pts[hit] = believed_hits(scan, compose(q, self.scanner))
+                pts[hit] = self._record_hits(scan, compose(q, self.scanner))
             run.n_scans += 1
 
     def _end_run(self, outcome: str) -> None:

@@ -34,7 +34,7 @@ class Input:
 
 @dataclass
 class ScanView:
-    """The last valid scan as ``loop.believed_hits`` reads it: angles [rad] and ranges [m] (REP 117's +inf, -inf
+    """The last valid scan as ``loop.BelievedHits`` reads it: angles [rad] and ranges [m] (REP 117's +inf, -inf
     and NaN kept)."""
 
     angles: np.ndarray
