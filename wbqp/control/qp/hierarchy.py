@@ -9,62 +9,190 @@ restricting the variable to x = x_k + N_k z, N_k an orthonormal basis of the nul
 
 so A_j (x_k + N z) = A_j x_k exactly for j <= k: a lower level cannot change a higher level's task velocity, and the
 hard constraints hold at every level (z = 0 is feasible). A level that fails keeps x_k (safe: it is feasible).
+
+The assembly is three compiled kernels (:mod:`wbqp.jit`) writing into buffers :class:`LowerLevels` allocates once:
+:func:`null_space_into` (the basis), :func:`lower_level_into` (the level's QP over z, its rows padded to a fixed
+count as level 1's are, so that the backend's workspace is reused) and :func:`restrict_into` (the basis of the
+next level). The QP's buffers are kept per null-space dimension r (one set the first time an r occurs).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from wbqp.control.qp.problem import QPData
+from wbqp.control.qp.problem import QPData, gram
+from wbqp.jit import kernel
 
 
-def null_space(A: np.ndarray, rank_tol: float = 1e-9) -> np.ndarray:
-    """Orthonormal basis (n, n - rank) of the null space of A (m, n), from its SVD."""
-    if A.shape[0] == 0:
-        return np.eye(A.shape[1])
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
-    smax = s[0] if s.size else 0.0
-    rank = int(np.count_nonzero(s > rank_tol * max(smax, 1e-300))) if smax > 0 else 0
-    return Vt[rank:].T
+@kernel
+def null_space_into(A: np.ndarray, rows: int, rank_tol: float, N: np.ndarray) -> int:
+    """N[:, :r] = an orthonormal basis of the null space of A[:rows] (A (m, n), N (n, n)), from its SVD; returns r
+    (n - rank; singular values <= ``rank_tol`` s_max count as zero)."""
+    n = A.shape[1]
+    if rows == 0:
+        for i in range(n):
+            for j in range(n):
+                N[j, i] = 1.0 if i == j else 0.0
+        return n
+    _, s, vt = np.linalg.svd(A[:rows], full_matrices=True)
+    smax = s[0]
+    rank = 0
+    if smax > 0.0:
+        cut = rank_tol * max(smax, 1e-300)
+        for i in range(s.shape[0]):
+            if s[i] > cut:
+                rank += 1
+    for i in range(n - rank):
+        for j in range(n):
+            N[j, i] = vt[rank + i, j]
+    return n - rank
 
 
-def lower_level_qp(H: np.ndarray, f: np.ndarray, x0: np.ndarray, N: np.ndarray, hard: QPData,
-                   margin: float = 1e-9) -> QPData:
-    """The QP of a lower level over z (module docstring); ``hard`` carries the bounds and rows on x. The limits
-    are widened by ``margin`` so that z = 0 stays feasible when x0 meets an active limit only to round-off."""
-    r = N.shape[1]
-    Hz = N.T @ H @ N
-    fz = N.T @ (H @ x0 + f)
-    C = np.vstack([N, hard.C @ N]) if hard.C.shape[0] else N
-    Cx0 = hard.C @ x0 if hard.C.shape[0] else np.zeros(0)
-    cl = np.concatenate([hard.lb - x0, hard.cl - Cx0]) - margin
-    cu = np.concatenate([hard.ub - x0, hard.cu - Cx0]) + margin
-    inf = np.full(r, np.inf)
-    return QPData(Hz, fz, -inf, inf, C, cl, cu)
+@kernel
+def restrict_into(N: np.ndarray, r: int, A: np.ndarray, rows: int, rank_tol: float, AN: np.ndarray,
+                  B: np.ndarray, out: np.ndarray) -> int:
+    """The basis of the next level: N[:, :r'] <- N[:, :r] B, B (r, r') the null space of A[:rows] N[:, :r]
+    (``AN`` (>= rows, n), ``B`` (n, n) and ``out`` (n, n) scratch); returns r'."""
+    n = N.shape[0]
+    for i in range(rows):
+        for j in range(r):
+            s = 0.0
+            for c in range(n):
+                s += A[i, c] * N[c, j]
+            AN[i, j] = s
+    r2 = null_space_into(AN[:rows, :r], rows, rank_tol, B)
+    for i in range(n):
+        for j in range(r2):
+            s = 0.0
+            for c in range(r):
+                s += N[i, c] * B[c, j]
+            out[i, j] = s
+    for i in range(n):
+        for j in range(r2):
+            N[i, j] = out[i, j]
+    return r2
 
 
-def solve_lower_levels(x0: np.ndarray, first_rows: np.ndarray, levels: list[tuple[np.ndarray, np.ndarray]],
-                       reg: np.ndarray, hard: QPData, backend, rank_tol: float = 1e-9) -> tuple[np.ndarray, int]:
-    """Solve levels 2..K after level 1 gave ``x0`` with weighted rows ``first_rows`` (module docstring).
+@kernel
+def lower_level_into(H: np.ndarray, f: np.ndarray, x0: np.ndarray, N: np.ndarray, r: int, lb: np.ndarray,
+                     ub: np.ndarray, C: np.ndarray, cl: np.ndarray, cu: np.ndarray, k: int, margin: float,
+                     HN: np.ndarray, Hz: np.ndarray, fz: np.ndarray, Cz: np.ndarray, zl: np.ndarray,
+                     zu: np.ndarray) -> None:
+    """The QP of a lower level over z (module docstring) for H (n, n), f (n,) at x0 with the basis N[:, :r] and the
+    hard limits (lb, ub; the k real rows of C, cl, cu): Hz (r, r), fz (r,), and the rows Cz (n + m, r) = [N; C N]
+    with their limits zl, zu widened by ``margin`` (so that z = 0 stays feasible when x0 meets an active limit only
+    to round-off); the rows beyond n + k read 0 z <= inf. ``HN`` (n, n) is scratch."""
+    n = N.shape[0]
+    for i in range(n):
+        for j in range(r):
+            s = 0.0
+            for c in range(n):
+                s += H[i, c] * N[c, j]
+            HN[i, j] = s
+    for i in range(r):
+        for j in range(r):
+            s = 0.0
+            for c in range(n):
+                s += N[c, i] * HN[c, j]
+            Hz[i, j] = s
+        s = 0.0
+        for c in range(n):
+            g = f[c]
+            for d in range(n):
+                g += H[c, d] * x0[d]
+            s += N[c, i] * g
+        fz[i] = s
+    for i in range(n):
+        for j in range(r):
+            Cz[i, j] = N[i, j]
+        zl[i] = (lb[i] - x0[i]) - margin
+        zu[i] = (ub[i] - x0[i]) + margin
+    for i in range(k):
+        cx = 0.0
+        for c in range(n):
+            cx += C[i, c] * x0[c]
+        for j in range(r):
+            s = 0.0
+            for c in range(n):
+                s += C[i, c] * N[c, j]
+            Cz[n + i, j] = s
+        zl[n + i] = (cl[i] - cx) - margin
+        zu[n + i] = (cu[i] - cx) + margin
+    for i in range(n + k, Cz.shape[0]):
+        for j in range(r):
+            Cz[i, j] = 0.0
+        zl[i] = -np.inf
+        zu[i] = np.inf
 
-    ``levels`` holds (A, b) stacked per lower level; ``reg`` is lambda^2 Wr^T Wr. Returns (x, number of lower
-    levels that failed and kept the higher solution).
-    """
-    x = x0.copy()
-    N = null_space(first_rows, rank_tol)
-    failed = 0
-    last = len(levels) - 1
-    for i, (A, b) in enumerate(levels):
-        if N.shape[1] == 0:
-            break
-        H = A.T @ A + reg
-        f = -(A.T @ b)
-        qp = lower_level_qp(H, f, x, N, hard)
-        sol = backend.solve(qp)
-        if not sol.ok:
-            failed += 1
-            continue
-        x = x + N @ sol.x
-        if i < last:  # the null space of this level too, for the next one
-            N = N @ null_space(A @ N, rank_tol)
-    return x, failed
+
+@kernel
+def step_into(x: np.ndarray, N: np.ndarray, z: np.ndarray) -> None:
+    """x += N[:, :r] z (r = z's length)."""
+    for i in range(x.shape[0]):
+        s = 0.0
+        for j in range(z.shape[0]):
+            s += N[i, j] * z[j]
+        x[i] += s
+
+
+class LowerLevels:
+    """Levels 2..K of the resolver (module docstring) over ``n`` variables with ``m`` rows at most, in buffers
+    allocated here (and one QP's set per null-space dimension the first time it occurs)."""
+
+    def __init__(self, n: int, m: int, rank_tol: float = 1e-9, margin: float = 1e-9):
+        self.n, self.m = n, m
+        self.rank_tol, self.margin = float(rank_tol), float(margin)
+        self.x = np.zeros(n)  #: the result of the last :meth:`solve` (rewritten every tick)
+        self._N = np.zeros((n, n))
+        self._H = np.zeros((n, n))
+        self._f = np.zeros(n)
+        self._HN = np.zeros((n, n))
+        self._B = np.zeros((n, n))
+        self._out = np.zeros((n, n))
+        self._AN = np.zeros((0, n))
+        self._qps: dict[int, QPData] = {}
+
+    def _qp(self, r: int) -> QPData:
+        """The buffers of a lower level over r variables: [z bounds (none); n + m rows] as DAQP takes them."""
+        qp = self._qps.get(r)
+        if qp is None:
+            rows = self.n + self.m
+            lower = np.full(r + rows, -np.inf)
+            upper = np.full(r + rows, np.inf)
+            qp = QPData(np.zeros((r, r)), np.zeros(r), lower[:r], upper[:r], np.zeros((rows, r)), lower[r:],
+                        upper[r:], stacked=(lower, upper))
+            self._qps[r] = qp
+        return qp
+
+    def solve(self, x0: np.ndarray, first: tuple[np.ndarray, int], levels: list[tuple[np.ndarray, np.ndarray, int]],
+              reg: np.ndarray, hard: QPData, k: int, backend) -> tuple[np.ndarray, int]:
+        """Solve levels 2..K after level 1 gave ``x0`` with weighted rows ``first`` = (A, rows: the real ones).
+
+        ``levels`` holds (A, b, rows) stacked per lower level; ``reg`` is lambda^2 Wr^T Wr; ``hard`` the bounds and
+        rows on x (its first ``k`` rows real). Returns (x, the number of lower levels that failed and kept the
+        higher solution); x is :attr:`x`, rewritten by the next call.
+        """
+        x, N = self.x, self._N
+        np.copyto(x, x0)
+        A1, rows1 = first
+        r = null_space_into(A1, rows1, self.rank_tol, N)
+        failed = 0
+        last = len(levels) - 1
+        for i, (A, b, rows) in enumerate(levels):
+            if r == 0:
+                break
+            gram(A, b, rows, reg, self._H, self._f)
+            qp = self._qp(r)
+            zl, zu = qp.stacked[0][r:], qp.stacked[1][r:]
+            lower_level_into(self._H, self._f, x, N, r, hard.lb, hard.ub, hard.C, hard.cl, hard.cu, k, self.margin,
+                             self._HN, qp.H, qp.f, qp.C, zl, zu)
+            sol = backend.solve(qp)
+            if not sol.ok:
+                failed += 1
+                continue
+            step_into(x, N, sol.x)
+            if i < last:  # the null space of this level too, for the next one
+                if self._AN.shape[0] < rows:
+                    self._AN = np.zeros((rows, self.n))
+                r = restrict_into(N, r, A, rows, self.rank_tol, self._AN, self._B, self._out)
+        return x, failed

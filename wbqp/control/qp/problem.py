@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wbqp.jit import kernel
+
 
 @dataclass
 class QPData:
@@ -55,36 +57,97 @@ class Level1:
         objectives: the level-1 tasks' weighted rows (A, b).
         conflict: bounds that did not meet somewhere (:func:`intersect_bounds`): the status is DEGRADED.
         rows: the number of real rows of ``qp.C`` this tick (the rest is padding, 0 x <= inf).
+        stacked: the objectives' rows stacked, (A, b, the number of real rows), as :func:`stack_objectives` gives
+            them (the resolver's buffers).
     """
 
     qp: QPData
     objectives: list
     conflict: bool
     rows: int
+    stacked: tuple | None = None
 
 
-def accumulate_cost(objectives: list, H: np.ndarray, f: np.ndarray, tmp: np.ndarray) -> None:
-    """H += sum A^T A, f -= sum A^T b over the (A, b) rows of ``objectives`` (in place; ``tmp`` is n x n, and
-    (n,) scratch is its first row)."""
-    v = tmp[0]
-    for A, b in objectives:
-        np.matmul(A.T, b, out=v)
-        f -= v
-        np.matmul(A.T, A, out=tmp)
-        H += tmp
+@kernel
+def gram(A: np.ndarray, b: np.ndarray, rows: int, reg: np.ndarray, H: np.ndarray, f: np.ndarray) -> None:
+    """The cost of a level from its stacked weighted rows (module docstring), in place: H = A^T A + reg,
+    f = -A^T b over the first ``rows`` rows of A (m, n) and b (m,); ``reg`` (n, n) symmetric."""
+    n = H.shape[0]
+    for i in range(n):
+        for j in range(i, n):
+            s = 0.0
+            for k in range(rows):
+                s += A[k, i] * A[k, j]
+            H[i, j] = s + reg[i, j]
+            H[j, i] = s + reg[j, i]
+        s = 0.0
+        for k in range(rows):
+            s += A[k, i] * b[k]
+        f[i] = -s
 
 
+def stack_objectives(objectives: list, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """The (A_k, b_k) rows of ``objectives`` stacked into A (m, n) and b (m,): (A, b, rows). The buffers are
+    returned as they are when they hold the rows, else new ones twice the size (the caller keeps them)."""
+    rows = 0
+    for Ak, _ in objectives:
+        rows += Ak.shape[0]
+    if rows > A.shape[0]:
+        A, b = np.zeros((2 * rows, A.shape[1])), np.zeros(2 * rows)
+    k = 0
+    for Ak, bk in objectives:
+        r = Ak.shape[0]
+        A[k:k + r] = Ak
+        b[k:k + r] = bk
+        k += r
+    return A, b, rows
+
+
+@kernel
 def intersect_bounds(lo: np.ndarray, hi: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
     """Intersect [lo, hi] with [lower, upper] in place, by precedence: the new interval is clipped into the current
     one, so where they do not meet it collapses onto the current interval's nearer end (the earlier constraint
     wins): hi' = max(min(upper, hi), lo), lo' = min(max(lower, lo), hi'). Returns True when the two did not meet
     somewhere (max(lower, lo) > min(upper, hi): a conflict the resolver reports as degraded)."""
-    a = np.maximum(lower, lo)
-    b = np.minimum(upper, hi)
-    conflict = bool((a > b).any())
-    np.maximum(b, lo, out=hi)
-    np.minimum(a, hi, out=lo)
+    conflict = False
+    for i in range(lo.shape[0]):
+        a = np.maximum(lower[i], lo[i])
+        b = np.minimum(upper[i], hi[i])
+        if a > b:
+            conflict = True
+        h = np.maximum(b, lo[i])
+        hi[i] = h
+        lo[i] = np.minimum(a, h)
     return conflict
+
+
+@kernel
+def clip_and_check(x: np.ndarray, lb: np.ndarray, ub: np.ndarray, C: np.ndarray, cu: np.ndarray, k: int,
+                   moving: np.ndarray, tol: float) -> int:
+    """The command's last checks: -1 when x is not finite (x untouched); else x clipped into [lb, ub] in place
+    and the activity: 1 a bound of a ``moving`` variable (indices) within ``tol`` of x, 2 one of the first k rows
+    C x <= cu within ``tol`` of its limit, 3 both, 0 none."""
+    s = 0.0
+    for i in range(x.shape[0]):
+        s += x[i]
+    if not np.isfinite(s):
+        return -1
+    for i in range(x.shape[0]):
+        x[i] = np.minimum(np.maximum(x[i], lb[i]), ub[i])
+    out = 0
+    for j in range(moving.shape[0]):
+        i = moving[j]
+        if x[i] - lb[i] <= tol or ub[i] - x[i] <= tol:
+            out = 1
+            break
+    for i in range(k):
+        cx = 0.0
+        for c in range(x.shape[0]):
+            cx += C[i, c] * x[c]
+        if cu[i] - cx <= tol:
+            out += 2
+            break
+    return out
 
 
 def whitened(qp: QPData) -> tuple[QPData, np.ndarray] | None:

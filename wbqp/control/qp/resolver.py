@@ -61,13 +61,14 @@ from wbqp.control.interface import (
     twist_caps,
 )
 from wbqp.control.qp.backends import DaqpDirect, QpsolversBackend, SolveResult, installed_qpsolvers
-from wbqp.control.qp.hierarchy import solve_lower_levels
-from wbqp.control.qp.problem import Level1, QPData, accumulate_cost, intersect_bounds
+from wbqp.control.qp.hierarchy import LowerLevels
+from wbqp.control.qp.problem import Level1, QPData, clip_and_check, gram, intersect_bounds, stack_objectives
 from wbqp.control.qp.slack import Relaxation, solve_with_slack
 from wbqp.errors import InputError
+from wbqp.jit import kernel
 from wbqp.scan.beams import own_intervals
 from wbqp.scan.monitor import ScanMonitor
-from wbqp.tasks.base import TickContext, variable_columns
+from wbqp.tasks.base import Term, TickContext, variable_columns
 
 
 class QPResolver(Resolver):
@@ -121,7 +122,9 @@ class QPResolver(Resolver):
         m = self.m = sum(int(r.max_rows) for r in self.rows)
         self._H = np.zeros((n, n))
         self._f = np.zeros(n)
-        self._tmp = np.zeros((n, n))
+        # each level's tasks' weighted rows, stacked (grown by stack_objectives when a tick has more rows)
+        self._stacks = [(np.zeros((max(6, n), n)), np.zeros(max(6, n))) for _ in self.levels]
+        self._lower = LowerLevels(n, m)
         # [bounds; rows] as DAQP takes them: lower = [lb; cl], upper = [ub; cu]
         lower = np.full(n + m, -np.inf)
         upper = np.full(n + m, np.inf)
@@ -149,7 +152,9 @@ class QPResolver(Resolver):
         # the variables whose velocity limit is not 0: a locked joint sits at its bounds on every tick, which is not
         # a limit the motion ran into (the activity test of the status skips it)
         locked = np.asarray(robot.v_max, dtype=float)[self.cols] == 0.0
-        self._moving = np.flatnonzero(~locked) if locked.any() else slice(None)
+        self._moving = np.flatnonzero(~locked)
+        # the terms that report diagnostics (Term.info overridden)
+        self._informed = [c for c in self._all if type(c).info is not Term.info]
         self.last_qp: QPData | None = None
         self.last_x = np.zeros(n)  #: the last tick's solution over the variables (the solver's array, not a copy)
 
@@ -181,18 +186,9 @@ class QPResolver(Resolver):
         ctx.read(inp)
         if self.lm_damping > 0.0:
             np.multiply(self._WrWr, self.damping ** 2 + (self.lm_damping * self._rho) ** 2, out=self.reg)
-        H, f = self._H, self._f
         objs = [t.objective(ctx) for t in self.levels[0]]
-        if len(objs) == 1:  # H = A^T A + reg, f = -A^T b, written in place
-            A, b = objs[0]
-            np.matmul(A.T, A, out=H)
-            H += self.reg
-            np.matmul(A.T, b, out=f)
-            np.negative(f, out=f)
-        else:
-            np.copyto(H, self.reg)
-            f.fill(0.0)
-            accumulate_cost(objs, H, f, self._tmp)
+        A1, b1, rows1 = self._stack(0, objs)
+        gram(A1, b1, rows1, self.reg, self._H, self._f)  # H = A^T A + reg, f = -A^T b
         lb, ub = self._lb, self._ub
         conflict = False
         if self.bounds:
@@ -216,7 +212,7 @@ class QPResolver(Resolver):
             spans[i] = k, r  # which rows are whose (for the fallback: relaxable, distances)
             k += r
         self._end_rows(k)
-        return Level1(self._qp, objs, conflict, k)
+        return Level1(self._qp, objs, conflict, k, (A1, b1, rows1))
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
         """One tick: the scan's health and the twist's sanity first (module docstring), then the QP."""
@@ -262,7 +258,7 @@ class QPResolver(Resolver):
 
     def _finish(self, level1: Level1, sol: SolveResult) -> ResolverOutput:
         """Everything after the level-1 solve: the fallbacks, the lower levels, the clip, the status."""
-        qp, objs, conflict, k, x = level1.qp, level1.objectives, level1.conflict, level1.rows, sol.x
+        qp, conflict, k, x = level1.qp, level1.conflict, level1.rows, sol.x
         self.last_qp = qp
         info: dict[str, float] = {"rows": float(k)}
         hard = qp
@@ -276,26 +272,22 @@ class QPResolver(Resolver):
             reasons = "constraints relaxed by slack" + relax.how  # the value is info['slack']: one string per way
             hard = QPData(qp.H, qp.f, qp.lb, qp.ub, qp.C, qp.cl, qp.cu.copy())
             hard.cu[:k] += s + 1e-9
+        A1, b1, rows1 = level1.stacked
         if len(self.levels) > 1:
-            first = np.vstack([A for A, _ in objs])
-            lower = []
             ctx = self._ctx
-            for level in self.levels[1:]:
-                lobjs = [t.objective(ctx) for t in level]
-                lower.append((np.vstack([A for A, _ in lobjs]), np.concatenate([b for _, b in lobjs])))
-            real = QPData(hard.H, hard.f, hard.lb, hard.ub, hard.C[:k], hard.cl[:k], hard.cu[:k])  # not the padding
-            x, failed = solve_lower_levels(x, first, lower, self.reg, real, self.backend)
+            lower = [self._stack(i, [t.objective(ctx) for t in level]) for i, level in enumerate(self.levels[1:], 1)]
+            x, failed = self._lower.solve(x, (A1, rows1), lower, self.reg, hard, k, self.backend)
             if failed:
                 reasons = _join(reasons, f"{failed} lower level(s) failed, higher solution kept")
-        if not math.isfinite(float(x.sum())):
+        # not finite -> -1; else x clipped into the bounds (the lower levels' 1e-9 margins never leave a bound) and
+        # the activity of a bound (1) and a row (2)
+        check = clip_and_check(x, hard.lb, hard.ub, hard.C, hard.cu, k, self._moving, self.active_tol)
+        if check < 0:
             return ResolverOutput(np.zeros(self.robot.nv), Status.STOPPED, "non-finite QP solution", info)
         if conflict:
             reasons = _join(reasons, _CONFLICT)
-        np.maximum(x, hard.lb, out=x)  # clipped into the bounds: the lower levels' 1e-9 margins never leave a bound
-        np.minimum(x, hard.ub, out=x)
-        active = self._active(hard, x, k)
-        if active:
-            reasons = _join(reasons, f"{active} active")
+        if check:
+            reasons = _join(reasons, _ACTIVE[check])
         if self._full:
             qd = x.copy()
         else:
@@ -304,8 +296,8 @@ class QPResolver(Resolver):
         self.last_x = x
         if self.lm_damping > 0.0:
             info["damping"] = math.sqrt(self.damping ** 2 + (self.lm_damping * self._rho) ** 2)
-            self._rho = _unrealised(objs, x)
-        for c in self._all:  # the terms' diagnostics, the smallest per key (d_obs: base, d_arm: arm)
+            self._rho = unrealised(A1, b1, rows1, x)
+        for c in self._informed:  # the terms' diagnostics, the smallest per key (d_obs: base, d_arm: arm)
             for key, value in c.info().items():
                 info[key] = min(value, info.get(key, math.inf))
         return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
@@ -327,15 +319,11 @@ class QPResolver(Resolver):
             self._cu[k:self._k_prev] = np.inf
         self._k_prev = k
 
-    def _active(self, qp: QPData, x: np.ndarray, k: int) -> str:
-        """"bound", "row", "bound and row" or "" (a bound or one of the k real rows within ``active_tol``)."""
-        tol, free = self.active_tol, self._moving
-        bound = (float(np.subtract(x[free], qp.lb[free]).min(initial=np.inf)) <= tol
-                 or float(np.subtract(qp.ub[free], x[free]).min(initial=np.inf)) <= tol)
-        row = k > 0 and float(np.subtract(qp.cu[:k], qp.C[:k] @ x).min()) <= tol
-        if bound and row:
-            return "bound and row"
-        return "bound" if bound else ("row" if row else "")
+    def _stack(self, i: int, objs: list) -> tuple[np.ndarray, np.ndarray, int]:
+        """Level i's objectives stacked into its buffers: (A, b, rows)."""
+        A, b, rows = stack_objectives(objs, *self._stacks[i])
+        self._stacks[i] = A, b
+        return A, b, rows
 
     def _relax(self, qp: QPData, k: int) -> Relaxation:
         """Fallback 2 (module docstring; :func:`~wbqp.control.qp.slack.solve_with_slack`) over this tick's k real
@@ -366,14 +354,18 @@ class QPResolver(Resolver):
         return None
 
 
-def _unrealised(objs: list, x: np.ndarray) -> float:
-    """rho = min(1, ||A x - b|| / ||b||) over the level-1 objectives (A, b) at the command x: the share of the
-    weighted targets the command does not realise (0 without targets)."""
-    res = target = 0.0
-    for A, b in objs:
-        r = A @ x - b
-        res += float(r @ r)
-        target += float(b @ b)
+@kernel
+def unrealised(A: np.ndarray, b: np.ndarray, rows: int, x: np.ndarray) -> float:
+    """rho = min(1, ||A x - b|| / ||b||) over the first ``rows`` stacked level-1 rows (A, b) at the command x: the
+    share of the weighted targets the command does not realise (0 without targets)."""
+    res = 0.0
+    target = 0.0
+    for i in range(rows):
+        r = -b[i]
+        for j in range(x.shape[0]):
+            r += A[i, j] * x[j]
+        res += r * r
+        target += b[i] * b[i]
     return min(1.0, math.sqrt(res / target)) if target > 0.0 else 0.0
 
 
@@ -383,3 +375,4 @@ def _join(reasons: str, more: str) -> str:
 
 
 _CONFLICT = "limits conflict (joint outside its limits or acceleration limit)"
+_ACTIVE = ("", "bound active", "row active", "bound and row active")

@@ -1,0 +1,198 @@
+"""The QP assembly's compiled kernels (issue 25) against their Python reference (the same source, wbqp.jit), and the
+lower levels' fused assembly against an independent solve of the same lexicographic problem.
+
+The two paths of a kernel agree to 1e-12 relative (their sums run in another order and may use FMA), never bit for
+bit; comparisons that are exact by construction (min, max, integer results) are compared exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wbqp.control.qp.backends import DaqpDirect
+from wbqp.control.qp.hierarchy import LowerLevels, lower_level_into, null_space_into, restrict_into, step_into
+from wbqp.control.qp.problem import QPData, clip_and_check, gram, intersect_bounds, stack_objectives
+from wbqp.control.qp.resolver import unrealised
+from wbqp.jit import reference
+
+TOL = 1e-12
+
+
+def _close(a, b, scale=1.0):
+    np.testing.assert_allclose(a, b, rtol=TOL, atol=TOL * scale)
+
+
+def test_gram_matches_its_reference_and_numpy():
+    rng = np.random.default_rng(0)
+    A, b = rng.normal(size=(12, 8)), rng.normal(size=12)
+    W = rng.normal(size=(8, 8))
+    reg = 1e-3 * (W.T @ W + W @ W.T)  # symmetric to the bit
+    for rows in (0, 5, 12):
+        out = [(np.zeros((8, 8)), np.zeros(8)) for _ in range(2)]
+        gram(A, b, rows, reg, *out[0])
+        reference(gram)(A, b, rows, reg, *out[1])
+        _close(out[0][0], out[1][0], 10.0)
+        _close(out[0][1], out[1][1], 10.0)
+        _close(out[0][0], A[:rows].T @ A[:rows] + reg, 10.0)
+        _close(out[0][1], -(A[:rows].T @ b[:rows]), 10.0)
+        assert np.array_equal(out[0][0], out[0][0].T)
+
+
+def test_stack_objectives_grows_its_buffers_only_when_needed():
+    A, b = np.zeros((4, 3)), np.zeros(4)
+    objs = [(np.ones((2, 3)), np.array([1.0, 2.0])), (2 * np.ones((1, 3)), np.array([3.0]))]
+    A2, b2, rows = stack_objectives(objs, A, b)
+    assert A2 is A and b2 is b and rows == 3
+    assert np.array_equal(A[:3, 0], [1.0, 1.0, 2.0]) and np.array_equal(b[:3], [1.0, 2.0, 3.0])
+    A3, b3, rows = stack_objectives(objs * 2, A, b)
+    assert rows == 6 and A3.shape == (12, 3) and np.array_equal(b3[:6], [1.0, 2.0, 3.0] * 2)
+
+
+def test_intersect_bounds_kernel_is_exact_and_keeps_nan():
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        lo, hi = np.sort(rng.normal(size=(2, 9)), axis=0)
+        lower, upper = rng.normal(size=(2, 9))
+        lower[0], upper[1], lo[2] = -np.inf, np.inf, np.nan
+        got = [(lo.copy(), hi.copy()) for _ in range(2)]
+        c1 = intersect_bounds(*got[0], lower, upper)
+        c2 = reference(intersect_bounds)(*got[1], lower, upper)
+        # the NumPy formula of the docstring
+        a, bb = np.maximum(lower, lo), np.minimum(upper, hi)
+        hi_ = np.maximum(bb, lo)
+        lo_ = np.minimum(a, hi_)
+        for lo_k, hi_k in got:
+            np.testing.assert_array_equal(lo_k, lo_)
+            np.testing.assert_array_equal(hi_k, hi_)
+        assert c1 == c2 == bool((a > bb).any())
+
+
+def test_clip_and_check_reports_the_activity_of_bounds_and_rows():
+    lb, ub = np.full(4, -1.0), np.full(4, 1.0)
+    C, cu = np.array([[1.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]]), np.array([0.5, np.inf])
+    moving = np.arange(4)
+    for fn in (clip_and_check, reference(clip_and_check)):
+        x = np.array([0.1, 0.2, 0.0, 1.5])  # the last one clipped onto its bound
+        assert fn(x, lb, ub, C, cu, 2, moving, 1e-7) == 1 and x[3] == 1.0
+        x = np.array([0.25, 0.25, 0.0, 0.0])  # on the row
+        assert fn(x, lb, ub, C, cu, 2, moving, 1e-7) == 2
+        assert fn(x, lb, ub, C, cu, 0, moving, 1e-7) == 0  # no real rows
+        x = np.array([0.25, 0.25, -1.0, 0.0])
+        assert fn(x, lb, ub, C, cu, 1, moving, 1e-7) == 3
+        assert fn(x, lb, ub, C, cu, 1, np.array([0, 1, 3]), 1e-7) == 2  # variable 2 is not a moving one
+        x = np.array([0.0, np.nan, 0.0, 5.0])
+        assert fn(x, lb, ub, C, cu, 1, moving, 1e-7) == -1 and x[3] == 5.0  # not finite: untouched
+
+
+def test_unrealised_matches_its_reference():
+    rng = np.random.default_rng(2)
+    A, b, x = rng.normal(size=(6, 8)), rng.normal(size=6), rng.normal(size=8)
+    want = min(1.0, np.linalg.norm(A[:4] @ x - b[:4]) / np.linalg.norm(b[:4]))
+    for fn in (unrealised, reference(unrealised)):
+        assert fn(A, b, 4, x) == pytest.approx(want, rel=TOL)
+        assert fn(A, np.zeros(6), 6, x) == 0.0
+        assert fn(A, b, 6, np.linalg.lstsq(A, b, rcond=None)[0]) == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("rank", [0, 2, 3, 6])
+def test_null_space_kernel_spans_the_null_space(rank):
+    rng = np.random.default_rng(3 + rank)
+    n = 8
+    A = np.zeros((6, n))
+    if rank:
+        A[:rank] = rng.normal(size=(rank, n))
+    A[rank:] = 0.0 if rank == 0 else rng.normal(size=(6 - rank, rank)) @ A[:rank]  # dependent rows
+    for fn in (null_space_into, reference(null_space_into)):
+        N = np.full((n, n), np.nan)
+        r = fn(A, 6, 1e-9, N)
+        assert r == n - rank
+        B = N[:, :r]
+        np.testing.assert_allclose(B.T @ B, np.eye(r), atol=1e-12)
+        np.testing.assert_allclose(A @ B, 0.0, atol=1e-12)
+    N = np.zeros((n, n))
+    assert null_space_into(A, 0, 1e-9, N) == n and np.array_equal(N, np.eye(n))
+
+
+def test_restrict_and_step_kernels_match_numpy():
+    rng = np.random.default_rng(5)
+    n = 8
+    A1, A2 = rng.normal(size=(3, n)), rng.normal(size=(2, n))
+    for fn_r, fn_s in ((restrict_into, step_into), (reference(restrict_into), reference(step_into))):
+        N = np.zeros((n, n))
+        r = null_space_into(A1, 3, 1e-9, N)
+        r2 = fn_r(N, r, A2, 2, 1e-9, np.zeros((2, n)), np.zeros((n, n)), np.zeros((n, n)))
+        assert r2 == 3
+        B = N[:, :r2]
+        np.testing.assert_allclose(B.T @ B, np.eye(r2), atol=1e-12)
+        np.testing.assert_allclose(np.vstack([A1, A2]) @ B, 0.0, atol=1e-12)
+        x, z = rng.normal(size=n), rng.normal(size=r2)
+        want = x + B @ z
+        fn_s(x, N, z)
+        _close(x, want, 10.0)
+
+
+def test_lower_level_kernel_matches_its_formula():
+    rng = np.random.default_rng(6)
+    n, m, k, r = 8, 6, 4, 5
+    W = rng.normal(size=(n, n))
+    H, f, x0 = W.T @ W, rng.normal(size=n), rng.normal(size=n)
+    N = np.linalg.qr(rng.normal(size=(n, n)))[0]
+    lb, ub = -np.abs(rng.normal(size=n)) - 1, np.abs(rng.normal(size=n)) + 1
+    lb[0] = -np.inf
+    C, cl, cu = rng.normal(size=(m, n)), np.full(m, -np.inf), rng.normal(size=m)
+    out = []
+    for fn in (lower_level_into, reference(lower_level_into)):
+        bufs = (np.zeros((n, n)), np.zeros((r, r)), np.zeros(r), np.full((n + m, r), 7.0), np.zeros(n + m),
+                np.zeros(n + m))
+        fn(H, f, x0, N, r, lb, ub, C, cl, cu, k, 1e-9, *bufs)
+        out.append(bufs)
+    B = N[:, :r]
+    want = (B.T @ H @ B, B.T @ (H @ x0 + f), np.vstack([B, C[:k] @ B]),
+            np.concatenate([lb - x0, cl[:k] - C[:k] @ x0]) - 1e-9, np.concatenate([ub - x0, cu[:k] - C[:k] @ x0]) + 1e-9)
+    for bufs in out:
+        _close(bufs[1], want[0], 100.0)
+        _close(bufs[2], want[1], 100.0)
+        _close(bufs[3][:n + k], want[2], 10.0)
+        _close(bufs[4][:n + k], want[3], 10.0)
+        _close(bufs[5][:n + k], want[4], 10.0)
+        assert np.array_equal(bufs[3][n + k:], np.zeros((m - k, r)))  # the padding: 0 z <= inf
+        assert np.all(bufs[4][n + k:] == -np.inf) and np.all(bufs[5][n + k:] == np.inf)
+
+
+def _kkt_lexicographic(A1, x0, A2, b2, reg):
+    """Level 2 solved independently: min ||A2 x - b2||^2 + x' reg x s.t. A1 x = A1 x0 (no inequality active), by
+    its KKT system."""
+    n = A1.shape[1]
+    K = np.block([[2 * (A2.T @ A2 + reg), A1.T], [A1, np.zeros((A1.shape[0], A1.shape[0]))]])
+    rhs = np.concatenate([2 * A2.T @ b2, A1 @ x0])
+    return np.linalg.lstsq(K, rhs, rcond=None)[0][:n]
+
+
+def test_lower_levels_solve_the_lexicographic_problem():
+    """The fused lower level against the KKT solution of the same problem (constraints not active), and with a
+    bound that is active: the bound holds and the level-1 velocity is kept."""
+    rng = np.random.default_rng(7)
+    n, m = 8, 4
+    lower = LowerLevels(n, m)
+    backend = DaqpDirect()
+    reg = 1e-6 * np.eye(n)
+    for trial in range(20):
+        A1 = np.zeros((6, n))
+        A1[:3] = rng.normal(size=(3, n))
+        A2, b2 = rng.normal(size=(5, n)), rng.normal(size=5)
+        x0 = 0.1 * rng.normal(size=n)
+        C = np.zeros((m, n))
+        C[:2] = rng.normal(size=(2, n))
+        cu = np.concatenate([C[:2] @ x0 + 1e3, np.full(2, np.inf)])
+        wide = np.full(n, 1e3)  # no bound or row active at the optimum
+        tight = wide.copy()
+        tight[trial % n] = abs(x0[trial % n]) + 1e-3  # a bound the level-2 optimum may run into
+        for ub in (wide, tight):
+            hard = QPData(np.eye(n), np.zeros(n), -ub, ub, C, np.full(m, -np.inf), cu)
+            x, failed = lower.solve(x0, (A1, 6), [(A2, b2, 5)], reg, hard, 2, backend)
+            assert failed == 0
+            np.testing.assert_allclose(A1 @ x, A1 @ x0, atol=1e-9)
+            assert np.all(x <= ub + 2e-9) and np.all(x >= -ub - 2e-9)
+            if ub is wide:
+                np.testing.assert_allclose(x, _kkt_lexicographic(A1[:3], x0, A2, b2, reg), atol=1e-7)
