@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 
+from wbqp.control.interface import ResolverInput
+from wbqp.control.qp import default_config_path, qp_from_mapping
 from wbqp.control.qp.backends import DaqpDirect
 from wbqp.control.qp.hierarchy import LowerLevels, lower_level_into, null_space_into, restrict_into, step_into
 from wbqp.control.qp.problem import QPData, clip_and_check, gram, intersect_bounds, stack_objectives
@@ -196,3 +199,37 @@ def test_lower_levels_solve_the_lexicographic_problem():
             assert np.all(x <= ub + 2e-9) and np.all(x >= -ub - 2e-9)
             if ub is wide:
                 np.testing.assert_allclose(x, _kkt_lexicographic(A1[:3], x0, A2, b2, reg), atol=1e-7)
+
+
+@pytest.mark.parametrize("robot_name", ["youbot", "hsr"])
+def test_the_warm_up_tick_leaves_nothing_behind(robots, robot_name):
+    """The first reset's warm-up tick (the kernels loaded before the run) changes no command or status of the run
+    that follows: the same ticks with the warm-up skipped."""
+    robot = robots[robot_name]
+    data = yaml.safe_load(default_config_path(robot_name).read_text())
+    warm, cold = qp_from_mapping(data, robot), qp_from_mapping(data, robot)
+    cold._warmed = True  # as if it had warmed up already: its first reset skips the warm-up
+    rng = np.random.default_rng(8)
+    q0 = robot.random_configuration(rng, margin=0.2)
+    angles = robot.scanner.angles()
+    outs = []
+    for res in (warm, cold):
+        res.reset(q0)
+        q = q0.copy()
+        qd = np.zeros(robot.nv)
+        rng_run = np.random.default_rng(9)
+        run = []
+        for k in range(40):
+            x, R = robot.frame_pose(q)
+            ranges = 0.6 + 0.3 * rng_run.random(angles.shape[0])  # a room near the base
+            inp = ResolverInput(0.01 * k, 0.01, q.copy(), qd.copy(), np.array([0.1, 0.05, 0.0, 0.0, 0.0, 0.1]),
+                                x, R, scan_angles=angles, scan_ranges=ranges, scan_time=0.01 * k)
+            out = res.solve(inp)
+            run.append((out.qd.copy(), int(out.status), out.reason))
+            qd = out.qd
+            q = q + 0.01 * qd  # base velocity in world axes, as the public layout is
+        outs.append(run)
+    for (qa, sa, ra), (qb, sb, rb) in zip(*outs):
+        np.testing.assert_allclose(qa, qb, rtol=0, atol=1e-12)
+        assert (sa, ra) == (sb, rb)
+    assert any(np.abs(qa).max() > 1e-3 for qa, _, _ in outs[0])  # the runs did move

@@ -156,6 +156,7 @@ class QPResolver(Resolver):
         # the terms that report diagnostics (Term.info overridden)
         self._informed = [c for c in self._all if type(c).info is not Term.info]
         self.last_qp: QPData | None = None
+        self._warmed = False  # the first reset warms the kernels up (reset)
         self.last_x = np.zeros(n)  #: the last tick's solution over the variables (the solver's array, not a copy)
 
     def set_scene(self, scene, localised: bool = False) -> None:
@@ -166,7 +167,12 @@ class QPResolver(Resolver):
             c.set_scene(scene, localised)
 
     def reset(self, q0: np.ndarray) -> None:
-        """Forget the backend's warm start."""
+        """A new run from q0: forget the backend's warm start and what the terms remember. The first reset of a
+        resolver runs one tick on a made-up input first (:meth:`_warm_up`), so that the compiled kernels are loaded
+        (or compiled) now and not in the run's first tick."""
+        if not self._warmed:
+            self._warmed = True
+            self._warm_up(q0)
         reset = getattr(self.backend, "reset", None)
         if reset is not None:
             reset()
@@ -177,6 +183,25 @@ class QPResolver(Resolver):
         self.last_x = np.zeros(self.n)
         self._rho = 0.0
         self.reg = self.damping ** 2 * self._WrWr
+
+    def _warm_up(self, q0: np.ndarray) -> None:
+        """One tick at q0 with a small twist and a scan of hits 0.5 m from the scanner on every other beam (so that
+        every kernel of the tick meets its argument types); its result and everything it leaves are dropped by the
+        reset that follows. Never raises: a failure here is the first tick's to report."""
+        robot = self.robot
+        q = np.array(q0, dtype=float)
+        if q.shape != (robot.nq,) or not np.all(np.isfinite(q)):
+            return
+        try:
+            x_ref, R_ref = robot.frame_pose(q)
+            inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.array([0.02, 0.0, 0.0, 0.0, 0.0, 0.0]), x_ref,
+                                R_ref, scan_time=0.0)
+            if robot.scanner is not None:
+                inp.scan_angles = robot.scanner.angles()
+                inp.scan_ranges = np.where(np.arange(inp.scan_angles.shape[0]) % 2 == 0, 0.5, np.inf)
+            self.solve(inp)
+        except Exception:  # noqa: BLE001, S110 - the warm-up only loads code; the real ticks report their own errors
+            pass
 
     # ----------------------------------------------------------------------------------------------- tick
     def build(self, inp: ResolverInput) -> Level1:
