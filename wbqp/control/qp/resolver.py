@@ -345,7 +345,12 @@ class QPResolver(Resolver):
         self._k_prev = k
 
     def _stack(self, i: int, objs: list) -> tuple[np.ndarray, np.ndarray, int]:
-        """Level i's objectives stacked into its buffers: (A, b, rows)."""
+        """Level i's objectives stacked into its buffers: (A, b, rows); a level of one task takes the task's own
+        arrays when they are contiguous (nothing to stack)."""
+        if len(objs) == 1:
+            A, b = objs[0]
+            if A.flags.c_contiguous and b.flags.c_contiguous and A.dtype == np.float64 and b.dtype == np.float64:
+                return A, b, A.shape[0]
         A, b, rows = stack_objectives(objs, *self._stacks[i])
         self._stacks[i] = A, b
         return A, b, rows
