@@ -368,7 +368,12 @@ def run_config_bench(exp_path: str | Path, config: str, states_file: str | Path 
                       ("wbqp/pink", "wbqp", "pink")):  # the full tick against pink's frame + limits tick (issue 25)
         if a in med and b in med and med[b] > 0:
             ratios[key] = med[a] / med[b]
-    data = {"machine": dict(_machine(), loadavg_start=load_start, loadavg_end=_loadavg()),
+    wb = next((r for r in results if r["contender"] == "wbqp"), None)
+    if wb is not None and wb["median_us"] > 0:
+        ratios["wbqp_p99/median"] = wb["p99_us"] / wb["median_us"]  # issue 25: at most 3
+    from wbqp.jit import describe
+
+    data = {"machine": dict(_machine(), loadavg_start=load_start, loadavg_end=_loadavg(), jit=describe()),
             "experiment": str(exp_path), "config": str(cpath), "robot": exp.robot.name, "states": source,
             "states_meta": {k: v for k, v in states.meta.items() if k != "file"}, "ticks": len(states),
             "contenders": [c.name for c in contenders], "interleave": "tick by tick, order rotated every tick",
@@ -392,7 +397,7 @@ def format_config_bench(data: dict) -> str:
     lines = [(f"wbqp bench --config {Path(data['config']).name} --experiment {data['experiment']}: "
               f"{data['ticks']} ticks, {data['states']}"),
              (f"machine: {m['cpu']}, {m['cores']} cores; /proc/loadavg at start {m['loadavg_start']}, "
-              f"at end {m['loadavg_end']}"),
+              f"at end {m['loadavg_end']}; {m.get('jit', '')}"),
              (f"contenders interleaved {data['interleave']}; wall time of each solve (perf_counter_ns), and the "
               "thread's CPU time (thread_time_ns: without the waits for a core on a loaded machine):"),
              head + f"  {'cpu median':>10s} {'cpu p99':>9s}  ok/degraded/stopped"]
