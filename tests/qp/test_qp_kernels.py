@@ -108,13 +108,32 @@ def test_null_space_kernel_spans_the_null_space(rank):
     A[rank:] = 0.0 if rank == 0 else rng.normal(size=(6 - rank, rank)) @ A[:rank]  # dependent rows
     for fn in (null_space_into, reference(null_space_into)):
         N = np.full((n, n), np.nan)
-        r = fn(A, 6, 1e-9, N)
+        r = fn(A, 6, 1e-9, N, np.zeros((n, 6)))
         assert r == n - rank
         B = N[:, :r]
         np.testing.assert_allclose(B.T @ B, np.eye(r), atol=1e-12)
         np.testing.assert_allclose(A @ B, 0.0, atol=1e-12)
+        # the same subspace as the SVD's (the projector does not depend on the basis)
+        _, s, Vt = np.linalg.svd(A)
+        V0 = Vt[int(np.count_nonzero(s > 1e-9 * s[0])) if s[0] > 0 else 0:].T
+        np.testing.assert_allclose(B @ B.T, V0 @ V0.T, atol=1e-12)
     N = np.zeros((n, n))
-    assert null_space_into(A, 0, 1e-9, N) == n and np.array_equal(N, np.eye(n))
+    assert null_space_into(A, 0, 1e-9, N, np.zeros((n, 0))) == n and np.array_equal(N, np.eye(n))
+
+
+@pytest.mark.parametrize("small", [1e-6, 1e-8, 1e-11, 0.0])
+def test_null_space_rank_follows_the_singular_values(small):
+    """A direction of singular value ``small`` (relative) counts above 1e-9 s_max and not below it, as the SVD's
+    rule: the pivoted QR's diagonal reveals the rank."""
+    rng = np.random.default_rng(11)
+    U = np.linalg.qr(rng.normal(size=(6, 6)))[0]
+    V = np.linalg.qr(rng.normal(size=(8, 8)))[0]
+    s = np.array([2.0, 1.0, 0.5, small, 0.0, 0.0])
+    A = U @ np.diag(s) @ V[:6]
+    want = 8 - int(np.count_nonzero(s > 1e-9 * s[0]))
+    for fn in (null_space_into, reference(null_space_into)):
+        N = np.zeros((8, 8))
+        assert fn(A, 6, 1e-9, N, np.zeros((8, 6))) == want
 
 
 def test_restrict_and_step_kernels_match_numpy():
@@ -123,8 +142,8 @@ def test_restrict_and_step_kernels_match_numpy():
     A1, A2 = rng.normal(size=(3, n)), rng.normal(size=(2, n))
     for fn_r, fn_s in ((restrict_into, step_into), (reference(restrict_into), reference(step_into))):
         N = np.zeros((n, n))
-        r = null_space_into(A1, 3, 1e-9, N)
-        r2 = fn_r(N, r, A2, 2, 1e-9, np.zeros((2, n)), np.zeros((n, n)), np.zeros((n, n)))
+        r = null_space_into(A1, 3, 1e-9, N, np.zeros((n, 3)))
+        r2 = fn_r(N, r, A2, 2, 1e-9, np.zeros((2, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, 2)))
         assert r2 == 3
         B = N[:, :r2]
         np.testing.assert_allclose(B.T @ B, np.eye(r2), atol=1e-12)

@@ -2,7 +2,7 @@
 
 After level k is solved (x_k), the achieved weighted task velocities A_j x of every level j <= k are frozen by
 restricting the variable to x = x_k + N_k z, N_k an orthonormal basis of the null space of the stacked rows
-[A_1; ...; A_k] (thin SVD, singular values <= ``rank_tol`` s_max count as zero). Level k+1 then solves, over z,
+[A_1; ...; A_k] (a rank-revealing QR: :func:`null_space_into`). Level k+1 then solves, over z,
 
     min 1/2 z^T N^T H_(k+1) N z + (N^T (H_(k+1) x_k + f_(k+1)))^T z
     s.t. lb - x_k <= N z <= ub - x_k,   cl - C x_k <= C N z <= cu - C x_k
@@ -11,7 +11,7 @@ so A_j (x_k + N z) = A_j x_k exactly for j <= k: a lower level cannot change a h
 hard constraints hold at every level (z = 0 is feasible). A level that fails keeps x_k (safe: it is feasible).
 
 The assembly is three compiled kernels (:mod:`wbqp.jit`) writing into buffers :class:`LowerLevels` allocates once:
-:func:`null_space_into` (the basis), :func:`lower_level_into` (the level's QP over z, its rows padded to a fixed
+:func:`null_space_into` (the basis, a pivoted Householder QR of the rows' transpose), :func:`lower_level_into` (the level's QP over z, its rows padded to a fixed
 count as level 1's are, so that the backend's workspace is reused) and :func:`restrict_into` (the basis of the
 next level). The QP's buffers are kept per null-space dimension r (one set the first time an r occurs).
 """
@@ -25,34 +25,72 @@ from wbqp.jit import kernel
 
 
 @kernel
-def null_space_into(A: np.ndarray, rows: int, rank_tol: float, N: np.ndarray) -> int:
-    """N[:, :r] = an orthonormal basis of the null space of A[:rows] (A (m, n), N (n, n)), from its SVD; returns r
-    (n - rank; singular values <= ``rank_tol`` s_max count as zero)."""
+def null_space_into(A: np.ndarray, rows: int, rank_tol: float, N: np.ndarray, W: np.ndarray) -> int:
+    """N[:, :r] = an orthonormal basis of the null space of A[:rows] (A (m, n), N (n, n)); returns r = n - rank.
+
+    Householder QR with column pivoting of A^T (A^T P = Q R, the rank-revealing QR): the rank is the number of
+    |R_kk| > ``rank_tol`` |R_00| (|R_00| the largest row norm of A, within sqrt(rows) of its largest singular
+    value; the diagonal of a pivoted R follows the singular values), and the basis the last n - rank columns of Q.
+    ``W`` (n, >= rows) is scratch (A^T, then the reflectors below R's diagonal)."""
     n = A.shape[1]
-    if rows == 0:
-        for i in range(n):
-            for j in range(n):
-                N[j, i] = 1.0 if i == j else 0.0
-        return n
-    _, s, vt = np.linalg.svd(A[:rows], full_matrices=True)
-    smax = s[0]
+    m = rows
+    for i in range(n):
+        for j in range(m):
+            W[i, j] = A[j, i]
     rank = 0
-    if smax > 0.0:
-        cut = rank_tol * max(smax, 1e-300)
-        for i in range(s.shape[0]):
-            if s[i] > cut:
-                rank += 1
-    for i in range(n - rank):
-        for j in range(n):
-            N[j, i] = vt[rank + i, j]
-    return n - rank
+    r00 = 0.0
+    steps = min(n, m)
+    for k in range(steps):
+        best, piv = -1.0, k  # the remaining column of largest norm (below row k)
+        for j in range(k, m):
+            s = 0.0
+            for i in range(k, n):
+                s += W[i, j] * W[i, j]
+            if s > best:
+                best, piv = s, j
+        if piv != k:
+            for i in range(n):
+                W[i, k], W[i, piv] = W[i, piv], W[i, k]
+        norm = np.sqrt(best)
+        if k == 0:
+            r00 = norm
+        if not (norm > rank_tol * r00) or norm == 0.0:
+            break
+        rank += 1
+        alpha = -norm if W[k, k] >= 0.0 else norm  # the reflector maps W[k:, k] onto alpha e_k
+        W[k, k] -= alpha
+        vnorm = 0.0
+        for i in range(k, n):
+            vnorm += W[i, k] * W[i, k]
+        vnorm = np.sqrt(vnorm)
+        for i in range(k, n):
+            W[i, k] /= vnorm
+        for j in range(k + 1, m):  # the remaining columns: (I - 2 v v^T) W[k:, j]
+            d = 0.0
+            for i in range(k, n):
+                d += W[i, k] * W[i, j]
+            for i in range(k, n):
+                W[i, j] -= 2.0 * d * W[i, k]
+    # Q = H_0 ... H_(rank-1); its last n - rank columns span the null space: N = Q[:, rank:], built from the identity
+    r = n - rank
+    for i in range(n):
+        for j in range(r):
+            N[i, j] = 1.0 if i == rank + j else 0.0
+    for k in range(rank - 1, -1, -1):
+        for j in range(r):
+            d = 0.0
+            for i in range(k, n):
+                d += W[i, k] * N[i, j]
+            for i in range(k, n):
+                N[i, j] -= 2.0 * d * W[i, k]
+    return r
 
 
 @kernel
 def restrict_into(N: np.ndarray, r: int, A: np.ndarray, rows: int, rank_tol: float, AN: np.ndarray,
-                  B: np.ndarray, out: np.ndarray) -> int:
+                  B: np.ndarray, out: np.ndarray, W: np.ndarray) -> int:
     """The basis of the next level: N[:, :r'] <- N[:, :r] B, B (r, r') the null space of A[:rows] N[:, :r]
-    (``AN`` (>= rows, n), ``B`` (n, n) and ``out`` (n, n) scratch); returns r'."""
+    (``AN`` (>= rows, n), ``B`` (n, n), ``out`` (n, n) and ``W`` (n, >= rows) scratch); returns r'."""
     n = N.shape[0]
     for i in range(rows):
         for j in range(r):
@@ -60,7 +98,7 @@ def restrict_into(N: np.ndarray, r: int, A: np.ndarray, rows: int, rank_tol: flo
             for c in range(n):
                 s += A[i, c] * N[c, j]
             AN[i, j] = s
-    r2 = null_space_into(AN[:rows, :r], rows, rank_tol, B)
+    r2 = null_space_into(AN[:rows, :r], rows, rank_tol, B, W)
     for i in range(n):
         for j in range(r2):
             s = 0.0
@@ -150,6 +188,7 @@ class LowerLevels:
         self._B = np.zeros((n, n))
         self._out = np.zeros((n, n))
         self._AN = np.zeros((0, n))
+        self._W = np.zeros((n, 0))
         self._qps: dict[int, QPData] = {}
 
     def _qp(self, r: int) -> QPData:
@@ -175,7 +214,9 @@ class LowerLevels:
         x, N = self.x, self._N
         np.copyto(x, x0)
         A1, rows1 = first
-        r = null_space_into(A1, rows1, self.rank_tol, N)
+        if self._W.shape[1] < max(rows1, max((rows for _, _, rows in levels), default=0)):
+            self._W = np.zeros((self.n, 2 * max(rows1, max(rows for _, _, rows in levels))))
+        r = null_space_into(A1, rows1, self.rank_tol, N, self._W)
         failed = 0
         last = len(levels) - 1
         for i, (A, b, rows) in enumerate(levels):
@@ -194,5 +235,5 @@ class LowerLevels:
             if i < last:  # the null space of this level too, for the next one
                 if self._AN.shape[0] < rows:
                     self._AN = np.zeros((rows, self.n))
-                r = restrict_into(N, r, A, rows, self.rank_tol, self._AN, self._B, self._out)
+                r = restrict_into(N, r, A, rows, self.rank_tol, self._AN, self._B, self._out, self._W)
         return x, failed
