@@ -214,8 +214,12 @@ class LowerLevels:
         x, N = self.x, self._N
         np.copyto(x, x0)
         A1, rows1 = first
-        if self._W.shape[1] < max(rows1, max((rows for _, _, rows in levels), default=0)):
-            self._W = np.zeros((self.n, 2 * max(rows1, max(rows for _, _, rows in levels))))
+        need = rows1
+        for level in levels:
+            if level[2] > need:
+                need = level[2]
+        if need > self._W.shape[1]:  # the QR's scratch holds the most rows of a level (grown, not per tick)
+            self._W = np.zeros((self.n, 2 * need))
         r = null_space_into(A1, rows1, self.rank_tol, N, self._W)
         failed = 0
         last = len(levels) - 1
