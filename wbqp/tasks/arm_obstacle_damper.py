@@ -16,8 +16,18 @@ single witness is not enough: a box or cylinder face parallel to the obstacle's 
 QP then turns a corner into the obstacle while the witness row allows it (measured: the HSR's palm went 7 cm into a
 table it was pushed against). J_s is the 3 x nv world-aligned Jacobian of the point s fixed to the shape's parent
 joint: J_s = J_v - [s - o]x J_w (o the joint origin). Rows G qd <= h with G = n^T J_s and
-h = xi (d_k - d_s) / (d_i - d_s); the ``max_rows`` with the smallest d_k below d_i. Pairs whose bounding spheres are
-farther apart than d_i are skipped before coal is called.
+h = xi (d_k - d_s) / (d_i - d_s); the ``max_rows`` with the smallest d_k below d_i.
+
+Broad phase: only the pairs that can come within d_i this tick reach coal. Each robot shape lies in the sphere of its
+bounding radius about its origin; a compiled kernel places these spheres (the arm's own forward kinematics from the
+public q, :func:`arm_placements`) and measures each against each scene primitive as it is (the exact distance from a
+point to a box or a vertical cylinder) and against each scan prism; a pair whose sphere is farther than
+d_i + ``BROAD_MARGIN`` goes no further, as its shapes are at least that far apart. The margin covers coal's tolerance
+and the round-off of the two kinematics: a pair coal would find within d_i is never dropped (the kernel's
+kinematics is checked against pinocchio's when the damper is built; a robot whose arm joints it does not model
+skips the cut and sends every pair to coal). ``broad_phase`` False sends every pair to coal (the reference the
+tests compare with). The support points, the candidates' order and the rows are a kernel too
+(:func:`support_rows`), over buffers allocated when the scene is set.
 
 The rows are ``relaxable``: the resolver's slack fallback relaxes them when they cannot all be met (a link starting
 inside d_s), like the base dampers. Without a scene (``set_scene`` never called, or an empty scene) there are no
@@ -60,11 +70,21 @@ SCAN_PER_SHAPE = 3
 MAP_TOLERANCE = 0.03
 #: the most rows ``max_rows`` may ask for (every link against every obstacle of a big scene)
 MAX_ROWS = 10_000
+#: [m] added to d_i in the broad phase (module docstring): coal's distance tolerance and the round-off of the
+#: kernel's kinematics, far below it
+BROAD_MARGIN = 1e-3
+#: the joint models the broad phase's kinematics knows: revolute (axis), prismatic (axis)
+_REVOLUTE = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0),
+             "JointModelRUBX": (1.0, 0.0, 0.0), "JointModelRUBY": (0.0, 1.0, 0.0),
+             "JointModelRUBZ": (0.0, 0.0, 1.0)}
+_PRISMATIC = {"JointModelPX": (1.0, 0.0, 0.0), "JointModelPY": (0.0, 1.0, 0.0), "JointModelPZ": (0.0, 0.0, 1.0)}
+#: joint types of :func:`arm_placements`
+_PLANAR, _REV, _PRIS, _SKIP = 0, 1, 2, 3
 
 from wbqp.errors import InputError
+from wbqp.jit import kernel
 from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, TickContext, n_columns
 from wbqp.tasks.base_obstacle_damper import damper_gain
-from wbqp.tasks.manipulability_task import cross_columns
 
 
 def _radius(shape) -> float:
@@ -86,7 +106,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
     far from the base they are read (:meth:`horizon` + d_i + the prism's radius), for the base damper's
     obstacle grid.
     ``d_min`` holds the smallest distance of the tick (inf without candidate pairs); ``closest`` its (link,
-    obstacle) names.
+    obstacle) names. ``broad_phase`` False: every pair reaches coal (module docstring).
 
     YAML section ``arm_obstacles``: the parameters above and ``relaxable`` (default true).
     """
@@ -120,7 +140,7 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
     def __init__(self, robot, cols: slice, *, d_s: float = 0.02, d_i: float = 0.15, xi: float = 0.1,
                  max_rows: int = 12, links: list[str] | None = None, source: str = "scene",
                  scan_height: float = 1.0, map_tolerance: float = MAP_TOLERANCE,
-                 relaxable: bool = True, name: str = "arm_obstacles"):
+                 relaxable: bool = True, broad_phase: bool = True, name: str = "arm_obstacles"):
         if not 0.0 <= d_s < d_i:
             raise InputError(f"constraint {name}: need 0 <= d_s < d_i, got d_s={d_s}, d_i={d_i}")
         if xi <= 0 or max_rows < 1:
@@ -152,15 +172,21 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
         if not self._shapes:
             raise InputError(f"constraint {name}: the robot has no collision shape moved by an arm joint")
         n = n_columns(robot, cols)
+        if cols.step not in (None, 1):
+            raise InputError(f"constraint {name}: the QP columns must be a contiguous slice, got {cols}")
+        self._col0 = cols.start or 0
         self._G = np.zeros((self.max_rows, n))
         self._h = np.zeros(self.max_rows)
         self.d_min = math.inf
         self.closest: tuple[str, str] | None = None
+        self.broad_phase = bool(broad_phase)
         self._pairs: list[int] = []
-        #: the rows of the last tick: (d_k, shape index, support point (world), normal) each
-        self.support: list[tuple[float, int, np.ndarray, np.ndarray]] = []
+        self._k = self._n = 0  # rows and close pairs of the last tick
         self.scene = None
         self._gm = None
+        self._fk = _kinematics(robot, self._shapes)
+        pin_v = robot.to_pin_v(np.arange(robot.nv, dtype=float))  # public column c sits at pin_v == c
+        self._vmap = np.array([int(np.flatnonzero(pin_v == c)[0]) for c in range(robot.nv)], dtype=np.int64)
         if source != "scene":
             import coal
 
@@ -224,42 +250,155 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
         self._gm, self._gd = gm, gm.createData()
         self._joint = [o.parentJoint for o in gm.geometryObjects[:ns]]
         self._r_shape = np.array([_radius(o.geometry) for o in gm.geometryObjects[:ns]])
-        self._r_obs = np.array([_radius(o.geometry) for o in gm.geometryObjects[ns:]])
-        self._c_obs = np.array([p.center for p in prims], dtype=float).reshape(-1, 3)
-        self._pairs = list(range(ns * len(prims)))
-        self._reach = self._r_shape[:, None] + self._r_obs[None, :] + self.d_i  # centre distance beyond: skip
+        self._obs = _obstacle_table(prims)
+        no = len(prims)
+        self._pairs = list(range(ns * no))
         self._kind, self._box_vertices = [], []
+        self._shape_kind = np.zeros(ns, dtype=np.int64)  # 0 box, 1 cylinder, 2 other (support_rows)
+        self._shape_size = np.zeros((ns, 3))  # box half sides; cylinder radius, half length
         signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-        for o in gm.geometryObjects[:ns]:
+        for i, o in enumerate(gm.geometryObjects[:ns]):
             g = o.geometry
             kind = "box" if isinstance(g, coal.Box) else ("cylinder" if isinstance(g, coal.Cylinder) else "other")
             self._kind.append(kind)
             self._box_vertices.append(signs * np.asarray(g.halfSide) if kind == "box" else None)
+            if kind == "box":
+                self._shape_size[i] = np.asarray(g.halfSide)
+            elif kind == "cylinder":
+                self._shape_kind[i] = 1
+                self._shape_size[i, :2] = g.radius, g.halfLength
+            else:
+                self._shape_kind[i] = 2
+        # the tick's buffers: the shapes' placements, the broad phase's survivors, the close pairs (scene pairs, then
+        # one per shape from the scan), their candidates (witness + at most 8 support points each), the rows' order
+        cap = ns * no + ns
+        self._sR, self._st = np.zeros((ns, 3, 3)), np.zeros((ns, 3))
+        self._survivors = np.zeros(max(ns * no, 1), dtype=np.int64)
+        self._near = np.zeros(ns, dtype=np.uint8)
+        self._scan_idx = np.zeros(SCAN_PER_SHAPE, dtype=np.int64)
+        self._pd, self._ps, self._pk = np.zeros(cap), np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int64)
+        self._pw = np.zeros((cap, 9))  # p_r, p_o, n
+        self._porder = np.zeros(cap, dtype=np.int64)
+        self._cd, self._cs = np.zeros(9 * cap), np.zeros(9 * cap, dtype=np.int64)
+        self._cp, self._cn = np.zeros((9 * cap, 3)), np.zeros((9 * cap, 3))
+        self._order = np.zeros(self.max_rows, dtype=np.int64)
+        model = robot.pin_model
+        self._sup = np.zeros((ns, robot.nv), dtype=np.uint8)  # public columns that move shape i's joint
+        for i, j in enumerate(self._joint):
+            moving = {model.joints[a].idx_v + b for a in model.supports[j] if a > 0 for b in range(model.joints[a].nv)}
+            self._sup[i] = [int(v) in moving for v in self._vmap]
+        self._k = self._n = 0
 
     # ---------------------------------------------------------------------------------------- each tick
-    def pair_distances(self) -> list[tuple[float, int, np.ndarray, np.ndarray, np.ndarray]]:
-        """(d, pair index, robot witness p_r, obstacle witness p_o, unit normal robot -> obstacle) of the candidate
-        pairs within d_i at the configuration of the robot's last ``update``, closest first."""
-        robot = self.robot
+    def _place(self, q: np.ndarray) -> bool:
+        """The shapes' placements at ``q`` into ``_sR``, ``_st``: the broad phase's kinematics, or pinocchio's
+        geometry placements when the kernel does not model the arm (then True: ``_gd`` is up to date)."""
+        if self._fk is not None:
+            arm_placements(q, *self._fk, self._sR, self._st)
+            return False
+        return self._place_pin()
+
+    def _place_pin(self) -> bool:
+        """Pinocchio's geometry placements at the robot's last ``update`` into ``_gd`` and ``_sR``, ``_st``."""
+        pin.updateGeometryPlacements(self.robot.pin_model, self.robot.pin_data, self._gm, self._gd)
+        for i in range(len(self._shapes)):
+            M = self._gd.oMg[i]
+            self._sR[i], self._st[i] = M.rotation, M.translation
+        return True
+
+    def _scene_pairs(self, placed: bool) -> tuple[int, bool]:
+        """The scene pairs within d_i into the pair buffers (from slot 0, broad phase then coal); (count, whether
+        the geometry placements are up to date)."""
+        m = scene_candidates(self._st, self._r_shape, self._obs, self.d_i + BROAD_MARGIN if self.broad_phase
+                             else math.inf, self._survivors)
+        if m == 0:
+            return 0, placed
         gm, gd = self._gm, self._gd
-        pin.updateGeometryPlacements(robot.pin_model, robot.pin_data, gm, gd)
-        ns, no = len(self._shapes), len(self._obstacles)
-        c = np.array([gd.oMg[i].translation for i in range(ns)])
-        dist = np.linalg.norm(c[:, None, :] - self._c_obs[None, :, :], axis=2)
-        out = []
-        for i, k in zip(*np.nonzero(dist < self._reach)):
-            pair = int(i) * no + int(k)
+        if not placed:
+            pin.updateGeometryPlacements(self.robot.pin_model, self.robot.pin_data, gm, gd)
+        no = len(self._obstacles)
+        n = 0
+        for pair in self._survivors[:m].tolist():
             res = pin.computeDistance(gm, gd, pair)
-            d = float(res.min_distance)
+            d = res.min_distance
             if d < self.d_i:
-                out.append((d, pair, np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()),
-                            np.array(res.normal)))
+                self._pd[n], self._ps[n], self._pk[n] = d, pair // no, pair % no
+                w = self._pw[n]
+                w[:3], w[3:6], w[6:] = res.getNearestPoint1(), res.getNearestPoint2(), res.normal
+                n += 1
+        return n, True
+
+    def _scan_pairs(self, points: np.ndarray, n: int, placed: bool) -> int:
+        """The closest scan prism within d_i of each robot shape (module docstring) into the pair buffers from slot
+        ``n``; returns the new count. The broad phase keeps the shapes whose sphere comes within d_i + margin of a
+        prism; for those, the ``SCAN_PER_SHAPE`` prisms nearest by the sphere bound at pinocchio's placement are
+        measured with coal."""
+        import coal
+
+        ns = len(self._shapes)
+        if self.broad_phase:
+            if scan_near(self._st, self._r_shape, points, self.scan_height, self.d_i + BROAD_MARGIN,
+                         self._near) == 0:
+                return n
+        else:
+            self._near[:] = 1
+        gd, gm = self._gd, self._gm
+        if not placed:
+            pin.updateGeometryPlacements(self.robot.pin_model, self.robot.pin_data, gm, gd)
+        half = self.scan_height / 2.0
+        for i in range(ns):
+            if not self._near[i]:
+                continue
+            M = gd.oMg[i]
+            R, t = M.rotation, M.translation
+            m = scan_nearest(t, float(self._r_shape[i]), points, self.scan_height, self.d_i, self._scan_idx)
+            if m == 0:
+                continue
+            tf = coal.Transform3s(R, t)
+            geom = gm.geometryObjects[i].geometry
+            best, best_res = self.d_i, None
+            for j in self._scan_idx[:m].tolist():
+                res = coal.DistanceResult()
+                tp = coal.Transform3s(np.eye(3), np.array([points[j, 0], points[j, 1], half]))
+                d = float(coal.distance(geom, tf, self._prism, tp, self._prism_req, res))
+                if d < best:
+                    best, best_res = d, res
+            if best_res is not None:
+                self._pd[n], self._ps[n], self._pk[n] = best, i, -1
+                w = self._pw[n]
+                w[:3], w[3:6], w[6:] = best_res.getNearestPoint1(), best_res.getNearestPoint2(), best_res.normal
+                n += 1
+        return n
+
+    def _pair_list(self, n: int, offset: int = 0) -> list[tuple[float, int, np.ndarray, np.ndarray, np.ndarray]]:
+        """Pairs 0..n-1 of the buffers as (d, index, p_r, p_o, n) tuples, closest first (equal d: in order); the
+        index is the shape's times the obstacles' count plus the obstacle's, or the shape's for a scan pair."""
+        no = len(self._obstacles)
+        out = [(float(self._pd[a]), int(self._ps[a]) * no + int(self._pk[a]) if self._pk[a] >= 0 else int(self._ps[a]),
+                self._pw[a, :3].copy(), self._pw[a, 3:6].copy(), self._pw[a, 6:].copy()) for a in range(n)]
         out.sort(key=lambda t: t[0])
         return out
 
+    def pair_distances(self) -> list[tuple[float, int, np.ndarray, np.ndarray, np.ndarray]]:
+        """(d, pair index, robot witness p_r, obstacle witness p_o, unit normal robot -> obstacle) of the scene pairs
+        within d_i at the configuration of the robot's last ``update``, closest first."""
+        if not self._pairs:
+            return []
+        n, _ = self._scene_pairs(self._place_pin())
+        return self._pair_list(n)
+
+    def scan_distances(self, points: np.ndarray) -> list[tuple[float, int, np.ndarray, np.ndarray, np.ndarray]]:
+        """(d, shape index, robot witness, obstacle witness, unit normal robot -> obstacle) of the robot shapes
+        against the scan prisms at the world points (k, 2) (module docstring), within d_i, at the configuration of
+        the robot's last ``update``."""
+        if points.shape[0] == 0:
+            return []
+        return self._pair_list(self._scan_pairs(np.ascontiguousarray(points, dtype=float), 0, self._place_pin()))
+
     def support_points(self, i: int, n: np.ndarray) -> np.ndarray:
         """The points (m, 3), world, of robot shape ``i`` (its index among the damper's shapes) that are extreme
-        towards a plane of normal ``n`` (module docstring); (0, 3) for a sphere or another shape."""
+        towards a plane of normal ``n`` (module docstring) at pinocchio's geometry placement (updated by the last
+        tick or distance query); (0, 3) for a sphere or another shape. :func:`support_rows` is its kernel."""
         M = self._gd.oMg[i]
         geom = self._gm.geometryObjects[i].geometry
         R, t = M.rotation, M.translation
@@ -276,93 +415,39 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
             return local @ R.T + t
         return np.zeros((0, 3))
 
-    def scan_distances(self, points: np.ndarray) -> list[tuple[float, int, np.ndarray, np.ndarray, np.ndarray]]:
-        """(d, shape index, robot witness, obstacle witness, unit normal robot -> obstacle) of the robot shapes
-        against the scan prisms at the world points (k, 2) (module docstring), within d_i, at the geometry
-        placements of the last update."""
-        import coal
-
-        if points.shape[0] == 0:
-            return []
-        gd, gm = self._gd, self._gm
-        ns = len(self._shapes)
-        c = np.array([gd.oMg[i].translation for i in range(ns)])
-        centre = c[:, :2].mean(axis=0)  # one circle about every shape first: most scan points are far from the arm
-        reach = float((np.hypot(*(c[:, :2] - centre).T) + self._r_shape).max()) + self.d_i + SCAN_RADIUS
-        rel = points - centre
-        points = points[np.einsum("ij,ij->i", rel, rel) < reach * reach]
-        if points.shape[0] == 0:
-            return []
-        dh = np.hypot(c[:, None, 0] - points[None, :, 0], c[:, None, 1] - points[None, :, 1])
-        dz = np.maximum(0.0, np.maximum(c[:, 2] - self.scan_height, -c[:, 2]))
-        bound = np.hypot(dh, dz[:, None]) - self._r_shape[:, None] - SCAN_RADIUS
-        out = []
-        half = self.scan_height / 2.0
-        for i in range(ns):
-            near = np.flatnonzero(bound[i] < self.d_i)
-            if near.shape[0] == 0:
-                continue
-            near = near[np.argsort(bound[i, near])[:SCAN_PER_SHAPE]]
-            M = gd.oMg[i]
-            tf = coal.Transform3s(M.rotation, M.translation)
-            geom = gm.geometryObjects[i].geometry
-            best, best_res = self.d_i, None
-            for j in near:
-                res = coal.DistanceResult()
-                tp = coal.Transform3s(np.eye(3), np.array([points[j, 0], points[j, 1], half]))
-                d = float(coal.distance(geom, tf, self._prism, tp, self._prism_req, res))
-                if d < best:
-                    best, best_res = d, res
-            if best_res is not None:
-                out.append((best, i, np.array(best_res.getNearestPoint1()), np.array(best_res.getNearestPoint2()),
-                            np.array(best_res.normal)))
-        return out
+    @property
+    def support(self) -> list[tuple[float, int, np.ndarray, np.ndarray]]:
+        """The rows of the last tick: (d_k, shape index, support point (world), normal) each, in row order."""
+        return [(float(self._cd[c]), int(self._cs[c]), self._cp[c].copy(), self._cn[c].copy())
+                for c in self._order[:self._k].tolist()]
 
     def inequality(self, ctx: TickContext) -> Inequality:
-        self.d_min, self.closest, self.support = math.inf, None, []
+        self.d_min, self.closest, self._k, self._n = math.inf, None, 0, 0
         scan = self.source != "scene"
         if not self._pairs and not scan:
             return Inequality(self._G[:0], self._h[:0])
-        robot = self.robot
-        data = robot.pin_data
-        no = len(self._obstacles)
-        # (d, shape, p_r, p_o, n, obstacle name) of every close pair: map primitives, then scan prisms
-        pairs = [(d, pair // no, p_r, p_o, n, self._obstacles[pair % no])
-                 for d, pair, p_r, p_o, n in (self.pair_distances() if self._pairs else [])]
+        placed = self._place(ctx.q)
+        n = 0
+        if self._pairs:
+            n, placed = self._scene_pairs(placed)
         if scan:
-            if not self._pairs:
-                pin.updateGeometryPlacements(robot.pin_model, data, self._gm, self._gd)
             pts = ctx.scan_points if ctx.scan_points is not None else ctx.obstacle_points
             if self._section is not None and pts.shape[0]:
                 pts = pts[~explained(pts, self._section, self.map_tolerance)]
-            pairs += [(d, i, p_r, p_o, n, "scan") for d, i, p_r, p_o, n in self.scan_distances(pts)]
-            pairs.sort(key=lambda t: t[0])
-        if pairs:
-            d, i, _, _, _, obstacle = pairs[0]
-            self.d_min = d
-            self.closest = (self._links[i], obstacle)
-        cand = []  # (d_k, shape, point, normal) over the support points of every close pair
-        for d, i, p_r, p_o, n, _ in pairs:
-            cand.append((d, i, p_r, n))
-            pts = self.support_points(i, n)
             if pts.shape[0]:
-                dk = (p_o - pts) @ n
-                for j in np.flatnonzero(dk < self.d_i):
-                    if float(np.abs(pts[j] - p_r).max()) > 1e-9:
-                        cand.append((float(dk[j]), i, pts[j], n))
-        cand.sort(key=lambda t: t[0])
-        cand = self.support = cand[:self.max_rows]
-        k = len(cand)
-        if k:  # G_r = n^T J_s = [n; off x n]^T [J_v; J_w], J_s = J_v - [off]x J_w (v_s = v_o + w x off)
-            jids = [self._joint[c[1]] for c in cand]
-            J = np.stack([robot.joint_jacobian_cached(j) for j in jids])  # (k, 6, nv)
-            nrm = np.array([c[3] for c in cand])
-            off = np.array([c[2] for c in cand]) - np.array([data.oMi[j].translation for j in jids])
-            w = np.concatenate([nrm, cross_columns(off.T, nrm.T).T], axis=1)
-            self._G[:k] = np.einsum("kc,kcn->kn", w, J)[:, self.cols]
-            np.subtract([c[0] for c in cand], self.d_s, out=self._h[:k])
-            self._gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
-            self._h[:k] *= self._gain
+                n = self._scan_pairs(pts, n, placed)
+        self._n = n
+        if n == 0:
+            return Inequality(self._G[:0], self._h[:0])
+        self._gain = gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
+        k, best = support_rows(n, self._pd, self._ps, self._pw, self._shape_kind, self._shape_size, self._sR,
+                               self._st, self.d_i, self.d_s, gain, self.robot.pin_data.J, self._vmap, self._sup,
+                               self._col0, self._porder, self._cd, self._cs, self._cp, self._cn, self._order,
+                               self._G, self._h)
+        self._k = k
+        self.d_min = float(self._pd[best])
+        ob = int(self._pk[best])
+        self.closest = (self._links[int(self._ps[best])], self._obstacles[ob] if ob >= 0 else "scan")
         return Inequality(self._G[:k], self._h[:k])
 
 
@@ -393,3 +478,304 @@ def explained(points: np.ndarray, section, tol: float) -> np.ndarray:
         d = np.hypot(px - c[:, 0], py - c[:, 1]) - section.circ_radius
         out |= (d <= tol).any(axis=1)
     return out
+
+
+# ------------------------------------------------------------------------------------ the broad phase's tables
+def _obstacle_table(prims) -> np.ndarray:
+    """(m, 9) per scene primitive: kind (0 box, 1 vertical cylinder), centre (3), cos and sin of its yaw, half
+    sizes (box: 3 half edges; cylinder: radius, 0, half height)."""
+    from wbqp.world.scene import Cylinder
+
+    out = np.zeros((len(prims), 9))
+    for k, p in enumerate(prims):
+        out[k, 1:4] = p.center
+        if isinstance(p, Cylinder):
+            out[k, 0], out[k, 4], out[k, 6], out[k, 8] = 1.0, 1.0, p.radius, p.height / 2.0
+        else:
+            out[k, 4], out[k, 5] = math.cos(p.yaw), math.sin(p.yaw)
+            out[k, 6:9] = np.asarray(p.size, dtype=float) / 2.0
+    return out
+
+
+def _kinematics(robot, shapes: list[int]):
+    """The tables of :func:`arm_placements` for the robot's collision shapes ``shapes`` (jint, jf, sj, sf and its
+    two work arrays), or None when a joint that moves them is not one it models (planar root, revolute, prismatic)
+    or its placements differ from pinocchio's by more than 1e-9 at random configurations."""
+    model = robot.pin_model
+    public = {name: k for k, name in enumerate(robot.joint_names)}
+    objs = [robot.collision_model.geometryObjects[i] for i in shapes]
+    needed = {j for o in objs for j in model.supports[o.parentJoint] if j > 0}
+    nj = model.njoints
+    jint = np.zeros((nj, 3), dtype=np.int64)
+    jint[:, 1] = _SKIP
+    jf = np.zeros((nj, 15))
+    for j in sorted(needed):
+        jm, M = model.joints[j], model.jointPlacements[j]
+        kind = jm.shortname()
+        jint[j, 0] = model.parents[j]
+        jf[j, :9], jf[j, 9:12] = M.rotation.ravel(), M.translation
+        if kind == "JointModelComposite" and model.parents[j] == 0 and jm.idx_q == 0 and jm.nq == 3:
+            jint[j, 1:] = _PLANAR, 0
+            continue
+        if model.names[j] not in public:
+            return None
+        if kind in _REVOLUTE or kind in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
+            jint[j, 1] = _REV
+            jf[j, 12:] = _REVOLUTE.get(kind) or jm.extract().axis
+        elif kind in _PRISMATIC or kind == "JointModelPrismaticUnaligned":
+            jint[j, 1] = _PRIS
+            jf[j, 12:] = _PRISMATIC.get(kind) or jm.extract().axis
+        else:
+            return None
+        jint[j, 2] = public[model.names[j]]
+    sj = np.array([o.parentJoint for o in objs], dtype=np.int64)
+    sf = np.array([np.r_[o.placement.rotation.ravel(), o.placement.translation] for o in objs])
+    oR, ot = np.zeros((nj, 3, 3)), np.zeros((nj, 3))
+    oR[0] = np.eye(3)
+    tables = (jint, jf, sj, sf, oR, ot)
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    sR, st = np.zeros((len(objs), 3, 3)), np.zeros((len(objs), 3))
+    for _ in range(3):
+        q = robot.random_configuration(rng, base_box=3.0)
+        pin.forwardKinematics(model, data, robot.to_pin(q))
+        arm_placements(q, *tables, sR, st)
+        for i, o in enumerate(objs):
+            M = data.oMi[o.parentJoint] * o.placement
+            if np.abs(M.rotation - sR[i]).max() > 1e-9 or np.abs(M.translation - st[i]).max() > 1e-9:
+                return None
+    return tables
+
+
+# ------------------------------------------------------------------------------------------ compiled kernels
+@kernel
+def arm_placements(q: np.ndarray, jint: np.ndarray, jf: np.ndarray, sj: np.ndarray, sf: np.ndarray,
+                   oR: np.ndarray, ot: np.ndarray, sR: np.ndarray, st: np.ndarray) -> None:
+    """The world placements (sR (m, 3, 3), st (m, 3)) of the shapes at the public configuration q: per joint j in
+    model order (parents first; row 0 the world, oR[0] = I), oM_j = oM_parent * placement_j * motion(q), the motion a
+    planar root (x, y, yaw: translation (x, y, 0), then a turn about z), a turn about the unit axis (Rodrigues) or
+    a shift along it; then oM_shape = oM_joint * placement_shape. ``jint`` (nj, 3): parent, type (planar 0, revolute 1,
+    prismatic 2, not needed 3), public index of q; ``jf`` (nj, 15): placement rotation (row-major), translation, axis;
+    ``sj`` the shapes' joints, ``sf`` (m, 12) their placements (rotation row-major, translation)."""
+    for j in range(1, jint.shape[0]):
+        typ = jint[j, 1]
+        if typ == 3:
+            continue
+        p = jint[j, 0]
+        for a in range(3):
+            ot[j, a] = ot[p, a] + oR[p, a, 0] * jf[j, 9] + oR[p, a, 1] * jf[j, 10] + oR[p, a, 2] * jf[j, 11]
+            for b in range(3):
+                oR[j, a, b] = oR[p, a, 0] * jf[j, b] + oR[p, a, 1] * jf[j, 3 + b] + oR[p, a, 2] * jf[j, 6 + b]
+        iq = jint[j, 2]
+        if typ == 0:
+            x, y = q[iq], q[iq + 1]
+            for a in range(3):
+                ot[j, a] += oR[j, a, 0] * x + oR[j, a, 1] * y
+            _turn(oR, j, 0.0, 0.0, 1.0, q[iq + 2])
+        elif typ == 1:
+            _turn(oR, j, jf[j, 12], jf[j, 13], jf[j, 14], q[iq])
+        else:
+            x = q[iq]
+            for a in range(3):
+                ot[j, a] += x * (oR[j, a, 0] * jf[j, 12] + oR[j, a, 1] * jf[j, 13] + oR[j, a, 2] * jf[j, 14])
+    for i in range(sj.shape[0]):
+        j = sj[i]
+        for a in range(3):
+            st[i, a] = ot[j, a] + oR[j, a, 0] * sf[i, 9] + oR[j, a, 1] * sf[i, 10] + oR[j, a, 2] * sf[i, 11]
+            for b in range(3):
+                sR[i, a, b] = oR[j, a, 0] * sf[i, b] + oR[j, a, 1] * sf[i, 3 + b] + oR[j, a, 2] * sf[i, 6 + b]
+
+
+@kernel
+def _turn(oR: np.ndarray, j: int, ax: float, ay: float, az: float, angle: float) -> None:
+    """oR[j] <- oR[j] R(axis, angle) (Rodrigues, unit axis)."""
+    c, s = math.cos(angle), math.sin(angle)
+    t = 1.0 - c
+    r00, r01, r02 = c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay
+    r10, r11, r12 = t * ax * ay + s * az, c + t * ay * ay, t * ay * az - s * ax
+    r20, r21, r22 = t * ax * az - s * ay, t * ay * az + s * ax, c + t * az * az
+    for a in range(3):
+        x0, x1, x2 = oR[j, a, 0], oR[j, a, 1], oR[j, a, 2]
+        oR[j, a, 0] = x0 * r00 + x1 * r10 + x2 * r20
+        oR[j, a, 1] = x0 * r01 + x1 * r11 + x2 * r21
+        oR[j, a, 2] = x0 * r02 + x1 * r12 + x2 * r22
+
+
+@kernel
+def scene_candidates(st: np.ndarray, r: np.ndarray, obs: np.ndarray, limit: float, out: np.ndarray) -> int:
+    """The pairs (shape i, primitive k) whose shape sphere (centre st[i], radius r[i]) is nearer than ``limit`` to
+    the primitive (``obs``: :func:`_obstacle_table`; the exact distance from the centre to the box or the vertical
+    cylinder, 0 inside), as i * m + k into ``out`` in that order; returns their count."""
+    m = obs.shape[0]
+    n = 0
+    for i in range(st.shape[0]):
+        for k in range(m):
+            dx = st[i, 0] - obs[k, 1]
+            dy = st[i, 1] - obs[k, 2]
+            ez = max(abs(st[i, 2] - obs[k, 3]) - obs[k, 8], 0.0)
+            if obs[k, 0] == 0.0:
+                ex = max(abs(obs[k, 4] * dx + obs[k, 5] * dy) - obs[k, 6], 0.0)
+                ey = max(abs(-obs[k, 5] * dx + obs[k, 4] * dy) - obs[k, 7], 0.0)
+                dist = math.sqrt(ex * ex + ey * ey + ez * ez)
+            else:
+                er = max(math.sqrt(dx * dx + dy * dy) - obs[k, 6], 0.0)
+                dist = math.sqrt(er * er + ez * ez)
+            if dist - r[i] < limit:
+                out[n] = i * m + k
+                n += 1
+    return n
+
+
+@kernel
+def scan_near(st: np.ndarray, r: np.ndarray, points: np.ndarray, height: float, limit: float,
+              near: np.ndarray) -> int:
+    """near[i] = 1 when the sphere of shape i (centre st[i], radius r[i]) comes nearer than ``limit`` to the prism
+    (vertical segment from z = 0 to ``height``, radius SCAN_RADIUS) of a scan point (k, 2), else 0; returns the
+    count of 1."""
+    count = 0
+    for i in range(st.shape[0]):
+        near[i] = 0
+        cz = st[i, 2]
+        dz = max(0.0, max(cz - height, -cz))
+        lim = limit + r[i] + SCAN_RADIUS
+        lim2 = lim * lim - dz * dz
+        if lim <= 0.0 or lim2 <= 0.0:
+            continue
+        for j in range(points.shape[0]):
+            dx = st[i, 0] - points[j, 0]
+            dy = st[i, 1] - points[j, 1]
+            if dx * dx + dy * dy < lim2:
+                near[i] = 1
+                count += 1
+                break
+    return count
+
+
+@kernel
+def scan_nearest(c: np.ndarray, r: float, points: np.ndarray, height: float, d_i: float, idx: np.ndarray) -> int:
+    """The scan points (k, 2) whose prism's bound b = hypot(hypot(dx, dy), dz) - r - SCAN_RADIUS from the shape
+    sphere (centre c, radius r; dz from the segment [0, height]) is below d_i, the len(idx) smallest b into ``idx``
+    in increasing order (equal b: the first point first); returns their count."""
+    dz = max(0.0, max(c[2] - height, -c[2]))
+    K = idx.shape[0]
+    k = 0
+    worst = math.inf
+    for j in range(points.shape[0]):
+        b = math.hypot(math.hypot(c[0] - points[j, 0], c[1] - points[j, 1]), dz) - r - SCAN_RADIUS
+        if not b < d_i or (k == K and not b < worst):
+            continue
+        pos = k if k < K else K - 1
+        while pos > 0 and _scan_bound(c, r, points, idx[pos - 1], dz) > b:
+            idx[pos] = idx[pos - 1]
+            pos -= 1
+        idx[pos] = j
+        if k < K:
+            k += 1
+        worst = _scan_bound(c, r, points, idx[k - 1], dz)
+    return k
+
+
+@kernel
+def _scan_bound(c: np.ndarray, r: float, points: np.ndarray, j: int, dz: float) -> float:
+    return math.hypot(math.hypot(c[0] - points[j, 0], c[1] - points[j, 1]), dz) - r - SCAN_RADIUS
+
+
+@kernel
+def support_rows(n: int, pd: np.ndarray, ps: np.ndarray, pw: np.ndarray, kind: np.ndarray, size: np.ndarray,
+                 sR: np.ndarray, st: np.ndarray, d_i: float, d_s: float, gain: float, J: np.ndarray,
+                 vmap: np.ndarray, sup: np.ndarray, col0: int, porder: np.ndarray, cd: np.ndarray, cs: np.ndarray,
+                 cp: np.ndarray, cn: np.ndarray, order: np.ndarray, G: np.ndarray, h: np.ndarray) -> tuple[int, int]:
+    """The rows of the n close pairs (pd distance, ps shape, pw (p_r, p_o, normal)) into G, h; returns (rows, the
+    closest pair). The pairs in order of d (equal d: in order, ``porder``); per pair its candidates (``cd``, ``cs``,
+    ``cp``, ``cn``: d_k, shape, point, normal): the witness (d_k = d), then the shape's support points towards the
+    plane (:meth:`ArmObstacleDamper.support_points` at the placement sR, st; ``kind`` 0 box of half sides ``size``,
+    1 cylinder of radius and half length ``size[:2]``, 2 none) with d_k = n^T (p_o - s) < d_i, other than the
+    witness (1e-9); the len(order) smallest d_k (equal: in order) into ``order``. Row: G = n^T J_s over the QP columns
+    from ``col0``, J_s = [v_0 + w x s] of the world Jacobian J (pinocchio's, at the world origin; public column c is
+    J[:, vmap[c]]) on the columns that move the shape (``sup``); h = (d_k - d_s) gain."""
+    for a in range(n):
+        porder[a] = a
+        pos = a
+        while pos > 0 and pd[porder[pos - 1]] > pd[a]:
+            porder[pos] = porder[pos - 1]
+            pos -= 1
+        porder[pos] = a
+    m = 0
+    for a in range(n):
+        p = porder[a]
+        i = ps[p]
+        nx, ny, nz = pw[p, 6], pw[p, 7], pw[p, 8]
+        cd[m] = pd[p]
+        cs[m] = i
+        for e in range(3):
+            cp[m, e] = pw[p, e]
+            cn[m, e] = pw[p, 6 + e]
+        m += 1
+        if kind[i] == 0:
+            for v in range(8):
+                lx = size[i, 0] if v >= 4 else -size[i, 0]
+                ly = size[i, 1] if (v // 2) % 2 == 1 else -size[i, 1]
+                lz = size[i, 2] if v % 2 == 1 else -size[i, 2]
+                m = _candidate(m, i, lx, ly, lz, sR, st, pw, p, nx, ny, nz, d_i, cd, cs, cp, cn)
+        elif kind[i] == 1:
+            lx = sR[i, 0, 0] * nx + sR[i, 1, 0] * ny + sR[i, 2, 0] * nz
+            ly = sR[i, 0, 1] * nx + sR[i, 1, 1] * ny + sR[i, 2, 1] * nz
+            norm = max(math.hypot(lx, ly), 1e-300)
+            ux, uy = lx / norm, ly / norm
+            if not (math.isfinite(ux) and math.isfinite(uy)) or math.hypot(ux, uy) < 0.5:
+                ux, uy = 1.0, 0.0  # the axis along n: the rims are parallel to the plane
+            rad, hl = size[i, 0], size[i, 1]
+            for z in (hl, -hl):
+                m = _candidate(m, i, ux * rad, uy * rad, z, sR, st, pw, p, nx, ny, nz, d_i, cd, cs, cp, cn)
+                m = _candidate(m, i, -ux * rad, -uy * rad, z, sR, st, pw, p, nx, ny, nz, d_i, cd, cs, cp, cn)
+                m = _candidate(m, i, -uy * rad, ux * rad, z, sR, st, pw, p, nx, ny, nz, d_i, cd, cs, cp, cn)
+                m = _candidate(m, i, uy * rad, -ux * rad, z, sR, st, pw, p, nx, ny, nz, d_i, cd, cs, cp, cn)
+    K = order.shape[0]
+    k = 0
+    for c in range(m):
+        v = cd[c]
+        if k == K and not v < cd[order[K - 1]]:
+            continue
+        pos = k if k < K else K - 1
+        while pos > 0 and cd[order[pos - 1]] > v:
+            order[pos] = order[pos - 1]
+            pos -= 1
+        order[pos] = c
+        if k < K:
+            k += 1
+    for row in range(k):
+        c = order[row]
+        i = cs[c]
+        sx, sy, sz = cp[c, 0], cp[c, 1], cp[c, 2]
+        nx, ny, nz = cn[c, 0], cn[c, 1], cn[c, 2]
+        mx, my, mz = sy * nz - sz * ny, sz * nx - sx * nz, sx * ny - sy * nx  # s x n: n^T (w x s) = w^T (s x n)
+        for col in range(G.shape[1]):
+            pc = col0 + col
+            if sup[i, pc]:
+                u = vmap[pc]
+                G[row, col] = (nx * J[0, u] + ny * J[1, u] + nz * J[2, u]) + (mx * J[3, u] + my * J[4, u] + mz * J[5, u])
+            else:
+                G[row, col] = 0.0
+        h[row] = (cd[c] - d_s) * gain
+    return k, porder[0]
+
+
+@kernel
+def _candidate(m: int, i: int, lx: float, ly: float, lz: float, sR: np.ndarray, st: np.ndarray, pw: np.ndarray,
+               p: int, nx: float, ny: float, nz: float, d_i: float, cd: np.ndarray, cs: np.ndarray, cp: np.ndarray,
+               cn: np.ndarray) -> int:
+    """Candidate m of :func:`support_rows`: the point (lx, ly, lz) of shape i placed in the world, kept when its
+    d_k = n^T (p_o - s) is below d_i and it is not the witness p_r (1e-9); returns the next free slot."""
+    sx = sR[i, 0, 0] * lx + sR[i, 0, 1] * ly + sR[i, 0, 2] * lz + st[i, 0]
+    sy = sR[i, 1, 0] * lx + sR[i, 1, 1] * ly + sR[i, 1, 2] * lz + st[i, 1]
+    sz = sR[i, 2, 0] * lx + sR[i, 2, 1] * ly + sR[i, 2, 2] * lz + st[i, 2]
+    dk = (pw[p, 3] - sx) * nx + (pw[p, 4] - sy) * ny + (pw[p, 5] - sz) * nz
+    if not dk < d_i:
+        return m
+    if max(abs(sx - pw[p, 0]), max(abs(sy - pw[p, 1]), abs(sz - pw[p, 2]))) <= 1e-9:
+        return m
+    cd[m] = dk
+    cs[m] = i
+    cp[m, 0], cp[m, 1], cp[m, 2] = sx, sy, sz
+    cn[m, 0], cn[m, 1], cn[m, 2] = nx, ny, nz
+    return m + 1
