@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from wbqp.errors import InputError
+from wbqp.jit import kernel
 from wbqp.tasks.base import BoundConstraint, Bounds, TickContext
 from wbqp.tasks.joint_position_limit import JointPositionLimit
 
@@ -72,27 +75,38 @@ class AccelerationLimit(BoundConstraint):
         self.q_min, self.q_max = robot.q_lower[cols].copy(), robot.q_upper[cols].copy()
         self._lo = np.zeros_like(self.a_max)
         self._hi = np.zeros_like(self.a_max)
-        self._d = np.zeros_like(self.a_max)
-        self._v = np.zeros_like(self.a_max)
         g = position_gain
         #: delta = margin_factor a_max dt^2 (class docstring)
         self.margin_factor = 0.5 if g is None or g <= 0.0 else (1.0 + g * g) / (2.0 * g * g)
 
     def bounds(self, ctx: TickContext) -> Bounds:
-        dt = ctx.dt
-        lo, hi = acceleration_bounds(ctx.qd_prev[self.cols], self.a_max, dt, self._lo, self._hi)
-        q = ctx.q[self.cols]
-        delta = self._v
-        np.multiply(self.a_max, self.margin_factor * dt * dt, out=delta)
-        with np.errstate(invalid="ignore"):  # an unbounded joint (inf) gets v = inf: no braking bound
-            np.subtract(self.q_max, q, out=self._d)
-            self._d -= delta
-            v = braking_speed(self._d, self.a_max, dt, self._v)
-            np.fmin(hi, v, out=hi)
-            np.multiply(self.a_max, self.margin_factor * dt * dt, out=delta)
-            np.subtract(q, self.q_min, out=self._d)
-            self._d -= delta
-            v = braking_speed(self._d, self.a_max, dt, self._v)
-            np.negative(v, out=v)
-            np.fmax(lo, v, out=lo)
-        return Bounds(lo, hi)
+        acceleration_braking_bounds(ctx.qd_prev, ctx.q, self.cols.start or 0, self.a_max, self.q_min, self.q_max,
+                                    self.margin_factor, ctx.dt, self._lo, self._hi)
+        return Bounds(self._lo, self._hi)
+
+
+@kernel
+def acceleration_braking_bounds(qd_prev: np.ndarray, q: np.ndarray, c0: int, a_max: np.ndarray, q_min: np.ndarray,
+                                q_max: np.ndarray, margin_factor: float, dt: float, lower: np.ndarray,
+                                upper: np.ndarray) -> None:
+    """The bounds of :class:`AccelerationLimit` into ``lower``, ``upper`` (n,) for the variables c0.. of the public
+    ``qd_prev`` and ``q``: :func:`acceleration_bounds`, then qd <= v_b(q_max - q - delta) and
+    -qd <= v_b(q - q_min - delta) (:func:`braking_speed`, delta = margin_factor a_max dt^2); an unbounded joint
+    (inf) gets no braking bound."""
+    f = margin_factor * dt * dt
+    for j in range(lower.shape[0]):
+        a = a_max[j]
+        step = a * dt
+        lo = qd_prev[c0 + j] - step
+        hi = step + qd_prev[c0 + j]
+        delta = a * f
+        half = 0.5 * a * dt
+        lower[j] = max(lo, -_braking(q[c0 + j] - q_min[j] - delta, a, half))
+        upper[j] = min(hi, _braking(q_max[j] - q[c0 + j] - delta, a, half))
+
+
+@kernel
+def _braking(distance: float, a: float, half: float) -> float:
+    """v_b of :func:`braking_speed` for one joint (half = a dt / 2)."""
+    x = max(distance, 0.0) * (2.0 * a)
+    return math.sqrt(x + half * half) - half

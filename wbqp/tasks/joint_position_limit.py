@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wbqp.jit import kernel
 from wbqp.tasks.base import BoundConstraint, Bounds, TickContext
 
 
@@ -44,5 +45,14 @@ class JointPositionLimit(BoundConstraint):
         self._hi = np.zeros(n)
 
     def bounds(self, ctx: TickContext) -> Bounds:
-        return position_limit_bounds(ctx.q[self.cols], self.q_min, self.q_max, ctx.dt, self.gain, self._lo,
-                                     self._hi)
+        position_bounds(ctx.q, self.cols.start or 0, self.q_min, self.q_max, self.gain / ctx.dt, self._lo, self._hi)
+        return Bounds(self._lo, self._hi)
+
+
+@kernel
+def position_bounds(q: np.ndarray, c0: int, q_min: np.ndarray, q_max: np.ndarray, k: float, lower: np.ndarray,
+                    upper: np.ndarray) -> None:
+    """:func:`position_limit_bounds` with k = gain / dt for the variables c0.. of the public q."""
+    for j in range(lower.shape[0]):
+        lower[j] = (q_min[j] - q[c0 + j]) * k
+        upper[j] = (q_max[j] - q[c0 + j]) * k

@@ -6,12 +6,8 @@ import math
 
 import numpy as np
 
+from wbqp.jit import kernel
 from wbqp.tasks.base import Objective, Task, TickContext, n_columns
-
-
-def cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Column-wise cross products of (3, n) arrays (``np.cross(a, b, axis=0)`` in a tenth of its time)."""
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def manipulability_and_gradient(Jv: np.ndarray, Jw: np.ndarray, eps: float = 1e-12) -> tuple[float, np.ndarray]:
@@ -26,47 +22,78 @@ def manipulability_and_gradient(Jv: np.ndarray, Jw: np.ndarray, eps: float = 1e-
     and 0 otherwise (a prismatic joint turns nothing). With M = Jv Jv^T,
     dm/dq_i = m tr(M^-1 (dJv/dq_i) Jv^T) = m sum(dJv/dq_i * (M^-1 Jv)), summed with the triple product
     <z x a, b> = z . (a x b) as dm/dq_i = m (z_i . sum_{j >= i} Jv_j x K_j + Jv_i . sum_{j < i} K_j x z_j), K = M^-1 Jv
-    (M^-1 from its adjugate), O(n) instead of the n x n table of the two cases.
-    Units: m in m^3 per rad^3 for three revolute joints; gradient in m per rad.
+    (M^-1 from its adjugate), O(n) instead of the n x n table of the two cases (the kernel
+    :func:`manipulability_gradient`). Units: m in m^3 per rad^3 for three revolute joints; gradient in m per rad.
     """
-    n = Jv.shape[1]
-    vx, vy, vz = Jv.tolist()  # a 3 x n problem: floats cost less than two dozen numpy calls on it
-    wx, wy, wz = Jw.tolist()
-    m00 = math.fsum(a * a for a in vx)
-    m11 = math.fsum(a * a for a in vy)
-    m22 = math.fsum(a * a for a in vz)
-    m01 = math.fsum(a * b for a, b in zip(vx, vy))
-    m02 = math.fsum(a * b for a, b in zip(vx, vz))
-    m12 = math.fsum(a * b for a, b in zip(vy, vz))
+    grad = np.zeros(Jv.shape[1])
+    m = manipulability_gradient(np.vstack([Jv, Jw]), 0, eps, grad)
+    return m, grad
+
+
+@kernel
+def manipulability_gradient(J: np.ndarray, c0: int, eps: float, grad: np.ndarray) -> float:
+    """m and dm/dq of :func:`manipulability_and_gradient` for the columns c0.. of J (6, nv: rows 0-2 Jv, 3-5 Jw);
+    the gradient into ``grad`` (nv - c0,), zero when m < eps; returns m."""
+    n = J.shape[1] - c0
+    m00 = m11 = m22 = m01 = m02 = m12 = 0.0
+    for j in range(n):
+        ax, ay, az = J[0, c0 + j], J[1, c0 + j], J[2, c0 + j]
+        m00 += ax * ax
+        m11 += ay * ay
+        m22 += az * az
+        m01 += ax * ay
+        m02 += ax * az
+        m12 += ay * az
     # adjugate of the symmetric M (its inverse times det)
     i00, i01, i02 = m11 * m22 - m12 * m12, m02 * m12 - m01 * m22, m01 * m12 - m02 * m11
     i11, i12, i22 = m00 * m22 - m02 * m02, m01 * m02 - m00 * m12, m00 * m11 - m01 * m01
     det = m00 * i00 + m01 * i01 + m02 * i02
     m = math.sqrt(max(det, 0.0))
     if m < eps:
-        return m, np.zeros(n)
-    grad = [0.0] * n
+        for j in range(n):
+            grad[j] = 0.0
+        return m
     sx = sy = sz = 0.0  # S_i = sum_{j >= i} Jv_j x K_j, K = M^-1 Jv
     for j in range(n - 1, -1, -1):
-        ax, ay, az = vx[j], vy[j], vz[j]
+        ax, ay, az = J[0, c0 + j], J[1, c0 + j], J[2, c0 + j]
         kx = (i00 * ax + i01 * ay + i02 * az) / det
         ky = (i01 * ax + i11 * ay + i12 * az) / det
         kz = (i02 * ax + i12 * ay + i22 * az) / det
         sx += ay * kz - az * ky
         sy += az * kx - ax * kz
         sz += ax * ky - ay * kx
-        grad[j] = wx[j] * sx + wy[j] * sy + wz[j] * sz
+        grad[j] = J[3, c0 + j] * sx + J[4, c0 + j] * sy + J[5, c0 + j] * sz
     px = py = pz = 0.0  # P_i = sum_{j < i} K_j x z_j
     for i in range(n):
-        ax, ay, az = vx[i], vy[i], vz[i]
+        ax, ay, az = J[0, c0 + i], J[1, c0 + i], J[2, c0 + i]
+        wx, wy, wz = J[3, c0 + i], J[4, c0 + i], J[5, c0 + i]
         grad[i] += ax * px + ay * py + az * pz
         kx = (i00 * ax + i01 * ay + i02 * az) / det
         ky = (i01 * ax + i11 * ay + i12 * az) / det
         kz = (i02 * ax + i12 * ay + i22 * az) / det
-        px += ky * wz[i] - kz * wy[i]
-        py += kz * wx[i] - kx * wz[i]
-        pz += kx * wy[i] - ky * wx[i]
-    return m, np.array(grad) * m
+        px += ky * wz - kz * wy
+        py += kz * wx - kx * wz
+        pz += kx * wy - ky * wx
+    for j in range(n):
+        grad[j] *= m
+    return m
+
+
+@kernel
+def manipulability_objective(J: np.ndarray, m_min: float, k: float, gain: float, off: int, grad: np.ndarray,
+                             A: np.ndarray, b: np.ndarray) -> float:
+    """The row of :class:`ManipulabilityTask` into A (1, n), b (1,) from the frame Jacobian J (6, nv, arm columns
+    from 3): A[0, off:] = k grad_m, b = k gain (m_min - m) while m < m_min, else zero; returns m."""
+    m = manipulability_gradient(J, 3, 1e-12, grad)
+    if m < m_min:
+        for j in range(grad.shape[0]):
+            A[0, off + j] = k * grad[j]
+        b[0] = k * gain * (m_min - m)
+    else:
+        for j in range(A.shape[1]):
+            A[0, j] = 0.0
+        b[0] = 0.0
+    return m
 
 
 class ManipulabilityTask(Task):
@@ -108,17 +135,11 @@ class ManipulabilityTask(Task):
         self._off = 3 - (cols.start or 0)
         self._A = np.zeros((1, n))
         self._b = np.zeros(1)
+        self._grad = np.zeros(robot.nv - 3)
         self.m = 0.0
 
     def objective(self, ctx: TickContext) -> Objective:
         J = ctx.robot.frame_jacobian_cached(self.fid)
-        m, grad = manipulability_and_gradient(J[:3, 3:], J[3:, 3:])
-        self.m = m
-        if m < self.m_min:
-            k = self._weight / self._unit
-            self._A[0, self._off:] = k * grad
-            self._b[0] = k * self.gain * (self.m_min - m)
-        else:
-            self._A[:] = 0.0
-            self._b[0] = 0.0
+        self.m = manipulability_objective(J, self.m_min, self._weight / self._unit, self.gain, self._off, self._grad,
+                                          self._A, self._b)
         return Objective(self._A, self._b)

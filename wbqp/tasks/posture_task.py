@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from wbqp.errors import InputError
+from wbqp.jit import kernel
 from wbqp.tasks.base import Objective, Task, TickContext, n_columns
 
 
@@ -67,6 +68,12 @@ class PostureTask(Task):
         self._wg = self._w * self.gain
 
     def objective(self, ctx: TickContext) -> Objective:
-        np.subtract(self.q_target, ctx.q[3:], out=self._b)
-        self._b *= self._wg
+        posture_rows(self.q_target, ctx.q, self._wg, self._b)
         return Objective(self._A, self._b)
+
+
+@kernel
+def posture_rows(target: np.ndarray, q: np.ndarray, wg: np.ndarray, b: np.ndarray) -> None:
+    """b = w gain (q_target - q_arm) (the arm joints from q[3])"""
+    for j in range(b.shape[0]):
+        b[j] = (target[j] - q[3 + j]) * wg[j]
