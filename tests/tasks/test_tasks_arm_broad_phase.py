@@ -302,3 +302,49 @@ def test_the_kernels_equal_their_python_reference(hsr, youbot):
                  - scan._r_shape[i] - aod.SCAN_RADIUS)
             expect = [j for j in np.argsort(b, kind="stable") if b[j] < 0.5][:aod.SCAN_PER_SHAPE]
             assert idx[0][:m[0]].tolist() == expect
+
+
+_FIRST_TICKS = """
+import numpy as np
+from wbqp.control.interface import ResolverInput
+from wbqp.robots import load_robot
+from wbqp.tasks import ArmObstacleDamper
+from wbqp.tasks import arm_obstacle_damper as aod
+from wbqp.tasks.base import TickContext, variable_columns
+from wbqp.world import Scene
+
+names = ("arm_placements", "scene_candidates", "scan_near", "scan_nearest", "support_rows")
+hsr, youbot = load_robot("hsr"), load_robot("youbot")
+scene = ArmObstacleDamper(hsr, variable_columns(hsr.nv, False))
+scene.set_scene(Scene.from_yaml(%r))
+scan = ArmObstacleDamper(youbot, variable_columns(youbot.nv, False), source="scan")
+before = {n: len(getattr(aod, n).signatures) for n in names}
+rng = np.random.default_rng(5)
+rows = 0
+for _ in range(20):
+    for robot, damper, base, pts in ((hsr, scene, (0.6, 0.0), None), (youbot, scan, (0.0, 0.0), 40)):
+        q = robot.random_configuration(rng, base_box=0.6 if pts is None else 0.0)
+        q[:2] += base
+        robot.update(q)
+        x, R = robot.frame_pose(q)
+        extra = {} if pts is None else {"obstacle_points": rng.uniform(-0.6, 0.6, (pts, 2))}
+        ctx = TickContext(robot, ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R, **extra))
+        rows += damper.inequality(ctx).G.shape[0]
+after = {n: len(getattr(aod, n).signatures) for n in names}
+print(rows, before == after, min(before.values()))
+"""
+
+
+def test_the_first_near_tick_compiles_nothing():
+    """The damper calls its kernels when it is built (``_warm_up``): in a fresh process, the ticks with close pairs
+    find every kernel compiled (or loaded) for their argument types: no compilation inside the control loop."""
+    import subprocess
+    import sys
+
+    from wbqp import jit
+
+    if not jit.ENABLED:
+        pytest.skip("the JIT is off: nothing is compiled")
+    out = subprocess.run([sys.executable, "-c", _FIRST_TICKS % str(SCENE)], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert int(out[0]) > 0 and out[1] == "True" and int(out[2]) == 1

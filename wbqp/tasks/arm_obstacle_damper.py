@@ -78,7 +78,7 @@ _REVOLUTE = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "
              "JointModelRUBX": (1.0, 0.0, 0.0), "JointModelRUBY": (0.0, 1.0, 0.0),
              "JointModelRUBZ": (0.0, 0.0, 1.0)}
 _PRISMATIC = {"JointModelPX": (1.0, 0.0, 0.0), "JointModelPY": (0.0, 1.0, 0.0), "JointModelPZ": (0.0, 0.0, 1.0)}
-#: joint types of :func:`arm_placements`
+#: joint types of :func:`arm_placements` (a prismatic joint is the remaining case)
 _PLANAR, _REV, _PRIS, _SKIP = 0, 1, 2, 3
 
 from wbqp.errors import InputError
@@ -288,6 +288,19 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
             moving = {model.joints[a].idx_v + b for a in model.supports[j] if a > 0 for b in range(model.joints[a].nv)}
             self._sup[i] = [int(v) in moving for v in self._vmap]
         self._k = self._n = 0
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Call each kernel of the tick once with its argument types and nothing to do, so that it is compiled (or
+        loaded from the cache) now, not in the first tick where a pair comes near."""
+        pin.updateGeometryPlacements(self.robot.pin_model, self.robot.pin_data, self._gm, self._gd)
+        none = np.zeros((0, 2))
+        scene_candidates(self._st, self._r_shape, self._obs, -math.inf, self._survivors)
+        scan_near(self._st, self._r_shape, none, self.scan_height, -math.inf, self._near)
+        scan_nearest(self._gd.oMg[0].translation, 0.0, none, self.scan_height, -math.inf, self._scan_idx)
+        support_rows(0, self._pd, self._ps, self._pw, self._shape_kind, self._shape_size, self._sR, self._st, self.d_i,
+                     self.d_s, self._gain, self.robot.pin_data.J, self._vmap, self._sup, self._col0, self._porder,
+                     self._cd, self._cs, self._cp, self._cn, self._order, self._G, self._h)
 
     # ---------------------------------------------------------------------------------------- each tick
     def _place(self, q: np.ndarray) -> bool:
@@ -559,7 +572,7 @@ def arm_placements(q: np.ndarray, jint: np.ndarray, jf: np.ndarray, sj: np.ndarr
     ``sj`` the shapes' joints, ``sf`` (m, 12) their placements (rotation row-major, translation)."""
     for j in range(1, jint.shape[0]):
         typ = jint[j, 1]
-        if typ == 3:
+        if typ == _SKIP:
             continue
         p = jint[j, 0]
         for a in range(3):
@@ -567,12 +580,12 @@ def arm_placements(q: np.ndarray, jint: np.ndarray, jf: np.ndarray, sj: np.ndarr
             for b in range(3):
                 oR[j, a, b] = oR[p, a, 0] * jf[j, b] + oR[p, a, 1] * jf[j, 3 + b] + oR[p, a, 2] * jf[j, 6 + b]
         iq = jint[j, 2]
-        if typ == 0:
+        if typ == _PLANAR:
             x, y = q[iq], q[iq + 1]
             for a in range(3):
                 ot[j, a] += oR[j, a, 0] * x + oR[j, a, 1] * y
             _turn(oR, j, 0.0, 0.0, 1.0, q[iq + 2])
-        elif typ == 1:
+        elif typ == _REV:
             _turn(oR, j, jf[j, 12], jf[j, 13], jf[j, 14], q[iq])
         else:
             x = q[iq]
