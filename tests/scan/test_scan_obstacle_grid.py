@@ -196,10 +196,10 @@ def test_jit_and_reference_agree():
         for g, update in zip(grids, (og.grid_update, reference(og.grid_update))):
             sx, sy, syaw = compose(q[:3], g.offset)
             n = beams_to_points(ranges, g._cos, g._sin, g.range_min, g.range_max, sx, sy, syaw, g._hits, g._beam)
-            update(g._pos, g._slot, g._key, g._xy, g._seen, g._mark, g._count, g._tick, 0.1 * k, ranges, g._cos,
-                   g._sin, g._a0, g._inc, g.range_min, g.range_max, g.clear_range, True, g.margin, g.decay, sx, sy,
-                   syaw, g._hits[:n], q[0], q[1], 0.5 * g.size, g.resolution)
-            g._tick += 1
+            update(g._pos, g._slot, g._key, g._xy, g._seen, g._mark, g._count, g._count[1], 0.1 * k, ranges,
+                   g._cos, g._sin, g._a0, g._inc, g.range_min, g.range_max, g.clear_range, True, g.margin, g.decay,
+                   sx, sy, syaw, g._hits[:n], q[0], q[1], 0.5 * g.size, g.resolution)
+            g._count[1] += 1
     a, b = grids
     assert a.count == b.count > 0
     assert np.array_equal(a._slot[:a.count], b._slot[:b.count]) and np.array_equal(a._pos, b._pos)

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from wbqp.errors import InputError
+from wbqp.jit import kernel
 from wbqp.robots.scanner import scanner_offset
 from wbqp.world.footprint import footprint_distance, footprint_radius
 
@@ -47,6 +48,8 @@ class BeamGeometry:
         first = np.argmin(d, axis=0)
         self.t_block = np.where(np.isfinite(d.min(axis=0)), t[first], np.nan)
         self._blocks = bool(np.isfinite(self.t_block).any())  # False: a -inf beam is never an obstacle place
+        #: (B, 2) [m] the place o + t_block u_k of each beam's too-close obstacle in ``base_link`` (NaN: none)
+        self.place = self.origin + self.t_block[:, None] * self.u
         self.t_in, self.t_out = footprint_interval(self.origin, self.u, self.footprint)
 
     def own(self, ranges: np.ndarray) -> np.ndarray:
@@ -68,12 +71,24 @@ class BeamGeometry:
         pose q[:3]."""
         if not self._blocks:
             return np.zeros((0, 2))
-        k = (ranges == -np.inf) & np.isfinite(self.t_block)
-        if not k.any():
-            return np.zeros((0, 2))
-        pb = self.origin + self.t_block[k, None] * self.u[k]
-        c, s = math.cos(q[2]), math.sin(q[2])
-        return q[:2] + pb @ np.array([[c, s], [-s, c]])
+        out = np.zeros((self.beams, 2))
+        return out[:blocked_places(ranges, self.place, float(q[0]), float(q[1]), float(q[2]), out)]
+
+
+@kernel
+def blocked_places(ranges: np.ndarray, place: np.ndarray, x: float, y: float, yaw: float, out: np.ndarray) -> int:
+    """The world points of the -inf beams of ``ranges`` (B,) that have a place (``place`` (B, 2):
+    :attr:`BeamGeometry.place`, NaN where none) for the base pose (x, y, yaw), (x, y) + R(yaw) place, in beam order
+    into ``out``; returns how many."""
+    c = math.cos(yaw)
+    s = math.sin(yaw)
+    m = 0
+    for k in range(ranges.shape[0]):
+        if ranges[k] == -math.inf and math.isfinite(place[k, 0]):
+            out[m, 0] = x + (place[k, 0] * c - place[k, 1] * s)
+            out[m, 1] = y + (place[k, 0] * s + place[k, 1] * c)
+            m += 1
+    return m
 
 
 def own_intervals(robot) -> tuple[np.ndarray, np.ndarray] | None:

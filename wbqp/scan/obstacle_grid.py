@@ -35,7 +35,7 @@ import numpy as np
 from wbqp.errors import InputError
 from wbqp.jit import kernel
 from wbqp.robots.spec import Footprint
-from wbqp.scan.polar import beams_to_points, compose
+from wbqp.scan.polar import beam_guard, beams_to_points, compose_pose, nearest_beam
 from wbqp.world.footprint import footprint_params, footprint_radius, point_footprint, sector_points
 
 
@@ -83,23 +83,24 @@ class ObstacleGrid:
         self._xy = np.zeros((n * n, 2))  # the point [m], odom
         self._seen = np.zeros(n * n)  # when last marked [s]
         self._mark = np.zeros(n * n, dtype=np.int64)  # the update that last marked it
-        self._count = np.zeros(1, dtype=np.int64)
-        self._tick = 0
+        self._count = np.zeros(2, dtype=np.int64)  # occupied entries, updates made
         self._out = np.zeros((n * n, 2))
         self._slot_buf = np.zeros(n * n, dtype=np.int64)
         self._hits = np.zeros((a.shape[0], 2))
         self._beam = np.zeros(a.shape[0], dtype=np.int64)
         self._radius = footprint_radius(footprint)
         self._footprint = footprint_params(footprint)
-        #: the last update's returns within the marking range (k, 2) in odom, in beam order, and their beams (k,)
-        #: (views of work arrays, valid until the next update)
-        self.hits, self.hit_beams = self._hits[:0], self._beam[:0]
+        #: the constants of :func:`grid_scan`, in the order of its docstring
+        self.config = np.array([*self.offset, self.range_min, self.range_max, min(self.range_max, self.mark_range),
+                                self.clear_range, float(self.clear_no_return), self.margin, self.decay, self._a0,
+                                self._inc, 0.5 * self.size, self.resolution, self._radius, *self._footprint])
+        #: the arrays :func:`grid_scan` updates, in its order (the grid's storage: module docstring)
+        self.state = (self._pos, self._slot, self._key, self._xy, self._seen, self._mark, self._count)
 
     def reset(self) -> None:
         """Forget every point."""
         self._pos.fill(-1)
-        self._count[0] = 0
-        self._tick = 0
+        self._count.fill(0)
 
     @property
     def count(self) -> int:
@@ -116,18 +117,8 @@ class ObstacleGrid:
         if b.shape != (3,) or not (math.isfinite(b[0]) and math.isfinite(b[1]) and math.isfinite(b[2])
                                    and math.isfinite(stamp)):
             return f"obstacle grid: base pose or stamp not finite: {b.tolist()}, {stamp}"
-        sx, sy, syaw = compose(b, self.offset)
-        hits = beams_to_points(r, self._cos, self._sin, self.range_min, min(self.range_max, self.mark_range), sx, sy,
-                               syaw, self._hits, self._beam)
-        grid_update(self._pos, self._slot, self._key, self._xy, self._seen, self._mark, self._count, self._tick,
-                    float(stamp), r, self._cos, self._sin, self._a0, self._inc, self.range_min, self.range_max,
-                    self.clear_range, self.clear_no_return, self.margin, self.decay, sx, sy, syaw,
-                    self._hits[:hits], float(b[0]), float(b[1]), 0.5 * self.size, self.resolution)
-        self._tick += 1
-        grid_clear_footprint(self._pos, self._slot, self._key, self._xy, self._seen, self._mark, self._count,
-                             float(b[0]), float(b[1]), float(b[2]), self._radius, *self._footprint)
-        self.hits = self._hits[:hits]
-        self.hit_beams = self._beam[:hits]
+        grid_scan(*self.state, float(stamp), r, self._cos, self._sin, self._hits, self._beam, self.config,
+                  float(b[0]), float(b[1]), float(b[2]))
         return ""
 
     def points(self) -> np.ndarray:
@@ -154,6 +145,30 @@ class ObstacleGrid:
 
 
 @kernel
+def grid_scan(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray, seen: np.ndarray, mark: np.ndarray,
+              count: np.ndarray, now: float, ranges: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray,
+              hits: np.ndarray, beam: np.ndarray, config: np.ndarray, bx: float, by: float, byaw: float) -> int:
+    """One scan ``ranges`` taken at ``now`` [s] with the base at (bx, by, byaw) (:meth:`ObstacleGrid.update`, its
+    input checked): the scanner pose (:func:`~wbqp.scan.polar.compose_pose` of the offset), the returns within the
+    marking range into ``hits``, ``beam`` (:func:`~wbqp.scan.polar.beams_to_points`; their number returned),
+    steps 1-3 (:func:`grid_update`, as update count[1], which then goes up by one) and 4
+    (:func:`grid_clear_footprint`) of the module docstring.
+    ``config`` (:attr:`ObstacleGrid.config`): the offset dx, dy, dyaw; range_min, range_max, the marking range
+    (at most range_max), clear_range, clear_no_return (1 or 0), margin, decay, a0, inc, the window's half side,
+    the resolution, the footprint's radius and its kind, centre x, y, a, b
+    (:func:`~wbqp.world.footprint.footprint_params`)."""
+    sx, sy, syaw = compose_pose(bx, by, byaw, config[0], config[1], config[2])
+    n = beams_to_points(ranges, cos_a, sin_a, config[3], config[5], sx, sy, syaw, hits, beam)
+    grid_update(pos, slot, key, xy, seen, mark, count, count[1], now, ranges, cos_a, sin_a, config[10], config[11],
+                config[3], config[4], config[6], config[7] != 0.0, config[8], config[9], sx, sy, syaw, hits[:n], bx,
+                by, config[12], config[13])
+    count[1] += 1
+    grid_clear_footprint(pos, slot, key, xy, seen, mark, count, bx, by, byaw, config[14], int(config[15]),
+                         config[16], config[17], config[18], config[19])
+    return n
+
+
+@kernel
 def grid_update(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray, seen: np.ndarray,
                 mark: np.ndarray, count: np.ndarray, tick: int, now: float, ranges: np.ndarray, cos_a: np.ndarray,
                 sin_a: np.ndarray, a0: float, inc: float, range_min: float, range_max: float, clear_range: float,
@@ -163,12 +178,14 @@ def grid_update(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarr
     within the marking range ``hits`` (k, 2) in beam order (:func:`~wbqp.scan.polar.beams_to_points`), the window
     centred on (cx, cy) with half side ``half``. A point's offset from the scanner in the scanner frame,
     l = Rz(syaw)^T (p - o), has the bearing a = atan2(l_y, l_x) - a0 from the first beam (+ 2 pi below -inc/2),
-    its beam b = round(a / inc) and its projection on that beam l . (cos a_b, sin a_b)."""
+    its beam b = round(a / inc) (:func:`~wbqp.scan.polar.nearest_beam`) and its projection on that beam
+    l . (cos a_b, sin a_b)."""
     mask = pos.shape[0] - 1  # a power of two minus one: i & mask = i mod N, also for i < 0
     beams = ranges.shape[0]
     c = math.cos(syaw)
     s = math.sin(syaw)
     inv_inc = 1.0 / inc
+    guard = beam_guard(inc)
     inv_res = 1.0 / res
     k = count[0] - 1
     while k >= 0:
@@ -182,10 +199,7 @@ def grid_update(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarr
             ly = c * ry - s * rx
             dist2 = lx * lx + ly * ly
             if 0.0 < dist2 <= clear_range * clear_range:
-                a = math.atan2(ly, lx) - a0
-                if a < -0.5 * inc:
-                    a += 2.0 * math.pi
-                b = int(a * inv_inc + 0.5)
+                b = nearest_beam(lx, ly, a0, inc, inv_inc, guard)
                 if b < beams:
                     r = ranges[b]
                     along = lx * cos_a[b] + ly * sin_a[b]

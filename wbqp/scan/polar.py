@@ -29,9 +29,21 @@ from wbqp.robots.frames import wrap_angle
 def compose(a: tuple[float, float, float] | np.ndarray,
             b: tuple[float, float, float] | np.ndarray) -> tuple[float, float, float]:
     """a + b (module docstring): the pose b, given in the frame of pose a, in a's parent frame; yaw wrapped to
-    [-pi, pi)."""
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (float(a[0] + c * b[0] - s * b[1]), float(a[1] + s * b[0] + c * b[1]), wrap_angle(float(a[2] + b[2])))
+    [-pi, pi) (:func:`compose_pose`)."""
+    return compose_pose(float(a[0]), float(a[1]), float(a[2]), float(b[0]), float(b[1]), float(b[2]))
+
+
+#: :func:`~wbqp.robots.frames.wrap_angle` compiled, for the kernels
+_wrap_angle = kernel(wrap_angle)
+
+
+@kernel
+def compose_pose(xa: float, ya: float, yawa: float, xb: float, yb: float,
+                 yawb: float) -> tuple[float, float, float]:
+    """a + b of the module docstring for a = (xa, ya, yawa), b = (xb, yb, yawb); yaw wrapped to [-pi, pi)."""
+    c = math.cos(yawa)
+    s = math.sin(yawa)
+    return xa + c * xb - s * yb, ya + s * xb + c * yb, _wrap_angle(yawa + yawb)
 
 
 def between(a: tuple[float, float, float] | np.ndarray,
@@ -62,3 +74,63 @@ def beams_to_points(ranges: np.ndarray, cos_a: np.ndarray, sin_a: np.ndarray, ra
         beam[m] = k
         m += 1
     return m
+
+
+#: the odd polynomial atan t = a_1 t + a_3 t^3 + ... + a_9 t^9, 0 <= t <= 1, |error| about 1e-5 rad (Abramowitz
+#: and Stegun 4.4.47; 1.15e-5 measured with these 7-digit coefficients) of :func:`atan2_approx`
+ATAN_COEFFS = (0.9998660, -0.3302995, 0.1801410, -0.0851330, 0.0208351)
+#: [rad] the bound :func:`nearest_beam` assumes for |atan2_approx - atan2| (over eight times the polynomial's, which
+#: the tests measure; the float rounding of the reduction adds a few 1e-16)
+ATAN_ERROR = 1e-4
+_A1, _A3, _A5, _A7, _A9 = ATAN_COEFFS
+
+
+@kernel
+def atan2_approx(y: float, x: float) -> float:
+    """atan2(y, x) [rad] within :data:`ATAN_ERROR` (not both 0), at a fraction of libm's cost: the octant's
+    ratio t = min(|x|, |y|) / max(|x|, |y|) in :data:`ATAN_COEFFS`'s polynomial, then pi/2 - atan t above the
+    diagonal, pi - it for x < 0, the sign of y (signed zeros as atan2: +pi for y = +0, -pi for y = -0)."""
+    ax = abs(x)
+    ay = abs(y)
+    swap = ay > ax
+    t = ax / ay if swap else ay / ax
+    z = t * t
+    r = t * (_A1 + z * (_A3 + z * (_A5 + z * (_A7 + z * _A9))))
+    if swap:
+        r = 0.5 * math.pi - r
+    if x < 0.0:
+        r = math.pi - r
+    return math.copysign(r, y)
+
+
+@kernel
+def nearest_beam(lx: float, ly: float, a0: float, inc: float, inv_inc: float, guard: float) -> int:
+    """The beam nearest to the bearing of (lx, ly) (scanner frame, not the origin) among beams evenly spaced from
+    ``a0`` by ``inc`` (``inv_inc`` = 1 / inc), as b = int(a inv_inc + 1/2), a = atan2(ly, lx) - a0 (+ 2 pi when
+    below -inc/2): exactly that integer, the same float operations on libm's atan2 (b past the last beam for a
+    bearing outside the view, never negative).
+
+    Fast: the same formula on :func:`atan2_approx`; when a inv_inc + 1/2 (before and after the wrap) lies within
+    ``guard`` = ATAN_ERROR inv_inc + 1e-9 (:func:`beam_guard`) of an integer, where the approximation's error
+    could move it across one, b comes from libm's atan2 instead (2 guard of the points: under 4 % for the HSR's
+    beams 5.8 mrad apart)."""
+    a = atan2_approx(ly, lx) - a0
+    x = a * inv_inc + 0.5
+    exact = abs(x) <= guard
+    if x < 0.0:
+        x = (a + 2.0 * math.pi) * inv_inc + 0.5
+    f = x - math.floor(x)
+    if exact or f <= guard or f >= 1.0 - guard:
+        a = math.atan2(ly, lx) - a0
+        if a < -0.5 * inc:
+            a += 2.0 * math.pi
+        return int(a * inv_inc + 0.5)
+    return int(x)
+
+
+@kernel
+def beam_guard(inc: float) -> float:
+    """The ``guard`` of :func:`nearest_beam` for beams ``inc`` [rad] apart: how far from an integer a beam
+    coordinate computed with :func:`atan2_approx` can be from the one computed with atan2 (ATAN_ERROR / inc, and
+    1e-9 for the rounding of coordinates up to 1e4)."""
+    return ATAN_ERROR / inc + 1e-9

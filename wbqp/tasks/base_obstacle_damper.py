@@ -27,10 +27,10 @@ from wbqp.errors import InputError
 from wbqp.jit import kernel
 from wbqp.robots.scanner import scanner_offset
 from wbqp.robots.spec import Footprint
-from wbqp.scan.beams import BeamGeometry
+from wbqp.scan.beams import BeamGeometry, blocked_places
 from wbqp.scan.edges import edge_points
-from wbqp.scan.obstacle_grid import ObstacleGrid
-from wbqp.scan.polar import beams_to_points, compose
+from wbqp.scan.obstacle_grid import ObstacleGrid, grid_collect, grid_scan
+from wbqp.scan.polar import beams_to_points, compose_pose
 from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, ScanUse, TickContext, n_columns
 from wbqp.world.footprint import (
     footprint_params,
@@ -132,6 +132,86 @@ def _write_row(k: int, d: float, qx: float, qy: float, nx: float, ny: float, c: 
     G[k, base_col + 1] = -(s * nx + c * ny)
     G[k, base_col + 2] = nx * qy - ny * qx
     h[k] = (d - d_s) * gain
+
+
+@kernel
+def scan_tick(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray, seen: np.ndarray,
+              mark: np.ndarray, count: np.ndarray, grid_config: np.ndarray, stamp: float, ranges: np.ndarray,
+              q: np.ndarray, reach: float, near_only: bool, gain: float, table: np.ndarray, config: np.ndarray,
+              hits: np.ndarray, beam: np.ndarray, slots: np.ndarray, out: np.ndarray, G: np.ndarray, h: np.ndarray,
+              scratch: np.ndarray) -> tuple[int, float, int, int, bool]:
+    """One tick of :class:`BaseObstacleDamper` on a usable scan ``ranges`` (B,) at the base pose q[:3], in one
+    compiled call: (rows written into ``G``, ``h``; the smallest distance; points written into ``out``; the own
+    beams; whether the grid took the scan).
+
+    1. The own beams: t_in < r < t_out (:meth:`~wbqp.scan.beams.BeamGeometry.own`).
+    2. A finite ``stamp`` [s] with a finite pose: the grid (``pos`` .. ``count``, ``grid_config``:
+       :attr:`~wbqp.scan.obstacle_grid.ObstacleGrid.state`, ``config``) takes the scan
+       (:func:`~wbqp.scan.obstacle_grid.grid_scan`).
+    3. The current hits into ``hits``, ``beam``, in beam order, the own beams left out: the grid's returns (within
+       its marking range) when it took the scan, else the scan mapped here
+       (:func:`~wbqp.scan.polar.beams_to_points` within the window).
+    4. Into ``out``, in this order: the grid's points within ``reach`` of (x, y)
+       (:func:`~wbqp.scan.obstacle_grid.grid_collect`); the current hits (with ``near_only``: those nearer than
+       ``reach``); the -inf beams' places (:func:`~wbqp.scan.beams.blocked_places`); the virtual points
+       (:func:`~wbqp.scan.edges.edge_points` of the current hits, ``extrapolate`` > 0).
+    5. The rows on these points (:func:`sector_rows`, reduced; only the points within the footprint's radius + d_i
+       count when more than 64).
+
+    ``table`` (6, B): the beams' cos a_k, sin a_k (scanner frame), t_in, t_out
+    (:attr:`~wbqp.scan.beams.BeamGeometry.t_in`, ``t_out``) and their places' x, y
+    (:attr:`~wbqp.scan.beams.BeamGeometry.place`). ``config``: extrapolate [m], the footprint's radius + d_i [m],
+    d_s, d_i [m], sectors, 1 when a -inf beam can have a place (else 0). ``grid_config`` gives the scanner offset,
+    the window, the beams' spacing and the footprint (:func:`~wbqp.scan.obstacle_grid.grid_scan`). ``slots``: work
+    array of the grid's query; ``scratch`` (sectors, 2) that of the rows."""
+    x = q[0]
+    y = q[1]
+    yaw = q[2]
+    cos_a = table[0]
+    sin_a = table[1]
+    t_in = table[2]
+    t_out = table[3]
+    n_beams = ranges.shape[0]
+    own = 0
+    for k in range(n_beams):
+        if ranges[k] > t_in[k] and ranges[k] < t_out[k]:
+            own += 1
+    fresh = math.isfinite(stamp) and math.isfinite(x) and math.isfinite(y) and math.isfinite(yaw)
+    sx, sy, syaw = compose_pose(x, y, yaw, grid_config[0], grid_config[1], grid_config[2])
+    if fresh:
+        n = grid_scan(pos, slot, key, xy, seen, mark, count, stamp, ranges, cos_a, sin_a, hits, beam, grid_config,
+                      x, y, yaw)
+    else:
+        n = beams_to_points(ranges, cos_a, sin_a, grid_config[3], grid_config[4], sx, sy, syaw, hits, beam)
+    kept = 0
+    for i in range(n):
+        b = beam[i]
+        if ranges[b] > t_in[b] and ranges[b] < t_out[b]:
+            continue
+        hits[kept, 0] = hits[i, 0]
+        hits[kept, 1] = hits[i, 1]
+        beam[kept] = b
+        kept += 1
+    m = grid_collect(xy, slot, count[0], x, y, reach, out, slots)
+    r2 = reach * reach
+    for i in range(kept):
+        rx = hits[i, 0] - x
+        ry = hits[i, 1] - y
+        if near_only and not rx * rx + ry * ry < r2:
+            continue
+        out[m, 0] = hits[i, 0]
+        out[m, 1] = hits[i, 1]
+        m += 1
+    if config[5] != 0.0:
+        m += blocked_places(ranges, table[4:6].T, x, y, yaw, out[m:])
+    kind = int(grid_config[15])
+    cx, cy, fa, fb = grid_config[16], grid_config[17], grid_config[18], grid_config[19]
+    if config[0] > 0.0:
+        m += edge_points(hits[:kept], config[0], EDGE_STEP, EDGE_GAP, x, y, yaw, kind, cx, cy, fa, fb, sx, sy, syaw,
+                         grid_config[10], grid_config[11], ranges, grid_config[4], SEEN_MARGIN, out[m:])
+    rows, d_min = sector_rows(out[:m], x, y, yaw, kind, cx, cy, fa, fb, config[1] if m > 64 else math.inf,
+                              config[2], config[3], gain, int(config[4]), True, 0, G, h, scratch)
+    return rows, d_min, m, own, fresh
 
 
 def damper_gain(xi: float, d_s: float, d_i: float, dt: float | None = None) -> float:
@@ -285,15 +365,21 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                                      decay=self.decay if self.decay > 0.0 else 1e-9)
         self._reach = footprint_radius(self.footprint) + self.d_i
         self.extrapolate = float(extrapolate)
-        if self.grid is not None:
-            spec = robot.scanner
-            self._angles = spec.angles()
-            self._cos, self._sin = np.cos(self._angles), np.sin(self._angles)
-            self._hits, self._beam = np.zeros((spec.beams, 2)), np.zeros(spec.beams, np.int64)
-            self.range_max = float(spec.range_max)
-            self._a0 = float(self._angles[0])
-            self._inc = float((self._angles[-1] - self._angles[0]) / max(spec.beams - 1, 1))
-            self._virtual_buf = np.zeros((2 * int(self.extrapolate / EDGE_STEP) + 2, 2))
+        # the rows as views, by count (the tick returns one of them)
+        self._rows = [Inequality(self._G[:k], self._h[:k]) for k in range(self.max_rows + 1)]
+        if self.grid is not None:  # the buffers of scan_tick (nothing allocated per tick)
+            beams = self.beams
+            n_virtual = 2 * int(self.extrapolate / EDGE_STEP) + 2
+            self._table = np.ascontiguousarray(np.vstack([np.cos(robot.scanner.angles()),
+                                                          np.sin(robot.scanner.angles()), beams.t_in, beams.t_out,
+                                                          beams.place.T]))
+            self._config = np.array([self.extrapolate, self._reach, self.d_s, self.d_i, float(self.max_rows),
+                                     float(np.isfinite(beams.place[:, 0]).any())])
+            self._hits, self._beam = np.zeros((beams.beams, 2)), np.zeros(beams.beams, np.int64)
+            # every grid point within any reach, the current hits, the blocked places and the virtual points
+            self._pts = np.zeros((self.grid.slots ** 2 + 2 * beams.beams + n_virtual, 2))
+            self._slots = np.zeros(self.grid.slots ** 2, np.int64)
+            self._scratch = np.zeros((self.max_rows, 2))
         self._stamp = math.nan
         self.own_count = 0
         self.points = np.zeros((0, 2))
@@ -318,31 +404,20 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                 self.points = ctx.scan_points = pts
                 return Inequality(self._G[:0], self._h[:0])
         elif scan:
-            own = self.beams.own(ranges)
-            self.own_count = int(np.count_nonzero(own))
             stamp = float(getattr(ctx.inp, "scan_time", math.nan))
             if not math.isfinite(stamp):
                 stamp = float(ctx.inp.t)
             elif stamp == self._stamp:  # the same scan again (a laser slower than the loop): nothing new
                 stamp = math.nan
-            fresh = False
-            if math.isfinite(stamp):
-                fresh = not self.grid.update(stamp, q[:3], ranges)
-                if fresh:
-                    self._stamp = stamp
-            hits, pose = self._current_hits(q, ranges, own, fresh)
-            if ctx.scan_reach > 0.0:  # a term reads the points: those within its reach (the rows' own test is theirs)
-                rel = hits - q[:2]
-                hits_near = hits[np.einsum("ij,ij->i", rel, rel) < reach * reach]
-            else:  # the rows alone: damper_rows keeps the hits within their reach
-                hits_near = hits
-            parts = [self.grid.points_within(q[:2], reach), hits_near]
-            blocked = self.beams.blocked_points(ranges, q)
-            if blocked.shape[0]:
-                parts.append(blocked)
-            if self.extrapolate > 0.0:
-                parts.append(self._virtual(q, hits, pose, ranges))
-            pts = np.concatenate(parts)
+            gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
+            k, self.d_min, m, self.own_count, fresh = scan_tick(
+                *self.grid.state, self.grid.config, stamp, ranges, q, reach, ctx.scan_reach > 0.0, gain, self._table,
+                self._config, self._hits, self._beam, self._slots, self._pts, self._G, self._h, self._scratch)
+            if fresh:
+                self._stamp = stamp
+            self.points = ctx.scan_points = self._pts[:m]
+            self._gain = gain
+            return self._rows[k]
         else:  # points without ranges: as they come, without memory (the robot's own left out)
             pts = ctx.obstacle_points
             if pts.shape[0] and self.grid is not None:
@@ -356,31 +431,6 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                                        self._h, reduce=reduce, dt=ctx.dt)
         self._gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
         return ineq
-
-    def _current_hits(self, q: np.ndarray, ranges: np.ndarray, own: np.ndarray,
-                      fresh: bool) -> tuple[np.ndarray, tuple[float, float, float]]:
-        """(the current scan's hits (k, 2) in odom, in beam order, the robot's own left out; the scanner pose): the
-        grid's when it was ``fresh``-ly updated from this scan at q, else mapped here."""
-        pose = compose(q, self.offset)
-        if fresh:
-            hits, beam = self.grid.hits, self.grid.hit_beams
-        else:
-            k = beams_to_points(ranges, self._cos, self._sin, self.grid.range_min, self.range_max, pose[0], pose[1],
-                                pose[2], self._hits, self._beam)
-            hits, beam = self._hits[:k], self._beam[:k]
-        return (hits[~own[beam]] if own.any() else hits), pose
-
-    def _virtual(self, q: np.ndarray, hits: np.ndarray, pose: tuple[float, float, float],
-                 ranges: np.ndarray) -> np.ndarray:
-        """The tick's virtual points (:func:`~wbqp.scan.edges.edge_points` of the current hits from the scanner
-        pose ``pose``), each line ending before its first point inside the footprint or seen empty by the current
-        scan (a hit beyond it, or a +inf beam over it within range_max: an extrapolated wall must not close an open
-        doorway)."""
-        kind, cx, cy, a, b = _footprint_params(self.footprint)
-        m = edge_points(hits, self.extrapolate, EDGE_STEP, EDGE_GAP, float(q[0]), float(q[1]), float(q[2]), kind,
-                        cx, cy, a, b, pose[0], pose[1], pose[2], self._a0, self._inc, ranges, self.range_max,
-                        SEEN_MARGIN, self._virtual_buf)
-        return self._virtual_buf[:m]
 
     def scan_use(self) -> ScanUse:
         """The scan monitor of :attr:`max_scan_age` and :attr:`max_invalid`; on a fault the base columns (0..2:
