@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from wbqp.errors import InputError
+from wbqp.jit import kernel
 from wbqp.robots.frames import wrap_angle
 
 #: the faults of :class:`ScanMonitor` (fixed strings: a run file keeps one code per distinct reason)
@@ -68,8 +69,9 @@ class FrozenScan:
         self.reset()
 
     def _alloc(self, n: int) -> None:
-        self._last, self._eq, self._tmp = np.empty(n), np.empty(n, bool), np.empty(n, bool)
-        self._own, self._own2 = np.empty(n, bool), np.empty(n, bool)
+        self._last = np.empty(n)
+        self._use_inside = self._inside is not None and self._inside[0].shape == (n,)
+        self._lo, self._hi = self._inside if self._use_inside else (self._last[:0], self._last[:0])
 
     def reset(self) -> None:
         """A new run: no scan seen, no motion."""
@@ -89,37 +91,94 @@ class FrozenScan:
     def repeated(self, ranges: np.ndarray) -> bool:
         """Take a new scan's ``ranges`` (1-D): True when they are the last new scan's with a hit among them (the
         motion goes on adding up); else they become the last new scan's, the motion restarts from 0, False. The
-        scan is frozen when this is True and :attr:`moved`."""
-        if self._has and ranges.shape == self._last.shape and self._same(ranges):
-            np.isfinite(ranges, out=self._tmp)
-            if self._inside is not None and self._inside[0].shape == ranges.shape:  # not the robot itself
-                with np.errstate(invalid="ignore"):
-                    np.greater(ranges, self._inside[0], out=self._own)
-                    np.less(ranges, self._inside[1], out=self._own2)
-                self._own &= self._own2
-                np.logical_not(self._own, out=self._own)
-                self._tmp &= self._own
-            if self._tmp.any():
-                return True
+        scan is frozen when this is True and :attr:`moved` (:func:`frozen_repeated`)."""
         if ranges.shape != self._last.shape:
             self._alloc(ranges.shape[0])
-        np.copyto(self._last, ranges)
-        self._has = True
-        self.moved_m = self.moved_rad = 0.0
+            self._has = False
+        if frozen_repeated(ranges, self._last, self._lo, self._hi, self._use_inside, self._has):
+            return True
+        self.took()
         return False
 
-    def _same(self, r: np.ndarray) -> bool:
-        """``r`` equals the last new scan's, NaN beams equal, in the preallocated masks: the beams that differ
-        under ``==`` must be exactly the ones NaN in both."""
-        eq, tmp = self._eq, self._tmp
-        np.equal(r, self._last, out=eq)
-        k = r.shape[0] - int(np.count_nonzero(eq))
-        if k == 0:
-            return True
-        np.isnan(r, out=tmp)
-        np.isnan(self._last, out=eq)
-        tmp &= eq
-        return int(np.count_nonzero(tmp)) == k
+    def took(self) -> None:
+        """The ranges of :meth:`repeated` False (copied into the last new scan's): the motion restarts from 0."""
+        self._has = True
+        self.moved_m = self.moved_rad = 0.0
+
+
+@kernel
+def frozen_repeated(r: np.ndarray, last: np.ndarray, lo: np.ndarray, hi: np.ndarray, use_inside: bool,
+                    has: bool) -> bool:
+    """:meth:`FrozenScan.repeated`'s test of the ranges ``r`` against the last new scan's ``last`` (``has``: there
+    is one): True when they are identical (bit for bit, NaN beams equal) and one of them is a hit (finite, and with
+    ``use_inside`` not inside the footprint: lo < r < hi); else ``r`` is copied into ``last``, False."""
+    n = r.shape[0]
+    if has:
+        same = True
+        for k in range(n):
+            if not (r[k] == last[k] or (math.isnan(r[k]) and math.isnan(last[k]))):
+                same = False
+                break
+        if same:
+            for k in range(n):
+                if math.isfinite(r[k]) and not (use_inside and r[k] > lo[k] and r[k] < hi[k]):
+                    return True
+    for k in range(n):
+        last[k] = r[k]
+    return False
+
+
+#: :func:`scan_health`'s verdicts: usable, and its faults (:class:`ScanMonitor`)
+USABLE, BLOCKED, INVALID, FROZEN, IMPLAUSIBLE = 0, 1, 2, 3, 4
+
+
+@kernel
+def scan_health(r: np.ndarray, ref: np.ndarray, last: np.ndarray, lo: np.ndarray, hi: np.ndarray, use_inside: bool,
+                limits: np.ndarray, new_scan: bool, has_last: bool, moved: bool, has_ref: bool) -> tuple[int, bool]:
+    """The checks of :meth:`ScanMonitor.check` on ranges ``r`` of the spec's size after its age, in one pass each:
+    (verdict: :data:`USABLE` or the fault, whether ``r`` became the last new scan's).
+
+    Blind first (:data:`BLOCKED` / :data:`INVALID`: more than max_invalid of the beams -inf, or NaN or finite out of
+    the window; nothing changes). A ``new_scan``: :func:`frozen_repeated` against ``last`` (``has_last``: there is
+    one), :data:`FROZEN` when repeated and the base ``moved``. With a reference ``ref`` (``has_ref``): of its beams
+    nearer than near_range, more than max_vanished and at least min_vanished of them now beyond it by near_range
+    (or +inf) is :data:`IMPLAUSIBLE`. Usable: ``r`` becomes the reference. ``limits``: range_min, range_max,
+    max_invalid, near_range, max_vanished, min_vanished (:class:`ScanMonitor`)."""
+    range_min, range_max, max_invalid = limits[0], limits[1], limits[2]
+    near_range, max_vanished, min_vanished = limits[3], limits[4], limits[5]
+    n = r.shape[0]
+    n_near = 0
+    n_bad = 0
+    for k in range(n):
+        v = r[k]
+        if v == -math.inf:
+            n_near += 1
+        elif math.isnan(v):
+            n_bad += 1
+        elif math.isfinite(v):  # out of the window
+            n_bad += int(v < range_min) + int(v > range_max)
+    if not n_near + n_bad <= max_invalid * n:
+        return (BLOCKED if n_near >= n_bad else INVALID), False
+    took = False
+    if new_scan:
+        if frozen_repeated(r, last, lo, hi, use_inside, has_last):
+            if moved:
+                return FROZEN, False
+        else:
+            took = True
+    if has_ref:
+        m = 0
+        gone = 0
+        for k in range(n):
+            if ref[k] < near_range and math.isfinite(ref[k]):
+                m += 1
+                if r[k] - ref[k] > near_range:
+                    gone += 1
+        if m >= min_vanished and gone >= min_vanished and gone > max_vanished * m:
+            return IMPLAUSIBLE, took
+    for k in range(n):
+        ref[k] = r[k]
+    return USABLE, took
 
 
 class ScanMonitor:
@@ -179,8 +238,9 @@ class ScanMonitor:
         n = int(spec.beams)
         spacing = abs(float(spec.angle_max) - float(spec.angle_min)) / max(n - 1, 1)
         self.min_vanished = max(1, math.ceil(float(vanish_angle) / spacing)) if spacing > 0.0 else n
-        self._ref, self._diff = np.full(n, np.nan), np.empty(n)
-        self._near, self._tmp, self._tmp2 = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
+        self._ref = np.full(n, np.nan)
+        self._limits = np.array([self.range_min, self.range_max, self.max_invalid, self.near_range,
+                                 self.max_vanished, float(self.min_vanished)])
         self._frozen = FrozenScan(frozen_motion, n, inside)
         self.reset()
 
@@ -208,40 +268,33 @@ class ScanMonitor:
             return inp.scan_fault
         if inp.t - inp.scan_time > self.max_age:  # False for an unstamped scan (NaN)
             return SCAN_STALE
-        if n:
-            fault = self._blind(r) if n == self._ref.shape[0] else self._blind_any(r)
+        if n and n == self._ref.shape[0]:
+            stamp = inp.scan_time
+            new = stamp != self._stamp and not math.isnan(stamp)  # a new scan (NaN: unknown, not checked)
+            fz = self._frozen
+            verdict, took = scan_health(r, self._ref, fz._last, fz._lo, fz._hi, fz._use_inside, self._limits, new,
+                                        fz._has, fz.moved, self._has_ref)
+            if verdict == BLOCKED or verdict == INVALID:
+                return SCAN_BLOCKED if verdict == BLOCKED else SCAN_INVALID
+            if new:
+                self._stamp = stamp
+                if took:
+                    fz.took()
+            if verdict == FROZEN:
+                return SCAN_FROZEN
+            if verdict == IMPLAUSIBLE:
+                return SCAN_IMPLAUSIBLE
+            self._has_ref = True
+        elif n:
+            fault = self._blind_any(r)
             if fault:
                 return fault
-            if n == self._ref.shape[0]:
-                stamp = inp.scan_time
-                if stamp != self._stamp and not math.isnan(stamp):  # a new scan (NaN: unknown, not checked)
-                    self._stamp = stamp
-                    if self._frozen.repeated(r) and self._frozen.moved:
-                        return SCAN_FROZEN
-                if self._has_ref and self._vanished(r):
-                    return SCAN_IMPLAUSIBLE
-                np.copyto(self._ref, r)
-                self._has_ref = True
         self.started = True
         return ""
 
-    def _blind(self, r: np.ndarray) -> str:
-        """The blind fault of ranges ``r`` of the spec's size ("" when usable), in the preallocated masks."""
-        near, bad, tmp = self._near, self._tmp, self._tmp2
-        np.equal(r, -np.inf, out=near)
-        n_near = int(np.count_nonzero(near))
-        np.isfinite(r, out=bad)  # hits first, then the finite ones out of the window, then NaN
-        with np.errstate(invalid="ignore"):
-            np.less(r, self.range_min, out=tmp)
-            tmp &= bad
-            n_bad = int(np.count_nonzero(tmp))
-            np.greater(r, self.range_max, out=tmp)
-            tmp &= bad
-        n_bad += int(np.count_nonzero(tmp)) + int(np.count_nonzero(np.isnan(r, out=tmp)))
-        return self._blind_fault(n_near, n_bad, r.shape[0])
-
     def _blind_any(self, r: np.ndarray) -> str:
-        """:meth:`_blind` for ranges of another size than the spec's (allocates)."""
+        """The blind fault of ranges of another size than the spec's ("" when usable; :func:`scan_health` counts
+        the spec's)."""
         with np.errstate(invalid="ignore"):
             bad = np.isnan(r) | (np.isfinite(r) & ((r < self.range_min) | (r > self.range_max)))
         return self._blind_fault(int(np.count_nonzero(r == -np.inf)), int(np.count_nonzero(bad)), r.shape[0])
@@ -250,19 +303,3 @@ class ScanMonitor:
         if n_near + n_bad <= self.max_invalid * n:
             return ""
         return SCAN_BLOCKED if n_near >= n_bad else SCAN_INVALID
-
-    def _vanished(self, r: np.ndarray) -> bool:
-        """True when a near surface of the reference scan vanished from too many beams (class docstring)."""
-        ref, near, gone, tmp = self._ref, self._near, self._tmp, self._tmp2
-        with np.errstate(invalid="ignore"):
-            np.less(ref, self.near_range, out=near)  # NaN and +-inf compare False; -inf is excluded below
-            np.isfinite(ref, out=tmp)
-            near &= tmp
-            m = int(np.count_nonzero(near))
-            if m < self.min_vanished:
-                return False
-            np.subtract(r, ref, out=self._diff)
-            np.greater(self._diff, self.near_range, out=gone)  # a range far beyond the reference, or +inf
-            gone &= near
-        k = int(np.count_nonzero(gone))
-        return k >= self.min_vanished and k > self.max_vanished * m
