@@ -313,3 +313,91 @@ def test_the_row_kernels_equal_their_python_reference():
             assert out[0][0] == out[1][0] and out[0][1] == pytest.approx(out[1][1], abs=1e-15)
             np.testing.assert_allclose(out[0][2], out[1][2], atol=1e-15)
             np.testing.assert_allclose(out[0][3], out[1][3], atol=1e-15)
+
+
+def _tick_from_pieces(d: BaseObstacleDamper, q: np.ndarray, ranges: np.ndarray, stamp: float, reach: float,
+                      near_only: bool, dt: float):
+    """The oracle of scan_tick: the damper's scan tick as it was written before it (issue 25), from the public
+    pieces (the grid's update and query, the own beams, the beams' points, the blocked places, the edge points,
+    damper_rows), with numpy masks and np.concatenate: (points, rows G, h, d_min, own beams)."""
+    from wbqp.scan.edges import edge_points
+    from wbqp.scan.polar import beams_to_points, compose
+    from wbqp.tasks.base_obstacle_damper import EDGE_GAP, EDGE_STEP, SEEN_MARGIN
+    from wbqp.world.footprint import footprint_params
+
+    own = d.beams.own(ranges)
+    if math.isfinite(stamp):
+        assert d.grid.update(stamp, q[:3], ranges) == ""
+    spec = d.grid
+    pose = compose(q, d.offset)
+    hits, beam = np.zeros((ranges.shape[0], 2)), np.zeros(ranges.shape[0], np.int64)
+    k = beams_to_points(ranges, spec._cos, spec._sin, spec.range_min, spec.range_max, *pose, hits, beam)
+    hits = hits[:k][~own[beam[:k]]]
+    rel = hits - q[:2]
+    near = hits[np.einsum("ij,ij->i", rel, rel) < reach * reach] if near_only else hits
+    parts = [d.grid.points_within(q[:2], reach).copy(), near, d.beams.blocked_points(ranges, q)]
+    if d.extrapolate > 0.0:
+        buf = np.zeros((200, 2))
+        m = edge_points(hits, d.extrapolate, EDGE_STEP, EDGE_GAP, q[0], q[1], q[2], *footprint_params(d.footprint),
+                        *pose, spec._a0, spec._inc, ranges, spec.range_max, SEEN_MARGIN, buf)
+        parts.append(buf[:m])
+    pts = np.concatenate(parts)
+    G, h = np.zeros((d.max_rows, 3)), np.zeros(d.max_rows)
+    (Gk, hk), d_min = damper_rows(q, pts, d.footprint, d.d_s, d.d_i, d.xi, d.max_rows, G, h, dt=dt)
+    return pts, Gk.copy(), hk.copy(), d_min, int(np.count_nonzero(own))
+
+
+@pytest.mark.parametrize("name", ["youbot", "hsr"])
+def test_the_scan_tick_is_the_tick_of_its_pieces_compiled_and_reference(name):
+    """The damper's fused scan tick (scan_tick, compiled and its Python reference) against the tick assembled from
+    its pieces (the oracle above, on a second damper fed the same scans): the same points in the same order, rows,
+    smallest distance and own beams, within 1e-12, along a path beside a wall and a pillar, with -inf, NaN and
+    own-hit beams, scans presented twice (the grid not updated) and an arm reading the points (a reach)."""
+    from wbqp.jit import reference
+    from wbqp.tasks import base_obstacle_damper as bod
+
+    robot = load_robot(name)
+    scene = Scene.from_dict({"obstacles": [
+        {"type": "box", "center": [0.0, 0.55, 0.3], "size": [6.0, 0.1, 0.6]},
+        {"type": "cylinder", "center": [0.9, -0.45, 0.5], "radius": 0.1, "height": 1.0}]})
+    scanner = RobotScanner(robot, scene)
+    dampers = [BaseObstacleDamper(robot, slice(0, robot.nv), extrapolate=0.8) for _ in range(3)]
+    kernels = (bod.scan_tick, reference(bod.scan_tick))
+    rng = np.random.default_rng(6)
+    geom = dampers[0].beams
+    inside = np.flatnonzero(geom.t_in + 0.01 < geom.t_out)
+    q = robot.neutral()
+    stamp = 0.0
+    for k in range(40):
+        q[:3] = (0.02 * k, 0.1 * math.sin(0.2 * k), 0.05 * k)
+        scan = scanner.scan(q)
+        ranges = scan.ranges.copy()
+        ranges[rng.random(ranges.shape[0]) < 0.05] = np.nan
+        ranges[rng.random(ranges.shape[0]) < 0.03] = -np.inf
+        if inside.shape[0]:  # a hit on the robot itself (the youBot's laser, ahead of its footprint, sees none)
+            ranges[inside[0]] = 0.5 * (geom.t_in[inside[0]] + geom.t_out[inside[0]])
+        if k % 4 != 3:
+            stamp = 0.01 * k  # else the same scan again: the grid is not updated
+        reach = 1.5 if k % 2 else 0.0
+        results = []
+        for d, fn in zip(dampers[:2], kernels):
+            bod.scan_tick = fn
+            try:
+                ctx = TickContext(robot, _input(q, scan.angles, ranges, 0.01 * k))
+                ctx.inp.scan_time = stamp
+                ctx.scan_reach = reach
+                G, h = d.inequality(ctx)
+            finally:
+                bod.scan_tick = kernels[0]
+            results.append((d.points.copy(), G[:, :3].copy(), h.copy(), d.d_min, d.own_count))
+        fresh = stamp != getattr(dampers[2], "_oracle_stamp", math.nan)
+        dampers[2]._oracle_stamp = stamp
+        oracle = _tick_from_pieces(dampers[2], q, ranges, stamp if fresh else math.nan,
+                                   max(dampers[2]._reach, reach), reach > 0.0, 0.01)
+        for got in results:
+            assert got[0].shape == oracle[0].shape and got[1].shape == oracle[1].shape
+            np.testing.assert_allclose(got[0], oracle[0], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(got[1], oracle[1], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(got[2], oracle[2], rtol=0, atol=1e-12)
+            assert got[3] == pytest.approx(oracle[3], abs=1e-12) and got[4] == oracle[4] == min(1, inside.shape[0])
+    assert dampers[0].grid.count == dampers[2].grid.count > 0

@@ -35,7 +35,7 @@ import numpy as np
 from wbqp.errors import InputError
 from wbqp.jit import kernel
 from wbqp.robots.spec import Footprint
-from wbqp.scan.polar import beam_guard, beams_to_points, compose_pose, nearest_beam
+from wbqp.scan.polar import atan_guard, beams_to_points, compose_pose, nearest_beam
 from wbqp.world.footprint import footprint_params, footprint_radius, point_footprint, sector_points
 
 
@@ -185,7 +185,7 @@ def grid_update(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarr
     c = math.cos(syaw)
     s = math.sin(syaw)
     inv_inc = 1.0 / inc
-    guard = beam_guard(inc)
+    guard = atan_guard(inv_inc)
     inv_res = 1.0 / res
     k = count[0] - 1
     while k >= 0:

@@ -111,7 +111,7 @@ def nearest_beam(lx: float, ly: float, a0: float, inc: float, inv_inc: float, gu
     bearing outside the view, never negative).
 
     Fast: the same formula on :func:`atan2_approx`; when a inv_inc + 1/2 (before and after the wrap) lies within
-    ``guard`` = ATAN_ERROR inv_inc + 1e-9 (:func:`beam_guard`) of an integer, where the approximation's error
+    ``guard`` = ATAN_ERROR inv_inc + 1e-9 (:func:`atan_guard`) of an integer, where the approximation's error
     could move it across one, b comes from libm's atan2 instead (2 guard of the points: under 4 % for the HSR's
     beams 5.8 mrad apart)."""
     a = atan2_approx(ly, lx) - a0
@@ -129,8 +129,20 @@ def nearest_beam(lx: float, ly: float, a0: float, inc: float, inv_inc: float, gu
 
 
 @kernel
-def beam_guard(inc: float) -> float:
-    """The ``guard`` of :func:`nearest_beam` for beams ``inc`` [rad] apart: how far from an integer a beam
-    coordinate computed with :func:`atan2_approx` can be from the one computed with atan2 (ATAN_ERROR / inc, and
-    1e-9 for the rounding of coordinates up to 1e4)."""
-    return ATAN_ERROR / inc + 1e-9
+def angle_bin(y: float, x: float, offset: float, scale: float, guard: float) -> int:
+    """int((atan2(y, x) + offset) scale) for (atan2 + offset) >= 0 (the bin of a bearing, ``scale`` bins per
+    radian): exactly that integer, fast as :func:`nearest_beam` (:func:`atan2_approx`, libm's atan2 within
+    ``guard`` = :func:`atan_guard` (scale) of a bin's edge)."""
+    t = (atan2_approx(y, x) + offset) * scale
+    f = t - math.floor(t)
+    if f <= guard or f >= 1.0 - guard:
+        return int((math.atan2(y, x) + offset) * scale)
+    return int(t)
+
+
+@kernel
+def atan_guard(scale: float) -> float:
+    """How far from an integer a coordinate of ``scale`` units per radian computed with :func:`atan2_approx` can
+    be from the one computed with atan2: ATAN_ERROR scale, and 1e-9 for the rounding of coordinates up to 1e4 (the
+    ``guard`` of :func:`nearest_beam`, with scale = 1 / inc, and of :func:`angle_bin`)."""
+    return ATAN_ERROR * scale + 1e-9

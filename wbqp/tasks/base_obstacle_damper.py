@@ -30,7 +30,7 @@ from wbqp.robots.spec import Footprint
 from wbqp.scan.beams import BeamGeometry, blocked_places
 from wbqp.scan.edges import edge_points
 from wbqp.scan.obstacle_grid import ObstacleGrid, grid_collect, grid_scan
-from wbqp.scan.polar import beams_to_points, compose_pose
+from wbqp.scan.polar import angle_bin, atan_guard, beams_to_points, compose_pose
 from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, ScanUse, TickContext, n_columns
 from wbqp.world.footprint import (
     footprint_params,
@@ -82,13 +82,15 @@ def sector_rows(points_w: np.ndarray, x: float, y: float, yaw: float, kind: int,
     """The rows of :func:`damper_rows` into ``G``, ``h``; returns (rows, smallest distance). Each point within
     ``reach`` of (x, y): p_b = R(yaw)^T (p - (x, y)), its footprint distance d, closest point c_b and normal n_b
     (:func:`~wbqp.world.footprint.point_footprint`), its sector from the bearing of c_b about the footprint centre
-    (atan2 + pi) sectors / 2 pi; the closest of each sector (the first of equal distances) within d_i, or with
-    ``reduce`` False the first ``sectors`` points within d_i in order. Row: G = [-(R n_b)^T, n_bx c_by - n_by c_bx],
-    h = gain (d - d_s)."""
+    (atan2 + pi) sectors / 2 pi (:func:`~wbqp.scan.polar.angle_bin`); the closest of each sector (the first of
+    equal distances) within d_i, or with ``reduce`` False the first ``sectors`` points within d_i in order. Row:
+    G = [-(R n_b)^T, n_bx c_by - n_by c_bx], h = gain (d - d_s)."""
     c = math.cos(yaw)
     s = math.sin(yaw)
     d_min = math.inf
     r2 = reach * reach
+    scale = sectors / (2.0 * math.pi)
+    guard = atan_guard(scale)
     for j in range(sectors):
         scratch[j, 0] = math.inf
         scratch[j, 1] = -1.0
@@ -103,8 +105,7 @@ def sector_rows(points_w: np.ndarray, x: float, y: float, yaw: float, kind: int,
         if not d < d_i:
             continue
         if reduce:
-            ang = (math.atan2(qy - cy, qx - cx) + math.pi) * (sectors / (2.0 * math.pi))
-            sec = min(int(ang), sectors - 1)
+            sec = min(angle_bin(qy - cy, qx - cx, math.pi, scale, guard), sectors - 1)
             if d < scratch[sec, 0]:
                 scratch[sec, 0] = d
                 scratch[sec, 1] = i
