@@ -38,6 +38,9 @@ from wbqp.robots.spec import Footprint
 from wbqp.scan.polar import atan_guard, beams_to_points, compose_pose, nearest_beam
 from wbqp.world.footprint import footprint_params, footprint_radius, point_footprint, sector_points
 
+#: how many constants :func:`grid_scan` reads from its ``config`` (:attr:`ObstacleGrid.config`)
+GRID_CONSTANTS = 20
+
 
 class ObstacleGrid:
     """Rolling obstacle memory (module docstring).
@@ -85,12 +88,11 @@ class ObstacleGrid:
         self._mark = np.zeros(n * n, dtype=np.int64)  # the update that last marked it
         self._count = np.zeros(2, dtype=np.int64)  # occupied entries, updates made
         self._out = np.zeros((n * n, 2))
-        self._slot_buf = np.zeros(n * n, dtype=np.int64)
         self._hits = np.zeros((a.shape[0], 2))
         self._beam = np.zeros(a.shape[0], dtype=np.int64)
         self._radius = footprint_radius(footprint)
         self._footprint = footprint_params(footprint)
-        #: the constants of :func:`grid_scan`, in the order of its docstring
+        #: the :data:`GRID_CONSTANTS` constants of :func:`grid_scan`, in the order of its docstring
         self.config = np.array([*self.offset, self.range_min, self.range_max, min(self.range_max, self.mark_range),
                                 self.clear_range, float(self.clear_no_return), self.margin, self.decay, self._a0,
                                 self._inc, 0.5 * self.size, self.resolution, self._radius, *self._footprint])
@@ -131,8 +133,7 @@ class ObstacleGrid:
     def points_within(self, centre: tuple[float, float] | np.ndarray, radius: float) -> np.ndarray:
         """The remembered points (k, 2) within ``radius`` [m] of ``centre`` (x, y) in odom (a view of a work
         array, valid until the next query)."""
-        m = grid_collect(self._xy, self._slot, self._count[0], float(centre[0]), float(centre[1]), float(radius),
-                         self._out, self._slot_buf)
+        m = grid_collect(self._xy, self._count[0], float(centre[0]), float(centre[1]), float(radius), self._out)
         return self._out[:m]
 
     def sector_points(self, base: tuple[float, float, float] | np.ndarray, d_i: float, sectors: int) -> np.ndarray:
@@ -259,10 +260,8 @@ def drop_entry(e: int, pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: n
 
 
 @kernel
-def grid_collect(xy: np.ndarray, slot: np.ndarray, count: int, cx: float, cy: float, radius: float,
-                 out: np.ndarray, slots: np.ndarray) -> int:
-    """The occupied points within ``radius`` of (cx, cy) into ``out`` (k, 2) and their slots into ``slots``;
-    returns k."""
+def grid_collect(xy: np.ndarray, count: int, cx: float, cy: float, radius: float, out: np.ndarray) -> int:
+    """The occupied points within ``radius`` of (cx, cy) into ``out`` (k, 2), in entry order; returns k."""
     r2 = radius * radius
     m = 0
     for k in range(count):
@@ -271,7 +270,6 @@ def grid_collect(xy: np.ndarray, slot: np.ndarray, count: int, cx: float, cy: fl
         if dx * dx + dy * dy <= r2:
             out[m, 0] = xy[k, 0]
             out[m, 1] = xy[k, 1]
-            slots[m] = slot[k]
             m += 1
     return m
 

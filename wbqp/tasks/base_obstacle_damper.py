@@ -29,7 +29,7 @@ from wbqp.robots.scanner import scanner_offset
 from wbqp.robots.spec import Footprint
 from wbqp.scan.beams import BeamGeometry, blocked_places
 from wbqp.scan.edges import edge_points
-from wbqp.scan.obstacle_grid import ObstacleGrid, grid_collect, grid_scan
+from wbqp.scan.obstacle_grid import GRID_CONSTANTS, ObstacleGrid, grid_collect, grid_scan
 from wbqp.scan.polar import angle_bin, atan_guard, beams_to_points, compose_pose
 from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, ScanUse, TickContext, n_columns
 from wbqp.world.footprint import (
@@ -137,17 +137,17 @@ def _write_row(k: int, d: float, qx: float, qy: float, nx: float, ny: float, c: 
 
 @kernel
 def scan_tick(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray, seen: np.ndarray,
-              mark: np.ndarray, count: np.ndarray, grid_config: np.ndarray, stamp: float, ranges: np.ndarray,
-              q: np.ndarray, reach: float, near_only: bool, gain: float, table: np.ndarray, config: np.ndarray,
-              hits: np.ndarray, beam: np.ndarray, slots: np.ndarray, out: np.ndarray, G: np.ndarray, h: np.ndarray,
+              mark: np.ndarray, count: np.ndarray, config: np.ndarray, stamp: float, ranges: np.ndarray,
+              q: np.ndarray, reach: float, near_only: bool, gain: float, table: np.ndarray, hits: np.ndarray,
+              beam: np.ndarray, out: np.ndarray, G: np.ndarray, h: np.ndarray,
               scratch: np.ndarray) -> tuple[int, float, int, int, bool]:
     """One tick of :class:`BaseObstacleDamper` on a usable scan ``ranges`` (B,) at the base pose q[:3], in one
     compiled call: (rows written into ``G``, ``h``; the smallest distance; points written into ``out``; the own
     beams; whether the grid took the scan).
 
     1. The own beams: t_in < r < t_out (:meth:`~wbqp.scan.beams.BeamGeometry.own`).
-    2. A finite ``stamp`` [s] with a finite pose: the grid (``pos`` .. ``count``, ``grid_config``:
-       :attr:`~wbqp.scan.obstacle_grid.ObstacleGrid.state`, ``config``) takes the scan
+    2. A finite ``stamp`` [s] with a finite pose: the grid (``pos`` .. ``count``:
+       :attr:`~wbqp.scan.obstacle_grid.ObstacleGrid.state`) takes the scan
        (:func:`~wbqp.scan.obstacle_grid.grid_scan`).
     3. The current hits into ``hits``, ``beam``, in beam order, the own beams left out: the grid's returns (within
        its marking range) when it took the scan, else the scan mapped here
@@ -161,10 +161,14 @@ def scan_tick(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray
 
     ``table`` (6, B): the beams' cos a_k, sin a_k (scanner frame), t_in, t_out
     (:attr:`~wbqp.scan.beams.BeamGeometry.t_in`, ``t_out``) and their places' x, y
-    (:attr:`~wbqp.scan.beams.BeamGeometry.place`). ``config``: extrapolate [m], the footprint's radius + d_i [m],
-    d_s, d_i [m], sectors, 1 when a -inf beam can have a place (else 0). ``grid_config`` gives the scanner offset,
-    the window, the beams' spacing and the footprint (:func:`~wbqp.scan.obstacle_grid.grid_scan`). ``slots``: work
-    array of the grid's query; ``scratch`` (sectors, 2) that of the rows."""
+    (:attr:`~wbqp.scan.beams.BeamGeometry.place`). ``config``: the grid's 20 constants
+    (:attr:`~wbqp.scan.obstacle_grid.ObstacleGrid.config`: the scanner offset, the window, the beams' spacing, the
+    footprint), then extrapolate [m], the footprint's radius + d_i [m], d_s, d_i [m], sectors, 1 when a -inf beam
+    can have a place (else 0). ``scratch`` (sectors, 2): the rows' work array."""
+    grid_config = config[:GRID_CONSTANTS]
+    n_g = GRID_CONSTANTS
+    extrapolate, reach_rows, d_s, d_i = config[n_g], config[n_g + 1], config[n_g + 2], config[n_g + 3]
+    sectors, blocks = int(config[n_g + 4]), config[n_g + 5] != 0.0
     x = q[0]
     y = q[1]
     yaw = q[2]
@@ -193,7 +197,7 @@ def scan_tick(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray
         hits[kept, 1] = hits[i, 1]
         beam[kept] = b
         kept += 1
-    m = grid_collect(xy, slot, count[0], x, y, reach, out, slots)
+    m = grid_collect(xy, count[0], x, y, reach, out)
     r2 = reach * reach
     for i in range(kept):
         rx = hits[i, 0] - x
@@ -203,15 +207,15 @@ def scan_tick(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray
         out[m, 0] = hits[i, 0]
         out[m, 1] = hits[i, 1]
         m += 1
-    if config[5] != 0.0:
+    if blocks:
         m += blocked_places(ranges, table[4:6].T, x, y, yaw, out[m:])
     kind = int(grid_config[15])
     cx, cy, fa, fb = grid_config[16], grid_config[17], grid_config[18], grid_config[19]
-    if config[0] > 0.0:
-        m += edge_points(hits[:kept], config[0], EDGE_STEP, EDGE_GAP, x, y, yaw, kind, cx, cy, fa, fb, sx, sy, syaw,
+    if extrapolate > 0.0:
+        m += edge_points(hits[:kept], extrapolate, EDGE_STEP, EDGE_GAP, x, y, yaw, kind, cx, cy, fa, fb, sx, sy, syaw,
                          grid_config[10], grid_config[11], ranges, grid_config[4], SEEN_MARGIN, out[m:])
-    rows, d_min = sector_rows(out[:m], x, y, yaw, kind, cx, cy, fa, fb, config[1] if m > 64 else math.inf,
-                              config[2], config[3], gain, int(config[4]), True, 0, G, h, scratch)
+    rows, d_min = sector_rows(out[:m], x, y, yaw, kind, cx, cy, fa, fb, reach_rows if m > 64 else math.inf, d_s,
+                              d_i, gain, sectors, True, 0, G, h, scratch)
     return rows, d_min, m, own, fresh
 
 
@@ -374,13 +378,14 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
             self._table = np.ascontiguousarray(np.vstack([np.cos(robot.scanner.angles()),
                                                           np.sin(robot.scanner.angles()), beams.t_in, beams.t_out,
                                                           beams.place.T]))
-            self._config = np.array([self.extrapolate, self._reach, self.d_s, self.d_i, float(self.max_rows),
-                                     float(np.isfinite(beams.place[:, 0]).any())])
+            self._config = np.concatenate([self.grid.config, [
+                self.extrapolate, self._reach, self.d_s, self.d_i, float(self.max_rows),
+                float(np.isfinite(beams.place[:, 0]).any())]])
             self._hits, self._beam = np.zeros((beams.beams, 2)), np.zeros(beams.beams, np.int64)
             # every grid point within any reach, the current hits, the blocked places and the virtual points
             self._pts = np.zeros((self.grid.slots ** 2 + 2 * beams.beams + n_virtual, 2))
-            self._slots = np.zeros(self.grid.slots ** 2, np.int64)
             self._scratch = np.zeros((self.max_rows, 2))
+            self._gain_dt = math.nan  # the control period of self._gain
         self._stamp = math.nan
         self.own_count = 0
         self.points = np.zeros((0, 2))
@@ -410,14 +415,15 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                 stamp = float(ctx.inp.t)
             elif stamp == self._stamp:  # the same scan again (a laser slower than the loop): nothing new
                 stamp = math.nan
-            gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
+            dt = ctx.dt
+            if dt != self._gain_dt:
+                self._gain, self._gain_dt = damper_gain(self.xi, self.d_s, self.d_i, dt), dt
             k, self.d_min, m, self.own_count, fresh = scan_tick(
-                *self.grid.state, self.grid.config, stamp, ranges, q, reach, ctx.scan_reach > 0.0, gain, self._table,
-                self._config, self._hits, self._beam, self._slots, self._pts, self._G, self._h, self._scratch)
+                *self.grid.state, self._config, stamp, ranges, q, reach, ctx.scan_reach > 0.0, self._gain,
+                self._table, self._hits, self._beam, self._pts, self._G, self._h, self._scratch)
             if fresh:
                 self._stamp = stamp
             self.points = ctx.scan_points = self._pts[:m]
-            self._gain = gain
             return self._rows[k]
         else:  # points without ranges: as they come, without memory (the robot's own left out)
             pts = ctx.obstacle_points
