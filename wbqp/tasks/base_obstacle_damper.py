@@ -176,11 +176,6 @@ def scan_tick(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray
     sin_a = table[1]
     t_in = table[2]
     t_out = table[3]
-    n_beams = ranges.shape[0]
-    own = 0
-    for k in range(n_beams):
-        if ranges[k] > t_in[k] and ranges[k] < t_out[k]:
-            own += 1
     fresh = math.isfinite(stamp) and math.isfinite(x) and math.isfinite(y) and math.isfinite(yaw)
     sx, sy, syaw = compose_pose(x, y, yaw, grid_config[0], grid_config[1], grid_config[2])
     if fresh:
@@ -188,15 +183,20 @@ def scan_tick(pos: np.ndarray, slot: np.ndarray, key: np.ndarray, xy: np.ndarray
                       x, y, yaw)
     else:
         n = beams_to_points(ranges, cos_a, sin_a, grid_config[3], grid_config[4], sx, sy, syaw, hits, beam)
+    own = 0
     kept = 0
-    for i in range(n):
-        b = beam[i]
-        if ranges[b] > t_in[b] and ranges[b] < t_out[b]:
-            continue
-        hits[kept, 0] = hits[i, 0]
-        hits[kept, 1] = hits[i, 1]
-        beam[kept] = b
-        kept += 1
+    i = 0  # the hits are in beam order: one pass over the beams counts the own ones and drops their hits
+    for k in range(ranges.shape[0]):
+        inside = ranges[k] > t_in[k] and ranges[k] < t_out[k]
+        if inside:
+            own += 1
+        if i < n and beam[i] == k:
+            if not inside:
+                hits[kept, 0] = hits[i, 0]
+                hits[kept, 1] = hits[i, 1]
+                beam[kept] = k
+                kept += 1
+            i += 1
     m = grid_collect(xy, count[0], x, y, reach, out)
     r2 = reach * reach
     for i in range(kept):
