@@ -35,7 +35,7 @@ from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, ScanUse, Tick
 from wbqp.world.footprint import (
     footprint_params,
     footprint_radius,
-    own_points,
+    own_mask,
     point_footprint,
 )
 
@@ -368,7 +368,9 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
             self.grid = ObstacleGrid(robot.footprint, spec.angles(), self.offset, spec.range_min, spec.range_max,
                                      resolution=resolution, size=window, clear_no_return=clear_no_return,
                                      decay=self.decay if self.decay > 0.0 else 1e-9)
-        self._reach = footprint_radius(self.footprint) + self.d_i
+        self._fp_radius = footprint_radius(self.footprint)
+        self._reach = self._fp_radius + self.d_i
+        self._own = np.zeros(64, bool)  # the points-only path's own-point mask (own_mask)
         self.extrapolate = float(extrapolate)
         # the rows as views, by count (the tick returns one of them)
         self._rows = [Inequality(self._G[:k], self._h[:k]) for k in range(self.max_rows + 1)]
@@ -427,11 +429,13 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
             return self._rows[k]
         else:  # points without ranges: as they come, without memory (the robot's own left out)
             pts = ctx.obstacle_points
-            if pts.shape[0] and self.grid is not None:
-                own = own_points(q, pts, self.footprint)
-                self.own_count = int(np.count_nonzero(own))
+            k = pts.shape[0]
+            if k and self.grid is not None:
+                if self._own.shape[0] < k:  # grown to the most points seen (not per tick)
+                    self._own = np.zeros(2 * k, bool)
+                self.own_count = own_mask(q, pts, *_footprint_params(self.footprint), self._fp_radius, self._own)
                 if self.own_count:
-                    pts = pts[~own]
+                    pts = pts[~self._own[:k]]
         self.points = ctx.scan_points = pts
         reduce = self.reduce or scan or not ctx.scan_ok
         ineq, self.d_min = damper_rows(q, pts, self.footprint, self.d_s, self.d_i, self.xi, self.max_rows, self._G,

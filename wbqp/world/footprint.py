@@ -119,6 +119,25 @@ def own_points(q: np.ndarray, points_w: np.ndarray, fp: Footprint) -> np.ndarray
     return own
 
 
+@kernel
+def own_mask(q: np.ndarray, points_w: np.ndarray, kind: int, cx: float, cy: float, a: float, b: float,
+             reach: float, out: np.ndarray) -> int:
+    """:func:`own_points` in one pass into ``out`` (>= k,) bool for the footprint as :func:`footprint_params` and
+    ``reach`` its :func:`footprint_radius`; returns the number of points inside."""
+    c, s = math.cos(q[2]), math.sin(q[2])
+    count = 0
+    for i in range(points_w.shape[0]):
+        rx = points_w[i, 0] - q[0]
+        ry = points_w[i, 1] - q[1]
+        inside = False
+        if rx * rx + ry * ry < reach * reach:
+            inside = point_footprint(rx * c + ry * s, -rx * s + ry * c, kind, cx, cy, a, b)[0] < 0.0
+        out[i] = inside
+        if inside:
+            count += 1
+    return count
+
+
 def points_in_base(q: np.ndarray, points_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(the world points (k, 2) in ``base_link`` of the base pose q[:3], R(yaw) (2, 2))."""
     c, s = math.cos(q[2]), math.sin(q[2])

@@ -216,8 +216,7 @@ class LowerLevels:
         A1, rows1 = first
         need = rows1
         for level in levels:
-            if level[2] > need:
-                need = level[2]
+            need = max(need, level[2])
         if need > self._W.shape[1]:  # the QR's scratch holds the most rows of a level (grown, not per tick)
             self._W = np.zeros((self.n, 2 * need))
         r = null_space_into(A1, rows1, self.rank_tol, N, self._W)
