@@ -252,3 +252,32 @@ def test_the_warm_up_tick_leaves_nothing_behind(robots, robot_name):
         np.testing.assert_allclose(qa, qb, rtol=0, atol=1e-12)
         assert (sa, ra) == (sb, rb)
     assert any(np.abs(qa).max() > 1e-3 for qa, _, _ in outs[0])  # the runs did move
+
+
+def test_the_tasks_of_a_level_write_into_its_stacked_rows(robots):
+    """The lower level's tasks (Task.bind_rows) write straight into the level's buffer: their rows are views of it,
+    and the commands equal those of a resolver that copies the rows each tick."""
+    robot = robots["youbot"]
+    data = yaml.safe_load(default_config_path("youbot").read_text())
+    bound, copied = qp_from_mapping(data, robot), qp_from_mapping(data, robot)
+    A, b, rows, views = bound._bound[1]
+    assert rows == sum(t._A.shape[0] for t in bound.levels[1]) and len(views) == len(bound.levels[1])
+    for t, v in zip(bound.levels[1], views):
+        assert t._A is v and np.shares_memory(t._A, A) and np.shares_memory(t._b, b)
+    copied._bound = [None] * len(copied.levels)  # the copy path
+    rng = np.random.default_rng(13)
+    angles = robot.scanner.angles()
+    for res in (bound, copied):
+        res.reset(robot.neutral())
+    for _ in range(30):
+        q = robot.random_configuration(rng, margin=0.2)
+        x, R = robot.frame_pose(q)
+        ranges = 0.6 + 0.3 * rng.random(angles.shape[0])
+        outs = []
+        for res in (bound, copied):
+            inp = ResolverInput(0.0, 0.01, q.copy(), np.zeros(robot.nv), np.array([0.1, -0.05, 0.02, 0, 0, 0]), x, R,
+                                scan_angles=angles, scan_ranges=ranges, scan_time=0.0)
+            res.reset(q)
+            outs.append(res.solve(inp))
+        np.testing.assert_allclose(outs[0].qd, outs[1].qd, rtol=0, atol=1e-12)
+        assert (outs[0].status, outs[0].reason) == (outs[1].status, outs[1].reason)

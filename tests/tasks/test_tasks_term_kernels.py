@@ -99,3 +99,20 @@ def test_the_posture_kernel_is_the_weighted_error():
         b = np.zeros(5)
         fn(target, q, wg, b)
         np.testing.assert_allclose(b, wg * (target - q[3:]), rtol=0, atol=TOL)
+
+
+@pytest.mark.parametrize("layout", ["C", "F"])
+def test_the_frame_rows_kernel_is_the_weighted_jacobian(layout):
+    """FrameTask's rows A = W J[:, cols], b = W v (pinocchio gives J in either layout)."""
+    from wbqp.tasks.frame_task import weighted_rows
+
+    rng = np.random.default_rng(12)
+    W, v = rng.normal(size=(6, 6)), rng.normal(size=6)
+    J = np.asarray(rng.normal(size=(6, 11)), order=layout)
+    for c0 in (0, 3):
+        n = 11 - c0
+        for fn in (weighted_rows, reference(weighted_rows)):
+            A, b = np.zeros((6, n)), np.zeros(6)
+            fn(W, J, c0, v, A, b)
+            np.testing.assert_allclose(A, W @ J[:, c0:], rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(b, W @ v, rtol=1e-12, atol=1e-12)

@@ -27,7 +27,8 @@ package that sets ``kind`` (its YAML name) and is registered by subclassing (:da
   row constraint section takes ``relaxable: true|false`` in YAML, as placo's ``configure(name, "soft"|"hard")``)
   and ``row_distance()`` ((d_s, s) with the row's distance d = d_s + s h, for the fallback's one-tick cap);
 - a task's ``joint_rows`` (True: each row acts on one variable with a constant weight, what placo expresses as a
-  joints task).
+  joints task), and ``bind_rows(A, b)`` (the resolver's stacked rows of the task's level to write into; the
+  default takes over a task's ``_A``/``_b`` buffers, so a task that keeps its rows there needs nothing more).
 
 Results are views into buffers owned by the term (reused every tick): copy them to keep them past the tick. The
 terms depend on the robot model and on :class:`TickContext` only, never on the resolvers (``wbqp.control``).
@@ -230,6 +231,21 @@ class Task(Term):
     @abc.abstractmethod
     def objective(self, ctx: TickContext) -> Objective:
         """The task's weighted rows (A, b) at this tick."""
+
+    def bind_rows(self, A: np.ndarray, b: np.ndarray) -> bool:
+        """Write the rows into ``A`` (m, n), ``b`` (m,) from now on: views of the resolver's stacked rows of the
+        task's level (issue 25: the level's matrix is then assembled without a copy). A task whose rows live in the
+        buffers ``_A`` and ``_b`` (written in place every tick and returned by :meth:`objective`, as every task
+        here does) takes them over with their content; returns False, and nothing changes, for a task without such
+        buffers of that shape (the resolver then copies its rows each tick)."""
+        A0, b0 = getattr(self, "_A", None), getattr(self, "_b", None)
+        if not (isinstance(A0, np.ndarray) and isinstance(b0, np.ndarray)) or A0.shape != A.shape \
+                or b0.shape != b.shape:
+            return False
+        A[...] = A0
+        b[...] = b0
+        self._A, self._b = A, b
+        return True
 
 
 class Constraint(Term):

@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbqp.errors import InputError
+from wbqp.jit import kernel
 from wbqp.tasks.base import Objective, Task, TickContext, n_columns
 
 
@@ -21,6 +22,22 @@ def frame_task_velocity(twist: np.ndarray, gain: float, p: np.ndarray, R: np.nda
         out[:3] += gain * (p_ref - p)
         out[3:] += gain * pin.log3(R_ref @ R.T)
     return out
+
+
+@kernel
+def weighted_rows(W: np.ndarray, J: np.ndarray, c0: int, v: np.ndarray, A: np.ndarray, b: np.ndarray) -> None:
+    """A = W J[:, c0:c0 + n], b = W v (W (6, 6), J (6, nv), A (6, n)): the task's rows (:class:`FrameTask`)."""
+    n = A.shape[1]
+    for i in range(6):
+        for j in range(n):
+            s = 0.0
+            for k in range(6):
+                s += W[i, k] * J[k, c0 + j]
+            A[i, j] = s
+        s = 0.0
+        for k in range(6):
+            s += W[i, k] * v[k]
+        b[i] = s
 
 
 class FrameTask(Task):
@@ -51,6 +68,7 @@ class FrameTask(Task):
         self.frame = frame or robot.tool_frame
         self.fid = robot.frame_id(self.frame)
         self.cols = cols
+        self._c0 = cols.start or 0  # the variables are the columns c0.. of the public qd (variable_columns)
         self.Wx = Wx
         self.weight = weight  # sets W = weight Wx (_weighted)
         self._A = np.zeros((6, n_columns(robot, cols)))
@@ -67,7 +85,6 @@ class FrameTask(Task):
         if self.gain != 0.0:
             M = robot.frame_placement_cached(self.fid)
             v = frame_task_velocity(ctx.twist, self.gain, M.translation, M.rotation, ctx.x_ref, ctx.R_ref, self._v)
-        np.matmul(self.W, J[:, self.cols], out=self._A)
-        np.matmul(self.W, v, out=self._b)
+        weighted_rows(self.W, J, self._c0, v, self._A, self._b)  # A = W J[:, cols], b = W v
         return Objective(self._A, self._b)
 

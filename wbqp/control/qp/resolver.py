@@ -122,8 +122,10 @@ class QPResolver(Resolver):
         m = self.m = sum(int(r.max_rows) for r in self.rows)
         self._H = np.zeros((n, n))
         self._f = np.zeros(n)
-        # each level's tasks' weighted rows, stacked (grown by stack_objectives when a tick has more rows)
+        # each level's tasks' weighted rows, stacked (grown by stack_objectives when a tick has more rows); the tasks
+        # of a level of several write straight into their rows of it (Task.bind_rows), _bound[i] their views
         self._stacks = [(np.zeros((max(6, n), n)), np.zeros(max(6, n))) for _ in self.levels]
+        self._bound: list[tuple | None] = [self._bind(level) for level in self.levels]
         self._lower = LowerLevels(n, m)
         # [bounds; rows] as DAQP takes them: lower = [lb; cl], upper = [ub; cu]
         lower = np.full(n + m, -np.inf)
@@ -344,9 +346,33 @@ class QPResolver(Resolver):
             self._cu[k:self._k_prev] = np.inf
         self._k_prev = k
 
+    def _bind(self, level: list) -> tuple | None:
+        """For a level of several tasks with fixed rows (their ``_A``), one stacked buffer whose row blocks the
+        tasks write into (``bind_rows``): (A, b, rows, the tasks' views); None when a task does not take it."""
+        if len(level) < 2:
+            return None
+        shapes = [getattr(t, "_A", None) for t in level]
+        if not all(isinstance(A, np.ndarray) and A.ndim == 2 and A.shape[1] == self.n for A in shapes):
+            return None
+        rows = sum(A.shape[0] for A in shapes)
+        A, b = np.zeros((rows, self.n)), np.zeros(rows)
+        views, k = [], 0
+        for t, At in zip(level, shapes):
+            r = At.shape[0]
+            Av, bv = A[k:k + r], b[k:k + r]
+            if not t.bind_rows(Av, bv):
+                return None  # (the tasks bound before keep writing into views of A: harmless, the copy path reads them)
+            views.append(Av)
+            k += r
+        return A, b, rows, views
+
     def _stack(self, i: int, objs: list) -> tuple[np.ndarray, np.ndarray, int]:
         """Level i's objectives stacked into its buffers: (A, b, rows); a level of one task takes the task's own
-        arrays when they are contiguous (nothing to stack)."""
+        arrays when they are contiguous, and the tasks bound to their rows of the level's buffer (``_bind``) have
+        written them there (nothing to stack)."""
+        bound = self._bound[i]
+        if bound is not None and len(objs) == len(bound[3]) and all(o[0] is v for o, v in zip(objs, bound[3])):
+            return bound[0], bound[1], bound[2]
         if len(objs) == 1:
             A, b = objs[0]
             if A.flags.c_contiguous and b.flags.c_contiguous and A.dtype == np.float64 and b.dtype == np.float64:
