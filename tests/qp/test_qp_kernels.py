@@ -15,7 +15,7 @@ from wbqp.control.interface import ResolverInput
 from wbqp.control.qp import default_config_path, qp_from_mapping
 from wbqp.control.qp.backends import DaqpDirect
 from wbqp.control.qp.hierarchy import LowerLevels, lower_level_into, null_space_into, restrict_into, step_into
-from wbqp.control.qp.problem import QPData, clip_and_check, gram, intersect_bounds, stack_objectives
+from wbqp.control.qp.problem import QPData, clip_and_check, copy_bounds, gram, intersect_bounds, stack_objectives
 from wbqp.control.qp.resolver import unrealised
 from wbqp.jit import reference
 
@@ -69,6 +69,15 @@ def test_intersect_bounds_kernel_is_exact_and_keeps_nan():
             np.testing.assert_array_equal(lo_k, lo_)
             np.testing.assert_array_equal(hi_k, hi_)
         assert c1 == c2 == bool((a > bb).any())
+
+
+def test_copy_bounds_copies_both_ends():
+    lo, hi = np.array([-1.0, -np.inf, np.nan]), np.array([1.0, 2.0, np.inf])
+    for fn in (copy_bounds, reference(copy_bounds)):
+        lb, ub = np.zeros(3), np.zeros(3)
+        fn(lb, ub, lo, hi)
+        np.testing.assert_array_equal(lb, lo)
+        np.testing.assert_array_equal(ub, hi)
 
 
 def test_clip_and_check_reports_the_activity_of_bounds_and_rows():

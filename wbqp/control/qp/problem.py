@@ -104,6 +104,14 @@ def stack_objectives(objectives: list, A: np.ndarray, b: np.ndarray) -> tuple[np
 
 
 @kernel
+def copy_bounds(lb: np.ndarray, ub: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+    """lb[:] = lo, ub[:] = hi (the first bound constraint's interval, as it is)."""
+    for i in range(lb.shape[0]):
+        lb[i] = lo[i]
+        ub[i] = hi[i]
+
+
+@kernel
 def intersect_bounds(lo: np.ndarray, hi: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
     """Intersect [lo, hi] with [lower, upper] in place, by precedence: the new interval is clipped into the current
     one, so where they do not meet it collapses onto the current interval's nearer end (the earlier constraint

@@ -62,7 +62,15 @@ from wbqp.control.interface import (
 )
 from wbqp.control.qp.backends import DaqpDirect, QpsolversBackend, SolveResult, installed_qpsolvers
 from wbqp.control.qp.hierarchy import LowerLevels
-from wbqp.control.qp.problem import Level1, QPData, clip_and_check, gram, intersect_bounds, stack_objectives
+from wbqp.control.qp.problem import (
+    Level1,
+    QPData,
+    clip_and_check,
+    copy_bounds,
+    gram,
+    intersect_bounds,
+    stack_objectives,
+)
 from wbqp.control.qp.slack import Relaxation, solve_with_slack
 from wbqp.errors import InputError
 from wbqp.jit import kernel
@@ -126,6 +134,7 @@ class QPResolver(Resolver):
         # of a level of several write straight into their rows of it (Task.bind_rows), _bound[i] their views
         self._stacks = [(np.zeros((max(6, n), n)), np.zeros(max(6, n))) for _ in self.levels]
         self._bound: list[tuple | None] = [self._bind(level) for level in self.levels]
+        self._direct: list[np.ndarray | None] = [None] * len(self.levels)  # a one-task level's contiguous rows
         self._lower = LowerLevels(n, m)
         # [bounds; rows] as DAQP takes them: lower = [lb; cl], upper = [ub; cu]
         lower = np.full(n + m, -np.inf)
@@ -220,8 +229,7 @@ class QPResolver(Resolver):
         conflict = False
         if self.bounds:
             lo, hi = self.bounds[0].bounds(ctx)  # the first bound as it is, the others by precedence
-            np.copyto(lb, lo)
-            np.copyto(ub, hi)
+            copy_bounds(lb, ub, lo, hi)
             for bc in self.bounds[1:]:
                 lo, hi = bc.bounds(ctx)
                 conflict |= intersect_bounds(lb, ub, lo, hi)
@@ -375,7 +383,9 @@ class QPResolver(Resolver):
             return bound[0], bound[1], bound[2]
         if len(objs) == 1:
             A, b = objs[0]
-            if A.flags.c_contiguous and b.flags.c_contiguous and A.dtype == np.float64 and b.dtype == np.float64:
+            if A is self._direct[i] or (A.flags.c_contiguous and b.flags.c_contiguous and A.dtype == np.float64
+                                        and b.dtype == np.float64):
+                self._direct[i] = A  # the same array next tick: no check
                 return A, b, A.shape[0]
         A, b, rows = stack_objectives(objs, *self._stacks[i])
         self._stacks[i] = A, b
