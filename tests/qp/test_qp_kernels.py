@@ -15,7 +15,14 @@ from wbqp.control.interface import ResolverInput
 from wbqp.control.qp import default_config_path, qp_from_mapping
 from wbqp.control.qp.backends import DaqpDirect
 from wbqp.control.qp.hierarchy import LowerLevels, lower_level_into, null_space_into, restrict_into, step_into
-from wbqp.control.qp.problem import QPData, clip_and_check, copy_bounds, gram, intersect_bounds, stack_objectives
+from wbqp.control.qp.problem import (
+    QPData,
+    clip_and_check,
+    copy_bounds,
+    gram,
+    intersect_bounds,
+    stack_objectives,
+)
 from wbqp.control.qp.resolver import unrealised
 from wbqp.jit import reference
 
