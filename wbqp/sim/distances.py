@@ -23,13 +23,15 @@ over :data:`BASE_BAND` as a second measure of the base (the smaller one counts).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from wbqp.jit import kernel
 from wbqp.robots.spec import Footprint
-from wbqp.world.geometry import add_scene_geometry, point_rectangle_sdf
+from wbqp.world.geometry import add_scene_geometry
 from wbqp.world.scene import Scene
 
 #: Default height band [m] above the floor that the base footprint occupies for :class:`FootprintClearance` (a
@@ -57,41 +59,91 @@ def rectangle_rectangle_sdf(a_center: np.ndarray, a_half: np.ndarray, a_yaw: flo
     Separated: the distance between convex polygons is attained at a vertex of one of them, so it is
     min(min_i sdf_B(a_i), min_j sdf_A(b_j)). Overlapping (separating-axis test over the four edge normals):
     minus the penetration depth, -min over the axes n of the overlap min(max_A - min_B, max_B - min_A) of the
-    projections on n (exact for convex polygons in 2D).
+    projections on n (exact for convex polygons in 2D). Computed by :func:`_rectangle_footprint_sdf`.
     """
-    return _rectangle_rectangle_sdf(np.asarray(a_center, dtype=float), np.asarray(a_half, dtype=float), a_yaw,
-                                    _RectangleSet(b_center, b_half, b_yaw))
+    b = _RectangleSet(np.asarray(b_center, dtype=float).reshape(-1, 2), np.asarray(b_half, dtype=float).reshape(-1, 2),
+                      np.asarray(b_yaw, dtype=float).reshape(-1))
+    out = np.empty(b.cx.shape[0])
+    a_center, a_half = np.asarray(a_center, dtype=float), np.asarray(a_half, dtype=float)
+    _rectangle_footprint_sdf(float(a_center[0]), float(a_center[1]), float(a_half[0]), float(a_half[1]),
+                             float(a_yaw), b.cx, b.cy, b.hx, b.hy, b.cos, b.sin, b.x, b.y, b.lo, b.hi,
+                             np.empty((2, 4)), out)
+    return out
 
 
 class _RectangleSet:
-    """m rectangles with the quantities :func:`rectangle_rectangle_sdf` needs, computed once."""
+    """m rectangles with the quantities :func:`_rectangle_footprint_sdf` needs, computed once: centres, half
+    sizes, cos/sin of the yaws (m,), corners x, y (m, 4) and the corners' extent along the rectangle's own two
+    axes, lo/hi (m, 2)."""
 
     def __init__(self, center: np.ndarray, half: np.ndarray, yaw: np.ndarray):
-        self.cx, self.cy, self.hx, self.hy = center[:, :1], center[:, 1:], half[:, :1], half[:, 1:]
-        self.yaw = yaw[:, None]
-        self.cos, self.sin = np.cos(self.yaw), np.sin(self.yaw)
+        self.cx, self.cy = center[:, 0].copy(), center[:, 1].copy()
+        self.hx, self.hy = half[:, 0].copy(), half[:, 1].copy()
+        cos, sin = np.cos(yaw[:, None]), np.sin(yaw[:, None])
+        self.cos, self.sin = cos[:, 0].copy(), sin[:, 0].copy()
         self.x, self.y = _rect_corners(center, half, yaw)  # (m, 4)
-        self.px, self.py = self.cos * self.x + self.sin * self.y, self.cos * self.y - self.sin * self.x
-        self.own_axes = ((self.px.min(axis=1), self.px.max(axis=1)), (self.py.min(axis=1), self.py.max(axis=1)))
+        px, py = cos * self.x + sin * self.y, cos * self.y - sin * self.x
+        self.lo = np.column_stack((px.min(axis=1), py.min(axis=1)))
+        self.hi = np.column_stack((px.max(axis=1), py.max(axis=1)))
 
 
-def _rectangle_rectangle_sdf(a_center: np.ndarray, a_half: np.ndarray, a_yaw: float, b: _RectangleSet
-                             ) -> np.ndarray:
-    """:func:`rectangle_rectangle_sdf` against a precomputed :class:`_RectangleSet`."""
-    ax, ay = _rect_corners(a_center.reshape(1, 2), a_half.reshape(1, 2), np.array([a_yaw]))  # (1, 4)
-    a_to_b = point_rectangle_sdf(ax, ay, b.cx, b.cy, b.hx, b.hy, b.yaw).min(axis=1)
-    b_to_a = point_rectangle_sdf(b.x, b.y, a_center[0], a_center[1], a_half[0], a_half[1], a_yaw).min(axis=1)
-    ca, sa = np.cos(a_yaw), np.sin(a_yaw)
-    overlap = np.full(b.x.shape[0], np.inf)
-    for nx, ny in ((ca, sa), (-sa, ca)):  # A's edge normals: project B's corners
-        pa, pb = nx * ax + ny * ay, nx * b.x + ny * b.y
-        depth = np.minimum(pa.max() - pb.min(axis=1), pb.max(axis=1) - pa.min())
-        np.minimum(overlap, depth, out=overlap)
-    for (lo, hi), (nx, ny) in zip(b.own_axes, ((b.cos, b.sin), (-b.sin, b.cos))):  # B's normals: project A's
-        pa = nx * ax + ny * ay
-        depth = np.minimum(pa.max(axis=1) - lo, hi - pa.min(axis=1))
-        np.minimum(overlap, depth, out=overlap)
-    return np.where(overlap > 0.0, -overlap, np.minimum(a_to_b, b_to_a))
+@kernel
+def _point_rectangle(px: float, py: float, cx: float, cy: float, hx: float, hy: float, c: float, s: float) -> float:
+    """:func:`~wbqp.world.geometry.point_rectangle_sdf` of one point and one rectangle (c, s: cos and sin of its
+    yaw), the same equations."""
+    rx = px - cx
+    ry = py - cy
+    dx = abs(c * rx + s * ry) - hx
+    dy = abs(c * ry - s * rx) - hy
+    return math.hypot(max(dx, 0.0), max(dy, 0.0)) + min(max(dx, dy), 0.0)
+
+
+@kernel
+def _rectangle_footprint_sdf(ax0: float, ay0: float, hx: float, hy: float, yaw: float, cx: np.ndarray,
+                             cy: np.ndarray, bhx: np.ndarray, bhy: np.ndarray, bcos: np.ndarray, bsin: np.ndarray,
+                             bx: np.ndarray, by: np.ndarray, blo: np.ndarray, bhi: np.ndarray, work: np.ndarray,
+                             out: np.ndarray) -> None:
+    """:func:`rectangle_rectangle_sdf` of rectangle A (centre (ax0, ay0), half sizes (hx, hy), ``yaw``) against the
+    m rectangles of a :class:`_RectangleSet` (its arrays), into ``out`` (m,); ``work`` (2, 4) holds A's corners."""
+    c = math.cos(yaw)
+    s = math.sin(yaw)
+    ax = work[0]
+    ay = work[1]
+    for j in range(4):  # A's corners, counter-clockwise (the signs of _SIGNS_X, _SIGNS_Y)
+        ux = hx if j == 0 or j == 3 else -hx
+        uy = hy if j < 2 else -hy
+        ax[j] = ax0 + c * ux - s * uy
+        ay[j] = ay0 + s * ux + c * uy
+    for i in range(out.shape[0]):
+        a_to_b = math.inf
+        b_to_a = math.inf
+        for j in range(4):
+            a_to_b = min(a_to_b, _point_rectangle(ax[j], ay[j], cx[i], cy[i], bhx[i], bhy[i], bcos[i], bsin[i]))
+            b_to_a = min(b_to_a, _point_rectangle(bx[i, j], by[i, j], ax0, ay0, hx, hy, c, s))
+        overlap = math.inf
+        for axis in range(2):  # A's edge normals (c, s), (-s, c): project B's corners
+            nx = c if axis == 0 else -s
+            ny = s if axis == 0 else c
+            pa_lo = math.inf
+            pa_hi = -math.inf
+            pb_lo = math.inf
+            pb_hi = -math.inf
+            for j in range(4):
+                pa = nx * ax[j] + ny * ay[j]
+                pb = nx * bx[i, j] + ny * by[i, j]
+                pa_lo, pa_hi = min(pa_lo, pa), max(pa_hi, pa)
+                pb_lo, pb_hi = min(pb_lo, pb), max(pb_hi, pb)
+            overlap = min(overlap, min(pa_hi - pb_lo, pb_hi - pa_lo))
+        for axis in range(2):  # B's edge normals: project A's corners
+            nx = bcos[i] if axis == 0 else -bsin[i]
+            ny = bsin[i] if axis == 0 else bcos[i]
+            pa_lo = math.inf
+            pa_hi = -math.inf
+            for j in range(4):
+                pa = nx * ax[j] + ny * ay[j]
+                pa_lo, pa_hi = min(pa_lo, pa), max(pa_hi, pa)
+            overlap = min(overlap, min(pa_hi - blo[i, axis], bhi[i, axis] - pa_lo))
+        out[i] = -overlap if overlap > 0.0 else min(a_to_b, b_to_a)
 
 
 @dataclass(frozen=True)
@@ -112,29 +164,79 @@ class Clearance:
 
 
 class FootprintClearance:
-    """2D signed clearance between a base footprint and a scene's cross-section over a height band."""
+    """2D signed clearance between a base footprint and a scene's cross-section over a height band.
+
+    :meth:`min_distance` is the per-tick form (the ground truth of every closed-loop tick): one compiled call
+    (:func:`_footprint_distances`) into a buffer kept between calls."""
 
     def __init__(self, footprint: Footprint, scene: Scene, band: tuple[float, float] = BASE_BAND):
         self.footprint = footprint
         self.band = band
         self.section = scene.cross_section(*band)
-        self._rects = _RectangleSet(self.section.rect_center, self.section.rect_half, self.section.rect_yaw)
+        sec = self.section
+        self._rects = _RectangleSet(sec.rect_center, sec.rect_half, sec.rect_yaw)
+        self._circ = (sec.circ_center[:, 0].copy(), sec.circ_center[:, 1].copy(), sec.circ_radius.copy())
+        if footprint.kind == "circle":
+            self._params = (CIRCLE, float(footprint.radius), float(footprint.radius))
+        else:
+            self._params = (RECTANGLE, footprint.size[0] / 2, footprint.size[1] / 2)
+        self._center = (float(footprint.center[0]), float(footprint.center[1]))
+        self._work = np.empty((2, 4))
+        self._out = np.empty(len(sec.names))
+
+    def _evaluate(self, x: float, y: float, yaw: float) -> float:
+        r, (ccx, ccy, cr) = self._rects, self._circ
+        kind, a, b = self._params
+        return _footprint_distances(float(x), float(y), float(yaw), kind, self._center[0], self._center[1], a, b,
+                                    r.cx, r.cy, r.hx, r.hy, r.cos, r.sin, r.x, r.y, r.lo, r.hi, ccx, ccy, cr,
+                                    self._work, self._out)
 
     def __call__(self, x: float, y: float, yaw: float) -> Clearance:
         """Clearance with ``base_link`` at (x, y [m], yaw [rad]) in the world."""
-        fp, sec = self.footprint, self.section
-        c, s = np.cos(yaw), np.sin(yaw)
-        centre = np.array([x + c * fp.center[0] - s * fp.center[1], y + s * fp.center[0] + c * fp.center[1]])
-        rc, rh, cc = sec.rect_center, sec.rect_half, sec.circ_center
-        if fp.kind == "circle":
-            to_rect = point_rectangle_sdf(centre[0], centre[1], rc[:, 0], rc[:, 1], rh[:, 0], rh[:, 1],
-                                          sec.rect_yaw) - fp.radius
-            to_circ = np.hypot(cc[:, 0] - centre[0], cc[:, 1] - centre[1]) - sec.circ_radius - fp.radius
-        else:
-            hx, hy = fp.size[0] / 2, fp.size[1] / 2
-            to_rect = _rectangle_rectangle_sdf(centre, np.array([hx, hy]), yaw, self._rects)
-            to_circ = point_rectangle_sdf(cc[:, 0], cc[:, 1], centre[0], centre[1], hx, hy, yaw) - sec.circ_radius
-        return Clearance(np.concatenate((to_rect, to_circ)), sec.names)
+        self._evaluate(x, y, yaw)
+        return Clearance(self._out.copy(), self.section.names)
+
+    def min_distance(self, x: float, y: float, yaw: float) -> float:
+        """The smallest signed distance [m] with ``base_link`` at (x, y [m], yaw [rad]) (``inf`` without obstacles
+        in the band): ``self(x, y, yaw).min_distance`` without allocating."""
+        return self._evaluate(x, y, yaw)
+
+
+#: footprint kinds of :func:`_footprint_distances`
+RECTANGLE, CIRCLE = 0, 1
+
+
+@kernel
+def _footprint_distances(x: float, y: float, yaw: float, kind: int, fcx: float, fcy: float, a: float, b: float,
+                         cx: np.ndarray, cy: np.ndarray, bhx: np.ndarray, bhy: np.ndarray, bcos: np.ndarray,
+                         bsin: np.ndarray, bx: np.ndarray, by: np.ndarray, blo: np.ndarray, bhi: np.ndarray,
+                         ccx: np.ndarray, ccy: np.ndarray, cr: np.ndarray, work: np.ndarray,
+                         out: np.ndarray) -> float:
+    """Signed distances [m] of the footprint (``kind`` RECTANGLE: half sizes a, b; CIRCLE: radius a; centre (fcx,
+    fcy) in ``base_link``) with ``base_link`` at (x, y, yaw) to the m rectangles (a :class:`_RectangleSet`'s arrays)
+    then the k circles (centres ccx, ccy, radii cr) of a cross-section, into ``out`` (m + k,); returns their
+    minimum (``inf`` for none, NaN if one is NaN). Rectangle footprint: :func:`_rectangle_footprint_sdf` and the
+    point-rectangle distance of each circle's centre minus its radius; circle footprint: the point-rectangle
+    distance of its centre minus its radius, and |c1 - c2| - r1 - r2."""
+    c = math.cos(yaw)
+    s = math.sin(yaw)
+    ox = x + c * fcx - s * fcy
+    oy = y + s * fcx + c * fcy
+    m = cx.shape[0]
+    if kind == CIRCLE:
+        for i in range(m):
+            out[i] = _point_rectangle(ox, oy, cx[i], cy[i], bhx[i], bhy[i], bcos[i], bsin[i]) - a
+        for i in range(ccx.shape[0]):
+            out[m + i] = math.hypot(ccx[i] - ox, ccy[i] - oy) - cr[i] - a
+    else:
+        _rectangle_footprint_sdf(ox, oy, a, b, yaw, cx, cy, bhx, bhy, bcos, bsin, bx, by, blo, bhi, work, out[:m])
+        for i in range(ccx.shape[0]):
+            out[m + i] = _point_rectangle(ccx[i], ccy[i], ox, oy, a, b, c, s) - cr[i]
+    best = math.inf
+    for i in range(out.shape[0]):
+        if out[i] < best or math.isnan(out[i]):
+            best = out[i]
+    return best
 
 
 @dataclass(frozen=True)
@@ -159,6 +261,60 @@ def _world_aabb(center: np.ndarray, half: np.ndarray, T: np.ndarray, out_lo: np.
     h = np.einsum("nij,nj->ni", np.abs(R), half)
     np.subtract(c, h, out=out_lo)
     np.add(c, h, out=out_hi)
+
+
+@kernel
+def _pair_bounds(T: np.ndarray, center: np.ndarray, half: np.ndarray, obs_lo: np.ndarray, obs_hi: np.ndarray,
+                 work: np.ndarray, out: np.ndarray) -> None:
+    """Lower bounds ``out`` (n, m) [m] of the distances between n local boxes (centres, half sizes (n, 3)) placed
+    at the homogeneous transforms T (n, 4, 4) and m world-axis-aligned boxes [obs_lo, obs_hi] (m, 3): the gap
+    between their world-axis-aligned boxes (:func:`_world_aabb`: centre R c + t, half sizes |R| h), |max(lo_o -
+    hi, lo - hi_o, 0)|."""
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for i in range(T.shape[0]):
+        for a in range(3):
+            c = T[i, a, 0] * center[i, 0] + T[i, a, 1] * center[i, 1] + T[i, a, 2] * center[i, 2] + T[i, a, 3]
+            h = abs(T[i, a, 0]) * half[i, 0] + abs(T[i, a, 1]) * half[i, 1] + abs(T[i, a, 2]) * half[i, 2]
+            lo[a] = c - h
+            hi[a] = c + h
+        for k in range(obs_lo.shape[0]):
+            g2 = 0.0
+            for a in range(3):
+                g = max(max(obs_lo[k, a] - hi[a], lo[a] - obs_hi[k, a]), 0.0)
+                g2 += g * g
+            out[i, k] = math.sqrt(g2)
+
+
+@kernel
+def _visit_order(bounds: np.ndarray, pairs: np.ndarray, sub: np.ndarray, order: np.ndarray,
+                 scratch: np.ndarray) -> None:
+    """The bounds of ``pairs`` (flat indices into ``bounds``) into ``sub`` and their ascending order into
+    ``order``, ties by position (a stable bottom-up merge sort through ``scratch``)."""
+    n = pairs.shape[0]
+    for k in range(n):
+        sub[k] = bounds[pairs[k]]
+        order[k] = k
+    width = 1
+    src, dst = order, scratch
+    swapped = False
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i, j = lo, mid
+            for k in range(lo, hi):
+                if i < mid and (j >= hi or sub[src[i]] <= sub[src[j]]):
+                    dst[k] = src[i]
+                    i += 1
+                else:
+                    dst[k] = src[j]
+                    j += 1
+        src, dst = dst, src
+        swapped = not swapped
+        width *= 2
+    if swapped:
+        order[:] = scratch
 
 
 class CollisionDistances:
@@ -199,7 +355,8 @@ class CollisionDistances:
             centers.append((lo + hi) / 2)
             halves.append((hi - lo) / 2)
         self._center, self._half = np.array(centers).reshape(-1, 3), np.array(halves).reshape(-1, 3)
-        self._lo, self._hi = np.empty((n_robot, 3)), np.empty((n_robot, 3))
+        self._center_robot, self._half_robot = self._center[:n_robot].copy(), self._half[:n_robot].copy()
+        self._box = np.empty((2, 3))
         self._obs_lo, self._obs_hi = np.empty((n_obs, 3)), np.empty((n_obs, 3))
         placements = [self.geom_model.geometryObjects[n_robot + k].placement.homogeneous for k in range(n_obs)]
         _world_aabb(self._center[n_robot:], self._half[n_robot:], np.array(placements).reshape(-1, 4, 4),
@@ -207,7 +364,14 @@ class CollisionDistances:
         self._T = np.empty((n_robot, 4, 4))
         self._rows = {g: np.array([i for i, gi in enumerate(self.groups) if gi == g], dtype=int)
                       for g in ("base", "arm")}
-        self._gap = np.empty((n_robot, n_obs, 3))
+        self._bound = np.empty((n_robot, n_obs))
+        #: per group: its pair indices (i * n_obstacles + k, row-major over its shapes) and the buffers of
+        #: :func:`_visit_order` (the bounds of those pairs, their visiting order, scratch)
+        self._visit = {}
+        for g, rows in self._rows.items():
+            pairs = (rows[:, None] * n_obs + np.arange(n_obs)[None, :]).reshape(-1).astype(np.int64)
+            self._visit[g] = (pairs, np.empty(pairs.size), np.empty(pairs.size, np.int64),
+                              np.empty(pairs.size, np.int64))
         #: coal queries of the last evaluation (for the benchmark)
         self.queries = 0
 
@@ -227,29 +391,26 @@ class CollisionDistances:
 
     def _bounds(self) -> np.ndarray:
         """Lower bounds (n_robot_shapes, n_obstacles) [m] of the pair distances at the placed configuration: the
-        gap between the world-axis-aligned boxes (0 where they overlap)."""
+        gap between the world-axis-aligned boxes (0 where they overlap), into a buffer kept between calls."""
         n_robot = len(self.groups)
         for i, M in enumerate(self.geom_data.oMg[:n_robot]):
             self._T[i] = M.homogeneous
-        _world_aabb(self._center[:n_robot], self._half[:n_robot], self._T, self._lo, self._hi)
-        gap = self._gap
-        np.subtract(self._obs_lo[None, :, :], self._hi[:, None, :], out=gap)
-        np.maximum(gap, self._lo[:, None, :] - self._obs_hi[None, :, :], out=gap)
-        np.maximum(gap, 0.0, out=gap)
-        return np.sqrt(np.einsum("ijk,ijk->ij", gap, gap))
+        _pair_bounds(self._T, self._center_robot, self._half_robot, self._obs_lo, self._obs_hi, self._box, self._bound)
+        return self._bound
 
     def _group_min(self, bounds: np.ndarray, group: str) -> tuple[float, int]:
-        """(smallest signed distance [m], its pair index) of one link group, exact, visiting pairs by bound."""
-        rows = self._rows[group]
-        n_obs = len(self.obstacles)
-        if rows.size == 0 or n_obs == 0:
+        """(smallest signed distance [m], its pair index) of one link group, exact, visiting pairs by bound (in
+        the order of a stable sort, :func:`_visit_order`)."""
+        pairs, sub, order, scratch = self._visit[group]
+        if pairs.size == 0:
             return float("inf"), -1
-        sub = bounds[rows].ravel()
+        _visit_order(bounds.reshape(-1), pairs, sub, order, scratch)
         best, best_pair = float("inf"), -1
-        for flat in np.argsort(sub, kind="stable"):
-            if sub[flat] > 0.0 and sub[flat] >= best:  # overlapping boxes bound no penetration depth: always asked
+        for flat in order:
+            bound = sub[flat]
+            if bound > 0.0 and bound >= best:  # overlapping boxes bound no penetration depth: always asked
                 break
-            pair = int(rows[flat // n_obs]) * n_obs + int(flat % n_obs)
+            pair = int(pairs[flat])
             d = self._pin.computeDistance(self.geom_model, self.geom_data, pair).min_distance
             self.queries += 1
             if d < best:
@@ -300,7 +461,7 @@ def ground_truth_clearance(robot: Any, scene: Scene) -> Any:
 
     def clearance(q: np.ndarray) -> tuple[float, float]:
         base, arm = coll.group_minima(q)
-        floor = foot(q[0], q[1], q[2]).min_distance
+        floor = foot.min_distance(q[0], q[1], q[2])
         return (min(base, floor) if shapes else floor), arm
 
     return clearance

@@ -4,8 +4,8 @@ The scan plane is the scanner frame's x-y plane, assumed horizontal (a base lase
 from a :class:`~wbqp.robots.spec.ScannerSpec`, a :class:`~wbqp.world.scene.Scene` and the plane height z [m] above the
 floor; it keeps the scene's cross-section at that height (every primitive whose closed z-range contains z: boxes as
 rotated rectangles, cylinders as circles; a table's top only when the plane crosses the slab, its legs below it) and
-all work arrays, so :meth:`Scanner.scan` allocates no arrays when given ``out`` (numpy's transient broadcasting
-buffer aside).
+all work arrays, so :meth:`Scanner.scan` allocates no arrays when given ``out`` (the casting and the steps below
+are compiled kernels, :mod:`wbqp.jit`).
 
 Beam k leaves the scanner origin o = (x, y) in the world direction theta_k = yaw + a_k, with a_k the spec's angles.
 Its range is the nearest intersection t >= 0 of o + t (cos theta_k, sin theta_k) with any shape
@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from wbqp.errors import InputError
+from wbqp.jit import kernel
 from wbqp.robots.scanner import scanner_mount
 from wbqp.robots.spec import ScannerSpec
 from wbqp.scan.polar import compose
@@ -67,122 +68,178 @@ class Scan:
 
 
 def ray_rectangles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, section: CrossSection) -> np.ndarray:
-    """Distance t (m, n) along each ray o + t d (unit d (n,), columns) to each rotated rectangle (rows); inf = miss.
-
-    Slab method in the rectangle's frame: with o', d' the origin and direction rotated by -yaw_j about the centre,
-    t_near = max_i min((+-h_i - o'_i) / d'_i), t_far = min_i max(...), t = max(t_near, 0); hit when t <= t_far
-    (t = 0 when the origin is inside).
-    """
+    """Distance t (m, n) along each ray o + t d (unit d (n,), columns) to each rotated rectangle (rows); inf = miss
+    (:func:`_ray_rectangle`)."""
     m, n = len(section.rect_names), dx.shape[0]
     out = np.empty((m, n))
-    _ray_rectangles(ox, oy, dx, dy, section.rect_center, section.rect_half, np.cos(section.rect_yaw)[:, None],
-                    np.sin(section.rect_yaw)[:, None], _RectBuffers(m, n), out)
+    yaw = section.rect_yaw
+    _ray_rectangles(float(ox), float(oy), np.asarray(dx, dtype=float), np.asarray(dy, dtype=float),
+                    section.rect_center, section.rect_half, np.cos(yaw), np.sin(yaw), out)
     return out
 
 
 def ray_circles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, section: CrossSection) -> np.ndarray:
-    """Distance t (k, n) along each ray o + t d (unit d (n,), columns) to each circle (rows); inf = miss.
+    """Distance t (k, n) along each ray o + t d (unit d (n,), columns) to each circle (rows); inf = miss
+    (:func:`_ray_circle`)."""
+    k, n = len(section.circ_names), dx.shape[0]
+    out = np.empty((k, n))
+    _ray_circles(float(ox), float(oy), np.asarray(dx, dtype=float), np.asarray(dy, dtype=float),
+                 section.circ_center, section.circ_radius, out)
+    return out
+
+
+@kernel
+def _np_max(a: float, b: float) -> float:
+    """numpy's ``maximum`` of two floats (NaN propagates)."""
+    return a if (a >= b or math.isnan(a)) else b
+
+
+@kernel
+def _np_min(a: float, b: float) -> float:
+    """numpy's ``minimum`` of two floats (NaN propagates)."""
+    return a if (a <= b or math.isnan(a)) else b
+
+
+@kernel
+def _np_fmax(a: float, b: float) -> float:
+    """numpy's ``fmax`` of two floats (a NaN is ignored)."""
+    return a if (a >= b or math.isnan(b)) else b
+
+
+@kernel
+def _np_fmin(a: float, b: float) -> float:
+    """numpy's ``fmin`` of two floats (a NaN is ignored)."""
+    return a if (a <= b or math.isnan(b)) else b
+
+
+@kernel
+def _reciprocal(x: float) -> float:
+    """1 / x in IEEE arithmetic (numpy's ``reciprocal``): +-inf for +-0 (Python and numba raise instead)."""
+    return 1.0 / x if x != 0.0 else math.copysign(math.inf, x)
+
+
+@kernel
+def _ray_rectangle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, hx: float, hy: float,
+                   c: float, s: float) -> float:
+    """Distance t along the ray o + t d (unit d) to the rectangle (centre (cx, cy), half sizes (hx, hy), yaw with
+    cos c and sin s); inf = miss.
+
+    Slab method in the rectangle's frame: with o', d' the origin and direction rotated by -yaw about the centre,
+    t_near = max_i min((+-h_i - o'_i) / d'_i), t_far = min_i max(...), t = max(t_near, 0); hit when t <= t_far
+    (t = 0 when the origin is inside). min/max ignore the NaN of 0 * inf (a ray grazing a slab plane from on it).
+    """
+    wx = ox - cx
+    wy = oy - cy
+    px = c * wx + s * wy
+    py = c * wy - s * wx
+    rx = _reciprocal(c * dx + s * dy)
+    ry = _reciprocal(c * dy - s * dx)
+    a = (-hx - px) * rx
+    b = (hx - px) * rx
+    cc = (-hy - py) * ry
+    d = (hy - py) * ry
+    t_near = _np_fmax(_np_fmin(a, b), _np_fmin(cc, d))
+    t_far = _np_fmin(_np_fmax(a, b), _np_fmax(cc, d))
+    t = _np_max(t_near, 0.0)
+    return math.inf if t > t_far else t
+
+
+@kernel
+def _ray_circle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, r: float) -> float:
+    """Distance t along the ray o + t d (unit d) to the circle (centre (cx, cy), radius r); inf = miss.
 
     With w = o - c and b = d . w, cc = |w|^2 - r^2, disc = b^2 - cc: hit in front when cc >= 0, b < 0, disc >= 0, at
     t = cc / (sqrt(disc) - b) (the cancellation-free form of -b - sqrt(disc)); t = 0 when the origin is inside.
     """
-    k, n = len(section.circ_names), dx.shape[0]
-    out = np.empty((k, n))
-    _ray_circles(ox, oy, dx, dy, section.circ_center, section.circ_radius[:, None], _CircBuffers(k, n), out)
-    return out
+    wx = ox - cx
+    wy = oy - cy
+    cc = wx * wx + wy * wy - r * r
+    if cc < 0.0:
+        return 0.0
+    b = wx * dx + wy * dy
+    disc = b * b - cc
+    if disc < 0.0 or b >= 0.0:
+        return math.inf
+    return cc / (math.sqrt(disc) - b)
 
 
-class _RectBuffers:
-    """Work arrays of :func:`_ray_rectangles` for m rectangles and n beams."""
-
-    def __init__(self, m: int, n: int):
-        self.dxr, self.dyr, self.a, self.b, self.c, self.d = (np.empty((m, n)) for _ in range(6))
-        self.mask = np.empty((m, n), dtype=bool)
-        self.wx, self.wy, self.ox, self.oy, self.lo, self.hi, self.tmp = (np.empty((m, 1)) for _ in range(7))
-
-
-class _CircBuffers:
-    """Work arrays of :func:`_ray_circles` for k circles and n beams."""
-
-    def __init__(self, k: int, n: int):
-        self.b, self.disc, self.tmp = (np.empty((k, n)) for _ in range(3))
-        self.mask, self.behind = np.empty((k, n), dtype=bool), np.empty((k, n), dtype=bool)
-        self.wx, self.wy, self.cc, self.r2 = (np.empty((k, 1)) for _ in range(4))
-        self.inside = np.empty((k, 1), dtype=bool)
-
-
+@kernel
 def _ray_rectangles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, center: np.ndarray, half: np.ndarray,
-                    cos_yaw: np.ndarray, sin_yaw: np.ndarray, w: _RectBuffers, out: np.ndarray) -> None:
-    """:func:`ray_rectangles` into preallocated arrays: ``cos_yaw``/``sin_yaw`` (m, 1), ``w`` work buffers,
-    ``out`` (m, n)."""
-    # origin in each rectangle's frame: o' = R(-yaw) (o - c), columns (m, 1)
-    np.subtract(ox, center[:, :1], out=w.wx)
-    np.subtract(oy, center[:, 1:], out=w.wy)
-    np.multiply(cos_yaw, w.wx, out=w.ox)
-    np.multiply(sin_yaw, w.wy, out=w.tmp)
-    w.ox += w.tmp
-    np.multiply(cos_yaw, w.wy, out=w.oy)
-    np.multiply(sin_yaw, w.wx, out=w.tmp)
-    w.oy -= w.tmp
-    # directions in each rectangle's frame: d'x = cos dx + sin dy, d'y = cos dy - sin dx  (m, n)
-    np.multiply(cos_yaw, dx, out=w.dxr)
-    np.multiply(sin_yaw, dy, out=w.a)
-    w.dxr += w.a
-    np.multiply(cos_yaw, dy, out=w.dyr)
-    np.multiply(sin_yaw, dx, out=w.a)
-    w.dyr -= w.a
-    with np.errstate(all="ignore"):
-        # x slab: a = (-hx - o'x) / d'x, b = (hx - o'x) / d'x; y slab: c, d likewise
-        np.reciprocal(w.dxr, out=w.dxr)
-        np.negative(half[:, :1], out=w.lo)
-        w.lo -= w.ox
-        np.subtract(half[:, :1], w.ox, out=w.hi)
-        np.multiply(w.lo, w.dxr, out=w.a)
-        np.multiply(w.hi, w.dxr, out=w.b)
-        np.reciprocal(w.dyr, out=w.dyr)
-        np.negative(half[:, 1:], out=w.lo)
-        w.lo -= w.oy
-        np.subtract(half[:, 1:], w.oy, out=w.hi)
-        np.multiply(w.lo, w.dyr, out=w.c)
-        np.multiply(w.hi, w.dyr, out=w.d)
-        # fmin/fmax ignore the NaN of 0 * inf (a ray grazing a slab plane from on it)
-        np.fmin(w.a, w.b, out=w.dxr)
-        np.fmax(w.a, w.b, out=w.a)
-        np.fmin(w.c, w.d, out=w.b)
-        np.fmax(w.c, w.d, out=w.c)
-        np.fmax(w.dxr, w.b, out=out)  # t_near
-        np.fmin(w.a, w.c, out=w.d)  # t_far
-    np.maximum(out, 0.0, out=out)
-    np.greater(out, w.d, out=w.mask)
-    np.putmask(out, w.mask, np.inf)
+                    cos_yaw: np.ndarray, sin_yaw: np.ndarray, out: np.ndarray) -> None:
+    """:func:`ray_rectangles` into ``out`` (m, n); ``cos_yaw``, ``sin_yaw`` (m,) of the rectangles' yaws."""
+    for j in range(out.shape[0]):
+        for k in range(out.shape[1]):
+            out[j, k] = _ray_rectangle(ox, oy, dx[k], dy[k], center[j, 0], center[j, 1], half[j, 0], half[j, 1],
+                                       cos_yaw[j], sin_yaw[j])
 
 
+@kernel
 def _ray_circles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, center: np.ndarray, radius: np.ndarray,
-                 w: _CircBuffers, out: np.ndarray) -> None:
-    """:func:`ray_circles` into preallocated arrays: ``radius`` (k, 1), ``w`` work buffers, ``out`` (k, n)."""
-    np.subtract(ox, center[:, :1], out=w.wx)
-    np.subtract(oy, center[:, 1:], out=w.wy)
-    np.multiply(w.wx, w.wx, out=w.cc)
-    np.multiply(w.wy, w.wy, out=w.r2)
-    w.cc += w.r2
-    np.multiply(radius, radius, out=w.r2)
-    w.cc -= w.r2
-    np.multiply(w.wx, dx, out=w.b)
-    np.multiply(w.wy, dy, out=w.tmp)
-    w.b += w.tmp
-    np.multiply(w.b, w.b, out=w.disc)
-    w.disc -= w.cc
-    np.less(w.disc, 0.0, out=w.mask)
-    np.greater_equal(w.b, 0.0, out=w.behind)
-    w.mask |= w.behind
-    np.maximum(w.disc, 0.0, out=w.disc)
-    np.sqrt(w.disc, out=w.disc)
-    w.disc -= w.b
-    with np.errstate(all="ignore"):
-        np.divide(w.cc, w.disc, out=out)
-    np.putmask(out, w.mask, np.inf)
-    np.less(w.cc, 0.0, out=w.inside)
-    np.copyto(out, 0.0, where=w.inside)
+                 out: np.ndarray) -> None:
+    """:func:`ray_circles` into ``out`` (k, n)."""
+    for j in range(out.shape[0]):
+        for k in range(out.shape[1]):
+            out[j, k] = _ray_circle(ox, oy, dx[k], dy[k], center[j, 0], center[j, 1], radius[j])
+
+
+@kernel
+def _cast_section(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, rect_center: np.ndarray,
+                  rect_half: np.ndarray, rect_cos: np.ndarray, rect_sin: np.ndarray, circ_center: np.ndarray,
+                  circ_radius: np.ndarray, ranges: np.ndarray) -> None:
+    """The nearest of :func:`ray_rectangles` and :func:`ray_circles` per beam into ``ranges`` (n,): the exact
+    ranges [m] of a cross-section (inf = no hit; NaN propagates as numpy's ``min`` does)."""
+    for k in range(ranges.shape[0]):
+        t = math.inf
+        for j in range(rect_center.shape[0]):
+            hit = _ray_rectangle(ox, oy, dx[k], dy[k], rect_center[j, 0], rect_center[j, 1], rect_half[j, 0],
+                                 rect_half[j, 1], rect_cos[j], rect_sin[j])
+            t = hit if j == 0 else _np_min(t, hit)
+        if circ_center.shape[0]:
+            tc = math.inf
+            for j in range(circ_center.shape[0]):
+                hit = _ray_circle(ox, oy, dx[k], dy[k], circ_center[j, 0], circ_center[j, 1], circ_radius[j])
+                tc = hit if j == 0 else _np_min(tc, hit)
+            t = _np_min(t, tc)
+        ranges[k] = t
+
+
+@kernel
+def _beam_directions(cos_a: np.ndarray, sin_a: np.ndarray, yaw: float, dx: np.ndarray, dy: np.ndarray) -> None:
+    """World beam directions: cos(yaw + a) = cos a cos yaw - sin a sin yaw, sin(yaw + a) = sin a cos yaw +
+    cos a sin yaw, into ``dx``, ``dy`` (n,)."""
+    c = math.cos(yaw)
+    s = math.sin(yaw)
+    for k in range(dx.shape[0]):
+        dx[k] = cos_a[k] * c - sin_a[k] * s
+        dy[k] = sin_a[k] * c + cos_a[k] * s
+
+
+@kernel
+def _finish_scan(ranges: np.ndarray, noise: np.ndarray, sigma: float, range_min: float, range_max: float,
+                 uniform: np.ndarray, dropout: float, x: float, y: float, height: float, dx: np.ndarray,
+                 dy: np.ndarray, points: np.ndarray) -> None:
+    """Steps 1 to 3 of the module docstring on the exact ``ranges`` in place (``noise``: standard normal draws,
+    used when ``sigma`` > 0; ``uniform``: draws in [0, 1), used when ``dropout`` > 0), then the world points (n, 3)
+    r d + (x, y) at z = ``height``, NaN rows for the beams without a finite range."""
+    for k in range(ranges.shape[0]):
+        r = ranges[k]
+        if sigma > 0.0:
+            r += noise[k] * sigma
+        if r < range_min:
+            r = -math.inf
+        if r > range_max:
+            r = math.inf
+        if dropout > 0.0 and uniform[k] < dropout:
+            r = math.nan
+        ranges[k] = r
+        if math.isfinite(r):
+            points[k, 0] = r * dx[k] + x
+            points[k, 1] = r * dy[k] + y
+            points[k, 2] = height
+        else:
+            points[k, 0] = math.nan
+            points[k, 1] = math.nan
+            points[k, 2] = math.nan
 
 
 class Scanner:
@@ -204,15 +261,11 @@ class Scanner:
         self.rng = rng if rng is not None else np.random.default_rng(seed)
         self.angles = spec.angles()
         self.angles.setflags(write=False)
-        n, m, k = spec.beams, len(self.section.rect_names), len(self.section.circ_names)
+        n = spec.beams
         self._cos_a, self._sin_a = np.cos(self.angles), np.sin(self.angles)
-        self._rect_cos = np.cos(self.section.rect_yaw)[:, None]
-        self._rect_sin = np.sin(self.section.rect_yaw)[:, None]
-        self._circ_radius = self.section.circ_radius[:, None]
-        self._dx, self._dy, self._noise = np.empty(n), np.empty(n), np.empty(n)
-        self._bad, self._bad2 = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
-        self._rect_t, self._circ_t = np.empty((m, n)), np.empty((k, n))
-        self._rect_buf, self._circ_buf = _RectBuffers(m, n), _CircBuffers(k, n)
+        self._rect_cos = np.cos(self.section.rect_yaw)
+        self._rect_sin = np.sin(self.section.rect_yaw)
+        self._dx, self._dy, self._noise, self._uniform = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
 
     def new_scan(self) -> Scan:
         """A scan whose arrays :meth:`scan` can fill in place (pass it as ``out``)."""
@@ -227,56 +280,24 @@ class Scanner:
         and returned; without it a new :class:`Scan` is allocated.
         """
         scan = out if out is not None else self.new_scan()
-        ranges = scan.ranges
-        cy, sy = np.cos(yaw), np.sin(yaw)
-        # world beam directions: cos(yaw + a) = cos a cos yaw - sin a sin yaw, sin(yaw + a) = sin a cos yaw + ...
-        np.multiply(self._cos_a, cy, out=self._dx)
-        np.multiply(self._sin_a, sy, out=self._noise)
-        self._dx -= self._noise
-        np.multiply(self._sin_a, cy, out=self._dy)
-        np.multiply(self._cos_a, sy, out=self._noise)
-        self._dy += self._noise
-        self._cast(x, y, ranges)
+        _beam_directions(self._cos_a, self._sin_a, float(yaw), self._dx, self._dy)
+        self._cast(x, y, scan.ranges)
         spec = self.spec
         gen = rng if rng is not None else self.rng
-        if spec.noise > 0.0:
+        if spec.noise > 0.0:  # the draws in this order: the noise, then the dropout
             gen.standard_normal(out=self._noise)
-            self._noise *= spec.noise
-            ranges += self._noise
-        np.less(ranges, spec.range_min, out=self._bad)
-        np.copyto(ranges, -np.inf, where=self._bad)
-        np.greater(ranges, spec.range_max, out=self._bad2)
-        np.copyto(ranges, np.inf, where=self._bad2)
         if spec.dropout > 0.0:
-            gen.random(out=self._noise)
-            np.less(self._noise, spec.dropout, out=self._bad2)
-            np.copyto(ranges, np.nan, where=self._bad2)
-        hit = self._bad
-        np.isfinite(ranges, out=hit)
-        pts = scan.points_world
-        np.multiply(ranges, self._dx, out=pts[:, 0], where=hit)
-        np.add(pts[:, 0], x, out=pts[:, 0], where=hit)
-        np.multiply(ranges, self._dy, out=pts[:, 1], where=hit)
-        np.add(pts[:, 1], y, out=pts[:, 1], where=hit)
-        pts[:, 2] = self.height
-        np.logical_not(hit, out=self._bad2)
-        np.copyto(pts, np.nan, where=self._bad2[:, None])
+            gen.random(out=self._uniform)
+        _finish_scan(scan.ranges, self._noise, spec.noise, spec.range_min, spec.range_max, self._uniform,
+                     spec.dropout, float(x), float(y), self.height, self._dx, self._dy, scan.points_world)
         return scan
-
 
     def _cast(self, x: float, y: float, ranges: np.ndarray) -> None:
         """Exact ranges [m] (inf = no hit) of the beams ``self._dx``, ``self._dy`` from (x, y) into ``ranges``,
-        against the cross-section (:func:`ray_rectangles`, :func:`ray_circles`); ``self._noise`` is scratch."""
-        ranges.fill(np.inf)  # stays inf (no return) in an empty cross-section
-        if self._rect_t.shape[0]:
-            _ray_rectangles(x, y, self._dx, self._dy, self.section.rect_center, self.section.rect_half,
-                            self._rect_cos, self._rect_sin, self._rect_buf, self._rect_t)
-            np.min(self._rect_t, axis=0, out=ranges)
-        if self._circ_t.shape[0]:
-            _ray_circles(x, y, self._dx, self._dy, self.section.circ_center, self._circ_radius,
-                         self._circ_buf, self._circ_t)
-            np.min(self._circ_t, axis=0, out=self._noise)
-            np.minimum(ranges, self._noise, out=ranges)
+        against the cross-section (:func:`ray_rectangles`, :func:`ray_circles`)."""
+        sec = self.section
+        _cast_section(float(x), float(y), self._dx, self._dy, sec.rect_center, sec.rect_half, self._rect_cos,
+                      self._rect_sin, sec.circ_center, sec.circ_radius, ranges)
 
 
 class RobotScanner:
