@@ -273,17 +273,16 @@ def _pair_bounds(T: np.ndarray, center: np.ndarray, half: np.ndarray, obs_lo: np
     lo = np.empty(3)
     hi = np.empty(3)
     for i in range(T.shape[0]):
-        for a in range(3):
-            c = T[i, a, 0] * center[i, 0] + T[i, a, 1] * center[i, 1] + T[i, a, 2] * center[i, 2] + T[i, a, 3]
-            h = abs(T[i, a, 0]) * half[i, 0] + abs(T[i, a, 1]) * half[i, 1] + abs(T[i, a, 2]) * half[i, 2]
+        for a in range(3):  # 3-term sums in the order of numpy's einsum here, (x0 + x2) + x1
+            c = T[i, a, 0] * center[i, 0] + T[i, a, 2] * center[i, 2] + T[i, a, 1] * center[i, 1] + T[i, a, 3]
+            h = abs(T[i, a, 0]) * half[i, 0] + abs(T[i, a, 2]) * half[i, 2] + abs(T[i, a, 1]) * half[i, 1]
             lo[a] = c - h
             hi[a] = c + h
         for k in range(obs_lo.shape[0]):
-            g2 = 0.0
-            for a in range(3):
-                g = max(max(obs_lo[k, a] - hi[a], lo[a] - obs_hi[k, a]), 0.0)
-                g2 += g * g
-            out[i, k] = math.sqrt(g2)
+            gx = max(max(obs_lo[k, 0] - hi[0], lo[0] - obs_hi[k, 0]), 0.0)
+            gy = max(max(obs_lo[k, 1] - hi[1], lo[1] - obs_hi[k, 1]), 0.0)
+            gz = max(max(obs_lo[k, 2] - hi[2], lo[2] - obs_hi[k, 2]), 0.0)
+            out[i, k] = math.sqrt(gx * gx + gz * gz + gy * gy)
 
 
 @kernel

@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 import numpy as np
 import pinocchio as pin
 
+from wbqp.jit import kernel
+
 if TYPE_CHECKING:
     from wbqp.config import Node
     from wbqp.control.reference import Plan
@@ -65,12 +67,32 @@ def finish_command(cmd: Command, p: np.ndarray, R: np.ndarray) -> Command:
     """``cmd`` as it is, or with a zero twist, ``valid = False`` and ``done = False`` when its twist, its reference
     or the pose (p, R) is not finite."""
     twist = cmd.twist
-    if not (np.all(np.isfinite(twist)) and np.all(np.isfinite(cmd.x_ref)) and np.all(np.isfinite(p))
-            and np.all(np.isfinite(R))):
+    if not all_finite(twist, cmd.x_ref, p, R):
         twist[:] = 0.0
         cmd.valid = False
         cmd.done = False
     return cmd
+
+
+@kernel
+def _finite(a: np.ndarray) -> bool:
+    for v in a:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@kernel
+def all_finite(twist: np.ndarray, x_ref: np.ndarray, p: np.ndarray, R: np.ndarray) -> bool:
+    """Whether every entry of the twist (6,), the reference (3,), the position (3,) and the rotation (3, 3) is
+    finite (:func:`finish_command`'s test, one call)."""
+    if not (_finite(twist) and _finite(x_ref) and _finite(p)):
+        return False
+    for i in range(R.shape[0]):
+        for j in range(R.shape[1]):
+            if not math.isfinite(R[i, j]):
+                return False
+    return True
 
 
 def common_params(node: Node, speed_cap: float) -> dict[str, float]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -14,6 +15,7 @@ from wbqp.control.executors.base import (
     finish_command,
     orientation_error,
 )
+from wbqp.jit import kernel
 
 if TYPE_CHECKING:
     from wbqp.config import Node
@@ -71,31 +73,14 @@ class PathProgress(LoadableExecutor):
         self._cmd = Command(self.path[0].copy(), self.R_ref, False)
 
     def _project(self, p: np.ndarray) -> None:
-        """Advance s (and its segment i) to the closest point of the segments in the window, if further."""
-        i, j = self.i, int(self._end[self.i])
-        m = j - i
-        t, d2, w = self._t[:m], self._d2[:m], self._w[:m]
-        np.subtract(p, self._start[i:j], out=w)
-        np.einsum("ij,ij->i", w, self._seg[i:j], out=t)
-        t /= self._len2[i:j]
-        np.clip(t, 0.0, 1.0, out=t)
-        w -= t[:, None] * self._seg[i:j]
-        np.einsum("ij,ij->i", w, w, out=d2)
-        k = int(np.argmin(d2))
-        s = float(self._cum[i + k] + t[k] * self._len[i + k])
-        if s > self.s:
-            self.s = s
-            self.i = min(i + k, self._seg.shape[0] - 1)
+        """Advance s (and its segment i) to the closest point of the segments in the window, if further
+        (:func:`project_on_window`)."""
+        self.i, self.s = project_on_window(p, self._start, self._seg, self._len, self._len2, self._cum, self._end,
+                                           self.i, self.s, self._w, self._t, self._d2)
 
     def point_at(self, s: float, out: np.ndarray) -> None:
-        """The path point at arc length s [m] (clamped to the path) into ``out`` (3,)."""
-        if s >= self.total:
-            out[:] = self.path[-1]
-            return
-        k = max(min(int(np.searchsorted(self._cum, s, side="right")) - 1, self._seg.shape[0] - 1), 0)
-        a = (s - self._cum[k]) / self._len[k] if self._len[k] > 0.0 else 0.0
-        np.multiply(self._seg[k], a, out=out)
-        out += self._start[k]
+        """The path point at arc length s [m] (clamped to the path) into ``out`` (3,) (:func:`path_point`)."""
+        path_point(s, self.path, self._start, self._seg, self._len, self._cum, self.total, out)
 
     def command(self, t: float, p: np.ndarray, R: np.ndarray) -> Command:
         cmd = self._cmd
@@ -113,3 +98,56 @@ class PathProgress(LoadableExecutor):
         cmd.done = bool(s_target >= self.total and np.linalg.norm(self.path[-1] - p) < self.goal_tolerance)
         cmd.valid = True
         return finish_command(cmd, p, R)
+
+
+@kernel
+def project_on_window(p: np.ndarray, start: np.ndarray, seg: np.ndarray, length: np.ndarray, len2: np.ndarray,
+                      cum: np.ndarray, end: np.ndarray, i: int, s: float, w: np.ndarray, t: np.ndarray,
+                      d2: np.ndarray) -> tuple[int, float]:
+    """:meth:`PathProgress._project`: the tool position ``p`` (3,) projected on the segments i..end[i]-1 (starts
+    ``start``, vectors ``seg`` (n, 3), lengths ``length``, squared lengths ``len2`` (floored), arc length at each
+    start ``cum``): t_k = clip((p - a_k) . u_k / |u_k|^2, 0, 1), the nearest one's arc length cum_k + t_k |u_k|;
+    returns the new (i, s), the old ones unless further. ``w``, ``t``, ``d2``: scratch of the window's width. The
+    3-term dot products sum in the order of numpy's einsum here, (x0 + x2) + x1."""
+    j = end[i]
+    best = 0
+    for k in range(j - i):
+        a = i + k
+        for c in range(3):
+            w[k, c] = p[c] - start[a, c]
+        tk = (w[k, 0] * seg[a, 0] + w[k, 2] * seg[a, 2] + w[k, 1] * seg[a, 1]) / len2[a]
+        tk = min(max(tk, 0.0), 1.0)
+        for c in range(3):
+            w[k, c] = w[k, c] - tk * seg[a, c]
+        t[k] = tk
+        d2[k] = w[k, 0] * w[k, 0] + w[k, 2] * w[k, 2] + w[k, 1] * w[k, 1]
+        if d2[k] < d2[best] or (math.isnan(d2[k]) and not math.isnan(d2[best])):  # numpy's argmin: the first
+            best = k
+    s_new = cum[i + best] + t[best] * length[i + best]
+    if s_new > s:
+        return min(i + best, seg.shape[0] - 1), s_new
+    return i, s
+
+
+@kernel
+def path_point(s: float, path: np.ndarray, start: np.ndarray, seg: np.ndarray, length: np.ndarray, cum: np.ndarray,
+               total: float, out: np.ndarray) -> None:
+    """:meth:`PathProgress.point_at`: the point at arc length s [m] into ``out`` (3,): the last point from
+    ``total`` on, else a_k + u_k (s - cum_k) / |u_k| on the segment k with cum_k <= s < cum_(k+1) (clamped to the
+    segments)."""
+    n = path.shape[0]
+    if s >= total:
+        for c in range(3):
+            out[c] = path[n - 1, c]
+        return
+    lo, hi = 0, cum.shape[0]  # numpy's searchsorted(cum, s, side="right"): how many cum <= s
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if cum[mid] <= s:
+            lo = mid + 1
+        else:
+            hi = mid
+    k = max(min(lo - 1, seg.shape[0] - 1), 0)
+    a = (s - cum[k]) / length[k] if length[k] > 0.0 else 0.0
+    for c in range(3):
+        out[c] = seg[k, c] * a + start[k, c]
