@@ -20,7 +20,7 @@ class FakeExperiment:
 
     calls: ClassVar[list[str]] = []
 
-    def run_job(self, job, path: Path) -> None:
+    def run_job(self, job, path: Path) -> str:
         FakeExperiment.calls.append(job.name)
         if job.controller == "bad" and job.goal == 1:
             raise RuntimeError("solver exploded")
@@ -37,6 +37,7 @@ class FakeExperiment:
                   "planned_path": np.column_stack([np.linspace(0.3, 0.4, T), np.zeros(T), np.zeros(T)]),
                   "goal": np.array([0.4, 0.0, 0.0])}
         save_run(path, arrays, {"controller": job.controller, "seed": job.seed})
+        return f"ran {job.name}"
 
 
 def _build() -> FakeExperiment:
@@ -102,6 +103,19 @@ def test_parallel_sweep_gives_the_same_summary_bytes(tmp_path: Path) -> None:
     assert lines[0].startswith("experiment,robot,controller,primitive,goal,trials,failures,success_rate")
     bad_g1 = next(line for line in lines if line.startswith("fake,bot,bad,p,2,"))
     assert bad_g1.split(",")[5:8] == ["3", "3", "0"]  # 3 trials, 3 failures, success 0
+
+
+def test_every_outcome_reaches_the_driver_with_what_run_job_returned(tmp_path: Path) -> None:
+    jobs = plan_jobs(["good", "bad"], [("p", 2)], trials=2, seed=3)
+    for workers in (1, 2):
+        got = []
+        run_sweep(jobs, tmp_path / f"w{workers}", _build, (), workers=workers, validate=_valid,
+                  stream=io.StringIO(), on_outcome=got.append)
+        assert sorted(o.job.name for o in got) == sorted(j.name for j in jobs)
+        for o in got:
+            failed = o.job.controller == "bad" and o.job.goal == 1
+            assert o.ok is not failed
+            assert o.result == (None if failed else f"ran {o.job.name}")
 
 
 def test_progress_bar_reports_counts_and_failures() -> None:

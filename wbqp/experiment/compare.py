@@ -37,7 +37,7 @@ from wbqp.experiment.analysis.summary import (
     summary_columns,
     timing_rows,
 )
-from wbqp.experiment.batch.jobs import Job, failure_path, plan_jobs, read_failure, run_path
+from wbqp.experiment.batch.jobs import Job, JobOutcome, failure_path, plan_jobs, read_failure, run_path
 from wbqp.experiment.batch.runner import SweepStats, run_sweep
 from wbqp.experiment.batch.sources import Sources
 from wbqp.io import StagedOutputs, output_folder, remove_stale_temps
@@ -131,7 +131,9 @@ class SweepExperiment:
         #: this process's copies of the files -> the driver's paths (a Ray worker's materialized Sources)
         self.origin = origin or {}
 
-    def run_job(self, job: Job, path: Path) -> None:
+    def run_job(self, job: Job, path: Path) -> RunSummary:
+        """Run ``job``, write its run file at ``path`` and return what :func:`collect` reads of that file (read back
+        here, in the worker: the driver's records come from the file's bytes either way)."""
         from wbqp.control.runfile import save_run
         from wbqp.experiment.run import run_experiment
 
@@ -143,6 +145,7 @@ class SweepExperiment:
             if isinstance(meta.get(key), str):
                 meta[key] = self.origin.get(meta[key], meta[key])
         save_run(path, arrays, meta)
+        return read_summary(path, self.exp.run.goal_tolerance, self.exp.run.safety_distance)
 
 
 def arm_s_min(robot: Any, q: np.ndarray) -> np.ndarray:
@@ -216,14 +219,33 @@ def _slim(run: dict[str, Any]) -> dict[str, np.ndarray]:
     return out
 
 
-def collect(jobs: Sequence[Job], runs_dir: Path, experiment: str, robot: str, token: str,
-            goal_tolerance: float, safety_distance: float
-            ) -> tuple[list[RunRecord], dict[tuple[str, str, int, int], dict[str, np.ndarray]]]:
-    """Per-run records (metrics from the run files, failures from their records) and slim arrays for the figures."""
+@dataclass(frozen=True)
+class RunSummary:
+    """What the comparison keeps of one run file: its metrics (at the experiment's goal tolerance and safety
+    distance), how it ended (:func:`_stop_reason`) and its slim arrays for the figures (:func:`_slim`)."""
+
+    metrics: dict[str, float]
+    reason: str
+    slim: dict[str, np.ndarray]
+
+
+def read_summary(path: Path, goal_tolerance: float, safety_distance: float) -> RunSummary:
+    """The :class:`RunSummary` of the run file at ``path``."""
     from wbqp.control.runfile import load_run
     from wbqp.experiment.analysis.metrics import run_metrics
 
+    run = load_run(path)
+    return RunSummary(run_metrics(run, goal_tolerance, safety_distance), _stop_reason(run), _slim(run))
+
+
+def collect(jobs: Sequence[Job], runs_dir: Path, experiment: str, robot: str, token: str,
+            goal_tolerance: float, safety_distance: float, done: dict[str, RunSummary] | None = None
+            ) -> tuple[list[RunRecord], dict[tuple[str, str, int, int], dict[str, np.ndarray]]]:
+    """Per-run records (metrics from the run files, failures from their records) and slim arrays for the figures.
+    ``done``: job name -> the summary its worker read of the run file it wrote (jobs run now; the others' files are
+    read here)."""
     records, slim = [], {}
+    done = done or {}
     for job in jobs:
         rec = RunRecord(experiment, robot, job.controller, job.primitive, job.goal + 1, job.trial, job.seed)
         reason = read_failure(failure_path(runs_dir, job), token)
@@ -231,10 +253,9 @@ def collect(jobs: Sequence[Job], runs_dir: Path, experiment: str, robot: str, to
             rec.failed, rec.reason = True, reason
             rec.metrics = {"success": 0.0}
         else:
-            run = load_run(run_path(runs_dir, job))
-            rec.metrics = run_metrics(run, goal_tolerance, safety_distance)
-            rec.reason = _stop_reason(run)
-            slim[(rec.controller, job.primitive, job.goal + 1, job.trial)] = _slim(run)
+            summary = done.get(job.name) or read_summary(run_path(runs_dir, job), goal_tolerance, safety_distance)
+            rec.metrics, rec.reason = summary.metrics, summary.reason
+            slim[(rec.controller, job.primitive, job.goal + 1, job.trial)] = summary.slim
         records.append(rec)
     return records, slim
 
@@ -301,10 +322,16 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
     build, args = ((_build_shipped, (Sources.read(path, files), opt.no_slip, token, opt.sim, opt.no_localisation))
                    if opt.engine == "ray" else
                    (_build, (str(path), opt.no_slip, token, files, opt.sim, opt.no_localisation)))
+    done: dict[str, RunSummary] = {}
+
+    def keep(out: JobOutcome) -> None:
+        if isinstance(out.result, RunSummary):
+            done[out.job.name] = out.result
+
     stats = run_sweep(jobs, runs_dir, build, args, workers=opt.workers, validate=_valid_run(token), token=token,
-                      progress=opt.progress, engine=opt.engine, address=opt.address)
+                      progress=opt.progress, engine=opt.engine, address=opt.address, on_outcome=keep)
     tol, d_safe = exp.run.goal_tolerance, exp.run.safety_distance
-    records, slim = collect(jobs, runs_dir, exp.name, exp.robot.name, token, tol, d_safe)
+    records, slim = collect(jobs, runs_dir, exp.name, exp.robot.name, token, tol, d_safe, done)
     summary = summarize(records, order=labels)
     timing = timing_rows(records)
     written = ["summary.csv", "runs.csv", "timing.csv"]

@@ -361,6 +361,9 @@ class CollisionDistances:
         _world_aabb(self._center[n_robot:], self._half[n_robot:], np.array(placements).reshape(-1, 4, 4),
                     self._obs_lo, self._obs_hi)
         self._T = np.empty((n_robot, 4, 4))
+        #: the robot shapes' world placements: live proxies of geom_data.oMg's elements (indexing the vector from
+        #: Python costs a microsecond per element; updateGeometryPlacements writes them in place)
+        self._placements = list(self.geom_data.oMg)[:n_robot]
         self._rows = {g: np.array([i for i, gi in enumerate(self.groups) if gi == g], dtype=int)
                       for g in ("base", "arm")}
         self._bound = np.empty((n_robot, n_obs))
@@ -391,8 +394,7 @@ class CollisionDistances:
     def _bounds(self) -> np.ndarray:
         """Lower bounds (n_robot_shapes, n_obstacles) [m] of the pair distances at the placed configuration: the
         gap between the world-axis-aligned boxes (0 where they overlap), into a buffer kept between calls."""
-        n_robot = len(self.groups)
-        for i, M in enumerate(self.geom_data.oMg[:n_robot]):
+        for i, M in enumerate(self._placements):
             self._T[i] = M.homogeneous
         _pair_bounds(self._T, self._center_robot, self._half_robot, self._obs_lo, self._obs_hi, self._box, self._bound)
         return self._bound

@@ -86,19 +86,24 @@ def is_finished(runs_dir: Path, job: Job, validate: Callable[[Path], bool], toke
 
 @dataclass
 class JobOutcome:
+    """What one job did: ok or its failure's reason, its wall time [s], and what the experiment's ``run_job``
+    returned (``result``; None for a failure): whatever the driver wants from the run without reading its file
+    again (``wbqp compare``: the run's metrics and its arrays for the figures, computed where it ran)."""
+
     job: Job
     ok: bool
     reason: str
     seconds: float
+    result: Any = None
 
 
 def execute_job(exp: Any, job: Job, runs_dir: Path, token: str = "") -> JobOutcome:
-    """Run one job with ``exp.run_job(job, path)`` (which writes the run file); an exception becomes a failure
-    record. Never raises except for KeyboardInterrupt/SystemExit."""
+    """Run one job with ``exp.run_job(job, path)`` (which writes the run file; what it returns is the outcome's
+    ``result``); an exception becomes a failure record. Never raises except for KeyboardInterrupt/SystemExit."""
     t0 = time.perf_counter()
     try:
-        exp.run_job(job, run_path(runs_dir, job))
-        return JobOutcome(job, True, "", time.perf_counter() - t0)
+        result = exp.run_job(job, run_path(runs_dir, job))
+        return JobOutcome(job, True, "", time.perf_counter() - t0, result)
     except Exception as exc:  # noqa: BLE001 - a failed run is data, the sweep goes on
         reason = f"{type(exc).__name__}: {exc}"
         write_json_atomic(failure_path(runs_dir, job),

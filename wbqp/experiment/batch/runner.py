@@ -118,10 +118,11 @@ class SweepStats:
 def run_sweep(jobs: Sequence[Job], runs_dir: Path, build: Callable[..., Any], build_args: tuple,
               workers: int = 1, validate: Callable[[Path], bool] | None = None, token: str = "",
               progress: bool = True, stream: TextIO | None = None, engine: str = "local",
-              address: str | None = None) -> SweepStats:
+              address: str | None = None, on_outcome: Callable[[JobOutcome], None] | None = None) -> SweepStats:
     """Run every unfinished job; ``build(*build_args)`` makes the experiment object in each process (it must be
     importable at module level for spawn); ``validate(path)`` says whether a run file is complete and belongs to
-    this configuration; ``token`` identifies the configuration in failure records.
+    this configuration; ``token`` identifies the configuration in failure records; ``on_outcome(outcome)`` is
+    called in this process for every job run now, as it finishes.
 
     ``engine="ray"`` runs the jobs as Ray tasks instead (:mod:`wbqp.experiment.batch.ray_engine`: ``build(folder,
     *build_args)`` in each Ray worker, ``address`` the cluster or None for a local instance of ``workers`` CPUs).
@@ -132,29 +133,27 @@ def run_sweep(jobs: Sequence[Job], runs_dir: Path, build: Callable[..., Any], bu
     bar = Progress(len(todo), stream) if progress and todo else None
     t0 = time.perf_counter()
     failed = 0
+
+    def done(out: JobOutcome) -> None:
+        nonlocal failed
+        failed += not out.ok
+        if bar:
+            bar.update(out.ok)
+        if on_outcome is not None:
+            on_outcome(out)
+
     if engine == "ray" and todo:
         from wbqp.experiment.batch.ray_engine import run_jobs
-
-        def done(out: JobOutcome) -> None:
-            nonlocal failed
-            failed += not out.ok
-            if bar:
-                bar.update(out.ok)
 
         run_jobs(todo, runs_dir, build, build_args, token, address, workers, done)
     elif workers <= 1 or len(todo) <= 1:
         exp = build(*build_args) if todo else None
         for job in todo:
-            out = execute_job(exp, job, runs_dir, token)
-            failed += not out.ok
-            if bar:
-                bar.update(out.ok)
+            done(execute_job(exp, job, runs_dir, token))
     else:
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
         ctx = mp.get_context(method)
         with ctx.Pool(workers, initializer=_init_worker, initargs=(build, build_args, str(runs_dir), token)) as pool:
             for out in pool.imap_unordered(_worker_run, todo, chunksize=1):
-                failed += not out.ok
-                if bar:
-                    bar.update(out.ok)
+                done(out)
     return SweepStats(len(jobs), len(jobs) - len(todo), len(todo), failed, time.perf_counter() - t0)
