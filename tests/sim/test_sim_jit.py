@@ -147,3 +147,40 @@ def test_ray_kernels_equal_their_reference_and_a_ray_along_an_edge_hits():
     # parallel to the wall's long edges (d'_y = 0: the slab's reciprocal is inf), within its y-range: x = 0.9
     along = scanner.ray_rectangles(0.0, -0.5, np.array([1.0]), np.array([0.0]), sec)
     assert along[0, 0] == pytest.approx(0.9, abs=TOL)
+
+
+def test_simulator_kernels_equal_their_reference():
+    from wbqp.sim import simulator
+
+    rng = np.random.default_rng(8)
+    n = 8
+    v_max = rng.uniform(0.2, 1.0, n)
+    v_max[4] = 0.0  # a locked joint
+    decay = rng.uniform(0.0, 0.9, n)
+    passthrough = rng.random(n) < 0.3
+    lo, hi = -rng.uniform(0.5, 2.0, n - 3), rng.uniform(0.5, 2.0, n - 3)
+    for _ in range(50):
+        qd = rng.normal(0.0, 1.0, n)
+        yaw = rng.uniform(-math.pi, math.pi)
+        state = [np.zeros(n), rng.normal(0.0, 0.3, n), np.zeros(n - 3)]
+        outs = []
+        for fn in (simulator._to_actuators, reference(simulator._to_actuators)):
+            u, v, arm = (s.copy() for s in state)
+            fn(qd, yaw, v_max, -v_max, decay, passthrough, u, v, arm)
+            outs.append((u, v, arm))
+        for a, b in zip(*outs):
+            np.testing.assert_allclose(a, b, rtol=0.0, atol=TOL)
+        q = np.r_[rng.normal(0.0, 1.0, 3), rng.uniform(-2.5, 2.5, n - 3)]  # some joints outside their limits
+        arm = outs[0][2]
+        limited = [fn(arm.copy(), q[3:], lo, hi, 0.01, v_max[3:]) for fn in
+                   (simulator.position_limited_velocity, reference(simulator.position_limited_velocity))]
+        np.testing.assert_allclose(limited[0], limited[1], rtol=0.0, atol=TOL)
+        inside = (q[3:] >= lo) & (q[3:] <= hi)
+        assert np.all(q[3:][inside] + 0.01 * limited[0][inside] <= hi[inside] + 1e-12)
+        ends = []
+        for fn in (simulator._integrate_kinematic, reference(simulator._integrate_kinematic)):
+            qq, qo, qdd = q.copy(), q.copy(), np.r_[np.zeros(3), limited[0]]
+            fn(qq, qo, qdd, 0.1, -0.2, 0.3, 0.1, -0.2, 0.25, 0.01, lo, hi)
+            ends.append((qq, qo, qdd))
+        for a, b in zip(*ends):
+            np.testing.assert_allclose(a, b, rtol=0.0, atol=TOL)

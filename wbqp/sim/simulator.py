@@ -50,6 +50,7 @@ import numpy as np
 
 from wbqp.config import Node
 from wbqp.errors import InputError
+from wbqp.jit import kernel
 
 ODOMETRY_SOURCES = ("measured", "commanded")
 #: ``simulation.backend``: wbqp's kinematic integration (this module) or the MuJoCo engine (wbqp.sim.physics)
@@ -148,43 +149,47 @@ def _three(node: Node, key: str, quantity: tuple[str, str, str]) -> tuple[float,
     return float(vec[0]), float(vec[1]), float(vec[2])
 
 
-def saturate_velocity(u: np.ndarray, v_max: np.ndarray, out: np.ndarray, neg_v_max: np.ndarray | None = None
-                      ) -> np.ndarray:
-    """Velocity saturation: out = clip(u, -v_max, v_max) per entry (``neg_v_max`` = -v_max, precomputed by callers
-    in the loop: two ufuncs are cheaper than ``np.clip``)."""
-    np.minimum(u, v_max, out=out)
-    return np.maximum(out, -v_max if neg_v_max is None else neg_v_max, out=out)
+@kernel
+def _np_min(a: float, b: float) -> float:
+    """numpy's ``minimum`` of two floats (NaN propagates)."""
+    return a if (a <= b or math.isnan(a)) else b
 
 
+@kernel
+def _np_max(a: float, b: float) -> float:
+    """numpy's ``maximum`` of two floats (NaN propagates)."""
+    return a if (a >= b or math.isnan(a)) else b
+
+
+@kernel
+def saturate_velocity(u: np.ndarray, v_max: np.ndarray, out: np.ndarray, neg_v_max: np.ndarray) -> np.ndarray:
+    """Velocity saturation: out = clip(u, -v_max, v_max) per entry, as max(min(u, v_max), -v_max) (``neg_v_max`` =
+    -v_max, precomputed by the caller)."""
+    for i in range(u.shape[0]):
+        out[i] = _np_max(_np_min(u[i], v_max[i]), neg_v_max[i])
+    return out
+
+
+@kernel
 def actuator_lag(v: np.ndarray, u: np.ndarray, decay: np.ndarray, passthrough: np.ndarray) -> np.ndarray:
     """First-order actuator lag, exact discretisation of tau v' = u - v over dt for a command u held over the tick:
     v <- v + alpha (u - v) = u + decay (v - u), alpha = 1 - exp(-dt / tau), decay = exp(-dt / tau).
     Entries with tau = 0 (``passthrough``) take u exactly. Updates ``v`` in place."""
-    if passthrough.all():
-        v[:] = u
-        return v
-    v -= u
-    v *= decay
-    v += u
-    np.copyto(v, u, where=passthrough)
+    for i in range(v.shape[0]):
+        v[i] = u[i] if passthrough[i] else (v[i] - u[i]) * decay[i] + u[i]
     return v
 
 
+@kernel
 def position_limited_velocity(v: np.ndarray, q: np.ndarray, q_min: np.ndarray, q_max: np.ndarray, dt: float,
-                              tmp: np.ndarray, v_max: np.ndarray | None = None) -> np.ndarray:
-    """Position limits as velocity bounds: v <- clip(v, (q_min - q) / dt, (q_max - q) / dt), in place. With
-    ``v_max`` the bounds are capped by it, min((q_min - q) / dt, v_max) and max((q_max - q) / dt, -v_max): a joint
-    outside its limits is brought back at its velocity limit instead of in one tick."""
-    np.subtract(q_max, q, out=tmp)
-    np.divide(tmp, dt, out=tmp)
-    if v_max is not None:
-        np.maximum(tmp, -v_max, out=tmp)
-    np.minimum(v, tmp, out=v)
-    np.subtract(q_min, q, out=tmp)
-    np.divide(tmp, dt, out=tmp)
-    if v_max is not None:
-        np.minimum(tmp, v_max, out=tmp)
-    np.maximum(v, tmp, out=v)
+                              v_max: np.ndarray) -> np.ndarray:
+    """Position limits as velocity bounds: v <- clip(v, (q_min - q) / dt, (q_max - q) / dt), in place, the bounds
+    capped by ``v_max``: min((q_min - q) / dt, v_max) and max((q_max - q) / dt, -v_max), so that a joint outside its
+    limits is brought back at its velocity limit instead of in one tick."""
+    for i in range(v.shape[0]):
+        hi = _np_max((q_max[i] - q[i]) / dt, -v_max[i])
+        lo = _np_min((q_min[i] - q[i]) / dt, v_max[i])
+        v[i] = _np_max(_np_min(v[i], hi), lo)
     return v
 
 
@@ -196,6 +201,7 @@ def slip_velocity(vx: float, vy: float, wz: float, n: np.ndarray, mult: tuple[fl
             wz * (1.0 + mult[2] * n[2]) + add[2] * n[5])
 
 
+@kernel
 def integrate_base(q: np.ndarray, vx: float, vy: float, wz: float, dt: float) -> tuple[float, float]:
     """Explicit Euler step of a planar base from base-axis velocities: [x, y] += R(yaw) [vx, vy] dt,
     yaw += wz dt (yaw taken at the start of the step). Updates q[0:3] in place, returns the world velocity (x', y')."""
@@ -205,6 +211,39 @@ def integrate_base(q: np.ndarray, vx: float, vy: float, wz: float, dt: float) ->
     q[1] += wy * dt
     q[2] += wz * dt
     return wx, wy
+
+
+@kernel
+def _to_actuators(qd_cmd: np.ndarray, yaw_odom: float, v_max: np.ndarray, neg_v_max: np.ndarray, decay: np.ndarray,
+                  passthrough: np.ndarray, u: np.ndarray, v: np.ndarray, arm: np.ndarray) -> None:
+    """Items 1 to 3 of the module doc: the command ``qd_cmd`` in base axes (the believed yaw ``yaw_odom``)
+    saturated into ``u``, the actuators' state ``v`` lagged towards it, its arm part copied into ``arm``."""
+    c, s = math.cos(yaw_odom), math.sin(yaw_odom)
+    u[0] = c * qd_cmd[0] + s * qd_cmd[1]
+    u[1] = c * qd_cmd[1] - s * qd_cmd[0]
+    u[2] = qd_cmd[2]
+    for i in range(3, u.shape[0]):
+        u[i] = qd_cmd[i]
+    saturate_velocity(u, v_max, u, neg_v_max)
+    actuator_lag(v, u, decay, passthrough)
+    for i in range(arm.shape[0]):
+        arm[i] = v[3 + i]
+
+
+@kernel
+def _integrate_kinematic(q: np.ndarray, q_odom: np.ndarray, qd: np.ndarray, vx: float, vy: float, wz: float,
+                         ox: float, oy: float, ow: float, dt: float, arm_lo: np.ndarray, arm_hi: np.ndarray) -> None:
+    """Item 7 of the module doc: truth ``q`` with the slipped base velocity (vx, vy, wz) and the arm's realised
+    velocity ``qd[3:]`` (its world base velocity written into ``qd[:3]``), odometry ``q_odom`` with (ox, oy, ow);
+    arm positions clipped into their limits, widened to where a joint outside them is (it returns at v_max)."""
+    qd[0], qd[1] = integrate_base(q, vx, vy, wz, dt)
+    qd[2] = wz
+    integrate_base(q_odom, ox, oy, ow, dt)
+    for i in range(arm_lo.shape[0]):
+        a = q[3 + i]
+        hi = _np_max(arm_hi[i], a)
+        lo = _np_min(arm_lo[i], a)
+        q[3 + i] = _np_max(_np_min(a + qd[3 + i] * dt, hi), lo)
 
 
 class Simulator:
@@ -235,7 +274,6 @@ class Simulator:
         self._u = np.zeros(self.nq)  # saturated command, base in base axes
         self._v = np.zeros(self.nq)  # actuator state, base in base axes
         self._tmp = np.zeros(self.nq - 3)
-        self._lo_now, self._hi_now = np.zeros(self.nq - 3), np.zeros(self.nq - 3)
         # arm views and limits, sliced once (no per-tick view objects)
         self._arm_q, self._arm_qd = self._q[3:], self._qd[3:]
         self._arm_lo, self._arm_hi = self.q_lower[3:], self.q_upper[3:]
@@ -287,16 +325,12 @@ class Simulator:
         """Items 1 to 6 of the module doc: the arm's realised velocity into ``self._arm_qd`` (position limits
         applied) and the base's slipped (vx, vy, wz) and odometry (ox, oy, ow) velocities in base axes."""
         cfg, u, v = self.config, self._u, self._v
-        c, s = math.cos(self._q_odom[2]), math.sin(self._q_odom[2])
-        u[0], u[1], u[2] = c * qd_cmd[0] + s * qd_cmd[1], c * qd_cmd[1] - s * qd_cmd[0], qd_cmd[2]
-        u[3:] = qd_cmd[3:]
-        saturate_velocity(u, self.v_max, u, self._neg_v_max)
-        actuator_lag(v, u, self._decay, self._passthrough)
         arm = self._arm_qd
-        arm[:] = v[3:]
+        _to_actuators(np.asarray(qd_cmd, dtype=float), float(self._q_odom[2]), self.v_max, self._neg_v_max,
+                      self._decay, self._passthrough, u, v, arm)
         if cfg.pseudo_velocity is not None:
             self._pseudo_velocity(arm, cfg.pseudo_velocity)
-        position_limited_velocity(arm, self._arm_q, self._arm_lo, self._arm_hi, cfg.dt, self._tmp, self._arm_vmax)
+        position_limited_velocity(arm, self._arm_q, self._arm_lo, self._arm_hi, cfg.dt, self._arm_vmax)
         vx, vy, wz = float(v[0]), float(v[1]), float(v[2])
         if cfg.odometry == "measured":
             ox, oy, ow = vx, vy, wz
@@ -310,17 +344,8 @@ class Simulator:
     def _integrate(self, vx: float, vy: float, wz: float, ox: float, oy: float, ow: float) -> None:
         """Item 7 of the module doc: truth with the slipped base velocity and the arm's realised velocity,
         odometry with (ox, oy, ow); positions clipped into the arm's limits."""
-        dt, q = self.config.dt, self._q
-        self._qd[0], self._qd[1] = integrate_base(q, vx, vy, wz, dt)
-        self._qd[2] = wz
-        integrate_base(self._q_odom, ox, oy, ow, dt)
-        np.multiply(self._arm_qd, dt, out=self._tmp)
-        # the round-off clip: into the limits, widened to where a joint outside them is (it returns at v_max)
-        np.maximum(self._arm_hi, self._arm_q, out=self._hi_now)
-        np.minimum(self._arm_lo, self._arm_q, out=self._lo_now)
-        self._arm_q += self._tmp
-        np.minimum(self._arm_q, self._hi_now, out=self._arm_q)
-        np.maximum(self._arm_q, self._lo_now, out=self._arm_q)
+        _integrate_kinematic(self._q, self._q_odom, self._qd, vx, vy, wz, ox, oy, ow, self.config.dt, self._arm_lo,
+                             self._arm_hi)
 
     def _pseudo_velocity(self, arm: np.ndarray, pv: PseudoVelocity) -> None:
         """Velocity emulated on a delayed, quantised position loop (see the module doc, item 4); ``arm`` holds the
