@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import zipfile
+
 import numpy as np
 import pytest
 
@@ -146,8 +148,12 @@ def test_loop_reaches_a_short_path_and_run_file_round_trip(youbot, tmp_path):
     out = save_run(tmp_path / "run.npz", {**a, "path_planned": path}, {"robot": "youbot", "seed": 0})
     back = load_run(out)
     assert set(REQUIRED_KEYS) <= set(back) and back["meta"]["robot"] == "youbot"
-    for key in ("t", "q_true", "qd_cmd", "ee_ref", "status", "s_min", "reasons"):
+    for key in a:  # every array, bit for bit, its dtype too
         np.testing.assert_array_equal(back[key], a[key])
+        assert back[key].dtype == a[key].dtype, key
+    with zipfile.ZipFile(out) as zf:  # numpy's npz layout, every member deflated
+        assert {i.filename for i in zf.infolist()} == {f"{k}.npy" for k in back} | {"version.npy"}
+        assert {i.compress_type for i in zf.infolist()} == {zipfile.ZIP_DEFLATED}
     old = save_run(tmp_path / "old.npz", {**a, "path_planned": path}, {"robot": "youbot", "base_fixed": True})
     assert load_run(old)["meta"] == {"robot": "youbot", "base_locked": True}  # the key's name before base_locked
     bad = {k: v for k, v in a.items() if k != "q_odom"}

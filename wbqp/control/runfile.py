@@ -18,7 +18,7 @@ import numpy as np
 
 from wbqp import __version__
 from wbqp.errors import ConfigError, InputError
-from wbqp.io import atomic_path, read_npz
+from wbqp.io import atomic_path, read_npz, write_npz
 
 #: Format version stored in every run file (key ``version``); bump on incompatible changes.
 RUNFILE_VERSION = 1
@@ -115,7 +115,7 @@ def save_run(path: str | Path, arrays: dict[str, Any], meta: dict[str, Any]) -> 
     data["version"] = np.array(RUNFILE_VERSION)
     _check(data, str(path))
     with atomic_path(path, suffix=".npz") as tmp, open(tmp, "wb") as fh:
-        np.savez_compressed(fh, **data)
+        write_npz(fh, data)
     return Path(path)
 
 
