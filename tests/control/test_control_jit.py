@@ -59,3 +59,50 @@ def test_all_finite_names_every_array(bad):
         arrays[a].flat[k] = (math.nan, math.inf, -math.inf, math.nan)[a]
     assert all_finite(*arrays) is (bad is None)
     assert reference(all_finite)(*arrays) is (bad is None)
+
+
+def test_the_record_s_quaternion_is_pinocchio_s():
+    import pinocchio as pin
+
+    from wbqp.control.loop import quaternion_xyzw
+
+    rng = np.random.default_rng(9)
+    rotations = [pin.SE3.Random().rotation for _ in range(2000)]
+    for axis in np.eye(3):  # half turns and near them: the branches without a positive trace
+        rotations += [pin.exp3(axis * a) for a in (math.pi, -math.pi, math.pi - 1e-9, 1e-12, 2.5)]
+    for _ in range(500):
+        v = rng.normal(size=3)
+        rotations.append(pin.exp3(v / np.linalg.norm(v) * (math.pi - 10 ** rng.uniform(-12, -1))))
+    out, ref = np.empty(4), np.empty(4)
+    for R in rotations:
+        quaternion_xyzw(R, out)
+        reference(quaternion_xyzw)(R, ref)
+        np.testing.assert_allclose(out, ref, rtol=0.0, atol=TOL)
+        np.testing.assert_allclose(out, pin.Quaternion(R).coeffs(), rtol=0.0, atol=TOL)
+        assert abs(np.linalg.norm(out) - 1.0) < 1e-12
+
+
+def test_the_input_checks_fast_path_agrees_with_the_full_one():
+    from wbqp.control.interface import InputCheck, ResolverInput, _finite_inputs, _within, finite_vector
+    from wbqp.robots import load_robot
+
+    robot = load_robot("youbot")
+    check = InputCheck(robot)
+    q = robot.neutral()
+    inp = ResolverInput(0.0, 0.01, q.copy(), np.zeros(robot.nq), np.zeros(6), np.zeros(3), np.eye(3))
+    assert check.stop_reason(inp) == "" and check.limit_reason(inp.q) == ""
+    for fn in (_finite_inputs, reference(_finite_inputs)):
+        assert fn(inp.q, inp.twist, inp.x_ref, inp.R_ref, inp.qd_prev)
+    for name in ("q", "twist", "x_ref", "R_ref", "qd_prev"):
+        bad = ResolverInput(0.0, 0.01, q.copy(), np.zeros(robot.nq), np.zeros(6), np.zeros(3), np.eye(3))
+        getattr(bad, name).flat[1] = math.nan
+        assert not _finite_inputs(bad.q, bad.twist, bad.x_ref, bad.R_ref, bad.qd_prev)
+        assert check.stop_reason(bad) != ""
+    inp.R_ref = np.eye(3).ravel()  # a wrong shape is not the fast path's, and not an escape
+    assert check.stop_reason(inp) == ""
+    beyond = q.copy()
+    beyond[4] = robot.q_upper[4] + 0.1
+    for fn in (_within, reference(_within)):
+        assert fn(q, check._lo, check._hi) and not fn(beyond, check._lo, check._hi)
+    assert "beyond its limit" in check.limit_reason(beyond)
+    assert finite_vector(q) and not finite_vector(np.r_[q, math.inf])

@@ -19,6 +19,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from wbqp.jit import kernel
+
 
 class Status(IntEnum):
     """Outcome of one resolver call; stored per tick in run files as the integer code."""
@@ -133,7 +135,7 @@ def safe_solve(resolver: Resolver, inp: ResolverInput, check: InputCheck | None 
         return ResolverOutput(np.zeros_like(inp.q), Status.STOPPED, why), (time.perf_counter() - t0) * 1e6
     try:
         out = resolver.solve(inp)
-        if out.qd.shape != inp.q.shape or not np.all(np.isfinite(out.qd)):
+        if out.qd.shape != inp.q.shape or not finite_vector(out.qd):
             out = ResolverOutput(np.zeros_like(inp.q), Status.STOPPED, "resolver returned a non-finite command")
     except Exception as exc:  # noqa: BLE001 - the loop never raises: reported as a status
         out = ResolverOutput(np.zeros_like(inp.q), Status.STOPPED, f"resolver error: {type(exc).__name__}: {exc}")
@@ -173,6 +175,12 @@ class InputCheck:
         q = inp.q
         if q.shape != self._bad.shape:
             return f"believed configuration q has shape {q.shape}, expected ({self._bad.shape[0]},)"
+        try:  # the usual tick: one call (arrays of other types or shapes: the checks below say what is wrong)
+            usual = _finite_inputs(q, inp.twist, inp.x_ref, inp.R_ref, inp.qd_prev)
+        except Exception:  # noqa: BLE001 - never escapes the loop
+            usual = False
+        if usual and math.isfinite(inp.t) and math.isfinite(inp.dt):
+            return ""
         np.isfinite(q, out=self._tmp)
         if not self._tmp.all():
             k = int(np.argmin(self._tmp))
@@ -189,6 +197,8 @@ class InputCheck:
 
     def limit_reason(self, q: np.ndarray) -> str:
         """"" when every joint of ``q`` is within its limits (+- :data:`LIMIT_TOL`), else the first one outside."""
+        if _within(q, self._lo, self._hi):
+            return ""
         bad = self._bad
         np.less(q, self._lo, out=bad)
         np.greater(q, self._hi, out=self._tmp)
@@ -202,6 +212,38 @@ class InputCheck:
             return (f"{self.names[k]} beyond its limit: {q[k]:.4g} < {self.q_lower[k]:.4g} "
                     f"({q[k] - self.q_lower[k]:+.3g}){more}")
         return f"{self.names[k]} beyond its limit: {q[k]:.4g} > {self.q_upper[k]:.4g} ({q[k] - self.q_upper[k]:+.3g}){more}"
+
+
+@kernel
+def finite_vector(a: np.ndarray) -> bool:
+    """Whether every entry of the vector ``a`` is finite."""
+    for v in a:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@kernel
+def _finite_inputs(q: np.ndarray, twist: np.ndarray, x_ref: np.ndarray, R_ref: np.ndarray,
+                   qd_prev: np.ndarray) -> bool:
+    """Whether every entry of the arrays :meth:`InputCheck.stop_reason` checks is finite (one call)."""
+    if not (finite_vector(q) and finite_vector(twist) and finite_vector(x_ref) and finite_vector(qd_prev)):
+        return False
+    for i in range(R_ref.shape[0]):
+        for j in range(R_ref.shape[1]):
+            if not math.isfinite(R_ref[i, j]):
+                return False
+    return True
+
+
+@kernel
+def _within(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether lo <= q <= hi entry by entry (a NaN is within: :meth:`InputCheck.limit_reason` compares as numpy's
+    ``less`` and ``greater`` do)."""
+    for i in range(q.shape[0]):
+        if q[i] < lo[i] or q[i] > hi[i]:
+            return False
+    return True
 
 
 def base_twist_in_base_axes(q: np.ndarray, qd: np.ndarray) -> np.ndarray:

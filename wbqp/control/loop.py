@@ -36,6 +36,7 @@ import pinocchio as pin
 
 from wbqp.control.executors import Command, Executor
 from wbqp.control.interface import InputCheck, ResolverInput, ResolverOutput, Status, safe_solve
+from wbqp.jit import kernel
 from wbqp.scan.polar import beams_to_points
 
 #: the localiser's status codes (wbqp.scan.localiser.LocalisationStatus) recorded per tick: OK 0, DEGRADED 1, FAULT 2
@@ -81,7 +82,8 @@ class Recorder:
         tool poses ``ee_true``, ``ee_believed`` are written by the caller with :func:`pose7`)."""
         a = self.a
         a["t"][k], a["q_true"][k], a["q_odom"][k], a["qd_cmd"][k] = t, q_true, q_odom, out.qd
-        a["ee_ref"][k, :3], a["ee_ref"][k, 3:] = cmd.x_ref, pin.Quaternion(cmd.R_ref).coeffs()
+        a["ee_ref"][k, :3] = cmd.x_ref
+        quaternion_xyzw(cmd.R_ref, a["ee_ref"][k, 3:])
         a["status"][k], a["tick_us"][k], a["twist_cmd"][k], a["ref_valid"][k] = int(out.status), us, cmd.twist, cmd.valid
         a["waypoint"][k] = cmd.waypoint
         self.info(k, out.info)
@@ -122,7 +124,38 @@ class Recorder:
 def pose7(M: pin.SE3, out: np.ndarray) -> None:
     """SE3 -> [x, y, z, qx, qy, qz, qw] into ``out``."""
     out[:3] = M.translation
-    out[3:] = pin.Quaternion(M.rotation).coeffs()
+    quaternion_xyzw(M.rotation, out[3:])
+
+
+@kernel
+def quaternion_xyzw(R: np.ndarray, out: np.ndarray) -> None:
+    """The unit quaternion [qx, qy, qz, qw] of the rotation matrix ``R`` into ``out`` (4,): Eigen's conversion,
+    which ``pin.Quaternion(R)`` runs, in its arithmetic. With t = trace R = R00 + (R11 + R22): t > 0:
+    w = sqrt(t + 1) / 2, (x, y, z) = (R21 - R12, R02 - R20, R10 - R01) / (4 w); else, i the largest diagonal entry
+    and (i, j, k) cyclic: q_i = sqrt(R_ii - R_jj - R_kk + 1) / 2, w = (R_kj - R_jk) / (4 q_i),
+    q_j = (R_ji + R_ij) / (4 q_i), q_k = (R_ki + R_ik) / (4 q_i)."""
+    t = R[0, 0] + (R[1, 1] + R[2, 2])
+    if t > 0.0:
+        t = math.sqrt(t + 1.0)
+        out[3] = 0.5 * t
+        t = 0.5 / t
+        out[0] = (R[2, 1] - R[1, 2]) * t
+        out[1] = (R[0, 2] - R[2, 0]) * t
+        out[2] = (R[1, 0] - R[0, 1]) * t
+        return
+    i = 0
+    if R[1, 1] > R[0, 0]:
+        i = 1
+    if R[2, 2] > R[i, i]:
+        i = 2
+    j = (i + 1) % 3
+    k = (j + 1) % 3
+    t = math.sqrt(R[i, i] - R[j, j] - R[k, k] + 1.0)
+    out[i] = 0.5 * t
+    t = 0.5 / t
+    out[3] = (R[k, j] - R[j, k]) * t
+    out[j] = (R[j, i] + R[i, j]) * t
+    out[k] = (R[k, i] + R[i, k]) * t
 
 
 def tick_count(max_time: float, dt: float) -> int:
