@@ -5,8 +5,9 @@ Two measures, both signed (negative = penetration depth) and in metres:
 * **Footprint clearance** (2D, :class:`FootprintClearance`): the base footprint (rectangle or circle in
   ``base_link``, placed at the base pose x, y, yaw) against the cross-section of every primitive whose z-range meets
   the base height band [z_low, z_high] (default :data:`BASE_BAND`: from the floor to just above the HSR's round
-  base, so table legs count and table tops do not). Exact signed distances, vectorised over the obstacles:
-  circle-circle |c1 - c2| - r1 - r2; circle-rectangle :func:`point_rectangle_sdf` (c) - r; rectangle-rectangle
+  base, so table legs count and table tops do not). Exact signed distances, one compiled loop over the obstacles
+  (:func:`_footprint_distances`, :mod:`wbqp.jit`): circle-circle |c1 - c2| - r1 - r2; circle-rectangle the
+  point-rectangle distance of :func:`~wbqp.world.geometry.point_rectangle_sdf` (c) - r; rectangle-rectangle
   :func:`rectangle_rectangle_sdf`.
 * **Collision-geometry distances** (3D, :class:`CollisionDistances`): every collision shape of the robot
   (pinocchio GeometryModel) against every scene primitive as a coal shape (Box, Cylinder), computed by coal through
@@ -15,7 +16,8 @@ Two measures, both signed (negative = penetration depth) and in metres:
   obstacle names and the two nearest points in the world. Every shape counts at any height. The minimum is exact
   but culled by bounding volumes: the gap between two world-axis-aligned bounding boxes is a lower bound of the
   shapes' distance, so the pairs are visited in the order of that bound and coal is asked only while the bound is
-  below the best distance found (a mesh query costs milliseconds, a box gap a few microseconds).
+  below the best distance found (a mesh query costs milliseconds, a box gap a few microseconds; the gaps and the
+  visiting order are compiled kernels, :func:`_pair_bounds` and :func:`_visit_order`).
 
 The experiments' ground truth (:func:`ground_truth_clearance`) is coal's, per group, with the footprint's distance
 over :data:`BASE_BAND` as a second measure of the base (the smaller one counts).
