@@ -74,7 +74,7 @@ def main() -> None:
     args = ap.parse_args()
     acc: dict[str, float] = collections.defaultdict(float)
     calls: collections.Counter = collections.Counter()
-    for obj, name, label in [*LOOP_PARTS, *RUN_PARTS, (loop, "run_loop", "loop"),
+    for obj, name, label in [*LOOP_PARTS, *RUN_PARTS, (run, "run_loop", "loop"),
                              (compare.SweepExperiment, "run_job", "run (worker's job)")]:
         _wrap(obj, name, label, acc, calls)
     exp = load_experiment(EXPERIMENT)
