@@ -73,3 +73,19 @@ def test_bounds_intersection_by_precedence():
     np.testing.assert_allclose(lo, [-0.5, 1.0, -1.0])
     np.testing.assert_allclose(hi, [0.5, 1.0, -1.0])
     assert not intersect_bounds(lo, hi, np.full(3, -np.inf), np.full(3, np.inf))
+
+
+def test_the_base_velocity_kernel_is_its_reference():
+    from wbqp.jit import reference
+    from wbqp.tasks.velocity_limit import base_velocity_into
+
+    for yaw in np.linspace(-4.0, 4.0, 17):
+        out = []
+        for fn in (base_velocity_into, reference(base_velocity_into)):
+            G, h = np.zeros((4, 5)), np.zeros(4)
+            fn(float(yaw), 0.8, 0.6, G, h)
+            out.append((G, h))
+        np.testing.assert_allclose(out[0][0], out[1][0], rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(out[0][1], [0.8, 0.8, 0.6, 0.6])
+        c, s = np.cos(yaw), np.sin(yaw)
+        np.testing.assert_allclose(out[0][0][:, :2], [[c, s], [-c, -s], [-s, c], [s, -c]], rtol=0, atol=1e-15)

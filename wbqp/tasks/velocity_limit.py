@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from wbqp.jit import kernel
 from wbqp.tasks.base import BoundConstraint, Bounds, Inequality, RowConstraint, TickContext, n_columns
 
 
@@ -46,15 +47,23 @@ class JointVelocityLimit(BoundConstraint):
         return Bounds(self._lo, self._hi)
 
 
+@kernel
+def base_velocity_into(yaw: float, vx_max: float, vy_max: float, G: np.ndarray, h: np.ndarray) -> None:
+    """The rows of :func:`base_velocity_rows` into ``G`` (4, n), ``h`` (4,)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    G[0, 0], G[0, 1], G[1, 0], G[1, 1] = c, s, -c, -s
+    G[2, 0], G[2, 1], G[3, 0], G[3, 1] = -s, c, s, -c
+    h[0] = vx_max
+    h[1] = vx_max
+    h[2] = vy_max
+    h[3] = vy_max
+
+
 def base_velocity_rows(yaw: float, vx_max: float, vy_max: float, G: np.ndarray, h: np.ndarray) -> Inequality:
     """Base translation limits in ``base_link`` axes as rows on the world-axis velocity (xdot, ydot):
     |c xdot + s ydot| <= vx_max, |-s xdot + c ydot| <= vy_max, c = cos(yaw), s = sin(yaw) (what a base driver and the
     simulator saturate). Writes the 4 rows into columns 0, 1 of ``G`` (4, n) and into ``h`` (4,)."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    G[0, 0], G[0, 1], G[1, 0], G[1, 1] = c, s, -c, -s
-    G[2, 0], G[2, 1], G[3, 0], G[3, 1] = -s, c, s, -c
-    h[0] = h[1] = vx_max
-    h[2] = h[3] = vy_max
+    base_velocity_into(yaw, vx_max, vy_max, G, h)
     return Inequality(G, h)
 
 
@@ -72,6 +81,8 @@ class BaseVelocityLimit(RowConstraint):
         self.vx_max, self.vy_max = scale * robot.v_max[0], scale * robot.v_max[1]
         self._G = np.zeros((4, n))
         self._h = np.zeros(4)
+        self._rows = Inequality(self._G, self._h)
 
     def inequality(self, ctx: TickContext) -> Inequality:
-        return base_velocity_rows(float(ctx.q[2]), self.vx_max, self.vy_max, self._G, self._h)
+        base_velocity_into(float(ctx.q[2]), self.vx_max, self.vy_max, self._G, self._h)
+        return self._rows

@@ -158,6 +158,7 @@ class QPResolver(Resolver):
         self._twist = np.zeros(6)
         self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu, stacked=(lower, upper))
         self._k_prev = m
+        self._level = Level1(self._qp, [], False, 0)
         self._ctx = TickContext(robot, None, self._all)
         self._full = n == robot.nv
         # the variables whose velocity limit is not 0: a locked joint sits at its bounds on every tick, which is not
@@ -216,7 +217,8 @@ class QPResolver(Resolver):
 
     # ----------------------------------------------------------------------------------------------- tick
     def build(self, inp: ResolverInput) -> Level1:
-        """Assemble level 1: the QP, the level-1 objectives, the bounds conflict, the number of real rows."""
+        """Assemble level 1: the QP, the level-1 objectives, the bounds conflict, the number of real rows (one
+        Level1 object, rewritten every tick as the QP's buffers are)."""
         robot, ctx = self.robot, self._ctx
         robot.update(inp.q)
         ctx.read(inp)
@@ -247,7 +249,9 @@ class QPResolver(Resolver):
             spans[i] = k, r  # which rows are whose (for the fallback: relaxable, distances)
             k += r
         self._end_rows(k)
-        return Level1(self._qp, objs, conflict, k, (A1, b1, rows1))
+        level = self._level  # one object, rewritten every tick (as the QP's buffers are)
+        level.objectives, level.conflict, level.rows, level.stacked = objs, conflict, k, (A1, b1, rows1)
+        return level
 
     def solve(self, inp: ResolverInput) -> ResolverOutput:
         """One tick: the scan's health and the twist's sanity first (module docstring), then the QP."""
