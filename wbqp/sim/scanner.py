@@ -89,13 +89,13 @@ def ray_circles(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, section: C
 
 
 @kernel
-def _np_max(a: float, b: float) -> float:
+def np_max(a: float, b: float) -> float:
     """numpy's ``maximum`` of two floats (NaN propagates)."""
     return a if (a >= b or math.isnan(a)) else b
 
 
 @kernel
-def _np_min(a: float, b: float) -> float:
+def np_min(a: float, b: float) -> float:
     """numpy's ``minimum`` of two floats (NaN propagates)."""
     return a if (a <= b or math.isnan(a)) else b
 
@@ -140,7 +140,7 @@ def _ray_rectangle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: fl
     d = (hy - py) * ry
     t_near = _np_fmax(_np_fmin(a, b), _np_fmin(cc, d))
     t_far = _np_fmin(_np_fmax(a, b), _np_fmax(cc, d))
-    t = _np_max(t_near, 0.0)
+    t = np_max(t_near, 0.0)
     return math.inf if t > t_far else t
 
 
@@ -193,13 +193,13 @@ def _cast_section(ox: float, oy: float, dx: np.ndarray, dy: np.ndarray, rect_cen
         for j in range(rect_center.shape[0]):
             hit = _ray_rectangle(ox, oy, dx[k], dy[k], rect_center[j, 0], rect_center[j, 1], rect_half[j, 0],
                                  rect_half[j, 1], rect_cos[j], rect_sin[j])
-            t = hit if j == 0 else _np_min(t, hit)
+            t = hit if j == 0 else np_min(t, hit)
         if circ_center.shape[0]:
             tc = math.inf
             for j in range(circ_center.shape[0]):
                 hit = _ray_circle(ox, oy, dx[k], dy[k], circ_center[j, 0], circ_center[j, 1], circ_radius[j])
-                tc = hit if j == 0 else _np_min(tc, hit)
-            t = _np_min(t, tc)
+                tc = hit if j == 0 else np_min(tc, hit)
+            t = np_min(t, tc)
         ranges[k] = t
 
 

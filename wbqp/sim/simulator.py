@@ -51,6 +51,7 @@ import numpy as np
 from wbqp.config import Node
 from wbqp.errors import InputError
 from wbqp.jit import kernel
+from wbqp.sim.scanner import np_max, np_min
 
 ODOMETRY_SOURCES = ("measured", "commanded")
 #: ``simulation.backend``: wbqp's kinematic integration (this module) or the MuJoCo engine (wbqp.sim.physics)
@@ -150,23 +151,11 @@ def _three(node: Node, key: str, quantity: tuple[str, str, str]) -> tuple[float,
 
 
 @kernel
-def _np_min(a: float, b: float) -> float:
-    """numpy's ``minimum`` of two floats (NaN propagates)."""
-    return a if (a <= b or math.isnan(a)) else b
-
-
-@kernel
-def _np_max(a: float, b: float) -> float:
-    """numpy's ``maximum`` of two floats (NaN propagates)."""
-    return a if (a >= b or math.isnan(a)) else b
-
-
-@kernel
 def saturate_velocity(u: np.ndarray, v_max: np.ndarray, out: np.ndarray, neg_v_max: np.ndarray) -> np.ndarray:
     """Velocity saturation: out = clip(u, -v_max, v_max) per entry, as max(min(u, v_max), -v_max) (``neg_v_max`` =
     -v_max, precomputed by the caller)."""
     for i in range(u.shape[0]):
-        out[i] = _np_max(_np_min(u[i], v_max[i]), neg_v_max[i])
+        out[i] = np_max(np_min(u[i], v_max[i]), neg_v_max[i])
     return out
 
 
@@ -187,9 +176,9 @@ def position_limited_velocity(v: np.ndarray, q: np.ndarray, q_min: np.ndarray, q
     capped by ``v_max``: min((q_min - q) / dt, v_max) and max((q_max - q) / dt, -v_max), so that a joint outside its
     limits is brought back at its velocity limit instead of in one tick."""
     for i in range(v.shape[0]):
-        hi = _np_max((q_max[i] - q[i]) / dt, -v_max[i])
-        lo = _np_min((q_min[i] - q[i]) / dt, v_max[i])
-        v[i] = _np_max(_np_min(v[i], hi), lo)
+        hi = np_max((q_max[i] - q[i]) / dt, -v_max[i])
+        lo = np_min((q_min[i] - q[i]) / dt, v_max[i])
+        v[i] = np_max(np_min(v[i], hi), lo)
     return v
 
 
@@ -241,9 +230,9 @@ def _integrate_kinematic(q: np.ndarray, q_odom: np.ndarray, qd: np.ndarray, vx: 
     integrate_base(q_odom, ox, oy, ow, dt)
     for i in range(arm_lo.shape[0]):
         a = q[3 + i]
-        hi = _np_max(arm_hi[i], a)
-        lo = _np_min(arm_lo[i], a)
-        q[3 + i] = _np_max(_np_min(a + qd[3 + i] * dt, hi), lo)
+        hi = np_max(arm_hi[i], a)
+        lo = np_min(arm_lo[i], a)
+        q[3 + i] = np_max(np_min(a + qd[3 + i] * dt, hi), lo)
 
 
 class Simulator:

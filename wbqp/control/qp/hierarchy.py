@@ -87,24 +87,25 @@ def null_space_into(A: np.ndarray, rows: int, rank_tol: float, N: np.ndarray, W:
 
 
 @kernel
+def product_into(A: np.ndarray, B: np.ndarray, m: int, k: int, p: int, out: np.ndarray) -> None:
+    """out[:m, :p] = A[:m, :k] B[:k, :p]."""
+    for i in range(m):
+        for j in range(p):
+            s = 0.0
+            for c in range(k):
+                s += A[i, c] * B[c, j]
+            out[i, j] = s
+
+
+@kernel
 def restrict_into(N: np.ndarray, r: int, A: np.ndarray, rows: int, rank_tol: float, AN: np.ndarray,
                   B: np.ndarray, out: np.ndarray, W: np.ndarray) -> int:
     """The basis of the next level: N[:, :r'] <- N[:, :r] B, B (r, r') the null space of A[:rows] N[:, :r]
     (``AN`` (>= rows, n), ``B`` (n, n), ``out`` (n, n) and ``W`` (n, >= rows) scratch); returns r'."""
     n = N.shape[0]
-    for i in range(rows):
-        for j in range(r):
-            s = 0.0
-            for c in range(n):
-                s += A[i, c] * N[c, j]
-            AN[i, j] = s
+    product_into(A, N, rows, n, r, AN)
     r2 = null_space_into(AN[:rows, :r], rows, rank_tol, B, W)
-    for i in range(n):
-        for j in range(r2):
-            s = 0.0
-            for c in range(r):
-                s += N[i, c] * B[c, j]
-            out[i, j] = s
+    product_into(N, B, n, r, r2, out)
     for i in range(n):
         for j in range(r2):
             N[i, j] = out[i, j]
@@ -121,12 +122,7 @@ def lower_level_into(H: np.ndarray, f: np.ndarray, x0: np.ndarray, N: np.ndarray
     with their limits zl, zu widened by ``margin`` (so that z = 0 stays feasible when x0 meets an active limit only
     to round-off); the rows beyond n + k read 0 z <= inf. ``HN`` (n, n) is scratch."""
     n = N.shape[0]
-    for i in range(n):
-        for j in range(r):
-            s = 0.0
-            for c in range(n):
-                s += H[i, c] * N[c, j]
-            HN[i, j] = s
+    product_into(H, N, n, n, r, HN)
     for i in range(r):
         for j in range(r):
             s = 0.0
