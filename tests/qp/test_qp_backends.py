@@ -115,3 +115,35 @@ def test_placo_agrees(robots, make_input, case):
             inp = make_input(robot, rng)
             a, b = ref.solve(inp), pl.solve(inp)
             np.testing.assert_allclose(b.qd, a.qd, rtol=0, atol=1e-5)
+
+
+def _stacked_qp(rng, n: int, m: int):
+    """A random strictly convex QP in the resolver's stacked layout ([bounds; rows] limit arrays)."""
+    from wbqp.control.qp.problem import QPData
+
+    W = rng.normal(size=(n, n))
+    lower, upper = np.full(n + m, -np.inf), np.full(n + m, np.inf)
+    qp = QPData(W.T @ W + 0.1 * np.eye(n), rng.normal(size=n), lower[:n], upper[:n], rng.normal(size=(m, n)),
+                lower[n:], upper[n:], stacked=(lower, upper))
+    return qp
+
+
+def test_daqp_keeps_each_stacked_problem_warm_and_never_reuses_a_stale_one():
+    """Two stacked problems of other shapes solved in turn (the resolver's level 1 and a lower level) each take the
+    warm shortcut; a problem of the same shape from other buffers in between does not break the first one: every
+    answer equals a cold solve's."""
+    rng = np.random.default_rng(17)
+    a, b = _stacked_qp(rng, 6, 4), _stacked_qp(rng, 3, 9)
+    plain = _stacked_qp(rng, 6, 4)
+    plain.stacked = None  # same shape as a, its own limit arrays
+    warm = DaqpDirect()
+    for k in range(12):
+        for qp in ((a, b) if k % 3 else (a, plain, b)):
+            qp.f[:] = rng.normal(size=qp.f.shape[0])
+            qp.ub[:] = 0.5 + rng.random(qp.ub.shape[0])
+            qp.lb[:] = -qp.ub
+            qp.cu[:] = 0.3 * rng.random(qp.cu.shape[0])
+            got, want = warm.solve(qp), DaqpDirect().solve(qp)
+            assert got.ok and want.ok
+            np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
+    assert {id(a), id(b)} <= set(warm._warm)

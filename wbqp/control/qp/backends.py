@@ -96,16 +96,17 @@ class DaqpDirect:
         self._blower: dict[tuple[int, int], np.ndarray] = {}
         #: the multipliers of the last solve ([bounds; rows]; nonzero = in DAQP's final working set)
         self.multipliers = np.zeros(0)
-        self._warm: tuple | None = None  # (the QPData, its model) of the last warm stacked solve
+        # id(QPData) -> (the QPData, its model) of the warm stacked solves (a resolver's level 1 and lower levels)
+        self._warm: dict[int, tuple] = {}
 
     def reset(self) -> None:
         """Forget warm starts."""
         self._models.clear()
-        self._warm = None
+        self._warm.clear()
 
     def solve(self, qp: QPData) -> SolveResult:
-        warm = self._warm
-        if warm is not None and warm[0] is qp:  # the same buffers as the last warm solve: straight to DAQP
+        warm = self._warm.get(id(qp))
+        if warm is not None and warm[0] is qp:  # the same buffers as a warm solve before: straight to DAQP
             model = warm[1]
             model.update(H=qp.H, f=qp.f, A=qp.C, bupper=qp.stacked[1])
             x, _, flag, info = model.solve()
@@ -120,7 +121,7 @@ class DaqpDirect:
             # the resolver's buffers, warm: the model holds the lower-bound array it was last given (its address)
             # and reads its new values when the bounds are flagged, as bupper does
             model.update(H=qp.H, f=qp.f, A=qp.C, bupper=qp.stacked[1])
-            self._warm = (qp, model)
+            self._warm[id(qp)] = (qp, model)
             return self._result(key, model)
         bufs = self._bufs.get(key)
         if bufs is None:  # a problem without rows gets one empty row (0 x <= inf): DAQP's update needs one
@@ -147,7 +148,7 @@ class DaqpDirect:
         else:
             model.update(H=qp.H, f=qp.f, A=C, bupper=bu, blower=bl)
         self._blower[key] = bl
-        self._warm = None
+        self._forget(model)
         return self._result(key, model)
 
     def _result(self, key: tuple[int, int], model) -> SolveResult:
@@ -159,8 +160,12 @@ class DaqpDirect:
 
     def _drop(self, key: tuple[int, int]) -> None:
         """A failed solve can leave a bad working set: the next one of this shape starts cold."""
-        self._models.pop(key, None)
-        self._warm = None
+        self._forget(self._models.pop(key, None))
+
+    def _forget(self, model) -> None:
+        """No warm shortcut to ``model`` any more (set up or updated from other buffers, or dropped)."""
+        for k in [k for k, (_, m) in self._warm.items() if m is model]:
+            del self._warm[k]
 
 
 class QpsolversBackend:

@@ -223,9 +223,8 @@ class LowerLevels:
                 break
             gram(A, b, rows, reg, self._H, self._f)
             qp = self._qp(r)
-            zl, zu = qp.stacked[0][r:], qp.stacked[1][r:]
             lower_level_into(self._H, self._f, x, N, r, hard.lb, hard.ub, hard.C, hard.cl, hard.cu, k, self.margin,
-                             self._HN, qp.H, qp.f, qp.C, zl, zu)
+                             self._HN, qp.H, qp.f, qp.C, qp.cl, qp.cu)  # cl, cu: the rows' part of the stacked limits
             sol = backend.solve(qp)
             if not sol.ok:
                 failed += 1

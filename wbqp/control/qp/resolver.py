@@ -136,6 +136,7 @@ class QPResolver(Resolver):
         self._bound: list[tuple | None] = [self._bind(level) for level in self.levels]
         self._direct: list[np.ndarray | None] = [None] * len(self.levels)  # a one-task level's contiguous rows
         self._lower = LowerLevels(n, m)
+        self._lower_levels = list(enumerate(self.levels[1:], 1))  # (index, tasks) of the levels after the first
         # [bounds; rows] as DAQP takes them: lower = [lb; cl], upper = [ub; cu]
         lower = np.full(n + m, -np.inf)
         upper = np.full(n + m, np.inf)
@@ -314,7 +315,7 @@ class QPResolver(Resolver):
         A1, b1, rows1 = level1.stacked
         if len(self.levels) > 1:
             ctx = self._ctx
-            lower = [self._stack(i, [t.objective(ctx) for t in level]) for i, level in enumerate(self.levels[1:], 1)]
+            lower = [self._stack(i, [t.objective(ctx) for t in level]) for i, level in self._lower_levels]
             x, failed = self._lower.solve(x, (A1, rows1), lower, self.reg, hard, k, self.backend)
             if failed:
                 reasons = _join(reasons, f"{failed} lower level(s) failed, higher solution kept")
