@@ -124,11 +124,13 @@ def test_a_killed_worker_loses_and_duplicates_no_run(ray_instance: None, local_r
     while killed is None and sweep.is_alive() and time.monotonic() < deadline:
         busy = _busy_workers()
         if busy:
-            time.sleep(0.5)  # well into the run, not at its first tick
+            # into the run, not at its first tick; short: a run of this slice takes 0.2-0.7 s since issue 25 (the
+            # 0.5 s wait this had let the run end first on a quiet machine)
+            time.sleep(0.03)
             if busy[0] in _busy_workers():
                 os.kill(busy[0], signal.SIGKILL)
                 killed = busy[0]
-        time.sleep(0.2)
+        time.sleep(0.01)
     sweep.join()
     assert killed is not None, "no busy Ray worker was seen to kill"
     assert result["res"].stats.ran == 4 and result["res"].stats.failed == 0
