@@ -17,10 +17,12 @@ from wbqp.control.qp.backends import DaqpDirect
 from wbqp.control.qp.hierarchy import LowerLevels, lower_level_into, null_space_into, restrict_into, step_into
 from wbqp.control.qp.problem import (
     QPData,
+    assemble_level,
     clip_and_check,
     copy_bounds,
     gram,
     intersect_bounds,
+    put_rows,
     stack_objectives,
 )
 from wbqp.control.qp.resolver import unrealised
@@ -297,3 +299,116 @@ def test_the_tasks_of_a_level_write_into_its_stacked_rows(robots):
             outs.append(res.solve(inp))
         np.testing.assert_allclose(outs[0].qd, outs[1].qd, rtol=0, atol=1e-12)
         assert (outs[0].status, outs[0].reason) == (outs[1].status, outs[1].reason)
+
+
+def test_assemble_level_is_gram_and_the_bounds_by_precedence():
+    """assemble_level = gram + copy_bounds of the first bound + intersect_bounds of each next one (their own tests
+    above), the conflict of any of them; no bound: (-inf, +inf)."""
+    rng = np.random.default_rng(21)
+    A, b = rng.normal(size=(6, 5)), rng.normal(size=6)
+    reg = 1e-3 * np.eye(5)
+    for nb in (0, 1, 2, 3):
+        bstack = np.sort(rng.normal(size=(max(nb, 1), 2, 5)), axis=1)
+        if nb >= 2:
+            bstack[1, 0, 0], bstack[1, 1, 0] = 5.0, 6.0  # does not meet the first: a conflict
+        for fn in (assemble_level, reference(assemble_level)):
+            H, f, lb, ub = np.zeros((5, 5)), np.zeros(5), np.zeros(5), np.zeros(5)
+            conflict = fn(A, b, 6, reg, H, f, bstack, nb, lb, ub)
+            Hw, fw = np.zeros((5, 5)), np.zeros(5)
+            gram(A, b, 6, reg, Hw, fw)
+            _close(H, Hw, 10.0)
+            _close(f, fw, 10.0)
+            lw, uw = np.full(5, -np.inf), np.full(5, np.inf)
+            want = False
+            if nb:
+                copy_bounds(lw, uw, bstack[0, 0], bstack[0, 1])
+                for j in range(1, nb):
+                    want |= intersect_bounds(lw, uw, bstack[j, 0], bstack[j, 1])
+            np.testing.assert_array_equal(lb, lw)
+            np.testing.assert_array_equal(ub, uw)
+            assert conflict == want == (nb >= 2)
+
+
+def test_put_rows_copies_a_block_and_refuses_a_wrong_shape():
+    rng = np.random.default_rng(22)
+    for fn in (put_rows, reference(put_rows)):
+        C, cu = np.zeros((6, 4)), np.full(6, np.inf)
+        G, h = rng.normal(size=(3, 4)), rng.normal(size=3)
+        assert fn(C, cu, 2, G, h) == 5
+        np.testing.assert_array_equal(C[2:5], G)
+        np.testing.assert_array_equal(cu[2:5], h)
+        assert not C[:2].any() and not C[5:].any() and np.isinf(cu[[0, 1, 5]]).all()
+        assert fn(C, cu, 4, G, h) == -1  # does not fit below row 4
+        assert fn(C, cu, 0, G[:, :3], h) == -1  # too few columns
+        assert fn(C, cu, 0, G, h[:2]) == -1  # G and h disagree
+        np.testing.assert_array_equal(C[2:5], G)  # nothing written by the refused calls
+        assert fn(C, cu, 6, G[:0], h[:0]) == 6  # no rows
+
+
+def test_a_row_constraint_of_the_wrong_shape_is_named(robots):
+    """A row constraint whose G has the wrong number of columns: the tick's assembly raises an error that names the
+    constraint (the kernel writes nothing; the control loop's guard turns it into a stop), and the next good tick
+    assembles."""
+    robot = robots["youbot"]
+    data = yaml.safe_load(default_config_path("youbot").read_text())
+    res = qp_from_mapping(data, robot)
+    rc = res.rows[0]
+    good = rc.inequality
+    rc.inequality = lambda ctx: (np.zeros((1, res.n + 1)), np.zeros(1))
+    q = robot.neutral()
+    x, R = robot.frame_pose(q)
+    inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R, obstacle_points=np.zeros((0, 2)))
+    with pytest.raises(ValueError, match=rc.name):
+        res.build(inp)
+    rc.inequality = good
+    res.build(inp)
+
+
+def test_the_bound_constraints_write_into_the_resolvers_stack(robots):
+    """Every shipped bound constraint takes over its views of the resolver's bound stack (Term.bind_bounds); the
+    commands equal those of a resolver whose bounds are copied into the stack each tick (returned arrays that are
+    not the views), over random states."""
+    robot = robots["youbot"]
+    data = yaml.safe_load(default_config_path("youbot").read_text())
+    bound, copied = qp_from_mapping(data, robot), qp_from_mapping(data, robot)
+    assert bound.bounds
+    for bc, (lo, hi) in zip(bound.bounds, bound._bviews):
+        assert bc._lo is lo and bc._hi is hi and np.shares_memory(lo, bound._bstack)
+    for bc in copied.bounds:  # each returns fresh copies of its bounds: the copy path
+        own = bc.bounds
+        bc.bounds = lambda ctx, own=own: tuple(np.array(a) for a in own(ctx))
+    rng = np.random.default_rng(23)
+    angles = robot.scanner.angles()
+    for res in (bound, copied):
+        res.reset(robot.neutral())
+    qd = np.zeros(robot.nv)
+    for _ in range(30):
+        q = robot.random_configuration(rng, margin=0.05)
+        x, R = robot.frame_pose(q)
+        ranges = 0.6 + 0.3 * rng.random(angles.shape[0])
+        outs = []
+        for res in (bound, copied):
+            inp = ResolverInput(0.0, 0.01, q.copy(), qd.copy(), np.array([0.3, -0.2, 0.1, 0, 0, 0.4]), x, R,
+                                scan_angles=angles, scan_ranges=ranges, scan_time=0.0)
+            outs.append(res.solve(inp))
+        np.testing.assert_allclose(outs[0].qd, outs[1].qd, rtol=0, atol=1e-12)
+        assert (outs[0].status, outs[0].reason) == (outs[1].status, outs[1].reason)
+        np.testing.assert_array_equal(bound._lb, copied._lb)
+        np.testing.assert_array_equal(bound._ub, copied._ub)
+        qd = outs[0].qd
+
+
+def test_bind_bounds_refuses_a_constraint_without_its_buffers():
+    from wbqp.tasks.base import BoundConstraint
+
+    class Fixed(BoundConstraint):
+        kind = ""
+
+        def bounds(self, ctx):
+            return np.full(3, -1.0), np.full(3, 1.0)
+
+    lo, hi = np.zeros(3), np.zeros(3)
+    assert not Fixed().bind_bounds(lo, hi) and not lo.any() and not hi.any()
+    c = Fixed()
+    c._lo, c._hi = np.full(2, -1.0), np.full(2, 1.0)
+    assert not c.bind_bounds(lo, hi) and c._lo.shape == (2,)  # another shape: left as it is

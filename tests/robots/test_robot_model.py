@@ -105,6 +105,25 @@ def test_frame_jacobian_equals_finite_differences(robots, name):
             assert np.allclose(robot.frame_placement_cached(frame).translation, M0.translation, atol=1e-14)
 
 
+def test_every_frame_placement_after_update_is_the_frames_forward_kinematics(robots):
+    """RobotModel.update computes the joints' placements and the frames' on demand (frame_placement_cached): every
+    frame of every robot, asked in any order after one update, equals pinocchio's framesForwardKinematics of that q
+    (to 1e-15), also after an update to another q."""
+    rng = np.random.default_rng(4)
+    for robot in robots.values():
+        model = robot.pin_model
+        data = model.createData()
+        for _ in range(3):
+            q = robot.random_configuration(rng)
+            robot.update(q)
+            pin.framesForwardKinematics(model, data, robot.to_pin(q))
+            for fid in rng.permutation(model.nframes):
+                got = robot.frame_placement_cached(int(fid))
+                np.testing.assert_allclose(got.homogeneous, data.oMf[int(fid)].homogeneous, rtol=0, atol=1e-15)
+            assert robot.frame_placement_cached(robot.tool_frame).translation == pytest.approx(
+                data.oMf[robot.frame_id(robot.tool_frame)].translation, abs=1e-15)
+
+
 def test_public_layout_and_limits(robots):
     yb = robots["youbot"]
     assert yb.joint_names[:3] == ["base_x", "base_y", "base_yaw"]

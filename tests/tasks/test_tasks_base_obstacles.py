@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from wbqp.config import Node
+from wbqp.control.interface import ResolverInput
 from wbqp.errors import ConfigError
 from wbqp.robots import load_robot
 from wbqp.robots.spec import Footprint
@@ -401,3 +402,50 @@ def test_the_scan_tick_is_the_tick_of_its_pieces_compiled_and_reference(name):
             np.testing.assert_allclose(got[2], oracle[2], rtol=0, atol=1e-12)
             assert got[3] == pytest.approx(oracle[3], abs=1e-12) and got[4] == oracle[4] == min(1, inside.shape[0])
     assert dampers[0].grid.count == dampers[2].grid.count > 0
+
+
+@pytest.mark.parametrize("name", ["youbot", "hsr"])
+@pytest.mark.parametrize("reduce", [True, False])
+def test_the_points_tick_is_own_points_then_damper_rows(name, reduce):
+    """The damper's tick on obstacle points given without ranges (points_tick, one compiled call) against its pieces
+    as they were written before it (issue 25): own_points left out, then damper_rows on the rest; compiled and
+    reference, with points inside the footprint or not, up to 300 points (the reach cut above 64)."""
+    from wbqp.jit import reference
+    from wbqp.tasks.base_obstacle_damper import points_tick
+
+    robot = load_robot(name)
+    d = BaseObstacleDamper.from_node(Node({"d_s": 0.05, "d_i": 0.6, "xi": 0.3, "sectors": 8, "reduce": reduce},
+                                          None), robot, slice(0, robot.nv), [])
+    rng = np.random.default_rng(31)
+    seen_own = seen_none = 0
+    for trial in range(40):
+        n = int(rng.choice([0, 3, 8, 70, 300]))
+        q = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi), np.zeros(robot.nv - 3)]
+        pts = q[:2] + rng.uniform(-1.2, 1.2, (n, 2))
+        if trial % 3 == 0:
+            pts = pts[~own_points(q, pts, robot.footprint)] if n else pts  # none inside
+        own = own_points(q, pts, robot.footprint) if n else np.zeros(0, bool)
+        seen_own += bool(own.any())
+        seen_none += not own.any()
+        G0, h0 = np.zeros((8, robot.nv)), np.zeros(8)
+        (Gw, hw), dw = damper_rows(q, pts[~own], robot.footprint, 0.05, 0.6, 0.3, 8, G0, h0, reduce=reduce, dt=0.01)
+        for fn in (points_tick, reference(points_tick)):
+            G, h = np.zeros((8, robot.nv)), np.zeros(8)
+            own_buf, kept = np.zeros(max(n, 1), bool), np.zeros((max(n, 1), 2))
+            k, d_min, count = fn(pts, q, d._params, d._gain_of(0.01), own_buf, kept, G, h, np.zeros((8, 2)))
+            assert count == np.count_nonzero(own) and k == hw.shape[0]
+            assert d_min == pytest.approx(dw, abs=1e-15) if math.isfinite(dw) else d_min == dw
+            np.testing.assert_allclose(G[:k], Gw, atol=1e-15)
+            np.testing.assert_allclose(h[:k], hw, atol=1e-15)
+            if count:
+                np.testing.assert_array_equal(kept[:n - count], pts[~own])
+        # the damper's own tick: its rows, points and info
+        ctx = TickContext(robot, None, [d])
+        ctx.read(ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3),
+                               obstacle_points=pts))
+        Gd, hd = d.inequality(ctx)
+        np.testing.assert_allclose(Gd, Gw, atol=1e-15)
+        np.testing.assert_allclose(hd, hw, atol=1e-15)
+        np.testing.assert_array_equal(d.points, pts[~own])
+        assert d.info()["own_points"] == float(np.count_nonzero(own))
+    assert seen_own and seen_none

@@ -426,13 +426,15 @@ class RobotModel:
         return fid
 
     def update(self, q: np.ndarray) -> None:
-        """Forward kinematics and joint Jacobians for ``q`` into ``pin_data`` (then use the ``*_cached`` calls)."""
+        """Forward kinematics and joint Jacobians for ``q`` into ``pin_data`` (then use the ``*_cached`` calls).
+        The joints' placements (``oMi``) are updated, the frames' (``oMf``) only as they are asked for
+        (:meth:`frame_placement_cached`): a tick reads one or two of the model's tens of frames."""
         pin.computeJointJacobians(self.pin_model, self.pin_data, self.to_pin(q))
-        pin.updateFramePlacements(self.pin_model, self.pin_data)
 
     def frame_placement_cached(self, frame: str | int) -> pin.SE3:
+        """World placement of ``frame`` after :meth:`update` (its parent joint's placement times the frame's)."""
         fid = frame if isinstance(frame, int) else self.frame_id(frame)
-        return self.pin_data.oMf[fid]
+        return pin.updateFramePlacement(self.pin_model, self.pin_data, fid)
 
     def frame_jacobian_cached(self, frame: str | int) -> np.ndarray:
         """World-aligned 6 x nv Jacobian [v; w] of ``frame`` after :meth:`update` (public column order)."""

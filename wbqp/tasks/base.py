@@ -267,6 +267,21 @@ class BoundConstraint(Constraint):
     def bounds(self, ctx: TickContext) -> Bounds:
         """(lower, upper) at this tick."""
 
+    def bind_bounds(self, lower: np.ndarray, upper: np.ndarray) -> bool:
+        """Write the bounds into ``lower``, ``upper`` (n,) from now on: views of the resolver's stack of its bounds
+        (the resolver then merges them without a copy). A constraint whose bounds live in the buffers ``_lo`` and
+        ``_hi`` (returned by :meth:`bounds`, as every bound constraint here does) takes them over with their
+        content; returns False, and nothing changes, for one without such buffers of that shape (the resolver then
+        copies its bounds each tick, as it does whenever :meth:`bounds` returns other arrays)."""
+        lo0, hi0 = getattr(self, "_lo", None), getattr(self, "_hi", None)
+        if not (isinstance(lo0, np.ndarray) and isinstance(hi0, np.ndarray)) or lo0.shape != lower.shape \
+                or hi0.shape != upper.shape:
+            return False
+        lower[...] = lo0
+        upper[...] = hi0
+        self._lo, self._hi = lower, upper
+        return True
+
 
 class RowConstraint(Constraint):
     """A hard constraint given as inequality rows G qd <= h, at most ``max_rows`` of them."""

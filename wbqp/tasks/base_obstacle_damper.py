@@ -124,6 +124,46 @@ def sector_rows(points_w: np.ndarray, x: float, y: float, yaw: float, kind: int,
     return k, d_min
 
 
+#: the entries of :func:`points_tick`'s ``params`` (the damper's constants, one array: one argument to the kernel)
+POINT_PARAMS = ("kind", "cx", "cy", "a", "b", "fp_radius", "d_s", "d_i", "sectors", "reduce", "leave_own")
+
+
+@kernel
+def points_tick(points_w: np.ndarray, q: np.ndarray, params: np.ndarray, gain: float, own: np.ndarray,
+                kept: np.ndarray, G: np.ndarray, h: np.ndarray, scratch: np.ndarray) -> tuple[int, float, int]:
+    """One tick of :class:`BaseObstacleDamper` on obstacle points given without ranges (world, (k, 2)) at the base
+    pose q[:3], in one compiled call: (rows written into ``G``, ``h``; the smallest distance; the own points).
+    ``params`` as :data:`POINT_PARAMS` (the footprint as :func:`~wbqp.world.footprint.footprint_params`).
+
+    With ``leave_own`` the points inside the footprint are marked in ``own`` (:func:`~wbqp.world.footprint.own_mask`)
+    and, when there are any, the others are copied in order into ``kept`` (both >= k long); the rows are
+    :func:`sector_rows` on the points left (only those within the footprint's radius + d_i count when more than
+    64), reduced when ``reduce``."""
+    kind = int(params[0])
+    cx, cy, a, b, fp_radius = params[1], params[2], params[3], params[4], params[5]
+    d_s, d_i, sectors, reduce = params[6], params[7], int(params[8]), params[9] != 0.0
+    n = points_w.shape[0]
+    count = 0
+    if params[10] != 0.0 and n:
+        count = own_mask(q, points_w, kind, cx, cy, a, b, fp_radius, own)
+    x, y, yaw = q[0], q[1], q[2]
+    if count == 0:
+        reach = fp_radius + d_i if n > 64 else math.inf
+        rows, d_min = sector_rows(points_w, x, y, yaw, kind, cx, cy, a, b, reach, d_s, d_i, gain, sectors, reduce,
+                                  0, G, h, scratch)
+        return rows, d_min, 0
+    m = 0
+    for i in range(n):
+        if not own[i]:
+            kept[m, 0] = points_w[i, 0]
+            kept[m, 1] = points_w[i, 1]
+            m += 1
+    reach = fp_radius + d_i if m > 64 else math.inf
+    rows, d_min = sector_rows(kept[:m], x, y, yaw, kind, cx, cy, a, b, reach, d_s, d_i, gain, sectors, reduce, 0, G,
+                              h, scratch)
+    return rows, d_min, count
+
+
 @kernel
 def _write_row(k: int, d: float, qx: float, qy: float, nx: float, ny: float, c: float, s: float, d_s: float,
                gain: float, base_col: int, G: np.ndarray, h: np.ndarray) -> None:
@@ -370,7 +410,13 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                                      decay=self.decay if self.decay > 0.0 else 1e-9)
         self._fp_radius = footprint_radius(self.footprint)
         self._reach = self._fp_radius + self.d_i
-        self._own = np.zeros(64, bool)  # the points-only path's own-point mask (own_mask)
+        # the points-only path (points_tick): its constants, the own-point mask, the points kept, its scratch
+        self._params = np.array([*footprint_params(self.footprint), self._fp_radius, self.d_s, self.d_i,
+                                 float(self.max_rows), float(self.reduce), float(self.offset is not None)])
+        self._own = np.zeros(64, bool)
+        self._kept = np.zeros((64, 2))
+        self._point_scratch = np.zeros((self.max_rows, 2))
+        self._gain_dt = math.nan  # the control period of self._gain
         self.extrapolate = float(extrapolate)
         # the rows as views, by count (the tick returns one of them)
         self._rows = [Inequality(self._G[:k], self._h[:k]) for k in range(self.max_rows + 1)]
@@ -387,7 +433,6 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
             # every grid point within any reach, the current hits, the blocked places and the virtual points
             self._pts = np.zeros((self.grid.slots ** 2 + 2 * beams.beams + n_virtual, 2))
             self._scratch = np.zeros((self.max_rows, 2))
-            self._gain_dt = math.nan  # the control period of self._gain
         self._stamp = math.nan
         self.own_count = 0
         self.points = np.zeros((0, 2))
@@ -417,31 +462,35 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
                 stamp = float(ctx.inp.t)
             elif stamp == self._stamp:  # the same scan again (a laser slower than the loop): nothing new
                 stamp = math.nan
-            dt = ctx.dt
-            if dt != self._gain_dt:
-                self._gain, self._gain_dt = damper_gain(self.xi, self.d_s, self.d_i, dt), dt
+            gain = self._gain_of(ctx.dt)
             k, self.d_min, m, self.own_count, fresh = scan_tick(
-                *self.grid.state, self._config, stamp, ranges, q, reach, ctx.scan_reach > 0.0, self._gain,
+                *self.grid.state, self._config, stamp, ranges, q, reach, ctx.scan_reach > 0.0, gain,
                 self._table, self._hits, self._beam, self._pts, self._G, self._h, self._scratch)
             if fresh:
                 self._stamp = stamp
             self.points = ctx.scan_points = self._pts[:m]
             return self._rows[k]
-        else:  # points without ranges: as they come, without memory (the robot's own left out)
+        else:  # points without ranges: as they come, without memory (with a scanner: the robot's own left out)
             pts = ctx.obstacle_points
-            k = pts.shape[0]
-            if k and self.grid is not None:
-                if self._own.shape[0] < k:  # grown to the most points seen (not per tick)
-                    self._own = np.zeros(2 * k, bool)
-                self.own_count = own_mask(q, pts, *_footprint_params(self.footprint), self._fp_radius, self._own)
-                if self.own_count:
-                    pts = pts[~self._own[:k]]
-        self.points = ctx.scan_points = pts
-        reduce = self.reduce or scan or not ctx.scan_ok
+            n = pts.shape[0]
+            if self._own.shape[0] < n:  # grown to the most points seen (not per tick)
+                self._own, self._kept = np.zeros(2 * n, bool), np.zeros((2 * n, 2))
+            k, self.d_min, self.own_count = points_tick(pts, q, self._params, self._gain_of(ctx.dt), self._own,
+                                                        self._kept, self._G, self._h, self._point_scratch)
+            self.points = ctx.scan_points = self._kept[:n - self.own_count].copy() if self.own_count else pts
+            return self._rows[k]
+        self.points = ctx.scan_points = pts  # the scan unusable, "memory": the rows on the remembered points
         ineq, self.d_min = damper_rows(q, pts, self.footprint, self.d_s, self.d_i, self.xi, self.max_rows, self._G,
-                                       self._h, reduce=reduce, dt=ctx.dt)
-        self._gain = damper_gain(self.xi, self.d_s, self.d_i, ctx.dt)
+                                       self._h, reduce=True, dt=ctx.dt)
+        self._gain_of(ctx.dt)
         return ineq
+
+    def _gain_of(self, dt: float) -> float:
+        """The rows' gain (:func:`damper_gain`) at the control period ``dt``, kept as ``_gain`` (computed again only
+        when dt changes)."""
+        if dt != self._gain_dt:
+            self._gain, self._gain_dt = damper_gain(self.xi, self.d_s, self.d_i, dt), dt
+        return self._gain
 
     def scan_use(self) -> ScanUse:
         """The scan monitor of :attr:`max_scan_age` and :attr:`max_invalid`; on a fault the base columns (0..2:

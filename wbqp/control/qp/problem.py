@@ -112,6 +112,41 @@ def copy_bounds(lb: np.ndarray, ub: np.ndarray, lo: np.ndarray, hi: np.ndarray) 
 
 
 @kernel
+def assemble_level(A: np.ndarray, b: np.ndarray, rows: int, reg: np.ndarray, H: np.ndarray, f: np.ndarray,
+                   bstack: np.ndarray, nb: int, lb: np.ndarray, ub: np.ndarray) -> bool:
+    """A level's cost and bounds in one call: :func:`gram` (H, f), and [lb, ub] from the ``nb`` bound constraints'
+    intervals ``bstack[i] = (lower, upper)`` in precedence order, the first as it is (:func:`copy_bounds`), each
+    next intersected into them (:func:`intersect_bounds`); none: -inf, +inf. Returns True when two did not meet
+    somewhere (the conflict)."""
+    gram(A, b, rows, reg, H, f)
+    if nb == 0:
+        for i in range(lb.shape[0]):
+            lb[i] = -np.inf
+            ub[i] = np.inf
+        return False
+    copy_bounds(lb, ub, bstack[0, 0], bstack[0, 1])
+    conflict = False
+    for j in range(1, nb):
+        if intersect_bounds(lb, ub, bstack[j, 0], bstack[j, 1]):
+            conflict = True
+    return conflict
+
+
+@kernel
+def put_rows(C: np.ndarray, cu: np.ndarray, k: int, G: np.ndarray, h: np.ndarray) -> int:
+    """C[k:k + r] = G, cu[k:k + r] = h for the r = len(h) rows of one row constraint; returns k + r, or -1 (nothing
+    written) when G is not (r, C's columns) or the rows do not fit below row k."""
+    r = h.shape[0]
+    if G.shape[0] != r or G.shape[1] != C.shape[1] or k + r > C.shape[0] or cu.shape[0] < C.shape[0]:
+        return -1
+    for i in range(r):
+        for j in range(C.shape[1]):
+            C[k + i, j] = G[i, j]
+        cu[k + i] = h[i]
+    return k + r
+
+
+@kernel
 def intersect_bounds(lo: np.ndarray, hi: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
     """Intersect [lo, hi] with [lower, upper] in place, by precedence: the new interval is clipped into the current
     one, so where they do not meet it collapses onto the current interval's nearer end (the earlier constraint

@@ -65,10 +65,9 @@ from wbqp.control.qp.hierarchy import LowerLevels
 from wbqp.control.qp.problem import (
     Level1,
     QPData,
+    assemble_level,
     clip_and_check,
-    copy_bounds,
-    gram,
-    intersect_bounds,
+    put_rows,
     stack_objectives,
 )
 from wbqp.control.qp.slack import Relaxation, solve_with_slack
@@ -143,6 +142,12 @@ class QPResolver(Resolver):
         self._lb, self._cl = lower[:n], lower[n:]
         self._ub, self._cu = upper[:n], upper[n:]
         self._C = np.zeros((m, n))
+        # the bound constraints' intervals, stacked (each writes into its own, Term.bind_bounds)
+        self._bstack = np.zeros((max(len(self.bounds), 1), 2, n))
+        self._bviews = [(self._bstack[i, 0], self._bstack[i, 1]) for i in range(len(self.bounds))]
+        for bc, (lo, hi) in zip(self.bounds, self._bviews):
+            if callable(getattr(bc, "bind_bounds", None)):
+                bc.bind_bounds(lo, hi)
         self._soft = np.zeros(m, bool)  # rows the infeasibility fallback may relax (obstacle dampers only)
         # per row, d = d_s + h * scale (the damper's distance from its h; NaN: a row without a distance)
         self._row_ds = np.full(m, np.nan)
@@ -227,28 +232,26 @@ class QPResolver(Resolver):
             np.multiply(self._WrWr, self.damping ** 2 + (self.lm_damping * self._rho) ** 2, out=self.reg)
         objs = [t.objective(ctx) for t in self.levels[0]]
         A1, b1, rows1 = self._stack(0, objs)
-        gram(A1, b1, rows1, self.reg, self._H, self._f)  # H = A^T A + reg, f = -A^T b
-        lb, ub = self._lb, self._ub
-        conflict = False
-        if self.bounds:
-            lo, hi = self.bounds[0].bounds(ctx)  # the first bound as it is, the others by precedence
-            copy_bounds(lb, ub, lo, hi)
-            for bc in self.bounds[1:]:
-                lo, hi = bc.bounds(ctx)
-                conflict |= intersect_bounds(lb, ub, lo, hi)
-        else:
-            lb.fill(-np.inf)
-            ub.fill(np.inf)
+        bstack = self._bstack
+        for bc, views in zip(self.bounds, self._bviews):
+            lo, hi = bc.bounds(ctx)
+            if lo is not views[0] or hi is not views[1]:  # not (or no longer) written into the stack
+                views[0][...] = lo
+                views[1][...] = hi
+        # H = A^T A + reg, f = -A^T b; the first bound as it is, the others by precedence
+        conflict = assemble_level(A1, b1, rows1, self.reg, self._H, self._f, bstack, len(self._bviews), self._lb,
+                                  self._ub)
         k = 0
         C, cu = self._C, self._cu
         spans = self._spans
         for i, rc in enumerate(self.rows):
             G, h = rc.inequality(ctx)
-            r = h.shape[0]
-            C[k:k + r] = G
-            cu[k:k + r] = h
-            spans[i] = k, r  # which rows are whose (for the fallback: relaxable, distances)
-            k += r
+            end = put_rows(C, cu, k, G, h)
+            if end < 0:
+                raise ValueError(f"{getattr(rc, 'name', type(rc).__name__)}: rows G {np.shape(G)}, h {np.shape(h)}; expected ({h.shape[0]}, "
+                                 f"{C.shape[1]}) within its {C.shape[0] - k} rows left")
+            spans[i] = k, end - k  # which rows are whose (for the fallback: relaxable, distances)
+            k = end
         self._end_rows(k)
         level = self._level  # one object, rewritten every tick (as the QP's buffers are)
         level.objectives, level.conflict, level.rows, level.stacked = objs, conflict, k, (A1, b1, rows1)
