@@ -346,22 +346,75 @@ def test_put_rows_copies_a_block_and_refuses_a_wrong_shape():
 
 
 def test_a_row_constraint_of_the_wrong_shape_is_named(robots):
-    """A row constraint whose G has the wrong number of columns: the tick's assembly raises an error that names the
-    constraint (the kernel writes nothing; the control loop's guard turns it into a stop), and the next good tick
-    assembles."""
+    """A row constraint whose G has the wrong number of columns, or one that says it wrote more rows than its
+    max_rows: the tick's assembly raises an error that names the constraint (the control loop's guard turns it into
+    a stop), and a good tick after it assembles."""
+    from wbqp.control.qp.resolver import QPResolver
+    from wbqp.tasks.base import RowConstraint
+
     robot = robots["youbot"]
     data = yaml.safe_load(default_config_path("youbot").read_text())
     res = qp_from_mapping(data, robot)
-    rc = res.rows[0]
-    good = rc.inequality
-    rc.inequality = lambda ctx: (np.zeros((1, res.n + 1)), np.zeros(1))
+
+    class Bad(RowConstraint):
+        kind = ""
+        name, max_rows, cols, wide, rows = "bad_rows", 2, 0, False, 0
+
+        def inequality(self, ctx):
+            return np.zeros((1, res.n + int(self.wide))), np.zeros(1)
+
+    class Liar(Bad):
+        name = "lying_rows"
+
+        def rows_into(self, ctx, G, h):
+            return self.rows
+
     q = robot.neutral()
     x, R = robot.frame_pose(q)
     inp = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R, obstacle_points=np.zeros((0, 2)))
-    with pytest.raises(ValueError, match=rc.name):
-        res.build(inp)
-    rc.inequality = good
-    res.build(inp)
+    for term, bad in ((Bad(), "wide"), (Liar(), "rows")):
+        qp = QPResolver(robot, res.tasks, res.bounds, [term])
+        setattr(term, bad, 1 if bad == "wide" else 3)
+        with pytest.raises(ValueError, match=term.name):
+            qp.build(inp)
+        setattr(term, bad, 0 if bad == "wide" else 2)
+        assert qp.build(inp).rows == (1 if bad == "wide" else 2)
+
+
+def test_rows_written_into_the_qp_equal_the_rows_copied(robots):
+    """The row constraints that write their rows straight into the QP's (rows_into: the base velocity rows, the base
+    damper) give the commands of a resolver that copies the rows inequality() returns, over random states with a
+    scan and with obstacle points given without ranges (the damper's two paths)."""
+    robot = robots["youbot"]
+    data = yaml.safe_load(default_config_path("youbot").read_text())
+    direct, copied = qp_from_mapping(data, robot), qp_from_mapping(data, robot)
+    assert sum(into is not None for into in direct._into) >= 2
+    copied._into = [None] * len(copied.rows)
+    rng = np.random.default_rng(24)
+    angles = robot.scanner.angles()
+    for res in (direct, copied):
+        res.reset(robot.neutral())
+    for trial in range(40):
+        q = robot.random_configuration(rng, margin=0.05)
+        x, R = robot.frame_pose(q)
+        outs = []
+        for res in (direct, copied):
+            if trial % 2:
+                pts = q[:2] + rng.uniform(-0.8, 0.8, (12, 2)) if res is direct else pts
+                inp = ResolverInput(0.0, 0.01, q.copy(), np.zeros(robot.nv), np.array([0.3, -0.2, 0.1, 0, 0, 0.4]), x,
+                                    R, obstacle_points=pts)
+            else:
+                ranges = 0.4 + 0.5 * rng.random(angles.shape[0]) if res is direct else ranges
+                inp = ResolverInput(0.0, 0.01, q.copy(), np.zeros(robot.nv), np.array([0.3, -0.2, 0.1, 0, 0, 0.4]), x,
+                                    R, scan_angles=angles, scan_ranges=ranges, scan_time=0.01 * trial)
+            outs.append((res.solve(inp), res.last_qp))
+        (a, qa), (b, qb) = outs
+        np.testing.assert_allclose(a.qd, b.qd, rtol=0, atol=1e-12)
+        assert (a.status, a.reason, sorted(a.info)) == (b.status, b.reason, sorted(b.info))
+        assert [a.info[key] for key in sorted(a.info)] == pytest.approx([b.info[key] for key in sorted(b.info)],
+                                                                       rel=1e-15, abs=1e-15)
+        np.testing.assert_allclose(qa.C, qb.C, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(qa.cu, qb.cu, rtol=0, atol=1e-15)
 
 
 def test_the_bound_constraints_write_into_the_resolvers_stack(robots):

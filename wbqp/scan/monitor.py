@@ -255,10 +255,14 @@ class ScanMonitor:
     def check(self, inp) -> str:
         """"" when the scan of ``inp`` (a resolver input, module docstring) is usable, else the fault (class
         docstring)."""
-        x, y, yaw = float(inp.q[0]), float(inp.q[1]), float(inp.q[2])
+        q = inp.q
+        x, y, yaw = float(q[0]), float(q[1]), float(q[2])
         bx, by, byaw = self._base
         if math.isfinite(bx + by + byaw):  # the believed base's motion since the last tick (not finite: none)
-            self._frozen.move(math.hypot(x - bx, y - by), abs(wrap_angle(yaw - byaw)))
+            turn = yaw - byaw
+            if not -math.pi <= turn < math.pi:  # wrap_angle, inline
+                turn = wrap_angle(turn)
+            self._frozen.move(math.hypot(x - bx, y - by), abs(turn))
         self._base = (x, y, yaw)
         r = inp.scan_ranges
         n = r.shape[0]

@@ -294,6 +294,12 @@ class RowConstraint(Constraint):
     def inequality(self, ctx: TickContext) -> Inequality:
         """(G, h) at this tick, at most ``max_rows`` rows."""
 
+    #: ``rows_into(ctx, G, h) -> int``, optional: the tick's rows (those of :meth:`inequality`, with the same effect
+    #: on the term) written straight into the first rows of ``G`` (>= max_rows, n) and ``h``, every column of them
+    #: (the QP's own rows: the resolver then copies nothing); returns how many. None: the resolver copies the rows
+    #: :meth:`inequality` returns.
+    rows_into = None
+
     def row_distance(self) -> tuple[float, float] | None:
         """(d_s, s) when each row's h is a distance's: d = d_s + s h (a velocity damper, s = (d_i - d_s) / xi);
         None for rows without a distance."""

@@ -51,7 +51,7 @@ def damper_rows(q: np.ndarray, points_w: np.ndarray, fp: Footprint, d_s: float, 
     """Velocity-damper rows (module docstring) for the world points ``points_w`` (k, 2) at the base pose q[:3].
 
     Writes up to ``sectors`` rows into ``G`` (columns base_col..base_col + 2 are xdot, ydot, yawdot; the other
-    columns are never written and must be zero) and ``h``; returns (the rows as views, the smallest signed distance
+    columns of the rows written are set to 0) and ``h``; returns (the rows as views, the smallest signed distance
     seen [m], inf without points). With ``reduce`` the rows are those of the closest point of each footprint sector
     within d_i (:func:`~wbqp.world.footprint.sector_reduce`), in sector order; without, the points are taken as
     already reduced (:func:`~wbqp.world.footprint.sector_points`): one row per point within d_i, the first
@@ -168,7 +168,9 @@ def points_tick(points_w: np.ndarray, q: np.ndarray, params: np.ndarray, gain: f
 def _write_row(k: int, d: float, qx: float, qy: float, nx: float, ny: float, c: float, s: float, d_s: float,
                gain: float, base_col: int, G: np.ndarray, h: np.ndarray) -> None:
     """Row k of :func:`sector_rows`: G = -n_w^T J_c = [-n_w, -(r_w x n_w)], n_w = R n_b (the 2-D cross product is
-    the same in base_link axes)."""
+    the same in base_link axes); the row's other columns 0."""
+    for j in range(G.shape[1]):
+        G[k, j] = 0.0
     G[k, base_col] = -(c * nx - s * ny)
     G[k, base_col + 1] = -(s * nx + c * ny)
     G[k, base_col + 2] = nx * qy - ny * qx
@@ -445,6 +447,10 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         self.points = np.zeros((0, 2))
 
     def inequality(self, ctx: TickContext) -> Inequality:
+        return self._rows[self.rows_into(ctx, self._G, self._h)]
+
+    def rows_into(self, ctx: TickContext, G: np.ndarray, h: np.ndarray) -> int:
+        """The tick (RowConstraint.rows_into): its rows written into ``G`` (>= max_rows, n) and ``h``."""
         q = ctx.q
         self.own_count = 0
         ranges = ctx.scan_ranges
@@ -453,10 +459,15 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         if not ctx.scan_ok:
             self.d_min = math.inf
             pts = self.grid.points_within(q[:2], reach).copy() if self.grid is not None else ctx.obstacle_points[:0]
+            self.points = ctx.scan_points = pts
             if self.on_scan_fault == "stop":  # the base is held; the remembered points stay for the arm's rows
-                self.points = ctx.scan_points = pts
-                return Inequality(self._G[:0], self._h[:0])
-        elif scan:
+                return 0
+            # "memory": the rows on the remembered points
+            (_, hk), self.d_min = damper_rows(q, pts, self.footprint, self.d_s, self.d_i, self.xi, self.max_rows, G,
+                                              h, reduce=True, dt=ctx.dt)
+            self._gain_of(ctx.dt)
+            return hk.shape[0]
+        if scan:
             stamp = float(getattr(ctx.inp, "scan_time", math.nan))
             if not math.isfinite(stamp):
                 stamp = float(ctx.inp.t)
@@ -465,25 +476,20 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
             gain = self._gain_of(ctx.dt)
             k, self.d_min, m, self.own_count, fresh = scan_tick(
                 *self.grid.state, self._config, stamp, ranges, q, reach, ctx.scan_reach > 0.0, gain,
-                self._table, self._hits, self._beam, self._pts, self._G, self._h, self._scratch)
+                self._table, self._hits, self._beam, self._pts, G, h, self._scratch)
             if fresh:
                 self._stamp = stamp
             self.points = ctx.scan_points = self._pts[:m]
-            return self._rows[k]
-        else:  # points without ranges: as they come, without memory (with a scanner: the robot's own left out)
-            pts = ctx.obstacle_points
-            n = pts.shape[0]
-            if self._own.shape[0] < n:  # grown to the most points seen (not per tick)
-                self._own, self._kept = np.zeros(2 * n, bool), np.zeros((2 * n, 2))
-            k, self.d_min, self.own_count = points_tick(pts, q, self._params, self._gain_of(ctx.dt), self._own,
-                                                        self._kept, self._G, self._h, self._point_scratch)
-            self.points = ctx.scan_points = self._kept[:n - self.own_count].copy() if self.own_count else pts
-            return self._rows[k]
-        self.points = ctx.scan_points = pts  # the scan unusable, "memory": the rows on the remembered points
-        ineq, self.d_min = damper_rows(q, pts, self.footprint, self.d_s, self.d_i, self.xi, self.max_rows, self._G,
-                                       self._h, reduce=True, dt=ctx.dt)
-        self._gain_of(ctx.dt)
-        return ineq
+            return k
+        # points without ranges: as they come, without memory (with a scanner: the robot's own left out)
+        pts = ctx.obstacle_points
+        n = pts.shape[0]
+        if self._own.shape[0] < n:  # grown to the most points seen (not per tick)
+            self._own, self._kept = np.zeros(2 * n, bool), np.zeros((2 * n, 2))
+        k, self.d_min, self.own_count = points_tick(pts, q, self._params, self._gain_of(ctx.dt), self._own,
+                                                    self._kept, G, h, self._point_scratch)
+        self.points = ctx.scan_points = self._kept[:n - self.own_count].copy() if self.own_count else pts
+        return k
 
     def _gain_of(self, dt: float) -> float:
         """The rows' gain (:func:`damper_gain`) at the control period ``dt``, kept as ``_gain`` (computed again only
@@ -502,6 +508,6 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
     def info(self) -> dict[str, float]:
         """The smallest distance of the tick (``d_obs``) and ``own_points``, the current hits inside the footprint
         that were left out (the robot seeing itself)."""
-        out = super().info()
-        out["own_points"] = float(self.own_count)
-        return out
+        if math.isfinite(self.d_min):  # DamperInfo.info's key, and own_points
+            return {self.info_key: self.d_min, "own_points": float(self.own_count)}
+        return {"own_points": float(self.own_count)}

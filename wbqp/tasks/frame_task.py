@@ -74,6 +74,7 @@ class FrameTask(Task):
         self._A = np.zeros((6, n_columns(robot, cols)))
         self._b = np.zeros(6)
         self._v = np.zeros(6)
+        self._objective = Objective(self._A, self._b)  # the rows as objective() returns them
 
     def _weighted(self) -> None:
         self.W = self._weight * self.Wx
@@ -86,5 +87,8 @@ class FrameTask(Task):
             M = robot.frame_placement_cached(self.fid)
             v = frame_task_velocity(ctx.twist, self.gain, M.translation, M.rotation, ctx.x_ref, ctx.R_ref, self._v)
         weighted_rows(self.W, J, self._c0, v, self._A, self._b)  # A = W J[:, cols], b = W v
-        return Objective(self._A, self._b)
+        obj = self._objective
+        if obj[0] is not self._A or obj[1] is not self._b:  # its buffers rebound (bind_rows)
+            obj = self._objective = Objective(self._A, self._b)
+        return obj
 

@@ -49,8 +49,11 @@ class JointVelocityLimit(BoundConstraint):
 
 @kernel
 def base_velocity_into(yaw: float, vx_max: float, vy_max: float, G: np.ndarray, h: np.ndarray) -> None:
-    """The rows of :func:`base_velocity_rows` into ``G`` (4, n), ``h`` (4,)."""
+    """The rows of :func:`base_velocity_rows` into ``G`` (4, n), ``h`` (4,) (the other columns of ``G`` set to 0)."""
     c, s = math.cos(yaw), math.sin(yaw)
+    for i in range(4):
+        for j in range(2, G.shape[1]):
+            G[i, j] = 0.0
     G[0, 0], G[0, 1], G[1, 0], G[1, 1] = c, s, -c, -s
     G[2, 0], G[2, 1], G[3, 0], G[3, 1] = -s, c, s, -c
     h[0] = vx_max
@@ -86,3 +89,7 @@ class BaseVelocityLimit(RowConstraint):
     def inequality(self, ctx: TickContext) -> Inequality:
         base_velocity_into(float(ctx.q[2]), self.vx_max, self.vy_max, self._G, self._h)
         return self._rows
+
+    def rows_into(self, ctx: TickContext, G: np.ndarray, h: np.ndarray) -> int:
+        base_velocity_into(float(ctx.q[2]), self.vx_max, self.vy_max, G, h)
+        return 4

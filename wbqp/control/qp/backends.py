@@ -108,7 +108,7 @@ class DaqpDirect:
         warm = self._warm.get(id(qp))
         if warm is not None and warm[0] is qp:  # the same buffers as a warm solve before: straight to DAQP
             model = warm[1]
-            model.update(H=qp.H, f=qp.f, A=qp.C, bupper=qp.stacked[1])
+            model.update(qp.H, qp.f, qp.C, qp.stacked[1])  # (H, f, A, bupper): positional, the cheaper call
             x, _, flag, info = model.solve()
             self.multipliers = info["lam"]
             if flag < 0:

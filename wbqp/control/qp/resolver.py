@@ -78,6 +78,11 @@ from wbqp.scan.monitor import ScanMonitor
 from wbqp.tasks.base import Term, TickContext, variable_columns
 
 
+def _term_name(term) -> str:
+    name = getattr(term, "name", None)
+    return name if isinstance(name, str) and name else type(term).__name__
+
+
 class QPResolver(Resolver):
     """Weighted, lexicographic QP resolver (module docstring).
 
@@ -142,6 +147,8 @@ class QPResolver(Resolver):
         self._lb, self._cl = lower[:n], lower[n:]
         self._ub, self._cu = upper[:n], upper[n:]
         self._C = np.zeros((m, n))
+        # the row constraints that write their rows straight into the QP's (RowConstraint.rows_into), else None
+        self._into = [getattr(rc, "rows_into", None) for rc in self.rows]
         # the bound constraints' intervals, stacked (each writes into its own, Term.bind_bounds)
         self._bstack = np.zeros((max(len(self.bounds), 1), 2, n))
         self._bviews = [(self._bstack[i, 0], self._bstack[i, 1]) for i in range(len(self.bounds))]
@@ -244,12 +251,18 @@ class QPResolver(Resolver):
         k = 0
         C, cu = self._C, self._cu
         spans = self._spans
-        for i, rc in enumerate(self.rows):
-            G, h = rc.inequality(ctx)
-            end = put_rows(C, cu, k, G, h)
-            if end < 0:
-                raise ValueError(f"{getattr(rc, 'name', type(rc).__name__)}: rows G {np.shape(G)}, h {np.shape(h)}; expected ({h.shape[0]}, "
-                                 f"{C.shape[1]}) within its {C.shape[0] - k} rows left")
+        for i, (rc, into) in enumerate(zip(self.rows, self._into)):
+            if into is not None:  # the constraint writes its rows straight into the QP's
+                r = into(ctx, C[k:], cu[k:])
+                if not 0 <= r <= rc.max_rows:
+                    raise ValueError(f"{_term_name(rc)}: {r} rows written, expected 0 to its max_rows {rc.max_rows}")
+                end = k + r
+            else:
+                G, h = rc.inequality(ctx)
+                end = put_rows(C, cu, k, G, h)
+                if end < 0:
+                    raise ValueError(f"{_term_name(rc)}: rows G {np.shape(G)}, h {np.shape(h)}; expected "
+                                     f"({h.shape[0]}, {C.shape[1]}) within its {C.shape[0] - k} rows left")
             spans[i] = k, end - k  # which rows are whose (for the fallback: relaxable, distances)
             k = end
         self._end_rows(k)
@@ -261,7 +274,10 @@ class QPResolver(Resolver):
         """One tick: the scan's health and the twist's sanity first (module docstring), then the QP."""
         fault = self._monitor.check(inp) if self._monitor is not None else ""
         if not clamp_twist(inp.twist, self._caps, self._twist):
-            return self._solve_scan_fault(inp, fault) if fault else self._solve_qp(inp)
+            if fault:
+                return self._solve_scan_fault(inp, fault)
+            level = self.build(inp)  # _solve_qp, inline (the common tick)
+            return self._finish(level, self.backend.solve(level.qp))
         desired, inp.twist = inp.twist, self._twist
         try:
             out = self._solve_scan_fault(inp, fault) if fault else self._solve_qp(inp)
@@ -342,7 +358,8 @@ class QPResolver(Resolver):
             self._rho = unrealised(A1, b1, rows1, x)
         for c in self._informed:  # the terms' diagnostics, the smallest per key (d_obs: base, d_arm: arm)
             for key, value in c.info().items():
-                info[key] = min(value, info.get(key, math.inf))
+                old = info.get(key)
+                info[key] = value if old is None else min(value, old)  # min(value, inf) is value
         return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
 
     # ------------------------------------------------------------------------------------------- helpers
