@@ -465,3 +465,39 @@ def test_bind_bounds_refuses_a_constraint_without_its_buffers():
     c = Fixed()
     c._lo, c._hi = np.full(2, -1.0), np.full(2, 1.0)
     assert not c.bind_bounds(lo, hi) and c._lo.shape == (2,)  # another shape: left as it is
+
+
+def test_the_common_tick_finishes_as_the_general_path(robots):
+    """_finish's common tick (one level, the QP solved, no Levenberg-Marquardt term) gives the command, status,
+    reason and info of the general path, over random states that reach the bounds, the rows and a limits conflict
+    (a joint outside its limits)."""
+    robot = robots["youbot"]
+    data = {"damping": 1e-3, "tasks": [{"type": "frame", "Wx": [1, 1, 1, 0.1, 0.1, 0.1]}],
+            "constraints": {"velocity": {"scale": 1.0}, "joint_position": {"gain": 0.5},
+                            "base_obstacles": {"d_s": 0.05, "d_i": 0.6, "xi": 0.3, "sectors": 8, "decay": 0.0}}}
+    fast, general = qp_from_mapping(data, robot), qp_from_mapping(data, robot)
+    assert fast._single
+    general._single = False  # one level all the same: the general path
+    rng = np.random.default_rng(25)
+    angles = robot.scanner.angles()
+    reasons = set()
+    for res in (fast, general):
+        res.reset(robot.neutral())
+    for trial in range(60):
+        q = robot.random_configuration(rng, margin=0.0)
+        if trial % 4 == 0:
+            q[4] = robot.q_upper[4] + 0.05  # outside its limit: the bounds conflict
+        x, R = robot.frame_pose(q)
+        ranges = 0.3 + 0.6 * rng.random(angles.shape[0])
+        twist = rng.normal(scale=0.5, size=6)
+        outs = []
+        for res in (fast, general):
+            inp = ResolverInput(0.01 * trial, 0.01, q.copy(), np.zeros(robot.nv), twist.copy(), x, R,
+                                scan_angles=angles, scan_ranges=ranges, scan_time=0.01 * trial)
+            outs.append(res.solve(inp))
+        a, b = outs
+        np.testing.assert_allclose(a.qd, b.qd, rtol=0, atol=1e-15)
+        assert (a.status, a.reason, list(a.info)) == (b.status, b.reason, list(b.info))
+        assert list(a.info.values()) == pytest.approx(list(b.info.values()), rel=1e-15, abs=1e-15)
+        reasons.add(a.reason)
+    assert any("conflict" in r for r in reasons) and any("row active" in r for r in reasons) and "" in reasons

@@ -180,6 +180,7 @@ class QPResolver(Resolver):
         self._moving = np.flatnonzero(~locked)
         # the terms that report diagnostics (Term.info overridden)
         self._informed = [c for c in self._all if type(c).info is not Term.info]
+        self._single = len(self.levels) == 1  # no lower level (_finish's common tick)
         self.last_qp: QPData | None = None
         self._warmed = False  # the first reset warms the kernels up (reset)
         self.last_x = np.zeros(n)  #: the last tick's solution over the variables (the solver's array, not a copy)
@@ -319,6 +320,13 @@ class QPResolver(Resolver):
         """Everything after the level-1 solve: the fallbacks, the lower levels, the clip, the status."""
         qp, conflict, k, x = level1.qp, level1.conflict, level1.rows, sol.x
         self.last_qp = qp
+        if sol.ok and self._single and not self.lm_damping > 0.0:  # the common tick: no fallback, no lower level
+            check = clip_and_check(x, qp.lb, qp.ub, qp.C, qp.cu, k, self._moving, self.active_tol)
+            if check >= 0:
+                self.last_x = x
+                reasons = _REASONS[conflict][check]
+                return ResolverOutput(self._public(x), Status.DEGRADED if reasons else Status.OK, reasons,
+                                      self._term_info({"rows": float(k)}))
         info: dict[str, float] = {"rows": float(k)}
         hard = qp
         reasons = ""
@@ -347,20 +355,28 @@ class QPResolver(Resolver):
             reasons = _join(reasons, _CONFLICT)
         if check:
             reasons = _join(reasons, _ACTIVE[check])
-        if self._full:
-            qd = x.copy()
-        else:
-            qd = np.zeros(self.robot.nv)
-            qd[self.cols] = x
+        qd = self._public(x)
         self.last_x = x
         if self.lm_damping > 0.0:
             info["damping"] = math.sqrt(self.damping ** 2 + (self.lm_damping * self._rho) ** 2)
             self._rho = unrealised(A1, b1, rows1, x)
-        for c in self._informed:  # the terms' diagnostics, the smallest per key (d_obs: base, d_arm: arm)
+        return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, self._term_info(info))
+
+    def _public(self, x: np.ndarray) -> np.ndarray:
+        """The command (nv,) of the solution x over the variables (a new array)."""
+        if self._full:
+            return x.copy()
+        qd = np.zeros(self.robot.nv)
+        qd[self.cols] = x
+        return qd
+
+    def _term_info(self, info: dict[str, float]) -> dict[str, float]:
+        """``info`` with the terms' diagnostics, the smallest per key (d_obs: base, d_arm: arm)."""
+        for c in self._informed:
             for key, value in c.info().items():
                 old = info.get(key)
                 info[key] = value if old is None else min(value, old)  # min(value, inf) is value
-        return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, info)
+        return info
 
     # ------------------------------------------------------------------------------------------- helpers
     def _distance_rows(self, rc, k: int, r: int) -> None:
@@ -467,3 +483,5 @@ def _join(reasons: str, more: str) -> str:
 
 _CONFLICT = "limits conflict (joint outside its limits or acceleration limit)"
 _ACTIVE = ("", "bound active", "row active", "bound and row active")
+#: the reasons of a tick without a fallback or a lower level: [bounds conflict][clip_and_check's activity]
+_REASONS = (_ACTIVE, (_CONFLICT, *(_join(_CONFLICT, a) for a in _ACTIVE[1:])))
