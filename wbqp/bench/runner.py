@@ -222,7 +222,7 @@ def format_results(data: dict) -> str:
     if "placo" in by:
         lines.append(f"wbqp / placo time: {w / by['placo']['median_us']:.2f} (target <= 2)")
     if "pink" in by:
-        lines.append(f"pink / wbqp time: {by['pink']['median_us'] / w:.2f} (target >= 4)")
+        lines.append(f"pink / wbqp time: {by['pink']['median_us'] / w:.2f} (target >= 3, issue 25; issue 6 asked 4)")
     lines.append(f"scan ({data['scan_points']} points) -> one point per footprint sector, shared and not timed: "
                  f"{data['scan_reduction_median_us']:.1f} us median")
     return "\n".join(lines)

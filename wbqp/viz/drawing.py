@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from wbqp.robots.frames import yaw_matrix
+from wbqp.robots.scanner import scanner_mount
 from wbqp.viz.geometry import decimate_path, frame_indices, tube_mesh, view_box
 from wbqp.viz.playback import Playback
 
@@ -337,7 +338,7 @@ def _draw_scans(node: Any, robot: Any, run: Playback, anim: Animation, max_scans
     assert run.scan_t is not None and run.scan_points is not None
     if run.scan_t.size == 0 or robot.scanner is None:
         return
-    z = float(robot.frame_pose(run.q[0], robot.scanner.frame)[0][2])
+    z = scanner_mount(robot).z  # the laser's height (wbqp.robots.scanner: one place reads the mount)
     pick = np.unique(np.linspace(0, run.scan_t.size - 1, min(max_scans, run.scan_t.size)).round().astype(int))
     stride = max(1, int(np.ceil(run.scan_points.shape[1] / max_points)))
     material = _plain_points_material()(size=0.03, color=SCAN_COLOR)
