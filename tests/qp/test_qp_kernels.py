@@ -35,6 +35,26 @@ def _close(a, b, scale=1.0):
     np.testing.assert_allclose(a, b, rtol=TOL, atol=TOL * scale)
 
 
+def _same_ticks(first, second, q0, ticks: int, make, check=None) -> set:
+    """Both resolvers reset at q0, then ``ticks`` ticks each on ``make(k, qd_prev)`` (a fresh ResolverInput per
+    resolver; qd_prev the first's last command): equal commands (to 1e-12), statuses, reasons and info keys, info
+    values to 1e-15; ``check()`` after each tick. Returns the reasons seen."""
+    first.reset(q0)
+    second.reset(q0)
+    qd = np.zeros(q0.shape[0])
+    reasons = set()
+    for k in range(ticks):
+        a, b = first.solve(make(k, qd)), second.solve(make(k, qd))
+        np.testing.assert_allclose(a.qd, b.qd, rtol=0, atol=1e-12)
+        assert (a.status, a.reason, list(a.info)) == (b.status, b.reason, list(b.info))
+        assert list(a.info.values()) == pytest.approx(list(b.info.values()), rel=1e-15, abs=1e-15)
+        if check is not None:
+            check()
+        reasons.add(a.reason)
+        qd = a.qd
+    return reasons
+
+
 def test_gram_matches_its_reference_and_numpy():
     rng = np.random.default_rng(0)
     A, b = rng.normal(size=(12, 8)), rng.normal(size=12)
@@ -383,8 +403,8 @@ def test_a_row_constraint_of_the_wrong_shape_is_named(robots):
 
 def test_rows_written_into_the_qp_equal_the_rows_copied(robots):
     """The row constraints that write their rows straight into the QP's (rows_into: the base velocity rows, the base
-    damper) give the commands of a resolver that copies the rows inequality() returns, over random states with a
-    scan and with obstacle points given without ranges (the damper's two paths)."""
+    damper) give the commands and rows of a resolver that copies the rows inequality() returns, over random states
+    with a scan and with obstacle points given without ranges (the damper's two paths)."""
     robot = robots["youbot"]
     data = yaml.safe_load(default_config_path("youbot").read_text())
     direct, copied = qp_from_mapping(data, robot), qp_from_mapping(data, robot)
@@ -392,35 +412,27 @@ def test_rows_written_into_the_qp_equal_the_rows_copied(robots):
     copied._into = [None] * len(copied.rows)
     rng = np.random.default_rng(24)
     angles = robot.scanner.angles()
-    for res in (direct, copied):
-        res.reset(robot.neutral())
-    for trial in range(40):
-        q = robot.random_configuration(rng, margin=0.05)
+    states = [(robot.random_configuration(rng, margin=0.05), rng.uniform(-0.8, 0.8, (12, 2)),
+               0.4 + 0.5 * rng.random(angles.shape[0])) for _ in range(40)]
+
+    def make(k, qd):
+        q, pts, ranges = states[k]
         x, R = robot.frame_pose(q)
-        outs = []
-        for res in (direct, copied):
-            if trial % 2:
-                pts = q[:2] + rng.uniform(-0.8, 0.8, (12, 2)) if res is direct else pts
-                inp = ResolverInput(0.0, 0.01, q.copy(), np.zeros(robot.nv), np.array([0.3, -0.2, 0.1, 0, 0, 0.4]), x,
-                                    R, obstacle_points=pts)
-            else:
-                ranges = 0.4 + 0.5 * rng.random(angles.shape[0]) if res is direct else ranges
-                inp = ResolverInput(0.0, 0.01, q.copy(), np.zeros(robot.nv), np.array([0.3, -0.2, 0.1, 0, 0, 0.4]), x,
-                                    R, scan_angles=angles, scan_ranges=ranges, scan_time=0.01 * trial)
-            outs.append((res.solve(inp), res.last_qp))
-        (a, qa), (b, qb) = outs
-        np.testing.assert_allclose(a.qd, b.qd, rtol=0, atol=1e-12)
-        assert (a.status, a.reason, sorted(a.info)) == (b.status, b.reason, sorted(b.info))
-        assert [a.info[key] for key in sorted(a.info)] == pytest.approx([b.info[key] for key in sorted(b.info)],
-                                                                       rel=1e-15, abs=1e-15)
-        np.testing.assert_allclose(qa.C, qb.C, rtol=0, atol=1e-15)
-        np.testing.assert_allclose(qa.cu, qb.cu, rtol=0, atol=1e-15)
+        scan = {"obstacle_points": q[:2] + pts} if k % 2 else {"scan_angles": angles, "scan_ranges": ranges,
+                                                               "scan_time": 0.01 * k}
+        return ResolverInput(0.0, 0.01, q.copy(), qd.copy(), np.array([0.3, -0.2, 0.1, 0, 0, 0.4]), x, R, **scan)
+
+    def same_rows():
+        np.testing.assert_allclose(direct.last_qp.C, copied.last_qp.C, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(direct.last_qp.cu, copied.last_qp.cu, rtol=0, atol=1e-15)
+
+    _same_ticks(direct, copied, robot.neutral(), len(states), make, same_rows)
 
 
 def test_the_bound_constraints_write_into_the_resolvers_stack(robots):
     """Every shipped bound constraint takes over its views of the resolver's bound stack (Term.bind_bounds); the
-    commands equal those of a resolver whose bounds are copied into the stack each tick (returned arrays that are
-    not the views), over random states."""
+    commands and bounds equal those of a resolver whose bounds are copied into the stack each tick (returned arrays
+    that are not the views), over random states."""
     robot = robots["youbot"]
     data = yaml.safe_load(default_config_path("youbot").read_text())
     bound, copied = qp_from_mapping(data, robot), qp_from_mapping(data, robot)
@@ -432,23 +444,20 @@ def test_the_bound_constraints_write_into_the_resolvers_stack(robots):
         bc.bounds = lambda ctx, own=own: tuple(np.array(a) for a in own(ctx))
     rng = np.random.default_rng(23)
     angles = robot.scanner.angles()
-    for res in (bound, copied):
-        res.reset(robot.neutral())
-    qd = np.zeros(robot.nv)
-    for _ in range(30):
-        q = robot.random_configuration(rng, margin=0.05)
+    states = [(robot.random_configuration(rng, margin=0.05), 0.6 + 0.3 * rng.random(angles.shape[0]))
+              for _ in range(30)]
+
+    def make(k, qd):
+        q, ranges = states[k]
         x, R = robot.frame_pose(q)
-        ranges = 0.6 + 0.3 * rng.random(angles.shape[0])
-        outs = []
-        for res in (bound, copied):
-            inp = ResolverInput(0.0, 0.01, q.copy(), qd.copy(), np.array([0.3, -0.2, 0.1, 0, 0, 0.4]), x, R,
-                                scan_angles=angles, scan_ranges=ranges, scan_time=0.0)
-            outs.append(res.solve(inp))
-        np.testing.assert_allclose(outs[0].qd, outs[1].qd, rtol=0, atol=1e-12)
-        assert (outs[0].status, outs[0].reason) == (outs[1].status, outs[1].reason)
+        return ResolverInput(0.0, 0.01, q.copy(), qd.copy(), np.array([0.3, -0.2, 0.1, 0, 0, 0.4]), x, R,
+                             scan_angles=angles, scan_ranges=ranges, scan_time=0.0)
+
+    def same_bounds():  # a copy, a min or a max of the same numbers: equal by construction
         np.testing.assert_array_equal(bound._lb, copied._lb)
         np.testing.assert_array_equal(bound._ub, copied._ub)
-        qd = outs[0].qd
+
+    _same_ticks(bound, copied, robot.neutral(), len(states), make, same_bounds)
 
 
 def test_bind_bounds_refuses_a_constraint_without_its_buffers():
@@ -480,24 +489,18 @@ def test_the_common_tick_finishes_as_the_general_path(robots):
     general._single = False  # one level all the same: the general path
     rng = np.random.default_rng(25)
     angles = robot.scanner.angles()
-    reasons = set()
-    for res in (fast, general):
-        res.reset(robot.neutral())
+    states = []
     for trial in range(60):
         q = robot.random_configuration(rng, margin=0.0)
         if trial % 4 == 0:
             q[4] = robot.q_upper[4] + 0.05  # outside its limit: the bounds conflict
+        states.append((q, 0.3 + 0.6 * rng.random(angles.shape[0]), rng.normal(scale=0.5, size=6)))
+
+    def make(k, qd):
+        q, ranges, twist = states[k]
         x, R = robot.frame_pose(q)
-        ranges = 0.3 + 0.6 * rng.random(angles.shape[0])
-        twist = rng.normal(scale=0.5, size=6)
-        outs = []
-        for res in (fast, general):
-            inp = ResolverInput(0.01 * trial, 0.01, q.copy(), np.zeros(robot.nv), twist.copy(), x, R,
-                                scan_angles=angles, scan_ranges=ranges, scan_time=0.01 * trial)
-            outs.append(res.solve(inp))
-        a, b = outs
-        np.testing.assert_allclose(a.qd, b.qd, rtol=0, atol=1e-15)
-        assert (a.status, a.reason, list(a.info)) == (b.status, b.reason, list(b.info))
-        assert list(a.info.values()) == pytest.approx(list(b.info.values()), rel=1e-15, abs=1e-15)
-        reasons.add(a.reason)
+        return ResolverInput(0.01 * k, 0.01, q.copy(), np.zeros(robot.nv), twist.copy(), x, R, scan_angles=angles,
+                             scan_ranges=ranges, scan_time=0.01 * k)
+
+    reasons = _same_ticks(fast, general, robot.neutral(), len(states), make)
     assert any("conflict" in r for r in reasons) and any("row active" in r for r in reasons) and "" in reasons

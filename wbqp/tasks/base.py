@@ -238,14 +238,20 @@ class Task(Term):
         buffers ``_A`` and ``_b`` (written in place every tick and returned by :meth:`objective`, as every task
         here does) takes them over with their content; returns False, and nothing changes, for a task without such
         buffers of that shape (the resolver then copies its rows each tick)."""
-        A0, b0 = getattr(self, "_A", None), getattr(self, "_b", None)
-        if not (isinstance(A0, np.ndarray) and isinstance(b0, np.ndarray)) or A0.shape != A.shape \
-                or b0.shape != b.shape:
-            return False
-        A[...] = A0
-        b[...] = b0
-        self._A, self._b = A, b
-        return True
+        return _take_over(self, ("_A", "_b"), (A, b))
+
+
+def _take_over(term: Term, names: tuple[str, ...], views: tuple[np.ndarray, ...]) -> bool:
+    """The term's buffers ``names`` replaced by ``views`` (a resolver's, of the same shapes), their content copied
+    (:meth:`Task.bind_rows`, :meth:`BoundConstraint.bind_bounds`); False, and nothing changed, when one of them is
+    missing or of another shape."""
+    own = [getattr(term, name, None) for name in names]
+    if not all(isinstance(a, np.ndarray) and a.shape == v.shape for a, v in zip(own, views)):
+        return False
+    for name, a, v in zip(names, own, views):
+        v[...] = a
+        setattr(term, name, v)
+    return True
 
 
 class Constraint(Term):
@@ -273,14 +279,7 @@ class BoundConstraint(Constraint):
         ``_hi`` (returned by :meth:`bounds`, as every bound constraint here does) takes them over with their
         content; returns False, and nothing changes, for one without such buffers of that shape (the resolver then
         copies its bounds each tick, as it does whenever :meth:`bounds` returns other arrays)."""
-        lo0, hi0 = getattr(self, "_lo", None), getattr(self, "_hi", None)
-        if not (isinstance(lo0, np.ndarray) and isinstance(hi0, np.ndarray)) or lo0.shape != lower.shape \
-                or hi0.shape != upper.shape:
-            return False
-        lower[...] = lo0
-        upper[...] = hi0
-        self._lo, self._hi = lower, upper
-        return True
+        return _take_over(self, ("_lo", "_hi"), (lower, upper))
 
 
 class RowConstraint(Constraint):
