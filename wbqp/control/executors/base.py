@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 import numpy as np
 import pinocchio as pin
 
+from wbqp.control.interface import finite_vector
 from wbqp.jit import kernel
 
 if TYPE_CHECKING:
@@ -75,18 +76,10 @@ def finish_command(cmd: Command, p: np.ndarray, R: np.ndarray) -> Command:
 
 
 @kernel
-def _finite(a: np.ndarray) -> bool:
-    for v in a:
-        if not math.isfinite(v):
-            return False
-    return True
-
-
-@kernel
 def all_finite(twist: np.ndarray, x_ref: np.ndarray, p: np.ndarray, R: np.ndarray) -> bool:
     """Whether every entry of the twist (6,), the reference (3,), the position (3,) and the rotation (3, 3) is
     finite (:func:`finish_command`'s test, one call)."""
-    if not (_finite(twist) and _finite(x_ref) and _finite(p)):
+    if not (finite_vector(twist) and finite_vector(x_ref) and finite_vector(p)):
         return False
     for i in range(R.shape[0]):
         for j in range(R.shape[1]):

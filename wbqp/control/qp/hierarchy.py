@@ -123,12 +123,8 @@ def lower_level_into(H: np.ndarray, f: np.ndarray, x0: np.ndarray, N: np.ndarray
     to round-off); the rows beyond n + k read 0 z <= inf. ``HN`` (n, n) is scratch."""
     n = N.shape[0]
     product_into(H, N, n, n, r, HN)
+    product_into(N.T, HN, r, n, r, Hz)  # Hz = N^T H N
     for i in range(r):
-        for j in range(r):
-            s = 0.0
-            for c in range(n):
-                s += N[c, i] * HN[c, j]
-            Hz[i, j] = s
         s = 0.0
         for c in range(n):
             g = f[c]
