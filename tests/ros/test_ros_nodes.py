@@ -185,6 +185,11 @@ def test_ctrl_c_or_sigterm_publishes_one_zero_command_and_exits_0(tmp_path, grap
     try:
         assert probe.wait_for_controller(UP)
         assert probe.states()[-1] == "stale"  # no inputs at all: zero commands, STALE
+        # the probe matching the command writers does not mean they matched the probe (discovery runs on each
+        # side): a command heard does; the watchdog publishes a zero command every period while STALE
+        assert probe.spin_until(lambda: probe.heard.twist and probe.heard.arm, UP), "no command heard while STALE"
+        assert all(v == (0.0, 0.0, 0.0) for _, v in probe.heard.twist)
+        assert not any(any(v) for _, v in probe.heard.arm)
         n = len(probe.heard.status)
         rc, out = stop(procs[0], sig)
         probe.spin_until(lambda: any(s == "stopped" for _, s, _, _ in probe.heard.status[n:]), 10)

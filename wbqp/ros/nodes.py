@@ -20,6 +20,7 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -287,6 +288,16 @@ class ControllerNode(Node):
         """The one zero command of a shutdown."""
         self._publish(self.core.stop("stopped", why), time.perf_counter())
 
+    def wait_delivered(self, timeout: float) -> bool:
+        """Wait until every matched reader acknowledged the commands and status published (reliable writers), at
+        most ``timeout`` [s] in all; whether they did. A reader that is gone or stuck cannot hold the shutdown."""
+        end = time.monotonic() + timeout
+        ok = True
+        for pub in (self.pub_twist, self.pub_arm, self.pub_joint, self.pub_status):
+            left = max(0.0, end - time.monotonic())
+            ok = pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and ok
+        return ok
+
     def summary(self) -> dict[str, Any]:
         return {"node": "controller", "ticks": self.ticks, "latency_us": _percentiles(self.latency_us[:self.n_latency]),
                 "outcomes": self.core.outcomes, "runs": [str(p) for p in self.core.runs_written]}
@@ -302,7 +313,7 @@ def run_controller(core: ControllerCore, params: ControllerParams, ros_args: lis
     try:
         _spin(node, stop, (lambda: bool(core.outcomes)) if once else (lambda: False))
         node.publish_zero("node shut down")
-        time.sleep(0.2)  # let the reliable writers deliver the zero command before the node goes away
+        node.wait_delivered(1.0)
         core.shutdown()
         return node.summary()
     finally:
