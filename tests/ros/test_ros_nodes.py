@@ -145,8 +145,10 @@ def test_killing_the_sim_makes_the_controller_publish_zero_and_report_stale(tmp_
     try:
         assert probe.wait_for_controller(UP)
         probe.send_goal(plan(exp, 0, 0).goal)
-        assert probe.spin_until(lambda: probe.states().count("ok") >= 10, RUN)  # moving (ticks not stale)
-        assert any(any(v) for _, v in probe.heard.arm), "the arm never moved"
+        # moving (ticks not stale), and the arm command heard moving (its writer matched the probe: discovery
+        # matches each topic on its own, so a status heard says nothing of the command topics)
+        assert probe.spin_until(lambda: probe.states().count("ok") >= 10 and any(any(v) for _, v in probe.heard.arm),
+                                RUN), "the arm never moved"
         procs[0].kill()
         t_kill = time.monotonic()
         procs[0].communicate()
