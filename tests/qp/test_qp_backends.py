@@ -131,7 +131,10 @@ def _stacked_qp(rng, n: int, m: int):
 def test_daqp_keeps_each_stacked_problem_warm_and_never_reuses_a_stale_one():
     """Two stacked problems of other shapes solved in turn (the resolver's level 1 and a lower level) each take the
     warm shortcut; a problem of the same shape from other buffers in between does not break the first one: every
-    answer equals a cold solve's."""
+    answer equals a cold solve's. Every array changes in place each round (H, f, A, both limits) and the count of
+    real rows changes (the rest padded with 0 x <= inf), as the resolver's do: the warm update must see them all (the
+    lower limits from the buffer DAQP was set up with; an update naming H alone fails this: a padded row that turns
+    real stays ignored)."""
     rng = np.random.default_rng(17)
     a, b = _stacked_qp(rng, 6, 4), _stacked_qp(rng, 3, 9)
     plain = _stacked_qp(rng, 6, 4)
@@ -139,11 +142,39 @@ def test_daqp_keeps_each_stacked_problem_warm_and_never_reuses_a_stale_one():
     warm = DaqpDirect()
     for k in range(12):
         for qp in ((a, b) if k % 3 else (a, plain, b)):
-            qp.f[:] = rng.normal(size=qp.f.shape[0])
+            n = qp.f.shape[0]
+            W = rng.normal(size=(n, n))
+            qp.H[...] = W.T @ W + 0.1 * np.eye(n)
+            qp.C[...] = rng.normal(size=qp.C.shape)
+            qp.f[:] = rng.normal(size=n)
             qp.ub[:] = 0.5 + rng.random(qp.ub.shape[0])
             qp.lb[:] = -qp.ub
             qp.cu[:] = 0.3 * rng.random(qp.cu.shape[0])
+            real = int(rng.integers(0, qp.cu.shape[0] + 1))  # this round's rows; the others 0 x <= inf (the padding)
+            qp.C[real:] = 0.0
+            qp.cu[real:] = np.inf
             got, want = warm.solve(qp), DaqpDirect().solve(qp)
             assert got.ok and want.ok
             np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
     assert {id(a), id(b)} <= set(warm._warm)
+
+
+def test_daqp_sees_new_lower_limits_in_a_strided_stacked_array():
+    """Stacked limit arrays that are views with a stride: DAQP copies such an array at set-up, so the warm path
+    (which reads the lower limits from the array the model holds) must not take them; every answer equals a cold
+    solve's as the limits change."""
+    rng = np.random.default_rng(5)
+    n, m = 5, 3
+    qp = _stacked_qp(rng, n, m)
+    lower, upper = np.full(2 * (n + m), -np.inf)[::2], np.full(n + m, np.inf)
+    qp.lb, qp.ub, qp.cl, qp.cu, qp.stacked = lower[:n], upper[:n], lower[n:], upper[n:], (lower, upper)
+    backend = DaqpDirect()
+    for _ in range(6):
+        qp.f[:] = rng.normal(size=n)
+        qp.ub[:] = 1.0 + rng.random(n)
+        qp.lb[:] = 0.2 + 0.5 * rng.random(n)  # a positive lower limit binds
+        qp.cu[:] = 10.0
+        got, want = backend.solve(qp), DaqpDirect().solve(qp)
+        assert got.ok and want.ok
+        np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
+        assert np.all(got.x >= qp.lb - 1e-9)

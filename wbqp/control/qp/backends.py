@@ -108,7 +108,10 @@ class DaqpDirect:
         warm = self._warm.get(id(qp))
         if warm is not None and warm[0] is qp:  # the same buffers as a warm solve before: straight to DAQP
             model = warm[1]
-            model.update(qp.H, qp.f, qp.C, qp.stacked[1])  # (H, f, A, bupper): positional, the cheaper call
+            # (H, f, A, bupper): positional, the cheaper call; blower is read from the buffer the model holds (_holds).
+            # Every part is named: DAQP 0.11 given H alone refreshes the factor of H but not M = A R^-1 (measured: a
+            # wrong x), whatever the C source's dependencies suggest
+            model.update(qp.H, qp.f, qp.C, qp.stacked[1])
             x, _, flag, info = model.solve()
             self.multipliers = info["lam"]
             if flag < 0:
@@ -117,7 +120,8 @@ class DaqpDirect:
         n, m = qp.f.shape[0], qp.C.shape[0]
         key = (n, m)
         model = self._models.get(key)
-        if model is not None and m and qp.stacked is not None and self._blower.get(key) is qp.stacked[0]:
+        if model is not None and m and qp.stacked is not None and self._blower.get(key) is qp.stacked[0] \
+                and _holds(qp.stacked[0]):
             # the resolver's buffers, warm: the model holds the lower-bound array it was last given (its address)
             # and reads its new values when the bounds are flagged, as bupper does
             model.update(H=qp.H, f=qp.f, A=qp.C, bupper=qp.stacked[1])
@@ -166,6 +170,13 @@ class DaqpDirect:
         """No warm shortcut to ``model`` any more (set up or updated from other buffers, or dropped)."""
         for k in [k for k, (_, m) in self._warm.items() if m is model]:
             del self._warm[k]
+
+
+def _holds(a: np.ndarray) -> bool:
+    """Whether a daqp.Model given ``a`` keeps it rather than a copy: DAQP takes an array as it is when it is
+    C-contiguous float64, else it converts a copy whose later changes it never sees (the warm paths read the lower
+    limits from the array the model was set up with)."""
+    return a.dtype == np.float64 and a.flags.c_contiguous
 
 
 class QpsolversBackend:
