@@ -83,7 +83,14 @@ def test_the_record_s_quaternion_is_pinocchio_s():
 
 
 def test_the_input_checks_fast_path_agrees_with_the_full_one():
-    from wbqp.control.interface import InputCheck, ResolverInput, _finite_inputs, _within, finite_vector
+    from wbqp.control.interface import (
+        InputCheck,
+        ResolverInput,
+        _finite_inputs,
+        _within,
+        finite_matrix,
+        finite_vector,
+    )
     from wbqp.robots import load_robot
 
     robot = load_robot("youbot")
@@ -106,3 +113,9 @@ def test_the_input_checks_fast_path_agrees_with_the_full_one():
         assert fn(q, check._lo, check._hi) and not fn(beyond, check._lo, check._hi)
     assert "beyond its limit" in check.limit_reason(beyond)
     assert finite_vector(q) and not finite_vector(np.r_[q, math.inf])
+    for fn in (finite_matrix, reference(finite_matrix)):
+        assert fn(np.eye(3)) and fn(np.zeros((0, 3)))
+        for k in range(9):
+            bad = np.eye(3)
+            bad.flat[k] = (math.nan, math.inf, -math.inf)[k % 3]
+            assert not fn(bad)

@@ -224,16 +224,21 @@ def finite_vector(a: np.ndarray) -> bool:
 
 
 @kernel
+def finite_matrix(a: np.ndarray) -> bool:
+    """Whether every entry of the matrix ``a`` (2-d) is finite."""
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if not math.isfinite(a[i, j]):
+                return False
+    return True
+
+
+@kernel
 def _finite_inputs(q: np.ndarray, twist: np.ndarray, x_ref: np.ndarray, R_ref: np.ndarray,
                    qd_prev: np.ndarray) -> bool:
     """Whether every entry of the arrays :meth:`InputCheck.stop_reason` checks is finite (one call)."""
-    if not (finite_vector(q) and finite_vector(twist) and finite_vector(x_ref) and finite_vector(qd_prev)):
-        return False
-    for i in range(R_ref.shape[0]):
-        for j in range(R_ref.shape[1]):
-            if not math.isfinite(R_ref[i, j]):
-                return False
-    return True
+    return (finite_vector(q) and finite_vector(twist) and finite_vector(x_ref) and finite_vector(qd_prev)
+            and finite_matrix(R_ref))
 
 
 @kernel

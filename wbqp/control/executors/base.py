@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 import numpy as np
 import pinocchio as pin
 
-from wbqp.control.interface import finite_vector
+from wbqp.control.interface import finite_matrix, finite_vector
 from wbqp.jit import kernel
 
 if TYPE_CHECKING:
@@ -79,13 +79,7 @@ def finish_command(cmd: Command, p: np.ndarray, R: np.ndarray) -> Command:
 def all_finite(twist: np.ndarray, x_ref: np.ndarray, p: np.ndarray, R: np.ndarray) -> bool:
     """Whether every entry of the twist (6,), the reference (3,), the position (3,) and the rotation (3, 3) is
     finite (:func:`finish_command`'s test, one call)."""
-    if not (finite_vector(twist) and finite_vector(x_ref) and finite_vector(p)):
-        return False
-    for i in range(R.shape[0]):
-        for j in range(R.shape[1]):
-            if not math.isfinite(R[i, j]):
-                return False
-    return True
+    return finite_vector(twist) and finite_vector(x_ref) and finite_vector(p) and finite_matrix(R)
 
 
 def common_params(node: Node, speed_cap: float) -> dict[str, float]:
