@@ -301,8 +301,9 @@ def clamp_twist(twist: np.ndarray, caps: tuple[float, float], out: np.ndarray) -
     """``twist`` (6,) = [v; w] with |v| and |w| scaled down to ``caps`` (:func:`twist_caps`) into ``out``;
     True when it had to be clamped (``out`` is then the command to use), False when it is within the caps
     (``out`` untouched) or not finite (left to the resolver's own checks)."""
-    v = math.hypot(twist[0], twist[1], twist[2])
-    w = math.hypot(twist[3], twist[4], twist[5])
+    a, b, c, d, e, f = twist.tolist()  # one call for the six floats
+    v = math.hypot(a, b, c)
+    w = math.hypot(d, e, f)
     if not (v > caps[0] or w > caps[1]) or not (math.isfinite(v) and math.isfinite(w)):
         return False
     out[:] = twist

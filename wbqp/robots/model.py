@@ -429,7 +429,7 @@ class RobotModel:
         """Forward kinematics and joint Jacobians for ``q`` into ``pin_data`` (then use the ``*_cached`` calls).
         The joints' placements (``oMi``) are updated, the frames' (``oMf``) only as they are asked for
         (:meth:`frame_placement_cached`): a tick reads one or two of the model's tens of frames."""
-        pin.computeJointJacobians(self.pin_model, self.pin_data, self.to_pin(q))
+        pin.computeJointJacobians(self.pin_model, self.pin_data, q if self._identity_q else self.to_pin(q))
 
     def frame_placement_cached(self, frame: str | int) -> pin.SE3:
         """World placement of ``frame`` after :meth:`update` (its parent joint's placement times the frame's)."""

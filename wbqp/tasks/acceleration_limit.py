@@ -75,6 +75,7 @@ class AccelerationLimit(BoundConstraint):
         self.q_min, self.q_max = robot.q_lower[cols].copy(), robot.q_upper[cols].copy()
         self._lo = np.zeros_like(self.a_max)
         self._hi = np.zeros_like(self.a_max)
+        self._bounds = Bounds(self._lo, self._hi)  # the pair bounds() returns (renewed by bind_bounds)
         g = position_gain
         #: delta = margin_factor a_max dt^2 (class docstring)
         self.margin_factor = 0.5 if g is None or g <= 0.0 else (1.0 + g * g) / (2.0 * g * g)
@@ -82,7 +83,7 @@ class AccelerationLimit(BoundConstraint):
     def bounds(self, ctx: TickContext) -> Bounds:
         acceleration_braking_bounds(ctx.qd_prev, ctx.q, self.cols.start or 0, self.a_max, self.q_min, self.q_max,
                                     self.margin_factor, ctx.dt, self._lo, self._hi)
-        return Bounds(self._lo, self._hi)
+        return self._bounds
 
 
 @kernel

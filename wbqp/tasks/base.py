@@ -86,9 +86,10 @@ class ScanUse(NamedTuple):
 class TickContext:
     """What tasks and constraints read at one tick. ``robot.update(q)`` has been called for ``q``.
 
-    The tick's data are the resolver input ``inp`` itself (a :class:`~wbqp.control.interface.ResolverInput`, or any
-    object with its attributes), held by reference and read through the properties below (the caller's arrays, not
-    copies): ``q`` believed configuration (nq,), public layout; ``dt`` control period [s]; ``twist`` desired tool
+    The tick's data are the resolver input ``inp``'s (a :class:`~wbqp.control.interface.ResolverInput`, or any
+    object with its attributes), taken by reference when it is read (:meth:`read`, or setting ``inp``): the caller's
+    arrays, not copies, as plain attributes of the context (an attribute the input rebinds after that is not seen
+    until the next read): ``q`` believed configuration (nq,), public layout; ``dt`` control period [s]; ``twist`` desired tool
     twist (6,) [m/s; rad/s], world-aligned, at the tool frame origin; ``x_ref``, ``R_ref`` reference tool position
     (3,) [m] and orientation (3, 3), world (odom) frame; ``qd_prev`` previous command (nv,); ``obstacle_points``
     (k, 2) scanner hits in the world (odom) frame [m]; ``scan_angles``, ``scan_ranges`` (B,) the scan's beam angles
@@ -106,55 +107,46 @@ class TickContext:
             (:attr:`Term.scan_reach`): the producer of the points keeps them that far.
     """
 
-    __slots__ = ("inp", "robot", "scan_ok", "scan_points", "scan_reach")
+    __slots__ = ("_inp", "robot", "scan_ok", "scan_points", "scan_reach", "q", "dt", "twist", "x_ref", "R_ref",
+                 "qd_prev", "obstacle_points", "scan_angles", "scan_ranges")
 
     def __init__(self, robot, inp: Any, terms: Iterable[Term] = ()):
-        self.robot, self.inp = robot, inp
+        self.robot = robot
         self.scan_ok = True
-        self.scan_points: np.ndarray | None = None
         self.scan_reach = max((float(t.scan_reach) for t in terms), default=0.0)
+        self.read(inp)
 
     def read(self, inp: Any) -> TickContext:
-        """Hold the tick's resolver input (by reference; nothing is copied); returns self."""
+        """Take the tick's resolver input (its arrays by reference; nothing is copied) and clear ``scan_points``;
+        returns self. The scan's attributes an input lacks read as empty (no points, no beams); None holds none."""
         self.inp = inp
         self.scan_points = None
         return self
 
     @property
-    def q(self) -> np.ndarray:
-        return self.inp.q
+    def inp(self) -> Any:
+        """The tick's resolver input; setting it takes its attributes (as :meth:`read`, ``scan_points`` kept)."""
+        return self._inp
 
-    @property
-    def dt(self) -> float:
-        return self.inp.dt
+    @inp.setter
+    def inp(self, inp: Any) -> None:
+        self._inp = inp
+        if inp is None:
+            self.q = self.dt = self.twist = self.x_ref = self.R_ref = self.qd_prev = None
+            self.obstacle_points = self.scan_angles = self.scan_ranges = None
+            return
+        # plain attributes, not properties: the terms read them many times a tick (a property is a Python call)
+        self.q, self.dt, self.twist, self.x_ref, self.R_ref, self.qd_prev = (inp.q, inp.dt, inp.twist, inp.x_ref,
+                                                                             inp.R_ref, inp.qd_prev)
+        self.obstacle_points = getattr(inp, "obstacle_points", _NO_POINTS)
+        self.scan_angles = getattr(inp, "scan_angles", _NO_BEAMS)
+        self.scan_ranges = getattr(inp, "scan_ranges", _NO_BEAMS)
 
-    @property
-    def twist(self) -> np.ndarray:
-        return self.inp.twist
 
-    @property
-    def x_ref(self) -> np.ndarray:
-        return self.inp.x_ref
-
-    @property
-    def R_ref(self) -> np.ndarray:
-        return self.inp.R_ref
-
-    @property
-    def qd_prev(self) -> np.ndarray:
-        return self.inp.qd_prev
-
-    @property
-    def obstacle_points(self) -> np.ndarray:
-        return self.inp.obstacle_points
-
-    @property
-    def scan_angles(self) -> np.ndarray:
-        return self.inp.scan_angles
-
-    @property
-    def scan_ranges(self) -> np.ndarray:
-        return self.inp.scan_ranges
+_NO_POINTS = np.zeros((0, 2))
+_NO_POINTS.setflags(write=False)
+_NO_BEAMS = np.zeros(0)
+_NO_BEAMS.setflags(write=False)
 
 
 #: YAML ``type`` of a task -> its class; YAML section name of a constraint -> its class (filled by subclassing)
@@ -277,9 +269,13 @@ class BoundConstraint(Constraint):
         """Write the bounds into ``lower``, ``upper`` (n,) from now on: views of the resolver's stack of its bounds
         (the resolver then merges them without a copy). A constraint whose bounds live in the buffers ``_lo`` and
         ``_hi`` (returned by :meth:`bounds`, as every bound constraint here does) takes them over with their
-        content; returns False, and nothing changes, for one without such buffers of that shape (the resolver then
-        copies its bounds each tick, as it does whenever :meth:`bounds` returns other arrays)."""
-        return _take_over(self, ("_lo", "_hi"), (lower, upper))
+        content, and its ``_bounds`` becomes their pair (the one :meth:`bounds` may return every tick); returns
+        False, and nothing changes, for one without such buffers of that shape (the resolver then copies its bounds
+        each tick, as it does whenever :meth:`bounds` returns other arrays)."""
+        if not _take_over(self, ("_lo", "_hi"), (lower, upper)):
+            return False
+        self._bounds = Bounds(self._lo, self._hi)
+        return True
 
 
 class RowConstraint(Constraint):

@@ -43,10 +43,11 @@ class JointPositionLimit(BoundConstraint):
         n = self.q_min.shape[0]
         self._lo = np.zeros(n)
         self._hi = np.zeros(n)
+        self._bounds = Bounds(self._lo, self._hi)  # the pair bounds() returns (renewed by bind_bounds)
 
     def bounds(self, ctx: TickContext) -> Bounds:
         position_bounds(ctx.q, self.cols.start or 0, self.q_min, self.q_max, self.gain / ctx.dt, self._lo, self._hi)
-        return Bounds(self._lo, self._hi)
+        return self._bounds
 
 
 @kernel

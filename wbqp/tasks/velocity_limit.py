@@ -42,9 +42,10 @@ class JointVelocityLimit(BoundConstraint):
             vmax[:2] = np.inf
         self._lo = -vmax
         self._hi = vmax.copy()
+        self._bounds = Bounds(self._lo, self._hi)  # the pair bounds() returns (renewed by bind_bounds)
 
     def bounds(self, ctx: TickContext) -> Bounds:
-        return Bounds(self._lo, self._hi)
+        return self._bounds
 
 
 @kernel

@@ -15,8 +15,7 @@ import io
 import os
 import sys
 import warnings
-from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -64,10 +63,9 @@ POLISHED = ("osqp", "proxqp", "scs", "clarabel", "piqp", "ecos", "cvxopt")
 STATUS_CHECKED = ("proxqp",)
 
 
-@dataclass(frozen=True, slots=True)
-class SolveResult:
+class SolveResult(NamedTuple):
     """A backend's answer to one QP: ``x`` the solution, ``ok`` False when the solver reports infeasibility or
-    failure (``x`` is then meaningless)."""
+    failure (``x`` is then meaningless). Immutable (a named tuple: the cheapest such object to make every tick)."""
 
     x: np.ndarray
     ok: bool

@@ -171,7 +171,8 @@ class QPResolver(Resolver):
         self._twist = np.zeros(6)
         self._qp = QPData(self._H, self._f, self._lb, self._ub, self._C, self._cl, self._cu, stacked=(lower, upper))
         self._k_prev = m
-        self._level = Level1(self._qp, [], False, 0)
+        self._objs: list = [None] * len(self.levels[0])  # level 1's objectives of the tick (build)
+        self._level = Level1(self._qp, self._objs, False, 0)
         self._ctx = TickContext(robot, None, self._all)
         self._full = n == robot.nv
         # the variables whose velocity limit is not 0: a locked joint sits at its bounds on every tick, which is not
@@ -238,7 +239,9 @@ class QPResolver(Resolver):
         ctx.read(inp)
         if self.lm_damping > 0.0:
             np.multiply(self._WrWr, self.damping ** 2 + (self.lm_damping * self._rho) ** 2, out=self.reg)
-        objs = [t.objective(ctx) for t in self.levels[0]]
+        objs = self._objs  # one list, rewritten every tick (as the Level1 that holds it)
+        for i, t in enumerate(self.levels[0]):
+            objs[i] = t.objective(ctx)
         A1, b1, rows1 = self._stack(0, objs)
         bstack = self._bstack
         for bc, views in zip(self.bounds, self._bviews):
@@ -266,7 +269,8 @@ class QPResolver(Resolver):
                                      f"({h.shape[0]}, {C.shape[1]}) within its {C.shape[0] - k} rows left")
             spans[i] = k, end - k  # which rows are whose (for the fallback: relaxable, distances)
             k = end
-        self._end_rows(k)
+        if k != self._k_prev:
+            self._end_rows(k)
         level = self._level  # one object, rewritten every tick (as the QP's buffers are)
         level.objectives, level.conflict, level.rows, level.stacked = objs, conflict, k, (A1, b1, rows1)
         return level
@@ -325,7 +329,8 @@ class QPResolver(Resolver):
             if check >= 0:
                 self.last_x = x
                 reasons = _REASONS[conflict][check]
-                return ResolverOutput(self._public(x), Status.DEGRADED if reasons else Status.OK, reasons,
+                return ResolverOutput(x.copy() if self._full else self._public(x),
+                                      Status.DEGRADED if reasons else Status.OK, reasons,
                                       self._term_info({"rows": float(k)}))
         info: dict[str, float] = {"rows": float(k)}
         hard = qp
