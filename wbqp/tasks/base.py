@@ -107,8 +107,22 @@ class TickContext:
             (:attr:`Term.scan_reach`): the producer of the points keeps them that far.
     """
 
-    __slots__ = ("_inp", "robot", "scan_ok", "scan_points", "scan_reach", "q", "dt", "twist", "x_ref", "R_ref",
-                 "qd_prev", "obstacle_points", "scan_angles", "scan_ranges")
+    __slots__ = (
+        "R_ref",
+        "_inp",
+        "dt",
+        "obstacle_points",
+        "q",
+        "qd_prev",
+        "robot",
+        "scan_angles",
+        "scan_ok",
+        "scan_points",
+        "scan_ranges",
+        "scan_reach",
+        "twist",
+        "x_ref",
+    )
 
     def __init__(self, robot, inp: Any, terms: Iterable[Term] = ()):
         self.robot = robot
