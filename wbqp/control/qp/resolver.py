@@ -149,6 +149,7 @@ class QPResolver(Resolver):
         self._C = np.zeros((m, n))
         # the row constraints that write their rows straight into the QP's (RowConstraint.rows_into), else None
         self._into = [getattr(rc, "rows_into", None) for rc in self.rows]
+        self._row_views = [(self._C[k:], self._cu[k:]) for k in range(m + 1)]  # (C[k:], cu[k:]): rows from k on
         # the bound constraints' intervals, stacked (each writes into its own, Term.bind_bounds)
         self._bstack = np.zeros((max(len(self.bounds), 1), 2, n))
         self._bviews = [(self._bstack[i, 0], self._bstack[i, 1]) for i in range(len(self.bounds))]
@@ -254,10 +255,10 @@ class QPResolver(Resolver):
                                   self._ub)
         k = 0
         C, cu = self._C, self._cu
-        spans = self._spans
+        spans, below = self._spans, self._row_views
         for i, (rc, into) in enumerate(zip(self.rows, self._into)):
             if into is not None:  # the constraint writes its rows straight into the QP's
-                r = into(ctx, C[k:], cu[k:])
+                r = into(ctx, *below[k])
                 if not 0 <= r <= rc.max_rows:
                     raise ValueError(f"{_term_name(rc)}: {r} rows written, expected 0 to its max_rows {rc.max_rows}")
                 end = k + r
@@ -330,7 +331,7 @@ class QPResolver(Resolver):
                 self.last_x = x
                 reasons = _REASONS[conflict][check]
                 return ResolverOutput(x.copy() if self._full else self._public(x),
-                                      Status.DEGRADED if reasons else Status.OK, reasons,
+                                      _DEGRADED if reasons else _OK, reasons,
                                       self._term_info({"rows": float(k)}))
         info: dict[str, float] = {"rows": float(k)}
         hard = qp
@@ -365,7 +366,7 @@ class QPResolver(Resolver):
         if self.lm_damping > 0.0:
             info["damping"] = math.sqrt(self.damping ** 2 + (self.lm_damping * self._rho) ** 2)
             self._rho = unrealised(A1, b1, rows1, x)
-        return ResolverOutput(qd, Status.DEGRADED if reasons else Status.OK, reasons, self._term_info(info))
+        return ResolverOutput(qd, _DEGRADED if reasons else _OK, reasons, self._term_info(info))
 
     def _public(self, x: np.ndarray) -> np.ndarray:
         """The command (nv,) of the solution x over the variables (a new array)."""
@@ -378,7 +379,11 @@ class QPResolver(Resolver):
     def _term_info(self, info: dict[str, float]) -> dict[str, float]:
         """``info`` with the terms' diagnostics, the smallest per key (d_obs: base, d_arm: arm)."""
         for c in self._informed:
-            for key, value in c.info().items():
+            d = c.info()
+            if info.keys().isdisjoint(d):  # new keys only (the common case): as they come
+                info.update(d)
+                continue
+            for key, value in d.items():
                 old = info.get(key)
                 info[key] = value if old is None else min(value, old)  # min(value, inf) is value
         return info
@@ -490,3 +495,4 @@ _CONFLICT = "limits conflict (joint outside its limits or acceleration limit)"
 _ACTIVE = ("", "bound active", "row active", "bound and row active")
 #: the reasons of a tick without a fallback or a lower level: [bounds conflict][clip_and_check's activity]
 _REASONS = (_ACTIVE, (_CONFLICT, *(_join(_CONFLICT, a) for a in _ACTIVE[1:])))
+_OK, _DEGRADED = Status.OK, Status.DEGRADED  # (a module global reads faster than an Enum member)
