@@ -27,6 +27,7 @@ from wbqp.control.qp.problem import (
 )
 from wbqp.control.qp.resolver import unrealised
 from wbqp.jit import reference
+from wbqp.tasks.base import TickContext
 
 TOL = 1e-12
 
@@ -437,8 +438,12 @@ def test_the_bound_constraints_write_into_the_resolvers_stack(robots):
     data = yaml.safe_load(default_config_path("youbot").read_text())
     bound, copied = qp_from_mapping(data, robot), qp_from_mapping(data, robot)
     assert bound.bounds
+    ctx = TickContext(robot, ResolverInput(0.0, 0.01, robot.neutral(), np.zeros(robot.nv), np.zeros(6), np.zeros(3),
+                                           np.eye(3)))
     for bc, (lo, hi) in zip(bound.bounds, bound._bviews):
         assert bc._lo is lo and bc._hi is hi and np.shares_memory(lo, bound._bstack)
+        got = bc.bounds(ctx)  # the pair it returns is the views (renewed by bind_bounds), not its old buffers
+        assert got[0] is lo and got[1] is hi
     for bc in copied.bounds:  # each returns fresh copies of its bounds: the copy path
         own = bc.bounds
         bc.bounds = lambda ctx, own=own: tuple(np.array(a) for a in own(ctx))

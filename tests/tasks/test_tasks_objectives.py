@@ -156,3 +156,32 @@ def test_a_weight_changed_between_ticks_changes_the_next_command(robots):
     assert approach() == pytest.approx(light, rel=1e-9, abs=1e-12)
     with pytest.raises(ValueError, match="weight"):
         posture.weight = -1.0
+
+
+def test_the_context_takes_the_inputs_arrays_at_read(robots):
+    """TickContext.read takes the input's arrays by reference (no copies) and clears scan_points; setting ``inp``
+    takes them and keeps scan_points; an input without the scan's attributes reads as no points and no beams."""
+    from types import SimpleNamespace
+
+    robot = robots["youbot"]
+    q = robot.neutral()
+    a = ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.arange(6.0), np.ones(3), np.eye(3),
+                      obstacle_points=np.ones((4, 2)), scan_angles=np.zeros(5), scan_ranges=np.ones(5))
+    ctx = TickContext(robot, None)
+    assert ctx.q is None and ctx.inp is None
+    ctx.read(a)
+    for name in ("q", "twist", "x_ref", "R_ref", "qd_prev", "obstacle_points", "scan_angles", "scan_ranges"):
+        assert getattr(ctx, name) is getattr(a, name), name
+    assert ctx.dt == 0.01 and ctx.inp is a
+    ctx.scan_points = np.zeros((1, 2))
+    b = ResolverInput(0.0, 0.02, q.copy(), np.zeros(robot.nv), np.zeros(6), np.zeros(3), np.eye(3))
+    ctx.inp = b  # setting it: b's arrays, the points of the tick kept
+    assert ctx.q is b.q and ctx.dt == 0.02 and ctx.scan_points is not None and ctx.obstacle_points.shape == (0, 2)
+    assert ctx.read(a).scan_points is None
+    bare = SimpleNamespace(q=q, dt=0.01, twist=np.zeros(6), x_ref=np.zeros(3), R_ref=np.eye(3),
+                           qd_prev=np.zeros(robot.nv))
+    ctx.read(bare)
+    assert ctx.obstacle_points.shape == (0, 2) and ctx.scan_angles.shape == (0,) and ctx.scan_ranges.shape == (0,)
+    with pytest.raises(AttributeError):
+        ctx.read(SimpleNamespace(q=q.copy()))  # the tick's own data are required, and nothing changed
+    assert ctx.inp is bare and ctx.q is q

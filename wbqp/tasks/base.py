@@ -144,14 +144,16 @@ class TickContext:
 
     @inp.setter
     def inp(self, inp: Any) -> None:
-        self._inp = inp
         if inp is None:
+            self._inp = None
             self.q = self.dt = self.twist = self.x_ref = self.R_ref = self.qd_prev = None
             self.obstacle_points = self.scan_angles = self.scan_ranges = None
             return
-        # plain attributes, not properties: the terms read them many times a tick (a property is a Python call)
+        # plain attributes, not properties: the terms read them many times a tick (a property is a Python call);
+        # an input without one of these raises AttributeError before anything changed
         self.q, self.dt, self.twist, self.x_ref, self.R_ref, self.qd_prev = (inp.q, inp.dt, inp.twist, inp.x_ref,
                                                                              inp.R_ref, inp.qd_prev)
+        self._inp = inp
         self.obstacle_points = getattr(inp, "obstacle_points", _NO_POINTS)
         self.scan_angles = getattr(inp, "scan_angles", _NO_BEAMS)
         self.scan_ranges = getattr(inp, "scan_ranges", _NO_BEAMS)
