@@ -178,3 +178,36 @@ def test_daqp_sees_new_lower_limits_in_a_strided_stacked_array():
         assert got.ok and want.ok
         np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
         assert np.all(got.x >= qp.lb - 1e-9)
+
+
+def test_daqp_warm_path_follows_the_arrays_the_model_holds():
+    """The warm update names H and A only (DAQP then reads f and both limits from the arrays it holds): a second
+    problem of the same shape over the same limit arrays but its own H, f and A, solved in turn with the first on one
+    backend, must never leave the first reading its f; an f that is not the array the model holds (rebound, or
+    strided: DAQP copies it) takes the full update. Every answer equals a cold solve's."""
+    from wbqp.control.qp.problem import QPData
+
+    rng = np.random.default_rng(29)
+    n, m = 5, 4
+    a = _stacked_qp(rng, n, m)
+    lower, upper = a.stacked
+    b = QPData(a.H.copy(), rng.normal(size=n), a.lb, a.ub, rng.normal(size=(m, n)), a.cl, a.cu, stacked=a.stacked)
+    backend = DaqpDirect()
+    for k in range(16):
+        upper[:n] = 0.5 + rng.random(n)
+        lower[:n] = -upper[:n]
+        upper[n:] = 0.2 * rng.random(m)
+        for j, qp in enumerate((a, b) if k % 2 else (a, a, b)):
+            W = rng.normal(size=(n, n))
+            qp.H[...] = W.T @ W + 0.1 * np.eye(n)
+            qp.C[...] = rng.normal(size=qp.C.shape)
+            if k == 10 and j == 1:  # a, warm after its first solve of the round
+                qp.f = np.zeros(n)  # rebound: not the array the model holds (its new values below)
+            if k == 12 and j == 1:
+                qp.f = np.zeros(2 * n)[::2]  # strided: DAQP would copy it
+            qp.f[:] = 3.0 * rng.normal(size=n)
+            got, want = backend.solve(qp), DaqpDirect().solve(qp)
+            assert got.ok and want.ok
+            np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
+            if k % 2 == 0 and j == 1 and k != 10:  # a's second solve of the round: warm, unless its f is strided
+                assert (id(a) in backend._warm) == (k < 12)

@@ -104,12 +104,15 @@ class DaqpDirect:
 
     def solve(self, qp: QPData) -> SolveResult:
         warm = self._warm.get(id(qp))
-        if warm is not None and warm[0] is qp:  # the same buffers as a warm solve before: straight to DAQP
+        if warm is not None and warm[0] is qp and warm[2] is qp.stacked and warm[3] is qp.f:
+            # the same buffers as a warm solve before (f and both bounds the arrays the model holds, _holds): straight
+            # to DAQP, naming H and A. DAQP refreshes what H changes (its factor, then v from f, M from A, d from the
+            # bounds: all read from the arrays it holds, so their new values), and A's flag re-checks the bounds
+            # and brings back the sense of rows that were zero (the padding that turns real). Measured: the same x,
+            # bit for bit, as naming f and bupper too, 0.8 us less a tick cold. H alone is not enough (DAQP 0.11 then
+            # keeps a padded row that turns real ignored: a wrong x).
             model = warm[1]
-            # (H, f, A, bupper): positional, the cheaper call; blower is read from the buffer the model holds (_holds).
-            # Every part is named: DAQP 0.11 given H alone refreshes the factor of H but not M = A R^-1 (measured: a
-            # wrong x), whatever the C source's dependencies suggest
-            model.update(qp.H, qp.f, qp.C, qp.stacked[1])
+            model.update(qp.H, None, qp.C)
             x, _, flag, info = model.solve()
             self.multipliers = info["lam"]
             if flag < 0:
@@ -123,7 +126,9 @@ class DaqpDirect:
             # the resolver's buffers, warm: the model holds the lower-bound array it was last given (its address)
             # and reads its new values when the bounds are flagged, as bupper does
             model.update(H=qp.H, f=qp.f, A=qp.C, bupper=qp.stacked[1])
-            self._warm[id(qp)] = (qp, model)
+            self._forget(model)  # it holds this QP's arrays now, no other's (a backend shared by two resolvers)
+            if _holds(qp.f) and _holds(qp.stacked[1]):  # the model now holds f and both bounds: the warm path
+                self._warm[id(qp)] = (qp, model, qp.stacked, qp.f)
             return self._result(key, model)
         bufs = self._bufs.get(key)
         if bufs is None:  # a problem without rows gets one empty row (0 x <= inf): DAQP's update needs one
@@ -166,7 +171,7 @@ class DaqpDirect:
 
     def _forget(self, model) -> None:
         """No warm shortcut to ``model`` any more (set up or updated from other buffers, or dropped)."""
-        for k in [k for k, (_, m) in self._warm.items() if m is model]:
+        for k in [k for k, w in self._warm.items() if w[1] is model]:
             del self._warm[k]
 
 
