@@ -154,9 +154,13 @@ class TickContext:
         self.q, self.dt, self.twist, self.x_ref, self.R_ref, self.qd_prev = (inp.q, inp.dt, inp.twist, inp.x_ref,
                                                                              inp.R_ref, inp.qd_prev)
         self._inp = inp
-        self.obstacle_points = getattr(inp, "obstacle_points", _NO_POINTS)
-        self.scan_angles = getattr(inp, "scan_angles", _NO_BEAMS)
-        self.scan_ranges = getattr(inp, "scan_ranges", _NO_BEAMS)
+        try:
+            self.obstacle_points, self.scan_angles, self.scan_ranges = (inp.obstacle_points, inp.scan_angles,
+                                                                        inp.scan_ranges)
+        except AttributeError:  # an input without a scan
+            self.obstacle_points = getattr(inp, "obstacle_points", _NO_POINTS)
+            self.scan_angles = getattr(inp, "scan_angles", _NO_BEAMS)
+            self.scan_ranges = getattr(inp, "scan_ranges", _NO_BEAMS)
 
 
 _NO_POINTS = np.zeros((0, 2))

@@ -455,7 +455,8 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         self.own_count = 0
         ranges = ctx.scan_ranges
         scan = self.grid is not None and ranges.shape[0] == self.beams.beams
-        reach = max(self._reach, ctx.scan_reach)
+        if not ctx.scan_ok or scan:
+            reach = max(self._reach, ctx.scan_reach)
         if not ctx.scan_ok:
             self.d_min = math.inf
             pts = self.grid.points_within(q[:2], reach).copy() if self.grid is not None else ctx.obstacle_points[:0]
