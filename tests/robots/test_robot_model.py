@@ -124,6 +124,22 @@ def test_every_frame_placement_after_update_is_the_frames_forward_kinematics(rob
                 data.oMf[robot.frame_id(robot.tool_frame)].translation, abs=1e-15)
 
 
+def test_the_frame_jacobian_reader_is_the_cached_jacobian(robots):
+    """RobotModel.frame_jacobian_reader, made once, returns frame_jacobian_cached of its frame after every update
+    (the same numbers: one pinocchio call, or the cached call when the column orders differ), for every frame of
+    every robot."""
+    rng = np.random.default_rng(8)
+    other = load_robot("youbot")
+    other._identity_v = False  # every shipped robot's columns are pinocchio's: the other path, through the cached call
+    for robot in (*robots.values(), other):
+        readers = {fid: robot.frame_jacobian_reader(fid) for fid in range(robot.pin_model.nframes)}
+        readers[robot.tool_frame] = robot.frame_jacobian_reader(robot.tool_frame)
+        for _ in range(3):
+            robot.update(robot.random_configuration(rng))
+            for frame, read in readers.items():
+                np.testing.assert_allclose(read(), robot.frame_jacobian_cached(frame), rtol=0, atol=1e-15)
+
+
 def test_public_layout_and_limits(robots):
     yb = robots["youbot"]
     assert yb.joint_names[:3] == ["base_x", "base_y", "base_yaw"]

@@ -16,11 +16,12 @@ above it (the root joint is placed there).
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.etree import ElementTree
@@ -441,6 +442,14 @@ class RobotModel:
         fid = frame if isinstance(frame, int) else self.frame_id(frame)
         J = pin.getFrameJacobian(self.pin_model, self.pin_data, fid, pin.LOCAL_WORLD_ALIGNED)
         return J if self._identity_v else J[:, self._pin_v_idx]
+
+    def frame_jacobian_reader(self, frame: str | int) -> Callable[[], np.ndarray]:
+        """A call without arguments that returns :meth:`frame_jacobian_cached` of ``frame`` (for a term that reads it
+        every tick: pinocchio's own call when the column orders agree, no Python frame between)."""
+        fid = frame if isinstance(frame, int) else self.frame_id(frame)
+        if self._identity_v:
+            return functools.partial(pin.getFrameJacobian, self.pin_model, self.pin_data, fid, pin.LOCAL_WORLD_ALIGNED)
+        return functools.partial(self.frame_jacobian_cached, fid)
 
     def joint_jacobian_cached(self, joint_id: int) -> np.ndarray:
         """World-aligned 6 x nv Jacobian [v; w] at the origin of pinocchio joint ``joint_id`` after :meth:`update`

@@ -67,6 +67,7 @@ class FrameTask(Task):
         self.name, self.priority, self.gain = name, int(priority), float(gain)
         self.frame = frame or robot.tool_frame
         self.fid = robot.frame_id(self.frame)
+        self._jacobian = robot.frame_jacobian_reader(self.fid)  # robot.frame_jacobian_cached(fid), one call
         self.cols = cols
         self._c0 = cols.start or 0  # the variables are the columns c0.. of the public qd (variable_columns)
         self.Wx = Wx
@@ -80,11 +81,10 @@ class FrameTask(Task):
         self.W = self._weight * self.Wx
 
     def objective(self, ctx: TickContext) -> Objective:
-        robot = ctx.robot
-        J = robot.frame_jacobian_cached(self.fid)
+        J = self._jacobian()
         v = ctx.twist  # v = twist exactly without pose feedback
         if self.gain != 0.0:
-            M = robot.frame_placement_cached(self.fid)
+            M = ctx.robot.frame_placement_cached(self.fid)
             v = frame_task_velocity(ctx.twist, self.gain, M.translation, M.rotation, ctx.x_ref, ctx.R_ref, self._v)
         weighted_rows(self.W, J, self._c0, v, self._A, self._b)  # A = W J[:, cols], b = W v
         obj = self._objective

@@ -243,7 +243,11 @@ class QPResolver(Resolver):
         objs = self._objs  # one list, rewritten every tick (as the Level1 that holds it)
         for i, t in enumerate(self.levels[0]):
             objs[i] = t.objective(ctx)
-        A1, b1, rows1 = self._stack(0, objs)
+        A1, b1 = objs[0]
+        if len(objs) == 1 and A1 is self._direct[0]:  # _stack's common case, inline: one task, its own rows
+            rows1 = A1.shape[0]
+        else:
+            A1, b1, rows1 = self._stack(0, objs)
         bstack = self._bstack
         for bc, views in zip(self.bounds, self._bviews):
             lo, hi = bc.bounds(ctx)
