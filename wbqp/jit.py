@@ -86,10 +86,14 @@ _REFERENCES: dict[Any, Callable[..., Any]] = {}
 
 
 def kernel(fn: F) -> F:
-    """Compile ``fn`` with numba ``njit`` (lazily, on its first call) when the JIT is on; else return ``fn``."""
+    """Compile ``fn`` with numba ``njit`` (lazily, on its first call) when the JIT is on; else return ``fn``.
+
+    The compiled kernel keeps the GIL: most run for a microsecond or less inside the control tick, where releasing
+    and taking it back costs more than the kernel (measured: 0.06-0.11 us a call, 12-20 % of the smallest kernels'
+    call), and nothing in wbqp runs kernels on two threads at once."""
     if _NUMBA is None:
         return fn
-    compiled = _NUMBA.njit(cache=CACHED, nogil=True)(fn)
+    compiled = _NUMBA.njit(cache=CACHED)(fn)
     _PYTHON[compiled] = fn
     return compiled
 
