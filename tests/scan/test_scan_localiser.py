@@ -137,3 +137,33 @@ def test_odometry_noise_grows_the_covariance_as_stated():
     assert np.allclose(loc.pose, [0.003, 0.0, 0.0])
     T = loc.map_from_odom((0.003, 0.0, 0.0))
     assert np.allclose(T, (0.0, 0.0, 0.0), atol=1e-15)
+
+
+def test_the_prediction_is_the_stated_formula_over_many_ticks():
+    """Odometry only, random increments and periods (the period changing too): the pose and covariance equal the
+    module docstring's mu <- compose(mu, d), P <- F P F^T + G Q G^T computed with fresh arrays, to 1e-12
+    relative."""
+    from wbqp.scan.polar import between, compose
+
+    loc, _ = _localiser()
+    rng = np.random.default_rng(31)
+    rel, vel = np.array(OdometryNoise().relative), np.array(OdometryNoise().velocity)
+    mu, P = np.array([0.3, -0.2, 0.4]), np.diag([1e-4, 2e-4, 3e-5])
+    loc.reset(mu, P)
+    odom, t = np.array([1.0, 2.0, -0.5]), 0.0
+    loc.update(t, odom)
+    for k in range(200):
+        dt = 0.01 if k < 120 else 0.02
+        step = np.array([0.004, -0.002, 0.01]) * rng.normal(size=3)
+        new = np.array(compose(odom, step))
+        t += dt
+        loc.update(t, new)
+        d = between(odom, new)
+        c, s = math.cos(mu[2]), math.sin(mu[2])
+        F = np.array([[1.0, 0.0, -s * d[0] - c * d[1]], [0.0, 1.0, c * d[0] - s * d[1]], [0.0, 0.0, 1.0]])
+        G = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        P = F @ P @ F.T + G @ np.diag((rel * np.abs(d)) ** 2 + (vel * dt) ** 2) @ G.T
+        mu = np.array(compose(mu, d))
+        odom = new
+    np.testing.assert_allclose(loc.pose, mu, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(loc.covariance, P, rtol=1e-12, atol=0)

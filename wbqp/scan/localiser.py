@@ -116,6 +116,11 @@ class Localiser:
         self._vel = np.array(self.noise.velocity)
         self._mu = np.zeros(3)
         self._P = np.zeros((3, 3))
+        # the prediction's buffers (_predict): F, G (their constant entries set once), q, three 3 x 3 products
+        self._F, self._G = np.eye(3), np.eye(3)
+        self._q = np.zeros(3)
+        self._tmp = (np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3)))
+        self._vel2, self._vel_dt = np.zeros(3), math.nan
         self.reset((0.0, 0.0, 0.0))
 
     # -- state -------------------------------------------------------------------------------------------
@@ -156,10 +161,11 @@ class Localiser:
         then correct with the scan (``ranges``, ``angles``) when it is new (``scan_stamp`` differs from the last
         one's; NaN: every scan given is new)."""
         o = np.asarray(odom, dtype=float).reshape(-1)
-        if o.shape != (3,) or not np.all(np.isfinite(o)) or not math.isfinite(stamp):
+        odom_t = (float(o[0]), float(o[1]), float(o[2])) if o.shape == (3,) else (math.nan,) * 3
+        if not (math.isfinite(odom_t[0]) and math.isfinite(odom_t[1]) and math.isfinite(odom_t[2])
+                and math.isfinite(stamp)):
             return self._estimate(LocalisationStatus.FAULT, f"odometry or time not finite: t = {stamp}, odom = "
                                   f"{o.tolist()}", None)
-        odom_t = (float(o[0]), float(o[1]), float(o[2]))
         if self._odom is not None:
             dt = stamp - self._t
             if not dt >= 0.0:
@@ -183,15 +189,31 @@ class Localiser:
         return self._estimate(status, reason, match)
 
     def _predict(self, d: tuple[float, float, float], dt: float) -> None:
-        """The prediction of the module docstring."""
-        yaw = self._mu[2]
+        """The prediction of the module docstring, in the localiser's own buffers (no array made per tick: the
+        same products, in the same order, as F @ P @ F.T + (G * q) @ G.T)."""
+        yaw = float(self._mu[2])
         c, s = math.cos(yaw), math.sin(yaw)
-        F = np.array([[1.0, 0.0, -s * d[0] - c * d[1]], [0.0, 1.0, c * d[0] - s * d[1]], [0.0, 0.0, 1.0]])
-        G = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        q = (self._rel * np.abs(d)) ** 2 + (self._vel * dt) ** 2
-        self._P[:] = F @ self._P @ F.T + (G * q) @ G.T
-        self._mu[:] = compose(self._mu, d)
+        F, G, q, (FP, FPF, GqG) = self._F, self._G, self._q, self._tmp
+        F[0, 2], F[1, 2] = -s * d[0] - c * d[1], c * d[0] - s * d[1]
+        G[0, 0], G[0, 1], G[1, 0], G[1, 1] = c, -s, s, c
+        q[0], q[1], q[2] = abs(d[0]), abs(d[1]), abs(d[2])
+        np.multiply(self._rel, q, out=q)
+        np.square(q, out=q)
+        np.add(q, self._vel_q(dt), out=q)
+        np.matmul(F, self._P, out=FP)
+        np.matmul(FP, F.T, out=FPF)
+        np.multiply(G, q, out=GqG)
+        np.matmul(GqG, G.T, out=FP)  # (G q) G^T, into FP (done with)
+        np.add(FPF, FP, out=self._P)
+        self._mu[0], self._mu[1], self._mu[2] = compose(self._mu, d)
         self._frozen.move(math.hypot(d[0], d[1]), abs(d[2]))
+
+    def _vel_q(self, dt: float) -> np.ndarray:
+        """(velocity dt)^2 per axis, kept for the last dt (the loop's period: computed again only when it changes)."""
+        if dt != self._vel_dt:
+            np.square(self._vel * dt, out=self._vel2)
+            self._vel_dt = dt
+        return self._vel2
 
     def _correct(self, ranges: np.ndarray, angles: np.ndarray, stamp: float) -> MatchResult | None:
         """Use one new scan (module docstring); sets the scan status. Returns the match (None when the scan is
