@@ -76,9 +76,9 @@ class ResolverInput:
     scan_fault: str = ""
 
 
-@dataclass
+@dataclass(slots=True)
 class ResolverOutput:
-    """A command and how it was obtained.
+    """A command and how it was obtained (its four fields only: one is made every tick).
 
     Attributes:
         qd: joint velocities (nv,), public layout, base in world axes.
