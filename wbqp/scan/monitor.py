@@ -262,9 +262,7 @@ class ScanMonitor:
             turn = yaw - byaw
             if not -math.pi <= turn < math.pi:  # wrap_angle, inline
                 turn = wrap_angle(turn)
-            fz = self._frozen  # FrozenScan.move, inline (the common tick)
-            fz.moved_m += math.hypot(x - bx, y - by)
-            fz.moved_rad += abs(turn)
+            self._frozen.move(math.hypot(x - bx, y - by), abs(turn))
         self._base = (x, y, yaw)
         r = inp.scan_ranges
         n = r.shape[0]

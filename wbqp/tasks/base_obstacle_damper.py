@@ -487,10 +487,8 @@ class BaseObstacleDamper(DamperInfo, RowConstraint):
         n = pts.shape[0]
         if self._own.shape[0] < n:  # grown to the most points seen (not per tick)
             self._own, self._kept = np.zeros(2 * n, bool), np.zeros((2 * n, 2))
-        dt = ctx.dt
-        gain = self._gain if dt == self._gain_dt else self._gain_of(dt)
-        k, self.d_min, self.own_count = points_tick(pts, q, self._params, gain, self._own, self._kept, G, h,
-                                                    self._point_scratch)
+        k, self.d_min, self.own_count = points_tick(pts, q, self._params, self._gain_of(ctx.dt), self._own,
+                                                    self._kept, G, h, self._point_scratch)
         self.points = ctx.scan_points = self._kept[:n - self.own_count].copy() if self.own_count else pts
         return k
 

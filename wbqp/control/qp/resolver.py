@@ -334,8 +334,7 @@ class QPResolver(Resolver):
             if check >= 0:
                 self.last_x = x
                 reasons = _REASONS[conflict][check]
-                return ResolverOutput(x.copy() if self._full else self._public(x),
-                                      _DEGRADED if reasons else _OK, reasons,
+                return ResolverOutput(self._public(x), _DEGRADED if reasons else _OK, reasons,
                                       self._term_info({"rows": float(k)}))
         info: dict[str, float] = {"rows": float(k)}
         hard = qp
