@@ -78,3 +78,20 @@ def test_assert_tracking_raises_a_readable_error(tmp_path: Path) -> None:
     with pytest.raises(AssertionError, match=r"baseline, parabola goal 1: path_err_mean_mm = .* > 0\.001"):
         assert_tracking(WHOLE_BODY, tmp_path, controllers=["baseline"], primitives=["parabola"], goals=[1],
                         thresholds=Thresholds(path_err_mm=0.001))
+
+
+@pytest.mark.parametrize("name", ["youbot", "hsr", "tiago"])
+def test_the_recorded_arm_s_min_is_each_configuration_s_smallest_singular_value(name: str) -> None:
+    import numpy as np
+
+    from wbqp.experiment.compare import arm_s_min
+    from wbqp.robots.loader import load_robot
+
+    robot = load_robot(name)
+    q = np.random.default_rng(3).uniform(-0.8, 0.8, (300, robot.nq))
+    q[7] = robot.neutral()  # the home configuration among them
+    got = arm_s_min(robot, q)
+    one_by_one = np.array([robot.singular_values(qk)[-1] for qk in q])
+    assert got.shape == (300,)
+    assert np.allclose(got, one_by_one, rtol=1e-12, atol=1e-15)
+    assert arm_s_min(robot, np.zeros((0, robot.nq))).shape == (0,)

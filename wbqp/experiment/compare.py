@@ -150,8 +150,18 @@ class SweepExperiment:
 
 def arm_s_min(robot: Any, q: np.ndarray) -> np.ndarray:
     """Smallest singular value of the arm's position Jacobian (tool frame) at every configuration (T,): the same
-    measure for every controller (the baseline's own s_min is of the weighted Jacobian it uses)."""
-    return np.array([robot.singular_values(qk)[-1] for qk in np.asarray(q, dtype=float)])
+    measure for every controller (the baseline's own s_min is of the weighted Jacobian it uses): the Jacobians of
+    :meth:`~wbqp.robots.RobotModel.singular_values` (position rows of ``arm_jacobian``), decomposed in one stacked
+    ``numpy.linalg.svd`` call (LAPACK's same routine on each matrix, without numpy's call overhead per tick)."""
+    q = np.asarray(q, dtype=float)
+    if q.shape[0] == 0:
+        return np.zeros(0)
+    first = robot.arm_jacobian(q[0])[:3]
+    J = np.empty((q.shape[0], *first.shape))
+    J[0] = first
+    for k in range(1, q.shape[0]):
+        J[k] = robot.arm_jacobian(q[k])[:3]
+    return np.linalg.svd(J, compute_uv=False)[:, -1]
 
 
 def _build(path: str, no_slip: bool, token: str, controller_files: dict[str, str],
