@@ -102,3 +102,32 @@ def test_errors_figure_wraps_many_primitives(captured, tmp_path):
     figures.errors_figure(tmp_path / "e.png", prims, ["qp"], recs)
     visible = [ax for ax in captured[-1].axes if ax.get_visible()]
     assert len(visible) == 8 and len({round(ax.get_position().y0, 3) for ax in visible}) == 2  # two rows of 4
+
+
+def _note(path, text: str) -> None:
+    """A stand-in figure: its text and the process that wrote it (or an error for the text "fail")."""
+    import os
+
+    if text == "fail":
+        raise ValueError(f"cannot draw {path.name}")
+    path.write_text(f"{text} {os.getpid()}")
+
+
+def test_the_figures_are_drawn_by_the_workers_and_a_figure_s_error_reaches_the_caller(tmp_path):
+    import multiprocessing as mp
+    import os
+
+    from wbqp.experiment.compare import draw_figures
+
+    tasks = [(_note, (tmp_path / f"f{k}.txt", str(k))) for k in range(5)]
+    draw_figures(tasks, workers=2)
+    written = [(tmp_path / f"f{k}.txt").read_text().split() for k in range(5)]
+    assert [w[0] for w in written] == ["0", "1", "2", "3", "4"]
+    forks = "fork" in mp.get_all_start_methods()
+    assert all((int(w[1]) != os.getpid()) == forks for w in written)
+    draw_figures(tasks[:2], workers=1)  # one worker: here
+    assert all(int((tmp_path / f"f{k}.txt").read_text().split()[1]) == os.getpid() for k in range(2))
+    bad = [(_note, (tmp_path / "a.txt", "a")), (_note, (tmp_path / "b.txt", "fail"))]
+    for workers in (1, 2):
+        with pytest.raises(ValueError, match="cannot draw b.txt"):
+            draw_figures(bad, workers)

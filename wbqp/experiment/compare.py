@@ -18,8 +18,10 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import multiprocessing as mp
+import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -350,7 +352,8 @@ def compare(experiment_path: str | Path, out: str | Path, options: CompareOption
         staged.write_text("runs.csv", csv_text(run_rows(records), run_columns(records)))
         staged.write_text("timing.csv", csv_text(timing, TIMING_COLUMNS))
         used = [p for p, _ in prims if chosen is None or p in chosen]
-        figures = (write_figures(staged, used, labels, records, slim, _figure_context(exp, files))
+        figures = (write_figures(staged, used, labels, records, slim, _figure_context(exp, files),
+                                 opt.workers if opt.engine == "local" else 1)
                    if opt.figures else [])
         info = ReportInfo(exp.name, exp.description, exp.robot.name, labels, trials, seed, tol, d_safe, notes,
                           {p.name: p.dmp.formulation for p in exp.primitives}, variants, exp.robot.joint_names)
@@ -424,23 +427,51 @@ def _figure_context(exp: Any, files: dict[str, str]) -> Any:
 
 def write_figures(out: StagedOutputs, primitives: Sequence[str], controllers: Sequence[str],
                   records: Sequence[RunRecord], slim: dict[tuple[str, str, int, int], dict[str, np.ndarray]],
-                  context: Any = None) -> list[str]:
-    """paths_<primitive>.png, timeseries_<primitive>.png, errors.png, staged in ``out``; returns the file names."""
+                  context: Any = None, workers: int = 1) -> list[str]:
+    """paths_<primitive>.png, timeseries_<primitive>.png, errors.png, staged in ``out``; returns the file names.
+    Drawn by ``workers`` processes (:func:`draw_figures`)."""
     from wbqp.experiment.analysis.figures import errors_figure, paths_figure, timeseries_figure
 
-    names = []
+    names, tasks = [], []
     for p in primitives:
         runs = {(c, g, t): v for (c, pp, g, t), v in slim.items() if pp == p}
         if not runs:
             continue
-        paths_figure(out.path(f"paths_{p}.png"), p, controllers, runs, context)
         first = {k: v for k, v in runs.items() if k[2] == min(t for (_, _, t) in runs)}
-        timeseries_figure(out.path(f"timeseries_{p}.png"), p, controllers, first, context)
+        tasks += [(paths_figure, (out.path(f"paths_{p}.png"), p, controllers, runs, context)),
+                  (timeseries_figure, (out.path(f"timeseries_{p}.png"), p, controllers, first, context))]
         names += [f"paths_{p}.png", f"timeseries_{p}.png"]
     if records:
-        errors_figure(out.path("errors.png"), list(primitives), list(controllers), records)
+        tasks.append((errors_figure, (out.path("errors.png"), list(primitives), list(controllers), records)))
         names.append("errors.png")
+    draw_figures(tasks, workers)
     return names
+
+
+def _draw(task: tuple[Callable[..., Any], tuple]) -> None:
+    fn, args = task
+    fn(*args)
+
+
+def _ignore_interrupt() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it stops the pool
+
+
+def draw_figures(tasks: Sequence[tuple[Callable[..., Any], tuple]], workers: int = 1) -> None:
+    """Call each (figure function, its arguments) of ``tasks``: in up to ``workers`` forked processes when there
+    are several and the platform forks, as the local sweep's pool does (the Ray engine's driver draws them itself:
+    its threads' locks would stay held in a fork), else here in turn. Each file is written by one
+    process, atomically; a figure's error is raised here, as it would be if drawn here. matplotlib is imported before the fork, so the
+    processes inherit it."""
+    if workers > 1 and len(tasks) > 1 and "fork" in mp.get_all_start_methods():
+        from wbqp.experiment.analysis.figures import _plt
+
+        _plt()
+        with mp.get_context("fork").Pool(min(workers, len(tasks)), initializer=_ignore_interrupt) as pool:
+            pool.map(_draw, tasks, chunksize=1)
+        return
+    for task in tasks:
+        _draw(task)
 
 
 def write_htmls(out: StagedOutputs, jobs: Sequence[Job], runs_dir: Path, primitives: Sequence[str],
