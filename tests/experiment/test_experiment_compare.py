@@ -95,3 +95,13 @@ def test_the_recorded_arm_s_min_is_each_configuration_s_smallest_singular_value(
     assert got.shape == (300,)
     assert np.allclose(got, one_by_one, rtol=1e-12, atol=1e-15)
     assert arm_s_min(robot, np.zeros((0, robot.nq))).shape == (0,)
+
+
+def test_the_figures_do_not_depend_on_the_number_of_workers(tmp_path: Path) -> None:
+    opt = {**SMALL.__dict__, "figures": True, "trials": 1, "controllers": ("baseline", "qp")}
+    compare(WHOLE_BODY, tmp_path / "one", CompareOptions(**opt))
+    compare(WHOLE_BODY, tmp_path / "two", CompareOptions(**{**opt, "workers": 2}))
+    pngs = sorted(p.name for p in (tmp_path / "one").glob("*.png"))
+    assert pngs == ["errors.png", "paths_parabola.png", "timeseries_parabola.png"]
+    for name in pngs:
+        assert (tmp_path / "one" / name).read_bytes() == (tmp_path / "two" / name).read_bytes(), name
