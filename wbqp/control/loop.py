@@ -298,7 +298,7 @@ class StallWatch:
     def stalled(self, p: np.ndarray, k: int) -> bool:
         if not self.ticks:
             return False
-        if math.dist(p, self.anchor) > self.distance:
+        if math.dist(p.tolist(), self.anchor.tolist()) > self.distance:  # lists: 0.3 us, arrays 1 us
             self.anchor[:], self.anchor_k = p, k
             return False
         return k - self.anchor_k >= self.ticks

@@ -15,6 +15,7 @@ from wbqp.control.executors.base import (
     finish_command,
     orientation_error,
 )
+from wbqp.control.interface import finite_vector
 from wbqp.jit import kernel
 
 if TYPE_CHECKING:
@@ -85,7 +86,7 @@ class PathProgress(LoadableExecutor):
     def command(self, t: float, p: np.ndarray, R: np.ndarray) -> Command:
         cmd = self._cmd
         twist = cmd.twist
-        if np.all(np.isfinite(p)):
+        if finite_vector(p):
             self._project(p)
         s_target = self.s + self.lookahead
         self.point_at(s_target, cmd.x_ref)
