@@ -110,6 +110,8 @@ def _note(path, text: str) -> None:
 
     if text == "fail":
         raise ValueError(f"cannot draw {path.name}")
+    if text == "die":
+        os._exit(3)
     path.write_text(f"{text} {os.getpid()}")
 
 
@@ -131,3 +133,15 @@ def test_the_figures_are_drawn_by_the_workers_and_a_figure_s_error_reaches_the_c
     for workers in (1, 2):
         with pytest.raises(ValueError, match="cannot draw b.txt"):
             draw_figures(bad, workers)
+
+
+def test_a_figure_process_that_dies_is_an_error_not_a_wait(tmp_path):
+    import multiprocessing as mp
+    from concurrent.futures.process import BrokenProcessPool
+
+    from wbqp.experiment.compare import draw_figures
+
+    if "fork" not in mp.get_all_start_methods():
+        pytest.skip("the figures are drawn in turn here: nothing forks")
+    with pytest.raises(BrokenProcessPool):
+        draw_figures([(_note, (tmp_path / "a.txt", "a")), (_note, (tmp_path / "b.txt", "die"))], workers=2)

@@ -22,6 +22,7 @@ import multiprocessing as mp
 import signal
 import sys
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -459,16 +460,18 @@ def _ignore_interrupt() -> None:
 
 def draw_figures(tasks: Sequence[tuple[Callable[..., Any], tuple]], workers: int = 1) -> None:
     """Call each (figure function, its arguments) of ``tasks``: in up to ``workers`` forked processes when there
-    are several and the platform forks, as the local sweep's pool does (the Ray engine's driver draws them itself:
-    its threads' locks would stay held in a fork), else here in turn. Each file is written by one
-    process, atomically; a figure's error is raised here, as it would be if drawn here. matplotlib is imported before the fork, so the
-    processes inherit it."""
+    are several and the platform forks, as the local sweep's pool does, else here in turn (the Ray engine's driver
+    draws them itself: its threads' locks would stay held in a fork). Each file is written by one process,
+    atomically; a figure's error is raised here, as it would be if drawn here, and a process that dies is an error
+    (``BrokenProcessPool``), never a wait. matplotlib is imported before the fork: the processes inherit it."""
     if workers > 1 and len(tasks) > 1 and "fork" in mp.get_all_start_methods():
         from wbqp.experiment.analysis.figures import _plt
 
         _plt()
-        with mp.get_context("fork").Pool(min(workers, len(tasks)), initializer=_ignore_interrupt) as pool:
-            pool.map(_draw, tasks, chunksize=1)
+        with ProcessPoolExecutor(min(workers, len(tasks)), mp_context=mp.get_context("fork"),
+                                 initializer=_ignore_interrupt) as pool:
+            for _ in pool.map(_draw, tasks):
+                pass
         return
     for task in tasks:
         _draw(task)
