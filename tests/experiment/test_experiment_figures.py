@@ -119,7 +119,7 @@ def test_the_figures_are_drawn_by_the_workers_and_a_figure_s_error_reaches_the_c
     import multiprocessing as mp
     import os
 
-    from wbqp.experiment.compare import draw_figures
+    from wbqp.experiment.batch.runner import call_in_processes as draw_figures
 
     tasks = [(_note, (tmp_path / f"f{k}.txt", str(k))) for k in range(5)]
     draw_figures(tasks, workers=2)
@@ -139,7 +139,7 @@ def test_a_figure_process_that_dies_is_an_error_not_a_wait(tmp_path):
     import multiprocessing as mp
     from concurrent.futures.process import BrokenProcessPool
 
-    from wbqp.experiment.compare import draw_figures
+    from wbqp.experiment.batch.runner import call_in_processes as draw_figures
 
     if "fork" not in mp.get_all_start_methods():
         pytest.skip("the figures are drawn in turn here: nothing forks")

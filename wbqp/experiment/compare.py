@@ -18,11 +18,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import multiprocessing as mp
-import signal
 import sys
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -41,7 +38,7 @@ from wbqp.experiment.analysis.summary import (
     timing_rows,
 )
 from wbqp.experiment.batch.jobs import Job, JobOutcome, failure_path, plan_jobs, read_failure, run_path
-from wbqp.experiment.batch.runner import SweepStats, run_sweep
+from wbqp.experiment.batch.runner import SweepStats, call_in_processes, run_sweep
 from wbqp.experiment.batch.sources import Sources
 from wbqp.io import StagedOutputs, output_folder, remove_stale_temps
 
@@ -159,11 +156,7 @@ def arm_s_min(robot: Any, q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     if q.shape[0] == 0:
         return np.zeros(0)
-    first = robot.arm_jacobian(q[0])[:3]
-    J = np.empty((q.shape[0], *first.shape))
-    J[0] = first
-    for k in range(1, q.shape[0]):
-        J[k] = robot.arm_jacobian(q[k])[:3]
+    J = np.stack([robot.arm_jacobian(qk)[:3] for qk in q])
     return np.linalg.svd(J, compute_uv=False)[:, -1]
 
 
@@ -430,8 +423,9 @@ def write_figures(out: StagedOutputs, primitives: Sequence[str], controllers: Se
                   records: Sequence[RunRecord], slim: dict[tuple[str, str, int, int], dict[str, np.ndarray]],
                   context: Any = None, workers: int = 1) -> list[str]:
     """paths_<primitive>.png, timeseries_<primitive>.png, errors.png, staged in ``out``; returns the file names.
-    Drawn by ``workers`` processes (:func:`draw_figures`)."""
-    from wbqp.experiment.analysis.figures import errors_figure, paths_figure, timeseries_figure
+    Drawn by ``workers`` forked processes (:func:`~wbqp.experiment.batch.runner.call_in_processes`; each file by
+    one, atomically), matplotlib imported before the fork so that they inherit it."""
+    from wbqp.experiment.analysis.figures import _plt, errors_figure, paths_figure, timeseries_figure
 
     names, tasks = [], []
     for p in primitives:
@@ -445,36 +439,8 @@ def write_figures(out: StagedOutputs, primitives: Sequence[str], controllers: Se
     if records:
         tasks.append((errors_figure, (out.path("errors.png"), list(primitives), list(controllers), records)))
         names.append("errors.png")
-    draw_figures(tasks, workers)
+    call_in_processes(tasks, workers, before_fork=_plt)
     return names
-
-
-def _draw(task: tuple[Callable[..., Any], tuple]) -> None:
-    fn, args = task
-    fn(*args)
-
-
-def _ignore_interrupt() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it stops the pool
-
-
-def draw_figures(tasks: Sequence[tuple[Callable[..., Any], tuple]], workers: int = 1) -> None:
-    """Call each (figure function, its arguments) of ``tasks``: in up to ``workers`` forked processes when there
-    are several and the platform forks, as the local sweep's pool does, else here in turn (the Ray engine's driver
-    draws them itself: its threads' locks would stay held in a fork). Each file is written by one process,
-    atomically; a figure's error is raised here, as it would be if drawn here, and a process that dies is an error
-    (``BrokenProcessPool``), never a wait. matplotlib is imported before the fork: the processes inherit it."""
-    if workers > 1 and len(tasks) > 1 and "fork" in mp.get_all_start_methods():
-        from wbqp.experiment.analysis.figures import _plt
-
-        _plt()
-        with ProcessPoolExecutor(min(workers, len(tasks)), mp_context=mp.get_context("fork"),
-                                 initializer=_ignore_interrupt) as pool:
-            for _ in pool.map(_draw, tasks):
-                pass
-        return
-    for task in tasks:
-        _draw(task)
 
 
 def write_htmls(out: StagedOutputs, jobs: Sequence[Job], runs_dir: Path, primitives: Sequence[str],

@@ -27,6 +27,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
@@ -45,13 +46,41 @@ def _init_worker(build: Callable[..., Any], build_args: tuple, runs_dir: str, to
     """Pool initializer: Ctrl-C is the parent's (it stops the pool; a worker's KeyboardInterrupt traceback would
     only add noise), a worker whose parent died exits quietly at once (else it would run the queued jobs and print
     a BrokenPipeError traceback for each result it cannot send), then the experiment is built once."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _ignore_interrupt()
     parent = os.getppid()
     threading.Thread(target=_exit_when_orphaned, args=(parent,), daemon=True, name="wbqp-orphan-check").start()
     _WORKER["parent"] = parent
     _WORKER["exp"] = build(*build_args)
     _WORKER["runs_dir"] = Path(runs_dir)
     _WORKER["token"] = token
+
+
+def _ignore_interrupt() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it stops the pool
+
+
+def _call(task: tuple[Callable[..., Any], tuple]) -> None:
+    fn, args = task
+    fn(*args)
+
+
+def call_in_processes(tasks: Sequence[tuple[Callable[..., Any], tuple]], workers: int = 1,
+                      before_fork: Callable[[], Any] | None = None) -> None:
+    """Call each (function, its arguments) of ``tasks`` for its effect (a file it writes): in up to ``workers``
+    forked processes when there are several and the platform forks, as the sweep's pool does, after
+    ``before_fork()`` (what the processes should inherit, e.g. an import), else here in turn. An error of a call is
+    raised here, as it would be if called here, and a process that dies is an error (``BrokenProcessPool``), never
+    a wait. Not for a Ray driver: its threads' locks would stay held in a fork."""
+    if workers > 1 and len(tasks) > 1 and "fork" in mp.get_all_start_methods():
+        if before_fork is not None:
+            before_fork()
+        with ProcessPoolExecutor(min(workers, len(tasks)), mp_context=mp.get_context("fork"),
+                                 initializer=_ignore_interrupt) as pool:
+            for _ in pool.map(_call, tasks):
+                pass
+        return
+    for task in tasks:
+        _call(task)
 
 
 def _exit_when_orphaned(parent: int) -> None:
