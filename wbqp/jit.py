@@ -98,6 +98,14 @@ def kernel(fn: F) -> F:
     return compiled
 
 
+def native(fn: F) -> F | None:
+    """Compile ``fn`` like :func:`kernel`, for a kernel that calls C functions (numba's ``ExternalFunction``) and so
+    has no Python reference: None when the JIT is off (the caller then takes its other path)."""
+    if _NUMBA is None:
+        return None
+    return _NUMBA.njit(cache=CACHED)(fn)
+
+
 def reference(k: F) -> F:
     """The Python reference of kernel ``k``: its own source run by the interpreter, calling the Python reference of
     every kernel it names (``k`` itself when the JIT is off)."""
@@ -131,4 +139,4 @@ def describe() -> str:
     return f"JIT on: numba {_NUMBA.__version__}, cache {where}"
 
 
-__all__ = ["CACHED", "ENABLED", "ENV", "cache_folder", "describe", "kernel", "reference"]
+__all__ = ["CACHED", "ENABLED", "ENV", "cache_folder", "describe", "kernel", "native", "reference"]

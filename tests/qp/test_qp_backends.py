@@ -128,7 +128,8 @@ def _stacked_qp(rng, n: int, m: int):
     return qp
 
 
-def test_daqp_keeps_each_stacked_problem_warm_and_never_reuses_a_stale_one():
+@pytest.mark.parametrize("native", [True, False], ids=["native", "wrapper"])
+def test_daqp_keeps_each_stacked_problem_warm_and_never_reuses_a_stale_one(native):
     """Two stacked problems of other shapes solved in turn (the resolver's level 1 and a lower level) each take the
     warm shortcut; a problem of the same shape from other buffers in between does not break the first one: every
     answer equals a cold solve's. Every array changes in place each round (H, f, A, both limits) and the count of
@@ -139,7 +140,7 @@ def test_daqp_keeps_each_stacked_problem_warm_and_never_reuses_a_stale_one():
     a, b = _stacked_qp(rng, 6, 4), _stacked_qp(rng, 3, 9)
     plain = _stacked_qp(rng, 6, 4)
     plain.stacked = None  # same shape as a, its own limit arrays
-    warm = DaqpDirect()
+    warm = DaqpDirect(native=native)
     for k in range(12):
         for qp in ((a, b) if k % 3 else (a, plain, b)):
             n = qp.f.shape[0]
@@ -153,13 +154,14 @@ def test_daqp_keeps_each_stacked_problem_warm_and_never_reuses_a_stale_one():
             real = int(rng.integers(0, qp.cu.shape[0] + 1))  # this round's rows; the others 0 x <= inf (the padding)
             qp.C[real:] = 0.0
             qp.cu[real:] = np.inf
-            got, want = warm.solve(qp), DaqpDirect().solve(qp)
+            got, want = warm.solve(qp), DaqpDirect(native=native).solve(qp)
             assert got.ok and want.ok
             np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
     assert {id(a), id(b)} <= set(warm._warm)
 
 
-def test_daqp_sees_new_lower_limits_in_a_strided_stacked_array():
+@pytest.mark.parametrize("native", [True, False], ids=["native", "wrapper"])
+def test_daqp_sees_new_lower_limits_in_a_strided_stacked_array(native):
     """Stacked limit arrays that are views with a stride: DAQP copies such an array at set-up, so the warm path
     (which reads the lower limits from the array the model holds) must not take them; every answer equals a cold
     solve's as the limits change."""
@@ -168,19 +170,20 @@ def test_daqp_sees_new_lower_limits_in_a_strided_stacked_array():
     qp = _stacked_qp(rng, n, m)
     lower, upper = np.full(2 * (n + m), -np.inf)[::2], np.full(n + m, np.inf)
     qp.lb, qp.ub, qp.cl, qp.cu, qp.stacked = lower[:n], upper[:n], lower[n:], upper[n:], (lower, upper)
-    backend = DaqpDirect()
+    backend = DaqpDirect(native=native)
     for _ in range(6):
         qp.f[:] = rng.normal(size=n)
         qp.ub[:] = 1.0 + rng.random(n)
         qp.lb[:] = 0.2 + 0.5 * rng.random(n)  # a positive lower limit binds
         qp.cu[:] = 10.0
-        got, want = backend.solve(qp), DaqpDirect().solve(qp)
+        got, want = backend.solve(qp), DaqpDirect(native=native).solve(qp)
         assert got.ok and want.ok
         np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
         assert np.all(got.x >= qp.lb - 1e-9)
 
 
-def test_daqp_warm_path_follows_the_arrays_the_model_holds():
+@pytest.mark.parametrize("native", [True, False], ids=["native", "wrapper"])
+def test_daqp_warm_path_follows_the_arrays_the_model_holds(native):
     """The warm update names H and A only (DAQP then reads f and both limits from the arrays it holds): a second
     problem of the same shape over the same limit arrays but its own H, f and A, solved in turn with the first on one
     backend, must never leave the first reading its f; an f that is not the array the model holds (rebound, or
@@ -192,7 +195,7 @@ def test_daqp_warm_path_follows_the_arrays_the_model_holds():
     a = _stacked_qp(rng, n, m)
     lower, upper = a.stacked
     b = QPData(a.H.copy(), rng.normal(size=n), a.lb, a.ub, rng.normal(size=(m, n)), a.cl, a.cu, stacked=a.stacked)
-    backend = DaqpDirect()
+    backend = DaqpDirect(native=native)
     for k in range(16):
         upper[:n] = 0.5 + rng.random(n)
         lower[:n] = -upper[:n]
@@ -206,7 +209,7 @@ def test_daqp_warm_path_follows_the_arrays_the_model_holds():
             if k == 12 and j == 1:
                 qp.f = np.zeros(2 * n)[::2]  # strided: DAQP would copy it
             qp.f[:] = 3.0 * rng.normal(size=n)
-            got, want = backend.solve(qp), DaqpDirect().solve(qp)
+            got, want = backend.solve(qp), DaqpDirect(native=native).solve(qp)
             assert got.ok and want.ok
             np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
             if k % 2 == 0 and j == 1 and k != 10:  # a's second solve of the round: warm, unless its f is strided

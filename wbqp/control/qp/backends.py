@@ -19,6 +19,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
+from wbqp.control.qp import daqp_native
 from wbqp.control.qp.problem import QPData, polish, whitened
 from wbqp.errors import InputError
 
@@ -79,23 +80,28 @@ class Backend(Protocol):
 
 
 class DaqpDirect:
-    """DAQP without the qpsolvers layer: one ``daqp.Model`` per problem shape, updated in place each tick (its
-    workspace is allocated once; the previous active set is its warm start). Bounds beyond +-1e30 are none."""
+    """DAQP without the qpsolvers layer: one model per problem shape, updated in place each tick (its workspace is
+    allocated once; the previous active set is its warm start). Bounds beyond +-1e30 are none. The models call
+    DAQP's C functions from a compiled kernel (:mod:`~wbqp.control.qp.daqp_native`; ``native=False`` or a daqp
+    whose layout is not verified: through ``daqp.Model``): the same x either way."""
 
     name = "daqp-direct"
 
-    def __init__(self, primal_tol: float = 1e-10):
-        import daqp
-
-        self._daqp = daqp
+    def __init__(self, primal_tol: float = 1e-10, native: bool = True):
         self.primal_tol = primal_tol
+        self.native = native and daqp_native.AVAILABLE
         self._models: dict[tuple[int, int], object] = {}
         self._bufs: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
         self._blower: dict[tuple[int, int], np.ndarray] = {}
-        #: the multipliers of the last solve ([bounds; rows]; nonzero = in DAQP's final working set)
-        self.multipliers = np.zeros(0)
-        # id(QPData) -> (the QPData, its model) of the warm stacked solves (a resolver's level 1 and lower levels)
+        self._lam = np.zeros(0)
+        # id(QPData) -> (the QPData, its model, its stacked limits, its f) of the warm stacked solves (a resolver's
+        # level 1 and lower levels)
         self._warm: dict[int, tuple] = {}
+
+    @property
+    def multipliers(self) -> np.ndarray:
+        """The multipliers of the last solve ([bounds; rows]; nonzero = in DAQP's final working set), a copy."""
+        return self._lam.copy()
 
     def reset(self) -> None:
         """Forget warm starts."""
@@ -105,31 +111,29 @@ class DaqpDirect:
     def solve(self, qp: QPData) -> SolveResult:
         warm = self._warm.get(id(qp))
         if warm is not None and warm[0] is qp and warm[2] is qp.stacked and warm[3] is qp.f:
-            # the same buffers as a warm solve before (f and both bounds the arrays the model holds, _holds): straight
-            # to DAQP, naming H and A. DAQP refreshes what H changes (its factor, then v from f, M from A, d from the
-            # bounds: all read from the arrays it holds, so their new values), and A's flag re-checks the bounds
-            # and brings back the sense of rows that were zero (the padding that turns real). Measured: the same x,
-            # bit for bit, as naming f and bupper too, 0.8 us less a tick cold. H alone is not enough (DAQP 0.11 then
-            # keeps a padded row that turns real ignored: a wrong x).
+            # the same buffers as a warm solve before (f and both limits the arrays the model holds, _holds): H and
+            # A named. DAQP refreshes what H changes (its factor, then v from f, M from A, d from the limits: all
+            # read from those arrays, so their new values), and A's flag re-checks the limits and brings back the
+            # sense of rows that were zero (the padding that turns real). Measured: the same x, bit for bit, as
+            # naming f and bupper too, 0.8 us less a tick cold. H alone is not enough (DAQP 0.11 then keeps a padded
+            # row that turns real ignored: a wrong x).
             model = warm[1]
-            model.update(qp.H, None, qp.C)
-            x, _, flag, info = model.solve()
-            self.multipliers = info["lam"]
-            if flag < 0:
-                self._drop((qp.f.shape[0], qp.C.shape[0]))
-            return SolveResult(x, flag >= 0)
+            bl, bu = qp.stacked
+            return self._result((qp.f.shape[0], qp.C.shape[0]), model,
+                                model.update_solve(_WARM, qp.H, qp.f, qp.C, bu, bl))
         n, m = qp.f.shape[0], qp.C.shape[0]
         key = (n, m)
         model = self._models.get(key)
         if model is not None and m and qp.stacked is not None and self._blower.get(key) is qp.stacked[0] \
                 and _holds(qp.stacked[0]):
-            # the resolver's buffers, warm: the model holds the lower-bound array it was last given (its address)
-            # and reads its new values when the bounds are flagged, as bupper does
-            model.update(H=qp.H, f=qp.f, A=qp.C, bupper=qp.stacked[1])
+            # the resolver's buffers, warm: the model holds the lower-limit array it was last given (its address)
+            # and reads its new values when the limits are flagged, as bupper does
+            bl, bu = qp.stacked
+            flag = model.update_solve(_ALL, qp.H, qp.f, qp.C, bu, bl)
             self._forget(model)  # it holds this QP's arrays now, no other's (a backend shared by two resolvers)
-            if _holds(qp.f) and _holds(qp.stacked[1]):  # the model now holds f and both bounds: the warm path
+            if _holds(qp.f) and _holds(bu):  # the model now holds f and both limits: the warm path
                 self._warm[id(qp)] = (qp, model, qp.stacked, qp.f)
-            return self._result(key, model)
+            return self._result(key, model, flag)
         bufs = self._bufs.get(key)
         if bufs is None:  # a problem without rows gets one empty row (0 x <= inf): DAQP's update needs one
             mm = max(m, 1)
@@ -146,24 +150,37 @@ class DaqpDirect:
                 np.maximum(qp.cl, -DAQP_INF, out=bl[n:])
         C = qp.C if m else C0
         if model is None:
-            model = self._daqp.Model()
-            model.setup(qp.H, qp.f, C, bu, bl, sense)
-            s = model.settings
-            s["primal_tol"] = self.primal_tol
-            model.settings = s
+            model = self._setup(qp.H, qp.f, C, bu, bl, sense)
+            if model is None:
+                return SolveResult(np.zeros(n), False)  # DAQP's setup failed (H not positive definite)
             self._models[key] = model
+            flag = model.update_solve(0, qp.H, qp.f, C, bu, bl)  # as daqp.Model.solve after its setup
         else:
-            model.update(H=qp.H, f=qp.f, A=C, bupper=bu, blower=bl)
+            flag = model.update_solve(_ALL, qp.H, qp.f, C, bu, bl)
         self._blower[key] = bl
         self._forget(model)
-        return self._result(key, model)
+        return self._result(key, model, flag)
 
-    def _result(self, key: tuple[int, int], model) -> SolveResult:
-        x, _, flag, info = model.solve()
+    def _setup(self, H, f, C, bu, bl, sense):
+        """A model set up with this QP, or None when DAQP's setup fails. A native model whose workspace does not read
+        back as laid out turns this backend to the wrapper's (:class:`~wbqp.control.qp.daqp_native.LayoutMismatch`)."""
+        c = np.ascontiguousarray
+        args = (c(H, dtype=float), c(f, dtype=float), c(C, dtype=float), c(bu, dtype=float), c(bl, dtype=float),
+                sense, self.primal_tol)
+        model = daqp_native.new_model(self.native)
+        try:
+            ok = model.setup(*args)
+        except daqp_native.LayoutMismatch:
+            self.native = False
+            model = daqp_native.new_model(False)
+            ok = model.setup(*args)
+        return model if ok else None
+
+    def _result(self, key: tuple[int, int], model, flag: int) -> SolveResult:
         if flag < 0:
             self._drop(key)
-        self.multipliers = info["lam"]
-        return SolveResult(x, flag >= 0)
+        self._lam = model.lam
+        return SolveResult(model.x.copy(), flag >= 0)
 
     def _drop(self, key: tuple[int, int]) -> None:
         """A failed solve can leave a bad working set: the next one of this shape starts cold."""
@@ -173,6 +190,11 @@ class DaqpDirect:
         """No warm shortcut to ``model`` any more (set up or updated from other buffers, or dropped)."""
         for k in [k for k, w in self._warm.items() if w[1] is model]:
             del self._warm[k]
+
+
+#: the update masks of DaqpDirect: a warm tick names H and A; the others everything
+_WARM = daqp_native.RINV | daqp_native.M
+_ALL = daqp_native.RINV | daqp_native.M | daqp_native.V | daqp_native.D
 
 
 def _holds(a: np.ndarray) -> bool:

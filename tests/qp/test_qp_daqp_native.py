@@ -1,0 +1,173 @@
+"""DAQP's C functions called from the compiled kernel (wbqp.control.qp.daqp_native) against daqp.Model: the same
+answers to 1e-9 on the shipped configurations' problems and on warm sequences, where the native model is used, its
+fallbacks (a layout that does not read back, a failed setup, arrays that are not C-contiguous)."""
+
+from __future__ import annotations
+
+import copy
+import sys
+from importlib import metadata
+
+import numpy as np
+import pytest
+
+from wbqp import jit
+from wbqp.control.qp import daqp_native, qp_from_mapping
+from wbqp.control.qp.backends import DaqpDirect
+from wbqp.control.qp.problem import QPData
+
+
+def test_the_native_model_is_used_exactly_where_its_layout_is_verified():
+    want = jit.ENABLED and sys.maxsize > 2 ** 32 and metadata.version("daqp") in daqp_native.VERIFIED
+    assert daqp_native.AVAILABLE == want
+    backend = DaqpDirect()
+    assert backend.native == want
+    assert DaqpDirect(native=False).native is False
+    rng = np.random.default_rng(0)
+    backend.solve(_qp(rng, 4, 3))
+    (model,) = backend._models.values()
+    assert isinstance(model, daqp_native.NativeModel if want else daqp_native.WrapperModel)
+
+
+def _qp(rng, n, m, stacked=True):
+    W = rng.normal(size=(n, n))
+    lower, upper = np.full(n + m, -np.inf), np.full(n + m, np.inf)
+    upper[:n] = 0.5 + rng.random(n)
+    lower[:n] = -upper[:n]
+    upper[n:] = 0.2 * rng.random(m)
+    return QPData(W.T @ W + 0.1 * np.eye(n), 3.0 * rng.normal(size=n), lower[:n], upper[:n], rng.normal(size=(m, n)),
+                  lower[n:], upper[n:], stacked=(lower, upper) if stacked else None)
+
+
+needs_native = pytest.mark.skipif(not daqp_native.AVAILABLE, reason="the native DAQP model is not available here")
+
+
+@needs_native
+def test_native_and_wrapper_agree_on_the_shipped_configurations(robots, make_input, state_config):
+    """300 ticks per robot of its shipped QP configuration, each tick's level-1 problem solved warm by a native and a
+    wrapper backend (one each, kept over the ticks as the resolver keeps its own): x and the multipliers to 1e-9, the
+    same success."""
+    for name, robot in robots.items():
+        res = qp_from_mapping(state_config(name), robot)
+        native, wrapper = DaqpDirect(), DaqpDirect(native=False)
+        rng = np.random.default_rng(11)
+        worst, failed = 0.0, 0
+        for _ in range(300):
+            inp = make_input(robot, rng)
+            res.reset(inp.q)
+            qp = res.build(inp).qp  # the resolver's buffers: the warm path from the second tick
+            a, b = native.solve(qp), wrapper.solve(qp)
+            assert a.ok == b.ok
+            failed += not a.ok
+            if a.ok:
+                worst = max(worst, float(np.abs(a.x - b.x).max()))
+                np.testing.assert_allclose(native.multipliers, wrapper.multipliers, rtol=0, atol=1e-9)
+        assert worst <= 1e-9, (name, worst)
+        assert failed < 30
+        assert native._warm, name  # the warm path was taken
+
+
+@needs_native
+def test_the_kernel_follows_every_array_a_warm_tick_changes():
+    """A warm sequence in which H, f, A and both limits change in place and the real rows come and go (padding
+    0 x <= inf): the native backend, the wrapper backend and a cold wrapper solve agree to 1e-9 every round, with the
+    multipliers."""
+    rng = np.random.default_rng(3)
+    n, m = 7, 6
+    qp = _qp(rng, n, m)
+    native, wrapper = DaqpDirect(), DaqpDirect(native=False)
+    for k in range(40):
+        W = rng.normal(size=(n, n))
+        qp.H[...] = W.T @ W + 0.1 * np.eye(n)
+        qp.C[...] = rng.normal(size=qp.C.shape)
+        qp.f[:] = 3.0 * rng.normal(size=n)
+        qp.ub[:] = 0.5 + rng.random(n)
+        qp.lb[:] = -qp.ub
+        qp.cu[:] = 0.2 * rng.random(m)
+        real = int(rng.integers(0, m + 1))
+        qp.C[real:] = 0.0
+        qp.cu[real:] = np.inf
+        a, b, c = native.solve(qp), wrapper.solve(qp), DaqpDirect(native=False).solve(qp)
+        assert a.ok and b.ok and c.ok
+        np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.x, c.x, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(native.multipliers, wrapper.multipliers, rtol=0, atol=1e-9)
+    assert id(qp) in native._warm
+
+
+@needs_native
+def test_the_solution_is_the_callers_and_the_multipliers_a_copy():
+    """x of a solve is not the model's buffer (the next solve does not change it), nor are the multipliers read."""
+    rng = np.random.default_rng(8)
+    qp = _qp(rng, 5, 4)
+    backend = DaqpDirect()
+    first = backend.solve(qp)
+    kept, lam = first.x.copy(), backend.multipliers
+    lam_kept = lam.copy()
+    qp.f[:] = -qp.f
+    second = backend.solve(qp)
+    np.testing.assert_array_equal(first.x, kept)
+    np.testing.assert_array_equal(lam, lam_kept)
+    assert np.abs(second.x - first.x).max() > 1e-3
+
+
+@needs_native
+def test_arrays_that_are_not_c_contiguous_are_copied_for_the_call():
+    """H and A in Fortran order, f and the limits strided views: the kernel refuses them (nothing called) and the
+    model passes contiguous copies; the answers equal the wrapper's, cold and warm."""
+    rng = np.random.default_rng(21)
+    n, m = 6, 5
+    native, wrapper = DaqpDirect(), DaqpDirect(native=False)
+    for _ in range(5):
+        base = _qp(rng, n, m, stacked=False)
+        f2 = np.zeros(2 * n)
+        f2[::2] = base.f
+        qp = QPData(np.asfortranarray(base.H), f2[::2], base.lb, base.ub, np.asfortranarray(base.C), base.cl,
+                    base.cu)
+        a, b = native.solve(qp), wrapper.solve(qp)
+        assert a.ok and b.ok
+        np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-9)
+    model = daqp_native.NativeModel()
+    qp = _qp(rng, n, m)
+    bl, bu = qp.stacked
+    assert model.setup(qp.H, qp.f, qp.C, bu, bl, np.zeros(n + m, dtype=np.int32), 1e-10)
+    assert model._kernel(0, model._work, model._qp, model._res, np.asfortranarray(qp.H), qp.f, qp.C, bu, bl) \
+        == daqp_native.NOT_CONTIGUOUS
+    assert model.update_solve(0, np.asfortranarray(qp.H), qp.f, qp.C, bu, bl) >= 0
+
+
+@pytest.mark.parametrize("native", [True, False], ids=["native", "wrapper"])
+def test_a_failed_setup_is_a_failed_solve_and_the_next_problem_is_solved(native):
+    """H not positive definite: DAQP's setup fails; the backend reports a failure (no exception, no model kept)
+    and solves the next problem of the same shape."""
+    rng = np.random.default_rng(2)
+    bad = _qp(rng, 4, 3)
+    bad.H[...] = -np.eye(4)
+    backend = DaqpDirect(native=native)
+    sol = backend.solve(bad)
+    assert not sol.ok and sol.x.shape == (4,)
+    assert not backend._models
+    good = _qp(rng, 4, 3)
+    a, b = backend.solve(good), DaqpDirect(native=False).solve(good)
+    assert a.ok and b.ok
+    np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-9)
+
+
+@needs_native
+def test_a_workspace_that_does_not_read_back_turns_the_backend_to_the_wrapper(monkeypatch):
+    """The settings read back other than laid out (here: the iteration limit expected changed): the native setup
+    refuses, the backend takes daqp.Model from then on and answers as it."""
+    monkeypatch.setattr(daqp_native, "_DEFAULT_ITER_LIMIT", 7)
+    rng = np.random.default_rng(4)
+    qp = _qp(rng, 5, 3)
+    backend = DaqpDirect()
+    assert backend.native
+    got = backend.solve(copy.deepcopy(qp))
+    assert not backend.native
+    (model,) = backend._models.values()
+    assert isinstance(model, daqp_native.WrapperModel)
+    want = DaqpDirect(native=False).solve(qp)
+    np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
+    with pytest.raises(daqp_native.LayoutMismatch):
+        bl, bu = qp.stacked
+        daqp_native.NativeModel().setup(qp.H, qp.f, qp.C, bu, bl, np.zeros(8, dtype=np.int32), 1e-10)

@@ -1,0 +1,212 @@
+"""DAQP's C solver called from one compiled kernel, past its Python wrapper (the ``daqp-direct`` backend's models).
+
+A warm tick of a level is two C calls: ``daqp_update_ldp`` (what H, A, f or the limits change: the factor, M, v,
+d) and ``daqp_solve``. Through ``daqp.Model`` they cost 4-7 us hot where the C work is 2-3 us: the wrapper checks
+and converts every array it is named, builds an info dict and copies x and the multipliers out. :class:`NativeModel`
+makes the same two calls, with the same update mask the wrapper would form, from one numba kernel
+(:func:`_update_solve`) on the C structs laid out here: the same x, bit for bit, in about half the time (measured
+in docs/qp.md). :class:`WrapperModel` is the same interface over ``daqp.Model``: the fallback.
+
+The layouts are DAQP 0.11.0's (``csrc/include/types.h`` and ``api.h`` of its sdist; the offsets were checked with
+``offsetof``): ``DAQPProblem`` 80 bytes (n, m, ms as int32, then the pointers H f A bupper blower sense
+break_points, then nh and problem_type), ``DAQPWorkspace`` 328 bytes (its sense pointer at byte 64, the settings
+pointer at 224), ``DAQPResult`` 64 bytes (x and lam pointers first, exitflag at byte 32), ``DAQPSettings`` with
+primal_tol first. The native model is used only when
+
+- the installed daqp is one of :data:`VERIFIED` (another version may lay its structs out otherwise),
+- the JIT is on (the kernel calls C; it has no Python reference), on a 64-bit platform, and
+- a set-up workspace reads back as laid out: the problem's address, n, m and ms, DAQP's default primal tolerance
+  and iteration limit in its settings (:meth:`NativeModel.setup`; else the backend falls back to the wrapper).
+
+The workspace is allocated 1024 bytes (three times its size), so a longer struct cannot be written past.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import sys
+from importlib import metadata
+
+import numpy as np
+
+from wbqp import jit
+
+#: daqp versions whose struct layouts are the ones above
+VERIFIED = frozenset({"0.11.0"})
+
+#: DAQP_UPDATE_* bits of daqp's constants.h
+RINV, M, V, D, SENSE = 1, 2, 4, 8, 16
+
+_WORK_WORDS = 128  # 1024 bytes; DAQPWorkspace is 328
+_W_SENSE, _W_SETTINGS = 8, 28  # int64 words of the workspace: int *sense (byte 64), DAQPSettings *settings (224)
+_Q_H, _Q_F, _Q_A, _Q_BU, _Q_BL, _Q_SENSE = 2, 3, 4, 5, 6, 7  # int64 words of DAQPProblem
+_R_EXITFLAG = 8  # int32 word of DAQPResult (byte 32)
+_DEFAULT_PRIMAL_TOL, _DEFAULT_ITER_LIMIT = 1e-6, 10000
+#: returned by the kernel when an array is not C-contiguous (DAQP's exit flags are small integers)
+NOT_CONTIGUOUS = -1000
+
+
+def _daqp_version() -> str | None:
+    try:
+        return metadata.version("daqp")
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _load():
+    """(the daqp extension as a ctypes library, the kernel) or None: the conditions of the module docstring."""
+    if not jit.ENABLED or sys.maxsize <= 2 ** 32 or _daqp_version() not in VERIFIED:
+        return None
+    import daqp
+    import llvmlite.binding as llvm
+    from numba import types
+
+    llvm.load_library_permanently(daqp.__file__)  # the kernel's calls resolve DAQP's symbols by name (and cache)
+    lib = ctypes.CDLL(daqp.__file__)
+    p = ctypes.c_void_p
+    for name, args, res in (("allocate_daqp_settings", [p], None), ("setup_daqp_main", [p, p, p, ctypes.c_int],
+                            ctypes.c_int), ("free_daqp_workspace", [p], None), ("free_daqp_ldp", [p], None)):
+        fn = getattr(lib, name)
+        fn.argtypes, fn.restype = args, res
+    update = types.ExternalFunction("daqp_update_ldp", types.int32(types.int32, types.uintp, types.uintp))
+    solve = types.ExternalFunction("daqp_solve", types.void(types.uintp, types.uintp))
+    return lib, _make_kernel(update, solve)
+
+
+def _make_kernel(update, solve):
+    def _update_solve(mask, work, qp, res, H, f, A, bu, bl):
+        """daqp.Model.update(named by ``mask``) then solve, on the structs ``work``, ``qp``, ``res`` (int64 words):
+        DAQP's exit flag, or NOT_CONTIGUOUS (nothing called) when an array is not C-contiguous."""
+        if not (H.flags.c_contiguous and f.flags.c_contiguous and A.flags.c_contiguous and bu.flags.c_contiguous
+                and bl.flags.c_contiguous):
+            return NOT_CONTIGUOUS
+        qp[_Q_H] = H.ctypes.data
+        qp[_Q_F] = f.ctypes.data
+        qp[_Q_A] = A.ctypes.data
+        qp[_Q_BU] = bu.ctypes.data
+        qp[_Q_BL] = bl.ctypes.data
+        if mask & (RINV | M):  # as daqp.Model.update after a solve: DAQP's own sense (the last working set)
+            qp[_Q_SENSE] = work[_W_SENSE]
+            mask |= SENSE
+        if mask:  # its flag is not read: daqp.Model.solve solves after a failed update too
+            update(mask, work.ctypes.data, qp.ctypes.data)
+        solve(res.ctypes.data, work.ctypes.data)
+        return res.view(np.int32)[_R_EXITFLAG]
+
+    return jit.native(_update_solve)
+
+
+_NATIVE = _load()
+
+#: True when the backend's models call DAQP's C functions from the kernel (module docstring)
+AVAILABLE = _NATIVE is not None
+
+
+class LayoutMismatch(RuntimeError):
+    """A set-up workspace does not read back as this module lays it out: the caller takes the wrapper."""
+
+
+class NativeModel:
+    """One QP shape's DAQP workspace, driven by :func:`_update_solve` (module docstring). ``x`` and ``lam`` are the
+    buffers DAQP writes the last solve's solution and multipliers into."""
+
+    def __init__(self):
+        self._lib, self._kernel = _NATIVE
+        self._work = np.zeros(_WORK_WORDS, dtype=np.int64)
+        self._qp = np.zeros(10, dtype=np.int64)
+        self._res = np.zeros(8, dtype=np.int64)
+        self._set_up = False
+        self.x = self.lam = np.zeros(0)
+
+    def setup(self, H, f, A, bu, bl, sense, primal_tol: float) -> bool:
+        """DAQP's setup of the QP (arrays C-contiguous: float64, ``sense`` int32), as ``daqp.Model.setup``, then
+        its primal tolerance; False when DAQP's setup fails (H not positive definite). Raises
+        :class:`LayoutMismatch` (nothing left allocated) when the workspace does not read back as laid out."""
+        n, mA = f.shape[0], A.shape[0]
+        m = bu.shape[0]
+        self._arrays = (H, f, A, bu, bl, sense)  # DAQP reads them during the setup
+        q32 = self._qp.view(np.int32)
+        q32[0], q32[1], q32[2] = n, m, m - mA
+        for word, a in zip((_Q_H, _Q_F, _Q_A, _Q_BU, _Q_BL, _Q_SENSE), self._arrays):
+            self._qp[word] = a.ctypes.data
+        self._lib.allocate_daqp_settings(self._work.ctypes.data)
+        settings = int(self._work[_W_SETTINGS])
+        if not settings or ctypes.c_double.from_address(settings).value != _DEFAULT_PRIMAL_TOL \
+                or ctypes.c_int.from_address(settings + 44).value != _DEFAULT_ITER_LIMIT:
+            self._free()
+            raise LayoutMismatch("DAQP's settings do not read back as laid out")
+        setup_time = np.zeros(1)
+        flag = self._lib.setup_daqp_main(self._qp.ctypes.data, self._work.ctypes.data, setup_time.ctypes.data, 0)
+        self._set_up = True  # the settings at least are allocated: _free frees what there is
+        if flag < 0:
+            if not self._work[_W_SETTINGS]:  # a failed setup forgets the settings it was given (not freed)
+                _libc_free(settings)
+            self._free()
+            return False
+        w32 = self._work.view(np.int32)
+        if int(self._work[0]) != self._qp.ctypes.data or tuple(w32[2:5]) != (n, m, m - mA):
+            self._free()
+            raise LayoutMismatch("DAQP's workspace does not read back as laid out")
+        ctypes.c_double.from_address(settings).value = primal_tol
+        self.x, self.lam = np.zeros(n), np.zeros(m)
+        self._res[0], self._res[1] = self.x.ctypes.data, self.lam.ctypes.data
+        return True
+
+    def update_solve(self, mask: int, H, f, A, bu, bl) -> int:
+        """``daqp.Model.update`` of what ``mask`` names (RINV: H, M: A, V: f, D: both limits; 0: no update), then
+        its solve: DAQP's exit flag. The arrays are read during the call only."""
+        flag = self._kernel(mask, self._work, self._qp, self._res, H, f, A, bu, bl)
+        if flag == NOT_CONTIGUOUS:
+            c = np.ascontiguousarray
+            flag = self._kernel(mask, self._work, self._qp, self._res, c(H, dtype=float), c(f, dtype=float),
+                                c(A, dtype=float), c(bu, dtype=float), c(bl, dtype=float))
+        return int(flag)
+
+    def _free(self) -> None:
+        work = self._work.ctypes.data
+        self._lib.free_daqp_workspace(work)  # the settings, the solver's arrays
+        self._lib.free_daqp_ldp(work)
+        self._work[:] = 0
+        self._set_up = False
+
+    def __del__(self):
+        if getattr(self, "_work", None) is not None and (self._set_up or self._work[_W_SETTINGS]):
+            self._free()
+
+
+def _libc_free(address: int) -> None:
+    free = ctypes.CDLL(None).free
+    free.argtypes, free.restype = [ctypes.c_void_p], None
+    free(address)
+
+
+class WrapperModel:
+    """The interface of :class:`NativeModel` over ``daqp.Model`` (when the native model cannot be used)."""
+
+    def __init__(self):
+        import daqp
+
+        self._model = daqp.Model()
+        self.x = self.lam = np.zeros(0)
+
+    def setup(self, H, f, A, bu, bl, sense, primal_tol: float) -> bool:
+        flag, _ = self._model.setup(H, f, A, bu, bl, sense)
+        if flag < 0:
+            return False
+        s = self._model.settings
+        s["primal_tol"] = primal_tol
+        self._model.settings = s
+        return True
+
+    def update_solve(self, mask: int, H, f, A, bu, bl) -> int:
+        if mask:
+            self._model.update(H=H if mask & RINV else None, f=f if mask & V else None, A=A if mask & M else None,
+                               bupper=bu if mask & D else None, blower=bl if mask & D else None)
+        self.x, _, flag, info = self._model.solve()
+        self.lam = info["lam"]
+        return int(flag)
+
+
+def new_model(native: bool = True) -> NativeModel | WrapperModel:
+    """A native model when it can be used (module docstring) and ``native``, else the wrapper's."""
+    return NativeModel() if native and AVAILABLE else WrapperModel()
