@@ -5,6 +5,8 @@ fallbacks (a layout that does not read back, a failed setup, arrays that are not
 from __future__ import annotations
 
 import copy
+import os
+import subprocess
 import sys
 from importlib import metadata
 
@@ -171,3 +173,47 @@ def test_a_workspace_that_does_not_read_back_turns_the_backend_to_the_wrapper(mo
     with pytest.raises(daqp_native.LayoutMismatch):
         bl, bu = qp.stacked
         daqp_native.NativeModel().setup(qp.H, qp.f, qp.C, bu, bl, np.zeros(8, dtype=np.int32), 1e-10)
+
+
+@needs_native
+def test_models_free_their_workspace_once_and_the_interpreter_exits_cleanly():
+    """A model's DAQP allocations are freed when it is dropped or at exit, before the modules are torn down (a
+    __del__ freeing them then met a half torn-down interpreter: "Exception ignored ... ImportError"); freeing twice
+    does nothing."""
+    rng = np.random.default_rng(6)
+    qp = _qp(rng, 5, 3)
+    bl, bu = qp.stacked
+    model = daqp_native.NativeModel()
+    assert model.setup(qp.H, qp.f, qp.C, bu, bl, np.zeros(8, dtype=np.int32), 1e-10)
+    assert model._work.any()
+    model._free()
+    assert not model._work.any()
+    model._free()
+    del model
+    code = ("import numpy as np\nfrom wbqp.control.qp.backends import DaqpDirect\nfrom wbqp.control.qp.problem import "
+            "QPData\nb = DaqpDirect()\nfor n in (3, 4, 5):\n    H = np.eye(n)\n    lo, hi = np.full(2 * n, -1.0), "
+            "np.full(2 * n, 1.0)\n    q = QPData(H, np.ones(n), lo[:n], hi[:n], np.ones((n, n)), lo[n:], hi[n:], "
+            "stacked=(lo, hi))\n    assert b.solve(q).ok\nprint(type(next(iter(b._models.values()))).__name__)\n"
+            "import wbqp.control.qp.resolver\nclass Holder:\n    backend = b\n")  # torn down late: a class
+    out = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "NativeModel"
+    assert "Exception ignored" not in out.stderr and "Traceback" not in out.stderr, out.stderr
+
+
+@needs_native
+def test_the_kernel_is_loaded_from_the_cache_by_the_next_process(tmp_path):
+    """DAQP's functions are named by symbol, not by address (a ctypes function in a kernel cannot be cached): a
+    second process with the same cache folder loads the kernel instead of compiling it, and it solves."""
+    code = ("import numpy as np\nfrom wbqp.control.qp import daqp_native as d\nfrom wbqp.control.qp.backends import "
+            "DaqpDirect\nfrom wbqp.control.qp.problem import QPData\nn = 4\nlo, hi = np.full(2 * n, -1.0), "
+            "np.full(2 * n, 1.0)\nq = QPData(np.eye(n), np.ones(n), lo[:n], hi[:n], np.ones((n, n)), lo[n:], hi[n:], "
+            "stacked=(lo, hi))\nsol = DaqpDirect().solve(q)\nassert sol.ok and np.allclose(sol.x, -0.25)\n"
+            "print(len(d._KERNEL.stats.cache_hits), len(d._KERNEL.stats.cache_misses))\n")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    got = []
+    for _ in range(2):
+        out = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=300, env=env)
+        assert out.returncode == 0, out.stderr
+        got.append(out.stdout.split())
+    assert got == [["0", "1"], ["1", "0"]]

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import ctypes
 import sys
+import weakref
 from importlib import metadata
 
 import numpy as np
@@ -53,53 +54,56 @@ def _daqp_version() -> str | None:
         return None
 
 
-def _load():
-    """(the daqp extension as a ctypes library, the kernel) or None: the conditions of the module docstring."""
+def _load_library():
+    """The daqp extension as a ctypes library with the setup and free functions typed, DAQP's two C calls as
+    numba external functions (resolved by name: the kernel caches), or None: the conditions of the module
+    docstring."""
     if not jit.ENABLED or sys.maxsize <= 2 ** 32 or _daqp_version() not in VERIFIED:
         return None
     import daqp
     import llvmlite.binding as llvm
     from numba import types
 
-    llvm.load_library_permanently(daqp.__file__)  # the kernel's calls resolve DAQP's symbols by name (and cache)
+    llvm.load_library_permanently(daqp.__file__)  # the kernel's calls resolve DAQP's symbols by name
     lib = ctypes.CDLL(daqp.__file__)
     p = ctypes.c_void_p
     for name, args, res in (("allocate_daqp_settings", [p], None), ("setup_daqp_main", [p, p, p, ctypes.c_int],
                             ctypes.c_int), ("free_daqp_workspace", [p], None), ("free_daqp_ldp", [p], None)):
         fn = getattr(lib, name)
         fn.argtypes, fn.restype = args, res
-    update = types.ExternalFunction("daqp_update_ldp", types.int32(types.int32, types.uintp, types.uintp))
-    solve = types.ExternalFunction("daqp_solve", types.void(types.uintp, types.uintp))
-    return lib, _make_kernel(update, solve)
+    return (lib, types.ExternalFunction("daqp_update_ldp", types.int32(types.int32, types.uintp, types.uintp)),
+            types.ExternalFunction("daqp_solve", types.void(types.uintp, types.uintp)))
 
 
-def _make_kernel(update, solve):
-    def _update_solve(mask, work, qp, res, H, f, A, bu, bl):
-        """daqp.Model.update(named by ``mask``) then solve, on the structs ``work``, ``qp``, ``res`` (int64 words):
-        DAQP's exit flag, or NOT_CONTIGUOUS (nothing called) when an array is not C-contiguous."""
-        if not (H.flags.c_contiguous and f.flags.c_contiguous and A.flags.c_contiguous and bu.flags.c_contiguous
-                and bl.flags.c_contiguous):
-            return NOT_CONTIGUOUS
-        qp[_Q_H] = H.ctypes.data
-        qp[_Q_F] = f.ctypes.data
-        qp[_Q_A] = A.ctypes.data
-        qp[_Q_BU] = bu.ctypes.data
-        qp[_Q_BL] = bl.ctypes.data
-        if mask & (RINV | M):  # as daqp.Model.update after a solve: DAQP's own sense (the last working set)
-            qp[_Q_SENSE] = work[_W_SENSE]
-            mask |= SENSE
-        if mask:  # its flag is not read: daqp.Model.solve solves after a failed update too
-            update(mask, work.ctypes.data, qp.ctypes.data)
-        solve(res.ctypes.data, work.ctypes.data)
-        return res.view(np.int32)[_R_EXITFLAG]
-
-    return jit.native(_update_solve)
+_LOADED = _load_library()
+if _LOADED is not None:
+    _LIB, _daqp_update_ldp, _daqp_solve = _LOADED
 
 
-_NATIVE = _load()
+def _update_solve(mask, work, qp, res, H, f, A, bu, bl):
+    """daqp.Model.update(named by ``mask``) then solve, on the structs ``work``, ``qp``, ``res`` (int64 words):
+    DAQP's exit flag, or NOT_CONTIGUOUS (nothing called) when an array is not C-contiguous."""
+    if not (H.flags.c_contiguous and f.flags.c_contiguous and A.flags.c_contiguous and bu.flags.c_contiguous
+            and bl.flags.c_contiguous):
+        return NOT_CONTIGUOUS
+    qp[_Q_H] = H.ctypes.data
+    qp[_Q_F] = f.ctypes.data
+    qp[_Q_A] = A.ctypes.data
+    qp[_Q_BU] = bu.ctypes.data
+    qp[_Q_BL] = bl.ctypes.data
+    if mask & (RINV | M):  # as daqp.Model.update after a solve: DAQP's own sense (the last working set)
+        qp[_Q_SENSE] = work[_W_SENSE]
+        mask |= SENSE
+    if mask:  # its flag is not read: daqp.Model.solve solves after a failed update too
+        _daqp_update_ldp(mask, work.ctypes.data, qp.ctypes.data)
+    _daqp_solve(res.ctypes.data, work.ctypes.data)
+    return res.view(np.int32)[_R_EXITFLAG]
+
+
+_KERNEL = jit.native(_update_solve) if _LOADED is not None else None
 
 #: True when the backend's models call DAQP's C functions from the kernel (module docstring)
-AVAILABLE = _NATIVE is not None
+AVAILABLE = _KERNEL is not None
 
 
 class LayoutMismatch(RuntimeError):
@@ -111,11 +115,12 @@ class NativeModel:
     buffers DAQP writes the last solve's solution and multipliers into."""
 
     def __init__(self):
-        self._lib, self._kernel = _NATIVE
+        self._lib, self._kernel = _LIB, _KERNEL
         self._work = np.zeros(_WORK_WORDS, dtype=np.int64)
+        # DAQP's allocations are freed with the model, or at exit (before the modules are torn down)
+        weakref.finalize(self, _free_workspace, self._lib, self._work, self._work.ctypes.data)
         self._qp = np.zeros(10, dtype=np.int64)
         self._res = np.zeros(8, dtype=np.int64)
-        self._set_up = False
         self.x = self.lam = np.zeros(0)
 
     def setup(self, H, f, A, bu, bl, sense, primal_tol: float) -> bool:
@@ -137,7 +142,6 @@ class NativeModel:
             raise LayoutMismatch("DAQP's settings do not read back as laid out")
         setup_time = np.zeros(1)
         flag = self._lib.setup_daqp_main(self._qp.ctypes.data, self._work.ctypes.data, setup_time.ctypes.data, 0)
-        self._set_up = True  # the settings at least are allocated: _free frees what there is
         if flag < 0:
             if not self._work[_W_SETTINGS]:  # a failed setup forgets the settings it was given (not freed)
                 _libc_free(settings)
@@ -163,15 +167,16 @@ class NativeModel:
         return int(flag)
 
     def _free(self) -> None:
-        work = self._work.ctypes.data
-        self._lib.free_daqp_workspace(work)  # the settings, the solver's arrays
-        self._lib.free_daqp_ldp(work)
-        self._work[:] = 0
-        self._set_up = False
+        _free_workspace(self._lib, self._work, self._work.ctypes.data)
 
-    def __del__(self):
-        if getattr(self, "_work", None) is not None and (self._set_up or self._work[_W_SETTINGS]):
-            self._free()
+
+def _free_workspace(lib, work: np.ndarray, address: int) -> None:
+    """Free what DAQP allocated in the workspace ``work`` at ``address`` (its arrays, the settings) and zero it;
+    idempotent."""
+    if work.any():
+        lib.free_daqp_workspace(address)  # the settings, the solver's arrays
+        lib.free_daqp_ldp(address)
+        work[:] = 0
 
 
 def _libc_free(address: int) -> None:
