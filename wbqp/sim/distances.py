@@ -272,8 +272,8 @@ def _pair_bounds(T: np.ndarray, center: np.ndarray, half: np.ndarray, obs_lo: np
     at the homogeneous transforms T (n, 4, 4) and m world-axis-aligned boxes [obs_lo, obs_hi] (m, 3): the gap
     between their world-axis-aligned boxes (:func:`_world_aabb`: centre R c + t, half sizes |R| h), |max(lo_o -
     hi, lo - hi_o, 0)|."""
-    lo = np.empty(3)
-    hi = np.empty(3)
+    lo = work[0]  # (2, 3): the placed box's world bounds (no allocation a call)
+    hi = work[1]
     for i in range(T.shape[0]):
         for a in range(3):  # 3-term sums in the order of numpy's einsum here, (x0 + x2) + x1
             c = T[i, a, 0] * center[i, 0] + T[i, a, 2] * center[i, 2] + T[i, a, 1] * center[i, 1] + T[i, a, 3]
@@ -314,8 +314,9 @@ def _visit_order(bounds: np.ndarray, pairs: np.ndarray, sub: np.ndarray, order: 
         src, dst = dst, src
         swapped = not swapped
         width *= 2
-    if swapped:
-        order[:] = scratch
+    if swapped:  # element by element: a slice assignment compiles numba's shape-error message (2.7 s, measured)
+        for k in range(order.shape[0]):
+            order[k] = scratch[k]
 
 
 class CollisionDistances:
