@@ -8,10 +8,14 @@ import copy
 import numpy as np
 import pytest
 
-from wbqp.control.qp import qp_from_mapping
+from wbqp.control.qp import daqp_native, qp_from_mapping
 from wbqp.control.qp.backends import DaqpDirect, QpsolversBackend, installed_qpsolvers
 
 SOLVERS = installed_qpsolvers()
+
+#: daqp-direct's two models (wbqp.control.qp.daqp_native); the native one where it is available
+NATIVE_AND_WRAPPER = [pytest.param(True, id="native", marks=pytest.mark.skipif(
+    not daqp_native.AVAILABLE, reason="the native DAQP model is not available here")), pytest.param(False, id="wrapper")]
 
 
 def _count_active(qp, x, tol=1e-7):
@@ -128,7 +132,7 @@ def _stacked_qp(rng, n: int, m: int):
     return qp
 
 
-@pytest.mark.parametrize("native", [True, False], ids=["native", "wrapper"])
+@pytest.mark.parametrize("native", NATIVE_AND_WRAPPER)
 def test_daqp_keeps_each_stacked_problem_warm_and_never_reuses_a_stale_one(native):
     """Two stacked problems of other shapes solved in turn (the resolver's level 1 and a lower level) each take the
     warm shortcut; a problem of the same shape from other buffers in between does not break the first one: every
@@ -154,13 +158,13 @@ def test_daqp_keeps_each_stacked_problem_warm_and_never_reuses_a_stale_one(nativ
             real = int(rng.integers(0, qp.cu.shape[0] + 1))  # this round's rows; the others 0 x <= inf (the padding)
             qp.C[real:] = 0.0
             qp.cu[real:] = np.inf
-            got, want = warm.solve(qp), DaqpDirect(native=native).solve(qp)
+            got, want = warm.solve(qp), DaqpDirect(native=False).solve(qp)
             assert got.ok and want.ok
             np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
     assert {id(a), id(b)} <= set(warm._warm)
 
 
-@pytest.mark.parametrize("native", [True, False], ids=["native", "wrapper"])
+@pytest.mark.parametrize("native", NATIVE_AND_WRAPPER)
 def test_daqp_sees_new_lower_limits_in_a_strided_stacked_array(native):
     """Stacked limit arrays that are views with a stride: DAQP copies such an array at set-up, so the warm path
     (which reads the lower limits from the array the model holds) must not take them; every answer equals a cold
@@ -176,13 +180,13 @@ def test_daqp_sees_new_lower_limits_in_a_strided_stacked_array(native):
         qp.ub[:] = 1.0 + rng.random(n)
         qp.lb[:] = 0.2 + 0.5 * rng.random(n)  # a positive lower limit binds
         qp.cu[:] = 10.0
-        got, want = backend.solve(qp), DaqpDirect(native=native).solve(qp)
+        got, want = backend.solve(qp), DaqpDirect(native=False).solve(qp)
         assert got.ok and want.ok
         np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
         assert np.all(got.x >= qp.lb - 1e-9)
 
 
-@pytest.mark.parametrize("native", [True, False], ids=["native", "wrapper"])
+@pytest.mark.parametrize("native", NATIVE_AND_WRAPPER)
 def test_daqp_warm_path_follows_the_arrays_the_model_holds(native):
     """The warm update names H and A only (DAQP then reads f and both limits from the arrays it holds): a second
     problem of the same shape over the same limit arrays but its own H, f and A, solved in turn with the first on one
@@ -209,7 +213,7 @@ def test_daqp_warm_path_follows_the_arrays_the_model_holds(native):
             if k == 12 and j == 1:
                 qp.f = np.zeros(2 * n)[::2]  # strided: DAQP would copy it
             qp.f[:] = 3.0 * rng.normal(size=n)
-            got, want = backend.solve(qp), DaqpDirect(native=native).solve(qp)
+            got, want = backend.solve(qp), DaqpDirect(native=False).solve(qp)
             assert got.ok and want.ok
             np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-9)
             if k % 2 == 0 and j == 1 and k != 10:  # a's second solve of the round: warm, unless its f is strided

@@ -5,6 +5,7 @@ fallbacks (a layout that does not read back, a failed setup, arrays that are not
 from __future__ import annotations
 
 import copy
+import ctypes
 import os
 import subprocess
 import sys
@@ -114,9 +115,11 @@ def test_the_solution_is_the_callers_and_the_multipliers_a_copy():
 
 
 @needs_native
-def test_arrays_that_are_not_c_contiguous_are_copied_for_the_call():
-    """H and A in Fortran order, f and the limits strided views: the kernel refuses them (nothing called) and the
-    model passes contiguous copies; the answers equal the wrapper's, cold and warm."""
+def test_arrays_that_are_not_c_contiguous_float64_are_copied_for_the_call():
+    """H and A in Fortran order, f strided, then float32, read-only and big-endian arrays: the kernel's signature
+    refuses them (numba's TypeError: nothing called, no other specialisation compiled) and the model passes
+    C-contiguous float64 copies; the answers equal the wrapper's, cold and warm (a float32 array handed to DAQP as
+    doubles gave NaN or a wrong x with ok)."""
     rng = np.random.default_rng(21)
     n, m = 6, 5
     native, wrapper = DaqpDirect(), DaqpDirect(native=False)
@@ -129,13 +132,116 @@ def test_arrays_that_are_not_c_contiguous_are_copied_for_the_call():
         a, b = native.solve(qp), wrapper.solve(qp)
         assert a.ok and b.ok
         np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-9)
+    base = _qp(rng, n, m, stacked=False)
+    readonly = base.C.copy()
+    readonly.flags.writeable = False
+    for name, change in (("H float32", {"H": base.H.astype(np.float32)}), ("C float32", {"C": base.C.astype(np.float32)}),
+                         ("f float32", {"f": base.f.astype(np.float32)}), ("C read-only", {"C": readonly}),
+                         ("H big-endian", {"H": base.H.astype(">f8")})):
+        args = {"H": base.H, "f": base.f, "lb": base.lb, "ub": base.ub, "C": base.C, "cl": base.cl, "cu": base.cu}
+        args.update(change)
+        qp = QPData(**args)
+        native, wrapper = DaqpDirect(), DaqpDirect(native=False)
+        for _ in range(3):
+            a, b = native.solve(qp), wrapper.solve(qp)
+            assert a.ok and b.ok, name
+            np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-9, err_msg=name)
     model = daqp_native.NativeModel()
     qp = _qp(rng, n, m)
     bl, bu = qp.stacked
     assert model.setup(qp.H, qp.f, qp.C, bu, bl, np.zeros(n + m, dtype=np.int32), 1e-10)
-    assert model._kernel(0, model._work, model._qp, model._res, np.asfortranarray(qp.H), qp.f, qp.C, bu, bl) \
-        == daqp_native.NOT_CONTIGUOUS
+    with pytest.raises(TypeError):
+        model._kernel(0, model._work, model._qp, model._res, np.asfortranarray(qp.H), qp.f, qp.C, bu, bl)
+    assert len(model._kernel.signatures) == 1
     assert model.update_solve(0, np.asfortranarray(qp.H), qp.f, qp.C, bu, bl) >= 0
+    assert model.update_solve(daqp_native.RINV, qp.H[:-1, :-1].copy(), qp.f, qp.C, bu, bl) == daqp_native.BAD_SHAPE
+
+
+@pytest.mark.parametrize("native", [True, False], ids=["native", "wrapper"])
+def test_a_warm_problem_whose_bounds_cross_is_a_failed_solve(native):
+    """A warm problem whose bounds then cross (lb > ub): DAQP's update fails, and the solve is a failure as a cold
+    solve of it is (the update's flag was not read: ok with the last x, 2.25 outside the bound); the model is
+    dropped and the next good problem is solved."""
+    if native and not daqp_native.AVAILABLE:
+        pytest.skip("the native DAQP model is not available here")
+    rng = np.random.default_rng(12)
+    qp = _qp(rng, 4, 3)
+    backend = DaqpDirect(native=native)
+    assert backend.solve(qp).ok and backend.solve(qp).ok
+    assert id(qp) in backend._warm
+    qp.lb[0] = qp.ub[0] + 1.0
+    assert not backend.solve(qp).ok
+    assert not DaqpDirect(native=native).solve(qp).ok
+    assert not backend._models and not backend._warm
+    qp.lb[0] = -qp.ub[0]
+    a, b = backend.solve(qp), DaqpDirect(native=False).solve(qp)
+    assert a.ok and b.ok
+    np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-9)
+
+
+@needs_native
+def test_an_infeasible_solve_fails_as_the_wrapper_and_drops_the_model():
+    """Rows that contradict each other (sum x <= -1 and sum x >= 1), found in the solve, not at the update: the native
+    backend fails as the wrapper does, and forgets the model and its warm entry (the exit flag read at its offset)."""
+    for stacked in (True, False):
+        rng = np.random.default_rng(1)
+        n, m = 4, 3
+        qp = _qp(rng, n, m, stacked=stacked)
+        qp.H[...] = np.eye(n)
+        qp.C[...] = 1.0
+        qp.cu[:] = 1.0
+        native, wrapper = DaqpDirect(), DaqpDirect(native=False)
+        for _ in range(2):
+            assert native.solve(qp).ok and wrapper.solve(qp).ok
+        qp.C[1] = -qp.C[0]
+        qp.cu[0] = qp.cu[1] = -1.0
+        a, b = native.solve(qp), wrapper.solve(qp)
+        assert not a.ok and not b.ok
+        assert not native._models and not native._warm
+
+
+@needs_native
+def test_the_native_model_solves_with_the_backends_primal_tolerance():
+    rng = np.random.default_rng(9)
+    for tol in (1e-10, 1e-7):
+        backend = DaqpDirect(primal_tol=tol)
+        assert backend.solve(_qp(rng, 4, 3)).ok
+        (model,) = backend._models.values()
+        assert ctypes.c_double.from_address(int(model._work[daqp_native._W_SETTINGS])).value == tol
+
+
+@needs_native
+def test_the_warm_start_is_daqp_models_iteration_for_iteration():
+    """A native model and a daqp.Model on the same sequence (f changing, everything named): the same iteration count
+    every solve (the working set carried over: the sense DAQP keeps) and x to 1e-12."""
+    import daqp
+
+    rng = np.random.default_rng(5)
+    n, m = 6, 8
+    H, f, A = np.eye(n), rng.normal(size=n), rng.normal(size=(m, n))
+    bu, bl = np.full(n + m, 0.3), np.full(n + m, -0.3)
+    sense = np.zeros(n + m, dtype=np.int32)
+    native, wrapper = daqp_native.NativeModel(), daqp_native.WrapperModel()
+    assert native.setup(H, f, A, bu, bl, sense, 1e-10)
+    ref = daqp.Model()
+    ref.setup(H.copy(), f.copy(), A.copy(), bu.copy(), bl.copy(), sense.copy())
+    s = ref.settings
+    s["primal_tol"] = 1e-10
+    ref.settings = s
+    assert wrapper.setup(H.copy(), f.copy(), A.copy(), bu.copy(), bl.copy(), sense.copy(), 1e-10)
+    iterations = []
+    for k in range(12):
+        mask = 0 if k == 0 else daqp_native.RINV | daqp_native.M | daqp_native.V | daqp_native.D
+        if k:
+            f[:] = rng.normal(size=n)
+            ref.update(H=H, f=f.copy(), A=A, bupper=bu, blower=bl)
+        assert native.update_solve(mask, H, f, A, bu, bl) > 0
+        assert wrapper.update_solve(mask, H, f.copy(), A, bu, bl) > 0
+        x, _, _, info = ref.solve()
+        assert native.iterations == info["iterations"] == wrapper.iterations, k
+        iterations.append(native.iterations)
+        np.testing.assert_allclose(native.x, x, rtol=0, atol=1e-12)
+    assert max(iterations) > 1  # the active set changes: the warm start is exercised
 
 
 @pytest.mark.parametrize("native", [True, False], ids=["native", "wrapper"])
@@ -202,6 +308,20 @@ def test_models_free_their_workspace_once_and_the_interpreter_exits_cleanly():
 
 
 @needs_native
+def test_a_solve_after_the_finalizers_at_exit_fails_instead_of_crashing():
+    """An atexit handler registered before wbqp's import runs after weakref's finalizers, which freed the DAQP
+    workspaces: its solve is a failure (the kernel sees the freed workspace), not a NULL dereference (rc 139)."""
+    code = ("import atexit\nstate = {}\ndef last():\n    print('late', state['b'].solve(state['q']).ok, flush=True)\n"
+            "atexit.register(last)\nimport numpy as np\nfrom wbqp.control.qp.backends import DaqpDirect\n"
+            "from wbqp.control.qp.problem import QPData\nn = 4\nlo, hi = np.full(2 * n, -1.0), np.full(2 * n, 1.0)\n"
+            "q = QPData(np.eye(n), np.ones(n), lo[:n], hi[:n], np.ones((n, n)), lo[n:], hi[n:], stacked=(lo, hi))\n"
+            "b = DaqpDirect()\nprint('first', b.solve(q).ok, flush=True)\nstate.update(b=b, q=q)\n")
+    out = subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, (out.returncode, out.stderr)
+    assert out.stdout.split() == ["first", "True", "late", "False"]
+
+
+@needs_native
 def test_the_kernel_is_loaded_from_the_cache_by_the_next_process(tmp_path):
     """DAQP's functions are named by symbol, not by address (a ctypes function in a kernel cannot be cached): a
     second process with the same cache folder loads the kernel instead of compiling it, and it solves."""
@@ -209,7 +329,7 @@ def test_the_kernel_is_loaded_from_the_cache_by_the_next_process(tmp_path):
             "DaqpDirect\nfrom wbqp.control.qp.problem import QPData\nn = 4\nlo, hi = np.full(2 * n, -1.0), "
             "np.full(2 * n, 1.0)\nq = QPData(np.eye(n), np.ones(n), lo[:n], hi[:n], np.ones((n, n)), lo[n:], hi[n:], "
             "stacked=(lo, hi))\nsol = DaqpDirect().solve(q)\nassert sol.ok and np.allclose(sol.x, -0.25)\n"
-            "print(len(d._KERNEL.stats.cache_hits), len(d._KERNEL.stats.cache_misses))\n")
+            "k = d._kernel()\nprint(len(k.stats.cache_hits), len(k.stats.cache_misses))\n")
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
     got = []
     for _ in range(2):

@@ -83,7 +83,8 @@ class DaqpDirect:
     """DAQP without the qpsolvers layer: one model per problem shape, updated in place each tick (its workspace is
     allocated once; the previous active set is its warm start). Bounds beyond +-1e30 are none. The models call
     DAQP's C functions from a compiled kernel (:mod:`~wbqp.control.qp.daqp_native`; ``native=False`` or a daqp
-    whose layout is not verified: through ``daqp.Model``): the same x either way."""
+    whose layout is not verified: through ``daqp.Model``): the same x either way. A failed update (bounds that
+    cross on a warm problem) is a failed solve, as a failed setup is."""
 
     name = "daqp-direct"
 
@@ -151,8 +152,9 @@ class DaqpDirect:
         C = qp.C if m else C0
         if model is None:
             model = self._setup(qp.H, qp.f, C, bu, bl, sense)
-            if model is None:
-                return SolveResult(np.zeros(n), False)  # DAQP's setup failed (H not positive definite)
+            if model is None:  # DAQP's setup failed (H not positive definite, bounds that cross): no multipliers
+                self._lam = np.zeros(0)
+                return SolveResult(np.zeros(n), False)
             self._models[key] = model
             flag = model.update_solve(0, qp.H, qp.f, C, bu, bl)  # as daqp.Model.solve after its setup
         else:
@@ -162,7 +164,8 @@ class DaqpDirect:
         return self._result(key, model, flag)
 
     def _setup(self, H, f, C, bu, bl, sense):
-        """A model set up with this QP, or None when DAQP's setup fails. A native model whose workspace does not read
+        """A model set up with this QP, or None when DAQP's setup fails (its answer is then a failed solve, every
+        time the shape is met: the next problem may be solvable). A native model whose workspace does not read
         back as laid out turns this backend to the wrapper's (:class:`~wbqp.control.qp.daqp_native.LayoutMismatch`)."""
         c = np.ascontiguousarray
         args = (c(H, dtype=float), c(f, dtype=float), c(C, dtype=float), c(bu, dtype=float), c(bl, dtype=float),
@@ -198,10 +201,10 @@ _ALL = daqp_native.RINV | daqp_native.M | daqp_native.V | daqp_native.D
 
 
 def _holds(a: np.ndarray) -> bool:
-    """Whether a daqp.Model given ``a`` keeps it rather than a copy: DAQP takes an array as it is when it is
-    C-contiguous float64, else it converts a copy whose later changes it never sees (the warm paths read the lower
-    limits from the array the model was set up with)."""
-    return a.dtype == np.float64 and a.flags.c_contiguous
+    """Whether a model given ``a`` keeps it rather than a copy: C-contiguous, writable, native float64 (daqp.Model
+    and the wrapper's model convert a copy of any other array, whose later changes they never see; the warm paths
+    read the limits from the array the model was set up with)."""
+    return a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable
 
 
 class QpsolversBackend:
