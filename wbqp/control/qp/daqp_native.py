@@ -48,19 +48,12 @@ RINV, M, V, D, SENSE = 1, 2, 4, 8, 16
 _WORK_WORDS = 128  # 1024 bytes; DAQPWorkspace is 328
 _W_SENSE, _W_SETTINGS = 8, 28  # int64 words of the workspace: int *sense (byte 64), DAQPSettings *settings (224)
 _Q_H, _Q_F, _Q_A, _Q_BU, _Q_BL, _Q_SENSE = 2, 3, 4, 5, 6, 7  # int64 words of DAQPProblem
-_R_EXITFLAG = 8  # int32 word of DAQPResult (byte 32)
+_R_EXITFLAG, _R_ITER = 8, 9  # int32 words of DAQPResult (bytes 32, 36)
+_S_ITER_LIMIT = 44  # byte of DAQPSettings (primal_tol at 0)
 _DEFAULT_PRIMAL_TOL, _DEFAULT_ITER_LIMIT = 1e-6, 10000
 #: returned by the kernel, without calling DAQP, when an array's shape is not the set-up one or the workspace was
 #: freed (DAQP's own exit flags are small integers)
 BAD_SHAPE, FREED = -1001, -1002
-_R_ITER = 9  # int32 word of DAQPResult (byte 36)
-
-
-def _daqp_version() -> str | None:
-    try:
-        return metadata.version("daqp")
-    except metadata.PackageNotFoundError:
-        return None
 
 
 def _daqp_extension_verified(path: str) -> bool:
@@ -182,7 +175,7 @@ class NativeModel:
         self._lib.allocate_daqp_settings(self._work.ctypes.data)
         settings = int(self._work[_W_SETTINGS])
         if not settings or ctypes.c_double.from_address(settings).value != _DEFAULT_PRIMAL_TOL \
-                or ctypes.c_int.from_address(settings + 44).value != _DEFAULT_ITER_LIMIT:
+                or ctypes.c_int.from_address(settings + _S_ITER_LIMIT).value != _DEFAULT_ITER_LIMIT:
             self._free()
             raise LayoutMismatch("DAQP's settings do not read back as laid out")
         setup_time = np.zeros(1)
