@@ -318,9 +318,6 @@ hsr, youbot = load_robot("hsr"), load_robot("youbot")
 scene = ArmObstacleDamper(hsr, variable_columns(hsr.nv, False))
 scene.set_scene(Scene.from_yaml(%r))
 scan = ArmObstacleDamper(youbot, variable_columns(youbot.nv, False), source="scan")
-built = {n: len(getattr(aod, n).signatures) for n in names}
-scene.reset()
-scan.reset()
 before = {n: len(getattr(aod, n).signatures) for n in names}
 rng = np.random.default_rng(5)
 rows = 0
@@ -334,15 +331,13 @@ for _ in range(20):
         ctx = TickContext(robot, ResolverInput(0.0, 0.01, q, np.zeros(robot.nv), np.zeros(6), x, R, **extra))
         rows += damper.inequality(ctx).G.shape[0]
 after = {n: len(getattr(aod, n).signatures) for n in names}
-print(rows, before == after, min(before.values()), max(built.values()))
+print(rows, before == after, min(before.values()))
 """
 
 
 def test_the_first_near_tick_compiles_nothing():
-    """The damper calls its kernels at a run's start (``reset``, ``_warm_up``), not when it is built (a comparison
-    builds every controller in its parent to check them: 4 s of compiling on a fresh cache, one core idle): in a
-    fresh process, building compiles (or loads) none of them, and after the reset the ticks with close pairs find
-    every kernel compiled for their argument types: no compilation inside the control loop."""
+    """The damper calls its kernels when it is built (``_warm_up``): in a fresh process, the ticks with close pairs
+    find every kernel compiled (or loaded) for their argument types: no compilation inside the control loop."""
     import subprocess
     import sys
 
@@ -352,4 +347,4 @@ def test_the_first_near_tick_compiles_nothing():
         pytest.skip("the JIT is off: nothing is compiled")
     out = subprocess.run([sys.executable, "-c", _FIRST_TICKS % str(SCENE)], capture_output=True, text=True,
                          check=True).stdout.split()
-    assert int(out[0]) > 0 and out[1] == "True" and int(out[2]) == 1 and int(out[3]) == 0
+    assert int(out[0]) > 0 and out[1] == "True" and int(out[2]) == 1

@@ -82,7 +82,7 @@ _PRISMATIC = {"JointModelPX": (1.0, 0.0, 0.0), "JointModelPY": (0.0, 1.0, 0.0), 
 _PLANAR, _REV, _PRIS, _SKIP = 0, 1, 2, 3
 
 from wbqp.errors import InputError
-from wbqp.jit import kernel, reference
+from wbqp.jit import kernel
 from wbqp.tasks.base import DamperInfo, Inequality, RowConstraint, TickContext, n_columns
 from wbqp.tasks.base_obstacle_damper import damper_gain
 
@@ -288,20 +288,12 @@ class ArmObstacleDamper(DamperInfo, RowConstraint):
             moving = {model.joints[a].idx_v + b for a in model.supports[j] if a > 0 for b in range(model.joints[a].nv)}
             self._sup[i] = [int(v) in moving for v in self._vmap]
         self._k = self._n = 0
-
-    def reset(self) -> None:
-        """A new run: the tick's kernels compiled (or loaded from the cache) now, not in its first tick
-        (:meth:`_warm_up`). Here and not when the damper is built: a comparison builds every controller in its
-        parent process to check them, where compiling (4 s on a fresh cache) would hold the workers back."""
-        if self._gm is not None:
-            self._warm_up()
+        self._warm_up()
 
     def _warm_up(self) -> None:
         """Call each kernel of the tick once with its argument types and nothing to do, so that it is compiled (or
         loaded from the cache) now, not in the first tick where a pair comes near."""
         pin.updateGeometryPlacements(self.robot.pin_model, self.robot.pin_data, self._gm, self._gd)
-        if self._fk is not None:
-            arm_placements(self.robot.neutral(), *self._fk, self._sR, self._st)
         none = np.zeros((0, 2))
         scene_candidates(self._st, self._r_shape, self._obs, -math.inf, self._survivors)
         scan_near(self._st, self._r_shape, none, self.scan_height, -math.inf, self._near)
@@ -557,11 +549,10 @@ def _kinematics(robot, shapes: list[int]):
     data = model.createData()
     rng = np.random.default_rng(0)
     sR, st = np.zeros((len(objs), 3, 3)), np.zeros((len(objs), 3))
-    place = reference(arm_placements)  # the kernel's own source, not compiled here (it is at the damper's reset)
     for _ in range(3):
         q = robot.random_configuration(rng, base_box=3.0)
         pin.forwardKinematics(model, data, robot.to_pin(q))
-        place(q, *tables, sR, st)
+        arm_placements(q, *tables, sR, st)
         for i, o in enumerate(objs):
             M = data.oMi[o.parentJoint] * o.placement
             if np.abs(M.rotation - sR[i]).max() > 1e-9 or np.abs(M.translation - st[i]).max() > 1e-9:
