@@ -98,15 +98,12 @@ def kernel(fn: F) -> F:
     return compiled
 
 
-def native(fn: F, signature: str | None = None) -> F | None:
-    """Compile ``fn`` like :func:`kernel`, for a kernel that calls C functions (numba's ``ExternalFunction``) and so
-    has no Python reference: None when the JIT is off (the caller then takes its other path). With ``signature``
-    (numba's string form) it is compiled for that signature only, now, and a call with other argument types raises
-    TypeError."""
+def native(fn: F, signature: str) -> F | None:
+    """Compile ``fn`` for the one numba ``signature`` (its string form), now, cached like a :func:`kernel`: for a
+    kernel that calls C functions (numba's ``ExternalFunction``) and so has no Python reference. A call with other
+    argument types raises TypeError. None when the JIT is off (the caller then takes its other path)."""
     if _NUMBA is None:
         return None
-    if signature is None:
-        return _NUMBA.njit(cache=CACHED)(fn)
     return _NUMBA.njit(signature, cache=CACHED)(fn)
 
 

@@ -167,9 +167,7 @@ class DaqpDirect:
         """A model set up with this QP, or None when DAQP's setup fails (its answer is then a failed solve, every
         time the shape is met: the next problem may be solvable). A native model whose workspace does not read
         back as laid out turns this backend to the wrapper's (:class:`~wbqp.control.qp.daqp_native.LayoutMismatch`)."""
-        c = np.ascontiguousarray
-        args = (c(H, dtype=float), c(f, dtype=float), c(C, dtype=float), c(bu, dtype=float), c(bl, dtype=float),
-                sense, self.primal_tol)
+        args = (H, f, C, bu, bl, sense, self.primal_tol)  # each model makes the contiguous copies it needs
         model = daqp_native.new_model(self.native)
         try:
             ok = model.setup(*args)

@@ -162,9 +162,12 @@ class NativeModel:
         self.x = self.lam = np.zeros(0)
 
     def setup(self, H, f, A, bu, bl, sense, primal_tol: float) -> bool:
-        """DAQP's setup of the QP (arrays C-contiguous: float64, ``sense`` int32), as ``daqp.Model.setup``, then
-        its primal tolerance; False when DAQP's setup fails (H not positive definite, bounds that cross). Raises
-        :class:`LayoutMismatch` (nothing left allocated) when the workspace does not read back as laid out."""
+        """DAQP's setup of the QP (``sense`` int32; the others copied when not C-contiguous float64), as
+        ``daqp.Model.setup``, then its primal tolerance; False when DAQP's setup fails (H not positive definite,
+        bounds that cross). Raises :class:`LayoutMismatch` (nothing left allocated) when the workspace does not read
+        back as laid out."""
+        c = _contiguous
+        H, f, A, bu, bl = c(H), c(f), c(A), c(bu), c(bl)
         n, mA = f.shape[0], A.shape[0]
         m = bu.shape[0]
         self._arrays = (H, f, A, bu, bl, sense)  # DAQP reads them during the setup
